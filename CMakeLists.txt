@@ -1,0 +1,47 @@
+# Stride: walking and balance controller (ICS + DP policies + DBFC) for a
+# Sarcos-Primus-class hydraulic humanoid. See README.md and ../shared/DESIGN.md.
+cmake_minimum_required(VERSION 3.25)
+project(Stride VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+# Binaries land in <build>/bin (build/bin for the default preset).
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+option(STRIDE_WITH_SIMULATOR "Build simhost and everything that needs Simbody" ON)
+option(STRIDE_WITH_BENCHMARKS "Build the Google Benchmark targets under tests/bench" ON)
+option(STRIDE_WITH_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+set(STRIDE_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined")
+
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(StrideOptions)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+find_package(GTest REQUIRED)
+if(STRIDE_WITH_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+if(STRIDE_WITH_SIMULATOR)
+  find_package(Simbody REQUIRED)
+endif()
+
+enable_testing()
+
+# Layers, left to right (DESIGN.md section 2). Each folder depends only on
+# those before it; the dependencies are the target links in each folder.
+add_subdirectory(tables)     # constants + specs (header-only), blobs added after tools/
+add_subdirectory(core)       # pure computation, links Eigen (+ table constants) only
+add_subdirectory(drivers)    # CAN protocol and buses, links core
+add_subdirectory(tools)      # stride-dp and other host tools
+add_subdirectory(firmware)   # the deployed program, links core + drivers
+if(STRIDE_WITH_SIMULATOR)
+  add_subdirectory(simhost)  # Simbody robot + emulated CAN nodes
+endif()
+add_subdirectory(tests)

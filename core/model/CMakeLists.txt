@@ -1,0 +1,1 @@
+stride_core_module(model)

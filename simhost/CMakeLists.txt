@@ -1,0 +1,1 @@
+# simhost/: see README.md in this folder.
