@@ -45,3 +45,12 @@ if(STRIDE_WITH_SIMULATOR)
   add_subdirectory(simhost)  # Simbody robot + emulated CAN nodes
 endif()
 add_subdirectory(tests)
+
+# Say where NDEBUG is forced off (DESIGN.md section 1, Simbody issue #701).
+get_property(_stride_simbody_targets GLOBAL PROPERTY STRIDE_SIMBODY_TARGETS)
+if(_stride_simbody_targets)
+  list(REMOVE_ITEM _stride_simbody_targets "")
+  list(LENGTH _stride_simbody_targets _n)
+  message(STATUS "Stride: NDEBUG is undefined (-UNDEBUG) in ${_n} Simbody targets, every build type "
+                 "(Simbody issue #701): ${_stride_simbody_targets}")
+endif()

@@ -21,9 +21,10 @@ endif()
 # -DNDEBUG crashes in realizeTopology() (Simbody issue #701, DESIGN.md section 1).
 # Every target that includes Simbody headers must call this: it undefines NDEBUG
 # after the build type's flags in every build type, links Simbody, and adds
-# STRIDE_SIMBODY_TARGET so that simhost/simbody_include.h can #error otherwise.
+# STRIDE_SIMBODY_TARGET; cmake/simbody_ndebug_guard.h is force-included into each
+# of its sources and stops the build if NDEBUG is still defined.
 function(stride_simbody_target tgt)
-  target_compile_options(${tgt} PRIVATE -UNDEBUG)
+  target_compile_options(${tgt} PRIVATE -UNDEBUG -include ${PROJECT_SOURCE_DIR}/cmake/simbody_ndebug_guard.h)
   target_compile_definitions(${tgt} PRIVATE STRIDE_SIMBODY_TARGET=1)
   target_include_directories(${tgt} SYSTEM PRIVATE ${Simbody_INCLUDE_DIR})
   target_link_libraries(${tgt} PRIVATE ${Simbody_LIBRARIES})
