@@ -32,6 +32,8 @@ function(stride_simbody_target tgt)
   set_property(GLOBAL PROPERTY STRIDE_SIMBODY_TARGETS "${_listed};${tgt}")
 endfunction()
 
+add_custom_target(stride_unit_tests)
+
 # stride_add_gtest(<name> LABELS <labels...> SOURCES <srcs...> LIBS <libs...> [SIMBODY] [TIMEOUT s])
 # One test executable registered with ctest under the given labels
 # (unit, integration, vcan, slow). Every test links the allocation guard.
@@ -48,6 +50,10 @@ function(stride_add_gtest name)
   endif()
   add_test(NAME ${name} COMMAND ${name} --gtest_color=no)
   set_tests_properties(${name} PROPERTIES LABELS "${A_LABELS}" TIMEOUT ${A_TIMEOUT})
+  # `stride_unit_tests` builds just the unit-labelled tests (the ASan CI stage).
+  if("unit" IN_LIST A_LABELS)
+    add_dependencies(stride_unit_tests ${name})
+  endif()
 endfunction()
 
 # stride_add_benchmark(<name> SOURCES <srcs...> LIBS <libs...> [SIMBODY])
