@@ -5,10 +5,11 @@
 ///
 /// Frames: world z up, x forward, y left. The torso frame is at the hip centre
 /// (midpoint of the two hip joints), axes aligned with the world when upright.
-/// A leg: hip joint (3 DoF: roll about x, pitch about y, yaw about z... order
-/// fixed in the dynamics) at (0, +/-kHipHalfWidth_m, 0) of the torso frame,
-/// thigh of length kThighLength_m along -z, knee (pitch), shank of
-/// kShankLength_m along -z ending at a point foot.
+/// A leg: hip joint (Simbody Gimbal: body-fixed X-Y-Z Euler angles) at
+/// (0, +/-kHipHalfWidth_m, 0) of the torso frame, thigh of length
+/// kThighLength_m along -z, knee (Simbody Pin about the thigh's +y: pitch),
+/// shank of kShankLength_m along -z ending at a point foot. The full q/u/body/
+/// actuator layout (shared 1:1 with simhost) is in robot_indices.h.
 
 #include "stride/tables/constants.h"
 
@@ -32,6 +33,16 @@ inline constexpr SegmentParams kThigh{8.0, -0.225, {0.14, 0.14, 0.02}};
 inline constexpr SegmentParams kShank{6.0, -0.225, {0.10, 0.10, 0.012}};
 
 inline constexpr double kTotalMass_kg = kTorso.mass_kg + 2.0 * (kThigh.mass_kg + kShank.mass_kg);
+/// Point foot: at (0, 0, -kShankLength_m) of the shank frame.
+inline constexpr double kFootPointZ_m = -kShankLength_m;
+
+/// Actuator torque limits (symmetric, |tau| <= limit), the drives' ratings.
+inline constexpr double kHipTorqueLimit_Nm = 300.0;   ///< each hip axis
+inline constexpr double kKneeTorqueLimit_Nm = 300.0;
+/// Foot roll/pitch torques are bounded by the CoP limits (w_f fz, l_f fz) and,
+/// as a drive rating, by this value.
+inline constexpr double kFootTorqueLimit_Nm = 150.0;
+
 static_assert(kTotalMass_kg == stride::tables::kMass_kg,
               "robot segments must add up to the DP model's mass");
 
