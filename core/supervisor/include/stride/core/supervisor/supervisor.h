@@ -1,0 +1,167 @@
+#pragma once
+/// @file
+/// The safety supervisor's pure checks (DESIGN.md section 2, issue 8).
+///
+/// The firmware gathers, every cycle, what it knows about the robot (the
+/// freshness of every CAN node, the decoded measurements, the torques the
+/// controller wants to send, the loop's overrun count, bus-off flags, the
+/// e-stop) into a SupervisorInputs and asks check() for a Verdict. A verdict
+/// other than kNone sends the firmware to safe stop in the same cycle; the
+/// Supervisor class latches the first trip with its cycle, time and detail.
+///
+/// Everything here is real-time safe: plain data, no heap, no system calls,
+/// bounded loops over fixed-size arrays.
+
+#include <array>
+#include <cstdint>
+
+#include "stride/core/status.h"
+
+namespace stride::core::supervisor {
+
+inline constexpr int kNumJoints = 12;  ///< joint drives: 8 joints + 4 foot roll/pitch actuators
+inline constexpr int kMaxNodes = 16;   ///< CAN nodes the supervisor can watch (12 drives + IMU + 2 feet + spare)
+inline constexpr int kMaxBuses = 8;    ///< CAN buses
+inline constexpr int kNumFeet = 2;     ///< foot force sensors (0 left, 1 right)
+
+/// Why the supervisor tripped. Values appear in logs: never renumber.
+enum class Reason : std::uint8_t {
+  kNone = 0,
+  kEStop = 1,          ///< operator or hardware e-stop
+  kBusOff = 2,         ///< a CAN bus went bus-off (detail.index = bus)
+  kNodeStale = 3,      ///< a node's data is older than its deadline, or never seen (index = node)
+  kNodeFault = 4,      ///< a node reported an emergency (EMCY) (index = node)
+  kNonFinite = 5,      ///< NaN/Inf in a measurement or a command (index = channel, see Channel)
+  kOutOfRange = 6,     ///< a measurement is outside its plausible range (index = channel)
+  kJointLimit = 7,     ///< a joint position is outside its limits (index = joint)
+  kTorqueLimit = 8,    ///< measured or commanded torque beyond its limit (index = joint)
+  kOverruns = 9,       ///< too many consecutive cycle overruns
+  kTilt = 10,          ///< torso tilt beyond the fall threshold
+  kControllerFault = 11,  ///< the mode's controller returned an error status
+  kPreflight = 12,     ///< preflight failed (the firmware never enabled torque)
+};
+
+/// Short name of a reason, static storage (for logs off the RT thread).
+[[nodiscard]] const char* to_string(Reason r) noexcept;
+
+/// Channel numbering for kNonFinite / kOutOfRange details: which measurement.
+/// Joint channels are base + joint index.
+enum Channel : std::uint8_t {
+  kChJointQ = 0,         ///< + joint: position
+  kChJointQd = 16,       ///< + joint: velocity
+  kChJointTau = 32,      ///< + joint: measured torque
+  kChTauCmd = 48,        ///< + joint: commanded torque
+  kChImuQuat = 64,       ///< IMU orientation quaternion (norm)
+  kChImuGyro = 65,       ///< IMU angular rate
+  kChImuAcc = 66,        ///< IMU specific force
+  kChFootForce = 70,     ///< + foot: normal force
+};
+
+/// What is known about one CAN node this cycle.
+struct NodeHealth {
+  std::int64_t last_rx_ns = 0;  ///< monotonic time of the node's last valid data frame
+  bool seen = false;            ///< at least one valid data frame since activation
+  bool emcy = false;            ///< the node reported an emergency since activation
+};
+
+/// Per-joint-drive limits. Angles in the joint's calibrated frame.
+struct JointLimits {
+  double q_min_rad = -3.2;
+  double q_max_rad = 3.2;
+  double qd_max_radps = 20.0;   ///< |qd| above this is implausible (kOutOfRange)
+  double tau_max_Nm = 300.0;    ///< |measured torque| above this trips kTorqueLimit
+};
+
+/// The supervisor's limits: immutable after configuration.
+struct SupervisorLimits {
+  int num_nodes = 0;                                   ///< nodes watched, <= kMaxNodes
+  std::array<std::int64_t, kMaxNodes> node_deadline_ns{};  ///< per node: max data age
+  std::array<JointLimits, kNumJoints> joints{};
+  /// A command |tau_cmd| > tau_cmd_trip_factor * tau_max_Nm trips kTorqueLimit
+  /// (commands up to tau_max are normal, the firmware clamps between the two).
+  double tau_cmd_trip_factor = 1.5;
+  double gyro_max_radps = 20.0;        ///< per axis
+  double acc_max_mps2 = 160.0;         ///< per axis (16 g)
+  double quat_norm_tol = 0.05;         ///< | |q| - 1 | above this is implausible
+  double foot_force_min_N = -100.0;    ///< below this the sensor is implausible
+  double foot_force_max_N = 3000.0;    ///< above this the sensor is implausible
+  double tilt_max_rad = 0.785;         ///< torso tilt from upright that means a fall
+  std::uint32_t max_consecutive_overruns = 3;  ///< this many overruns in a row trip
+  int num_buses = 1;                   ///< buses watched for bus-off, <= kMaxBuses
+};
+
+/// Everything the checks look at, gathered by the firmware each cycle.
+struct SupervisorInputs {
+  std::int64_t now_ns = 0;                          ///< monotonic time of this cycle
+  std::array<NodeHealth, kMaxNodes> nodes{};
+  std::array<double, kNumJoints> q_rad{};           ///< calibrated joint positions
+  std::array<double, kNumJoints> qd_radps{};        ///< calibrated joint velocities
+  std::array<double, kNumJoints> tau_meas_Nm{};     ///< measured joint torques
+  std::array<double, kNumJoints> tau_cmd_Nm{};      ///< torques the controller wants to send
+  std::array<double, 4> imu_quat_wxyz{1.0, 0.0, 0.0, 0.0};  ///< torso orientation, world <- torso
+  std::array<double, 3> imu_gyro_radps{};           ///< torso angular rate, torso frame
+  std::array<double, 3> imu_acc_mps2{};             ///< specific force, torso frame
+  std::array<double, kNumFeet> foot_fz_N{};         ///< foot normal forces
+  std::uint32_t consecutive_overruns = 0;           ///< overruns in a row up to this cycle
+  std::uint32_t bus_off_mask = 0;                   ///< bit b set: bus b is bus-off
+  bool estop = false;                               ///< operator or hardware e-stop
+  bool check_commands = true;   ///< false while no torque is commanded (boot, preflight)
+  bool check_tilt = true;       ///< false before the robot stands (preflight on a crane)
+  bool controller_fault = false;  ///< the mode's controller returned an error this cycle
+};
+
+/// A verdict: the first failed check, in a fixed priority order
+/// (e-stop, bus-off, node fault, stale node, non-finite, out of range,
+/// joint limit, torque limit, tilt, overruns, controller fault).
+struct Verdict {
+  Reason reason = Reason::kNone;
+  std::uint8_t index = 0;   ///< node, bus, joint or channel, per Reason
+  double value = 0.0;       ///< the offending value (age in s for kNodeStale)
+  [[nodiscard]] constexpr bool tripped() const noexcept { return reason != Reason::kNone; }
+};
+
+/// Runs every check once. Pure; RT-safe; O(nodes + joints).
+[[nodiscard]] Verdict check(const SupervisorLimits& limits, const SupervisorInputs& in) noexcept;
+
+/// Preflight (before torque enable): every node present and fresh, every
+/// measurement finite and in range, the IMU quaternion normalised, and the
+/// tables valid. Returns the first failure (kPreflight never appears: the
+/// failing check's own reason is returned). Pure; RT-safe.
+[[nodiscard]] Verdict preflight(const SupervisorLimits& limits, const SupervisorInputs& in,
+                                Status tables_status) noexcept;
+
+/// Validates a limits set (counts in range, deadlines positive, min < max).
+[[nodiscard]] Status validate(const SupervisorLimits& limits) noexcept;
+
+/// The latched trip: the first verdict that tripped, with when it happened.
+struct Trip {
+  Verdict verdict{};
+  std::uint64_t cycle = 0;     ///< cycle counter at the trip
+  std::int64_t t_ns = 0;       ///< monotonic time of the trip
+};
+
+/// Stateful wrapper: runs check() each cycle and latches the first trip until
+/// reset(). RT-safe (no heap, no system calls).
+class Supervisor {
+ public:
+  Supervisor() = default;
+  explicit Supervisor(const SupervisorLimits& limits) noexcept : limits_(limits) {}
+
+  /// Runs the checks; returns the current verdict (the latched one once tripped).
+  Verdict update(const SupervisorInputs& in, std::uint64_t cycle) noexcept;
+  /// Latches a trip for a cause found outside check() (e.g. preflight). RT-safe.
+  void trip(const Verdict& v, std::uint64_t cycle, std::int64_t t_ns) noexcept;
+  /// Clears the latch (operator reset, off the fault path). RT-safe.
+  void reset() noexcept { latched_ = false; trip_ = Trip{}; }
+
+  [[nodiscard]] bool tripped() const noexcept { return latched_; }
+  [[nodiscard]] const Trip& last_trip() const noexcept { return trip_; }
+  [[nodiscard]] const SupervisorLimits& limits() const noexcept { return limits_; }
+
+ private:
+  SupervisorLimits limits_{};
+  bool latched_ = false;
+  Trip trip_{};
+};
+
+}  // namespace stride::core::supervisor

@@ -1,0 +1,1 @@
+stride_add_gtest(supervisor_test LABELS unit SOURCES supervisor_test.cc LIBS stride_core_supervisor)

@@ -1,0 +1,275 @@
+// The supervisor's pure checks: each cause trips with its reason and index,
+// the priority order holds, a healthy robot never trips, and the latch holds.
+#include "stride/core/supervisor/supervisor.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "alloc_guard.h"
+
+namespace sv = stride::core::supervisor;
+using sv::Reason;
+
+namespace {
+
+constexpr std::int64_t kMs = 1'000'000;
+
+sv::SupervisorLimits limits() {
+  sv::SupervisorLimits l;
+  l.num_nodes = 15;
+  l.num_buses = 3;
+  for (int n = 0; n < l.num_nodes; ++n) l.node_deadline_ns[n] = 10 * kMs;
+  for (auto& j : l.joints) j = sv::JointLimits{-1.5, 1.5, 15.0, 200.0};
+  return l;
+}
+
+// A healthy standing robot at t = 1 s, every node heard 2.5 ms ago.
+sv::SupervisorInputs healthy() {
+  sv::SupervisorInputs in;
+  in.now_ns = 1000 * kMs;
+  for (int n = 0; n < 15; ++n) in.nodes[n] = sv::NodeHealth{in.now_ns - 2'500'000, true, false};
+  for (int j = 0; j < sv::kNumJoints; ++j) {
+    in.q_rad[j] = 0.1 * (j % 3);
+    in.qd_radps[j] = 0.01;
+    in.tau_meas_Nm[j] = 10.0;
+    in.tau_cmd_Nm[j] = 12.0;
+  }
+  in.imu_acc_mps2 = {0.0, 0.0, 9.81};
+  in.foot_fz_N = {380.0, 385.0};
+  return in;
+}
+
+}  // namespace
+
+TEST(Supervisor, LimitsValidate) {
+  EXPECT_EQ(sv::validate(limits()), stride::core::Status::kOk);
+  auto l = limits();
+  l.node_deadline_ns[3] = 0;
+  EXPECT_EQ(sv::validate(l), stride::core::Status::kInvalidArgument);
+  l = limits();
+  l.joints[2].q_min_rad = 2.0;
+  EXPECT_EQ(sv::validate(l), stride::core::Status::kInvalidArgument);
+  l = limits();
+  l.num_nodes = sv::kMaxNodes + 1;
+  EXPECT_EQ(sv::validate(l), stride::core::Status::kInvalidArgument);
+}
+
+TEST(Supervisor, HealthyNeverTrips) {
+  const auto v = sv::check(limits(), healthy());
+  EXPECT_FALSE(v.tripped()) << sv::to_string(v.reason);
+}
+
+TEST(Supervisor, EStop) {
+  auto in = healthy();
+  in.estop = true;
+  EXPECT_EQ(sv::check(limits(), in).reason, Reason::kEStop);
+}
+
+TEST(Supervisor, BusOffNamesTheBus) {
+  auto in = healthy();
+  in.bus_off_mask = 1u << 2;
+  const auto v = sv::check(limits(), in);
+  EXPECT_EQ(v.reason, Reason::kBusOff);
+  EXPECT_EQ(v.index, 2);
+  // A bus the supervisor does not watch is ignored.
+  in.bus_off_mask = 1u << 5;
+  EXPECT_FALSE(sv::check(limits(), in).tripped());
+}
+
+TEST(Supervisor, StaleNodeAtItsDeadline) {
+  auto l = limits();
+  l.node_deadline_ns[7] = 5 * kMs;
+  auto in = healthy();
+  in.nodes[7].last_rx_ns = in.now_ns - 5 * kMs;  // exactly at the deadline: fine
+  EXPECT_FALSE(sv::check(l, in).tripped());
+  in.nodes[7].last_rx_ns = in.now_ns - 5 * kMs - 1;  // 1 ns past it: trips
+  const auto v = sv::check(l, in);
+  EXPECT_EQ(v.reason, Reason::kNodeStale);
+  EXPECT_EQ(v.index, 7);
+  EXPECT_NEAR(v.value, 5e-3, 1e-8);
+}
+
+TEST(Supervisor, MissingNode) {
+  auto in = healthy();
+  in.nodes[14].seen = false;
+  const auto v = sv::check(limits(), in);
+  EXPECT_EQ(v.reason, Reason::kNodeStale);
+  EXPECT_EQ(v.index, 14);
+}
+
+TEST(Supervisor, NodeEmergency) {
+  auto in = healthy();
+  in.nodes[4].emcy = true;
+  const auto v = sv::check(limits(), in);
+  EXPECT_EQ(v.reason, Reason::kNodeFault);
+  EXPECT_EQ(v.index, 4);
+}
+
+TEST(Supervisor, NonFiniteEveryChannel) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < sv::kNumJoints; ++j) {
+    auto in = healthy();
+    in.q_rad[j] = nan;
+    auto v = sv::check(limits(), in);
+    EXPECT_EQ(v.reason, Reason::kNonFinite);
+    EXPECT_EQ(v.index, sv::kChJointQ + j);
+    in = healthy();
+    in.qd_radps[j] = inf;
+    EXPECT_EQ(sv::check(limits(), in).index, sv::kChJointQd + j);
+    in = healthy();
+    in.tau_meas_Nm[j] = -inf;
+    EXPECT_EQ(sv::check(limits(), in).index, sv::kChJointTau + j);
+    in = healthy();
+    in.tau_cmd_Nm[j] = nan;
+    v = sv::check(limits(), in);
+    EXPECT_EQ(v.reason, Reason::kNonFinite);
+    EXPECT_EQ(v.index, sv::kChTauCmd + j);
+  }
+  auto in = healthy();
+  in.imu_quat_wxyz[2] = nan;
+  EXPECT_EQ(sv::check(limits(), in).index, sv::kChImuQuat);
+  in = healthy();
+  in.imu_gyro_radps[1] = nan;
+  EXPECT_EQ(sv::check(limits(), in).index, sv::kChImuGyro);
+  in = healthy();
+  in.imu_acc_mps2[0] = inf;
+  EXPECT_EQ(sv::check(limits(), in).index, sv::kChImuAcc);
+  in = healthy();
+  in.foot_fz_N[1] = nan;
+  EXPECT_EQ(sv::check(limits(), in).index, sv::kChFootForce + 1);
+}
+
+TEST(Supervisor, CommandsIgnoredWhenNotCommanding) {
+  auto in = healthy();
+  in.tau_cmd_Nm[3] = std::numeric_limits<double>::quiet_NaN();
+  in.check_commands = false;
+  EXPECT_FALSE(sv::check(limits(), in).tripped());
+}
+
+TEST(Supervisor, OutOfRange) {
+  auto in = healthy();
+  in.qd_radps[5] = -15.1;
+  auto v = sv::check(limits(), in);
+  EXPECT_EQ(v.reason, Reason::kOutOfRange);
+  EXPECT_EQ(v.index, sv::kChJointQd + 5);
+  in = healthy();
+  in.imu_quat_wxyz = {0.5, 0.0, 0.0, 0.0};
+  EXPECT_EQ(sv::check(limits(), in).index, sv::kChImuQuat);
+  in = healthy();
+  in.imu_gyro_radps[2] = 25.0;
+  EXPECT_EQ(sv::check(limits(), in).index, sv::kChImuGyro);
+  in = healthy();
+  in.imu_acc_mps2[1] = -200.0;
+  EXPECT_EQ(sv::check(limits(), in).index, sv::kChImuAcc);
+  in = healthy();
+  in.foot_fz_N[0] = -150.0;
+  v = sv::check(limits(), in);
+  EXPECT_EQ(v.reason, Reason::kOutOfRange);
+  EXPECT_EQ(v.index, sv::kChFootForce + 0);
+}
+
+TEST(Supervisor, JointLimit) {
+  for (int j = 0; j < sv::kNumJoints; ++j) {
+    auto in = healthy();
+    in.q_rad[j] = (j % 2) ? 1.51 : -1.51;
+    const auto v = sv::check(limits(), in);
+    EXPECT_EQ(v.reason, Reason::kJointLimit);
+    EXPECT_EQ(v.index, j);
+  }
+}
+
+TEST(Supervisor, TorqueLimitMeasuredAndCommanded) {
+  auto in = healthy();
+  in.tau_meas_Nm[9] = 200.5;
+  auto v = sv::check(limits(), in);
+  EXPECT_EQ(v.reason, Reason::kTorqueLimit);
+  EXPECT_EQ(v.index, 9);
+  in = healthy();
+  in.tau_cmd_Nm[1] = 290.0;  // below 1.5 x 200: clamped by the firmware, no trip
+  EXPECT_FALSE(sv::check(limits(), in).tripped());
+  in.tau_cmd_Nm[1] = -301.0;
+  v = sv::check(limits(), in);
+  EXPECT_EQ(v.reason, Reason::kTorqueLimit);
+  EXPECT_EQ(v.index, 1);
+}
+
+TEST(Supervisor, Tilt) {
+  auto in = healthy();
+  const double a = 0.9;  // rad about x, above the 0.785 default
+  in.imu_quat_wxyz = {std::cos(a / 2), std::sin(a / 2), 0.0, 0.0};
+  auto v = sv::check(limits(), in);
+  EXPECT_EQ(v.reason, Reason::kTilt);
+  EXPECT_NEAR(v.value, a, 1e-9);
+  in.check_tilt = false;
+  EXPECT_FALSE(sv::check(limits(), in).tripped());
+}
+
+TEST(Supervisor, Overruns) {
+  auto in = healthy();
+  in.consecutive_overruns = 2;
+  EXPECT_FALSE(sv::check(limits(), in).tripped());
+  in.consecutive_overruns = 3;
+  EXPECT_EQ(sv::check(limits(), in).reason, Reason::kOverruns);
+}
+
+TEST(Supervisor, PriorityOrder) {
+  auto in = healthy();
+  in.consecutive_overruns = 10;
+  in.q_rad[0] = 3.0;
+  in.nodes[2].seen = false;
+  in.bus_off_mask = 1;
+  in.estop = true;
+  EXPECT_EQ(sv::check(limits(), in).reason, Reason::kEStop);
+  in.estop = false;
+  EXPECT_EQ(sv::check(limits(), in).reason, Reason::kBusOff);
+  in.bus_off_mask = 0;
+  EXPECT_EQ(sv::check(limits(), in).reason, Reason::kNodeStale);
+  in.nodes[2].seen = true;
+  EXPECT_EQ(sv::check(limits(), in).reason, Reason::kJointLimit);
+  in.q_rad[0] = 0.0;
+  EXPECT_EQ(sv::check(limits(), in).reason, Reason::kOverruns);
+}
+
+TEST(Supervisor, PreflightChecksTables) {
+  EXPECT_FALSE(sv::preflight(limits(), healthy(), stride::core::Status::kOk).tripped());
+  const auto v = sv::preflight(limits(), healthy(), stride::core::Status::kBadChecksum);
+  EXPECT_EQ(v.reason, Reason::kPreflight);
+  EXPECT_EQ(v.index, static_cast<int>(stride::core::Status::kBadChecksum));
+  auto in = healthy();
+  in.nodes[12].seen = false;
+  EXPECT_EQ(sv::preflight(limits(), in, stride::core::Status::kOk).reason, Reason::kNodeStale);
+}
+
+TEST(Supervisor, LatchesFirstTrip) {
+  sv::Supervisor s(limits());
+  auto in = healthy();
+  EXPECT_FALSE(s.update(in, 1).tripped());
+  in.q_rad[4] = 2.0;
+  in.now_ns += 2'500'000;
+  EXPECT_EQ(s.update(in, 2).reason, Reason::kJointLimit);
+  in.q_rad[4] = 0.0;
+  in.estop = true;
+  EXPECT_EQ(s.update(in, 3).reason, Reason::kJointLimit);  // the first cause stays recorded
+  EXPECT_TRUE(s.tripped());
+  EXPECT_EQ(s.last_trip().cycle, 2u);
+  EXPECT_EQ(s.last_trip().verdict.index, 4);
+  s.reset();
+  EXPECT_FALSE(s.tripped());
+  EXPECT_EQ(s.update(in, 4).reason, Reason::kEStop);
+}
+
+TEST(Supervisor, NoHeap) {
+  sv::Supervisor s(limits());
+  auto in = healthy();
+  stride::test::AllocGuard guard;
+  for (int i = 0; i < 10000; ++i) {
+    in.now_ns += 2'500'000;
+    for (int n = 0; n < 15; ++n) in.nodes[n].last_rx_ns = in.now_ns;
+    (void)s.update(in, static_cast<std::uint64_t>(i));
+  }
+  EXPECT_EQ(guard.allocations(), 0u);
+  EXPECT_FALSE(s.tripped());
+}
