@@ -26,6 +26,9 @@ endif()
 function(stride_simbody_target tgt)
   target_compile_options(${tgt} PRIVATE -UNDEBUG -include ${PROJECT_SOURCE_DIR}/cmake/simbody_ndebug_guard.h)
   target_compile_definitions(${tgt} PRIVATE STRIDE_SIMBODY_TARGET=1)
+  # Simbody 3.7's index types are ambiguous under C++20's reversed operator==
+  # (SimTK_DEFINE_UNIQUE_INDEX_TYPE, e.g. ContactGeometry.h:840): compile as C++17.
+  set_target_properties(${tgt} PROPERTIES CXX_STANDARD 17)
   target_include_directories(${tgt} SYSTEM PRIVATE ${Simbody_INCLUDE_DIR})
   target_link_libraries(${tgt} PRIVATE ${Simbody_LIBRARIES})
   get_property(_listed GLOBAL PROPERTY STRIDE_SIMBODY_TARGETS)
