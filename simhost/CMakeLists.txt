@@ -1,1 +1,12 @@
-# simhost/: see README.md in this folder.
+# simhost/: the Simbody robot, its ground and its emulated CAN nodes (see README.md).
+# May depend on core/ (robot parameters), drivers/ (protocol, CanBus) and Simbody.
+
+# The bare rigid-body model (issue 5 cross-checks the core's dynamics against it).
+add_library(stride_simhost_model STATIC src/robot_model.cc)
+target_include_directories(stride_simhost_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(stride_simhost_model SYSTEM PUBLIC ${Simbody_INCLUDE_DIR})
+target_link_libraries(stride_simhost_model PUBLIC stride_core_model ${Simbody_LIBRARIES} PRIVATE stride_warnings)
+# Anyone including robot_model.h includes Simbody: keep NDEBUG off for them too
+# (they should still call stride_simbody_target() to get the guard).
+target_compile_options(stride_simhost_model INTERFACE -UNDEBUG)
+stride_simbody_target(stride_simhost_model)
