@@ -36,6 +36,18 @@ enum class Subsystem : std::uint16_t {
   kFitSwingY = 13,      ///< parabolic fit of V_y over its shift
 };
 
+/// Layout of the parabolic-fit tables (kFit*), as read by core/policy
+/// (added by the policy helper, issue 4; core/policy can also build them from
+/// the full tables at start-up with stride::core::policy::build_parabolic_fit):
+/// - the fit axis is removed, the other axes keep their order and grids:
+///   kFitSagittal {c_x, cdot_x, t_td}, kFitCoronal {c_y, cdot_y, t_td} (fit over
+///   the last axis x_td / y_td of the single-support table); kFitSwingX
+///   {pdot_wx, t_td}, kFitSwingY {pdot_wy, t_td} (fit over the first axis, the
+///   shift e = p_w - x_td);
+/// - three fields: 0 = value at the vertex v0, 1 = vertex location (x_td, y_td
+///   or e, metres), 2 = curvature a >= 0 (value units per m^2), so that
+///   V(u) ~= v0 + a (u - u0)^2. Fitted as in the paper (IV-A-2): vertex at the
+///   grid minimum, second difference from one point either side.
 enum class Quant : std::uint8_t { kFloat32 = 0, kInt16 = 1 };
 
 /// One grid axis: n >= 2 evenly spaced points on [min, max].
