@@ -1,1 +1,10 @@
-# drivers/: see README.md in this folder.
+# drivers/: the CAN protocol, the CanBus implementations and the node drivers.
+# See README.md. Depends on core/ (status codes) only; the JSON loader and the
+# tools link nlohmann_json (not RT code).
+
+# stride_drivers_proto: the pure codec (no OS calls). Built like the core:
+# no exceptions, no RTTI, warnings are errors, so that firmware and fuzzers can
+# link it anywhere.
+add_library(stride_drivers_proto STATIC src/protocol.cc)
+target_include_directories(stride_drivers_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(stride_drivers_proto PUBLIC stride_core_common PRIVATE stride_core_flags)
