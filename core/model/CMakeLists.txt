@@ -1,1 +1,1 @@
-stride_core_module(model)
+stride_core_module(model SOURCES src/dynamics.cc)
