@@ -1,0 +1,244 @@
+#pragma once
+/// @file
+/// The ICS coordinator (paper II-B and IV-A-2, DESIGN.md section 4): chooses the
+/// touchdown time and place (single support) or the lift-off time (double
+/// support) from the subsystems' value functions, then reads each subsystem's
+/// control from its policy at that decision.
+///
+/// Shape (STYLE.md, model/workspace): an immutable Coordinator (validated
+/// table views + config, built once by Coordinator::build), a
+/// CoordinatorWorkspace (per-cycle scratch, fixed size) and
+///   Status Coordinator::step(inputs, workspace, outputs) const
+/// which is real-time safe: no heap, no exceptions, no OS calls, bounded time.
+///
+/// Frames. The caller works "world-side": a heading frame (x forward, y left,
+/// z up, yaw-aligned with the walking direction) whose origin is the stance
+/// foot (in double support: the foot that will be stance next, i.e. the foot
+/// that touched down last). The coordinator mirrors the coronal axis itself:
+/// internally y_m = s * y with s = -1 when the left foot is stance and s = +1
+/// when the right foot is stance, so that +y_m always points from the stance
+/// foot toward the swing side, as the coronal and swing-y tables expect. All
+/// outputs are converted back to world-side. Torques use the LIPM sign
+/// convention of the tables (cddot_x = omega^2 c_x + tau_y/(m h), cddot_y =
+/// omega^2 c_y + tau_x/(m h)), not the right-hand rule.
+///
+/// Stance switch (the caller's job, e.g. the walker or firmware): at touchdown
+/// the swing foot becomes the stance foot (flip `stance`, shift the origin:
+/// c <- c - p_swing); at lift-off the old stance foot becomes the swing foot.
+
+#include <array>
+#include <cstdint>
+
+#include "stride/core/policy/fit.h"
+#include "stride/core/policy/grid.h"
+#include "stride/core/status.h"
+#include "stride/core/tables/table.h"
+#include "stride/tables/constants.h"
+
+namespace stride::core::policy {
+
+inline constexpr int kMaxSagittalTables = 8;  ///< v_des variants held at once
+inline constexpr int kMaxTdSamples = 128;     ///< t_td (or t_t) samples of the 1-D search
+
+/// The sagittal tables for one v_des.
+struct SagittalSet {
+  tables::TableView single;  ///< kSagittalSingle {c_x, cdot_x, t_td, x_td} -> V, tau_y
+  tables::TableView dbl;     ///< kSagittalDouble {c_x, cdot_x, t_t} -> V, tau_y
+  tables::TableView fit;     ///< kFitSagittal {c_x, cdot_x, t_td} -> v0, x0, a
+};
+
+/// Every table the coordinator reads (non-owning; the storage must outlive the Coordinator).
+struct PolicyTables {
+  std::array<SagittalSet, kMaxSagittalTables> sagittal{};
+  int num_sagittal = 0;
+  tables::TableView coronal_single;  ///< kCoronalSingle {c_y, cdot_y, t_td, y_td} (mirrored)
+  tables::TableView coronal_double;  ///< kCoronalDouble {c_y, cdot_y, t_t}
+  tables::TableView coronal_fit;     ///< kFitCoronal {c_y, cdot_y, t_td}
+  tables::TableView swing_x;         ///< kSwingX {p_wx - x_td, pdot_wx, t_td} -> V, pddot_wx
+  tables::TableView swing_y;         ///< kSwingY {p_wy - y_td, pdot_wy, t_td} (mirrored)
+  tables::TableView swing_z;         ///< kSwingZ {p_wz, pdot_wz, t_td}
+  tables::TableView swing_x_fit;     ///< kFitSwingX {pdot_wx, t_td} -> v0, e0, a
+  tables::TableView swing_y_fit;     ///< kFitSwingY {pdot_wy, t_td}
+};
+
+/// Tunables. Defaults: the model constants of tables/constants.h.
+struct CoordinatorConfig {
+  double mass_kg = stride::tables::kMass_kg;
+  double lipm_height_m = stride::tables::kLipmHeight_m;
+  double omega_sq_1ps2 = stride::tables::kOmegaSq_1ps2;
+  /// Below this time to touchdown the swing axes use the analytic terminal
+  /// controller (minimum-effort cubic) instead of their tables (paper IV-A-1).
+  double swing_terminal_s = 0.03;
+  /// W6 diagonal (value units per (m/s^2)^2 s) for the analytic terminal value;
+  /// should equal the swing tables' effort weights.
+  std::array<double, 3> swing_effort_weight{1e-5, 1e-5, 1e-5};
+  /// Foot velocity at touchdown the analytic controller aims for (m/s, x y z).
+  std::array<double, 3> swing_touchdown_velocity_mps{0.0, 0.0, 0.0};
+  /// Per axis: leave the touchdown velocity free (minimum-effort with only
+  /// p = target, as the swing DP's terminal constraint) instead of aiming for
+  /// swing_touchdown_velocity_mps.
+  std::array<bool, 3> swing_free_touchdown_velocity{false, false, false};
+  /// Shortest horizon the analytic controller divides by (s).
+  double swing_min_horizon_s = 0.5 * stride::tables::kControlPeriod_s;
+  /// Number of t_td samples of the coarse search; 0 = the stance fit's t_td grid.
+  int num_td_samples = 0;
+  /// Number of t_t samples in double support; 0 = 4 per grid step of the double tables.
+  int num_dt_samples = 0;
+  /// Sub-samples on each side of the coarse minimum (refinement).
+  int refine_subdivisions = 8;
+  /// Pattern-search iterations polishing x_td and y_td on the full tables (0 = off).
+  int polish_iterations = 6;
+  /// transition_due when the chosen t_td / t_t is at or below this (s).
+  double transition_threshold_s = 0.5 * stride::tables::kControlPeriod_s;
+};
+
+enum class Phase : std::uint8_t { kSingleSupport = 0, kDoubleSupport = 1 };
+enum class Side : std::uint8_t { kLeft = 0, kRight = 1 };
+
+/// One cycle's inputs, world-side (heading frame, origin at the stance foot).
+struct CoordinatorInputs {
+  Phase phase = Phase::kDoubleSupport;
+  Side stance = Side::kLeft;       ///< stance foot (double support: the next stance foot)
+  int sagittal_index = 0;          ///< which SagittalSet (v_des); may change any cycle
+  double c_m[2]{};                 ///< CoM horizontal position relative to the stance foot (x, y)
+  double cdot_mps[2]{};            ///< CoM horizontal velocity
+  double p_swing_m[3]{};           ///< swing foot relative to the stance foot, z = height (single support)
+  double pdot_swing_mps[3]{};      ///< swing foot velocity (single support)
+};
+
+/// Values of the five subsystems (double support: sagittal, coronal only).
+struct SubsystemValues {
+  float sagittal = 0.0f;
+  float coronal = 0.0f;
+  float swing_x = 0.0f;
+  float swing_y = 0.0f;
+  float swing_z = 0.0f;
+  [[nodiscard]] float total() const noexcept { return sagittal + coronal + swing_x + swing_y + swing_z; }
+};
+
+/// Out-of-range bits (a state left a table's grid and was clamped).
+enum OutOfRangeBit : std::uint8_t {
+  kOorSagittal = 1, kOorCoronal = 2, kOorSwingX = 4, kOorSwingY = 8, kOorSwingZ = 16,
+};
+
+/// One cycle's outputs, world-side.
+struct CoordinatorOutputs {
+  Status status = Status::kNotReady;
+  Phase phase = Phase::kDoubleSupport;
+  double cddot_des_mps2[2]{};        ///< desired horizontal CoM acceleration (LIPM)
+  double pddot_swing_des_mps2[3]{};  ///< desired swing-foot acceleration (zero in double support)
+  double tau_x_Nm = 0.0;             ///< coronal control (LIPM sign convention), world-side
+  double tau_y_Nm = 0.0;             ///< sagittal control
+  double t_decision_s = 0.0;         ///< t_td* (single) or t_t* (double support)
+  double x_td_m = 0.0;               ///< x_td* relative to the stance foot (single support)
+  double y_td_m = 0.0;               ///< y_td* world-side, relative to the stance foot
+  bool transition_due = false;       ///< t_decision <= transition threshold: touch down / lift off now
+  bool terminal_swing = false;       ///< the analytic terminal swing controller is active
+  std::uint8_t out_of_range = 0;     ///< OutOfRangeBit mask
+  SubsystemValues values;            ///< each subsystem's value at the decision (full tables)
+  /// The 1-D search, for plots (paper Fig. 4): per t sample, the value of each
+  /// subsystem at x_td*(t), y_td*(t) from the fits, and their sum.
+  int num_samples = 0;
+  std::array<float, kMaxTdSamples> t_s{};
+  std::array<float, kMaxTdSamples> total_value{};
+  std::array<float, kMaxTdSamples> v_sagittal{};
+  std::array<float, kMaxTdSamples> v_coronal{};
+  std::array<float, kMaxTdSamples> v_swing_x{};
+  std::array<float, kMaxTdSamples> v_swing_y{};
+  std::array<float, kMaxTdSamples> v_swing_z{};
+  std::array<float, kMaxTdSamples> x_td_star_m{};  ///< world-side
+  std::array<float, kMaxTdSamples> y_td_star_m{};  ///< world-side
+};
+
+/// Per-cycle scratch (fixed size). One per thread that calls step().
+struct CoordinatorWorkspace {
+  std::array<Parabola, kMaxTdSamples> fit_s{}, fit_r{}, fit_x{}, fit_y{};
+  std::array<float, kMaxTdSamples> vz{};
+};
+
+/// The coordinator: immutable after build().
+class Coordinator {
+ public:
+  Coordinator() = default;
+
+  /// Validates every table (rank, fields, matching grids) and precomputes the
+  /// sample grids. Not RT (call at start-up); no heap.
+  [[nodiscard]] static Status build(const PolicyTables& tables, const CoordinatorConfig& config,
+                                    Coordinator* out) noexcept;
+
+  /// One cycle. Returns kOk, kOutOfRange (some state clamped to a grid edge:
+  /// outputs valid, see outputs.out_of_range), kInvalidArgument (bad sagittal
+  /// index), kNonFinite (non-finite input or output: outputs zeroed), or
+  /// kNotReady (not built). outputs.status holds the same. RT-safe.
+  [[nodiscard]] Status step(const CoordinatorInputs& in, CoordinatorWorkspace& ws,
+                            CoordinatorOutputs& out) const noexcept;
+
+  /// Index of the sagittal set whose v_des is nearest to v_des_mps (0 if none).
+  [[nodiscard]] int sagittal_index_for(double v_des_mps) const noexcept;
+  [[nodiscard]] int num_sagittal() const noexcept { return num_sagittal_; }
+  [[nodiscard]] float sagittal_v_des(int i) const noexcept { return sag_[i].single.view().v_des_mps; }
+  [[nodiscard]] bool ready() const noexcept { return ready_; }
+  [[nodiscard]] const CoordinatorConfig& config() const noexcept { return cfg_; }
+
+  /// The summed value of the five subsystems on the FULL tables at a decision,
+  /// mirrored internal frame (for tests and tools; RT-safe).
+  struct MirroredState {
+    float cx, vx, cy, vy, px, vpx, py, vpy, pz, vpz;
+  };
+  [[nodiscard]] SubsystemValues full_values(int sagittal_index, const MirroredState& s, float t_td, float x_td,
+                                            float y_td, std::uint8_t* oor = nullptr) const noexcept;
+  /// The mirrored internal state of an input (y_m = s y).
+  [[nodiscard]] static MirroredState mirror(const CoordinatorInputs& in) noexcept;
+  /// Decision axis ranges (t_td, x_td, y_td) of the single-support tables.
+  [[nodiscard]] float td_min() const noexcept { return td_lo_; }
+  [[nodiscard]] float td_max() const noexcept { return td_hi_; }
+  [[nodiscard]] float xtd_min(int si) const noexcept { return sag_[si].single.axis_min(3); }
+  [[nodiscard]] float xtd_max(int si) const noexcept { return sag_[si].single.axis_max(3); }
+  [[nodiscard]] float ytd_min() const noexcept { return cor_single_.axis_min(3); }
+  [[nodiscard]] float ytd_max() const noexcept { return cor_single_.axis_max(3); }
+
+ private:
+  struct Sag {
+    GridTable<4> single;
+    GridTable<3> dbl;
+    GridTable<3> fit;
+    std::array<AxisPos, kMaxTdSamples> fit_t{};  ///< fit t-axis position of each t_td sample
+    std::array<AxisPos, kMaxTdSamples> dbl_t{};  ///< double-table t-axis position of each t_t sample
+  };
+
+  /// Analytic terminal swing value (as a parabola in the shift e = p - target)
+  /// and the acceleration now, for horizon T. axis 0..2 = x, y, z.
+  [[nodiscard]] Parabola terminal_parabola(int axis, float v0, float T) const noexcept;
+  [[nodiscard]] float terminal_accel(int axis, float e, float v0, float T) const noexcept;
+  struct Tails {
+    float v[3];  ///< value offsets of the analytic terminal controller (continuity at swing_terminal_s)
+  };
+  [[nodiscard]] Tails tails(const MirroredState& m, bool* oor) const noexcept;
+  /// Swing value (full table, or analytic below swing_terminal_s) at shift e.
+  [[nodiscard]] float swing_value(int axis, float e, float v, float t, const Tails& tl,
+                                  bool* oor) const noexcept;
+
+  Status step_single(const CoordinatorInputs& in, CoordinatorWorkspace& ws, CoordinatorOutputs& out) const noexcept;
+  Status step_double(const CoordinatorInputs& in, CoordinatorWorkspace& ws, CoordinatorOutputs& out) const noexcept;
+
+  CoordinatorConfig cfg_{};
+  std::array<Sag, kMaxSagittalTables> sag_{};
+  int num_sagittal_ = 0;
+  GridTable<4> cor_single_;
+  GridTable<3> cor_double_;
+  GridTable<3> cor_fit_;
+  GridTable<3> swing_[3];      ///< x, y, z
+  GridTable<2> swing_fit_[2];  ///< x, y
+  std::array<AxisPos, kMaxTdSamples> cor_fit_t_{};
+  std::array<AxisPos, kMaxTdSamples> cor_dbl_t_{};
+  std::array<AxisPos, kMaxTdSamples> swing_fit_t_[2]{};
+  std::array<AxisPos, kMaxTdSamples> swing_z_t_{};
+  std::array<float, kMaxTdSamples> td_samples_{};
+  std::array<float, kMaxTdSamples> dt_samples_{};
+  int num_td_ = 0;
+  int num_dt_ = 0;
+  float td_lo_ = 0.0f, td_hi_ = 0.0f;
+  bool ready_ = false;
+};
+
+}  // namespace stride::core::policy

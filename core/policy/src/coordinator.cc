@@ -1,0 +1,509 @@
+#include "stride/core/policy/coordinator.h"
+
+#include <cmath>
+
+namespace stride::core::policy {
+
+namespace {
+
+constexpr float clampf(float v, float lo, float hi) noexcept { return v < lo ? lo : (v > hi ? hi : v); }
+
+bool finite_all(const double* v, int n) noexcept {
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(v[i])) return false;
+  return true;
+}
+
+float sign_of(Side stance) noexcept { return stance == Side::kLeft ? -1.0f : 1.0f; }
+
+// Result of combining the fits at one t.
+struct Combined {
+  float total, x, y, vs, vr, vx, vy, vz;
+};
+
+Combined combine(const Parabola& ps, const Parabola& px, const Parabola& pr, const Parabola& py, float vz,
+                 float xlo, float xhi, float ylo, float yhi) noexcept {
+  Combined c{};
+  const Parabola X = add(ps, px);
+  const Parabola Y = add(pr, py);
+  c.x = clampf(X.u0, xlo, xhi);
+  c.y = clampf(Y.u0, ylo, yhi);
+  c.vs = ps.eval(c.x);
+  c.vx = px.eval(c.x);
+  c.vr = pr.eval(c.y);
+  c.vy = py.eval(c.y);
+  c.vz = vz;
+  c.total = c.vs + c.vx + c.vr + c.vy + c.vz;
+  return c;
+}
+
+Parabola lerp(const Parabola& a, const Parabola& b, float f) noexcept {
+  return Parabola{a.v0 + f * (b.v0 - a.v0), a.u0 + f * (b.u0 - a.u0), a.a + f * (b.a - a.a)};
+}
+
+template <int R>
+Parabola fit_at(const GridTable<R>& t, const Stencil<R>& s, AxisPos p) noexcept {
+  Parabola q{t.sample_sweep(0, s.base, s.frac, p), t.sample_sweep(1, s.base, s.frac, p),
+             t.sample_sweep(2, s.base, s.frac, p)};
+  if (!(q.a > kMinCurvature)) q.a = kMinCurvature;
+  return q;
+}
+
+}  // namespace
+
+Status Coordinator::build(const PolicyTables& t, const CoordinatorConfig& cfg, Coordinator* out) noexcept {
+  if (out == nullptr) return Status::kInvalidArgument;
+  if (t.num_sagittal < 1 || t.num_sagittal > kMaxSagittalTables) return Status::kInvalidArgument;
+  if (!(cfg.mass_kg > 0) || !(cfg.lipm_height_m > 0) || !(cfg.omega_sq_1ps2 > 0) || !(cfg.swing_terminal_s >= 0) ||
+      !(cfg.swing_min_horizon_s > 0) || cfg.refine_subdivisions < 0 || cfg.polish_iterations < 0)
+    return Status::kInvalidArgument;
+  Coordinator c;
+  c.cfg_ = cfg;
+  c.num_sagittal_ = t.num_sagittal;
+  Status st = Status::kOk;
+  auto chk = [&st](Status s) {
+    if (st == Status::kOk && s != Status::kOk) st = s;
+  };
+  for (int i = 0; i < t.num_sagittal; ++i) {
+    chk(GridTable<4>::make(t.sagittal[i].single, 2, &c.sag_[i].single));
+    chk(GridTable<3>::make(t.sagittal[i].dbl, 2, &c.sag_[i].dbl));
+    chk(GridTable<3>::make(t.sagittal[i].fit, 3, &c.sag_[i].fit));
+  }
+  chk(GridTable<4>::make(t.coronal_single, 2, &c.cor_single_));
+  chk(GridTable<3>::make(t.coronal_double, 2, &c.cor_double_));
+  chk(GridTable<3>::make(t.coronal_fit, 3, &c.cor_fit_));
+  chk(GridTable<3>::make(t.swing_x, 2, &c.swing_[0]));
+  chk(GridTable<3>::make(t.swing_y, 2, &c.swing_[1]));
+  chk(GridTable<3>::make(t.swing_z, 2, &c.swing_[2]));
+  chk(GridTable<2>::make(t.swing_x_fit, 3, &c.swing_fit_[0]));
+  chk(GridTable<2>::make(t.swing_y_fit, 3, &c.swing_fit_[1]));
+  if (st != Status::kOk) return st;
+
+  // Single support: t_td samples over the (first) sagittal fit's t_td axis.
+  const GridTable<3>& f0 = c.sag_[0].fit;
+  c.td_lo_ = f0.axis_min(2);
+  c.td_hi_ = f0.axis_max(2);
+  int K = cfg.num_td_samples > 0 ? cfg.num_td_samples : static_cast<int>(f0.n(2));
+  if (K < 3) K = 3;
+  if (K > kMaxTdSamples) K = kMaxTdSamples;
+  c.num_td_ = K;
+  for (int k = 0; k < K; ++k)
+    c.td_samples_[k] = c.td_lo_ + (c.td_hi_ - c.td_lo_) * static_cast<float>(k) / static_cast<float>(K - 1);
+  // Double support: t_t samples over the first sagittal double table's t_t axis.
+  const GridTable<3>& d0 = c.sag_[0].dbl;
+  int Kd = cfg.num_dt_samples > 0 ? cfg.num_dt_samples : static_cast<int>(4 * (d0.n(2) - 1) + 1);
+  if (Kd < 3) Kd = 3;
+  if (Kd > kMaxTdSamples) Kd = kMaxTdSamples;
+  c.num_dt_ = Kd;
+  for (int k = 0; k < Kd; ++k)
+    c.dt_samples_[k] = d0.axis_min(2) + (d0.axis_max(2) - d0.axis_min(2)) * static_cast<float>(k) /
+                                            static_cast<float>(Kd - 1);
+  for (int i = 0; i < c.num_sagittal_; ++i) {
+    for (int k = 0; k < K; ++k) c.sag_[i].fit_t[k] = c.sag_[i].fit.axis_pos(2, c.td_samples_[k]);
+    for (int k = 0; k < Kd; ++k) c.sag_[i].dbl_t[k] = c.sag_[i].dbl.axis_pos(2, c.dt_samples_[k]);
+  }
+  for (int k = 0; k < K; ++k) {
+    c.cor_fit_t_[k] = c.cor_fit_.axis_pos(2, c.td_samples_[k]);
+    c.swing_fit_t_[0][k] = c.swing_fit_[0].axis_pos(1, c.td_samples_[k]);
+    c.swing_fit_t_[1][k] = c.swing_fit_[1].axis_pos(1, c.td_samples_[k]);
+    c.swing_z_t_[k] = c.swing_[2].axis_pos(2, c.td_samples_[k]);
+  }
+  for (int k = 0; k < Kd; ++k) c.cor_dbl_t_[k] = c.cor_double_.axis_pos(2, c.dt_samples_[k]);
+  c.ready_ = true;
+  *out = c;
+  return Status::kOk;
+}
+
+int Coordinator::sagittal_index_for(double v_des_mps) const noexcept {
+  int best = 0;
+  double bd = 1e300;
+  for (int i = 0; i < num_sagittal_; ++i) {
+    const double d = std::fabs(static_cast<double>(sag_[i].single.view().v_des_mps) - v_des_mps);
+    if (d < bd) {
+      bd = d;
+      best = i;
+    }
+  }
+  return best;
+}
+
+Coordinator::MirroredState Coordinator::mirror(const CoordinatorInputs& in) noexcept {
+  const float s = sign_of(in.stance);
+  MirroredState m{};
+  m.cx = static_cast<float>(in.c_m[0]);
+  m.vx = static_cast<float>(in.cdot_mps[0]);
+  m.cy = s * static_cast<float>(in.c_m[1]);
+  m.vy = s * static_cast<float>(in.cdot_mps[1]);
+  m.px = static_cast<float>(in.p_swing_m[0]);
+  m.vpx = static_cast<float>(in.pdot_swing_mps[0]);
+  m.py = s * static_cast<float>(in.p_swing_m[1]);
+  m.vpy = s * static_cast<float>(in.pdot_swing_mps[1]);
+  m.pz = static_cast<float>(in.p_swing_m[2]);
+  m.vpz = static_cast<float>(in.pdot_swing_mps[2]);
+  return m;
+}
+
+// Minimum-effort cubic from (e, v0) to (0, vf) in time T (e = p - target):
+// (with a free touchdown velocity: the quadratic a0 (1 - t/T), see below)
+//   a(t) = a0 + j t,  a0 = 6 D / T^2 - 2 E / T,  D = -e - v0 T,  E = vf - v0,
+//   cost W int a^2 = W (12 D^2 / T^3 - 12 D E / T^2 + 4 E^2 / T)
+//                  = W (E^2 / T + 12 / T^3 (e - e*)^2),  e* = -(v0 + vf) T / 2.
+Parabola Coordinator::terminal_parabola(int axis, float v0, float T) const noexcept {
+  const float Th = T > static_cast<float>(cfg_.swing_min_horizon_s) ? T : static_cast<float>(cfg_.swing_min_horizon_s);
+  const float vf = static_cast<float>(cfg_.swing_touchdown_velocity_mps[axis]);
+  const float W = static_cast<float>(cfg_.swing_effort_weight[axis]);
+  if (cfg_.swing_free_touchdown_velocity[axis]) {
+    // a(t) = a0 (1 - t/T), a0 = 3 D / T^2: cost W 3 D^2 / T^3, D = -(e + v0 T).
+    return Parabola{0.0f, -v0 * Th, 3.0f * W / (Th * Th * Th)};
+  }
+  const float E = vf - v0;
+  return Parabola{W * E * E / Th, -0.5f * (v0 + vf) * Th, 12.0f * W / (Th * Th * Th)};
+}
+
+float Coordinator::terminal_accel(int axis, float e, float v0, float T) const noexcept {
+  const float Th = T > static_cast<float>(cfg_.swing_min_horizon_s) ? T : static_cast<float>(cfg_.swing_min_horizon_s);
+  const float vf = static_cast<float>(cfg_.swing_touchdown_velocity_mps[axis]);
+  const float D = -e - v0 * Th;
+  if (cfg_.swing_free_touchdown_velocity[axis]) return 3.0f * D / (Th * Th);
+  const float E = vf - v0;
+  return 6.0f * D / (Th * Th) - 2.0f * E / Th;
+}
+
+Coordinator::Tails Coordinator::tails(const MirroredState& m, bool* oor) const noexcept {
+  Tails tl{};
+  const float tsw = static_cast<float>(cfg_.swing_terminal_s);
+  if (!(tsw > 0.0f)) return tl;
+  const float v[3] = {m.vpx, m.vpy, m.vpz};
+  for (int a = 0; a < 3; ++a) {
+    const Parabola p = terminal_parabola(a, v[a], tsw);
+    // x, y: the table at the analytic vertex; z: the table at the current state.
+    const float e = a < 2 ? p.u0 : m.pz;
+    const float x[3] = {e, v[a], tsw};
+    const float vt = swing_[a].lookup(0, x, oor);
+    tl.v[a] = vt - p.eval(e);
+  }
+  return tl;
+}
+
+float Coordinator::swing_value(int axis, float e, float v, float t, const Tails& tl, bool* oor) const noexcept {
+  if (t < static_cast<float>(cfg_.swing_terminal_s)) return tl.v[axis] + terminal_parabola(axis, v, t).eval(e);
+  const float x[3] = {e, v, t};
+  return swing_[axis].lookup(0, x, oor);
+}
+
+SubsystemValues Coordinator::full_values(int si, const MirroredState& m, float t, float x, float y,
+                                         std::uint8_t* oor) const noexcept {
+  SubsystemValues v;
+  bool o[5] = {false, false, false, false, false};
+  const Tails tl = tails(m, &o[2]);
+  const float xs[4] = {m.cx, m.vx, t, x};
+  v.sagittal = sag_[si].single.lookup(0, xs, &o[0]);
+  const float xr[4] = {m.cy, m.vy, t, y};
+  v.coronal = cor_single_.lookup(0, xr, &o[1]);
+  v.swing_x = swing_value(0, m.px - x, m.vpx, t, tl, &o[2]);
+  v.swing_y = swing_value(1, m.py - y, m.vpy, t, tl, &o[3]);
+  v.swing_z = swing_value(2, m.pz, m.vpz, t, tl, &o[4]);
+  if (oor != nullptr) {
+    *oor = 0;
+    for (int i = 0; i < 5; ++i)
+      if (o[i]) *oor |= static_cast<std::uint8_t>(1u << i);
+  }
+  return v;
+}
+
+Status Coordinator::step(const CoordinatorInputs& in, CoordinatorWorkspace& ws, CoordinatorOutputs& out) const noexcept {
+  out.status = Status::kNotReady;
+  if (!ready_) return out.status;
+  if (in.sagittal_index < 0 || in.sagittal_index >= num_sagittal_) {
+    out.status = Status::kInvalidArgument;
+    return out.status;
+  }
+  const bool finite_in = finite_all(in.c_m, 2) && finite_all(in.cdot_mps, 2) &&
+                         (in.phase == Phase::kDoubleSupport ||
+                          (finite_all(in.p_swing_m, 3) && finite_all(in.pdot_swing_mps, 3)));
+  Status st = Status::kNonFinite;
+  if (finite_in) st = in.phase == Phase::kSingleSupport ? step_single(in, ws, out) : step_double(in, ws, out);
+  const bool finite_out = std::isfinite(out.cddot_des_mps2[0]) && std::isfinite(out.cddot_des_mps2[1]) &&
+                          finite_all(out.pddot_swing_des_mps2, 3) && std::isfinite(out.t_decision_s) &&
+                          std::isfinite(out.x_td_m) && std::isfinite(out.y_td_m);
+  if (!finite_in || !finite_out) {
+    // The safe command: no acceleration demand; the caller latches the fault.
+    out.cddot_des_mps2[0] = out.cddot_des_mps2[1] = 0.0;
+    out.pddot_swing_des_mps2[0] = out.pddot_swing_des_mps2[1] = out.pddot_swing_des_mps2[2] = 0.0;
+    out.tau_x_Nm = out.tau_y_Nm = 0.0;
+    out.transition_due = false;
+    st = Status::kNonFinite;
+  }
+  out.status = st;
+  return st;
+}
+
+Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspace& ws,
+                                CoordinatorOutputs& out) const noexcept {
+  const float s = sign_of(in.stance);
+  const MirroredState m = mirror(in);
+  const Sag& S = sag_[in.sagittal_index];
+  const float tsw = static_cast<float>(cfg_.swing_terminal_s);
+  const float xlo = S.single.axis_min(3), xhi = S.single.axis_max(3);
+  const float ylo = cor_single_.axis_min(3), yhi = cor_single_.axis_max(3);
+  bool o[5] = {false, false, false, false, false};
+
+  // Stencils over the state axes, shared by every t_td sample.
+  const float ks[2] = {m.cx, m.vx};
+  const Stencil<3> ss = S.fit.locate_leading(ks);
+  const float kr[2] = {m.cy, m.vy};
+  const Stencil<3> sr = cor_fit_.locate_leading(kr);
+  const Stencil<2> sx = swing_fit_[0].locate_leading(&m.vpx);
+  const Stencil<2> sy = swing_fit_[1].locate_leading(&m.vpy);
+  const float kz[2] = {m.pz, m.vpz};
+  const Stencil<3> sz = swing_[2].locate_leading(kz);
+  o[0] |= ss.out_of_range;
+  o[1] |= sr.out_of_range;
+  o[2] |= sx.out_of_range;
+  o[3] |= sy.out_of_range;
+  o[4] |= sz.out_of_range;
+  const Tails tl = tails(m, &o[2]);
+
+  // Swing parabolas in x_td (y_td): x_td = p - e, so the vertex is p - e0.
+  auto swing_fit = [&](int axis, float t, int k, const Stencil<2>& st, float p, float v) -> Parabola {
+    Parabola q;
+    if (t < tsw) {
+      q = terminal_parabola(axis, v, t);
+      q.v0 += tl.v[axis];
+    } else {
+      q = fit_at(swing_fit_[axis], st, swing_fit_t_[axis][k]);
+    }
+    return Parabola{q.v0, p - q.u0, q.a};
+  };
+  auto z_value = [&](float t, int k) -> float {
+    if (t < tsw) return tl.v[2] + terminal_parabola(2, m.vpz, t).eval(m.pz);
+    return swing_[2].sample_sweep(0, sz.base, sz.frac, swing_z_t_[k]);
+  };
+
+  // Coarse 1-D search over the t_td samples.
+  const int K = num_td_;
+  int kbest = 0;
+  float best = INFINITY;
+  for (int k = 0; k < K; ++k) {
+    const float t = td_samples_[k];
+    ws.fit_s[k] = fit_at(S.fit, ss, S.fit_t[k]);
+    ws.fit_r[k] = fit_at(cor_fit_, sr, cor_fit_t_[k]);
+    ws.fit_x[k] = swing_fit(0, t, k, sx, m.px, m.vpx);
+    ws.fit_y[k] = swing_fit(1, t, k, sy, m.py, m.vpy);
+    ws.vz[k] = z_value(t, k);
+    const Combined c = combine(ws.fit_s[k], ws.fit_x[k], ws.fit_r[k], ws.fit_y[k], ws.vz[k], xlo, xhi, ylo, yhi);
+    out.t_s[k] = t;
+    out.total_value[k] = c.total;
+    out.v_sagittal[k] = c.vs;
+    out.v_coronal[k] = c.vr;
+    out.v_swing_x[k] = c.vx;
+    out.v_swing_y[k] = c.vy;
+    out.v_swing_z[k] = c.vz;
+    out.x_td_star_m[k] = c.x;
+    out.y_td_star_m[k] = s * c.y;
+    if (c.total < best) {
+      best = c.total;
+      kbest = k;
+    }
+  }
+  out.num_samples = K;
+
+  // Refinement: sub-samples between the neighbours of the coarse minimum; the
+  // table fits are linear in t between samples, the terminal parabolas exact.
+  float t_best = td_samples_[kbest];
+  float x_best = out.x_td_star_m[kbest] * s;
+  float y_best = out.y_td_star_m[kbest] * s;
+  const int M = cfg_.refine_subdivisions;
+  if (M > 0) {
+    for (int side = -1; side <= 1; side += 2) {
+      const int k0 = side < 0 ? kbest - 1 : kbest;
+      if (k0 < 0 || k0 + 1 >= K) continue;
+      for (int j = 1; j < M; ++j) {
+        const float f = static_cast<float>(j) / static_cast<float>(M);
+        const float t = td_samples_[k0] + f * (td_samples_[k0 + 1] - td_samples_[k0]);
+        Parabola px, py;
+        float vz;
+        if (t < tsw) {
+          px = terminal_parabola(0, m.vpx, t);
+          px = Parabola{px.v0 + tl.v[0], m.px - px.u0, px.a};
+          py = terminal_parabola(1, m.vpy, t);
+          py = Parabola{py.v0 + tl.v[1], m.py - py.u0, py.a};
+          vz = tl.v[2] + terminal_parabola(2, m.vpz, t).eval(m.pz);
+        } else {
+          px = lerp(ws.fit_x[k0], ws.fit_x[k0 + 1], f);
+          py = lerp(ws.fit_y[k0], ws.fit_y[k0 + 1], f);
+          vz = ws.vz[k0] + f * (ws.vz[k0 + 1] - ws.vz[k0]);
+        }
+        const Combined c = combine(lerp(ws.fit_s[k0], ws.fit_s[k0 + 1], f), px, lerp(ws.fit_r[k0], ws.fit_r[k0 + 1], f),
+                                   py, vz, xlo, xhi, ylo, yhi);
+        if (c.total < best) {
+          best = c.total;
+          t_best = t;
+          x_best = c.x;
+          y_best = c.y;
+        }
+      }
+    }
+  }
+
+  // Polish x_td and y_td on the full tables at t_best (pattern search): the
+  // fits are an approximation; the decision is judged on the tables themselves.
+  if (cfg_.polish_iterations > 0) {
+    auto fx = [&](float x) {
+      const float xs[4] = {m.cx, m.vx, t_best, x};
+      return S.single.lookup(0, xs) + swing_value(0, m.px - x, m.vpx, t_best, tl, nullptr);
+    };
+    auto fy = [&](float y) {
+      const float xr[4] = {m.cy, m.vy, t_best, y};
+      return cor_single_.lookup(0, xr) + swing_value(1, m.py - y, m.vpy, t_best, tl, nullptr);
+    };
+    float hx = S.single.axis_step(3), hy = cor_single_.axis_step(3);
+    float bx = fx(x_best), by = fy(y_best);
+    for (int it = 0; it < cfg_.polish_iterations; ++it) {
+      const float xp = clampf(x_best + hx, xlo, xhi), xm = clampf(x_best - hx, xlo, xhi);
+      const float vxp = fx(xp), vxm = fx(xm);
+      if (vxp < bx && vxp <= vxm) {
+        bx = vxp;
+        x_best = xp;
+      } else if (vxm < bx) {
+        bx = vxm;
+        x_best = xm;
+      } else {
+        hx *= 0.5f;
+      }
+      const float yp = clampf(y_best + hy, ylo, yhi), ym = clampf(y_best - hy, ylo, yhi);
+      const float vyp = fy(yp), vym = fy(ym);
+      if (vyp < by && vyp <= vym) {
+        by = vyp;
+        y_best = yp;
+      } else if (vym < by) {
+        by = vym;
+        y_best = ym;
+      } else {
+        hy *= 0.5f;
+      }
+    }
+  }
+
+  // Controls from each policy at the decision.
+  const float xs[4] = {m.cx, m.vx, t_best, x_best};
+  const Stencil<4> s4 = S.single.locate(xs);
+  const float vs = S.single.sample(0, s4);
+  const float tau_y = S.single.sample(1, s4);
+  const float xr[4] = {m.cy, m.vy, t_best, y_best};
+  const Stencil<4> r4 = cor_single_.locate(xr);
+  const float vr = cor_single_.sample(0, r4);
+  const float tau_x_m = cor_single_.sample(1, r4);
+  o[0] |= s4.out_of_range;
+  o[1] |= r4.out_of_range;
+
+  const bool terminal = t_best < tsw;
+  float acc[3], val[3];
+  const float e[3] = {m.px - x_best, m.py - y_best, m.pz};
+  const float v[3] = {m.vpx, m.vpy, m.vpz};
+  for (int a = 0; a < 3; ++a) {
+    if (terminal) {
+      acc[a] = terminal_accel(a, e[a], v[a], t_best);
+      val[a] = tl.v[a] + terminal_parabola(a, v[a], t_best).eval(e[a]);
+    } else {
+      const float x3[3] = {e[a], v[a], t_best};
+      const Stencil<3> s3 = swing_[a].locate(x3);
+      o[2 + a] |= s3.out_of_range;
+      val[a] = swing_[a].sample(0, s3);
+      acc[a] = swing_[a].sample(1, s3);
+    }
+  }
+
+  const double mh = cfg_.mass_kg * cfg_.lipm_height_m;
+  const double w2 = cfg_.omega_sq_1ps2;
+  out.phase = Phase::kSingleSupport;
+  out.tau_y_Nm = tau_y;
+  out.tau_x_Nm = s * tau_x_m;
+  out.cddot_des_mps2[0] = w2 * m.cx + tau_y / mh;
+  out.cddot_des_mps2[1] = s * (w2 * m.cy + tau_x_m / mh);
+  out.pddot_swing_des_mps2[0] = acc[0];
+  out.pddot_swing_des_mps2[1] = s * acc[1];
+  out.pddot_swing_des_mps2[2] = acc[2];
+  out.t_decision_s = t_best;
+  out.x_td_m = x_best;
+  out.y_td_m = s * y_best;
+  out.transition_due = t_best <= static_cast<float>(cfg_.transition_threshold_s);
+  out.terminal_swing = terminal;
+  out.values = SubsystemValues{vs, vr, val[0], val[1], val[2]};
+  std::uint8_t mask = 0;
+  for (int i = 0; i < 5; ++i)
+    if (o[i]) mask |= static_cast<std::uint8_t>(1u << i);
+  out.out_of_range = mask;
+  return mask != 0 ? Status::kOutOfRange : Status::kOk;
+}
+
+Status Coordinator::step_double(const CoordinatorInputs& in, CoordinatorWorkspace& /*ws*/,
+                                CoordinatorOutputs& out) const noexcept {
+  const float s = sign_of(in.stance);
+  const MirroredState m = mirror(in);
+  const Sag& S = sag_[in.sagittal_index];
+  const float ks[2] = {m.cx, m.vx};
+  const Stencil<3> ss = S.dbl.locate_leading(ks);
+  const float kr[2] = {m.cy, m.vy};
+  const Stencil<3> sr = cor_double_.locate_leading(kr);
+
+  const int K = num_dt_;
+  int kbest = 0;
+  float best = INFINITY;
+  for (int k = 0; k < K; ++k) {
+    const float vs = S.dbl.sample_sweep(0, ss.base, ss.frac, S.dbl_t[k]);
+    const float vr = cor_double_.sample_sweep(0, sr.base, sr.frac, cor_dbl_t_[k]);
+    out.t_s[k] = dt_samples_[k];
+    out.v_sagittal[k] = vs;
+    out.v_coronal[k] = vr;
+    out.v_swing_x[k] = out.v_swing_y[k] = out.v_swing_z[k] = 0.0f;
+    out.x_td_star_m[k] = out.y_td_star_m[k] = 0.0f;
+    out.total_value[k] = vs + vr;
+    if (vs + vr < best) {
+      best = vs + vr;
+      kbest = k;
+    }
+  }
+  out.num_samples = K;
+  float t_best = dt_samples_[kbest];
+  const int M = cfg_.refine_subdivisions;
+  for (int side = -1; side <= 1 && M > 0; side += 2) {
+    const int k0 = side < 0 ? kbest - 1 : kbest;
+    if (k0 < 0 || k0 + 1 >= K) continue;
+    for (int j = 1; j < M; ++j) {
+      const float t = dt_samples_[k0] + static_cast<float>(j) / static_cast<float>(M) * (dt_samples_[k0 + 1] - dt_samples_[k0]);
+      const float vs = S.dbl.sample_sweep(0, ss.base, ss.frac, S.dbl.axis_pos(2, t));
+      const float vr = cor_double_.sample_sweep(0, sr.base, sr.frac, cor_double_.axis_pos(2, t));
+      if (vs + vr < best) {
+        best = vs + vr;
+        t_best = t;
+      }
+    }
+  }
+  const AxisPos ps = S.dbl.axis_pos(2, t_best), pr = cor_double_.axis_pos(2, t_best);
+  const float vs = S.dbl.sample_sweep(0, ss.base, ss.frac, ps);
+  const float tau_y = S.dbl.sample_sweep(1, ss.base, ss.frac, ps);
+  const float vr = cor_double_.sample_sweep(0, sr.base, sr.frac, pr);
+  const float tau_x_m = cor_double_.sample_sweep(1, sr.base, sr.frac, pr);
+
+  const double mh = cfg_.mass_kg * cfg_.lipm_height_m;
+  out.phase = Phase::kDoubleSupport;
+  out.tau_y_Nm = tau_y;
+  out.tau_x_Nm = s * tau_x_m;
+  out.cddot_des_mps2[0] = tau_y / mh;
+  out.cddot_des_mps2[1] = s * tau_x_m / mh;
+  out.pddot_swing_des_mps2[0] = out.pddot_swing_des_mps2[1] = out.pddot_swing_des_mps2[2] = 0.0;
+  out.t_decision_s = t_best;
+  out.x_td_m = 0.0;
+  out.y_td_m = 0.0;
+  out.transition_due = t_best <= static_cast<float>(cfg_.transition_threshold_s);
+  out.terminal_swing = false;
+  out.values = SubsystemValues{vs, vr, 0.0f, 0.0f, 0.0f};
+  std::uint8_t mask = 0;
+  if (ss.out_of_range) mask |= kOorSagittal;
+  if (sr.out_of_range) mask |= kOorCoronal;
+  out.out_of_range = mask;
+  return mask != 0 ? Status::kOutOfRange : Status::kOk;
+}
+
+}  // namespace stride::core::policy

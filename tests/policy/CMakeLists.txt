@@ -1,0 +1,3 @@
+# Tests of core/policy (issue 4): table views, fits, the ICS coordinator, the
+# standing controller, the ICS equivalence proof and the point-mass walker.
+stride_add_gtest(policy_grid_test LABELS unit SOURCES grid_test.cc LIBS stride_core_policy)
