@@ -311,7 +311,7 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
   // Refinement: sub-samples between the neighbours of the coarse minimum; the
   // table fits are linear in t between samples, the terminal parabolas exact.
   float t_best = td_samples_[kbest];
-  float x_best = out.x_td_star_m[kbest] * s;
+  float x_best = out.x_td_star_m[kbest];
   float y_best = out.y_td_star_m[kbest] * s;
   const int M = cfg_.refine_subdivisions;
   if (M > 0) {

@@ -197,6 +197,14 @@ class Coordinator {
   [[nodiscard]] float ytd_min() const noexcept { return cor_single_.axis_min(3); }
   [[nodiscard]] float ytd_max() const noexcept { return cor_single_.axis_max(3); }
 
+  /// The analytic terminal swing controller (t_td < swing_terminal_s): the
+  /// minimum-effort cubic from shift e = p - target and velocity v0 to e = 0
+  /// (and the touchdown velocity, unless free) in T seconds. Its cost
+  /// W6 * integral of a^2 as a parabola in e, and the acceleration to apply now.
+  /// axis 0..2 = x, y (mirrored), z (target 0). RT-safe.
+  [[nodiscard]] Parabola terminal_parabola(int axis, float v0, float T) const noexcept;
+  [[nodiscard]] float terminal_accel(int axis, float e, float v0, float T) const noexcept;
+
  private:
   struct Sag {
     GridTable<4> single;
@@ -206,10 +214,6 @@ class Coordinator {
     std::array<AxisPos, kMaxTdSamples> dbl_t{};  ///< double-table t-axis position of each t_t sample
   };
 
-  /// Analytic terminal swing value (as a parabola in the shift e = p - target)
-  /// and the acceleration now, for horizon T. axis 0..2 = x, y, z.
-  [[nodiscard]] Parabola terminal_parabola(int axis, float v0, float T) const noexcept;
-  [[nodiscard]] float terminal_accel(int axis, float e, float v0, float T) const noexcept;
   struct Tails {
     float v[3];  ///< value offsets of the analytic terminal controller (continuity at swing_terminal_s)
   };

@@ -105,6 +105,10 @@ class GridTable {
     }
     if (u < 0.0f) u = 0.0f;
     if (u > last_[k]) u = last_[k];
+    // Snap to a grid point within float rounding, so grid points read back exactly
+    // (matters next to steep or "infeasible" values).
+    const float r = std::floor(u + 0.5f);
+    if (std::fabs(u - r) < 2e-5f) u = r;
     std::uint32_t i = static_cast<std::uint32_t>(u);
     if (i > n_[k] - 2) i = n_[k] - 2;
     p.i = i;

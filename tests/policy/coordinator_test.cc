@@ -1,0 +1,246 @@
+// The ICS coordinator on synthetic tables: (a) the decision against a brute-force
+// minimum of the summed full-table values over a dense (t_td, x_td, y_td) grid;
+// frames (the coronal mirror); sagittal switching; double support; bad inputs;
+// zero heap.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "alloc_guard.h"
+#include "brute_force.h"
+#include "stride/core/policy/coordinator.h"
+#include "synthetic.h"
+
+namespace {
+using namespace stride::core;
+using namespace stride::core::policy;
+
+struct Fixture {
+  stride::test::Bundle b = stride::test::make_synthetic_bundle(7);
+  Coordinator c;
+  Fixture() {
+    CoordinatorConfig cfg;
+    cfg.swing_effort_weight = {1e-3, 1e-3, 1e-3};
+    EXPECT_EQ(Coordinator::build(b.tables, cfg, &c), Status::kOk);
+  }
+};
+
+CoordinatorInputs random_single(std::mt19937& rng) {
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  auto r = [&](double lo, double hi) { return lo + (hi - lo) * U(rng); };
+  CoordinatorInputs in;
+  in.phase = Phase::kSingleSupport;
+  in.stance = U(rng) < 0.5 ? Side::kLeft : Side::kRight;
+  const double s = in.stance == Side::kLeft ? -1.0 : 1.0;  // world y = s * mirrored y
+  in.sagittal_index = U(rng) < 0.5 ? 0 : 1;
+  in.c_m[0] = r(-0.2, 0.3);
+  in.cdot_mps[0] = r(0.0, 1.2);
+  in.c_m[1] = s * r(-0.05, 0.25);
+  in.cdot_mps[1] = s * r(-0.6, 0.6);
+  in.p_swing_m[0] = r(-0.3, 0.5);
+  in.p_swing_m[1] = s * r(0.05, 0.45);
+  in.p_swing_m[2] = r(0.0, 0.1);
+  in.pdot_swing_mps[0] = r(-1.5, 1.5);
+  in.pdot_swing_mps[1] = s * r(-1.0, 1.0);
+  in.pdot_swing_mps[2] = r(-0.8, 0.8);
+  return in;
+}
+
+TEST(Coordinator, DecisionWithinOnePercentOfBruteForceOnSyntheticTables) {
+  Fixture f;
+  std::mt19937 rng(42);
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs out;
+  stride::test::BruteForceStats stats;
+  const int N = 2000;
+  for (int i = 0; i < N; ++i) {
+    const CoordinatorInputs in = random_single(rng);
+    const Status st = f.c.step(in, ws, out);
+    ASSERT_TRUE(st == Status::kOk || st == Status::kOutOfRange) << to_string(st);
+    const auto bf = stride::test::brute_force(f.c, in, 121, 91, 51);
+    stats.add(f.c, in, out, bf);
+    ASSERT_LE(stats.last_excess, 0.01 * bf.range)
+        << "state " << i << " t*=" << out.t_decision_s << " x*=" << out.x_td_m << " y*=" << out.y_td_m
+        << " bf t=" << bf.t << " x=" << bf.x << " y=" << bf.y << " range " << bf.range;
+  }
+  std::printf("%s\n", stats.summary().c_str());
+}
+
+TEST(Coordinator, CoronalMirrorIsHandledInside) {
+  Fixture f;
+  std::mt19937 rng(3);
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs a, b;
+  for (int i = 0; i < 200; ++i) {
+    CoordinatorInputs in = random_single(rng);
+    in.stance = Side::kRight;
+    CoordinatorInputs mir = in;  // the same situation with the other foot in stance: world y flips
+    mir.stance = Side::kLeft;
+    mir.c_m[1] = -in.c_m[1];
+    mir.cdot_mps[1] = -in.cdot_mps[1];
+    mir.p_swing_m[1] = -in.p_swing_m[1];
+    mir.pdot_swing_mps[1] = -in.pdot_swing_mps[1];
+    (void)f.c.step(in, ws, a);
+    (void)f.c.step(mir, ws, b);
+    EXPECT_FLOAT_EQ(a.t_decision_s, b.t_decision_s);
+    EXPECT_FLOAT_EQ(a.x_td_m, b.x_td_m);
+    EXPECT_FLOAT_EQ(a.y_td_m, -b.y_td_m);
+    EXPECT_FLOAT_EQ(a.cddot_des_mps2[0], b.cddot_des_mps2[0]);
+    EXPECT_FLOAT_EQ(a.cddot_des_mps2[1], -b.cddot_des_mps2[1]);
+    EXPECT_FLOAT_EQ(a.pddot_swing_des_mps2[1], -b.pddot_swing_des_mps2[1]);
+    EXPECT_FLOAT_EQ(a.pddot_swing_des_mps2[2], b.pddot_swing_des_mps2[2]);
+    // Right stance: the swing side is +y world, so y_td* > 0 (the grid is y_m in [0.05, 0.55]).
+    EXPECT_GT(a.y_td_m, 0.0);
+  }
+}
+
+TEST(Coordinator, LipmAccelerationsFromThePolicyTorques) {
+  Fixture f;
+  std::mt19937 rng(5);
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs out;
+  const double mh = 78.0 * 0.95, w2 = 9.81 / 0.95;
+  for (int i = 0; i < 100; ++i) {
+    CoordinatorInputs in = random_single(rng);
+    (void)f.c.step(in, ws, out);
+    EXPECT_NEAR(out.cddot_des_mps2[0], w2 * in.c_m[0] + out.tau_y_Nm / mh, 1e-5);
+    EXPECT_NEAR(out.cddot_des_mps2[1], w2 * in.c_m[1] + out.tau_x_Nm / mh, 1e-5);
+    in.phase = Phase::kDoubleSupport;
+    (void)f.c.step(in, ws, out);
+    EXPECT_NEAR(out.cddot_des_mps2[0], out.tau_y_Nm / mh, 1e-6);
+    EXPECT_NEAR(out.cddot_des_mps2[1], out.tau_x_Nm / mh, 1e-6);
+    EXPECT_EQ(out.pddot_swing_des_mps2[0], 0.0);
+  }
+}
+
+TEST(Coordinator, DoubleSupportSearchFindsTheBruteForceMinimum) {
+  Fixture f;
+  std::mt19937 rng(11);
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs out;
+  for (int i = 0; i < 500; ++i) {
+    CoordinatorInputs in = random_single(rng);
+    in.phase = Phase::kDoubleSupport;
+    (void)f.c.step(in, ws, out);
+    const auto m = Coordinator::mirror(in);
+    float best = INFINITY, worst = -INFINITY;
+    GridTable<3> sd, cd;
+    ASSERT_EQ(GridTable<3>::make(f.b.tables.sagittal[in.sagittal_index].dbl, 2, &sd), Status::kOk);
+    ASSERT_EQ(GridTable<3>::make(f.b.tables.coronal_double, 2, &cd), Status::kOk);
+    auto total = [&](float t) {
+      const float xs[3] = {m.cx, m.vx, t}, xr[3] = {m.cy, m.vy, t};
+      return sd.lookup(0, xs) + cd.lookup(0, xr);
+    };
+    for (int k = 0; k <= 400; ++k) {
+      const float v = total(0.2f * k / 400.0f);
+      best = std::min(best, v);
+      worst = std::max(worst, v);
+    }
+    EXPECT_LE(total(static_cast<float>(out.t_decision_s)) - best, 0.002f * (worst - best) + 1e-6f);
+    EXPECT_NEAR(out.values.total(), total(static_cast<float>(out.t_decision_s)), 1e-4f);
+  }
+}
+
+TEST(Coordinator, SagittalTableSwitchesAtAnyInstant) {
+  Fixture f;
+  ASSERT_EQ(f.c.num_sagittal(), 2);
+  EXPECT_EQ(f.c.sagittal_index_for(0.25), 0);
+  EXPECT_EQ(f.c.sagittal_index_for(0.7), 1);
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs a, b;
+  std::mt19937 rng(9);
+  CoordinatorInputs in = random_single(rng);
+  in.cdot_mps[0] = 0.45;
+  in.sagittal_index = 0;
+  EXPECT_EQ(f.c.step(in, ws, a), Status::kOk);
+  in.sagittal_index = 1;
+  EXPECT_EQ(f.c.step(in, ws, b), Status::kOk);
+  // Synthetic policy: tau_y = -200 (v - v_des) - ...: a faster table pushes harder forward.
+  EXPECT_GT(b.cddot_des_mps2[0], a.cddot_des_mps2[0]);
+  in.sagittal_index = 2;
+  EXPECT_EQ(f.c.step(in, ws, a), Status::kInvalidArgument);
+}
+
+TEST(Coordinator, NonFiniteInputGivesTheSafeCommand) {
+  Fixture f;
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs out;
+  std::mt19937 rng(1);
+  CoordinatorInputs in = random_single(rng);
+  in.cdot_mps[1] = NAN;
+  EXPECT_EQ(f.c.step(in, ws, out), Status::kNonFinite);
+  EXPECT_EQ(out.status, Status::kNonFinite);
+  EXPECT_EQ(out.cddot_des_mps2[0], 0.0);
+  EXPECT_EQ(out.pddot_swing_des_mps2[2], 0.0);
+  EXPECT_FALSE(out.transition_due);
+  Coordinator empty;
+  EXPECT_EQ(empty.step(in, ws, out), Status::kNotReady);
+}
+
+TEST(Coordinator, OutOfRangeStateIsFlaggedAndClamped) {
+  Fixture f;
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs out;
+  std::mt19937 rng(1);
+  CoordinatorInputs in = random_single(rng);
+  in.cdot_mps[0] = 5.0;  // beyond the cdot_x grid
+  EXPECT_EQ(f.c.step(in, ws, out), Status::kOutOfRange);
+  EXPECT_TRUE(out.out_of_range & kOorSagittal);
+  EXPECT_TRUE(std::isfinite(out.cddot_des_mps2[0]));
+}
+
+TEST(Coordinator, TerminalSwingControllerMeetsTheTarget) {
+  // Below 0.03 s the swing axes follow the minimum-effort cubic: applying its
+  // acceleration at 400 Hz (re-planned every cycle) lands the foot on the target
+  // at t_td = 0 with the touchdown velocity; the value is W6 * int a^2.
+  Fixture f;
+  for (int free = 0; free < 2; ++free) {
+    CoordinatorConfig cfg = f.c.config();
+    cfg.swing_free_touchdown_velocity = {free == 1, free == 1, free == 1};
+    Coordinator c;
+    ASSERT_EQ(Coordinator::build(f.b.tables, cfg, &c), Status::kOk);
+    const double dt = 0.0025;
+    std::mt19937 rng(8);
+    std::uniform_real_distribution<float> U(-1.0f, 1.0f);
+    for (int trial = 0; trial < 50; ++trial) {
+      float e = 0.02f * U(rng), v = 0.5f * U(rng);
+      const float e_start = e, v_start = v;
+      double cost = 0.0;
+      const int n = 12;  // 0.03 s
+      for (int k = 0; k < n; ++k) {
+        const float T = static_cast<float>((n - k) * dt);
+        const float a = c.terminal_accel(0, e, v, T);
+        cost += 1e-3 * a * a * dt;  // W6 = 1e-3 in the fixture
+        e += static_cast<float>(dt * v + 0.5 * dt * dt * a);
+        v += static_cast<float>(dt * a);
+      }
+      EXPECT_NEAR(e, 0.0f, 1e-4f);
+      if (free == 0) EXPECT_NEAR(v, 0.0f, 1e-3f);
+      // The predicted cost of the plan (a cubic sampled at 400 Hz: within 20 %).
+      const float predicted = c.terminal_parabola(0, v_start, 0.03f).eval(e_start);
+      EXPECT_NEAR(cost, predicted, 0.2 * predicted + 1e-6);
+    }
+  }
+}
+
+TEST(Coordinator, StepAllocatesNothing) {
+  Fixture f;
+  std::mt19937 rng(4);
+  std::vector<CoordinatorInputs> ins;
+  for (int i = 0; i < 1000; ++i) {
+    ins.push_back(random_single(rng));
+    if (i % 3 == 0) ins.back().phase = Phase::kDoubleSupport;
+  }
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs out;
+  ASSERT_TRUE(stride::test::alloc_hooks_active());
+  stride::test::AllocGuard guard;
+  for (int rep = 0; rep < 5; ++rep)
+    for (const auto& in : ins) (void)f.c.step(in, ws, out);
+  EXPECT_EQ(guard.allocations(), 0u);
+}
+
+}  // namespace
