@@ -104,9 +104,10 @@ inline Bundle make_synthetic_bundle(std::uint32_t seed, int num_sagittal = 2) {
   std::uniform_real_distribution<float> U(0.5f, 1.5f);
   const float a1 = U(rng), a2 = U(rng), a3 = U(rng), a4 = U(rng), a5 = U(rng), a6 = U(rng);
   Bundle b;
-  const ct::Axis ac{-0.35f, 0.45f, 17}, av{-0.6f, 1.8f, 25}, at{0.0f, 0.6f, 61}, ax{-0.25f, 0.65f, 37};
-  const ct::Axis acy{-0.25f, 0.40f, 17}, avy{-1.2f, 1.2f, 25}, ay{0.05f, 0.55f, 26}, att{0.0f, 0.2f, 21};
-  const ct::Axis ae{-0.8f, 0.8f, 33}, aed{-3.0f, 3.0f, 31}, az{-0.02f, 0.15f, 18}, azd{-1.5f, 1.5f, 31};
+  // The grids of the stored default tables (tables/specs/*.json after decimation).
+  const ct::Axis ac{-0.35f, 0.45f, 41}, av{-0.6f, 1.8f, 49}, at{0.0f, 0.6f, 31}, ax{-0.25f, 0.65f, 19};
+  const ct::Axis acy{-0.25f, 0.40f, 41}, avy{-1.2f, 1.2f, 49}, ay{0.05f, 0.55f, 26}, att{0.0f, 0.2f, 11};
+  const ct::Axis ae{-0.8f, 0.8f, 41}, aed{-3.0f, 3.0f, 41}, az{-0.02f, 0.15f, 41}, azd{-1.5f, 1.5f, 41};
   b.tables.num_sagittal = num_sagittal;
   for (int i = 0; i < num_sagittal; ++i) {
     const float vdes = 0.3f + 0.3f * static_cast<float>(i);

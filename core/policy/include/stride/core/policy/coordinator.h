@@ -71,7 +71,7 @@ struct CoordinatorConfig {
   double swing_terminal_s = 0.03;
   /// W6 diagonal (value units per (m/s^2)^2 s) for the analytic terminal value;
   /// should equal the swing tables' effort weights.
-  std::array<double, 3> swing_effort_weight{1e-5, 1e-5, 1e-5};
+  std::array<double, 3> swing_effort_weight{2e-3, 2e-3, 1e-3};  // tables/specs/swing_*.json w_acc
   /// Foot velocity at touchdown the analytic controller aims for (m/s, x y z).
   std::array<double, 3> swing_touchdown_velocity_mps{0.0, 0.0, 0.0};
   /// Per axis: leave the touchdown velocity free (minimum-effort with only
