@@ -8,3 +8,17 @@
 add_library(stride_drivers_proto STATIC src/protocol.cc)
 target_include_directories(stride_drivers_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(stride_drivers_proto PUBLIC stride_core_common PRIVATE stride_core_flags)
+
+# stride_drivers: buses and node drivers (Linux system calls; no exceptions on
+# the RT paths, which are all noexcept).
+add_library(stride_drivers STATIC
+  src/can_bus.cc
+  src/frame_timing.cc
+  src/inprocess_bus.cc
+  src/virtual_bus.cc
+  src/socketcan_bus.cc)
+target_include_directories(stride_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(stride_drivers PUBLIC stride_drivers_proto stride_core_common Threads::Threads
+  PRIVATE stride_warnings)
+target_compile_options(stride_drivers PRIVATE -Werror)
+target_sources(stride_drivers PRIVATE src/node_set.cc)

@@ -1,0 +1,16 @@
+# tests/drivers: codec, buses, node set, bus load, DBC, and the vcan lockstep test.
+add_library(stride_test_echo_nodes STATIC support/echo_nodes.cc)
+target_include_directories(stride_test_echo_nodes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(stride_test_echo_nodes PUBLIC stride_drivers PRIVATE stride_warnings)
+
+stride_add_gtest(drivers_protocol_test LABELS unit SOURCES protocol_test.cc LIBS stride_drivers_proto)
+stride_add_gtest(drivers_buses_test LABELS unit SOURCES buses_test.cc LIBS stride_drivers)
+
+# The lockstep scenario program (master + node processes) and its tests.
+add_executable(stride-can-lockstep can_lockstep.cc)
+target_link_libraries(stride-can-lockstep PRIVATE stride_test_echo_nodes stride_drivers stride_warnings)
+
+add_test(NAME drivers_lockstep_vbus
+  COMMAND stride-can-lockstep run --kind vbus --cycles 120 --prefix ctest-lockstep
+          --log ${CMAKE_CURRENT_BINARY_DIR}/lockstep-vbus-unit.log)
+set_tests_properties(drivers_lockstep_vbus PROPERTIES LABELS integration TIMEOUT 120)

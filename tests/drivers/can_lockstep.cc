@@ -1,0 +1,206 @@
+// stride-can-lockstep: a driver-level test master (MasterNodeSet) and the
+// emulated nodes (EchoNodes, one process per bus) as separate processes, in
+// lockstep: the master sends commands + SYNC, waits until every node answered
+// that SYNC, logs the answers, and only then starts the next cycle. The log
+// holds the raw bytes of every received frame per cycle, sorted by COB-ID, and
+// no timestamps, so the same scenario over vcan (SocketCAN inside UML) and over
+// the user-space VirtualBus must give bitwise identical logs.
+//
+//   stride-can-lockstep run   --kind vbus|socketcan [--cycles N] --log FILE [--prefix P]
+//   stride-can-lockstep nodes --kind vbus|socketcan --bus B [--prefix P]   (started by run)
+// Exit status: 0 scenario passed; 1 scenario failed; 2 usage / bus error.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "echo_nodes.h"
+#include "stride/drivers/node_set.h"
+#include "stride/drivers/socketcan_bus.h"
+#include "stride/drivers/virtual_bus.h"
+
+using namespace stride::drivers;
+
+namespace {
+
+struct Args {
+  std::string mode, kind = "vbus", log, prefix = "lockstep";
+  int cycles = 160;
+  int bus = -1;
+};
+
+std::string bus_name(const Args& a, int b) {
+  if (a.kind == "socketcan") return "vcan" + std::to_string(b);
+  return a.prefix + "-can" + std::to_string(b);
+}
+
+std::unique_ptr<CanBus> open_bus(const Args& a, int b, bool create, const std::string& endpoint) {
+  std::string err;
+  std::unique_ptr<CanBus> bus;
+  if (a.kind == "socketcan") {
+    SocketCanOptions o;
+    o.fd = false;
+    bus = SocketCanBus::open(bus_name(a, b), o, &err);
+  } else if (create) {
+    VirtualBusConfig c;
+    c.timing = VirtualBusConfig::Timing::kRealTime;
+    bus = VirtualBus::create(bus_name(a, b), c, endpoint, &err);
+  } else {
+    bus = VirtualBus::attach(bus_name(a, b), endpoint, &err);
+  }
+  if (!bus) std::fprintf(stderr, "stride-can-lockstep: cannot open bus %d: %s\n", b, err.c_str());
+  return bus;
+}
+
+volatile sig_atomic_t g_stop = 0;
+void on_term(int) { g_stop = 1; }
+
+int run_nodes(const Args& a) {
+  auto bus = open_bus(a, a.bus, false, "nodes" + std::to_string(a.bus));
+  if (!bus) return 2;
+  signal(SIGTERM, on_term);
+  const BusMap map = default_bus_map();
+  test::EchoNodes nodes(map, a.bus, *bus);
+  nodes.boot();
+  while (g_stop == 0) {
+    bus->wait_readable(50000000);
+    nodes.poll();
+  }
+  return nodes.codec.rejected() == 0 ? 0 : 1;
+}
+
+int run_master(const Args& a, const char* self) {
+  const BusMap map = default_bus_map();
+  std::vector<std::unique_ptr<CanBus>> buses;
+  for (int b = 0; b < map.num_buses; ++b) {
+    buses.push_back(open_bus(a, b, true, "master"));
+    if (!buses.back()) return 2;
+  }
+  std::vector<pid_t> kids;
+  for (int b = 0; b < map.num_buses; ++b) {
+    const pid_t pid = fork();
+    if (pid == 0) {
+      const std::string bs = std::to_string(b);
+      execl(self, self, "nodes", "--kind", a.kind.c_str(), "--bus", bs.c_str(), "--prefix", a.prefix.c_str(),
+            static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    kids.push_back(pid);
+  }
+  std::array<CanBus*, kMaxBuses> ptrs{};
+  for (int b = 0; b < map.num_buses; ++b) ptrs[static_cast<std::size_t>(b)] = buses[static_cast<std::size_t>(b)].get();
+  NodeSetOptions opt;
+  opt.joint_config.tau_max_Nm = 200.0;
+  opt.joint_config.kd_safe_Nmspr = 20.0;
+  opt.joint_config.cmd_timeout_syncs = 2;
+  MasterNodeSet set(map, std::span<CanBus* const>(ptrs.data(), static_cast<std::size_t>(map.num_buses)), opt);
+
+  // Wait for every node's boot-up heartbeat (the node processes are up).
+  int booted = 0;
+  for (int tries = 0; tries < 400 && booted < stride::drivers::proto::kNumNodes; ++tries) {
+    for (auto& bus : buses) bus->wait_readable(5000000);
+    set.read(0);
+    booted = 0;
+    for (int i = 0; i < stride::drivers::proto::kNumNodes; ++i) booted += set.health(i).rx_ok > 0 ? 1 : 0;
+  }
+  std::FILE* log = std::fopen(a.log.c_str(), "w");
+  if (log == nullptr) return 2;
+  int rc = 0;
+  if (booted < stride::drivers::proto::kNumNodes) {
+    std::fprintf(stderr, "stride-can-lockstep: only %d of %d nodes booted\n", booted, stride::drivers::proto::kNumNodes);
+    rc = 1;
+  }
+  bool reached_active = false;
+  std::array<double, stride::drivers::proto::kNumJoints> tau{};
+  set.configure();
+  const int estop_at = a.cycles - 20;
+  for (int c = 0; c < a.cycles && rc == 0; ++c) {
+    if (set.phase() == SetPhase::kInactive && !reached_active) set.activate();
+    if (c == estop_at) set.estop(stride::drivers::proto::kEstopTest);
+    for (int j = 0; j < stride::drivers::proto::kNumJoints; ++j)
+      tau[static_cast<std::size_t>(j)] = 20.0 * std::sin(0.05 * c + j);
+    set.write(tau, true);
+    // Lockstep: wait for all answers to this SYNC (cyclic phases), or for
+    // quiet (configure / e-stop phases, where not every node answers).
+    std::vector<CanFrame> got;
+    int quiet = 0;
+    while (quiet < 4) {
+      bool any = false;
+      for (auto& bus : buses) any = bus->wait_readable(any ? 0 : 5000000) || any;
+      set.read(c);
+      for (const CanFrame& f : set.last_rx()) got.push_back(f);
+      if (set.cycle_complete()) break;
+      quiet = set.last_rx().empty() ? quiet + 1 : 0;
+    }
+    if (set.phase() == SetPhase::kActive) reached_active = true;
+    std::sort(got.begin(), got.end(), [](const CanFrame& x, const CanFrame& y) {
+      return x.id != y.id ? x.id < y.id : std::memcmp(x.data.data(), y.data.data(), 8) < 0;
+    });
+    std::fprintf(log, "cycle %d phase %s sync %u:", c, to_string(set.phase()), set.sample().sync_counter);
+    for (const CanFrame& f : got) {
+      std::fprintf(log, " %03X#", f.id);
+      for (int i = 0; i < f.len; ++i) std::fprintf(log, "%02X", f.data[static_cast<std::size_t>(i)]);
+    }
+    std::fprintf(log, "\n");
+  }
+  for (pid_t k : kids) kill(k, SIGTERM);
+  int kids_failed = 0;
+  for (pid_t k : kids) {
+    int st = 0;
+    waitpid(k, &st, 0);
+    if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) ++kids_failed;
+  }
+  const auto& js = set.sample().joints;
+  const bool all_estop = std::all_of(js.begin(), js.end(), [](const auto& s) {
+    return s.state == stride::drivers::proto::DriveState::kEstop;
+  });
+  std::fprintf(log, "result reached_active %d final_phase %s all_estop %d rejected %llu\n", reached_active ? 1 : 0,
+               to_string(set.phase()), all_estop ? 1 : 0,
+               static_cast<unsigned long long>(set.codec_counters().rejected()));
+  std::fclose(log);
+  if (a.kind == "vbus")
+    for (int b = 0; b < map.num_buses; ++b) VirtualBus::unlink(bus_name(a, b));
+  if (rc != 0) return rc;
+  if (!reached_active || !all_estop || set.codec_counters().rejected() != 0 || kids_failed != 0) {
+    std::fprintf(stderr, "stride-can-lockstep: scenario failed (active %d, estop %d, rejected %llu, nodes failed %d)\n",
+                 reached_active, all_estop, static_cast<unsigned long long>(set.codec_counters().rejected()),
+                 kids_failed);
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args a;
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: %s run|nodes --kind vbus|socketcan [--cycles N] [--log FILE] [--bus B]\n", argv[0]);
+    return 2;
+  }
+  a.mode = argv[1];
+  for (int i = 2; i + 1 < argc; i += 2) {
+    const std::string k = argv[i], v = argv[i + 1];
+    if (k == "--kind") a.kind = v;
+    else if (k == "--log") a.log = v;
+    else if (k == "--cycles") a.cycles = std::stoi(v);
+    else if (k == "--bus") a.bus = std::stoi(v);
+    else if (k == "--prefix") a.prefix = v;
+    else {
+      std::fprintf(stderr, "unknown option %s\n", k.c_str());
+      return 2;
+    }
+  }
+  if (a.kind != "vbus" && a.kind != "socketcan") return 2;
+  if (a.mode == "nodes") return run_nodes(a);
+  if (a.mode == "run" && !a.log.empty()) return run_master(a, "/proc/self/exe");
+  return 2;
+}
