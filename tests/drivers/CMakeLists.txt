@@ -14,3 +14,16 @@ add_test(NAME drivers_lockstep_vbus
   COMMAND stride-can-lockstep run --kind vbus --cycles 120 --prefix ctest-lockstep
           --log ${CMAKE_CURRENT_BINARY_DIR}/lockstep-vbus-unit.log)
 set_tests_properties(drivers_lockstep_vbus PROPERTIES LABELS integration TIMEOUT 120)
+
+# SocketCAN unit tests: run only inside user-mode Linux (by the vcan test below).
+add_executable(drivers_socketcan_test socketcan_test.cc)
+target_link_libraries(drivers_socketcan_test PRIVATE stride_test_support GTest::gtest GTest::gtest_main
+  stride_drivers stride_warnings)
+
+# The vcan test: real SocketCAN inside UML vs the user-space virtual bus.
+# Skipped (exit 77, reason printed) only where user-mode Linux cannot start.
+add_test(NAME drivers_vcan_lockstep
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_lockstep.sh ${PROJECT_SOURCE_DIR}/tools/uml/stride-uml-run
+          $<TARGET_FILE:stride-can-lockstep> $<TARGET_FILE:drivers_socketcan_test>
+          ${CMAKE_CURRENT_BINARY_DIR}/vcan)
+set_tests_properties(drivers_vcan_lockstep PROPERTIES LABELS vcan TIMEOUT 600 SKIP_RETURN_CODE 77)
