@@ -1,6 +1,9 @@
 # The ICS coordinator, table views/interpolation and the standing-balance
 # controller (issue 4). Pure computation: no heap after construction, no
 # exceptions, no OS calls.
-stride_core_module(policy
-  SOURCES src/fit.cc src/coordinator.cc src/standing.cc
-  DEPS stride_core_common stride_core_tables)
+set(_policy_sources src/fit.cc src/coordinator.cc src/standing.cc)
+# Assembling tables from blobs needs the embedded-blob list type (tables/, issue 3).
+if(EXISTS ${PROJECT_SOURCE_DIR}/tables/include/stride/tables/blobs.h)
+  list(APPEND _policy_sources src/policy_tables.cc)
+endif()
+stride_core_module(policy SOURCES ${_policy_sources} DEPS stride_core_common stride_core_tables)

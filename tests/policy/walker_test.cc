@@ -1,0 +1,260 @@
+// The closed-loop point-mass walker on the real default tables (the embedded
+// blobs of stride_tables_blobs, loaded and validated by the core loader):
+// walking from rest, speed changes by switching the sagittal table, lateral
+// pushes at five phases of the step, proof (c) (a lateral push makes the
+// coronal subsystem prefer an earlier touchdown; the coordinated t_td* comes
+// earlier and y_td* wider), and zero heap over a whole walk.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+#include "alloc_guard.h"
+#include "brute_force.h"
+#include "stride/core/policy/coordinator.h"
+#include "stride/core/policy/policy_tables.h"
+#include "stride/tables/blobs.h"
+#include "walker.h"
+
+namespace {
+using namespace stride::core;
+using namespace stride::core::policy;
+using stride::test::PointMassWalker;
+
+struct Real {
+  PolicyTables walking;
+  StandingTables standing;
+  AssemblyReport report;
+  Status assembled = Status::kNotReady;
+  Status built = Status::kNotReady;
+  Coordinator c;
+  Real() {
+    assembled = assemble_policy_tables(stride::tables::embedded_blobs(), &walking, &standing, &report);
+    if (assembled == Status::kOk) built = Coordinator::build(walking, CoordinatorConfig{}, &c);
+  }
+};
+const Real& real() {
+  static const Real r;
+  return r;
+}
+
+#define REQUIRE_TABLES()                                                                         \
+  ASSERT_EQ(real().assembled, Status::kOk) << "embedded tables: " << to_string(real().assembled) \
+                                           << ", loaded " << real().report.blobs_loaded;         \
+  ASSERT_EQ(real().built, Status::kOk)
+
+// Write a CSV of the walk when STRIDE_WALKER_CSV_DIR is set (plots, diagnosis).
+void maybe_dump(const PointMassWalker& w, const std::string& name) {
+  const char* dir = std::getenv("STRIDE_WALKER_CSV_DIR");
+  if (dir == nullptr) return;
+  std::ofstream f(std::string(dir) + "/" + name + ".csv");
+  f << "t,phase,cx,cy,vx,vy,t_dec,x_td,y_td,Vs,Vr,Vx,Vy,Vz\n";
+  for (const auto& s : w.log)
+    f << s.t_s << "," << static_cast<int>(s.phase) << "," << s.c_rel[0] << "," << s.c_rel[1] << "," << s.cdot_w[0]
+      << "," << s.cdot_w[1] << "," << s.t_decision_s << "," << s.x_td_m << "," << s.y_td_m << "," << s.values.sagittal
+      << "," << s.values.coronal << "," << s.values.swing_x << "," << s.values.swing_y << "," << s.values.swing_z
+      << "\n";
+}
+
+void run_until(PointMassWalker& w, double t_end) {
+  while (w.s.t_s < t_end && w.step()) {
+  }
+}
+
+std::string speeds_str(const PointMassWalker& w) {
+  std::string r;
+  char b[64];
+  for (auto [t, v] : stride::test::step_speeds(w)) {
+    std::snprintf(b, sizeof b, "%.2f:%.3f ", t, v);
+    r += b;
+  }
+  return r;
+}
+
+TEST(Walker, WalksFromRestToVdesWithin3sAndHoldsWithin5Percent) {
+  REQUIRE_TABLES();
+  const double v_des = 0.56;
+  PointMassWalker w(real().c);
+  w.sagittal_index = real().c.sagittal_index_for(v_des);
+  ASSERT_NEAR(real().c.sagittal_v_des(w.sagittal_index), v_des, 1e-3);
+  run_until(w, 10.0);
+  maybe_dump(w, "walk_from_rest");
+  ASSERT_FALSE(w.s.fallen) << "fell at t = " << w.s.t_s << "; steps " << w.s.steps << "; " << speeds_str(w);
+  const auto sp = stride::test::step_speeds(w);
+  ASSERT_GT(sp.size(), 10u);
+  int checked = 0;
+  for (auto [t, v] : sp) {
+    if (t - 0.6 < 3.0) continue;  // steps that started after 3 s
+    EXPECT_NEAR(v, v_des, 0.05 * v_des) << "step ending at " << t << "; " << speeds_str(w);
+    ++checked;
+  }
+  EXPECT_GT(checked, 8);
+  std::printf("steps %d, step widths: last %.3f m; speeds %s\n", w.s.steps, w.step_width.back(), speeds_str(w).c_str());
+}
+
+TEST(Walker, ChangesSpeedWhenTheSagittalTableIsSwitched) {
+  REQUIRE_TABLES();
+  PointMassWalker w(real().c);
+  const double v[3] = {0.63, 0.25, 0.5};
+  const double t_switch[3] = {0.0, 5.0, 10.0};
+  w.sagittal_index = real().c.sagittal_index_for(v[0]);
+  for (int k = 0; k < 3; ++k) {
+    w.sagittal_index = real().c.sagittal_index_for(v[k]);  // mid-step, no transition logic
+    run_until(w, t_switch[k] + 5.0);
+    ASSERT_FALSE(w.s.fallen) << "fell at " << w.s.t_s << " after switching to " << v[k];
+    // The last second of each segment: step speeds near the new v_des.
+    int n = 0;
+    for (auto [t, s] : stride::test::step_speeds(w)) {
+      if (t < t_switch[k] + 3.5 || t > t_switch[k] + 5.0) continue;
+      EXPECT_NEAR(s, v[k], 0.1 * v[k]) << "at " << t << " for v_des " << v[k];
+      ++n;
+    }
+    EXPECT_GT(n, 1);
+  }
+  maybe_dump(w, "speed_switch");
+}
+
+class WalkerPush : public ::testing::TestWithParam<std::tuple<int, int>> {};
+
+TEST_P(WalkerPush, RecoversA038mpsLateralVelocityChange) {
+  REQUIRE_TABLES();
+  const int phase = std::get<0>(GetParam());  // 0..3: 0.0/0.1/0.2/0.3 s after lift-off; 4: double support
+  const double dir = std::get<1>(GetParam()) == 0 ? 1.0 : -1.0;  // +1 = to the left
+  const double v_des = 0.56;
+  PointMassWalker w(real().c);
+  w.sagittal_index = real().c.sagittal_index_for(v_des);
+  run_until(w, 4.0);
+  ASSERT_FALSE(w.s.fallen);
+  // Wait for the phase of the step.
+  const std::size_t n_lo = w.liftoff_times.size(), n_td = w.touchdown_times.size();
+  if (phase < 4) {
+    while (w.liftoff_times.size() == n_lo && w.step()) {
+    }
+    const double t_push = w.liftoff_times.back() + 0.1 * phase;
+    run_until(w, t_push);
+  } else {
+    while (w.touchdown_times.size() == n_td && w.step()) {
+    }
+    run_until(w, w.touchdown_times.back() + 0.04);
+  }
+  ASSERT_FALSE(w.s.fallen);
+  const double t_push = w.s.t_s;
+  w.push(0.0, dir * 0.38);  // 30 N s on 78 kg
+  run_until(w, t_push + 5.0);
+  maybe_dump(w, "push_p" + std::to_string(phase) + (dir > 0 ? "_left" : "_right"));
+  ASSERT_FALSE(w.s.fallen) << "fell at " << w.s.t_s << " after a push at " << t_push;
+  for (auto [t, s] : stride::test::step_speeds(w))
+    if (t > t_push + 3.5) EXPECT_NEAR(s, v_des, 0.1 * v_des) << "step ending at " << t;
+}
+
+INSTANTIATE_TEST_SUITE_P(FivePhasesBothSides, WalkerPush,
+                         ::testing::Combine(::testing::Range(0, 5), ::testing::Range(0, 2)));
+
+TEST(Walker, LateralPushMakesCoronalPreferEarlierTouchdownAndCoordinatedWiderEarlier) {
+  // Proof (c), as in the paper's Fig. 4: a state of steady walking 0.1 s after
+  // lift-off, with and without a 0.38 m/s push toward the swing side.
+  REQUIRE_TABLES();
+  const Coordinator& c = real().c;
+  PointMassWalker w(c);
+  w.sagittal_index = c.sagittal_index_for(0.56);
+  run_until(w, 4.0);
+  const std::size_t n_lo = w.liftoff_times.size();
+  while (w.liftoff_times.size() == n_lo && w.step()) {
+  }
+  run_until(w, w.liftoff_times.back() + 0.1);
+  ASSERT_FALSE(w.s.fallen);
+  CoordinatorInputs in = w.inputs();
+  ASSERT_EQ(in.phase, Phase::kSingleSupport);
+  const double s = in.stance == Side::kLeft ? -1.0 : 1.0;  // world y of "toward the swing side"
+  CoordinatorInputs pushed = in;
+  pushed.cdot_mps[1] += s * 0.38;
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs a, b;
+  ASSERT_NE(c.step(in, ws, a), Status::kNonFinite);
+  ASSERT_NE(c.step(pushed, ws, b), Status::kNonFinite);
+  // The coronal subsystem alone: its preferred t_td = argmin_t min_y V_r(t, y).
+  auto coronal_pref = [&](const CoordinatorInputs& x) {
+    const auto m = Coordinator::mirror(x);
+    double best = 1e30, tb = 0;
+    for (int it = 0; it <= 120; ++it) {
+      const float t = c.td_max() * it / 120.0f;
+      for (int iy = 0; iy <= 50; ++iy) {
+        const float y = c.ytd_min() + (c.ytd_max() - c.ytd_min()) * iy / 50.0f;
+        const float v = c.full_values(x.sagittal_index, m, t, 0.0f, y).coronal;
+        if (v < best) { best = v; tb = t; }
+      }
+    }
+    return tb;
+  };
+  const double tr_nominal = coronal_pref(in), tr_pushed = coronal_pref(pushed);
+  std::printf("coronal prefers t_td %.3f s (nominal) -> %.3f s (pushed); coordinated t_td* %.3f -> %.3f s, "
+              "y_td* %.3f -> %.3f m (|y| from the stance foot)\n",
+              tr_nominal, tr_pushed, a.t_decision_s, b.t_decision_s, std::fabs(a.y_td_m), std::fabs(b.y_td_m));
+  EXPECT_LT(tr_pushed, tr_nominal);
+  EXPECT_LT(b.t_decision_s, a.t_decision_s);
+  EXPECT_GT(s * b.y_td_m, s * a.y_td_m);  // wider: further toward the swing side
+  // The Fig. 4 curves are in the outputs: the coronal value's minimum over t moves earlier.
+  auto argmin = [](const std::array<float, kMaxTdSamples>& v, int n) {
+    return static_cast<int>(std::min_element(v.begin(), v.begin() + n) - v.begin());
+  };
+  EXPECT_LE(b.t_s[argmin(b.v_coronal, b.num_samples)], a.t_s[argmin(a.v_coronal, a.num_samples)]);
+  if (const char* dir = std::getenv("STRIDE_WALKER_CSV_DIR")) {
+    std::ofstream f(std::string(dir) + "/fig4_values.csv");
+    f << "t,total_nominal,Vs,Vr,Vx,Vy,Vz,total_pushed,Vs_p,Vr_p,Vx_p,Vy_p,Vz_p\n";
+    for (int k = 0; k < a.num_samples; ++k)
+      f << a.t_s[k] << "," << a.total_value[k] << "," << a.v_sagittal[k] << "," << a.v_coronal[k] << ","
+        << a.v_swing_x[k] << "," << a.v_swing_y[k] << "," << a.v_swing_z[k] << "," << b.total_value[k] << ","
+        << b.v_sagittal[k] << "," << b.v_coronal[k] << "," << b.v_swing_x[k] << "," << b.v_swing_y[k] << ","
+        << b.v_swing_z[k] << "\n";
+  }
+}
+
+TEST(Walker, DecisionsOnRealTablesWithinOnePercentOfBruteForce) {
+  // Proof (a) on the real tables, over states visited by the walker (pushed and not).
+  REQUIRE_TABLES();
+  const Coordinator& c = real().c;
+  PointMassWalker w(c);
+  w.sagittal_index = c.sagittal_index_for(0.56);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-0.3, 0.3);
+  stride::test::BruteForceStats stats;
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs out;
+  int n = 0;
+  while (n < 1000 && w.step()) {
+    if (w.s.phase != Phase::kSingleSupport || (w.log.size() % 3) != 0) continue;
+    CoordinatorInputs in = w.inputs();
+    in.cdot_mps[0] += U(rng);
+    in.cdot_mps[1] += U(rng);
+    in.sagittal_index = static_cast<int>(rng() % c.num_sagittal());
+    (void)c.step(in, ws, out);
+    const auto bf = stride::test::brute_force(c, in, 121, 91, 51);
+    stats.add(c, in, out, bf);
+    EXPECT_LE(stats.last_excess, 0.01 * bf.range) << "state " << n;
+    ++n;
+  }
+  EXPECT_FALSE(w.s.fallen);
+  EXPECT_GE(n, 1000);
+  std::printf("real tables, %s\n", stats.summary().c_str());
+}
+
+TEST(Walker, WholeWalkAllocatesNothing) {
+  REQUIRE_TABLES();
+  PointMassWalker w(real().c);
+  w.sagittal_index = real().c.sagittal_index_for(0.56);
+  w.log.reserve(5000);
+  w.touchdown_times.reserve(100);
+  w.touchdown_cx.reserve(100);
+  w.step_width.reserve(100);
+  w.liftoff_times.reserve(100);
+  stride::test::AllocGuard guard;
+  run_until(w, 10.0);
+  EXPECT_EQ(guard.allocations(), 0u);
+  EXPECT_FALSE(w.s.fallen);
+}
+
+}  // namespace
