@@ -27,3 +27,10 @@ add_test(NAME drivers_vcan_lockstep
           $<TARGET_FILE:stride-can-lockstep> $<TARGET_FILE:drivers_socketcan_test>
           ${CMAKE_CURRENT_BINARY_DIR}/vcan)
 set_tests_properties(drivers_vcan_lockstep PROPERTIES LABELS vcan TIMEOUT 600 SKIP_RETURN_CODE 77)
+
+stride_add_gtest(drivers_config_test LABELS unit SOURCES config_test.cc LIBS stride_drivers_config)
+target_compile_definitions(drivers_config_test PRIVATE STRIDE_DBC_PATH="${PROJECT_SOURCE_DIR}/drivers/stride.dbc")
+
+# stride-busload on the default map must pass its 50 % limit.
+add_test(NAME drivers_busload_default_map COMMAND stride-busload --limit 50)
+set_tests_properties(drivers_busload_default_map PROPERTIES LABELS unit)
