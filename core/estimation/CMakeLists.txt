@@ -1,0 +1,1 @@
+stride_core_module(estimation SOURCES src/state_estimator.cc DEPS stride_core_model stride_core_common)

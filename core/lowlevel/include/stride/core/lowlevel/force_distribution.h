@@ -1,0 +1,83 @@
+#pragma once
+/// @file
+/// Double-support force distribution (paper Section IV-B, eqs. 36-39): split a
+/// desired total ground reaction force f and moment n (about the CoM) over the
+/// two point feet, each with a force (3) and a roll/pitch torque (2), under
+///   (36) CoP:       |tau_x| <= w_f fz, |tau_y| <= l_f fz   (times cop_margin)
+///   (37) friction:  |f_x|, |f_y| <= mu fz / sqrt(2)   (inner pyramid of the cone)
+///   (38) yaw:       the feet transmit no commanded yaw torque (tau_z = 0), so
+///                   |tau_z| <= mu_r fz holds trivially; the yaw moment comes
+///                   from the horizontal forces
+///   unilateral:     fz >= fz_min
+/// minimising eq. 39, C = sum_i (f_ix^2 + f_iy^2 + a (tau_ix^2 + tau_iy^2)) / f_iz,
+/// whose optimum puts both feet at the same relative CoP offset and the same
+/// force direction. The 1/f_iz weights are frozen at the previous iterate
+/// (two outer passes, started from the split that puts the CoM on the line
+/// between the feet, eqs. 28/29), which makes each pass a strictly convex QP:
+///   min  C(x) + k_eq |A x - b|^2 + eps sum_i (f_iz - fbar_iz)^2   s.t.  G x <= g
+/// solved exactly by a primal active-set method from a feasible start. The
+/// equalities (total force and moment) are a heavy penalty rather than hard:
+/// when they cannot be met within the limits the result is the nearest
+/// feasible distribution (least-squares in the equality residual) and the
+/// status is kInfeasible.
+///
+/// Frames: everything in Ground; n is about the CoM c; feet are points p_L, p_R.
+/// Real-time safe: fixed-size Eigen, no heap, bounded iterations.
+
+#include <array>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "stride/core/status.h"
+#include "stride/tables/constants.h"
+
+namespace stride::core::lowlevel {
+
+using Vec3 = Eigen::Vector3d;
+
+/// Limits and weights of the distribution. Units in the names.
+struct ForceDistributionConfig {
+  double mu = stride::tables::kFriction;                 ///< Coulomb friction (cone)
+  double foot_half_width_m = stride::tables::kFootHalfWidth_m;    ///< w_f
+  double foot_half_length_m = stride::tables::kFootHalfLength_m;  ///< l_f
+  double cop_margin = 0.95;      ///< use this fraction of the CoP limits
+  double fz_min_N = 10.0;        ///< least normal force per foot
+  double a_torque_1pm2 = 100.0;  ///< eq. 39 weight a on the foot torques, 1/m^2
+  double eps_split_1pN = 1e-4;   ///< regularisation of the vertical split toward fbar
+  double k_eq_force_1pN = 1e6;   ///< equality penalty on the force rows, 1/N
+  double k_eq_moment_1pNm2 = 1e6;  ///< equality penalty on the moment rows, 1/(N m^2)
+  double infeasible_tol_N = 1e-2;  ///< equality residual (N, and N m) above which kInfeasible
+};
+
+/// Per-foot contact wrench in Ground at the foot point.
+struct FootWrench {
+  Vec3 f_W_N = Vec3::Zero();   ///< force of the ground on the foot
+  double tau_x_Nm = 0.0;       ///< roll torque of the ground on the foot (Ground x)
+  double tau_y_Nm = 0.0;       ///< pitch torque (Ground y)
+};
+
+/// The result: [0] left, [1] right, and the achieved total (for diagnostics).
+struct ForceDistribution {
+  std::array<FootWrench, 2> foot{};
+  Vec3 f_total_W_N = Vec3::Zero();      ///< achieved total force
+  Vec3 n_total_com_W_Nm = Vec3::Zero(); ///< achieved total moment about the CoM
+  double residual_force_N = 0.0;        ///< |f_achieved - f_des|
+  double residual_moment_Nm = 0.0;      ///< |n_achieved - n_des|
+  int iterations = 0;                   ///< active-set iterations (both passes)
+};
+
+/// Distributes f_des (Ground, N) and n_des (about c_W, N m) over the feet at
+/// p_W_left, p_W_right. Returns kOk, or kInfeasible with the nearest feasible
+/// distribution in out. Real-time safe.
+[[nodiscard]] Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W_N,
+                                       const Vec3& n_des_com_W_Nm, const Vec3& c_W_m,
+                                       const Vec3& p_W_left_m, const Vec3& p_W_right_m,
+                                       ForceDistribution& out) noexcept;
+
+/// Checks a wrench against (36)-(37) and the unilateral bound with a relative
+/// tolerance: true when feasible. For tests and supervisors.
+[[nodiscard]] bool wrench_feasible(const ForceDistributionConfig& cfg, const FootWrench& w,
+                                   double tol = 1e-9) noexcept;
+
+}  // namespace stride::core::lowlevel

@@ -1,0 +1,140 @@
+// Double-support force distribution (eqs. 36-39): constraints met on seeded
+// random feasible cases, impossible cases flagged with a feasible nearest
+// answer, the equal-CoP-offset property, zero heap.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "alloc_guard.h"
+#include "stride/core/lowlevel/force_distribution.h"
+
+namespace {
+
+using namespace stride::core;
+using namespace stride::core::lowlevel;
+
+constexpr double kM = 78.0, kG = 9.81;
+
+struct Case {
+  Vec3 c, pL, pR, f, n;
+};
+
+// A case built from a known feasible distribution, so it must be solvable.
+Case feasible_case(std::mt19937_64& rng, const ForceDistributionConfig& cfg) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Case k;
+  k.pL = Vec3(0.3 * u(rng), 0.10 + 0.05 * u(rng), 0.0);
+  k.pR = Vec3(0.3 * u(rng), -0.10 + 0.05 * u(rng), 0.0);
+  const double w = 0.5 + 0.4 * u(rng);
+  k.c = w * k.pL + (1 - w) * k.pR + Vec3(0.03 * u(rng), 0.03 * u(rng), 0.95 + 0.05 * u(rng));
+  const double fz = kM * kG * (1.0 + 0.3 * u(rng));
+  const double zL = w * fz, zR = (1 - w) * fz;
+  const double s = 0.8;  // stay inside the limits
+  const double mu = cfg.mu / std::sqrt(2.0);
+  Vec3 fL(s * mu * zL * u(rng), s * mu * zL * u(rng), zL);
+  Vec3 fR(s * mu * zR * u(rng), s * mu * zR * u(rng), zR);
+  const double wf = cfg.cop_margin * cfg.foot_half_width_m, lf = cfg.cop_margin * cfg.foot_half_length_m;
+  Vec3 tL(s * wf * zL * u(rng), s * lf * zL * u(rng), 0), tR(s * wf * zR * u(rng), s * lf * zR * u(rng), 0);
+  k.f = fL + fR;
+  k.n = (k.pL - k.c).cross(fL) + tL + (k.pR - k.c).cross(fR) + tR;
+  return k;
+}
+
+TEST(ForceDistribution, RandomFeasibleCasesMeetConstraintsAndTotals) {
+  ForceDistributionConfig cfg;
+  std::mt19937_64 rng(36);
+  int ok = 0;
+  double worst_f = 0, worst_n = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Case k = feasible_case(rng, cfg);
+    ForceDistribution out;
+    const Status s = distribute_forces(cfg, k.f, k.n, k.c, k.pL, k.pR, out);
+    EXPECT_EQ(s, Status::kOk) << "case " << i;
+    ok += s == Status::kOk;
+    for (const FootWrench& w : out.foot) EXPECT_TRUE(wrench_feasible(cfg, w, 1e-9)) << "case " << i;
+    worst_f = std::max(worst_f, out.residual_force_N);
+    worst_n = std::max(worst_n, out.residual_moment_Nm);
+    EXPECT_LE(out.iterations, 60);
+  }
+  EXPECT_LT(worst_f, 1e-2);
+  EXPECT_LT(worst_n, 1e-2);
+  std::printf("2000 feasible cases: %d kOk, worst residual force %.2e N, moment %.2e N m\n", ok, worst_f,
+              worst_n);
+}
+
+TEST(ForceDistribution, RandomDemandsAlwaysReturnFeasibleWrenches) {
+  // Arbitrary demands (many impossible): the answer always satisfies (36)-(37);
+  // whenever the demand is not met the status says so.
+  ForceDistributionConfig cfg;
+  std::mt19937_64 rng(37);
+  std::normal_distribution<double> n01(0, 1);
+  int infeasible = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Vec3 pL(0.2 * n01(rng), 0.1, 0), pR(0.2 * n01(rng), -0.1, 0);
+    const Vec3 c(0.1 * n01(rng), 0.1 * n01(rng), 0.95);
+    const Vec3 f(200 * n01(rng), 200 * n01(rng), 765 + 500 * n01(rng));
+    const Vec3 n(100 * n01(rng), 100 * n01(rng), 30 * n01(rng));
+    ForceDistribution out;
+    const Status s = distribute_forces(cfg, f, n, c, pL, pR, out);
+    ASSERT_TRUE(s == Status::kOk || s == Status::kInfeasible);
+    for (const FootWrench& w : out.foot) EXPECT_TRUE(wrench_feasible(cfg, w, 1e-9)) << "case " << i;
+    if (s == Status::kOk) {
+      EXPECT_LT(out.residual_force_N, cfg.infeasible_tol_N);
+      EXPECT_LT(out.residual_moment_Nm, cfg.infeasible_tol_N);
+    } else {
+      ++infeasible;
+      EXPECT_TRUE(out.residual_force_N > cfg.infeasible_tol_N || out.residual_moment_Nm > cfg.infeasible_tol_N);
+    }
+  }
+  EXPECT_GT(infeasible, 100);  // the generator does produce impossible demands
+}
+
+TEST(ForceDistribution, ImpossibleDemandsAreFlagged) {
+  ForceDistributionConfig cfg;
+  const Vec3 pL(0, 0.1, 0), pR(0, -0.1, 0), c(0, 0, 0.95);
+  ForceDistribution out;
+  // Pulling on the ground.
+  EXPECT_EQ(distribute_forces(cfg, Vec3(0, 0, -100), Vec3::Zero(), c, pL, pR, out), Status::kInfeasible);
+  for (const FootWrench& w : out.foot) EXPECT_TRUE(wrench_feasible(cfg, w));
+  // Shear beyond friction.
+  EXPECT_EQ(distribute_forces(cfg, Vec3(600, 0, 765), Vec3::Zero(), c, pL, pR, out), Status::kInfeasible);
+  for (const FootWrench& w : out.foot) EXPECT_TRUE(wrench_feasible(cfg, w));
+  // Pitch moment beyond what the feet's length allows (CoP off the feet).
+  EXPECT_EQ(distribute_forces(cfg, Vec3(0, 0, 765), Vec3(0, 300, 0), c, pL, pR, out), Status::kInfeasible);
+  for (const FootWrench& w : out.foot) EXPECT_TRUE(wrench_feasible(cfg, w));
+  // The nearest feasible answer saturates the CoP in the asked direction.
+  EXPECT_GT(out.foot[0].tau_y_Nm + out.foot[1].tau_y_Nm, 0.9 * cfg.cop_margin * cfg.foot_half_length_m * 765);
+  // Non-finite input.
+  EXPECT_EQ(distribute_forces(cfg, Vec3(0, 0, NAN), Vec3::Zero(), c, pL, pR, out), Status::kNonFinite);
+}
+
+TEST(ForceDistribution, StandingSplitsEvenlyAndCopOffsetsMatch) {
+  ForceDistributionConfig cfg;
+  const Vec3 pL(0, 0.1, 0), pR(0, -0.1, 0), c(0, 0, 0.95);
+  ForceDistribution out;
+  ASSERT_EQ(distribute_forces(cfg, Vec3(0, 0, kM * kG), Vec3::Zero(), c, pL, pR, out), Status::kOk);
+  EXPECT_NEAR(out.foot[0].f_W_N.z(), kM * kG / 2, 1e-3);
+  EXPECT_NEAR(out.foot[1].f_W_N.z(), kM * kG / 2, 1e-3);
+  // A forward pitch moment with the CoM off-centre: equal CoP offsets (eq. 39's property).
+  const Vec3 c2(0.0, 0.04, 0.95);
+  ASSERT_EQ(distribute_forces(cfg, Vec3(10, 0, kM * kG), Vec3(0, 30, 0), c2, pL, pR, out), Status::kOk);
+  const double copL = out.foot[0].tau_y_Nm / out.foot[0].f_W_N.z();
+  const double copR = out.foot[1].tau_y_Nm / out.foot[1].f_W_N.z();
+  EXPECT_NEAR(copL, copR, 2e-3);
+  EXPECT_NEAR(out.foot[0].f_W_N.x() / out.foot[0].f_W_N.z(), out.foot[1].f_W_N.x() / out.foot[1].f_W_N.z(), 2e-3);
+}
+
+TEST(ForceDistribution, NoHeap) {
+  ForceDistributionConfig cfg;
+  std::mt19937_64 rng(38);
+  std::vector<Case> cases;
+  for (int i = 0; i < 200; ++i) cases.push_back(feasible_case(rng, cfg));
+  ForceDistribution out;
+  stride::test::AllocGuard guard;
+  int ok = 0;
+  for (const Case& k : cases) ok += distribute_forces(cfg, k.f, k.n, k.c, k.pL, k.pR, out) == Status::kOk;
+  EXPECT_EQ(guard.allocations(), 0u);
+  EXPECT_EQ(ok, 200);
+}
+
+}  // namespace
