@@ -1,1 +1,51 @@
-# firmware/: see README.md in this folder.
+# firmware/: the deployed 400 Hz program (issue 8). See README.md.
+# stride_firmware_lib: everything but main(), so that tests, stride-jitter and
+# the simulator-in-process demo link the real cycle code.
+
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 CONFIG QUIET)
+
+add_library(stride_firmware_lib STATIC
+  src/commands.cc
+  src/config.cc
+  src/controllers.cc
+  src/cycle.cc
+  src/log.cc
+  src/control_socket.cc
+  src/rt.cc
+  src/can_robot_io.cc
+  src/tables_check.cc)
+target_include_directories(stride_firmware_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(stride_firmware_lib
+  PUBLIC stride_core_supervisor stride_core_common stride_drivers_proto Threads::Threads
+  PRIVATE nlohmann_json::nlohmann_json stride_warnings)
+target_compile_options(stride_firmware_lib PRIVATE -Werror)
+
+# The bus factory needs the drivers' CanBus implementations (issue 7); they
+# land as separate targets.
+add_library(stride_firmware_buses STATIC src/bus_factory.cc)
+target_link_libraries(stride_firmware_buses PUBLIC stride_firmware_lib PRIVATE stride_warnings)
+foreach(t stride_drivers_socketcan stride_drivers_vbus stride_drivers_virtual stride_drivers)
+  if(TARGET ${t})
+    target_link_libraries(stride_firmware_buses PUBLIC ${t})
+    string(TOUPPER ${t} _def)
+    target_compile_definitions(stride_firmware_buses PRIVATE HAVE_${_def}=1)
+  endif()
+endforeach()
+
+add_executable(stride-firmware src/main.cc)
+target_link_libraries(stride-firmware PRIVATE stride_firmware_buses stride_firmware_lib stride_warnings)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(stride-firmware PRIVATE CLI11::CLI11)
+endif()
+
+# stride-ctl and stride-jitter live in tools/ but are built with the firmware
+# they talk to (tools/CMakeLists.txt does not add subfolders on its own).
+add_subdirectory(${PROJECT_SOURCE_DIR}/tools/ctl ${CMAKE_BINARY_DIR}/tools/ctl)
+add_subdirectory(${PROJECT_SOURCE_DIR}/tools/jitter ${CMAKE_BINARY_DIR}/tools/jitter)
+
+# Install: the program, its default configuration and the systemd unit.
+install(TARGETS stride-firmware stride-ctl RUNTIME DESTINATION bin)
+install(FILES config/stride-firmware.json DESTINATION etc/stride)
+install(FILES deploy/stride-firmware.service deploy/stride-can.service DESTINATION lib/systemd/system)
+install(FILES README.md DESTINATION share/doc/stride/firmware)

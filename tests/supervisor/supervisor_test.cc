@@ -29,7 +29,7 @@ sv::SupervisorLimits limits() {
 sv::SupervisorInputs healthy() {
   sv::SupervisorInputs in;
   in.now_ns = 1000 * kMs;
-  for (int n = 0; n < 15; ++n) in.nodes[n] = sv::NodeHealth{in.now_ns - 2'500'000, true, false};
+  for (int n = 0; n < 15; ++n) in.nodes[n] = sv::NodeHealth{in.now_ns - 2'500'000, true, false, in.now_ns - 100'000'000, true};
   for (int j = 0; j < sv::kNumJoints; ++j) {
     in.q_rad[j] = 0.1 * (j % 3);
     in.qd_radps[j] = 0.01;
@@ -241,6 +241,21 @@ TEST(Supervisor, PreflightChecksTables) {
   auto in = healthy();
   in.nodes[12].seen = false;
   EXPECT_EQ(sv::preflight(limits(), in, stride::core::Status::kOk).reason, Reason::kNodeStale);
+}
+
+TEST(Supervisor, PreflightNeedsHeartbeats) {
+  auto in = healthy();
+  in.nodes[3].heartbeat_seen = false;
+  auto v = sv::preflight(limits(), in, stride::core::Status::kOk);
+  EXPECT_EQ(v.reason, Reason::kNodeStale);
+  EXPECT_EQ(v.index, 3);
+  in = healthy();
+  in.nodes[9].last_heartbeat_ns = in.now_ns - 600'000'000;  // older than the 0.5 s default
+  v = sv::preflight(limits(), in, stride::core::Status::kOk);
+  EXPECT_EQ(v.reason, Reason::kNodeStale);
+  EXPECT_EQ(v.index, 9);
+  // Heartbeats are a preflight matter only: the running check ignores them.
+  EXPECT_FALSE(sv::check(limits(), in).tripped());
 }
 
 TEST(Supervisor, LatchesFirstTrip) {

@@ -140,6 +140,12 @@ Verdict check(const SupervisorLimits& lim, const SupervisorInputs& in) noexcept 
 
 Verdict preflight(const SupervisorLimits& lim, const SupervisorInputs& in, Status tables_status) noexcept {
   if (!ok(tables_status)) return make(Reason::kPreflight, static_cast<int>(tables_status), 0.0);
+  for (int n = 0; n < lim.num_nodes; ++n) {
+    const NodeHealth& h = in.nodes[n];
+    if (!h.heartbeat_seen) return make(Reason::kNodeStale, n, INFINITY);
+    const std::int64_t age_ns = in.now_ns - h.last_heartbeat_ns;
+    if (age_ns > lim.heartbeat_timeout_ns) return make(Reason::kNodeStale, n, static_cast<double>(age_ns) * 1e-9);
+  }
   SupervisorInputs pre = in;
   pre.check_commands = false;
   pre.controller_fault = false;
@@ -156,7 +162,7 @@ Status validate(const SupervisorLimits& lim) noexcept {
   }
   if (!(lim.tau_cmd_trip_factor >= 1.0) || !(lim.gyro_max_radps > 0.0) || !(lim.acc_max_mps2 > 0.0) ||
       !(lim.quat_norm_tol > 0.0) || !(lim.foot_force_min_N < lim.foot_force_max_N) || !(lim.tilt_max_rad > 0.0) ||
-      lim.max_consecutive_overruns == 0)
+      lim.max_consecutive_overruns == 0 || lim.heartbeat_timeout_ns <= 0)
     return Status::kInvalidArgument;
   return Status::kOk;
 }

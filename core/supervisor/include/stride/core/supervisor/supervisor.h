@@ -62,6 +62,8 @@ struct NodeHealth {
   std::int64_t last_rx_ns = 0;  ///< monotonic time of the node's last valid data frame
   bool seen = false;            ///< at least one valid data frame since activation
   bool emcy = false;            ///< the node reported an emergency since activation
+  std::int64_t last_heartbeat_ns = 0;  ///< monotonic time of the node's last heartbeat
+  bool heartbeat_seen = false;         ///< a heartbeat arrived since activation (preflight needs it)
 };
 
 /// Per-joint-drive limits. Angles in the joint's calibrated frame.
@@ -88,6 +90,7 @@ struct SupervisorLimits {
   double tilt_max_rad = 0.785;         ///< torso tilt from upright that means a fall
   std::uint32_t max_consecutive_overruns = 3;  ///< this many overruns in a row trip
   int num_buses = 1;                   ///< buses watched for bus-off, <= kMaxBuses
+  std::int64_t heartbeat_timeout_ns = 500'000'000;  ///< preflight: every node's heartbeat younger than this
 };
 
 /// Everything the checks look at, gathered by the firmware each cycle.
@@ -123,7 +126,7 @@ struct Verdict {
 /// Runs every check once. Pure; RT-safe; O(nodes + joints).
 [[nodiscard]] Verdict check(const SupervisorLimits& limits, const SupervisorInputs& in) noexcept;
 
-/// Preflight (before torque enable): every node present and fresh, every
+/// Preflight (before torque enable): every node present with a heartbeat and fresh data, every
 /// measurement finite and in range, the IMU quaternion normalised, and the
 /// tables valid. Returns the first failure (kPreflight never appears: the
 /// failing check's own reason is returned). Pure; RT-safe.

@@ -1,0 +1,203 @@
+#pragma once
+/// @file
+/// TEMPORARY ADAPTER standing in for simhost's emulated CAN nodes (issue 6)
+/// until they land: a fake robot whose 12 drives, IMU and two foot sensors
+/// speak the Stride protocol over the drivers' InProcessBus (one hub per
+/// configured bus). No physics: joints report the positions/velocities set in
+/// the knobs, drives follow the torque-enable handshake and echo the commanded
+/// torque. step() answers whatever the firmware wrote (NMT, commands, SYNC).
+/// Fault knobs per node and bus (silence, EMCY, bad values, bus-off, malformed
+/// frames). Used by the firmware tests and by stride-jitter (--robot fake).
+/// Not RT-safe to construct; step() does no heap work.
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "stride/drivers/can_bus.h"
+#include "stride/drivers/inprocess_bus.h"
+#include "stride/drivers/protocol.h"
+#include "stride/firmware/config.h"
+
+namespace stride::firmware::fake {
+
+namespace drv = stride::drivers;
+namespace proto = stride::drivers::proto;
+
+/// A CanBus decorator that can pretend to be bus-off.
+class BusOffSwitch final : public drv::CanBus {
+ public:
+  explicit BusOffSwitch(std::unique_ptr<drv::CanBus> inner) : inner_(std::move(inner)) {}
+  drv::IoResult read(std::span<drv::CanFrame> out) noexcept override {
+    if (off) return {drv::Status::kFault, 0, drv::kEventNone};
+    return inner_->read(out);
+  }
+  drv::IoResult write(std::span<const drv::CanFrame> f) noexcept override {
+    if (off) return {drv::Status::kFault, 0, drv::kEventNone};
+    return inner_->write(f);
+  }
+  drv::BusStatus status() const noexcept override {
+    drv::BusStatus s = inner_->status();
+    if (off) s.state = drv::BusState::kBusOff;
+    return s;
+  }
+  drv::BusCounters counters() const noexcept override { return inner_->counters(); }
+  drv::Status set_filters(std::span<const drv::CanFilter> f) noexcept override { return inner_->set_filters(f); }
+  void set_restart_policy(const drv::RestartPolicy& p) noexcept override { inner_->set_restart_policy(p); }
+  void poll_restart() noexcept override {}
+  drv::Status restart() noexcept override { return drv::Status::kOk; }
+  bool wait_readable(std::int64_t t) noexcept override { return inner_->wait_readable(t); }
+  const char* name() const noexcept override { return inner_->name(); }
+  bool off = false;
+
+ private:
+  std::unique_ptr<drv::CanBus> inner_;
+};
+
+class FakeNodes {
+ public:
+  explicit FakeNodes(const stride::firmware::FirmwareConfig& cfg) : cfg_(cfg) {
+    for (std::size_t b = 0; b < cfg.buses.size(); ++b) {
+      hubs_.push_back(std::make_unique<drv::InProcessHub>(cfg.buses[b].name, 4096, false));
+      firmware_side_.push_back(std::make_unique<BusOffSwitch>(hubs_.back()->attach("firmware")));
+      robot_side_.push_back(hubs_.back()->attach("robot"));
+    }
+    for (int j = 0; j < 12; ++j) q_raw[j] = 0.05 * (j % 4);
+  }
+  /// The robot-side endpoint of bus b (e.g. to wait_readable() on it from a responder thread).
+  drv::CanBus& robot_bus(int b) { return *robot_side_[static_cast<std::size_t>(b)]; }
+  std::vector<drv::CanBus*> firmware_buses() {
+    std::vector<drv::CanBus*> v;
+    for (auto& b : firmware_side_) v.push_back(b.get());
+    return v;
+  }
+  BusOffSwitch& bus(int b) { return *firmware_side_[static_cast<std::size_t>(b)]; }
+
+  /// Answers whatever the firmware wrote: NMT, configs, commands, SYNC.
+  void step() noexcept {
+    std::array<drv::CanFrame, 64> buf;
+    for (std::size_t b = 0; b < robot_side_.size(); ++b) {
+      for (;;) {
+        const drv::IoResult r = robot_side_[b]->read(buf);
+        for (std::uint32_t i = 0; i < r.count; ++i) handle(static_cast<int>(b), buf[i]);
+        if (r.count < buf.size()) break;
+      }
+    }
+  }
+
+  // ---- knobs ----
+  std::array<double, 12> q_raw{};
+  std::array<double, 12> qd_raw{};
+  std::array<bool, 12> tau_override{};
+  std::array<double, 12> tau_meas{};
+  std::array<double, 4> quat{1, 0, 0, 0};
+  std::array<double, 3> gyro{0, 0, 0};
+  std::array<double, 2> fz{380.0, 385.0};
+  std::array<bool, 16> silent{};   ///< by node slot in cfg.nodes: sends nothing
+  std::array<bool, 16> no_heartbeat{};
+  int emcy_node = -1;              ///< node id that sends one EMCY next step
+  bool send_corrupt = false;       ///< add one malformed frame per SYNC
+  std::array<proto::DriveState, 12> drive{};
+  std::array<double, 12> tau_cmd{};
+  std::array<proto::JointControl, 12> control{};
+  std::uint64_t syncs = 0;
+
+ private:
+  void send(int bus, const drv::CanFrame& f) noexcept {
+    (void)robot_side_[static_cast<std::size_t>(bus)]->write(std::span<const drv::CanFrame>(&f, 1));
+  }
+  int slot_of(std::uint8_t id) const noexcept {
+    for (std::size_t k = 0; k < cfg_.nodes.size(); ++k)
+      if (cfg_.nodes[k].id == id) return static_cast<int>(k);
+    return -1;
+  }
+  void handle(int bus, const drv::CanFrame& f) noexcept {
+    proto::Message m;
+    if (proto::decode(f, m) != proto::DecodeError::kOk) return;
+    if (m.id.kind == proto::MsgKind::kJointCommand) {
+      const int j = proto::joint_of_node(m.id.node);
+      const auto& c = m.joint_command;
+      control[j] = c.control;
+      switch (c.control) {
+        case proto::JointControl::kEnableRequest:
+          if (drive[j] == proto::DriveState::kDisabled) drive[j] = proto::DriveState::kEnabled;
+          break;
+        case proto::JointControl::kTorque:
+          if (drive[j] == proto::DriveState::kEnabled || drive[j] == proto::DriveState::kTorque) drive[j] = proto::DriveState::kTorque;
+          tau_cmd[j] = c.tau_Nm;
+          break;
+        case proto::JointControl::kDamping: drive[j] = proto::DriveState::kDamping; tau_cmd[j] = 0; break;
+        case proto::JointControl::kDisable: drive[j] = proto::DriveState::kDisabled; tau_cmd[j] = 0; break;
+      }
+    } else if (m.id.kind == proto::MsgKind::kSync) {
+      answer_sync(bus, m.sync.counter);
+    }
+  }
+  void answer_sync(int bus, std::uint8_t counter) noexcept {
+    if (bus == 0) ++syncs;
+    drv::CanFrame f;
+    for (std::size_t k = 0; k < cfg_.nodes.size(); ++k) {
+      const auto& n = cfg_.nodes[k];
+      if (n.bus != bus || silent[k]) continue;
+      if (n.kind == stride::firmware::NodeKind::kJoint) {
+        proto::JointState s;
+        s.q_rad = q_raw[n.index];
+        s.qd_radps = qd_raw[n.index];
+        s.tau_Nm = tau_override[n.index] ? tau_meas[n.index] : tau_cmd[n.index];
+        s.state = drive[n.index];
+        s.flags = proto::kJsPressureOk;
+        s.sync_counter = counter;
+        if (proto::encode(n.id, s, f) == proto::EncodeError::kOk) send(bus, f);
+      } else if (n.kind == stride::firmware::NodeKind::kImu) {
+        proto::ImuGyro g;
+        g.w_I_radps = gyro;
+        g.status = proto::kImuOk;
+        g.sync_counter = counter;
+        if (proto::encode(g, f) == proto::EncodeError::kOk) send(bus, f);
+        proto::ImuAccel a;
+        a.f_I_mps2 = {0, 0, 9.81};
+        a.status = proto::kImuOk;
+        a.sync_counter = counter;
+        if (proto::encode(a, f) == proto::EncodeError::kOk) send(bus, f);
+        proto::ImuQuat q;
+        q.q_WI = quat;
+        if (proto::encode(q, f) == proto::EncodeError::kOk) send(bus, f);
+      } else {
+        proto::FootForce ff;
+        ff.f_N = {0, 0, fz[n.index]};
+        ff.status = proto::kFootOk;
+        ff.sync_counter = counter;
+        if (proto::encode(n.id, ff, f) == proto::EncodeError::kOk) send(bus, f);
+        proto::FootMoment fm;
+        fm.sync_counter = counter;
+        fm.status = proto::kFootOk;
+        if (proto::encode(n.id, fm, f) == proto::EncodeError::kOk) send(bus, f);
+      }
+      if (!no_heartbeat[k] && syncs % 40 == 1) {
+        proto::Heartbeat hb;
+        hb.state = proto::NmtState::kOperational;
+        if (proto::encode(n.id, hb, f) == proto::EncodeError::kOk) send(bus, f);
+      }
+      if (emcy_node == n.id) {
+        proto::Emcy e;
+        e.code = proto::EmcyCode::kValveFault;
+        if (proto::encode(n.id, e, f) == proto::EncodeError::kOk) send(bus, f);
+        emcy_node = -1;
+      }
+    }
+    if (send_corrupt) {
+      drv::CanFrame bad;
+      bad.id = 0x181;
+      bad.len = 3;  // JointState has DLC 8
+      send(bus, bad);
+    }
+  }
+
+  const stride::firmware::FirmwareConfig& cfg_;
+  std::vector<std::unique_ptr<drv::InProcessHub>> hubs_;
+  std::vector<std::unique_ptr<BusOffSwitch>> firmware_side_;
+  std::vector<std::unique_ptr<drv::CanBus>> robot_side_;
+};
+
+}  // namespace stride::firmware::fake

@@ -1,0 +1,246 @@
+#include "stride/firmware/can_robot_io.h"
+
+#include <cmath>
+
+namespace stride::firmware {
+
+using stride::core::Status;
+namespace drv = stride::drivers;
+namespace proto = stride::drivers::proto;
+
+Status CanRobotIo::configure(const FirmwareConfig& cfg, std::span<drv::CanBus* const> buses) {
+  if (buses.size() != cfg.buses.size() || buses.size() > static_cast<std::size_t>(kMaxBuses)) return Status::kInvalidArgument;
+  cfg_ = &cfg;
+  num_buses_ = static_cast<int>(buses.size());
+  for (int b = 0; b < num_buses_; ++b) {
+    if (buses[b] == nullptr) return Status::kInvalidArgument;
+    buses_[b] = buses[b];
+  }
+  node_slot_.fill(-1);
+  for (std::size_t k = 0; k < cfg.nodes.size(); ++k) node_slot_[cfg.nodes[k].id] = static_cast<std::int8_t>(k);
+  // The drives answer on the protocol's fixed ids; a config whose node ids disagree with the
+  // protocol's node numbering would silently misroute, so refuse it.
+  for (const NodeConfig& n : cfg.nodes) {
+    if (n.kind == NodeKind::kJoint && n.id != proto::joint_node(n.index)) return Status::kInvalidArgument;
+    if (n.kind == NodeKind::kImu && n.id != proto::kImuNode) return Status::kInvalidArgument;
+    if (n.kind == NodeKind::kFoot && n.id != proto::foot_node(n.index)) return Status::kInvalidArgument;
+  }
+  for (int b = 0; b < num_buses_; ++b) {
+    drv::RestartPolicy rp;
+    rp.mode = drv::RestartPolicy::Mode::kAuto;
+    buses_[b]->set_restart_policy(rp);
+  }
+  m_ = Measurements{};
+  drive_state_.fill(proto::DriveState::kDisabled);
+  return Status::kOk;
+}
+
+Status CanRobotIo::activate() {
+  if (cfg_ == nullptr) return Status::kNotReady;
+  std::array<drv::CanFrame, kNumJoints + 1> frames{};
+  for (int b = 0; b < num_buses_; ++b) {
+    std::size_t n = 0;
+    for (const NodeConfig& node : cfg_->nodes) {
+      if (node.bus != b || node.kind != NodeKind::kJoint) continue;
+      proto::JointConfig jc;
+      jc.tau_max_Nm = cfg_->joints[node.index].tau_cmd_max_Nm;
+      jc.kd_safe_Nmspr = cfg_->joints[node.index].safe_kd_Nms_per_rad;
+      jc.cmd_timeout_syncs = 2;
+      jc.config_id = 1;
+      if (proto::encode(node.id, jc, false, frames[n]) == proto::EncodeError::kOk) ++n;
+    }
+    proto::Nmt start;
+    start.command = proto::NmtCommand::kStart;
+    start.node = 0;
+    if (proto::encode(start, frames[n]) == proto::EncodeError::kOk) ++n;
+    const drv::IoResult r = buses_[b]->write(std::span<const drv::CanFrame>(frames.data(), n));
+    if (r.status != Status::kOk) return r.status;
+  }
+  return Status::kOk;
+}
+
+void CanRobotIo::deactivate() {
+  drv::CanFrame f;
+  proto::Nmt stop;
+  stop.command = proto::NmtCommand::kStop;
+  if (proto::encode(stop, f) != proto::EncodeError::kOk) return;
+  for (int b = 0; b < num_buses_; ++b) (void)buses_[b]->write(std::span<const drv::CanFrame>(&f, 1));
+}
+
+void CanRobotIo::apply(const drv::CanFrame& f) noexcept {
+  proto::Message msg;
+  if (proto::decode(f, msg, &codec_) != proto::DecodeError::kOk) {
+    ++rx_rejected_;
+    return;
+  }
+  const std::uint8_t node = msg.id.node;
+  const int slot = node < node_slot_.size() ? node_slot_[node] : -1;
+  switch (msg.id.kind) {
+    case proto::MsgKind::kJointState: {
+      if (slot < 0) break;
+      const NodeConfig& nc = cfg_->nodes[static_cast<std::size_t>(slot)];
+      const JointConfig& jc = cfg_->joints[nc.index];
+      const proto::JointState& s = msg.joint_state;
+      m_.q_rad[nc.index] = jc.sign * (s.q_rad - jc.offset_rad);
+      m_.qd_radps[nc.index] = jc.sign * s.qd_radps;
+      m_.tau_Nm[nc.index] = jc.sign * s.tau_Nm;
+      drive_state_[nc.index] = s.state;
+      if (s.state == proto::DriveState::kEstop) hw_estop_ = true;
+      got_data_[slot] = true;
+      if (s.sync_counter != node_sync_[slot]) step_mask_[slot] = 0;
+      node_sync_[slot] = s.sync_counter;
+      step_mask_[slot] |= 0x1;
+      break;
+    }
+    case proto::MsgKind::kImuGyro:
+      if (slot < 0) break;
+      m_.imu_gyro_radps = msg.imu_gyro.w_I_radps;
+      got_data_[slot] = true;
+      if (msg.imu_gyro.sync_counter != node_sync_[slot]) step_mask_[slot] = 0;
+      node_sync_[slot] = msg.imu_gyro.sync_counter;
+      step_mask_[slot] |= 0x1;
+      break;
+    case proto::MsgKind::kImuAccel:
+      if (slot < 0) break;
+      m_.imu_acc_mps2 = msg.imu_accel.f_I_mps2;
+      step_mask_[slot] |= 0x2;
+      break;
+    case proto::MsgKind::kImuQuat:
+      if (slot < 0) break;
+      m_.imu_quat_wxyz = msg.imu_quat.q_WI;
+      step_mask_[slot] |= 0x4;
+      break;
+    case proto::MsgKind::kFootForce: {
+      if (slot < 0) break;
+      const NodeConfig& nc = cfg_->nodes[static_cast<std::size_t>(slot)];
+      m_.foot_force_N[nc.index] = msg.foot_force.f_N;
+      got_data_[slot] = true;
+      if (msg.foot_force.sync_counter != node_sync_[slot]) step_mask_[slot] = 0;
+      node_sync_[slot] = msg.foot_force.sync_counter;
+      step_mask_[slot] |= 0x1;
+      break;
+    }
+    case proto::MsgKind::kHeartbeat:
+      if (slot < 0) break;
+      got_heartbeat_[slot] = true;
+      break;
+    case proto::MsgKind::kEmcy:
+      if (slot < 0) break;
+      if (msg.emcy.code != proto::EmcyCode::kNoError) m_.nodes[slot].emcy = true;
+      break;
+    case proto::MsgKind::kEstop:
+      if (msg.estop.source != 0) hw_estop_ = true;  // an e-stop from a node (or a hardware button node)
+      break;
+    default:
+      break;  // SYNC, commands and configs of other masters, moments: not used here
+  }
+}
+
+void CanRobotIo::drain() noexcept {
+  std::array<drv::CanFrame, kBatch> buf;
+  for (int b = 0; b < num_buses_; ++b) {
+    for (int k = 0; k < kMaxBatches; ++k) {
+      const drv::IoResult r = buses_[b]->read(std::span<drv::CanFrame>(buf.data(), buf.size()));
+      for (std::uint32_t i = 0; i < r.count; ++i) apply(buf[i]);
+      rx_frames_ += r.count;
+      if (r.count < buf.size()) break;
+    }
+  }
+}
+
+void CanRobotIo::read(std::int64_t now_ns, Measurements& m) noexcept {
+  if (cfg_ == nullptr) return;
+  drain();
+  m_.bus_off_mask = 0;
+  for (int b = 0; b < num_buses_; ++b) {
+    if (buses_[b]->status().state == drv::BusState::kBusOff) m_.bus_off_mask |= 1u << b;
+  }
+  for (std::size_t k = 0; k < cfg_->nodes.size(); ++k) {
+    if (got_data_[k]) {
+      m_.nodes[k].last_rx_ns = now_ns;
+      m_.nodes[k].seen = true;
+      got_data_[k] = false;
+    }
+    if (got_heartbeat_[k]) {
+      m_.nodes[k].last_heartbeat_ns = now_ns;
+      m_.nodes[k].heartbeat_seen = true;
+      got_heartbeat_[k] = false;
+    }
+  }
+  m_.hw_estop = hw_estop_;
+  m_.rx_frames = rx_frames_;
+  m_.rx_rejected = rx_rejected_;
+  rx_frames_ = rx_rejected_ = 0;
+  m_.t_ns = now_ns;
+  m = m_;
+}
+
+void CanRobotIo::write(std::int64_t, const ActuatorCommands& c) noexcept {
+  if (cfg_ == nullptr) return;
+  const std::uint8_t next = proto::next_sync_counter(sync_);
+  std::array<drv::CanFrame, kMaxNodes + 2> frames;
+  for (int b = 0; b < num_buses_; ++b) {
+    std::size_t n = 0;
+    if (c.estop) {
+      proto::Estop e;
+      e.reason = proto::kEstopSupervisor;
+      e.source = 0;
+      if (proto::encode(e, frames[n]) == proto::EncodeError::kOk) ++n;
+    }
+    for (const NodeConfig& node : cfg_->nodes) {
+      if (node.bus != b || node.kind != NodeKind::kJoint) continue;
+      const int j = node.index;
+      proto::JointCommand jc;
+      jc.sync_counter = sync_;
+      jc.q_des_rad = 0.0;
+      jc.qd_des_radps = 0.0;
+      if (c.torque_enable) {
+        const proto::DriveState s = drive_state_[j];
+        if (s == proto::DriveState::kEnabled || s == proto::DriveState::kTorque) {
+          jc.control = proto::JointControl::kTorque;
+          jc.tau_Nm = cfg_->joints[j].sign * c.tau_Nm[j];
+        } else {
+          jc.control = proto::JointControl::kEnableRequest;  // handshake: tau must be 0
+        }
+      } else if (c.damping) {
+        jc.control = proto::JointControl::kDamping;
+      } else {
+        jc.control = proto::JointControl::kDisable;
+      }
+      if (!std::isfinite(jc.tau_Nm)) jc.tau_Nm = 0.0;
+      if (proto::encode(node.id, jc, frames[n]) == proto::EncodeError::kOk) ++n;
+    }
+    proto::Sync s;
+    s.counter = next;
+    if (proto::encode(s, frames[n]) == proto::EncodeError::kOk) ++n;
+    const drv::IoResult r = buses_[b]->write(std::span<const drv::CanFrame>(frames.data(), n));
+    if (r.count < n) tx_dropped_ += n - r.count;
+  }
+  sync_ = next;
+}
+
+bool CanRobotIo::step_complete() const noexcept {
+  // Joint: its state; IMU: gyro (carries the counter), accel, quaternion; foot: its force.
+  for (std::size_t k = 0; k < cfg_->nodes.size(); ++k) {
+    const std::uint8_t want = cfg_->nodes[k].kind == NodeKind::kImu ? 0x7 : 0x1;
+    if (node_sync_[k] != sync_ || (step_mask_[k] & want) != want) return false;
+  }
+  return true;
+}
+
+bool CanRobotIo::wait_step(std::int64_t timeout_ns) noexcept {
+  if (cfg_ == nullptr || sync_ == 0) return true;  // nothing asked yet
+  // Waits on each bus in turn in short slices (a frame on any bus ends a slice early).
+  std::int64_t left = timeout_ns;
+  constexpr std::int64_t kSlice_ns = 100'000;
+  for (int b = 0;; b = (b + 1) % num_buses_) {
+    drain();
+    if (step_complete()) return true;
+    if (left <= 0) return false;
+    const std::int64_t w = left < kSlice_ns ? left : kSlice_ns;
+    (void)buses_[b]->wait_readable(w);
+    left -= w;
+  }
+}
+
+}  // namespace stride::firmware

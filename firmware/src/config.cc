@@ -1,0 +1,422 @@
+// Configuration file loader: nlohmann-json parse, a position index for error
+// lines, then a strict schema walk (unknown keys are refused: a typo in a gain
+// name must not silently fall back to a default).
+#include "stride/firmware/config.h"
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+namespace stride::firmware {
+
+using nlohmann::json;
+namespace sv = stride::core::supervisor;
+
+std::string ConfigError::message() const {
+  std::ostringstream s;
+  s << file;
+  if (line > 0) s << ':' << line << ':' << column;
+  s << ": ";
+  if (!path.empty()) s << path << ": ";
+  s << reason;
+  return s.str();
+}
+
+void line_column(const std::string& text, std::size_t byte_offset, int& line, int& column) {
+  line = 1;
+  column = 1;
+  const std::size_t end = byte_offset < text.size() ? byte_offset : text.size();
+  for (std::size_t i = 0; i < end; ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+}
+
+namespace {
+
+// ---- where each value stands: JSON pointer -> byte offset -------------------
+// Runs only on text nlohmann has already accepted, so it can be simple.
+class PositionIndex {
+ public:
+  explicit PositionIndex(const std::string& t) : t_(t) { value(""); }
+  /// Offset of the value at `path`, or of its nearest existing ancestor.
+  std::size_t find(std::string path) const {
+    for (;;) {
+      auto it = pos_.find(path);
+      if (it != pos_.end()) return it->second;
+      if (path.empty()) return 0;
+      path.erase(path.rfind('/'));
+    }
+  }
+
+ private:
+  void ws() {
+    while (i_ < t_.size() && (t_[i_] == ' ' || t_[i_] == '\t' || t_[i_] == '\n' || t_[i_] == '\r')) ++i_;
+  }
+  std::string str() {
+    std::string s;
+    ++i_;  // opening quote
+    while (i_ < t_.size() && t_[i_] != '"') {
+      if (t_[i_] == '\\') ++i_;
+      if (i_ < t_.size()) s += t_[i_++];
+    }
+    ++i_;
+    return s;
+  }
+  static std::string escape(const std::string& k) {
+    std::string e;
+    for (char c : k) {
+      if (c == '~') e += "~0";
+      else if (c == '/') e += "~1";
+      else e += c;
+    }
+    return e;
+  }
+  void value(const std::string& path) {
+    ws();
+    if (i_ >= t_.size()) return;
+    pos_[path] = i_;
+    const char c = t_[i_];
+    if (c == '{') {
+      ++i_;
+      ws();
+      while (i_ < t_.size() && t_[i_] != '}') {
+        const std::size_t key_at = i_;
+        const std::string key = str();
+        const std::string child = path + "/" + escape(key);
+        ws();
+        ++i_;  // ':'
+        value(child);
+        key_pos_.emplace(child, key_at);
+        ws();
+        if (i_ < t_.size() && t_[i_] == ',') ++i_;
+        ws();
+      }
+      ++i_;
+    } else if (c == '[') {
+      ++i_;
+      ws();
+      for (int k = 0; i_ < t_.size() && t_[i_] != ']'; ++k) {
+        value(path + "/" + std::to_string(k));
+        ws();
+        if (i_ < t_.size() && t_[i_] == ',') ++i_;
+        ws();
+      }
+      ++i_;
+    } else if (c == '"') {
+      str();
+    } else {
+      while (i_ < t_.size() && t_[i_] != ',' && t_[i_] != '}' && t_[i_] != ']' && t_[i_] != ' ' &&
+             t_[i_] != '\n' && t_[i_] != '\r' && t_[i_] != '\t')
+        ++i_;
+    }
+  }
+  const std::string& t_;
+  std::size_t i_ = 0;
+  std::map<std::string, std::size_t> pos_;
+  std::map<std::string, std::size_t> key_pos_;
+};
+
+// ---- the schema walk ---------------------------------------------------------
+struct Fail {
+  std::string path;
+  std::string reason;
+};
+
+std::string type_name(const json& j) { return j.type_name(); }
+
+/// One JSON object being read: remembers which keys were used, refuses the rest.
+class Obj {
+ public:
+  Obj(const json& j, std::string path) : j_(j), path_(std::move(path)) {
+    if (!j_.is_object()) throw Fail{path_, "expected an object, got " + type_name(j_)};
+  }
+  ~Obj() = default;
+  Obj(const Obj&) = delete;
+  Obj& operator=(const Obj&) = delete;
+
+  bool has(const std::string& k) const { return j_.contains(k); }
+  std::string path(const std::string& k) const { return path_ + "/" + k; }
+  const json& at(const std::string& k) {
+    used_.insert(k);
+    if (!j_.contains(k)) throw Fail{path(k), "missing required key"};
+    return j_.at(k);
+  }
+  double num(const std::string& k, double lo, double hi) {
+    const json& v = at(k);
+    if (!v.is_number()) throw Fail{path(k), "expected a number, got " + type_name(v)};
+    const double x = v.get<double>();
+    if (!std::isfinite(x) || x < lo || x > hi) {
+      std::ostringstream s;
+      s << "value " << x << " is outside [" << lo << ", " << hi << "]";
+      throw Fail{path(k), s.str()};
+    }
+    return x;
+  }
+  double num(const std::string& k, double lo, double hi, double dflt) {
+    if (!has(k)) return dflt;
+    return num(k, lo, hi);
+  }
+  long integer(const std::string& k, long lo, long hi) {
+    const json& v = at(k);
+    if (!v.is_number_integer()) throw Fail{path(k), "expected an integer, got " + type_name(v)};
+    const long x = v.get<long>();
+    if (x < lo || x > hi) throw Fail{path(k), "value " + std::to_string(x) + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]"};
+    return x;
+  }
+  long integer(const std::string& k, long lo, long hi, long dflt) {
+    if (!has(k)) return dflt;
+    return integer(k, lo, hi);
+  }
+  bool boolean(const std::string& k, bool dflt) {
+    if (!has(k)) return dflt;
+    const json& v = at(k);
+    if (!v.is_boolean()) throw Fail{path(k), "expected true or false, got " + type_name(v)};
+    return v.get<bool>();
+  }
+  std::string str(const std::string& k) {
+    const json& v = at(k);
+    if (!v.is_string()) throw Fail{path(k), "expected a string, got " + type_name(v)};
+    return v.get<std::string>();
+  }
+  std::string str(const std::string& k, const std::string& dflt) {
+    if (!has(k)) return dflt;
+    return str(k);
+  }
+  /// Refuses keys that were never read.
+  void done() const {
+    for (auto it = j_.begin(); it != j_.end(); ++it) {
+      if (!used_.count(it.key()) && it.key().rfind("_comment", 0) != 0 && it.key() != "$comment")
+        throw Fail{path(it.key()), "unknown key"};
+    }
+  }
+
+ private:
+  const json& j_;
+  std::string path_;
+  std::set<std::string> used_;
+};
+
+int joint_index(const std::string& name, const std::string& path) {
+  for (int j = 0; j < kNumJoints; ++j)
+    if (name == kJointNames[j]) return j;
+  std::string all;
+  for (const char* n : kJointNames) all += std::string(all.empty() ? "" : ", ") + n;
+  throw Fail{path, "unknown joint \"" + name + "\" (one of: " + all + ")"};
+}
+
+void read_joint(const json& j, const std::string& path, JointConfig& jc, const std::string& name) {
+  Obj o(j, path);
+  jc.offset_rad = o.num("offset_rad", -M_PI, M_PI, 0.0);
+  jc.sign = o.num("sign", -1.0, 1.0, 1.0);
+  if (jc.sign != 1.0 && jc.sign != -1.0) throw Fail{o.path("sign"), "must be +1 or -1"};
+  jc.limits.q_min_rad = o.num("q_min_rad", -2 * M_PI, 2 * M_PI);
+  jc.limits.q_max_rad = o.num("q_max_rad", -2 * M_PI, 2 * M_PI);
+  if (!(jc.limits.q_min_rad < jc.limits.q_max_rad))
+    throw Fail{o.path("q_max_rad"), "q_max_rad must be greater than q_min_rad for " + name};
+  jc.limits.qd_max_radps = o.num("qd_max_radps", 0.01, 1000.0);
+  jc.limits.tau_max_Nm = o.num("tau_max_Nm", 0.01, 1.0e4);
+  jc.tau_cmd_max_Nm = o.num("tau_cmd_max_Nm", 0.0, jc.limits.tau_max_Nm, jc.limits.tau_max_Nm);
+  jc.stand_kp_Nm_per_rad = o.num("stand_kp_Nm_per_rad", 0.0, 1.0e5, 0.0);
+  jc.stand_kd_Nms_per_rad = o.num("stand_kd_Nms_per_rad", 0.0, 1.0e4, 0.0);
+  jc.safe_kd_Nms_per_rad = o.num("safe_kd_Nms_per_rad", 0.0, 1.0e4, 0.0);
+  o.done();
+}
+
+FirmwareConfig walk(const json& root) {
+  FirmwareConfig c;
+  Obj o(root, "");
+  const long version = o.integer("format_version", 1, 1);
+  (void)version;
+  c.period_ns = static_cast<std::int64_t>(std::llround(o.num("period_ms", 0.25, 20.0) * 1e6));
+  c.v_des_mps = o.num("v_des_mps", -0.5, 1.5);
+  c.v_des_min_mps = o.num("v_des_min_mps", -0.5, 1.5, 0.0);
+  c.v_des_max_mps = o.num("v_des_max_mps", -0.5, 1.5, 1.2);
+  if (!(c.v_des_min_mps <= c.v_des_mps && c.v_des_mps <= c.v_des_max_mps))
+    throw Fail{"/v_des_mps", "must lie in [v_des_min_mps, v_des_max_mps]"};
+  c.control_socket = o.str("control_socket", c.control_socket);
+  c.auto_stand = o.boolean("auto_stand", true);
+
+  {  // rt
+    Obj r(o.at("rt"), "/rt");
+    c.rt.priority = static_cast<int>(r.integer("priority", 1, 99));
+    c.rt.cpu = static_cast<int>(r.integer("cpu", -1, 1023, -1));
+    c.rt.lock_memory = r.boolean("lock_memory", true);
+    c.rt.stack_prefault_bytes = static_cast<std::uint32_t>(r.integer("stack_prefault_kib", 0, 65536, 256) * 1024);
+    c.rt.require_rt = r.boolean("require_rt", false);
+    r.done();
+  }
+  {  // log
+    Obj l(o.at("log"), "/log");
+    c.log_path = l.str("path");
+    c.log_ring_records = static_cast<std::uint32_t>(l.integer("ring_records", 64, 1 << 20, 4096));
+    if (c.log_ring_records & (c.log_ring_records - 1)) throw Fail{"/log/ring_records", "must be a power of two"};
+    l.done();
+  }
+  {  // buses
+    const json& b = o.at("buses");
+    if (!b.is_array() || b.empty()) throw Fail{"/buses", "expected a non-empty array of buses"};
+    if (b.size() > static_cast<std::size_t>(kMaxBuses)) throw Fail{"/buses", "at most " + std::to_string(kMaxBuses) + " buses"};
+    for (std::size_t i = 0; i < b.size(); ++i) {
+      const std::string p = "/buses/" + std::to_string(i);
+      Obj bo(b[i], p);
+      BusConfig bc;
+      bc.name = bo.str("name");
+      if (bc.name.empty() || bc.name.size() > 15) throw Fail{p + "/name", "must be 1..15 characters (an interface name)"};
+      for (const auto& other : c.buses)
+        if (other.name == bc.name) throw Fail{p + "/name", "duplicate bus name \"" + bc.name + "\""};
+      const std::string kind = bo.str("kind", "socketcan");
+      if (kind == "socketcan") bc.kind = BusKind::kSocketCan;
+      else if (kind == "virtual") bc.kind = BusKind::kVirtual;
+      else if (kind == "inprocess") bc.kind = BusKind::kInProcess;
+      else throw Fail{p + "/kind", "unknown bus kind \"" + kind + "\" (socketcan, virtual, inprocess)"};
+      bc.bitrate_bps = static_cast<std::uint32_t>(bo.integer("bitrate_bps", 10'000, 8'000'000, 1'000'000));
+      bc.fd = bo.boolean("fd", false);
+      bo.done();
+      c.buses.push_back(bc);
+    }
+  }
+  {  // supervisor
+    Obj s(o.at("supervisor"), "/supervisor");
+    const double deadline_ms = s.num("node_deadline_ms", 0.1, 1000.0);
+    c.limits.max_consecutive_overruns = static_cast<std::uint32_t>(s.integer("max_consecutive_overruns", 1, 1000));
+    c.limits.tau_cmd_trip_factor = s.num("tau_cmd_trip_factor", 1.0, 10.0, 1.5);
+    c.limits.gyro_max_radps = s.num("gyro_max_radps", 0.1, 1000.0, 20.0);
+    c.limits.acc_max_mps2 = s.num("acc_max_mps2", 1.0, 2000.0, 160.0);
+    c.limits.quat_norm_tol = s.num("quat_norm_tol", 1e-6, 0.5, 0.05);
+    c.limits.foot_force_min_N = s.num("foot_force_min_N", -1e4, 0.0, -100.0);
+    c.limits.foot_force_max_N = s.num("foot_force_max_N", 1.0, 1e5, 3000.0);
+    c.limits.tilt_max_rad = s.num("tilt_max_rad", 0.01, M_PI, 0.785);
+    c.safe_stop_ramp_s = s.num("safe_stop_ramp_s", 0.0, 10.0, 0.5);
+    c.preflight_s = s.num("preflight_s", 0.0, 10.0, 0.25);
+    c.preflight_timeout_s = s.num("preflight_timeout_s", 0.1, 600.0, 5.0);
+    c.limits.heartbeat_timeout_ns = static_cast<std::int64_t>(s.num("heartbeat_timeout_ms", 1.0, 10000.0, 250.0) * 1e6);
+    s.done();
+    // Nodes below may override the deadline.
+    for (auto& d : c.limits.node_deadline_ns) d = static_cast<std::int64_t>(deadline_ms * 1e6);
+  }
+  {  // joints: an object keyed by joint name, every joint required
+    Obj jo(o.at("joints"), "/joints");
+    for (int j = 0; j < kNumJoints; ++j) read_joint(jo.at(kJointNames[j]), jo.path(kJointNames[j]), c.joints[j], kJointNames[j]);
+    jo.done();
+    for (int j = 0; j < kNumJoints; ++j) c.limits.joints[j] = c.joints[j].limits;
+  }
+  {  // nodes
+    const json& n = o.at("nodes");
+    if (!n.is_array() || n.empty()) throw Fail{"/nodes", "expected a non-empty array of nodes"};
+    if (n.size() > static_cast<std::size_t>(kMaxNodes)) throw Fail{"/nodes", "at most " + std::to_string(kMaxNodes) + " nodes"};
+    std::array<bool, kNumJoints> joint_seen{};
+    std::array<bool, kNumFeet> foot_seen{};
+    bool imu_seen = false;
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      const std::string p = "/nodes/" + std::to_string(i);
+      Obj no(n[i], p);
+      NodeConfig nc;
+      nc.name = no.str("name");
+      const std::string kind = no.str("kind");
+      nc.id = static_cast<std::uint8_t>(no.integer("id", 1, 127));
+      const std::string bus = no.str("bus");
+      bool found = false;
+      for (std::size_t b = 0; b < c.buses.size(); ++b)
+        if (c.buses[b].name == bus) { nc.bus = static_cast<std::uint8_t>(b); found = true; }
+      if (!found) throw Fail{p + "/bus", "no bus named \"" + bus + "\" in /buses"};
+      for (const auto& other : c.nodes)
+        if (other.bus == nc.bus && other.id == nc.id)
+          throw Fail{p + "/id", "node id " + std::to_string(nc.id) + " is already used on bus " + bus + " by \"" + other.name + "\""};
+      if (kind == "joint") {
+        nc.kind = NodeKind::kJoint;
+        const int j = joint_index(no.str("joint"), p + "/joint");
+        if (joint_seen[j]) throw Fail{p + "/joint", std::string("joint ") + kJointNames[j] + " has two nodes"};
+        joint_seen[j] = true;
+        nc.index = static_cast<std::uint8_t>(j);
+      } else if (kind == "imu") {
+        nc.kind = NodeKind::kImu;
+        if (imu_seen) throw Fail{p + "/kind", "a second IMU node"};
+        imu_seen = true;
+      } else if (kind == "foot") {
+        nc.kind = NodeKind::kFoot;
+        const std::string side = no.str("side");
+        if (side != "left" && side != "right") throw Fail{p + "/side", "must be \"left\" or \"right\""};
+        nc.index = side == "left" ? 0 : 1;
+        if (foot_seen[nc.index]) throw Fail{p + "/side", "a second " + side + " foot sensor"};
+        foot_seen[nc.index] = true;
+      } else {
+        throw Fail{p + "/kind", "unknown node kind \"" + kind + "\" (joint, imu, foot)"};
+      }
+      const std::size_t k = c.nodes.size();
+      if (no.has("deadline_ms")) c.limits.node_deadline_ns[k] = static_cast<std::int64_t>(no.num("deadline_ms", 0.1, 1000.0) * 1e6);
+      nc.deadline_ns = c.limits.node_deadline_ns[k];
+      no.done();
+      c.nodes.push_back(nc);
+    }
+    for (int j = 0; j < kNumJoints; ++j)
+      if (!joint_seen[j]) throw Fail{"/nodes", std::string("no node serves joint ") + kJointNames[j]};
+    if (!imu_seen) throw Fail{"/nodes", "no IMU node"};
+    for (int f = 0; f < kNumFeet; ++f)
+      if (!foot_seen[f]) throw Fail{"/nodes", std::string("no ") + (f == 0 ? "left" : "right") + " foot sensor node"};
+    c.limits.num_nodes = static_cast<int>(c.nodes.size());
+    c.limits.num_buses = static_cast<int>(c.buses.size());
+    for (std::size_t k = c.nodes.size(); k < static_cast<std::size_t>(kMaxNodes); ++k) c.limits.node_deadline_ns[k] = 0;
+  }
+  o.done();
+  if (sv::validate(c.limits) != stride::core::Status::kOk) throw Fail{"/supervisor", "the supervisor limits are inconsistent"};
+  for (std::size_t k = 0; k < c.nodes.size(); ++k) {
+    if (c.nodes[k].deadline_ns < c.period_ns)
+      throw Fail{"/nodes/" + std::to_string(k) + "/deadline_ms", "deadline shorter than one control period"};
+  }
+  return c;
+}
+
+}  // namespace
+
+ConfigResult parse_config(const std::string& text, const std::string& name) {
+  ConfigResult r;
+  r.error.file = name;
+  json root;
+  try {
+    root = json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/false);
+  } catch (const json::parse_error& e) {
+    // e.byte is the 1-based offset of the character where parsing failed.
+    line_column(text, e.byte > 0 ? e.byte - 1 : 0, r.error.line, r.error.column);
+    std::string what = e.what();
+    // nlohmann: "[json.exception.parse_error.101] parse error at line 3, column 5: syntax error while parsing ..."
+    const auto colon = what.find(": ");
+    r.error.reason = colon != std::string::npos ? what.substr(colon + 2) : what;
+    return r;
+  }
+  try {
+    r.config = walk(root);
+    r.config->source = name;
+  } catch (const Fail& f) {
+    const PositionIndex index(text);
+    line_column(text, index.find(f.path), r.error.line, r.error.column);
+    r.error.path = f.path.empty() ? "/" : f.path;
+    r.error.reason = f.reason;
+  } catch (const json::exception& e) {
+    r.error.reason = e.what();
+  }
+  return r;
+}
+
+ConfigResult load_config(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    ConfigResult r;
+    r.error.file = path;
+    r.error.reason = "cannot open the file";
+    return r;
+  }
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_config(ss.str(), path);
+}
+
+}  // namespace stride::firmware

@@ -1,0 +1,13 @@
+set(_fw_cfg STRIDE_FW_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json")
+
+stride_add_gtest(firmware_config_test LABELS unit SOURCES config_test.cc
+  LIBS stride_firmware_lib stride_drivers_proto)
+target_compile_definitions(firmware_config_test PRIVATE ${_fw_cfg})
+
+stride_add_gtest(firmware_infra_test LABELS unit SOURCES infra_test.cc LIBS stride_firmware_lib)
+
+stride_add_gtest(firmware_cycle_test LABELS unit SOURCES cycle_test.cc LIBS stride_firmware_lib stride_drivers)
+target_compile_definitions(firmware_cycle_test PRIVATE ${_fw_cfg})
+
+stride_add_gtest(firmware_lockstep_test LABELS unit SOURCES lockstep_test.cc LIBS stride_firmware_lib stride_drivers)
+target_compile_definitions(firmware_lockstep_test PRIVATE ${_fw_cfg})

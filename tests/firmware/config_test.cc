@@ -1,0 +1,201 @@
+// The configuration loader: the default file loads and agrees with the CAN
+// protocol's node ids and the drivers' default bus map; a bad file is refused
+// naming the line (and column) and the reason; semantic errors name the key path.
+#include "stride/firmware/config.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "stride/drivers/bus_map.h"
+#include "stride/drivers/protocol.h"
+
+namespace fw = stride::firmware;
+
+namespace {
+
+std::string default_text() {
+  std::ifstream in(STRIDE_FW_DEFAULT_CONFIG);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Replaces the first occurrence of `from` in the default file.
+std::string edited(const std::string& from, const std::string& to) {
+  std::string t = default_text();
+  const auto at = t.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) t.replace(at, from.size(), to);
+  return t;
+}
+
+int line_of(const std::string& text, const std::string& needle) {
+  const auto at = text.find(needle);
+  int line = 1, col = 1;
+  fw::line_column(text, at, line, col);
+  return line;
+}
+
+}  // namespace
+
+TEST(FirmwareConfig, DefaultLoads) {
+  const auto r = fw::load_config(STRIDE_FW_DEFAULT_CONFIG);
+  ASSERT_TRUE(r.config) << r.error.message();
+  const fw::FirmwareConfig& c = *r.config;
+  EXPECT_EQ(c.period_ns, 2'500'000);
+  EXPECT_EQ(c.nodes.size(), 15u);
+  EXPECT_EQ(c.buses.size(), 4u);
+  EXPECT_DOUBLE_EQ(c.v_des_mps, 0.56);
+  EXPECT_EQ(c.limits.num_nodes, 15);
+  EXPECT_EQ(c.limits.node_deadline_ns[0], 7'500'000);
+  EXPECT_EQ(c.rt.priority, 80);
+}
+
+TEST(FirmwareConfig, DefaultAgreesWithProtocolAndBusMap) {
+  const auto r = fw::load_config(STRIDE_FW_DEFAULT_CONFIG);
+  ASSERT_TRUE(r.config);
+  const auto map = stride::drivers::default_bus_map();
+  ASSERT_EQ(static_cast<int>(r.config->buses.size()), map.num_buses);
+  for (int b = 0; b < map.num_buses; ++b) {
+    EXPECT_EQ(r.config->buses[b].name, std::string(map.buses[b].name.data()));
+    EXPECT_EQ(r.config->buses[b].bitrate_bps, map.buses[b].bitrate_bps);
+  }
+  namespace proto = stride::drivers::proto;
+  for (const fw::NodeConfig& n : r.config->nodes) {
+    if (n.kind == fw::NodeKind::kJoint) EXPECT_EQ(n.id, proto::joint_node(n.index)) << n.name;
+    if (n.kind == fw::NodeKind::kImu) EXPECT_EQ(n.id, proto::kImuNode);
+    if (n.kind == fw::NodeKind::kFoot) EXPECT_EQ(n.id, proto::foot_node(n.index));
+    EXPECT_EQ(map.bus_of(n.id), n.bus) << n.name;
+  }
+}
+
+TEST(FirmwareConfig, SyntaxErrorNamesLineAndColumn) {
+  // Drop the comma after "period_ms": 2.5 -> error at the next key's line.
+  const std::string text = edited("\"period_ms\": 2.5,", "\"period_ms\": 2.5");
+  const auto r = fw::parse_config(text, "bad.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.line, line_of(text, "\"v_des_mps\"")) << r.error.message();
+  EXPECT_GT(r.error.column, 0);
+  EXPECT_NE(r.error.reason.find("syntax error"), std::string::npos) << r.error.reason;
+  EXPECT_EQ(r.error.message().rfind("bad.json:" + std::to_string(r.error.line) + ":", 0), 0u) << r.error.message();
+}
+
+TEST(FirmwareConfig, TruncatedFile) {
+  const std::string t = default_text().substr(0, 200);
+  const auto r = fw::parse_config(t, "cut.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_GT(r.error.line, 1);
+}
+
+TEST(FirmwareConfig, OutOfRangeNamesKeyPathAndLine) {
+  const std::string text = edited("\"priority\": 80", "\"priority\": 150");
+  const auto r = fw::parse_config(text, "f.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.path, "/rt/priority");
+  EXPECT_EQ(r.error.line, line_of(text, "\"priority\": 150"));
+  EXPECT_NE(r.error.reason.find("outside [1, 99]"), std::string::npos) << r.error.reason;
+}
+
+TEST(FirmwareConfig, WrongType) {
+  const std::string text = edited("\"v_des_mps\": 0.56", "\"v_des_mps\": \"fast\"");
+  const auto r = fw::parse_config(text, "f.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.path, "/v_des_mps");
+  EXPECT_NE(r.error.reason.find("expected a number"), std::string::npos);
+  EXPECT_EQ(r.error.line, line_of(text, "\"v_des_mps\": \"fast\""));
+}
+
+TEST(FirmwareConfig, UnknownKeyRefused) {
+  const std::string text = edited("\"lock_memory\": true", "\"lock_memroy\": true");
+  const auto r = fw::parse_config(text, "f.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.path, "/rt/lock_memroy");
+  EXPECT_EQ(r.error.reason, "unknown key");
+  EXPECT_EQ(r.error.line, line_of(text, "\"lock_memroy\""));
+}
+
+TEST(FirmwareConfig, MissingKey) {
+  auto j = nlohmann::json::parse(default_text());
+  j["joints"]["r_knee"].erase("tau_max_Nm");
+  const std::string text = j.dump(2);
+  const auto r = fw::parse_config(text, "f.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.path, "/joints/r_knee/tau_max_Nm");
+  EXPECT_EQ(r.error.reason, "missing required key");
+  EXPECT_EQ(r.error.line, line_of(text, "\"r_knee\": {"));  // the parent object's line
+}
+
+TEST(FirmwareConfig, DuplicateNodeIdOnABus) {
+  auto j = nlohmann::json::parse(default_text());
+  j["nodes"][1]["id"] = 1;  // l_hip_y takes l_hip_x's id on can1
+  const auto r = fw::parse_config(j.dump(2), "f.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.path, "/nodes/1/id");
+  EXPECT_NE(r.error.reason.find("already used"), std::string::npos) << r.error.reason;
+}
+
+TEST(FirmwareConfig, UnknownBusAndJoint) {
+  auto j = nlohmann::json::parse(default_text());
+  j["nodes"][3]["bus"] = "can9";
+  auto r = fw::parse_config(j.dump(2), "f.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.path, "/nodes/3/bus");
+  j = nlohmann::json::parse(default_text());
+  j["nodes"][3]["joint"] = "l_ankle";
+  r = fw::parse_config(j.dump(2), "f.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.path, "/nodes/3/joint");
+}
+
+TEST(FirmwareConfig, MissingJointNode) {
+  auto j = nlohmann::json::parse(default_text());
+  j["nodes"].erase(5);
+  const auto r = fw::parse_config(j.dump(2), "f.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.path, "/nodes");
+  EXPECT_NE(r.error.reason.find("r_hip_y"), std::string::npos) << r.error.reason;
+}
+
+TEST(FirmwareConfig, LimitsAndSigns) {
+  auto j = nlohmann::json::parse(default_text());
+  j["joints"]["l_knee"]["q_min_rad"] = 3.0;
+  auto r = fw::parse_config(j.dump(2), "f.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.path, "/joints/l_knee/q_max_rad");
+  j = nlohmann::json::parse(default_text());
+  j["joints"]["l_knee"]["sign"] = 0.5;
+  r = fw::parse_config(j.dump(2), "f.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.path, "/joints/l_knee/sign");
+  j = nlohmann::json::parse(default_text());
+  j["joints"]["l_knee"]["sign"] = -1;
+  j["joints"]["l_knee"]["offset_rad"] = 0.25;
+  r = fw::parse_config(j.dump(2), "f.json");
+  ASSERT_TRUE(r.config) << r.error.message();
+  EXPECT_EQ(r.config->joints[3].sign, -1.0);
+  EXPECT_EQ(r.config->joints[3].offset_rad, 0.25);
+}
+
+TEST(FirmwareConfig, PerNodeDeadline) {
+  auto j = nlohmann::json::parse(default_text());
+  j["nodes"][12]["deadline_ms"] = 12.5;
+  auto r = fw::parse_config(j.dump(2), "f.json");
+  ASSERT_TRUE(r.config) << r.error.message();
+  EXPECT_EQ(r.config->limits.node_deadline_ns[12], 12'500'000);
+  EXPECT_EQ(r.config->limits.node_deadline_ns[11], 7'500'000);
+  j["nodes"][12]["deadline_ms"] = 1.0;  // below one period
+  r = fw::parse_config(j.dump(2), "f.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.path, "/nodes/12/deadline_ms");
+}
+
+TEST(FirmwareConfig, UnreadableFile) {
+  const auto r = fw::load_config("/nonexistent/stride.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.line, 0);
+  EXPECT_EQ(r.error.reason, "cannot open the file");
+}

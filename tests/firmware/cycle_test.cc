@@ -1,0 +1,303 @@
+// The firmware cycle over in-process CAN against the fake robot (lockstep in
+// the test thread): modes, preflight, operator commands, calibration, each
+// supervisor cause reaching safe stop within one cycle with its reason, the
+// safe-stop ramp, and the allocation guard over >= 10,000 real cycles.
+//
+// The supervisor causes are injected through the fake robot / fake bus here;
+// the same causes through simhost's fault injection are in
+// tests/firmware/sim_faults_test.cc once simhost provides it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+
+#include "alloc_guard.h"
+#include "rig.h"
+
+namespace fw = stride::firmware;
+namespace sv = stride::core::supervisor;
+namespace proto = stride::drivers::proto;
+using stride::test::Rig;
+using fw::Mode;
+
+TEST(FirmwareCycle, BootPreflightStand) {
+  Rig rig;
+  EXPECT_EQ(rig.cycle.mode(), Mode::kBoot);
+  rig.run();
+  EXPECT_EQ(rig.cycle.mode(), Mode::kPreflight);
+  EXPECT_FALSE(rig.cycle.last_commands().torque_enable);
+  // Preflight must pass continuously for preflight_s (0.25 s = 100 cycles) before torque.
+  rig.run(50);
+  EXPECT_EQ(rig.cycle.mode(), Mode::kPreflight);
+  for (int j = 0; j < 12; ++j) EXPECT_EQ(rig.robot.control[j], proto::JointControl::kDisable);
+  ASSERT_TRUE(rig.run_until(Mode::kStand, 200));
+  EXPECT_GE(rig.cycle.cycles(), 100u);
+  rig.run(3);
+  EXPECT_TRUE(rig.cycle.last_commands().torque_enable);
+  for (int j = 0; j < 12; ++j) {
+    EXPECT_EQ(rig.robot.drive[j], proto::DriveState::kTorque) << j;  // enable handshake done
+  }
+  EXPECT_FALSE(rig.cycle.supervisor().tripped());
+  EXPECT_EQ(rig.status.read().mode, Mode::kStand);
+}
+
+TEST(FirmwareCycle, PreflightRefusesANodeWithoutHeartbeat) {
+  Rig rig;
+  rig.robot.no_heartbeat[5] = true;
+  rig.run(400);
+  EXPECT_EQ(rig.cycle.mode(), Mode::kPreflight);
+  EXPECT_EQ(rig.cycle.last_preflight().reason, sv::Reason::kNodeStale);
+  EXPECT_EQ(rig.cycle.last_preflight().index, 5);
+  for (int j = 0; j < 12; ++j) EXPECT_EQ(rig.robot.drive[j], proto::DriveState::kDisabled);
+}
+
+TEST(FirmwareCycle, PreflightRefusesInsaneSensors) {
+  Rig rig;
+  rig.robot.fz[1] = -500.0;
+  rig.run(400);
+  EXPECT_EQ(rig.cycle.mode(), Mode::kPreflight);
+  EXPECT_EQ(rig.cycle.last_preflight().reason, sv::Reason::kOutOfRange);
+  EXPECT_EQ(rig.cycle.last_preflight().index, sv::kChFootForce + 1);
+  rig.robot.fz[1] = 380.0;  // fixed: preflight passes, the robot stands
+  EXPECT_TRUE(rig.run_until(Mode::kStand, 200));
+}
+
+TEST(FirmwareCycle, PreflightRefusesBadTables) {
+  auto cfg = stride::test::default_config();
+  Rig rig(cfg);
+  fw::CycleResources res;
+  res.io = &rig.io;
+  res.stand = &rig.stand;
+  res.tables_status = stride::core::Status::kBadChecksum;
+  ASSERT_EQ(rig.cycle.configure(rig.cfg, res), stride::core::Status::kOk);
+  ASSERT_EQ(rig.cycle.activate(rig.t_ns), stride::core::Status::kOk);
+  rig.run(400);
+  EXPECT_EQ(rig.cycle.mode(), Mode::kPreflight);
+  EXPECT_EQ(rig.cycle.last_preflight().reason, sv::Reason::kPreflight);
+}
+
+TEST(FirmwareCycle, OperatorCommands) {
+  Rig rig;
+  ASSERT_TRUE(rig.run_until(Mode::kStand));
+  rig.command(fw::CommandKind::kStartWalking);
+  rig.run();
+  EXPECT_EQ(rig.cycle.mode(), Mode::kWalk);
+  rig.command(fw::CommandKind::kSetVdes, 0.25);
+  rig.run();
+  EXPECT_DOUBLE_EQ(rig.cycle.v_des_mps(), 0.25);
+  rig.command(fw::CommandKind::kSetVdes, 5.0);  // clamped to v_des_max_mps
+  rig.run();
+  EXPECT_DOUBLE_EQ(rig.cycle.v_des_mps(), 1.2);
+  rig.command(fw::CommandKind::kStop);
+  rig.run();
+  EXPECT_EQ(rig.cycle.mode(), Mode::kStand);
+  rig.command(fw::CommandKind::kReset);  // ignored outside safe stop
+  rig.run();
+  EXPECT_EQ(rig.cycle.mode(), Mode::kStand);
+}
+
+TEST(FirmwareCycle, CalibrationOffsetsAndSigns) {
+  auto cfg = stride::test::default_config();
+  cfg.joints[3].sign = -1.0;
+  cfg.joints[3].offset_rad = 0.3;
+  Rig rig(cfg);
+  rig.robot.q_raw[3] = 0.05;
+  rig.robot.qd_raw[3] = 0.5;
+  ASSERT_TRUE(rig.run_until(Mode::kStand));
+  EXPECT_NEAR(rig.cycle.measurements().q_rad[3], -(0.05 - 0.3), 1e-4);
+  EXPECT_NEAR(rig.cycle.measurements().qd_radps[3], -0.5, 1e-3);
+  // The stand adapter damps the (calibrated) velocity: command = -kd * qd_cal = +30 N m;
+  // on the wire it is sign * tau = -30 N m.
+  rig.run(2);
+  const double tau_cal = rig.cycle.last_commands().tau_Nm[3];
+  EXPECT_GT(tau_cal, 0.0);
+  EXPECT_NEAR(rig.robot.tau_cmd[3], -tau_cal, 0.05);
+}
+
+TEST(FirmwareCycle, MalformedFramesAreCountedNotFatal) {
+  Rig rig;
+  rig.robot.send_corrupt = true;
+  ASSERT_TRUE(rig.run_until(Mode::kStand));
+  rig.run(20);
+  EXPECT_EQ(rig.cycle.mode(), Mode::kStand);
+  EXPECT_GT(rig.cycle.status().rx_rejected, 20u);
+}
+
+// ---- each supervisor cause: safe stop within one cycle, reason recorded -----
+
+struct Cause {
+  const char* name;
+  std::function<void(Rig&)> inject;  // applied before the robot's answer to the last SYNC is read
+  sv::Reason reason;
+  int index;
+};
+
+class SupervisorCause : public ::testing::TestWithParam<Cause> {};
+
+TEST_P(SupervisorCause, SafeStopInTheSameCycle) {
+  const Cause& c = GetParam();
+  Rig rig;
+  ASSERT_TRUE(rig.run_until(Mode::kStand));
+  rig.command(fw::CommandKind::kStartWalking);
+  rig.walk.out.fill(5.0);
+  rig.run(10);
+  ASSERT_EQ(rig.cycle.mode(), Mode::kWalk);
+  // One cycle reads the robot's last answer and sends SYNC; the fault is injected before the
+  // robot answers that SYNC; the next cycle is the first to see it and must stop in it.
+  rig.cycle.cycle(rig.t_ns, rig.timing);
+  rig.t_ns += rig.cfg.period_ns;
+  c.inject(rig);
+  rig.robot.step();
+  const std::uint64_t before = rig.cycle.cycles();
+  rig.cycle.cycle(rig.t_ns, rig.timing);
+  EXPECT_EQ(rig.cycle.mode(), Mode::kSafeStop) << c.name;
+  const auto& trip = rig.cycle.supervisor().last_trip();
+  EXPECT_EQ(trip.verdict.reason, c.reason) << c.name << ": " << sv::to_string(trip.verdict.reason);
+  if (c.index >= 0) EXPECT_EQ(trip.verdict.index, c.index) << c.name;
+  EXPECT_EQ(trip.cycle, before + 1) << c.name;
+  // The torque written in that same cycle is already the safe-stop torque (ramp starts at
+  // the last command sent; never more than it).
+  for (int j = 0; j < 12; ++j) EXPECT_LE(std::fabs(rig.cycle.last_commands().tau_Nm[j]), 5.0 + 1e-9) << c.name;
+  EXPECT_EQ(rig.status.read().trip_reason, static_cast<std::uint8_t>(c.reason));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    AllCauses, SupervisorCause,
+    ::testing::Values(
+        Cause{"estop_command", [](Rig& r) { r.command(fw::CommandKind::kEStop); }, sv::Reason::kEStop, -1},
+        Cause{"estop_flag", [](Rig& r) { r.estop.store(true); }, sv::Reason::kEStop, -1},
+        Cause{"bus_off", [](Rig& r) { r.robot.bus(2).off = true; }, sv::Reason::kBusOff, 2},
+        Cause{"node_emcy", [](Rig& r) { r.robot.emcy_node = 7; }, sv::Reason::kNodeFault, 6},
+        Cause{"joint_limit", [](Rig& r) { r.robot.q_raw[1] = 1.2; }, sv::Reason::kJointLimit, 1},
+        Cause{"torque_limit_measured",
+              [](Rig& r) { r.robot.tau_override[5] = true; r.robot.tau_meas[5] = 320.0; },
+              sv::Reason::kTorqueLimit, 5},
+        Cause{"torque_limit_commanded", [](Rig& r) { r.walk.out[2] = 400.0; }, sv::Reason::kTorqueLimit, 2},
+        Cause{"non_finite_command",
+              [](Rig& r) { r.walk.out[4] = std::numeric_limits<double>::quiet_NaN(); }, sv::Reason::kNonFinite,
+              sv::kChTauCmd + 4},
+        Cause{"out_of_range_gyro", [](Rig& r) { r.robot.gyro[1] = 25.0; }, sv::Reason::kOutOfRange, sv::kChImuGyro},
+        Cause{"out_of_range_velocity", [](Rig& r) { r.robot.qd_raw[9] = 16.0; }, sv::Reason::kOutOfRange,
+              sv::kChJointQd + 9},
+        Cause{"tilt", [](Rig& r) { r.robot.quat = {std::cos(0.45), std::sin(0.45), 0.0, 0.0}; }, sv::Reason::kTilt, -1},
+        Cause{"overruns", [](Rig& r) { r.timing.consecutive_overruns = 3; }, sv::Reason::kOverruns, -1},
+        Cause{"controller_fault", [](Rig& r) { r.walk.status = stride::core::Status::kInfeasible; },
+              sv::Reason::kControllerFault, -1}),
+    [](const ::testing::TestParamInfo<Cause>& i) { return std::string(i.param.name); });
+
+TEST(FirmwareCycle, StaleNodeTripsAtItsDeadlineExactly) {
+  Rig rig;
+  ASSERT_TRUE(rig.run_until(Mode::kStand));
+  rig.run(5);
+  // The IMU (slot 12) stops answering. It was last read in the cycle at t_last; the
+  // deadline is 7.5 ms = 3 periods, so the cycle at t_last + 10 ms is the first past it.
+  rig.cycle.cycle(rig.t_ns, rig.timing);  // reads the IMU's last answer
+  rig.t_ns += rig.cfg.period_ns;
+  const std::uint64_t last_fresh = rig.cycle.cycles();
+  rig.robot.silent[12] = true;
+  rig.robot.step();
+  for (int k = 1; k <= 3; ++k) {
+    rig.run();
+    EXPECT_EQ(rig.cycle.mode(), Mode::kStand) << "cycle " << k;
+  }
+  rig.run();
+  EXPECT_EQ(rig.cycle.mode(), Mode::kSafeStop);
+  const auto& trip = rig.cycle.supervisor().last_trip();
+  EXPECT_EQ(trip.verdict.reason, sv::Reason::kNodeStale);
+  EXPECT_EQ(trip.verdict.index, 12);
+  EXPECT_EQ(trip.cycle, last_fresh + 4);
+  EXPECT_NEAR(trip.verdict.value, 10e-3, 1e-9);
+}
+
+TEST(FirmwareCycle, SafeStopRampsDownThenDamps) {
+  Rig rig;
+  ASSERT_TRUE(rig.run_until(Mode::kStand));
+  rig.command(fw::CommandKind::kStartWalking);
+  rig.walk.out.fill(40.0);
+  rig.run(5);
+  rig.command(fw::CommandKind::kEStop);
+  rig.run();
+  ASSERT_EQ(rig.cycle.mode(), Mode::kSafeStop);
+  double prev = 1e9;
+  const int ramp_cycles = static_cast<int>(rig.cfg.safe_stop_ramp_s / 2.5e-3);
+  for (int k = 0; k < ramp_cycles - 1; ++k) {
+    const double s = rig.cycle.status().safe_stop_scale;
+    EXPECT_LE(s, prev + 1e-12);
+    prev = s;
+    EXPECT_NEAR(rig.cycle.last_commands().tau_Nm[0], 40.0 * s, 1e-6);  // qd = 0: no damping term
+    EXPECT_TRUE(rig.cycle.last_commands().torque_enable);
+    rig.run();
+  }
+  rig.run(3);
+  EXPECT_FALSE(rig.cycle.last_commands().torque_enable);
+  for (int j = 0; j < 12; ++j) EXPECT_EQ(rig.cycle.last_commands().tau_Nm[j], 0.0);
+  rig.run();
+  EXPECT_EQ(rig.cycle.mode(), Mode::kSafeStop);  // latched
+  // Reset: back to preflight, and standing again once it passes.
+  rig.estop.store(false);
+  rig.command(fw::CommandKind::kReset);
+  rig.run();
+  EXPECT_EQ(rig.cycle.mode(), Mode::kPreflight);
+  EXPECT_FALSE(rig.cycle.supervisor().tripped());
+  EXPECT_TRUE(rig.run_until(Mode::kStand, 300));
+}
+
+TEST(FirmwareCycle, SafeStopDampsMovingJoints) {
+  Rig rig;
+  ASSERT_TRUE(rig.run_until(Mode::kStand));
+  rig.robot.qd_raw[1] = 2.0;
+  rig.run(2);
+  rig.command(fw::CommandKind::kEStop);
+  rig.run();
+  ASSERT_EQ(rig.cycle.mode(), Mode::kSafeStop);
+  rig.run(40);  // 0.1 s into the 0.5 s ramp
+  const double s = rig.cycle.status().safe_stop_scale;
+  EXPECT_GT(s, 0.5);
+  // Damping opposes the motion (the trip torque itself is the stand adapter's damping, also negative).
+  EXPECT_LT(rig.cycle.last_commands().tau_Nm[1], -0.5 * rig.cfg.joints[1].safe_kd_Nms_per_rad * 2.0 * s);
+}
+
+TEST(FirmwareCycle, NoHeapOverTenThousandCycles) {
+  fw::Logger logger(1024);
+  std::string err;
+  ASSERT_TRUE(logger.start("", err));
+  Rig rig(stride::test::default_config(), &logger);
+  rig.walk.out.fill(3.0);
+  std::uint64_t allocations = 0;
+  std::uint64_t cycles = 0;
+  auto one = [&] {
+    {
+      stride::test::AllocGuard guard;  // counts the firmware's cycle only (the fake robot is the test's)
+      rig.cycle.cycle(rig.t_ns, rig.timing);
+      allocations += guard.allocations();
+    }
+    ++cycles;
+    rig.robot.step();
+    rig.t_ns += rig.cfg.period_ns;
+  };
+  // Every mode and transition: preflight, stand, walk, v_des, stop, e-stop, safe stop ramp, reset.
+  for (int round = 0; round < 5; ++round) {
+    for (int i = 0; i < 200; ++i) one();
+    EXPECT_EQ(rig.cycle.mode(), Mode::kStand);
+    rig.command(fw::CommandKind::kStartWalking);
+    for (int i = 0; i < 800; ++i) {
+      if (i == 300) rig.command(fw::CommandKind::kSetVdes, 0.25 + 0.1 * round);
+      one();
+    }
+    EXPECT_EQ(rig.cycle.mode(), Mode::kWalk);
+    rig.command(fw::CommandKind::kStop);
+    for (int i = 0; i < 300; ++i) one();
+    rig.estop.store(true);
+    for (int i = 0; i < 300; ++i) one();
+    EXPECT_EQ(rig.cycle.mode(), Mode::kSafeStop);
+    rig.command(fw::CommandKind::kReset);
+    for (int i = 0; i < 400; ++i) one();
+  }
+  logger.stop();
+  EXPECT_GE(cycles, 10000u);
+  EXPECT_EQ(allocations, 0u);
+  // Records the writer could not keep up with were dropped and counted, never blocked on.
+  EXPECT_EQ(logger.written(), logger.ring().pushed());
+  EXPECT_GT(logger.written() + logger.dropped(), 10000u);
+}

@@ -1,0 +1,242 @@
+// stride-jitter: runs the real firmware loop (FirmwareCycle + run_realtime, the
+// RT set-up of stride-firmware) for N seconds against a robot on CAN, then
+// cyclictest (rt-tests) at the same period, priority and CPU in the same run,
+// and reports wake-up latency and cycle compute time (p50/p99/p99.9/max), the
+// overrun count, and the ratio to cyclictest.
+//
+// The robot: --robot fake (default until simhost's emulated nodes land): the
+// firmware library's FakeNodes adapter on in-process buses, answered by a
+// non-RT responder thread. The firmware's side is exactly what runs on the robot
+// except that the buses are in-process instead of SocketCAN.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "stride/firmware/can_robot_io.h"
+#include "stride/firmware/config.h"
+#include "stride/firmware/controllers.h"
+#include "stride/firmware/cycle.h"
+#include "stride/firmware/fake_nodes.h"
+#include "stride/firmware/rt.h"
+
+namespace fw = stride::firmware;
+
+namespace {
+
+struct CyclictestResult {
+  bool ok = false;
+  std::string error;
+  fw::Percentiles latency_us;
+  std::uint64_t samples = 0;
+  std::uint64_t overflows = 0;
+};
+
+// Runs cyclictest with a histogram and reads percentiles from it (1 us buckets).
+CyclictestResult run_cyclictest(int period_us, int priority, int cpu, double duration_s) {
+  CyclictestResult r;
+  const std::string hist = "/tmp/stride-jitter-cyclictest-" + std::to_string(::getpid()) + ".hist";
+  const long loops = static_cast<long>(duration_s * 1e6 / period_us);
+  std::ostringstream cmd;
+  cmd << "cyclictest -q -m -t1 -p" << priority << " -i" << period_us << " -l" << loops << " -h 20000 --histfile=" << hist;
+  if (cpu >= 0) cmd << " -a" << cpu;
+  cmd << " > /dev/null 2>&1";
+  const int rc = std::system(cmd.str().c_str());
+  if (rc != 0) {
+    r.error = "cyclictest failed (exit " + std::to_string(WEXITSTATUS(rc)) + "): " + cmd.str();
+    return r;
+  }
+  std::ifstream in(hist);
+  if (!in) {
+    r.error = "no histogram from cyclictest";
+    return r;
+  }
+  std::vector<std::uint64_t> counts;
+  std::string line;
+  double max_us = 0;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    if (line[0] == '#') {
+      unsigned long long v = 0;
+      if (std::sscanf(line.c_str(), "# Max Latencies: %llu", &v) == 1) max_us = static_cast<double>(v);
+      if (std::sscanf(line.c_str(), "# Histogram Overflows: %llu", &v) == 1) r.overflows = v;
+      continue;
+    }
+    unsigned long bucket = 0;
+    unsigned long long n = 0;
+    if (std::sscanf(line.c_str(), "%lu %llu", &bucket, &n) == 2) {
+      if (counts.size() <= bucket) counts.resize(bucket + 1, 0);
+      counts[bucket] = n;
+    }
+  }
+  std::remove(hist.c_str());
+  std::uint64_t total = r.overflows;
+  for (auto c : counts) total += c;
+  r.samples = total;
+  if (total == 0) {
+    r.error = "empty cyclictest histogram";
+    return r;
+  }
+  auto pct = [&](double q) {
+    const double target = q * static_cast<double>(total);
+    double acc = 0;
+    for (std::size_t b = 0; b < counts.size(); ++b) {
+      acc += static_cast<double>(counts[b]);
+      if (acc >= target) return static_cast<double>(b);
+    }
+    return max_us;
+  };
+  r.latency_us.p50 = pct(0.5);
+  r.latency_us.p99 = pct(0.99);
+  r.latency_us.p999 = pct(0.999);
+  r.latency_us.max = max_us;
+  r.latency_us.n = total;
+  r.ok = true;
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"stride-jitter: firmware loop timing against a robot on CAN, beside cyclictest"};
+  std::string config_path = STRIDE_FW_DEFAULT_CONFIG_PATH;
+  double duration_s = 10.0;
+  int priority = -1, cpu = -2;
+  bool no_cyclictest = false, walk = false;
+  std::string robot = "fake", json_path;
+  app.add_option("-c,--config", config_path, "firmware configuration (buses are replaced by in-process buses)");
+  app.add_option("-d,--duration", duration_s, "seconds of firmware loop (and again of cyclictest)");
+  app.add_option("-p,--priority", priority, "SCHED_FIFO priority (default: the configuration's rt.priority)");
+  app.add_option("--cpu", cpu, "CPU for the RT thread and cyclictest (default: rt.cpu; -1 = none)");
+  app.add_option("--robot", robot, "robot behind the buses: fake (FakeNodes adapter)")->check(CLI::IsMember({"fake"}));
+  app.add_flag("--walk", walk, "send start walking once standing (exercises the walk mode)");
+  app.add_flag("--no-cyclictest", no_cyclictest, "skip the cyclictest reference run");
+  app.add_option("--json", json_path, "write the figures as JSON to this file");
+  CLI11_PARSE(app, argc, argv);
+
+  auto loaded = fw::load_config(config_path);
+  if (!loaded.config) {
+    std::fprintf(stderr, "stride-jitter: %s\n", loaded.error.message().c_str());
+    return 2;
+  }
+  fw::FirmwareConfig cfg = *loaded.config;
+  for (auto& b : cfg.buses) b.kind = fw::BusKind::kInProcess;
+  if (priority > 0) cfg.rt.priority = priority;
+  if (cpu != -2) cfg.rt.cpu = cpu;
+  const int period_us = static_cast<int>(cfg.period_ns / 1000);
+
+  fw::RtSetupReport rt;
+  fw::setup_rt_process(cfg.rt, rt);
+
+  fw::fake::FakeNodes nodes(cfg);
+  fw::CanRobotIo io;
+  auto buses = nodes.firmware_buses();
+  if (io.configure(cfg, buses) != stride::core::Status::kOk || io.activate() != stride::core::Status::kOk) {
+    std::fprintf(stderr, "stride-jitter: cannot configure the node I/O\n");
+    return 3;
+  }
+  fw::PostureHoldAdapter stand(cfg, "stand posture-hold adapter");
+  fw::PostureHoldAdapter walk_ctrl(cfg, "walk posture-hold adapter");
+  fw::Logger logger(cfg.log_ring_records);
+  std::string err;
+  if (!logger.start("", err)) return 4;
+  fw::SpscRing<fw::Command> commands(64);
+  std::atomic<bool> estop{false};
+  fw::SeqLock<fw::StatusSnapshot> status;
+  fw::FirmwareCycle cycle;
+  fw::CycleResources res;
+  res.io = &io;
+  res.stand = &stand;
+  res.walk = &walk_ctrl;
+  res.commands = &commands;
+  res.estop = &estop;
+  res.status = &status;
+  res.log = &logger;
+  res.tables_status = stride::core::Status::kOk;
+  if (cycle.configure(cfg, res) != stride::core::Status::kOk) return 5;
+
+  std::atomic<bool> stop{false};
+  std::atomic<bool> done{false};
+  // The robot: a non-RT responder thread answering every SYNC as it arrives.
+  std::thread responder([&] {
+    while (!done.load()) {
+      (void)nodes.robot_bus(0).wait_readable(2'000'000);
+      nodes.step();
+      if (walk && status.read().mode == fw::Mode::kStand) {
+        fw::Command c;
+        c.kind = fw::CommandKind::kStartWalking;
+        (void)commands.push(c);
+      }
+    }
+  });
+
+  const std::uint64_t n_cycles = static_cast<std::uint64_t>(duration_s * 1e9 / static_cast<double>(cfg.period_ns));
+  fw::TimingRecorder rec(n_cycles + 16);
+  fw::LoopStats stats;
+  std::thread rt_thread([&] {
+    fw::setup_rt_thread(cfg.rt, rt);
+    (void)cycle.activate(fw::monotonic_ns());
+    stats = fw::run_realtime(cycle, cfg.period_ns, stop, n_cycles, &rec, rt.degraded());
+    cycle.deactivate(fw::monotonic_ns());
+  });
+  rt_thread.join();
+  done.store(true);
+  responder.join();
+  logger.stop();
+  for (const auto& w : rt.warnings) std::fprintf(stderr, "stride-jitter: warning: %s\n", w.c_str());
+
+  const fw::Percentiles lat = fw::percentiles(rec.latency_ns());
+  const fw::Percentiles comp = fw::percentiles(rec.compute_ns());
+  CyclictestResult ct;
+  if (!no_cyclictest) ct = run_cyclictest(period_us, cfg.rt.priority, cfg.rt.cpu, duration_s);
+
+  const auto& trip = cycle.supervisor().last_trip();
+  std::printf("stride-jitter: %.1f s at %d us period, SCHED_FIFO %d, CPU %d%s, robot=%s (FakeNodes adapter, in-process CAN)\n",
+              duration_s, period_us, cfg.rt.priority, cfg.rt.cpu, rt.degraded() ? " (DEGRADED RT)" : "", robot.c_str());
+  std::printf("  final mode %s%s%s; %llu cycles, %llu overruns (max %u in a row), %llu missed periods\n",
+              fw::to_string(cycle.mode()), trip.verdict.tripped() ? ", trip: " : "",
+              trip.verdict.tripped() ? stride::core::supervisor::to_string(trip.verdict.reason) : "",
+              static_cast<unsigned long long>(stats.cycles), static_cast<unsigned long long>(stats.overruns),
+              stats.max_consecutive_overruns, static_cast<unsigned long long>(stats.missed_periods));
+  std::printf("  %-28s %9s %9s %9s %9s\n", "", "p50 us", "p99 us", "p99.9 us", "max us");
+  std::printf("  %-28s %9.1f %9.1f %9.1f %9.1f\n", "firmware wake-up latency", lat.p50 * 1e-3, lat.p99 * 1e-3,
+              lat.p999 * 1e-3, lat.max * 1e-3);
+  std::printf("  %-28s %9.1f %9.1f %9.1f %9.1f\n", "firmware cycle compute", comp.p50 * 1e-3, comp.p99 * 1e-3,
+              comp.p999 * 1e-3, comp.max * 1e-3);
+  double ratio = NAN;
+  if (!no_cyclictest) {
+    if (ct.ok) {
+      std::printf("  %-28s %9.1f %9.1f %9.1f %9.1f   (%llu samples)\n", "cyclictest latency", ct.latency_us.p50,
+                  ct.latency_us.p99, ct.latency_us.p999, ct.latency_us.max, static_cast<unsigned long long>(ct.samples));
+      ratio = ct.latency_us.p999 > 0 ? (lat.p999 * 1e-3) / ct.latency_us.p999 : NAN;
+      std::printf("  p99.9 latency ratio firmware/cyclictest: %.2f (target <= 1.25); compute p99.9 %.1f us (target <= 60)\n",
+                  ratio, comp.p999 * 1e-3);
+    } else {
+      std::printf("  cyclictest: %s\n", ct.error.c_str());
+    }
+  }
+  if (!json_path.empty()) {
+    std::ofstream j(json_path);
+    j << "{\n  \"duration_s\": " << duration_s << ",\n  \"period_us\": " << period_us << ",\n  \"priority\": "
+      << cfg.rt.priority << ",\n  \"cpu\": " << cfg.rt.cpu << ",\n  \"degraded_rt\": " << (rt.degraded() ? "true" : "false")
+      << ",\n  \"robot\": \"fake-nodes-adapter\",\n  \"cycles\": " << stats.cycles << ",\n  \"overruns\": " << stats.overruns
+      << ",\n  \"final_mode\": \"" << fw::to_string(cycle.mode()) << "\",\n  \"wake_latency_us\": {\"p50\": " << lat.p50 * 1e-3
+      << ", \"p99\": " << lat.p99 * 1e-3 << ", \"p999\": " << lat.p999 * 1e-3 << ", \"max\": " << lat.max * 1e-3
+      << "},\n  \"compute_us\": {\"p50\": " << comp.p50 * 1e-3 << ", \"p99\": " << comp.p99 * 1e-3 << ", \"p999\": "
+      << comp.p999 * 1e-3 << ", \"max\": " << comp.max * 1e-3 << "}";
+    if (ct.ok)
+      j << ",\n  \"cyclictest_latency_us\": {\"p50\": " << ct.latency_us.p50 << ", \"p99\": " << ct.latency_us.p99
+        << ", \"p999\": " << ct.latency_us.p999 << ", \"max\": " << ct.latency_us.max << "},\n  \"p999_ratio\": " << ratio;
+    j << "\n}\n";
+  }
+  return 0;
+}
