@@ -100,14 +100,14 @@ DecodeError decode3(const CanFrame& f, double scale, std::array<double, 3>& v,
 
 /// Common checks: classic 11-bit data frame with the message's DLC.
 DecodeError check_frame(const CanFrame& f, MsgKind k) noexcept {
-  if ((f.flags & (kFlagExtended | kFlagRtr | kFlagFd | kFlagError)) != 0) return DecodeError::kBadFlags;
+  if (f.flags != 0) return DecodeError::kBadFlags;
   if (f.id > 0x7FF) return DecodeError::kUnknownId;
   if (f.len != dlc_of(k)) return DecodeError::kWrongDlc;
   return DecodeError::kOk;
 }
 
 DecodeError expect(const CanFrame& f, MsgKind k, MsgId& id) noexcept {
-  if ((f.flags & (kFlagExtended | kFlagRtr | kFlagFd | kFlagError)) != 0) return DecodeError::kBadFlags;
+  if (f.flags != 0) return DecodeError::kBadFlags;
   id = classify(f.id);
   if (id.kind == MsgKind::kUnknown) return DecodeError::kUnknownId;
   if (id.kind != k) return DecodeError::kWrongType;
@@ -389,7 +389,7 @@ DecodeError decode(const CanFrame& f, std::uint8_t& node, JointState& out) noexc
 }
 
 DecodeError decode(const CanFrame& f, std::uint8_t& node, JointConfig& out, bool& ack) noexcept {
-  if ((f.flags & (kFlagExtended | kFlagRtr | kFlagFd | kFlagError)) != 0) return DecodeError::kBadFlags;
+  if (f.flags != 0) return DecodeError::kBadFlags;
   const MsgId id = classify(f.id);
   if (id.kind == MsgKind::kUnknown) return DecodeError::kUnknownId;
   if (id.kind != MsgKind::kJointConfig && id.kind != MsgKind::kJointConfigAck) return DecodeError::kWrongType;
@@ -483,7 +483,7 @@ DecodeError decode(const CanFrame& f, Estop& out) noexcept {
 
 DecodeError decode(const CanFrame& f, Message& out, CodecCounters* counters) noexcept {
   DecodeError e = DecodeError::kOk;
-  if ((f.flags & (kFlagExtended | kFlagRtr | kFlagFd | kFlagError)) != 0) {
+  if (f.flags != 0) {
     e = DecodeError::kBadFlags;
   } else {
     out.id = classify(f.id);

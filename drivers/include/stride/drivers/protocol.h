@@ -313,7 +313,7 @@ enum class DecodeError : std::uint8_t {
   kOk = 0,
   kUnknownId,     ///< no Stride message has this COB-ID (or wrong node for the message)
   kWrongDlc,      ///< data length differs from the message's DLC
-  kBadFlags,      ///< extended id, RTR, FD or error flag on a classic Stride message
+  kBadFlags,      ///< any flag set (extended id, RTR, FD, BRS, error, unknown): Stride frames are classic 11-bit data frames
   kOutOfRange,    ///< a raw value is reserved (0x8000) or a decoded value leaves its range
   kBadEnum,       ///< an enumerated field (control, state, NMT command) is unknown
   kBadMagic,      ///< e-stop magic bytes wrong
