@@ -137,6 +137,8 @@ void World::Impl::initialize(const State& s) {
   for (auto& m : memory) m = ContactMemory{};
   steps = 0;
   integ.initialize(st);
+  last_good = integ.getState();
+  diverged = false;
   State& adv = integ.updAdvancedState();
   applyJointTorques(adv);
   computeContact(adv, false);
@@ -152,9 +154,19 @@ void World::Impl::stepOnce() {
   ++steps;
   const double t_target = double(steps) * config.step_s;
   // The first stepTo() after initialize() returns without advancing: loop until there.
-  for (int guard = 0; integ.getTime() < t_target - 1e-12 && guard < 4; ++guard) {
-    integ.stepTo(t_target);
+  if (diverged) {  // frozen after a numerical failure (e.g. a Gimbal singularity in a fall)
+    truth_valid = false;
+    return;
   }
+  try {
+    for (int guard = 0; integ.getTime() < t_target - 1e-12 && guard < 4; ++guard) integ.stepTo(t_target);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "simhost::World: integration failed at t = %.4f s, state frozen: %s\n", t_target,
+                 e.what());
+    diverged = true;
+    integ.initialize(last_good);
+  }
+  if (!diverged && steps % 64 == 0) last_good = integ.getState();
   truth_valid = false;
 }
 
@@ -164,7 +176,8 @@ void World::Impl::fillTruth() {
   computeContact(s, false);
   model.system.realize(s, Stage::Acceleration);
   GroundTruth& g = truth;
-  g.t_s = s.getTime();
+  g.t_s = double(steps) * config.step_s;
+  g.diverged = diverged;
   g.steps = steps;
   for (int i = 0; i < kNq; ++i) g.q[i] = s.getQ()[i];
   for (int i = 0; i < kNu; ++i) g.u[i] = s.getU()[i];
@@ -187,6 +200,18 @@ void World::Impl::fillTruth() {
   for (int i = 0; i < 4; ++i) g.quat_WT[i] = quat[i];
   g.tilt_rad = std::acos(std::max(-1.0, std::min(1.0, R[2][2])));
   g.foot = foot;
+  const Vec3 top = model.torso.findStationLocationInGround(s, Vec3(0, 0, 0.6));
+  for (int i = 0; i < 3; ++i) g.points_W_m[kPointTorsoTop][i] = top[i];
+  for (int side = 0; side < 2; ++side) {
+    const Vec3 hip = model.thigh[side].getBodyOriginLocation(s);
+    const Vec3 knee = model.shank[side].getBodyOriginLocation(s);
+    const int base = side == 0 ? kPointLeftHip : kPointRightHip;
+    for (int i = 0; i < 3; ++i) {
+      g.points_W_m[base][i] = hip[i];
+      g.points_W_m[base + 1][i] = knee[i];
+      g.points_W_m[base + 2][i] = foot[side].p_W_m[i];
+    }
+  }
   g.tau_cmd = tau_cmd;
   g.tau_applied = tau_applied;
   truth_valid = true;

@@ -38,6 +38,8 @@ struct World::Impl {
   std::int64_t steps = 0;
   GroundTruth truth{};
   bool truth_valid = false;
+  bool diverged = false;       ///< integration failed; state frozen
+  SimTK::State last_good;
 };
 
 }  // namespace stride::simhost

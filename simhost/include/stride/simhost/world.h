@@ -96,6 +96,15 @@ struct GroundTruth {
   std::array<double, kNumActuators> tau_applied{};  ///< after the contact clamps (joints: as given)
   std::array<double, 3> f_W_push_N{};     ///< push force on the torso CoM
   std::int64_t steps = 0;                 ///< integration steps since reset
+  bool diverged = false;                  ///< integration failed (state frozen since); a fall
+  /// Stick-figure points in Ground [m], for pictures: kPoint* order.
+  std::array<std::array<double, 3>, 7> points_W_m{};
+};
+
+/// Order of GroundTruth::points_W_m.
+enum StickPoint : int {
+  kPointTorsoTop = 0,  ///< (0, 0, 0.6) of the torso frame (top of the torso box)
+  kPointLeftHip, kPointLeftKnee, kPointLeftFoot, kPointRightHip, kPointRightKnee, kPointRightFoot,
 };
 
 /// The simulated robot and ground. See the file comment.

@@ -1,0 +1,173 @@
+#pragma once
+/// @file
+/// Emulation of every CAN node on the robot (DESIGN.md section 7, drivers/PROTOCOL.md),
+/// speaking the Stride protocol (drivers/protocol.h) over any set of `CanBus`es laid
+/// out by a `BusMap`: the 12 joint drives (8 leg joints + 4 foot roll/pitch drives),
+/// the IMU and the two foot force sensors.
+///
+/// Behaviour of each node, as the real firmware of a drive / sensor would have it:
+/// - NMT (per node or broadcast): boot-up heartbeat, pre-operational, operational,
+///   stopped, reset node (also clears an e-stop latch); cyclic PDOs only when operational.
+/// - Joint drives: JointConfig (RPDO2) accepted in any NMT state and echoed on TPDO2;
+///   torque-enable handshake (kDisable -> kEnableRequest -> kEnabled -> kTorque);
+///   commands (RPDO1) are latched at the next SYNC whose counter they carry and applied
+///   from that SYNC on; |tau| clipped to min(config tau_max, rating) (kJsSaturated);
+///   an optional first-order actuator lag (time constant actuator_lag_s) between the
+///   latched torque and the torque the joint gets; no fresh command for
+///   cmd_timeout_syncs SYNCs in kTorque -> kDamping (tau = -kd_safe qd) and an EMCY
+///   kRpdoTimeout; kTorque while not enabled -> EMCY kCommandRejected; e-stop frame ->
+///   torque off, kEstop latched, EMCY kEstopReceived.
+/// - On each SYNC every operational node samples the simulator at that instant and
+///   sends its TPDOs (joint: JointState; IMU: gyro, accel, quaternion; foot: force,
+///   moment), stamped with the SYNC counter.
+/// - Every node sends a heartbeat every kHeartbeatPeriod_ms of simulated time.
+/// - Node-level faults (NodeFault): a node going silent (transmits and receives
+///   nothing: a dead transceiver; a silent drive times out into damping by itself),
+///   a drive fault (kFault + EMCY kValveFault, torque off; recover with kDisable then
+///   kEnableRequest after the fault window), a sensor fault (status bit kImuOk /
+///   kFootOk cleared, EMCY kSensorFault).
+///
+/// Foot drives (actuators 8..11) have no model joint: they report q = qd = 0 and the
+/// torque the ground actually transmitted (after the CoP clamp). Joint values follow
+/// core/model/robot_indices.h; IMU frame = torso frame; foot wrench in Ground axes.
+///
+/// Not real-time code (the simulator is not on the robot), but the per-SYNC path does
+/// not allocate after construction (tested).
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <vector>
+
+#include "stride/drivers/bus_map.h"
+#include "stride/drivers/can_bus.h"
+#include "stride/drivers/protocol.h"
+#include "stride/simhost/world.h"
+
+namespace stride::simhost {
+
+/// A node-level fault active during [t_start_s, t_start_s + duration_s).
+struct NodeFault {
+  enum class Kind : std::uint8_t { kSilent = 0, kDriveFault, kSensorFault };
+  Kind kind = Kind::kSilent;
+  std::uint8_t node = 0;           ///< CANopen node id (proto::kAllNodes)
+  double t_start_s = 0.0;
+  double duration_s = 1e30;        ///< default: for the rest of the run
+};
+
+/// Options of the node emulation.
+struct NodeOptions {
+  /// Drive torque ratings [N m], actuator order (the clip before/with any JointConfig).
+  std::array<double, drivers::proto::kNumJoints> tau_rating_Nm{};  ///< 0: from robot_params.h
+  /// First-order actuator lag time constant [s] (0 = none), all 12 drives.
+  double actuator_lag_s = 0.0;
+  /// The foot sensor's own contact threshold [N].
+  double foot_contact_threshold_N = 30.0;
+};
+
+/// One frame seen or sent by the emulation (for the log). tx: sent by a node.
+struct FrameEvent {
+  double t_s = 0.0;    ///< simulated time
+  int bus = 0;         ///< bus index in the BusMap
+  bool tx = false;     ///< true: sent by an emulated node; false: received from the master
+  drivers::CanFrame frame{};
+};
+
+/// The emulated nodes of the whole robot. Not thread-safe; one thread drives it.
+class NodeEmulator {
+ public:
+  /// `buses[b]` is bus b of `map` (non-owning; must outlive this). Not RT-safe.
+  NodeEmulator(World& world, const drivers::BusMap& map, std::span<drivers::CanBus* const> buses,
+               const NodeOptions& options = {});
+
+  /// Sends the boot-up heartbeat of every node (call once after the buses are up).
+  void boot();
+  /// Reads every bus and handles everything pending: NMT, e-stop, configuration,
+  /// commands, and each SYNC (latch commands, sample, send TPDOs, at the current
+  /// simulated time). Returns the number of control periods the SYNC counter advanced
+  /// by (0: no new SYNC; usually 1; more when SYNCs were lost). A SYNC counter seen on
+  /// a second bus in the same period does not count again.
+  int poll();
+  /// Advances the world by n integration steps, updating the actuator lag each step
+  /// and sending heartbeats that fall due.
+  void advanceSteps(std::int64_t n);
+  /// Advances by one control period (2.5 ms).
+  void advancePeriod();
+
+  /// Adds a node-level fault (any time; takes effect when its window starts).
+  void addFault(const NodeFault& fault);
+  /// Called for every frame received from or sent to a bus (e.g. to log it).
+  void setFrameTap(std::function<void(const FrameEvent&)> tap) { tap_ = std::move(tap); }
+
+  /// The torque each drive currently gives (after clip and lag), actuator order.
+  [[nodiscard]] const std::array<double, drivers::proto::kNumJoints>& torqueApplied() const {
+    return tau_actual_;
+  }
+  /// Drive state of joint j (0..11).
+  [[nodiscard]] drivers::proto::DriveState driveState(int j) const { return drives_[j].state; }
+  /// NMT state of a node (by proto::node_index()).
+  [[nodiscard]] drivers::proto::NmtState nmtState(int node_index) const { return nodes_[node_index].nmt; }
+  /// Number of SYNC periods handled.
+  [[nodiscard]] std::uint64_t syncs() const { return syncs_; }
+  /// Counter of the last SYNC (0 = none yet).
+  [[nodiscard]] std::uint8_t lastSyncCounter() const { return last_sync_; }
+  /// EMCYs sent so far.
+  [[nodiscard]] std::uint64_t emcyCount() const { return emcy_count_; }
+  /// Frames rejected by the nodes' decoders.
+  [[nodiscard]] const drivers::proto::CodecCounters& codec() const { return codec_; }
+  [[nodiscard]] World& world() { return world_; }
+
+ private:
+  struct Node {
+    std::uint8_t id = 0;
+    int bus = 0;
+    drivers::proto::NmtState nmt = drivers::proto::NmtState::kBootUp;
+    bool silent = false;
+    bool sensor_fault = false;
+  };
+  struct Drive {
+    drivers::proto::DriveState state = drivers::proto::DriveState::kDisabled;
+    drivers::proto::JointConfig config{};
+    bool configured = false;
+    drivers::proto::JointCommand pending{};
+    bool have_pending = false;
+    int stale = 0;
+    bool saturated = false;
+    bool cmd_stale = false;
+    bool fault_active = false;   ///< an injected drive fault window is open
+    bool rejected_reported = false;
+    double tau_target_Nm = 0.0;  ///< after the clip, before the lag
+  };
+
+  void handle(int bus, const drivers::CanFrame& f);
+  void onSync(int bus, std::uint8_t counter);
+  void send(int node_index, const drivers::CanFrame& f);
+  void emcy(int node_index, drivers::proto::EmcyCode code, std::uint32_t detail = 0);
+  void heartbeat(int node_index);
+  void nmtCommand(int node_index, drivers::proto::NmtCommand c);
+  void updateFaults();
+  void updateTargets();
+  void applyTorques();
+  void flush();
+
+  World& world_;
+  drivers::BusMap map_;
+  std::array<drivers::CanBus*, drivers::kMaxBuses> buses_{};
+  NodeOptions opt_;
+  std::array<Node, drivers::proto::kNumNodes> nodes_{};
+  std::array<Drive, drivers::proto::kNumJoints> drives_{};
+  std::array<double, drivers::proto::kNumJoints> tau_actual_{};
+  std::vector<NodeFault> faults_;
+  std::array<std::vector<drivers::CanFrame>, drivers::kMaxBuses> tx_;
+  std::array<drivers::CanFrame, 64> rx_{};
+  std::function<void(const FrameEvent&)> tap_;
+  drivers::proto::CodecCounters codec_{};
+  std::uint8_t last_sync_ = 0;
+  std::uint64_t syncs_ = 0;
+  std::uint64_t emcy_count_ = 0;
+  std::int64_t next_heartbeat_step_ = 0;
+  std::int64_t heartbeat_steps_ = 200;
+};
+
+}  // namespace stride::simhost

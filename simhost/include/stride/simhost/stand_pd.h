@@ -1,0 +1,28 @@
+#pragma once
+/// @file
+/// A simple standing controller that talks only through the CAN node samples: joint
+/// PD about a bent-knee standing pose, plus foot roll/pitch torques from the IMU tilt
+/// (the robot has no ankles: the feet's CoP shift is what keeps it up). It is the
+/// stand-in for the firmware's cycle in simhost's own tests and benchmarks, not the
+/// product's controller (that is core/lowlevel + firmware/). RT-safe: no heap.
+
+#include <array>
+#include <span>
+
+#include "stride/drivers/node_set.h"
+
+namespace stride::simhost {
+
+struct StandPdGains {
+  double knee_rad = 0.3;          ///< standing knee bend (hips pitch by -knee/2)
+  double kp_Nmprad = 800.0, kd_Nmsprad = 15.0;  ///< hip x/y, knee (kd 40 oscillates with the 1-period CAN delay)
+  double kp_yaw_Nmprad = 30.0, kd_yaw_Nmsprad = 1.0;   ///< hip z (small inertia)
+  double kp_tilt_Nmprad = 300.0, kd_tilt_Nmsprad = 30.0;  ///< total foot roll torque per torso roll
+  double k_com_x = 2.0;   ///< total foot pitch torque per m g per m of CoM offset over the feet
+  double d_com_x = 0.4;   ///< ... per m g per m/s of CoM velocity
+};
+
+/// Returns the 12 actuator torques (robot_indices.h order) for one cycle.
+std::array<double, 12> standPd(const drivers::NodeSample& s, const StandPdGains& g = {});
+
+}  // namespace stride::simhost

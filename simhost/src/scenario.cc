@@ -1,0 +1,377 @@
+#include "stride/simhost/scenario.h"
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "stride/drivers/protocol.h"
+
+namespace stride::simhost {
+
+using nlohmann::json;
+
+const char* to_string(GaitEvent e) {
+  switch (e) {
+    case GaitEvent::kLeftLiftoff: return "left_liftoff";
+    case GaitEvent::kRightLiftoff: return "right_liftoff";
+    case GaitEvent::kLeftTouchdown: return "left_touchdown";
+    case GaitEvent::kRightTouchdown: return "right_touchdown";
+  }
+  return "?";
+}
+
+int lineOfOffset(const std::string& text, std::size_t offset) {
+  int line = 1;
+  for (std::size_t i = 0; i < offset && i < text.size(); ++i)
+    if (text[i] == '\n') ++line;
+  return line;
+}
+
+namespace {
+
+// Byte offset of every value in a (valid) JSON text, by JSON pointer: nlohmann does not
+// keep positions, so semantic errors find their line through this small scanner.
+class PositionIndex {
+ public:
+  explicit PositionIndex(const std::string& t) : t_(t) {
+    skipWs();
+    value("");
+  }
+  std::size_t offset(const std::string& ptr) const {
+    // The longest existing prefix of ptr (a missing field: its parent object).
+    std::string p = ptr;
+    for (;;) {
+      auto it = pos_.find(p);
+      if (it != pos_.end()) return it->second;
+      const auto slash = p.rfind('/');
+      if (slash == std::string::npos) return 0;
+      p = p.substr(0, slash);
+    }
+  }
+
+ private:
+  void skipWs() {
+    while (i_ < t_.size() && (t_[i_] == ' ' || t_[i_] == '\n' || t_[i_] == '\r' || t_[i_] == '\t')) ++i_;
+  }
+  std::string str() {
+    std::string s;
+    ++i_;  // opening quote
+    while (i_ < t_.size() && t_[i_] != '"') {
+      if (t_[i_] == '\\') ++i_;
+      if (i_ < t_.size()) s += t_[i_++];
+    }
+    ++i_;
+    return s;
+  }
+  static std::string escape(const std::string& k) {
+    std::string r;
+    for (char c : k) {
+      if (c == '~') r += "~0";
+      else if (c == '/') r += "~1";
+      else r += c;
+    }
+    return r;
+  }
+  void value(const std::string& ptr) {
+    pos_[ptr] = i_;
+    if (i_ >= t_.size()) return;
+    const char c = t_[i_];
+    if (c == '{') {
+      ++i_;
+      skipWs();
+      while (i_ < t_.size() && t_[i_] != '}') {
+        const std::string key = str();
+        skipWs();
+        ++i_;  // ':'
+        skipWs();
+        value(ptr + "/" + escape(key));
+        skipWs();
+        if (i_ < t_.size() && t_[i_] == ',') ++i_;
+        skipWs();
+      }
+      ++i_;
+    } else if (c == '[') {
+      ++i_;
+      skipWs();
+      for (int n = 0; i_ < t_.size() && t_[i_] != ']'; ++n) {
+        value(ptr + "/" + std::to_string(n));
+        skipWs();
+        if (i_ < t_.size() && t_[i_] == ',') ++i_;
+        skipWs();
+      }
+      ++i_;
+    } else if (c == '"') {
+      str();
+    } else {
+      while (i_ < t_.size() && t_[i_] != ',' && t_[i_] != '}' && t_[i_] != ']' && t_[i_] != ' ' &&
+             t_[i_] != '\n' && t_[i_] != '\r' && t_[i_] != '\t')
+        ++i_;
+    }
+  }
+  const std::string& t_;
+  std::size_t i_ = 0;
+  std::map<std::string, std::size_t> pos_;
+};
+
+struct FieldError {
+  std::string ptr, what;
+};
+
+class Reader {
+ public:
+  explicit Reader(const json& root) : root_(root) {}
+
+  [[noreturn]] void fail(const std::string& ptr, const std::string& what) const { throw FieldError{ptr, what}; }
+
+  const json* get(const json& obj, const std::string& ptr, const char* key, bool required) const {
+    if (!obj.is_object()) fail(ptr, "expected an object");
+    auto it = obj.find(key);
+    if (it == obj.end()) {
+      if (required) fail(ptr + "/" + key, std::string("missing required field \"") + key + "\"");
+      return nullptr;
+    }
+    return &*it;
+  }
+  double number(const json& obj, const std::string& ptr, const char* key, double def, bool required = false,
+                double lo = -1e300, double hi = 1e300) const {
+    const json* v = get(obj, ptr, key, required);
+    if (v == nullptr) return def;
+    if (!v->is_number()) fail(ptr + "/" + key, "expected a number");
+    const double d = v->get<double>();
+    if (!std::isfinite(d) || d < lo || d > hi) {
+      std::ostringstream os;
+      os << "value " << d << " out of range [" << lo << ", " << hi << "]";
+      fail(ptr + "/" + key, os.str());
+    }
+    return d;
+  }
+  std::string text(const json& obj, const std::string& ptr, const char* key, const std::string& def,
+                   bool required = false) const {
+    const json* v = get(obj, ptr, key, required);
+    if (v == nullptr) return def;
+    if (!v->is_string()) fail(ptr + "/" + key, "expected a string");
+    return v->get<std::string>();
+  }
+  bool boolean(const json& obj, const std::string& ptr, const char* key, bool def) const {
+    const json* v = get(obj, ptr, key, false);
+    if (v == nullptr) return def;
+    if (!v->is_boolean()) fail(ptr + "/" + key, "expected true or false");
+    return v->get<bool>();
+  }
+  template <std::size_t N>
+  std::array<double, N> vec(const json& obj, const std::string& ptr, const char* key, std::array<double, N> def,
+                            bool required = false) const {
+    const json* v = get(obj, ptr, key, required);
+    if (v == nullptr) return def;
+    if (!v->is_array() || v->size() != N) fail(ptr + "/" + key, "expected an array of " + std::to_string(N) + " numbers");
+    std::array<double, N> r{};
+    for (std::size_t i = 0; i < N; ++i) {
+      if (!(*v)[i].is_number()) fail(ptr + "/" + key + "/" + std::to_string(i), "expected a number");
+      r[i] = (*v)[i].get<double>();
+      if (!std::isfinite(r[i])) fail(ptr + "/" + key + "/" + std::to_string(i), "not finite");
+    }
+    return r;
+  }
+  const json& root_;
+};
+
+void checkKeys(const Reader& r, const json& obj, const std::string& ptr, std::initializer_list<const char*> keys) {
+  if (!obj.is_object()) r.fail(ptr, "expected an object");
+  for (auto it = obj.begin(); it != obj.end(); ++it) {
+    bool known = false;
+    for (const char* k : keys) known = known || it.key() == k;
+    if (!known) {
+      std::string list;
+      for (const char* k : keys) list += std::string(list.empty() ? "" : ", ") + k;
+      r.fail(ptr + "/" + it.key(), "unknown field \"" + it.key() + "\" (known: " + list + ")");
+    }
+  }
+}
+
+std::uint8_t parseNode(const Reader& r, const json& obj, const std::string& ptr) {
+  const json* v = r.get(obj, ptr, "node", true);
+  using namespace stride::drivers::proto;
+  if (v->is_number_integer()) {
+    const int n = v->get<int>();
+    if (n < 0 || n > 127 || node_index(static_cast<std::uint8_t>(n)) < 0)
+      r.fail(ptr + "/node", "not a Stride node id: " + std::to_string(n));
+    return static_cast<std::uint8_t>(n);
+  }
+  if (v->is_string()) {
+    const std::string name = v->get<std::string>();
+    for (std::uint8_t n : kAllNodes)
+      if (name == node_name(n)) return n;
+    std::string list;
+    for (std::uint8_t n : kAllNodes) list += std::string(list.empty() ? "" : ", ") + node_name(n);
+    r.fail(ptr + "/node", "unknown node \"" + name + "\" (nodes: " + list + ")");
+  }
+  r.fail(ptr + "/node", "expected a node id or name");
+}
+
+GaitEvent parseEvent(const Reader& r, const std::string& ptr, const std::string& s) {
+  for (GaitEvent e : {GaitEvent::kLeftLiftoff, GaitEvent::kRightLiftoff, GaitEvent::kLeftTouchdown,
+                      GaitEvent::kRightTouchdown})
+    if (s == to_string(e)) return e;
+  r.fail(ptr, "unknown gait event \"" + s + "\" (left_liftoff, right_liftoff, left_touchdown, right_touchdown)");
+}
+
+void parse(const Reader& r, const json& root, Scenario& sc) {
+  checkKeys(r, root, "", {"name", "duration_s", "step_s", "seed", "actuator_lag_s", "initial", "commands", "pushes",
+                          "faults", "speed_window_s", "stop_after_fall_s", "comment"});
+  sc.name = r.text(root, "", "name", sc.name);
+  sc.duration_s = r.number(root, "", "duration_s", sc.duration_s, true, 0.0, 1e6);
+  sc.step_s = r.number(root, "", "step_s", sc.step_s, false, 1e-6, 2.5e-3);
+  const double n = 2.5e-3 / sc.step_s;
+  if (std::fabs(n - std::round(n)) > 1e-9) r.fail("/step_s", "must divide the 2.5 ms control period");
+  sc.seed = static_cast<std::uint64_t>(r.number(root, "", "seed", double(sc.seed), false, 0, 9.0e15));
+  sc.actuator_lag_s = r.number(root, "", "actuator_lag_s", sc.actuator_lag_s, false, 0.0, 1.0);
+  sc.stop_after_fall_s = r.number(root, "", "stop_after_fall_s", sc.stop_after_fall_s, false, 0.0, 1e6);
+  sc.speed_window_s = r.vec<2>(root, "", "speed_window_s", sc.speed_window_s);
+  if (const json* init = r.get(root, "", "initial", false)) {
+    const std::string p = "/initial";
+    checkKeys(r, *init, p, {"knee_rad", "p_xy_m", "v_W_mps", "hold_until_torque", "hold_max_s"});
+    sc.initial.knee_rad = r.number(*init, p, "knee_rad", sc.initial.knee_rad, false, 0.0, 2.0);
+    sc.initial.p_xy_m = r.vec<2>(*init, p, "p_xy_m", sc.initial.p_xy_m);
+    sc.initial.v_W_mps = r.vec<3>(*init, p, "v_W_mps", sc.initial.v_W_mps);
+    sc.initial.hold_until_torque = r.boolean(*init, p, "hold_until_torque", sc.initial.hold_until_torque);
+    sc.initial.hold_max_s = r.number(*init, p, "hold_max_s", sc.initial.hold_max_s, false, 0.0, 1e6);
+  }
+  if (const json* cmds = r.get(root, "", "commands", false)) {
+    if (!cmds->is_array()) r.fail("/commands", "expected an array");
+    for (std::size_t i = 0; i < cmds->size(); ++i) {
+      const std::string p = "/commands/" + std::to_string(i);
+      const json& c = (*cmds)[i];
+      checkKeys(r, c, p, {"t_s", "cmd", "v_mps", "comment"});
+      CommandSpec cs;
+      cs.t_s = r.number(c, p, "t_s", 0.0, true, 0.0, 1e6);
+      const std::string k = r.text(c, p, "cmd", "", true);
+      if (k == "start") cs.kind = CommandSpec::Kind::kStart;
+      else if (k == "stop") cs.kind = CommandSpec::Kind::kStop;
+      else if (k == "v_des") {
+        cs.kind = CommandSpec::Kind::kVdes;
+        cs.v_des_mps = r.number(c, p, "v_mps", 0.0, true, -2.0, 3.0);
+      } else r.fail(p + "/cmd", "unknown command \"" + k + "\" (start, stop, v_des)");
+      sc.commands.push_back(cs);
+    }
+  }
+  if (const json* pushes = r.get(root, "", "pushes", false)) {
+    if (!pushes->is_array()) r.fail("/pushes", "expected an array");
+    for (std::size_t i = 0; i < pushes->size(); ++i) {
+      const std::string p = "/pushes/" + std::to_string(i);
+      const json& j = (*pushes)[i];
+      checkKeys(r, j, p, {"t_s", "after", "occurrence", "delay_s", "duration_s", "force_N", "impulse_Ns",
+                          "magnitude_N", "direction_deg", "comment"});
+      PushSpec ps;
+      ps.duration_s = r.number(j, p, "duration_s", ps.duration_s, false, 1e-6, 1e6);
+      const bool has_t = j.contains("t_s"), has_after = j.contains("after");
+      if (has_t == has_after) r.fail(p, "give exactly one of \"t_s\" (a time) or \"after\" (a gait event)");
+      if (has_t) ps.t_s = r.number(j, p, "t_s", 0.0, true, 0.0, 1e6);
+      if (has_after) {
+        ps.at_phase = true;
+        ps.event = parseEvent(r, p + "/after", r.text(j, p, "after", "", true));
+        ps.occurrence = static_cast<int>(r.number(j, p, "occurrence", 1, false, 1, 1e6));
+        ps.delay_s = r.number(j, p, "delay_s", 0.0, false, 0.0, 1e6);
+      }
+      // The force: a vector, or a horizontal direction with a magnitude or an impulse.
+      const bool has_f = j.contains("force_N");
+      const bool has_mag = j.contains("magnitude_N"), has_imp = j.contains("impulse_Ns");
+      if (int(has_f) + int(has_mag) + int(has_imp) != 1)
+        r.fail(p, "give exactly one of \"force_N\" [x,y,z], \"magnitude_N\" or \"impulse_Ns\" (with direction_deg)");
+      if (has_f) {
+        ps.force_W_N = r.vec<3>(j, p, "force_N", {});
+      } else {
+        const double dir = r.number(j, p, "direction_deg", 0.0, true) * M_PI / 180.0;
+        const double mag = has_mag ? r.number(j, p, "magnitude_N", 0.0, true, 0.0, 1e6)
+                                   : r.number(j, p, "impulse_Ns", 0.0, true, 0.0, 1e6) / ps.duration_s;
+        ps.force_W_N = {mag * std::cos(dir), mag * std::sin(dir), 0.0};
+      }
+      sc.pushes.push_back(ps);
+    }
+  }
+  if (const json* faults = r.get(root, "", "faults", false)) {
+    if (!faults->is_array()) r.fail("/faults", "expected an array");
+    for (std::size_t i = 0; i < faults->size(); ++i) {
+      const std::string p = "/faults/" + std::to_string(i);
+      const json& j = (*faults)[i];
+      checkKeys(r, j, p, {"t_s", "duration_s", "type", "node", "bus", "loss_rate", "corrupt_rate", "delay_s",
+                          "comment"});
+      FaultSpec fs;
+      fs.t_s = r.number(j, p, "t_s", 0.0, true, 0.0, 1e6);
+      fs.duration_s = r.number(j, p, "duration_s", fs.duration_s, false, 0.0, 1e30);
+      const std::string type = r.text(j, p, "type", "", true);
+      if (type == "silent" || type == "drive_fault" || type == "sensor_fault") {
+        fs.kind = FaultSpec::Kind::kNode;
+        fs.node.kind = type == "silent"        ? NodeFault::Kind::kSilent
+                       : type == "drive_fault" ? NodeFault::Kind::kDriveFault
+                                               : NodeFault::Kind::kSensorFault;
+        fs.node.node = parseNode(r, j, p);
+        if (fs.node.kind == NodeFault::Kind::kDriveFault && stride::drivers::proto::joint_of_node(fs.node.node) < 0)
+          r.fail(p + "/node", "drive_fault needs a joint drive node (1..12)");
+        fs.node.t_start_s = fs.t_s;
+        fs.node.duration_s = fs.duration_s;
+      } else if (type == "bus" || type == "bus_off") {
+        fs.kind = FaultSpec::Kind::kBus;
+        fs.bus = static_cast<int>(r.number(j, p, "bus", -1, false, -1, 7));
+        if (type == "bus_off") {
+          fs.bus_faults.bus_off = true;
+          if (!j.contains("duration_s")) fs.duration_s = 0.05;
+        } else {
+          fs.bus_faults.loss_rate = r.number(j, p, "loss_rate", 0.0, false, 0.0, 1.0);
+          fs.bus_faults.corrupt_rate = r.number(j, p, "corrupt_rate", 0.0, false, 0.0, 1.0);
+          fs.bus_faults.delay_s = r.number(j, p, "delay_s", 0.0, false, 0.0, 10.0);
+        }
+      } else {
+        r.fail(p + "/type", "unknown fault type \"" + type + "\" (silent, drive_fault, sensor_fault, bus, bus_off)");
+      }
+      sc.faults.push_back(fs);
+    }
+  }
+}
+
+}  // namespace
+
+bool parseScenario(const std::string& text, const std::string& origin, Scenario& out, std::string* error) {
+  json root;
+  try {
+    root = json::parse(text);
+  } catch (const json::parse_error& e) {
+    if (error) {
+      // e.byte is 1-based, the position of the offending character.
+      const std::size_t at = e.byte > 0 ? e.byte - 1 : 0;
+      std::string what = e.what();
+      const auto colon = what.find("parse error");
+      if (colon != std::string::npos) what = what.substr(colon);
+      *error = origin + ":" + std::to_string(lineOfOffset(text, at)) + ": JSON " + what;
+    }
+    return false;
+  }
+  Scenario sc;
+  try {
+    Reader r(root);
+    parse(r, root, sc);
+  } catch (const FieldError& fe) {
+    if (error) {
+      PositionIndex idx(text);
+      *error = origin + ":" + std::to_string(lineOfOffset(text, idx.offset(fe.ptr))) + ": " +
+               (fe.ptr.empty() ? "/" : fe.ptr) + ": " + fe.what;
+    }
+    return false;
+  }
+  out = std::move(sc);
+  return true;
+}
+
+bool loadScenario(const std::string& path, Scenario& out, std::string* error) {
+  std::ifstream in(path);
+  if (!in) {
+    if (error) *error = path + ": cannot open";
+    return false;
+  }
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parseScenario(ss.str(), path, out, error);
+}
+
+}  // namespace stride::simhost
