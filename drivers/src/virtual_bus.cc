@@ -62,6 +62,7 @@ struct Shared {
   std::uint32_t version;
   pthread_mutex_t mu;
   std::atomic<std::uint32_t> wake;  // futex word
+  std::atomic<std::uint32_t> waiters;  // endpoints blocked in wait_readable()
   VirtualBusConfig cfg;
   std::int64_t bus_free_at_ns;
   std::uint64_t next_seq;
@@ -104,6 +105,12 @@ void futex_wait(std::atomic<std::uint32_t>* w, std::uint32_t val, std::int64_t t
   ts.tv_sec = static_cast<time_t>(timeout_ns / 1000000000LL);
   ts.tv_nsec = static_cast<long>(timeout_ns % 1000000000LL);
   syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(w), FUTEX_WAIT, val, &ts, nullptr, 0);
+}
+
+/// Wakes blocked waiters; a system call only when someone waits.
+void notify(Shared* s) noexcept {
+  s->wake.fetch_add(1, std::memory_order_seq_cst);
+  if (s->waiters.load(std::memory_order_seq_cst) != 0) futex_wake(&s->wake);
 }
 
 bool name_eq(const std::array<char, 16>& a, const std::array<char, 16>& b) noexcept {
@@ -445,7 +452,7 @@ IoResult VirtualBus::read(std::span<CanFrame> out) noexcept {
   if (m.last_state == BusState::kBusOff) {
     m.cursor = s->head;
     unlock(s);
-    if (delivered) { s->wake.fetch_add(1); futex_wake(&s->wake); }
+    if (delivered) notify(s);
     r.status = Status::kFault;
     return r;
   }
@@ -470,10 +477,7 @@ IoResult VirtualBus::read(std::span<CanFrame> out) noexcept {
     f.reserved1 = 0;
   }
   unlock(s);
-  if (delivered) {
-    s->wake.fetch_add(1, std::memory_order_release);
-    futex_wake(&s->wake);
-  }
+  if (delivered) notify(s);
   m.c.rx_frames += r.count;
   return r;
 }
@@ -516,10 +520,7 @@ IoResult VirtualBus::write(std::span<const CanFrame> frames) noexcept {
   unlock(s);
   m.c.tx_frames += r.count;
   m.c.tx_dropped += frames.size() - r.count;
-  if (r.count > 0) {
-    s->wake.fetch_add(1, std::memory_order_release);
-    futex_wake(&s->wake);
-  }
+  if (r.count > 0) notify(s);
   return r;
 }
 
@@ -602,10 +603,7 @@ bool VirtualBus::wait_readable(std::int64_t timeout_ns) noexcept {
       }
     }
     unlock(s);
-    if (delivered) {
-      s->wake.fetch_add(1, std::memory_order_release);
-      futex_wake(&s->wake);
-    }
+    if (delivered) notify(s);
     if (ready) return true;
     const std::int64_t now = mono_ns();
     if (now >= deadline) return false;
@@ -614,7 +612,11 @@ bool VirtualBus::wait_readable(std::int64_t timeout_ns) noexcept {
       const std::int64_t until = next - now;
       if (until < sleep) sleep = until < 1000 ? 1000 : until;
     }
-    if (!delivered) futex_wait(&s->wake, w, sleep);
+    if (!delivered) {
+      s->waiters.fetch_add(1, std::memory_order_seq_cst);
+      if (s->wake.load(std::memory_order_seq_cst) == w) futex_wait(&s->wake, w, sleep);
+      s->waiters.fetch_sub(1, std::memory_order_seq_cst);
+    }
   }
 }
 
