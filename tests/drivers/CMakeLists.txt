@@ -34,3 +34,5 @@ target_compile_definitions(drivers_config_test PRIVATE STRIDE_DBC_PATH="${PROJEC
 # stride-busload on the default map must pass its 50 % limit.
 add_test(NAME drivers_busload_default_map COMMAND stride-busload --limit 50)
 set_tests_properties(drivers_busload_default_map PROPERTIES LABELS unit)
+
+stride_add_gtest(drivers_node_set_test LABELS unit SOURCES node_set_test.cc LIBS stride_test_echo_nodes)
