@@ -53,7 +53,7 @@ inline BruteForce brute_force(const core::policy::Coordinator& c, const core::po
 /// Accumulates how far the coordinator's decisions are above the brute force.
 struct BruteForceStats {
   int n = 0, better = 0, above_01pct = 0;
-  double sum_rel = 0.0, max_rel = 0.0, last_excess = 0.0;
+  double sum_rel = 0.0, max_rel = 0.0, last_excess = 0.0, sum_abs = 0.0, max_abs = 0.0, sum_best = 0.0;
   void add(const core::policy::Coordinator& c, const core::policy::CoordinatorInputs& in,
            const core::policy::CoordinatorOutputs& out, const BruteForce& bf) {
     const auto m = core::policy::Coordinator::mirror(in);
@@ -67,13 +67,18 @@ struct BruteForceStats {
     if (last_excess < 0) ++better;
     if (rel > 0.001) ++above_01pct;
     sum_rel += std::max(0.0, rel);
+    sum_abs += std::max(0.0, last_excess);
+    max_abs = std::max(max_abs, last_excess);
+    sum_best += bf.best;
     max_rel = std::max(max_rel, rel);
   }
   [[nodiscard]] std::string summary() const {
-    char buf[256];
+    char buf[384];
     std::snprintf(buf, sizeof buf,
-                  "brute force: %d states, excess/range mean %.2e max %.2e, %d above 0.1%%, %d better than the grid",
-                  n, n ? sum_rel / n : 0.0, max_rel, above_01pct, better);
+                  "brute force: %d states, excess/range mean %.2e max %.2e, %d above 0.1%%, %d better than the grid; "
+                  "absolute excess mean %.2e max %.2e (mean optimum %.3f)",
+                  n, n ? sum_rel / n : 0.0, max_rel, above_01pct, better, n ? sum_abs / n : 0.0, max_abs,
+                  n ? sum_best / n : 0.0);
     return buf;
   }
 };

@@ -308,34 +308,130 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
   }
   out.num_samples = K;
 
+  // Pattern search for x_td and y_td on the full tables at time t (x enters only
+  // V_s + V_x, y only V_r + V_y). Returns V_s + V_x + V_r + V_y at the result.
+  auto polish = [&](float t, float& x, float& y, int iters) -> float {
+    auto fx = [&](float xv) {
+      const float xs[4] = {m.cx, m.vx, t, xv};
+      return S.single.lookup(0, xs) + swing_value(0, m.px - xv, m.vpx, t, tl, nullptr);
+    };
+    auto fy = [&](float yv) {
+      const float xr[4] = {m.cy, m.vy, t, yv};
+      return cor_single_.lookup(0, xr) + swing_value(1, m.py - yv, m.vpy, t, tl, nullptr);
+    };
+    float hx = S.single.axis_step(3), hy = cor_single_.axis_step(3);
+    float bx = fx(x), by = fy(y);
+    for (int it = 0; it < iters; ++it) {
+      const float xp = clampf(x + hx, xlo, xhi), xm = clampf(x - hx, xlo, xhi);
+      const float vxp = fx(xp), vxm = fx(xm);
+      if (vxp < bx && vxp <= vxm) {
+        bx = vxp;
+        x = xp;
+      } else if (vxm < bx) {
+        bx = vxm;
+        x = xm;
+      } else {
+        hx *= 0.5f;
+      }
+      const float yp = clampf(y + hy, ylo, yhi), ym = clampf(y - hy, ylo, yhi);
+      const float vyp = fy(yp), vym = fy(ym);
+      if (vyp < by && vyp <= vym) {
+        by = vyp;
+        y = yp;
+      } else if (vym < by) {
+        by = vym;
+        y = ym;
+      } else {
+        hy *= 0.5f;
+      }
+    }
+    return bx + by;
+  };
+
+  // Re-rank the best local minima of the fitted sum on the full tables: the
+  // fits model each value by its curvature at the minimum, which misjudges the
+  // trade-off between the strongly asymmetric stance values and the swing values.
+  if (cfg_.num_candidates > 1 && cfg_.polish_iterations > 0) {
+    constexpr int kMaxCand = 8;
+    int cand[kMaxCand];
+    int nc = 0;
+    const int want = cfg_.num_candidates < kMaxCand ? cfg_.num_candidates : kMaxCand;
+    for (int k = 0; k < K; ++k) {
+      const bool lmin = (k == 0 || out.total_value[k] <= out.total_value[k - 1]) &&
+                        (k == K - 1 || out.total_value[k] <= out.total_value[k + 1]);
+      if (!lmin) continue;
+      // Insert into the sorted list of the `want` lowest.
+      int pos = nc;
+      while (pos > 0 && out.total_value[cand[pos - 1]] > out.total_value[k]) --pos;
+      if (pos >= want) continue;
+      const int last = nc < want ? nc : want - 1;
+      for (int j = last; j > pos; --j) cand[j] = cand[j - 1];
+      cand[pos] = k;
+      if (nc < want) ++nc;
+    }
+    float best_true = INFINITY;
+    for (int j = 0; j < nc; ++j) {
+      const int k = cand[j];
+      float x = out.x_td_star_m[k], y = out.y_td_star_m[k] * s;
+      const float v = polish(td_samples_[k], x, y, cfg_.candidate_polish_iterations) + ws.vz[k];
+      if (v < best_true) {
+        best_true = v;
+        kbest = k;
+      }
+    }
+    best = out.total_value[kbest];
+  }
+
   // Refinement: sub-samples between the neighbours of the coarse minimum; the
   // table fits are linear in t between samples, the terminal parabolas exact.
   float t_best = td_samples_[kbest];
   float x_best = out.x_td_star_m[kbest];
   float y_best = out.y_td_star_m[kbest] * s;
+  // Fits (and terminal parabolas) at any t, interpolated between samples k0, k0+1.
+  auto combined_at = [&](float t, int k0, float f) -> Combined {
+    Parabola px, py;
+    float vz;
+    if (t < tsw) {
+      px = terminal_parabola(0, m.vpx, t);
+      px = Parabola{px.v0 + tl.v[0], m.px - px.u0, px.a};
+      py = terminal_parabola(1, m.vpy, t);
+      py = Parabola{py.v0 + tl.v[1], m.py - py.u0, py.a};
+      vz = tl.v[2] + terminal_parabola(2, m.vpz, t).eval(m.pz);
+    } else {
+      px = lerp(ws.fit_x[k0], ws.fit_x[k0 + 1], f);
+      py = lerp(ws.fit_y[k0], ws.fit_y[k0 + 1], f);
+      vz = ws.vz[k0] + f * (ws.vz[k0 + 1] - ws.vz[k0]);
+    }
+    return combine(lerp(ws.fit_s[k0], ws.fit_s[k0 + 1], f), px, lerp(ws.fit_r[k0], ws.fit_r[k0 + 1], f), py, vz,
+                   xlo, xhi, ylo, yhi);
+  };
   const int M = cfg_.refine_subdivisions;
-  if (M > 0) {
+  if (cfg_.refine == CoordinatorConfig::Refine::kParabolic) {
+    if (kbest > 0 && kbest + 1 < K) {
+      const float fm = out.total_value[kbest - 1], f0 = out.total_value[kbest], fp = out.total_value[kbest + 1];
+      const float d2 = fm - 2.0f * f0 + fp;
+      if (d2 > 0.0f) {
+        float delta = 0.5f * (fm - fp) / d2;  // in samples, |delta| <= 1/2 at a sample minimum
+        if (delta < -0.5f) delta = -0.5f;
+        if (delta > 0.5f) delta = 0.5f;
+        const int k0 = delta < 0.0f ? kbest - 1 : kbest;
+        const float f = delta < 0.0f ? 1.0f + delta : delta;
+        const float t = td_samples_[k0] + f * (td_samples_[k0 + 1] - td_samples_[k0]);
+        const Combined c = combined_at(t, k0, f);
+        t_best = t;
+        x_best = c.x;
+        y_best = c.y;
+        best = c.total;
+      }
+    }
+  } else if (M > 0) {
     for (int side = -1; side <= 1; side += 2) {
       const int k0 = side < 0 ? kbest - 1 : kbest;
       if (k0 < 0 || k0 + 1 >= K) continue;
       for (int j = 1; j < M; ++j) {
         const float f = static_cast<float>(j) / static_cast<float>(M);
         const float t = td_samples_[k0] + f * (td_samples_[k0 + 1] - td_samples_[k0]);
-        Parabola px, py;
-        float vz;
-        if (t < tsw) {
-          px = terminal_parabola(0, m.vpx, t);
-          px = Parabola{px.v0 + tl.v[0], m.px - px.u0, px.a};
-          py = terminal_parabola(1, m.vpy, t);
-          py = Parabola{py.v0 + tl.v[1], m.py - py.u0, py.a};
-          vz = tl.v[2] + terminal_parabola(2, m.vpz, t).eval(m.pz);
-        } else {
-          px = lerp(ws.fit_x[k0], ws.fit_x[k0 + 1], f);
-          py = lerp(ws.fit_y[k0], ws.fit_y[k0 + 1], f);
-          vz = ws.vz[k0] + f * (ws.vz[k0 + 1] - ws.vz[k0]);
-        }
-        const Combined c = combine(lerp(ws.fit_s[k0], ws.fit_s[k0 + 1], f), px, lerp(ws.fit_r[k0], ws.fit_r[k0 + 1], f),
-                                   py, vz, xlo, xhi, ylo, yhi);
+        const Combined c = combined_at(t, k0, f);
         if (c.total < best) {
           best = c.total;
           t_best = t;
@@ -346,44 +442,8 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
     }
   }
 
-  // Polish x_td and y_td on the full tables at t_best (pattern search): the
-  // fits are an approximation; the decision is judged on the tables themselves.
-  if (cfg_.polish_iterations > 0) {
-    auto fx = [&](float x) {
-      const float xs[4] = {m.cx, m.vx, t_best, x};
-      return S.single.lookup(0, xs) + swing_value(0, m.px - x, m.vpx, t_best, tl, nullptr);
-    };
-    auto fy = [&](float y) {
-      const float xr[4] = {m.cy, m.vy, t_best, y};
-      return cor_single_.lookup(0, xr) + swing_value(1, m.py - y, m.vpy, t_best, tl, nullptr);
-    };
-    float hx = S.single.axis_step(3), hy = cor_single_.axis_step(3);
-    float bx = fx(x_best), by = fy(y_best);
-    for (int it = 0; it < cfg_.polish_iterations; ++it) {
-      const float xp = clampf(x_best + hx, xlo, xhi), xm = clampf(x_best - hx, xlo, xhi);
-      const float vxp = fx(xp), vxm = fx(xm);
-      if (vxp < bx && vxp <= vxm) {
-        bx = vxp;
-        x_best = xp;
-      } else if (vxm < bx) {
-        bx = vxm;
-        x_best = xm;
-      } else {
-        hx *= 0.5f;
-      }
-      const float yp = clampf(y_best + hy, ylo, yhi), ym = clampf(y_best - hy, ylo, yhi);
-      const float vyp = fy(yp), vym = fy(ym);
-      if (vyp < by && vyp <= vym) {
-        by = vyp;
-        y_best = yp;
-      } else if (vym < by) {
-        by = vym;
-        y_best = ym;
-      } else {
-        hy *= 0.5f;
-      }
-    }
-  }
+  // Polish x_td and y_td on the full tables at t_best.
+  if (cfg_.polish_iterations > 0) (void)polish(t_best, x_best, y_best, cfg_.polish_iterations);
 
   // Controls from each policy at the decision.
   const float xs[4] = {m.cx, m.vx, t_best, x_best};
@@ -466,7 +526,17 @@ Status Coordinator::step_double(const CoordinatorInputs& in, CoordinatorWorkspac
   }
   out.num_samples = K;
   float t_best = dt_samples_[kbest];
-  const int M = cfg_.refine_subdivisions;
+  const int M = cfg_.refine == CoordinatorConfig::Refine::kParabolic ? 0 : cfg_.refine_subdivisions;
+  if (cfg_.refine == CoordinatorConfig::Refine::kParabolic && kbest > 0 && kbest + 1 < K) {
+    const float fm = out.total_value[kbest - 1], f0 = out.total_value[kbest], fp = out.total_value[kbest + 1];
+    const float d2 = fm - 2.0f * f0 + fp;
+    if (d2 > 0.0f) {
+      float delta = 0.5f * (fm - fp) / d2;
+      if (delta < -0.5f) delta = -0.5f;
+      if (delta > 0.5f) delta = 0.5f;
+      t_best = dt_samples_[kbest] + delta * (dt_samples_[1] - dt_samples_[0]);
+    }
+  }
   for (int side = -1; side <= 1 && M > 0; side += 2) {
     const int k0 = side < 0 ? kbest - 1 : kbest;
     if (k0 < 0 || k0 + 1 >= K) continue;

@@ -84,10 +84,25 @@ struct CoordinatorConfig {
   int num_td_samples = 0;
   /// Number of t_t samples in double support; 0 = 4 per grid step of the double tables.
   int num_dt_samples = 0;
-  /// Sub-samples on each side of the coarse minimum (refinement).
+  /// Refinement of the coarse t_td / t_t minimum. kParabolic: vertex of the
+  /// parabola through the minimum and its neighbours (smooth in the state, so
+  /// t_td* counts down smoothly instead of sticking to grid layers);
+  /// kSubsample: refine_subdivisions sub-samples on each side, exact for the
+  /// fits (piecewise linear in t), so t* tends to stick to layers.
+  enum class Refine : std::uint8_t { kParabolic = 0, kSubsample = 1 };
+  Refine refine = Refine::kParabolic;
   int refine_subdivisions = 8;
-  /// Pattern-search iterations polishing x_td and y_td on the full tables (0 = off).
+  /// Pattern-search iterations polishing x_td and y_td on the full 4-D tables
+  /// (0 = off). The parabolic fits are local (curvature at the minimum) while
+  /// the stance values are strongly asymmetric in x_td (a steep wall toward
+  /// short steps, a gentle slope toward long ones): without the polish the sum
+  /// with the swing value lands on too-short steps (point-mass walker: 0.42
+  /// instead of 0.47 m/s on the same tables). Each iteration is 4 lookups.
   int polish_iterations = 6;
+  /// The fitted sum's lowest local minima over t_td re-ranked on the full tables
+  /// (x_td, y_td polished with candidate_polish_iterations each); 1 = off.
+  int num_candidates = 3;
+  int candidate_polish_iterations = 2;
   /// transition_due when the chosen t_td / t_t is at or below this (s).
   double transition_threshold_s = 0.5 * stride::tables::kControlPeriod_s;
 };
