@@ -23,3 +23,8 @@ add_library(stride_simhost STATIC src/nodes.cc src/fault_bus.cc src/stand_pd.cc 
 target_include_directories(stride_simhost PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(stride_simhost PUBLIC stride_simhost_world stride_drivers stride_core_model
   PRIVATE nlohmann_json::nlohmann_json stride_warnings)
+
+# stride-sim: the simulator process (serves the nodes over virtual buses / SocketCAN).
+find_package(CLI11 CONFIG REQUIRED)
+add_executable(stride-sim src/stride_sim_main.cc)
+target_link_libraries(stride-sim PRIVATE stride_simhost stride_drivers_config CLI11::CLI11 stride_warnings)

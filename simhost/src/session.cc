@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -54,6 +55,12 @@ void put(std::FILE* f, const T& v) {
 }
 
 }  // namespace
+
+double threadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 SimSession::SimSession(const Scenario& scenario, const BusMap& map, std::span<CanBus* const> raw_buses,
                        const SessionOptions& options)
@@ -340,6 +347,8 @@ Summary SimSession::summary() const {
   s.sim_steps = g.steps;
   s.wall_s = wall_s_;
   s.real_time_factor = wall_s_ > 0 ? g.t_s / wall_s_ : 0.0;
+  s.cpu_s = cpu_s_;
+  s.real_time_factor_cpu = cpu_s_ > 0 ? g.t_s / cpu_s_ : 0.0;
   return s;
 }
 
@@ -379,6 +388,8 @@ std::string SimSession::summaryJson() const {
   j["step_s"] = sc_.step_s;
   j["wall_s"] = s.wall_s;
   j["real_time_factor"] = s.real_time_factor;
+  j["cpu_s"] = s.cpu_s;
+  j["real_time_factor_cpu"] = s.real_time_factor_cpu;
   return j.dump(2);
 }
 
@@ -402,6 +413,7 @@ Summary runLockstepInProcess(const Scenario& scenario, const SessionOptions& opt
   MasterNodeSet master(map, master_ptrs, nso);
   SimSession session(scenario, map, sim_ptrs, options);
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = threadCpuSeconds();
   bool torque_on = false;
   master.configure();
   bool started = false;
@@ -425,7 +437,8 @@ Summary runLockstepInProcess(const Scenario& scenario, const SessionOptions& opt
     ++cycle;
     if (!session.released() && session.clock_s() > scenario.initial.hold_max_s + 1.0) break;
   }
-  session.setWallTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  session.setWallTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                      threadCpuSeconds() - cpu0);
   session.closeLog();
   if (summary_json != nullptr) *summary_json = session.summaryJson();
   return session.summary();

@@ -47,7 +47,9 @@ World::Impl::Impl(const WorldConfig& c)
 void World::Impl::computeContact(State& s, bool commit) {
   model.system.realize(s, Stage::Velocity);
   const ContactParams& p = config.contact;
-  Vector_<SpatialVec> body_forces(model.matter.getNumBodies(), SpatialVec(Vec3(0), Vec3(0)));
+  Vector_<SpatialVec>& body_forces = body_forces_buf;  // preallocated: no heap per step
+  if (body_forces.size() != model.matter.getNumBodies()) body_forces.resize(model.matter.getNumBodies());
+  body_forces.setToZero();
   for (int side = 0; side < 2; ++side) {
     FootTruth& ft = foot[side];
     ContactMemory mem = memory[side];
@@ -123,7 +125,9 @@ void World::Impl::computeContact(State& s, bool commit) {
 }
 
 void World::Impl::applyJointTorques(State& s) {
-  Vector f(kNu, 0.0);
+  Vector& f = mobility_buf;
+  if (f.size() != kNu) f.resize(kNu);
+  f.setToZero();
   for (int i = 0; i < kNumJointDrives; ++i) {
     f[cm::u_of_actuator(i)] = tau_cmd[i];
     tau_applied[i] = tau_cmd[i];

@@ -40,6 +40,8 @@ struct World::Impl {
   bool truth_valid = false;
   bool diverged = false;       ///< integration failed; state frozen
   SimTK::State last_good;
+  SimTK::Vector_<SimTK::SpatialVec> body_forces_buf;
+  SimTK::Vector mobility_buf;
 };
 
 }  // namespace stride::simhost

@@ -70,7 +70,9 @@ struct Summary {
   std::uint64_t frames_rx = 0, frames_tx = 0, emcy = 0, syncs = 0;
   std::int64_t sim_steps = 0;
   double wall_s = 0.0;
-  double real_time_factor = 0.0;
+  double real_time_factor = 0.0;    ///< simulated / wall time
+  double cpu_s = 0.0;               ///< CPU time of the calling thread over the run
+  double real_time_factor_cpu = 0.0;  ///< simulated / CPU time (what a free core would give)
 };
 
 class SimSession {
@@ -96,7 +98,10 @@ class SimSession {
   [[nodiscard]] Summary summary() const;
   /// The summary as JSON text.
   [[nodiscard]] std::string summaryJson() const;
-  void setWallTime(double wall_s) { wall_s_ = wall_s; }
+  void setWallTime(double wall_s, double cpu_s = 0.0) {
+    wall_s_ = wall_s;
+    cpu_s_ = cpu_s;
+  }
   /// Flushes and closes the log.
   void closeLog();
 
@@ -143,7 +148,11 @@ class SimSession {
   std::uint64_t frames_rx_ = 0, frames_tx_ = 0;
   long periods_ = 0;
   double wall_s_ = 0.0;
+  double cpu_s_ = 0.0;
 };
+
+/// CPU time of the calling thread [s] (CLOCK_THREAD_CPUTIME_ID).
+double threadCpuSeconds();
 
 /// A per-cycle controller for the in-process lockstep runner: sample -> 12 torques.
 using Controller = std::function<std::array<double, 12>(const drivers::NodeSample&, double t_s)>;

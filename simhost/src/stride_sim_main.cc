@@ -1,0 +1,177 @@
+// stride-sim: the simulator process. Serves every emulated CAN node of the robot over
+// the chosen buses (the user-space virtual bus, or SocketCAN, e.g. vcan inside UML),
+// runs a scenario (pushes, faults, duration) in lockstep (one control period per SYNC)
+// or in real time (physics paced to the wall clock; the firmware's SYNC is the time
+// master), and writes the log and the JSON summary. See simhost/README.md.
+#include <CLI/CLI.hpp>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "stride/drivers/bus_map_io.h"
+#include "stride/drivers/socketcan_bus.h"
+#include "stride/drivers/virtual_bus.h"
+#include "stride/simhost/session.h"
+
+using namespace stride;
+using namespace stride::simhost;
+
+namespace {
+
+// Sends one operator command to the firmware's control socket (Unix datagram; a
+// leading '@' is the abstract namespace). Best effort: the answer is not awaited.
+void sendControl(const std::string& path, const std::string& text) {
+  if (path.empty()) return;
+  const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return;
+  sockaddr_un a{};
+  a.sun_family = AF_UNIX;
+  std::size_t n = std::min(path.size(), sizeof(a.sun_path) - 1);
+  std::memcpy(a.sun_path, path.data(), n);
+  if (path[0] == '@') a.sun_path[0] = '\0';
+  const socklen_t len = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + n + (path[0] == '@' ? 0 : 1));
+  (void)::sendto(fd, text.data(), text.size(), 0, reinterpret_cast<sockaddr*>(&a), len);
+  ::close(fd);
+}
+
+std::string commandText(const CommandSpec& c) {
+  switch (c.kind) {
+    case CommandSpec::Kind::kStart: return "start";
+    case CommandSpec::Kind::kStop: return "stop";
+    case CommandSpec::Kind::kVdes: return "vdes " + std::to_string(c.v_des_mps);
+  }
+  return "";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"stride-sim: the Simbody robot and its emulated CAN nodes"};
+  std::string scenario_path, bus_kind = "virtual", timing = "lockstep", log_path, summary_path, bus_map_path;
+  std::string prefix, control_socket;
+  bool vbus_logical = false, no_frames = false;
+  double idle_timeout_s = 10.0;
+  app.add_option("scenario", scenario_path, "scenario JSON file (simhost/README.md)")->required();
+  app.add_option("--bus", bus_kind,
+                 "virtual | socketcan | inprocess (in-process lockstep with the simple PD standing "
+                 "controller as the master, for tests and demos)")
+      ->check(CLI::IsMember({"virtual", "socketcan", "inprocess"}));
+  app.add_option("--timing", timing, "lockstep | realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
+  app.add_option("--bus-map", bus_map_path, "node-to-bus map JSON (default: drivers/config/bus_map.json)");
+  app.add_option("--prefix", prefix, "prefix for bus names (virtual bus segments / interfaces)");
+  app.add_flag("--vbus-logical", vbus_logical, "virtual bus with logical (modelled) timing, for lockstep");
+  app.add_option("--log", log_path, "binary log (tools/simlog/simlog.py reads it)");
+  app.add_flag("--no-frames", no_frames, "leave bus traffic out of the log");
+  app.add_option("--summary", summary_path, "JSON summary (default: stdout)");
+  app.add_option("--control-socket", control_socket, "send the scenario's operator commands to this firmware socket");
+  app.add_option("--idle-timeout", idle_timeout_s, "lockstep: give up after this long without a SYNC [s]");
+  CLI11_PARSE(app, argc, argv);
+
+  Scenario sc;
+  std::string err;
+  if (!loadScenario(scenario_path, sc, &err)) {
+    std::fprintf(stderr, "stride-sim: %s\n", err.c_str());
+    return 2;
+  }
+  drivers::BusMap map = drivers::default_bus_map();
+  if (!bus_map_path.empty() && !drivers::load_bus_map(bus_map_path, map, &err)) {
+    std::fprintf(stderr, "stride-sim: bus map %s: %s\n", bus_map_path.c_str(), err.c_str());
+    return 2;
+  }
+  if (bus_kind == "inprocess") {
+    SessionOptions so;
+    so.log_path = log_path;
+    so.log_frames = !no_frames;
+    std::string js;
+    runLockstepInProcess(sc, so, {}, map, &js);
+    if (summary_path.empty()) std::printf("%s\n", js.c_str());
+    else std::ofstream(summary_path) << js << "\n";
+    return 0;
+  }
+  std::vector<std::unique_ptr<drivers::CanBus>> buses;
+  std::vector<drivers::CanBus*> ptrs;
+  for (int b = 0; b < map.num_buses; ++b) {
+    const std::string name = prefix + map.buses[b].name.data();
+    std::unique_ptr<drivers::CanBus> bus;
+    if (bus_kind == "virtual") {
+      drivers::VirtualBusConfig vc;
+      vc.bitrate_bps = map.buses[b].bitrate_bps;
+      vc.fd = map.buses[b].fd;
+      vc.data_bitrate_bps = map.buses[b].data_bitrate_bps;
+      vc.timing = vbus_logical ? drivers::VirtualBusConfig::Timing::kLogical : drivers::VirtualBusConfig::Timing::kRealTime;
+      bus = drivers::VirtualBus::create(name, vc, "sim", &err);
+    } else {
+      drivers::SocketCanOptions so;
+      so.fd = map.buses[b].fd;
+      bus = drivers::SocketCanBus::open(name, so, &err);
+    }
+    if (!bus) {
+      std::fprintf(stderr, "stride-sim: bus %s: %s\n", name.c_str(), err.c_str());
+      return 3;
+    }
+    ptrs.push_back(bus.get());
+    buses.push_back(std::move(bus));
+  }
+  SessionOptions so;
+  so.log_path = log_path;
+  so.log_frames = !no_frames;
+  SimSession session(sc, map, ptrs, so);
+  std::fprintf(stderr, "stride-sim: scenario \"%s\", %d buses (%s), %s timing, %.1f s\n", sc.name.c_str(),
+               map.num_buses, bus_kind.c_str(), timing.c_str(), sc.duration_s);
+  using clock = std::chrono::steady_clock;
+  const auto t_start = clock::now();
+  const double cpu_start = threadCpuSeconds();
+  auto last_sync = clock::now();
+  int rc = 0;
+  auto forwardCommands = [&] {
+    for (const CommandSpec& c : session.takeDueCommands()) sendControl(control_socket, commandText(c));
+  };
+  if (timing == "lockstep") {
+    while (!session.finished()) {
+      forwardCommands();
+      const int periods = session.poll();
+      if (periods > 0) {
+        last_sync = clock::now();
+        for (int i = 0; i < periods && !session.finished(); ++i) session.advancePeriod();
+        continue;
+      }
+      if (std::chrono::duration<double>(clock::now() - last_sync).count() > idle_timeout_s) {
+        std::fprintf(stderr, "stride-sim: no SYNC for %.1f s: the master is gone; stopping\n", idle_timeout_s);
+        rc = 4;
+        break;
+      }
+      (void)ptrs[0]->wait_readable(1000000);  // 1 ms; SYNC goes out on every bus
+    }
+  } else {
+    // Real time: physics follows the wall clock; SYNCs are handled when they arrive
+    // (sampled at the physics time then, within one integration step).
+    const auto t0 = clock::now();
+    while (!session.finished()) {
+      forwardCommands();
+      if (session.poll() > 0) last_sync = clock::now();
+      const double now_s = std::chrono::duration<double>(clock::now() - t0).count();
+      session.advanceTo(now_s);
+      (void)ptrs[0]->wait_readable(200000);  // 0.2 ms
+    }
+  }
+  session.setWallTime(std::chrono::duration<double>(clock::now() - t_start).count(), threadCpuSeconds() - cpu_start);
+  session.closeLog();
+  const std::string js = session.summaryJson();
+  if (summary_path.empty()) {
+    std::printf("%s\n", js.c_str());
+  } else {
+    std::ofstream(summary_path) << js << "\n";
+  }
+  for (int b = 0; b < map.num_buses && bus_kind == "virtual"; ++b)
+    drivers::VirtualBus::unlink(prefix + map.buses[b].name.data());
+  return rc;
+}
