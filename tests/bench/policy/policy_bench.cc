@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <random>
 #include <vector>
 
@@ -97,30 +98,81 @@ void BM_CoordinatorCycle(benchmark::State& state) {
     return;
   }
   const Phase phase = state.range(0) == 0 ? Phase::kSingleSupport : Phase::kDoubleSupport;
+  const bool smooth = state.range(1) != 0;
   std::mt19937 rng(3);
   std::vector<CoordinatorInputs> ins(1024);
   for (auto& in : ins) in = random_inputs(rng, phase);
+  if (smooth) {
+    // Consecutive cycles of a walk: the state moves a little per 2.5 ms (as on
+    // the robot, so the tables' working set stays in cache): a slow sweep from
+    // one random state to the next over 64 cycles.
+    std::vector<CoordinatorInputs> keys(ins.begin(), ins.begin() + 17);
+    for (std::size_t i = 0; i < ins.size(); ++i) {
+      const CoordinatorInputs& a = keys[i / 64];
+      const CoordinatorInputs& b = keys[i / 64 + 1];
+      const double f = static_cast<double>(i % 64) / 64.0;
+      CoordinatorInputs in = a;
+      for (int k = 0; k < 2; ++k) {
+        in.c_m[k] = a.c_m[k] + f * (b.c_m[k] - a.c_m[k]);
+        in.cdot_mps[k] = a.cdot_mps[k] + f * (b.cdot_mps[k] - a.cdot_mps[k]);
+      }
+      for (int k = 0; k < 3; ++k) {
+        in.p_swing_m[k] = a.p_swing_m[k] + f * (b.p_swing_m[k] - a.p_swing_m[k]);
+        in.pdot_swing_mps[k] = a.pdot_swing_mps[k] + f * (b.pdot_swing_mps[k] - a.pdot_swing_mps[k]);
+      }
+      if (a.stance != b.stance) {
+        in.c_m[1] = a.c_m[1];
+        in.cdot_mps[1] = a.cdot_mps[1];
+        in.p_swing_m[1] = a.p_swing_m[1];
+        in.pdot_swing_mps[1] = a.pdot_swing_mps[1];
+      }
+      ins[i] = in;
+    }
+  }
   CoordinatorWorkspace ws;
   CoordinatorOutputs out;
-  std::vector<double> ns;
+  // Wall time per call (steady_clock) and this thread's CPU time per call
+  // (CLOCK_THREAD_CPUTIME_ID: excludes preemption by the other sessions on
+  // this shared 2-core machine; run under `chrt -f 50` for clean wall times).
+  std::vector<double> ns, cpu;
   ns.reserve(1 << 20);
+  cpu.reserve(1 << 20);
+  auto thread_ns = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return 1e9 * static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec);
+  };
   std::size_t i = 0;
   for (auto _ : state) {
+    const double c0 = thread_ns();
     const auto t0 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(c.step(ins[i & 1023], ws, out));
     const auto t1 = std::chrono::steady_clock::now();
+    const double c1 = thread_ns();
     benchmark::ClobberMemory();
-    if (ns.size() < ns.capacity()) ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+    if (ns.size() < ns.capacity()) {
+      ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+      cpu.push_back(c1 - c0);
+    }
     ++i;
   }
   std::sort(ns.begin(), ns.end());
-  auto pct = [&](double p) { return ns.empty() ? 0.0 : ns[std::min(ns.size() - 1, static_cast<std::size_t>(p * ns.size()))]; };
-  state.counters["median_ns"] = pct(0.5);
-  state.counters["p99_ns"] = pct(0.99);
-  state.counters["p999_ns"] = pct(0.999);
+  std::sort(cpu.begin(), cpu.end());
+  auto pct = [](const std::vector<double>& v, double p) {
+    return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * v.size()))];
+  };
+  state.counters["median_ns"] = pct(ns, 0.5);
+  state.counters["p99_ns"] = pct(ns, 0.99);
+  state.counters["p999_ns"] = pct(ns, 0.999);
   state.counters["max_ns"] = ns.empty() ? 0.0 : ns.back();
+  state.counters["cpu_median_ns"] = pct(cpu, 0.5);
+  state.counters["cpu_p999_ns"] = pct(cpu, 0.999);
   state.counters["samples"] = static_cast<double>(ns.size());
 }
-BENCHMARK(BM_CoordinatorCycle)->Arg(0)->Arg(1)->ArgName("double_support")->MinTime(2.0)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_CoordinatorCycle)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgNames({"double_support", "smooth"})
+    ->MinTime(2.0)
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
