@@ -1,0 +1,144 @@
+#pragma once
+/// @file
+/// The low-level controller (paper Section IV-B, DESIGN.md section 5): from the
+/// high level's desired horizontal CoM acceleration and swing-foot
+/// acceleration to the 12 actuator torques (robot_indices.h order: 8 joint
+/// torques, then the roll/pitch torques of the left and right foot).
+///
+/// One step():
+///  1. PD on the CoM height (to h above the stance foot) and on the torso
+///     orientation (upright at the commanded yaw) give cddot_z,des and the
+///     desired moment about the CoM; with the commanded horizontal CoM
+///     acceleration they give the desired total reaction force
+///     f = m (cddot_des - g) and moment n.
+///  2. Contact wrenches: in double support the force distribution of
+///     force_distribution.h (eqs. 36-39); in single support the stance foot
+///     takes f and the torque n - (p - c) x f, clamped to the friction and CoP
+///     limits (flagged when clamped).
+///  3. DBFC (eq. 40): with the wrenches f^ known, find udot and the joint
+///     torques tau_j from
+///        M udot - S^T tau_j = -h + J_c^T f^          (14 rows)
+///        J_i udot = pddot_i - Jdot_i u               (3 rows per foot)
+///     by regularised weighted least squares. The 8 actuated rows of the
+///     dynamics are met exactly by eliminating tau_j = (M udot + h - J_c^T f^)_j;
+///     what is left is a 14x14 normal-equation solve (fixed-size LLT) of
+///        min  w_base |(M udot + h - J_c^T f^)_base / m|^2
+///           + w_stance sum_stance |J udot + Jdot u|^2
+///           + w_swing |J_w udot + Jdot_w u - pddot_w,des - pddot_w,int|^2
+///           + w_torso |omegadot_torso - alpha_des|^2
+///           + eps_udot |udot_j + d_null u_j|^2 + eps_tau |tau_j(udot)|^2 .
+///     The weights (DbfcWeights) rank the rows: the unactuated base rows and
+///     the stance feet are near-hard (1e6), the swing foot next (1e5), the
+///     torso attitude acceleration only shapes what the contacts leave free
+///     (0.1), and the regularisers (1e-4 on joint accelerations, pulled toward
+///     joint damping so the leg twists do not drift; 1e-6 on torques) pick
+///     the smallest solution in the null space and keep the solve well posed
+///     at singular (straight-knee) poses.
+///  4. The swing-foot acceleration integrator (eq. 41): int += ki (pddot_des -
+///     pddot_measured) dt, clamped, reset at every contact transition; the
+///     measured acceleration is the finite difference of the estimated swing
+///     foot velocity.
+///  5. Torque limits (robot_params.h): joint torques clamped, foot torques
+///     within the CoP limits of their normal force and the drive rating.
+///
+/// Frames: commands in Ground. Real-time safe: no heap, fixed-size Eigen,
+/// bounded loops; non-finite results give zero torques and kNonFinite.
+
+#include <array>
+
+#include "stride/core/estimation/state_estimator.h"
+#include "stride/core/lowlevel/force_distribution.h"
+#include "stride/core/model/dynamics.h"
+#include "stride/core/status.h"
+
+namespace stride::core::lowlevel {
+
+using model::VecU;
+
+/// Weights of the DBFC least squares (see the file comment for the rows).
+struct DbfcWeights {
+  double base = 1e6;      ///< unactuated base rows, per (m/s^2)^2 (rows divided by m)
+  double stance = 1e6;    ///< stance foot acceleration, per (m/s^2)^2
+  double swing = 1e5;     ///< swing foot acceleration, per (m/s^2)^2
+  double torso = 0.1;     ///< torso angular acceleration, per (rad/s^2)^2
+  double eps_udot = 1e-4; ///< joint accelerations, per (rad/s^2)^2
+  double eps_tau = 1e-6;  ///< joint torques, per (N m)^2
+  double d_null_1ps = 10.0;  ///< joint damping the udot regulariser pulls toward, 1/s
+};
+
+/// Gains and limits. Units in the names.
+struct LowLevelConfig {
+  double height_m = stride::tables::kLipmHeight_m;  ///< CoM height above the stance foot
+  double kp_height_1ps2 = 100.0;
+  double kd_height_1ps = 20.0;
+  double kp_torso_Nmprad = 1200.0;  ///< desired moment per rad of torso attitude error
+  double kd_torso_Nmsprad = 150.0;
+  double kp_torso_accel_1ps2 = 100.0;  ///< torso angular-acceleration target of the DBFC row
+  double kd_torso_accel_1ps = 20.0;
+  double ki_swing_1ps = 1.0;            ///< eq. 41 integrator gain
+  double swing_int_limit_mps2 = 5.0;    ///< clamp of the integrator state
+  DbfcWeights weights{};
+  ForceDistributionConfig distribution{};
+};
+
+/// What the high level asks for this cycle (Ground frame).
+struct LowLevelCommand {
+  double cddot_x_des_mps2 = 0.0;
+  double cddot_y_des_mps2 = 0.0;
+  model::Vec3 pddot_swing_des_W_mps2 = model::Vec3::Zero();  ///< used in single support
+  double torso_yaw_des_rad = 0.0;
+};
+
+/// The result of one step, with diagnostics.
+struct LowLevelOutput {
+  std::array<double, model::kNumActuators> tau_Nm{};  ///< robot_indices.h actuator order
+  std::array<FootWrench, 2> wrench{};   ///< planned contact wrenches (zero off contact)
+  VecU udot_planned = VecU::Zero();     ///< DBFC's accelerations
+  model::Vec3 f_des_W_N = model::Vec3::Zero();
+  model::Vec3 n_des_com_W_Nm = model::Vec3::Zero();
+  model::Vec3 swing_int_mps2 = model::Vec3::Zero();  ///< eq. 41 state
+  double base_residual_N = 0.0;         ///< |base rows of the dynamics| at the solution
+  bool force_infeasible = false;        ///< wrench demand clamped / distribution infeasible
+  bool torque_saturated = false;        ///< a joint torque hit its limit
+};
+
+/// The controller. Immutable configuration, small state (integrator).
+class LowLevelController {
+ public:
+  LowLevelController(const model::Model& model, const LowLevelConfig& config = {}) noexcept;
+  /// Clears the integrator. Real-time safe.
+  void reset() noexcept;
+  /// One cycle. data must hold forward_kinematics at est.q, est.u (the
+  /// estimator's data()); M and h are computed here. dt_s is the control
+  /// period. Returns kOk, kInfeasible (wrench demand not met; nearest
+  /// feasible used), kOutOfRange (torques saturated), or kNonFinite (zero
+  /// torques). Real-time safe.
+  [[nodiscard]] Status step(const estimation::Estimate& est, model::Data& data,
+                            const LowLevelCommand& cmd, double dt_s, LowLevelOutput& out) noexcept;
+
+  [[nodiscard]] const LowLevelConfig& config() const noexcept { return config_; }
+
+ private:
+  const model::Model& model_;
+  LowLevelConfig config_;
+  model::Vec3 swing_int_ = model::Vec3::Zero();
+  model::Vec3 prev_swing_v_ = model::Vec3::Zero();
+  model::Vec3 prev_swing_des_ = model::Vec3::Zero();
+  int last_transitions_ = -1;
+  bool have_prev_ = false;
+};
+
+/// DBFC alone (step 3), for tests and benchmarks: given the kinematics with M
+/// and h computed, the contact flags, the wrenches and the desired swing and
+/// torso accelerations, fills udot and the 8 joint torques (unclamped).
+/// Returns the base-row residual (N). Real-time safe.
+double dbfc_solve(const model::Model& model, const model::Data& data, const DbfcWeights& w,
+                  const std::array<bool, 2>& contact, const std::array<FootWrench, 2>& wrench,
+                  const model::Vec3& pddot_swing_W, const model::Vec3& alpha_torso_W, VecU& udot,
+                  Eigen::Matrix<double, model::kNumLegJoints, 1>& tau_j) noexcept;
+
+/// Generalized force of the contact wrenches: sum_i Jp_i^T f_i + Jw_i^T tau_i.
+[[nodiscard]] VecU contact_generalized_force(const model::Data& data, const std::array<bool, 2>& contact,
+                                             const std::array<FootWrench, 2>& wrench) noexcept;
+
+}  // namespace stride::core::lowlevel

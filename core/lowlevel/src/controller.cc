@@ -1,0 +1,211 @@
+#include "stride/core/lowlevel/controller.h"
+
+#include <cmath>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+
+namespace stride::core::lowlevel {
+
+using namespace stride::core::model;
+
+namespace {
+
+double clamp(double v, double lim) { return std::min(std::max(v, -lim), lim); }
+
+// Clamps one wrench onto (36)-(37) and the unilateral bound; true if it changed.
+bool clamp_wrench(const ForceDistributionConfig& cfg, FootWrench& w) {
+  const FootWrench in = w;
+  const double fz = std::max(w.f_W_N.z(), cfg.fz_min_N);
+  const double mu = cfg.mu / std::sqrt(2.0);
+  w.f_W_N = Vec3(clamp(w.f_W_N.x(), mu * fz), clamp(w.f_W_N.y(), mu * fz), fz);
+  w.tau_x_Nm = clamp(w.tau_x_Nm, cfg.cop_margin * cfg.foot_half_width_m * fz);
+  w.tau_y_Nm = clamp(w.tau_y_Nm, cfg.cop_margin * cfg.foot_half_length_m * fz);
+  const double tol = 1e-9 * std::max(1.0, std::abs(fz));
+  return (w.f_W_N - in.f_W_N).norm() > tol || std::abs(w.tau_x_Nm - in.tau_x_Nm) > tol ||
+         std::abs(w.tau_y_Nm - in.tau_y_Nm) > tol;
+}
+
+}  // namespace
+
+VecU contact_generalized_force(const Data& data, const std::array<bool, 2>& contact,
+                               const std::array<FootWrench, 2>& wrench) noexcept {
+  VecU g = VecU::Zero();
+  for (int l = 0; l < kNumLegs; ++l) {
+    const auto li = static_cast<std::size_t>(l);
+    if (!contact[li]) continue;
+    g += data.J_foot[li].transpose() * wrench[li].f_W_N;
+    g += data.Jw_shank[li].row(0).transpose() * wrench[li].tau_x_Nm;
+    g += data.Jw_shank[li].row(1).transpose() * wrench[li].tau_y_Nm;
+  }
+  return g;
+}
+
+double dbfc_solve(const Model& model, const Data& data, const DbfcWeights& w,
+                  const std::array<bool, 2>& contact, const std::array<FootWrench, 2>& wrench,
+                  const Vec3& pddot_swing_W, const Vec3& alpha_torso_W, VecU& udot,
+                  Eigen::Matrix<double, kNumLegJoints, 1>& tau_j) noexcept {
+  const VecU gc = contact_generalized_force(data, contact, wrench);
+  const VecU r_dyn = gc - data.h;  // M udot = r_dyn + S^T tau_j
+  const double inv_m = 1.0 / model.total_mass_kg;
+
+  MatUU H = MatUU::Zero();
+  VecU b = VecU::Zero();
+  // Base rows (unactuated): M_B udot = r_B, scaled by 1/m.
+  {
+    const Eigen::Matrix<double, 6, kNu> A = data.M.topRows<6>() * inv_m;
+    const Eigen::Matrix<double, 6, 1> r = r_dyn.head<6>() * inv_m;
+    H.noalias() += w.base * A.transpose() * A;
+    b.noalias() += w.base * A.transpose() * r;
+  }
+  // Torque regulariser: tau_j = M_J udot - r_J.
+  {
+    const Eigen::Matrix<double, kNumLegJoints, kNu> A = data.M.bottomRows<kNumLegJoints>();
+    const Eigen::Matrix<double, kNumLegJoints, 1> r = r_dyn.tail<kNumLegJoints>();
+    H.noalias() += w.eps_tau * A.transpose() * A;
+    b.noalias() += w.eps_tau * A.transpose() * r;
+  }
+  // Feet.
+  const int n_contact = (contact[0] ? 1 : 0) + (contact[1] ? 1 : 0);
+  for (int l = 0; l < kNumLegs; ++l) {
+    const auto li = static_cast<std::size_t>(l);
+    const Jac3& J = data.J_foot[li];
+    if (contact[li]) {
+      const Vec3 r = -data.Jdotu_foot_mps2[li];
+      H.noalias() += w.stance * J.transpose() * J;
+      b.noalias() += w.stance * J.transpose() * r;
+    } else if (n_contact == 1) {
+      const Vec3 r = pddot_swing_W - data.Jdotu_foot_mps2[li];
+      H.noalias() += w.swing * J.transpose() * J;
+      b.noalias() += w.swing * J.transpose() * r;
+    }
+  }
+  // Torso angular acceleration: udot[0..2] in these coordinates.
+  for (int i = 0; i < 3; ++i) {
+    H(kUTorsoAngVel + i, kUTorsoAngVel + i) += w.torso;
+    b(kUTorsoAngVel + i) += w.torso * alpha_torso_W[i];
+  }
+  // Joint accelerations toward joint damping (only the null space feels it).
+  for (int i = kUFirstJoint; i < kNu; ++i) {
+    H(i, i) += w.eps_udot;
+    b(i) += w.eps_udot * (-w.d_null_1ps * data.u[i]);
+  }
+  const Eigen::LLT<MatUU> llt(H);
+  udot = llt.solve(b);
+  const VecU Mud = data.M * udot;
+  tau_j = Mud.tail<kNumLegJoints>() - r_dyn.tail<kNumLegJoints>();
+  return (Mud.head<6>() - r_dyn.head<6>()).norm();
+}
+
+LowLevelController::LowLevelController(const Model& model, const LowLevelConfig& config) noexcept
+    : model_(model), config_(config) {}
+
+void LowLevelController::reset() noexcept {
+  swing_int_.setZero();
+  prev_swing_v_.setZero();
+  prev_swing_des_.setZero();
+  have_prev_ = false;
+  last_transitions_ = -1;
+}
+
+Status LowLevelController::step(const estimation::Estimate& est, Data& data, const LowLevelCommand& cmd,
+                                double dt_s, LowLevelOutput& out) noexcept {
+  out = LowLevelOutput{};
+  mass_matrix(model_, data);
+  bias_forces(model_, data);
+  const double m = model_.total_mass_kg;
+  const double g = -model_.gravity_W_mps2.z();
+
+  // 1. PD on the CoM height and the torso attitude.
+  const double cz_dd = config_.kp_height_1ps2 * (config_.height_m - est.c_ics_m.z()) -
+                       config_.kd_height_1ps * est.cdot_ics_mps.z();
+  const Vec3 cddot(cmd.cddot_x_des_mps2, cmd.cddot_y_des_mps2, cz_dd);
+  out.f_des_W_N = m * (cddot + Vec3(0, 0, g));
+  const Mat3 R_des = Eigen::AngleAxisd(cmd.torso_yaw_des_rad, Vec3::UnitZ()).toRotationMatrix();
+  const Eigen::AngleAxisd err(R_des * est.R_WT.transpose());
+  const Vec3 e = err.angle() * err.axis();
+  const Vec3& omega = est.omega_W_torso_radps;
+  out.n_des_com_W_Nm = config_.kp_torso_Nmprad * e - config_.kd_torso_Nmsprad * omega;
+  const Vec3 alpha_des = config_.kp_torso_accel_1ps2 * e - config_.kd_torso_accel_1ps * omega;
+
+  // 2. Contact wrenches.
+  const std::array<bool, 2>& contact = est.contact;
+  const int n_contact = (contact[0] ? 1 : 0) + (contact[1] ? 1 : 0);
+  Status status = Status::kOk;
+  if (n_contact == 2) {
+    ForceDistribution dist;
+    const Status s = distribute_forces(config_.distribution, out.f_des_W_N, out.n_des_com_W_Nm,
+                                       data.com_W_m, data.p_W_foot_m[0], data.p_W_foot_m[1], dist);
+    if (s == Status::kNonFinite) return Status::kNonFinite;
+    out.wrench = dist.foot;
+    out.force_infeasible = s == Status::kInfeasible;
+  } else if (n_contact == 1) {
+    const auto st = static_cast<std::size_t>(contact[0] ? 0 : 1);
+    FootWrench& w = out.wrench[st];
+    w.f_W_N = out.f_des_W_N;
+    const Vec3 tau = out.n_des_com_W_Nm - (data.p_W_foot_m[st] - data.com_W_m).cross(out.f_des_W_N);
+    w.tau_x_Nm = tau.x();
+    w.tau_y_Nm = tau.y();  // tau.z (yaw) is not commanded: point feet
+    out.force_infeasible = clamp_wrench(config_.distribution, w);
+  } else {
+    out.force_infeasible = true;  // flight: no wrench can be applied
+  }
+  if (out.force_infeasible) status = Status::kInfeasible;
+
+  // 4. Swing integrator (eq. 41), reset at every transition.
+  Vec3 pddot_swing = Vec3::Zero();
+  if (n_contact == 1) {
+    const auto sw = static_cast<std::size_t>(contact[0] ? 1 : 0);
+    const Vec3 v = est.v_W_foot_mps[sw];
+    if (est.transitions != last_transitions_ || !have_prev_) {
+      swing_int_.setZero();
+    } else if (dt_s > 0.0) {
+      const Vec3 a_meas = (v - prev_swing_v_) / dt_s;
+      swing_int_ += config_.ki_swing_1ps * (prev_swing_des_ - a_meas) * dt_s;
+      for (int i = 0; i < 3; ++i) swing_int_[i] = clamp(swing_int_[i], config_.swing_int_limit_mps2);
+    }
+    prev_swing_v_ = v;
+    prev_swing_des_ = cmd.pddot_swing_des_W_mps2;
+    have_prev_ = true;
+    pddot_swing = cmd.pddot_swing_des_W_mps2 + swing_int_;
+  } else {
+    swing_int_.setZero();
+    have_prev_ = false;
+  }
+  last_transitions_ = est.transitions;
+  out.swing_int_mps2 = swing_int_;
+
+  // 3. DBFC.
+  Eigen::Matrix<double, kNumLegJoints, 1> tau_j;
+  out.base_residual_N =
+      dbfc_solve(model_, data, config_.weights, contact, out.wrench, pddot_swing, alpha_des, out.udot_planned, tau_j);
+
+  // 5. Torque limits.
+  for (int i = 0; i < kNumLegJoints; ++i) {
+    const bool knee = (i == kActLeftKnee || i == kActRightKnee);
+    const double lim = knee ? kKneeTorqueLimit_Nm : kHipTorqueLimit_Nm;
+    const double t = clamp(tau_j[i], lim);
+    out.torque_saturated = out.torque_saturated || t != tau_j[i];
+    out.tau_Nm[static_cast<std::size_t>(i)] = t;
+  }
+  for (int l = 0; l < kNumLegs; ++l) {
+    const auto li = static_cast<std::size_t>(l);
+    const Side s = static_cast<Side>(l);
+    const double tx = contact[li] ? clamp(out.wrench[li].tau_x_Nm, kFootTorqueLimit_Nm) : 0.0;
+    const double ty = contact[li] ? clamp(out.wrench[li].tau_y_Nm, kFootTorqueLimit_Nm) : 0.0;
+    out.torque_saturated = out.torque_saturated || (contact[li] && (tx != out.wrench[li].tau_x_Nm ||
+                                                                    ty != out.wrench[li].tau_y_Nm));
+    out.tau_Nm[static_cast<std::size_t>(act_foot_roll(s))] = tx;
+    out.tau_Nm[static_cast<std::size_t>(act_foot_pitch(s))] = ty;
+  }
+  for (double t : out.tau_Nm) {
+    if (!std::isfinite(t)) {
+      out.tau_Nm.fill(0.0);
+      return Status::kNonFinite;
+    }
+  }
+  if (status == Status::kOk && out.torque_saturated) status = Status::kOutOfRange;
+  return status;
+}
+
+}  // namespace stride::core::lowlevel

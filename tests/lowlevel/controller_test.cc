@@ -1,0 +1,221 @@
+// The low-level controller's torques produce the desired accelerations in the
+// model's own constrained forward dynamics (point contacts at the stance
+// feet), on seeded random states, within stated residual bounds; zero heap.
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+#include <random>
+
+#include "alloc_guard.h"
+#include "stride/core/lowlevel/controller.h"
+
+namespace {
+
+using namespace stride::core;
+using namespace stride::core::model;
+using namespace stride::core::lowlevel;
+using stride::core::estimation::Estimate;
+
+// Residual bounds asserted below (measured worst cases are printed).
+constexpr double kComAccelTol_mps2 = 2e-4;   ///< CoM acceleration vs. desired
+constexpr double kSwingAccelTol_mps2 = 1e-3; ///< swing foot acceleration vs. desired
+constexpr double kForceTol_N = 0.05;         ///< contact force vs. planned wrench
+
+// A random near-standing state: knees bent, small random joint and torso
+// perturbations and speeds; the stance feet have zero velocity.
+struct Sample {
+  VecQ q;
+  VecU u;
+};
+
+Sample random_state(std::mt19937_64& rng, const Model& model, std::array<bool, 2> contact) {
+  std::normal_distribution<double> n01(0, 1);
+  Sample s;
+  s.q.setZero();
+  const Eigen::Quaterniond qt(Eigen::AngleAxisd(0.1 * n01(rng), Vec3::UnitZ()) *
+                              Eigen::AngleAxisd(0.01 * n01(rng), Vec3::UnitY()) *
+                              Eigen::AngleAxisd(0.01 * n01(rng), Vec3::UnitX()));
+  s.q[0] = qt.w(); s.q[1] = qt.x(); s.q[2] = qt.y(); s.q[3] = qt.z();
+  s.q[kQTorsoPos + 2] = 0.85;
+  for (int l = 0; l < 2; ++l) {
+    const Side sd = static_cast<Side>(l);
+    s.q[q_hip(sd)] = 0.05 * n01(rng);
+    s.q[q_hip(sd) + 1] = -0.3 + 0.1 * n01(rng);
+    s.q[q_hip(sd) + 2] = 0.05 * n01(rng);
+    s.q[q_knee(sd)] = 0.6 + 0.1 * n01(rng);
+  }
+  if (!contact[1]) {  // right leg swinging: lift it
+    s.q[kQRightHip + 1] = -0.6;
+    s.q[kQRightKnee] = 1.0;
+  }
+  s.u.setZero();
+  for (int i = 0; i < 3; ++i) s.u[i] = 0.05 * n01(rng);
+  for (int i = kUFirstJoint; i < kNu; ++i) s.u[i] = 0.3 * n01(rng);
+  // Torso linear velocity such that the first contact foot stands still.
+  Data d;
+  forward_kinematics(model, s.q, s.u, d);
+  const int st = contact[0] ? 0 : 1;
+  s.u.segment<3>(kUTorsoLinVel) -= d.v_W_foot_mps[st];
+  if (contact[0] && contact[1]) {
+    // Make the second foot still too: adjust its knee/hip rates by least squares.
+    forward_kinematics(model, s.q, s.u, d);
+    const Eigen::Matrix<double, 3, 4> Jr = d.J_foot[1].block<3, 4>(0, kURightHip);
+    const Eigen::Vector4d du = Jr.transpose() * (Jr * Jr.transpose()).ldlt().solve(-d.v_W_foot_mps[1]);
+    s.u.segment<4>(kURightHip) += du;
+  }
+  return s;
+}
+
+Estimate estimate_of(const Model& model, const Sample& s, std::array<bool, 2> contact, Data& d) {
+  forward_kinematics(model, s.q, s.u, d);
+  Estimate e;
+  e.q = d.q;
+  e.u = s.u;
+  e.R_WT = d.R_WB[kBodyTorso];
+  e.omega_W_torso_radps = s.u.head<3>();
+  e.contact = contact;
+  e.stance = contact[0] ? Side::kLeft : Side::kRight;
+  e.transitions = 0;
+  e.com_W_m = d.com_W_m;
+  e.comdot_W_mps = d.comdot_W_mps;
+  e.p_W_foot_m = d.p_W_foot_m;
+  e.v_W_foot_mps = d.v_W_foot_mps;
+  const auto st = static_cast<std::size_t>(side_index(e.stance));
+  e.c_ics_m = d.com_W_m - d.p_W_foot_m[st];
+  e.cdot_ics_mps = d.comdot_W_mps - d.v_W_foot_mps[st];
+  return e;
+}
+
+// Forward dynamics with the contact feet held by point constraints.
+struct Fd {
+  VecU udot;
+  std::array<Vec3, 2> f;
+};
+Fd forward_dynamics(const Data& d, const std::array<bool, 2>& contact, const LowLevelOutput& o) {
+  const int nc = 3 * ((contact[0] ? 1 : 0) + (contact[1] ? 1 : 0));
+  const int n = kNu + nc;
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd r = Eigen::VectorXd::Zero(n);
+  K.topLeftCorner(kNu, kNu) = d.M;
+  // Applied: joint torques and foot torques (the actuators); -h.
+  VecU Q = -d.h;
+  for (int i = 0; i < kNumLegJoints; ++i) Q[kUFirstJoint + i] += o.tau_Nm[static_cast<std::size_t>(i)];
+  for (int l = 0; l < 2; ++l) {
+    if (!contact[static_cast<std::size_t>(l)]) continue;
+    const Side s = static_cast<Side>(l);
+    Q += d.Jw_shank[l].row(0).transpose() * o.tau_Nm[static_cast<std::size_t>(act_foot_roll(s))];
+    Q += d.Jw_shank[l].row(1).transpose() * o.tau_Nm[static_cast<std::size_t>(act_foot_pitch(s))];
+  }
+  r.head(kNu) = Q;
+  int row = kNu;
+  for (int l = 0; l < 2; ++l) {
+    if (!contact[static_cast<std::size_t>(l)]) continue;
+    K.block(0, row, kNu, 3) = -d.J_foot[l].transpose();
+    K.block(row, 0, 3, kNu) = d.J_foot[l];
+    r.segment(row, 3) = -d.Jdotu_foot_mps2[l];
+    row += 3;
+  }
+  const Eigen::VectorXd x = K.fullPivLu().solve(r);
+  Fd out;
+  out.udot = x.head(kNu);
+  row = kNu;
+  for (int l = 0; l < 2; ++l) {
+    out.f[static_cast<std::size_t>(l)].setZero();
+    if (!contact[static_cast<std::size_t>(l)]) continue;
+    out.f[static_cast<std::size_t>(l)] = x.segment(row, 3);
+    row += 3;
+  }
+  return out;
+}
+
+void run_cases(std::array<bool, 2> contact, std::uint64_t seed) {
+  Model model;
+  LowLevelController ctl(model);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n01(0, 1);
+  double worst_com = 0, worst_swing = 0, worst_f = 0;
+  int checked = 0, n_inf = 0, n_sat = 0;
+  for (int i = 0; i < 500; ++i) {
+    const Sample s = random_state(rng, model, contact);
+    Data d;
+    const Estimate e = estimate_of(model, s, contact, d);
+    LowLevelCommand cmd;
+    // Demands the contacts can meet: in single support the LIPM acceleration
+    // of the CoM about the stance foot plus a part the CoP can add.
+    const double w2 = 9.81 / 0.95;
+    const Vec3 rel = e.com_W_m - e.p_W_foot_m[contact[0] ? 0 : 1];
+    const bool single = !(contact[0] && contact[1]);
+    cmd.cddot_x_des_mps2 = (single ? w2 * rel.x() : 0.0) + 0.3 * n01(rng);
+    cmd.cddot_y_des_mps2 = (single ? w2 * rel.y() : 0.0) + 0.15 * n01(rng);
+    cmd.pddot_swing_des_W_mps2 = Vec3(2 * n01(rng), 1 * n01(rng), 2 * n01(rng));
+    cmd.torso_yaw_des_rad = estimation::yaw_of(e.R_WT);
+    ctl.reset();
+    LowLevelOutput o;
+    const Status st = ctl.step(e, d, cmd, 0.0025, o);
+    ASSERT_NE(st, Status::kNonFinite);
+    n_inf += o.force_infeasible;
+    n_sat += o.torque_saturated;
+    if (o.force_infeasible || o.torque_saturated) continue;  // demands outside the limits: not a tracking case
+    ++checked;
+    const Fd fd = forward_dynamics(d, contact, o);
+    // CoM acceleration: the commanded horizontal part and the height PD's vertical part.
+    const Vec3 a_com = d.J_com * fd.udot + d.Jdotu_com_mps2;
+    const Vec3 a_des = o.f_des_W_N / model.total_mass_kg + model.gravity_W_mps2;
+    worst_com = std::max(worst_com, (a_com - a_des).norm());
+    EXPECT_NEAR(a_des.x(), cmd.cddot_x_des_mps2, 1e-12);
+    for (int l = 0; l < 2; ++l) {
+      if (contact[static_cast<std::size_t>(l)]) {
+        worst_f = std::max(worst_f, (fd.f[static_cast<std::size_t>(l)] - o.wrench[static_cast<std::size_t>(l)].f_W_N).norm());
+      } else {
+        const Vec3 a_sw = d.J_foot[l] * fd.udot + d.Jdotu_foot_mps2[l];
+        worst_swing = std::max(worst_swing, (a_sw - cmd.pddot_swing_des_W_mps2).norm());
+      }
+    }
+  }
+  EXPECT_GT(checked, 300);
+  EXPECT_LT(worst_com, kComAccelTol_mps2);
+  EXPECT_LT(worst_swing, kSwingAccelTol_mps2);
+  EXPECT_LT(worst_f, kForceTol_N);
+  std::printf("(%d infeasible, %d saturated) ", n_inf, n_sat);
+  std::printf("contact L%d R%d: %d tracking cases, worst |a_com - des| %.2e m/s^2, |a_swing - des| %.2e m/s^2, "
+              "|f - planned| %.2e N\n",
+              contact[0], contact[1], checked, worst_com, worst_swing, worst_f);
+}
+
+TEST(LowLevel, DoubleSupportTorquesProduceDesiredAccelerations) { run_cases({true, true}, 40); }
+TEST(LowLevel, LeftSupportTorquesProduceDesiredAccelerations) { run_cases({true, false}, 41); }
+
+TEST(LowLevel, ImpossibleDemandIsFlaggedNotFatal) {
+  Model model;
+  LowLevelController ctl(model);
+  std::mt19937_64 rng(42);
+  const Sample s = random_state(rng, model, {true, false});
+  Data d;
+  const Estimate e = estimate_of(model, s, {true, false}, d);
+  LowLevelCommand cmd;
+  cmd.cddot_x_des_mps2 = 20.0;  // far beyond friction and CoP
+  LowLevelOutput o;
+  EXPECT_EQ(ctl.step(e, d, cmd, 0.0025, o), Status::kInfeasible);
+  EXPECT_TRUE(o.force_infeasible);
+  EXPECT_TRUE(wrench_feasible(ctl.config().distribution, o.wrench[0]));
+  for (double t : o.tau_Nm) EXPECT_TRUE(std::isfinite(t));
+}
+
+TEST(LowLevel, NoHeap) {
+  Model model;
+  LowLevelController ctl(model);
+  std::mt19937_64 rng(43);
+  const Sample s = random_state(rng, model, {true, true});
+  Data d;
+  const Estimate e = estimate_of(model, s, {true, true}, d);
+  LowLevelCommand cmd;
+  LowLevelOutput o;
+  stride::test::AllocGuard guard;
+  for (int i = 0; i < 1000; ++i) {
+    cmd.cddot_x_des_mps2 = 0.001 * i;
+    (void)ctl.step(e, d, cmd, 0.0025, o);
+  }
+  EXPECT_EQ(guard.allocations(), 0u);
+}
+
+}  // namespace
