@@ -3,7 +3,7 @@
 # the simulator-in-process demo link the real cycle code.
 
 find_package(nlohmann_json 3 REQUIRED)
-find_package(CLI11 CONFIG QUIET)
+find_package(CLI11 CONFIG REQUIRED)
 
 add_library(stride_firmware_lib STATIC
   src/commands.cc
@@ -21,6 +21,17 @@ target_link_libraries(stride_firmware_lib
   PRIVATE nlohmann_json::nlohmann_json stride_warnings)
 target_compile_options(stride_firmware_lib PRIVATE -Werror)
 
+# The stand controller over the core's estimator, standing policies and low
+# level, as soon as those modules exist (issues 4 and 5).
+if(TARGET stride_core_lowlevel AND TARGET stride_core_estimation AND TARGET stride_core_policy
+   AND EXISTS ${PROJECT_SOURCE_DIR}/core/lowlevel/include/stride/core/lowlevel/controller.h)
+  add_library(stride_firmware_core STATIC src/core_stand.cc)
+  target_link_libraries(stride_firmware_core PUBLIC stride_firmware_lib stride_core_lowlevel
+    stride_core_estimation stride_core_policy stride_core_model PRIVATE stride_warnings)
+  target_compile_options(stride_firmware_core PRIVATE -Werror)
+  target_compile_definitions(stride_firmware_core PUBLIC STRIDE_FIRMWARE_HAVE_CORE=1)
+endif()
+
 # The bus factory needs the drivers' CanBus implementations (issue 7); they
 # land as separate targets.
 add_library(stride_firmware_buses STATIC src/bus_factory.cc)
@@ -35,8 +46,9 @@ endforeach()
 
 add_executable(stride-firmware src/main.cc)
 target_link_libraries(stride-firmware PRIVATE stride_firmware_buses stride_firmware_lib stride_warnings)
-if(TARGET CLI11::CLI11)
-  target_link_libraries(stride-firmware PRIVATE CLI11::CLI11)
+target_link_libraries(stride-firmware PRIVATE CLI11::CLI11)
+if(TARGET stride_firmware_core)
+  target_link_libraries(stride-firmware PRIVATE stride_firmware_core)
 endif()
 
 # stride-ctl and stride-jitter live in tools/ but are built with the firmware

@@ -16,6 +16,9 @@
 #include "stride/firmware/cycle.h"
 #include "stride/firmware/log.h"
 #include "stride/firmware/rt.h"
+#ifdef STRIDE_FIRMWARE_HAVE_CORE
+#include "stride/firmware/core_stand.h"
+#endif
 #include "stride/firmware/tables_check.h"
 
 namespace fw = stride::firmware;
@@ -30,7 +33,7 @@ int main(int argc, char** argv) {
   std::string config_path = "/etc/stride/stride-firmware.json";
   bool check_only = false, lockstep = false, no_rt = false;
   double duration_s = 0.0;
-  std::string log_override, socket_override;
+  std::string log_override, socket_override, stand_kind = "core";
   app.add_option("-c,--config", config_path, "configuration file (JSON)");
   app.add_flag("--check", check_only, "validate the configuration and exit");
   app.add_flag("--lockstep", lockstep, "lockstep with the simulator: each cycle waits for its step");
@@ -38,6 +41,8 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration_s, "stop after this many seconds (0 = until SIGINT/SIGTERM)");
   app.add_option("--log", log_override, "log file (overrides the configuration)");
   app.add_option("--socket", socket_override, "control socket path (overrides the configuration)");
+  app.add_option("--stand", stand_kind, "stand controller: core (estimator + low level) or posture (joint PD adapter)")
+      ->check(CLI::IsMember({"core", "posture"}));
   CLI11_PARSE(app, argc, argv);
 
   const fw::ConfigResult loaded = fw::load_config(config_path);
@@ -82,9 +87,16 @@ int main(int argc, char** argv) {
   // Tables, controllers.
   const fw::TablesCheck tables = fw::check_tables();
   if (!tables.real) std::fprintf(stderr, "stride-firmware: warning: %s\n", tables.note.c_str());
-  fw::PostureHoldAdapter stand(cfg, "stand: posture-hold ADAPTER (standing-balance policies not linked)");
+  fw::PostureHoldAdapter posture(cfg, "stand: posture-hold ADAPTER (joint PD; core chain not used)");
   fw::PostureHoldAdapter walk(cfg, "walk: posture-hold ADAPTER (ICS coordinator not linked)");
-  std::fprintf(stderr, "stride-firmware: stand controller: %s\nstride-firmware: walk controller: %s\n", stand.name(),
+  fw::ModeController* stand_ctrl = &posture;
+#ifdef STRIDE_FIRMWARE_HAVE_CORE
+  auto core_stand = std::make_unique<fw::CoreStandController>();
+  if (stand_kind == "core") stand_ctrl = core_stand.get();
+#else
+  if (stand_kind == "core") std::fprintf(stderr, "stride-firmware: warning: core stand chain not built in; using the posture adapter\n");
+#endif
+  std::fprintf(stderr, "stride-firmware: stand controller: %s\nstride-firmware: walk controller: %s\n", stand_ctrl->name(),
                walk.name());
 
   // Non-RT threads: logger, control socket.
@@ -106,7 +118,7 @@ int main(int argc, char** argv) {
   fw::FirmwareCycle cycle;
   fw::CycleResources res;
   res.io = &io;
-  res.stand = &stand;
+  res.stand = stand_ctrl;
   res.walk = &walk;
   res.commands = &commands;
   res.estop = &estop;

@@ -11,3 +11,9 @@ target_compile_definitions(firmware_cycle_test PRIVATE ${_fw_cfg})
 
 stride_add_gtest(firmware_lockstep_test LABELS unit SOURCES lockstep_test.cc LIBS stride_firmware_lib stride_drivers)
 target_compile_definitions(firmware_lockstep_test PRIVATE ${_fw_cfg})
+
+if(TARGET stride_firmware_core)
+  stride_add_gtest(firmware_core_stand_test LABELS unit SOURCES core_stand_test.cc
+    LIBS stride_firmware_core stride_drivers)
+  target_compile_definitions(firmware_core_stand_test PRIVATE ${_fw_cfg})
+endif()

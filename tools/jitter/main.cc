@@ -28,6 +28,9 @@
 #include "stride/firmware/cycle.h"
 #include "stride/firmware/fake_nodes.h"
 #include "stride/firmware/rt.h"
+#ifdef STRIDE_FIRMWARE_HAVE_CORE
+#include "stride/firmware/core_stand.h"
+#endif
 
 namespace fw = stride::firmware;
 
@@ -112,7 +115,7 @@ int main(int argc, char** argv) {
   double duration_s = 10.0;
   int priority = -1, cpu = -2;
   bool no_cyclictest = false, walk = false;
-  std::string robot = "fake", json_path;
+  std::string robot = "fake", json_path, stand_kind = "core";
   app.add_option("-c,--config", config_path, "firmware configuration (buses are replaced by in-process buses)");
   app.add_option("-d,--duration", duration_s, "seconds of firmware loop (and again of cyclictest)");
   app.add_option("-p,--priority", priority, "SCHED_FIFO priority (default: the configuration's rt.priority)");
@@ -121,6 +124,8 @@ int main(int argc, char** argv) {
   app.add_flag("--walk", walk, "send start walking once standing (exercises the walk mode)");
   app.add_flag("--no-cyclictest", no_cyclictest, "skip the cyclictest reference run");
   app.add_option("--json", json_path, "write the figures as JSON to this file");
+  app.add_option("--stand", stand_kind, "stand controller: core (estimator + low level) or posture (joint PD adapter)")
+      ->check(CLI::IsMember({"core", "posture"}));
   CLI11_PARSE(app, argc, argv);
 
   auto loaded = fw::load_config(config_path);
@@ -144,7 +149,17 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "stride-jitter: cannot configure the node I/O\n");
     return 3;
   }
-  fw::PostureHoldAdapter stand(cfg, "stand posture-hold adapter");
+  fw::PostureHoldAdapter posture(cfg, "stand posture-hold adapter");
+  fw::ModeController* stand_ctrl = &posture;
+#ifdef STRIDE_FIRMWARE_HAVE_CORE
+  auto core_stand = std::make_unique<fw::CoreStandController>();
+  if (stand_kind == "core") stand_ctrl = core_stand.get();
+  // A standing posture (bent knees) so that the core chain has a well-posed robot to work on.
+  for (int s = 0; s < 2; ++s) {
+    nodes.q_raw[s * 4 + 1] = -0.25;
+    nodes.q_raw[s * 4 + 3] = 0.5;
+  }
+#endif
   fw::PostureHoldAdapter walk_ctrl(cfg, "walk posture-hold adapter");
   fw::Logger logger(cfg.log_ring_records);
   std::string err;
@@ -155,7 +170,7 @@ int main(int argc, char** argv) {
   fw::FirmwareCycle cycle;
   fw::CycleResources res;
   res.io = &io;
-  res.stand = &stand;
+  res.stand = stand_ctrl;
   res.walk = &walk_ctrl;
   res.commands = &commands;
   res.estop = &estop;
@@ -168,6 +183,14 @@ int main(int argc, char** argv) {
   std::atomic<bool> done{false};
   // The robot: a non-RT responder thread answering every SYNC as it arrives.
   std::thread responder([&] {
+    // The robot stand-in answers at one priority below the firmware (a real-time simulator
+    // would), so that the in-process hub's mutex is never held by a preempted SCHED_OTHER thread.
+    fw::RtConfig rc = cfg.rt;
+    rc.priority = cfg.rt.priority > 1 ? cfg.rt.priority - 1 : 1;
+    rc.cpu = cfg.rt.cpu == 0 ? 1 : (cfg.rt.cpu > 0 ? 0 : -1);  // the other CPU of this 2-core machine
+    rc.stack_prefault_bytes = 0;
+    fw::RtSetupReport ignored;
+    fw::setup_rt_thread(rc, ignored);
     while (!done.load()) {
       (void)nodes.robot_bus(0).wait_readable(2'000'000);
       nodes.step();
@@ -200,8 +223,10 @@ int main(int argc, char** argv) {
   if (!no_cyclictest) ct = run_cyclictest(period_us, cfg.rt.priority, cfg.rt.cpu, duration_s);
 
   const auto& trip = cycle.supervisor().last_trip();
-  std::printf("stride-jitter: %.1f s at %d us period, SCHED_FIFO %d, CPU %d%s, robot=%s (FakeNodes adapter, in-process CAN)\n",
-              duration_s, period_us, cfg.rt.priority, cfg.rt.cpu, rt.degraded() ? " (DEGRADED RT)" : "", robot.c_str());
+  std::printf("stride-jitter: %.1f s at %d us period, SCHED_FIFO %d, CPU %d%s, robot=%s (FakeNodes adapter, in-process CAN)\n"
+              "  stand controller: %s\n",
+              duration_s, period_us, cfg.rt.priority, cfg.rt.cpu, rt.degraded() ? " (DEGRADED RT)" : "", robot.c_str(),
+              stand_ctrl->name());
   std::printf("  final mode %s%s%s; %llu cycles, %llu overruns (max %u in a row), %llu missed periods\n",
               fw::to_string(cycle.mode()), trip.verdict.tripped() ? ", trip: " : "",
               trip.verdict.tripped() ? stride::core::supervisor::to_string(trip.verdict.reason) : "",
@@ -228,7 +253,7 @@ int main(int argc, char** argv) {
     std::ofstream j(json_path);
     j << "{\n  \"duration_s\": " << duration_s << ",\n  \"period_us\": " << period_us << ",\n  \"priority\": "
       << cfg.rt.priority << ",\n  \"cpu\": " << cfg.rt.cpu << ",\n  \"degraded_rt\": " << (rt.degraded() ? "true" : "false")
-      << ",\n  \"robot\": \"fake-nodes-adapter\",\n  \"cycles\": " << stats.cycles << ",\n  \"overruns\": " << stats.overruns
+      << ",\n  \"robot\": \"fake-nodes-adapter\",\n  \"stand_controller\": \"" << stand_ctrl->name() << "\",\n  \"cycles\": " << stats.cycles << ",\n  \"overruns\": " << stats.overruns
       << ",\n  \"final_mode\": \"" << fw::to_string(cycle.mode()) << "\",\n  \"wake_latency_us\": {\"p50\": " << lat.p50 * 1e-3
       << ", \"p99\": " << lat.p99 * 1e-3 << ", \"p999\": " << lat.p999 * 1e-3 << ", \"max\": " << lat.max * 1e-3
       << "},\n  \"compute_us\": {\"p50\": " << comp.p50 * 1e-3 << ", \"p99\": " << comp.p99 * 1e-3 << ", \"p999\": "
