@@ -9,10 +9,15 @@ stride_add_gtest(drivers_buses_test LABELS unit SOURCES buses_test.cc LIBS strid
 # The lockstep scenario program (master + node processes) and its tests.
 add_executable(stride-can-lockstep can_lockstep.cc)
 target_link_libraries(stride-can-lockstep PRIVATE stride_test_echo_nodes stride_drivers stride_warnings)
+if(TARGET stride_simhost)
+  # The simulator's node emulation (simhost/nodes.h) on a Simbody World serves the nodes.
+  target_compile_definitions(stride-can-lockstep PRIVATE STRIDE_LOCKSTEP_SIMHOST=1)
+  target_link_libraries(stride-can-lockstep PRIVATE stride_simhost)
+endif()
 
 add_test(NAME drivers_lockstep_vbus
-  COMMAND stride-can-lockstep run --kind vbus --cycles 120 --prefix ctest-lockstep
-          --log ${CMAKE_CURRENT_BINARY_DIR}/lockstep-vbus-unit.log)
+  COMMAND stride-can-lockstep run --kind vbus --cycles 120 --prefix ctest-lockstep --nodes echo
+          --log ${CMAKE_CURRENT_BINARY_DIR}/lockstep-vbus-echo.log)
 set_tests_properties(drivers_lockstep_vbus PROPERTIES LABELS integration TIMEOUT 120)
 
 # SocketCAN unit tests: run only inside user-mode Linux (by the vcan test below).

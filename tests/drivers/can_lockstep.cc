@@ -7,7 +7,15 @@
 // the user-space VirtualBus must give bitwise identical logs.
 //
 //   stride-can-lockstep run   --kind vbus|socketcan [--cycles N] --log FILE [--prefix P]
-//   stride-can-lockstep nodes --kind vbus|socketcan --bus B [--prefix P]   (started by run)
+//   stride-can-lockstep nodes --kind vbus|socketcan --bus B [--prefix P]   (started by run, --nodes echo)
+//   stride-can-lockstep sim   --kind vbus|socketcan [--prefix P]           (started by run, --nodes sim)
+// --nodes echo: one process per bus with the minimal echo nodes (tests/drivers/support);
+// --nodes sim:  one simulator process with simhost's NodeEmulator on a Simbody World
+//               (built when simhost is), the default when available. The simulator
+//               advances the world one period once SYNC k has arrived on every bus, so
+//               the sampling instants do not depend on arrival order. Heartbeats are
+//               time-triggered (simulated time): they are logged as a sorted set at the
+//               end, not per cycle.
 // Exit status: 0 scenario passed; 1 scenario failed; 2 usage / bus error.
 #include <signal.h>
 #include <sys/wait.h>
@@ -23,6 +31,10 @@
 #include <vector>
 
 #include "echo_nodes.h"
+#ifdef STRIDE_LOCKSTEP_SIMHOST
+#include "stride/simhost/nodes.h"
+#include "stride/simhost/world.h"
+#endif
 #include "stride/drivers/node_set.h"
 #include "stride/drivers/socketcan_bus.h"
 #include "stride/drivers/virtual_bus.h"
@@ -33,6 +45,11 @@ namespace {
 
 struct Args {
   std::string mode, kind = "vbus", log, prefix = "lockstep";
+#ifdef STRIDE_LOCKSTEP_SIMHOST
+  std::string nodes = "sim";
+#else
+  std::string nodes = "echo";
+#endif
   int cycles = 160;
   int bus = -1;
 };
@@ -77,6 +94,45 @@ int run_nodes(const Args& a) {
   return nodes.codec.rejected() == 0 ? 0 : 1;
 }
 
+#ifdef STRIDE_LOCKSTEP_SIMHOST
+int run_sim(const Args& a) {
+  const BusMap map = default_bus_map();
+  std::vector<std::unique_ptr<CanBus>> buses;
+  std::array<CanBus*, kMaxBuses> ptrs{};
+  for (int b = 0; b < map.num_buses; ++b) {
+    buses.push_back(open_bus(a, b, false, "sim"));
+    if (!buses.back()) return 2;
+    ptrs[static_cast<std::size_t>(b)] = buses.back().get();
+  }
+  signal(SIGTERM, on_term);
+  stride::simhost::World world;
+  world.resetStanding();
+  stride::simhost::NodeEmulator nodes(world, map, std::span<CanBus* const>(ptrs.data(), static_cast<std::size_t>(map.num_buses)));
+  // SYNC counters seen per bus; advance when the current one is seen on all buses.
+  std::array<int, kMaxBuses> last_sync{};
+  last_sync.fill(-1);
+  nodes.setFrameTap([&](const stride::simhost::FrameEvent& e) {
+    if (!e.tx && e.frame.id == stride::drivers::proto::kCobSync && e.frame.len == 1)
+      last_sync[static_cast<std::size_t>(e.bus)] = e.frame.data[0];
+  });
+  nodes.boot();
+  int advanced_for = -1;
+  while (g_stop == 0) {
+    bool any = false;
+    for (auto& bus : buses) any = bus->wait_readable(any ? 0 : 2000000) || any;
+    nodes.poll();
+    const int k = last_sync[0];
+    bool all = k >= 0 && k != advanced_for;
+    for (int b = 1; b < map.num_buses; ++b) all = all && last_sync[static_cast<std::size_t>(b)] == k;
+    if (all) {
+      nodes.advancePeriod();
+      advanced_for = k;
+    }
+  }
+  return nodes.codec().rejected() == 0 ? 0 : 1;
+}
+#endif
+
 int run_master(const Args& a, const char* self) {
   const BusMap map = default_bus_map();
   std::vector<std::unique_ptr<CanBus>> buses;
@@ -85,12 +141,16 @@ int run_master(const Args& a, const char* self) {
     if (!buses.back()) return 2;
   }
   std::vector<pid_t> kids;
-  for (int b = 0; b < map.num_buses; ++b) {
+  const int nkids = a.nodes == "sim" ? 1 : map.num_buses;
+  for (int b = 0; b < nkids; ++b) {
     const pid_t pid = fork();
     if (pid == 0) {
       const std::string bs = std::to_string(b);
-      execl(self, self, "nodes", "--kind", a.kind.c_str(), "--bus", bs.c_str(), "--prefix", a.prefix.c_str(),
-            static_cast<char*>(nullptr));
+      if (a.nodes == "sim")
+        execl(self, self, "sim", "--kind", a.kind.c_str(), "--prefix", a.prefix.c_str(), static_cast<char*>(nullptr));
+      else
+        execl(self, self, "nodes", "--kind", a.kind.c_str(), "--bus", bs.c_str(), "--prefix", a.prefix.c_str(),
+              static_cast<char*>(nullptr));
       _exit(127);
     }
     kids.push_back(pid);
@@ -119,6 +179,7 @@ int run_master(const Args& a, const char* self) {
     rc = 1;
   }
   bool reached_active = false;
+  std::vector<CanFrame> heartbeats;  // time-triggered: logged as a sorted set at the end
   std::array<double, stride::drivers::proto::kNumJoints> tau{};
   set.configure();
   const int estop_at = a.cycles - 20;
@@ -136,7 +197,12 @@ int run_master(const Args& a, const char* self) {
       bool any = false;
       for (auto& bus : buses) any = bus->wait_readable(any ? 0 : 5000000) || any;
       set.read(c);
-      for (const CanFrame& f : set.last_rx()) got.push_back(f);
+      for (const CanFrame& f : set.last_rx()) {
+        if (stride::drivers::proto::classify(f.id).kind == stride::drivers::proto::MsgKind::kHeartbeat)
+          heartbeats.push_back(f);
+        else
+          got.push_back(f);
+      }
       if (set.cycle_complete()) break;
       quiet = set.last_rx().empty() ? quiet + 1 : 0;
     }
@@ -151,6 +217,22 @@ int run_master(const Args& a, const char* self) {
     }
     std::fprintf(log, "\n");
   }
+  // Collect the heartbeats still in flight (the simulator sends them between SYNCs).
+  for (int quiet = 0; quiet < 10;) {
+    bool any = false;
+    for (auto& bus : buses) any = bus->wait_readable(any ? 0 : 20000000) || any;
+    set.read(a.cycles);
+    for (const CanFrame& f : set.last_rx())
+      if (stride::drivers::proto::classify(f.id).kind == stride::drivers::proto::MsgKind::kHeartbeat)
+        heartbeats.push_back(f);
+    quiet = set.last_rx().empty() ? quiet + 1 : 0;
+  }
+  std::sort(heartbeats.begin(), heartbeats.end(), [](const CanFrame& x, const CanFrame& y) {
+    return x.id != y.id ? x.id < y.id : x.data[0] < y.data[0];
+  });
+  std::fprintf(log, "heartbeats %zu:", heartbeats.size());
+  for (const CanFrame& f : heartbeats) std::fprintf(log, " %03X#%02X", f.id, f.data[0]);
+  std::fprintf(log, "\n");
   for (pid_t k : kids) kill(k, SIGTERM);
   int kids_failed = 0;
   for (pid_t k : kids) {
@@ -194,6 +276,7 @@ int main(int argc, char** argv) {
     else if (k == "--cycles") a.cycles = std::stoi(v);
     else if (k == "--bus") a.bus = std::stoi(v);
     else if (k == "--prefix") a.prefix = v;
+    else if (k == "--nodes") a.nodes = v;
     else {
       std::fprintf(stderr, "unknown option %s\n", k.c_str());
       return 2;
@@ -201,6 +284,10 @@ int main(int argc, char** argv) {
   }
   if (a.kind != "vbus" && a.kind != "socketcan") return 2;
   if (a.mode == "nodes") return run_nodes(a);
+#ifdef STRIDE_LOCKSTEP_SIMHOST
+  if (a.mode == "sim") return run_sim(a);
+#endif
+  if (a.nodes != "echo" && a.nodes != "sim") return 2;
   if (a.mode == "run" && !a.log.empty()) return run_master(a, "/proc/self/exe");
   return 2;
 }
