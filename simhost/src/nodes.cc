@@ -217,6 +217,7 @@ void NodeEmulator::onSync(int bus, std::uint8_t counter) {
       d.cmd_stale = !fresh;
       if (fresh) {
         d.stale = 0;
+        d.latched = d.pending;
         const JointControl c = d.pending.control;
         if (d.state == DriveState::kEstop) {
         } else if (d.state == DriveState::kFault) {
@@ -259,7 +260,7 @@ void NodeEmulator::onSync(int bus, std::uint8_t counter) {
       const double tau_max = std::min(d.config.tau_max_Nm > 0 ? d.config.tau_max_Nm : opt_.tau_rating_Nm[j],
                                       opt_.tau_rating_Nm[j]);
       double tau = 0.0;
-      if (d.state == DriveState::kTorque) tau = d.pending.tau_Nm;
+      if (d.state == DriveState::kTorque) tau = d.latched.tau_Nm;  // held while stale
       else if (d.state == DriveState::kDamping) tau = -d.config.kd_safe_Nmspr * qd;
       d.saturated = std::fabs(tau) > tau_max;
       d.tau_target_Nm = std::clamp(tau, -tau_max, tau_max);
@@ -335,6 +336,8 @@ int NodeEmulator::poll() {
       if (r.count < rx_.size()) break;
     }
   }
+  if (opt_.actuator_lag_s <= 0)  // no lag: the latched torque acts from this SYNC on
+    for (int j = 0; j < kNumJoints; ++j) tau_actual_[j] = drives_[j].tau_target_Nm;
   applyTorques();
   flush();
   return periods;

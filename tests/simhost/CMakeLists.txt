@@ -5,3 +5,8 @@ stride_add_gtest(simhost_world_test LABELS unit
   SOURCES world_test.cc LIBS stride_simhost_world stride_core_model)
 stride_add_gtest(simhost_session_test LABELS integration
   SOURCES session_test.cc LIBS stride_simhost)
+stride_add_gtest(simhost_scenario_test LABELS unit
+  SOURCES scenario_test.cc LIBS stride_simhost)
+target_compile_definitions(simhost_scenario_test PRIVATE STRIDE_SIMHOST_SCENARIOS="${PROJECT_SOURCE_DIR}/simhost/scenarios")
+stride_add_gtest(simhost_nodes_test LABELS unit
+  SOURCES nodes_test.cc LIBS stride_simhost stride_drivers)

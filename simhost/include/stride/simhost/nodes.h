@@ -31,8 +31,7 @@
 /// torque the ground actually transmitted (after the CoP clamp). Joint values follow
 /// core/model/robot_indices.h; IMU frame = torso frame; foot wrench in Ground axes.
 ///
-/// Not real-time code (the simulator is not on the robot), but the per-SYNC path does
-/// not allocate after construction (tested).
+/// Not real-time code (the simulator is not on the robot; Simbody allocates).
 
 #include <array>
 #include <cstdint>
@@ -131,6 +130,7 @@ class NodeEmulator {
     drivers::proto::JointConfig config{};
     bool configured = false;
     drivers::proto::JointCommand pending{};
+    drivers::proto::JointCommand latched{};  ///< the command in force
     bool have_pending = false;
     int stale = 0;
     bool saturated = false;

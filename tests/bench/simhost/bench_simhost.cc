@@ -1,0 +1,162 @@
+// Real-time factor of the simulator (issue 6). Counters:
+//   sim_s      simulated seconds per iteration
+//   rtf_wall   simulated / wall time     (noisy on this shared 2-core machine)
+//   rtf_cpu    simulated / CPU time of the simulator thread
+// The master is the drivers' MasterNodeSet driven by simhost's simple PD standing
+// controller (stand_pd.h), a stand-in until the firmware cycle is linked here.
+#include <benchmark/benchmark.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <string>
+#include <vector>
+
+#include "stride/drivers/node_set.h"
+#include "stride/drivers/virtual_bus.h"
+#include "stride/simhost/session.h"
+#include "stride/simhost/stand_pd.h"
+#include "stride/simhost/world.h"
+#include "stride/tables/constants.h"
+
+using namespace stride;
+using namespace stride::simhost;
+
+namespace {
+
+Scenario standing(double duration_s) {
+  Scenario sc;
+  sc.name = "bench_stand";
+  sc.duration_s = duration_s;
+  sc.commands.push_back({0.0, CommandSpec::Kind::kStart, 0.0});
+  return sc;
+}
+
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Physics alone: one control period (5 steps of 0.5 ms) per iteration, standing PD on truth.
+void BM_WorldPeriod(benchmark::State& state) {
+  World w;
+  std::array<double, 12> tau{};
+  std::int64_t periods = 0;
+  const double c0 = threadCpuSeconds();
+  for (auto _ : state) {
+    w.setActuatorTorques(tau);
+    w.advance(stride::tables::kControlPeriod_s);
+    benchmark::DoNotOptimize(w.truth().t_s);
+    if (++periods % 100 == 0) w.resetStanding();  // before the unpowered robot falls
+  }
+  const double sim = double(periods) * stride::tables::kControlPeriod_s;
+  state.counters["steps_per_s_cpu"] = double(periods) * 5.0 / (threadCpuSeconds() - c0);
+  state.counters["rtf_cpu"] = sim / (threadCpuSeconds() - c0);
+}
+BENCHMARK(BM_WorldPeriod)->Unit(benchmark::kMicrosecond);
+
+// Lockstep in one process: master + PD + in-process buses + emulated nodes + physics.
+void BM_LockstepInProcess(benchmark::State& state) {
+  const Scenario sc = standing(5.0);
+  double sim = 0, wall = 0, cpu = 0;
+  for (auto _ : state) {
+    const Summary s = runLockstepInProcess(sc, {});
+    sim += s.duration_s;
+    wall += s.wall_s;
+    cpu += s.cpu_s;
+    if (s.fell) state.SkipWithError("the robot fell");
+  }
+  state.counters["sim_s"] = sim / double(state.iterations());
+  state.counters["rtf_wall"] = sim / wall;
+  state.counters["rtf_cpu"] = sim / cpu;
+}
+BENCHMARK(BM_LockstepInProcess)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// Lockstep over the user-space virtual bus between two processes: the child is the
+// master (MasterNodeSet + PD), the parent the simulator (SimSession), 4 buses.
+int runMaster(const std::string& prefix, const drivers::BusMap& map, double duration_s) {
+  std::vector<std::unique_ptr<drivers::VirtualBus>> buses;
+  std::vector<drivers::CanBus*> ptrs;
+  for (int b = 0; b < map.num_buses; ++b) {
+    std::string err;
+    auto bus = drivers::VirtualBus::attach(prefix + map.buses[b].name.data(), "master", &err, 5000);
+    if (!bus) return 10;
+    ptrs.push_back(bus.get());
+    buses.push_back(std::move(bus));
+  }
+  drivers::NodeSetOptions o;
+  o.joint_config.tau_max_Nm = 300.0;
+  o.joint_config.kd_safe_Nmspr = 20.0;
+  o.joint_config.cmd_timeout_syncs = 3;
+  drivers::MasterNodeSet m(map, ptrs, o);
+  m.configure();
+  const long cycles = static_cast<long>(duration_s / stride::tables::kControlPeriod_s) + 400;
+  for (long k = 0; k < cycles; ++k) {
+    if (m.phase() == drivers::SetPhase::kInactive) m.activate();
+    // Wait (bounded) until every node answered the last SYNC: the lockstep handshake.
+    const double t_wait = now_s();
+    m.read(k * 2500000);
+    while (k > 0 && !m.cycle_complete() && now_s() - t_wait < 0.05) {
+      (void)ptrs[0]->wait_readable(200000);
+      m.read(k * 2500000);
+    }
+    const auto tau = standPd(m.sample());
+    m.write(tau, true);
+  }
+  return 0;
+}
+
+void BM_LockstepVirtualBus(benchmark::State& state) {
+  const drivers::BusMap map = drivers::default_bus_map();
+  const double duration_s = 5.0;
+  double sim = 0, wall = 0, cpu = 0;
+  for (auto _ : state) {
+    const std::string prefix = "bench" + std::to_string(::getpid()) + "-";
+    std::vector<std::unique_ptr<drivers::VirtualBus>> buses;
+    std::vector<drivers::CanBus*> ptrs;
+    for (int b = 0; b < map.num_buses; ++b) {
+      drivers::VirtualBusConfig vc;
+      vc.timing = drivers::VirtualBusConfig::Timing::kLogical;
+      std::string err;
+      auto bus = drivers::VirtualBus::create(prefix + map.buses[b].name.data(), vc, "sim", &err);
+      if (!bus) {
+        state.SkipWithError(("virtual bus: " + err).c_str());
+        return;
+      }
+      ptrs.push_back(bus.get());
+      buses.push_back(std::move(bus));
+    }
+    const pid_t child = ::fork();
+    if (child == 0) ::_exit(runMaster(prefix, map, duration_s));
+    SimSession session(standing(duration_s), map, ptrs, {});
+    const double w0 = now_s(), c0 = threadCpuSeconds();
+    double last_sync = w0;
+    while (!session.finished()) {
+      const int periods = session.poll();
+      if (periods > 0) {
+        last_sync = now_s();
+        for (int i = 0; i < periods && !session.finished(); ++i) session.advancePeriod();
+        continue;
+      }
+      if (now_s() - last_sync > 5.0) break;
+      (void)ptrs[0]->wait_readable(200000);
+    }
+    const double w = now_s() - w0, c = threadCpuSeconds() - c0;
+    ::kill(child, SIGTERM);
+    int st = 0;
+    ::waitpid(child, &st, 0);
+    for (int b = 0; b < map.num_buses; ++b) drivers::VirtualBus::unlink(prefix + map.buses[b].name.data());
+    const Summary s = session.summary();
+    if (s.fell) state.SkipWithError("the robot fell");
+    if (s.duration_s < duration_s - 1e-6) state.SkipWithError("the master stopped answering");
+    sim += s.duration_s;
+    wall += w;
+    cpu += c;
+  }
+  state.counters["sim_s"] = sim / double(state.iterations());
+  state.counters["rtf_wall"] = sim / wall;
+  state.counters["rtf_cpu_sim"] = sim / cpu;
+}
+BENCHMARK(BM_LockstepVirtualBus)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+}  // namespace
