@@ -1,1 +1,2 @@
 # tools/: see README.md in this folder.
+add_subdirectory(dp)       # stride-dp, the DP generator (issue 3); also embeds the tables

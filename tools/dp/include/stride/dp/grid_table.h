@@ -23,6 +23,9 @@ struct GridTable {
   std::vector<AxisSpec> axes;               ///< rank = axes.size(), 1..kMaxRank
   std::vector<std::vector<float>> fields;   ///< fields[f][flat index]
   std::uint64_t spec_hash = 0;
+  /// Store every field as float32 even when int16 is asked for (the fit tables: their
+  /// curvatures span five decades, int16 would lose the small ones).
+  bool store_float32 = false;
 
   [[nodiscard]] std::size_t num_points() const {
     std::size_t p = 1;

@@ -31,8 +31,7 @@ class StanceLq {
   [[nodiscard]] double single(double c, double cd, int t_td_steps, double p_td) const;
   [[nodiscard]] double dbl(double c, double cd, int t_t_steps) const;
  private:
-  struct Quad;  // quadratic forms per layer, defined in lq.cc
-  std::vector<double> ss_, ds_;  // packed quadratic coefficients per layer
+  std::vector<double> ss_, ds_;  // per layer: 4x4 (single) / 3x3 (double) quadratic forms, column-major
   int n_ss_ = 0, n_ds_ = 0;
 };
 

@@ -47,6 +47,12 @@ struct StanceResult {
 [[nodiscard]] StanceResult solve_stance(const StanceSpec& spec, double vel_ref_mps,
                                         const SolverOptions& opt);
 
+/// Solve a stance problem for several velocity references in turn, each solve starting
+/// from the previous one's values (warm start: fewer outer iterations, same fixed point).
+[[nodiscard]] std::vector<StanceResult> solve_stance_set(const StanceSpec& spec,
+                                                         const std::vector<double>& vel_refs_mps,
+                                                         const SolverOptions& opt);
+
 /// Solve a swing problem (finite horizon: one backward pass, exact for the grid).
 [[nodiscard]] GridTable solve_swing(const SwingSpec& spec, const SolverOptions& opt,
                                     SolveReport* report = nullptr);

@@ -106,6 +106,12 @@ struct SwingSpec {
   double w_acc = 2e-3;       ///< per (m/s^2)^2 s
   double w_pos = 0.0, pos_ref_m = 0.0;
   double analytic_below_s = 0.03;
+  /// Interpolate only the residual V - V_LQ between grid points, where V_LQ is the exact
+  /// unbounded discrete LQ value (a quadratic per t_td layer). Near touchdown V grows
+  /// like e^2 / t_td^3 and plain multilinear interpolation overestimates it by more than
+  /// its own size on a 0.05 m grid; the residual is zero wherever the acceleration bound
+  /// is inactive. false: plain interpolation of V (for the refinement-rate test).
+  bool residual_lq = true;
   int store_every_t = 1;
   FitSpec fit;               ///< swing x, y only: fit over e at each (edot, t_td)
 };
