@@ -169,6 +169,11 @@ float Coordinator::terminal_accel(int axis, float e, float v0, float T) const no
   return 6.0f * D / (Th * Th) - 2.0f * E / Th;
 }
 
+float Coordinator::cap(float v) const noexcept {
+  const float c = static_cast<float>(cfg_.swing_terminal_value_cap);
+  return (c > 0.0f && v > c) ? c : v;
+}
+
 Coordinator::Tails Coordinator::tails(const MirroredState& m, bool* oor) const noexcept {
   Tails tl{};
   const float tsw = static_cast<float>(cfg_.swing_terminal_s);
@@ -186,7 +191,7 @@ Coordinator::Tails Coordinator::tails(const MirroredState& m, bool* oor) const n
 }
 
 float Coordinator::swing_value(int axis, float e, float v, float t, const Tails& tl, bool* oor) const noexcept {
-  if (t < static_cast<float>(cfg_.swing_terminal_s)) return tl.v[axis] + terminal_parabola(axis, v, t).eval(e);
+  if (t < static_cast<float>(cfg_.swing_terminal_s)) return cap(tl.v[axis] + terminal_parabola(axis, v, t).eval(e));
   const float x[3] = {e, v, t};
   return swing_[axis].lookup(0, x, oor);
 }
@@ -276,7 +281,7 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
     return Parabola{q.v0, p - q.u0, q.a};
   };
   auto z_value = [&](float t, int k) -> float {
-    if (t < tsw) return tl.v[2] + terminal_parabola(2, m.vpz, t).eval(m.pz);
+    if (t < tsw) return cap(tl.v[2] + terminal_parabola(2, m.vpz, t).eval(m.pz));
     return swing_[2].sample_sweep(0, sz.base, sz.frac, swing_z_t_[k]);
   };
 
@@ -319,7 +324,8 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
       const float xr[4] = {m.cy, m.vy, t, yv};
       return cor_single_.lookup(0, xr) + swing_value(1, m.py - yv, m.vpy, t, tl, nullptr);
     };
-    float hx = S.single.axis_step(3), hy = cor_single_.axis_step(3);
+    const float h0 = static_cast<float>(cfg_.polish_initial_step);
+    float hx = h0 * S.single.axis_step(3), hy = h0 * cor_single_.axis_step(3);
     float bx = fx(x), by = fy(y);
     for (int it = 0; it < iters; ++it) {
       const float xp = clampf(x + hx, xlo, xhi), xm = clampf(x - hx, xlo, xhi);
@@ -370,6 +376,22 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
       if (nc < want) ++nc;
     }
     float best_true = INFINITY;
+    // A sparse scan of the full tables at the fits' x_td*(t), y_td*(t).
+    if (cfg_.true_scan_stride > 0) {
+      for (int k = 0; k < K; k += cfg_.true_scan_stride) {
+        const float t = td_samples_[k];
+        const float x = out.x_td_star_m[k], y = out.y_td_star_m[k] * s;
+        const float xs4[4] = {m.cx, m.vx, t, x};
+        const float xr4[4] = {m.cy, m.vy, t, y};
+        const float v = S.single.lookup(0, xs4) + cor_single_.lookup(0, xr4) +
+                        swing_value(0, m.px - x, m.vpx, t, tl, nullptr) + swing_value(1, m.py - y, m.vpy, t, tl, nullptr) +
+                        ws.vz[k];
+        if (v < best_true) {
+          best_true = v;
+          kbest = k;
+        }
+      }
+    }
     for (int j = 0; j < nc; ++j) {
       const int k = cand[j];
       float x = out.x_td_star_m[k], y = out.y_td_star_m[k] * s;
@@ -396,7 +418,7 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
       px = Parabola{px.v0 + tl.v[0], m.px - px.u0, px.a};
       py = terminal_parabola(1, m.vpy, t);
       py = Parabola{py.v0 + tl.v[1], m.py - py.u0, py.a};
-      vz = tl.v[2] + terminal_parabola(2, m.vpz, t).eval(m.pz);
+      vz = cap(tl.v[2] + terminal_parabola(2, m.vpz, t).eval(m.pz));
     } else {
       px = lerp(ws.fit_x[k0], ws.fit_x[k0 + 1], f);
       py = lerp(ws.fit_y[k0], ws.fit_y[k0 + 1], f);
@@ -442,7 +464,31 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
     }
   }
 
-  // Polish x_td and y_td on the full tables at t_best.
+  // Scan the x_td and y_td grid nodes of the full tables at t_best (global in
+  // x and y; the fits' vertex can be far from the tables' minimum), then polish.
+  if (cfg_.node_scan) {
+    auto scan = [&](auto&& f, const GridTable<4>& g, float lo, float hi, float& u) {
+      float bv = f(u);
+      for (std::uint32_t i = 0; i < g.n(3); ++i) {
+        const float ui = clampf(g.axis_value(3, i), lo, hi);
+        const float v = f(ui);
+        if (v < bv) {
+          bv = v;
+          u = ui;
+        }
+      }
+    };
+    scan([&](float xv) {
+           const float xs[4] = {m.cx, m.vx, t_best, xv};
+           return S.single.lookup(0, xs) + swing_value(0, m.px - xv, m.vpx, t_best, tl, nullptr);
+         },
+         S.single, xlo, xhi, x_best);
+    scan([&](float yv) {
+           const float xr[4] = {m.cy, m.vy, t_best, yv};
+           return cor_single_.lookup(0, xr) + swing_value(1, m.py - yv, m.vpy, t_best, tl, nullptr);
+         },
+         cor_single_, ylo, yhi, y_best);
+  }
   if (cfg_.polish_iterations > 0) (void)polish(t_best, x_best, y_best, cfg_.polish_iterations);
 
   // Controls from each policy at the decision.
@@ -464,7 +510,7 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
   for (int a = 0; a < 3; ++a) {
     if (terminal) {
       acc[a] = terminal_accel(a, e[a], v[a], t_best);
-      val[a] = tl.v[a] + terminal_parabola(a, v[a], t_best).eval(e[a]);
+      val[a] = cap(tl.v[a] + terminal_parabola(a, v[a], t_best).eval(e[a]));
     } else {
       const float x3[3] = {e[a], v[a], t_best};
       const Stencil<3> s3 = swing_[a].locate(x3);

@@ -78,6 +78,10 @@ struct CoordinatorConfig {
   /// p = target, as the swing DP's terminal constraint) instead of aiming for
   /// swing_touchdown_velocity_mps.
   std::array<bool, 3> swing_free_touchdown_velocity{false, false, false};
+  /// The analytic terminal value is capped here (value units): the swing DP's
+  /// absorbing fall value (tables/specs/swing_*.json fall_value), which also
+  /// caps the tables' own values. <= 0: no cap.
+  double swing_terminal_value_cap = 20.0;
   /// Shortest horizon the analytic controller divides by (s).
   double swing_min_horizon_s = 0.5 * stride::tables::kControlPeriod_s;
   /// Number of t_td samples of the coarse search; 0 = the stance fit's t_td grid.
@@ -99,10 +103,18 @@ struct CoordinatorConfig {
   /// with the swing value lands on too-short steps (point-mass walker: 0.42
   /// instead of 0.47 m/s on the same tables). Each iteration is 4 lookups.
   int polish_iterations = 6;
+  /// Before the polish, evaluate every x_td and y_td grid node of the full
+  /// tables at t_td* (about 2 (n_x + n_y) lookups) and start from the best.
+  bool node_scan = false;
+  /// First pattern-search step, in grid steps of the x_td / y_td axes.
+  double polish_initial_step = 3.0;
   /// The fitted sum's lowest local minima over t_td re-ranked on the full tables
   /// (x_td, y_td polished with candidate_polish_iterations each); 1 = off.
   int num_candidates = 3;
   int candidate_polish_iterations = 2;
+  /// Also evaluate the full tables at every n-th t_td sample (at the fits'
+  /// x_td*(t), y_td*(t)) when re-ranking; 0 = off.
+  int true_scan_stride = 2;
   /// transition_due when the chosen t_td / t_t is at or below this (s).
   double transition_threshold_s = 0.5 * stride::tables::kControlPeriod_s;
 };
@@ -232,6 +244,7 @@ class Coordinator {
   struct Tails {
     float v[3];  ///< value offsets of the analytic terminal controller (continuity at swing_terminal_s)
   };
+  [[nodiscard]] float cap(float v) const noexcept;
   [[nodiscard]] Tails tails(const MirroredState& m, bool* oor) const noexcept;
   /// Swing value (full table, or analytic below swing_terminal_s) at shift e.
   [[nodiscard]] float swing_value(int axis, float e, float v, float t, const Tails& tl,
