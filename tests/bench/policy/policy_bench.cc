@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <ctime>
 #include <random>
 #include <vector>
@@ -93,7 +94,12 @@ CoordinatorInputs random_inputs(std::mt19937& rng, Phase phase) {
 // The whole cycle, timed one call at a time: median, p99, p99.9 (ns) as counters.
 void BM_CoordinatorCycle(benchmark::State& state) {
   Coordinator c;
-  if (Coordinator::build(bundle().tables, CoordinatorConfig{}, &c) != Status::kOk) {
+  CoordinatorConfig cfg;
+  // Overrides for cost/quality experiments (defaults otherwise).
+  if (const char* e = std::getenv("STRIDE_POLICY_SCAN")) cfg.true_scan_stride = std::atoi(e);
+  if (const char* e = std::getenv("STRIDE_POLICY_CAND")) cfg.num_candidates = std::atoi(e);
+  if (const char* e = std::getenv("STRIDE_POLICY_POLISH")) cfg.polish_iterations = std::atoi(e);
+  if (Coordinator::build(bundle().tables, cfg, &c) != Status::kOk) {
     state.SkipWithError("build failed");
     return;
   }
