@@ -11,6 +11,10 @@ namespace stride::simhost {
 
 namespace cm = stride::core::model;
 
+namespace {
+constexpr double zc_torso() { return cm::kTorso.com_z_m; }
+}  // namespace
+
 std::array<double, 12> standPd(const drivers::NodeSample& s, const StandPdGains& g) {
   std::array<double, 12> tau{};
   for (int side = 0; side < 2; ++side) {
@@ -55,7 +59,19 @@ std::array<double, 12> standPd(const drivers::NodeSample& s, const StandPdGains&
   const double mg = cm::kTotalMass_kg * stride::tables::kGravity_mps2;
   // A positive tau_y accelerates the CoM forward: push it back over the feet.
   const double ty = -(g.k_com_x * mg * cx + g.d_com_x * mg * cxd);
-  const double tx = -(g.kp_tilt_Nmprad * roll + g.kd_tilt_Nmsprad * w[0]);
+  // Coronal: absolute leg roll a = roll + hip_x (a positive roll moves the top to -y);
+  // CoM y over the feet midpoint ~ -(legs + torso) lever * sin(a), as a whole-body lean.
+  double a = 0.0, ad = 0.0;
+  for (int side = 0; side < 2; ++side) {
+    const int base = side == 0 ? cm::kActLeftHipX : cm::kActRightHipX;
+    a += 0.5 * (roll + s.joints[base].q_rad);
+    ad += 0.5 * (w[0] + s.joints[base].qd_radps);
+  }
+  const double lever_m = 0.9 * std::cos(0.5 * g.knee_rad);
+  const double cy = -lever_m * std::sin(a) - (mT / cm::kTotalMass_kg) * zc_torso() * std::sin(roll);
+  const double cyd = -lever_m * std::cos(a) * ad - (mT / cm::kTotalMass_kg) * zc_torso() * std::cos(roll) * w[0];
+  // A positive tau_x accelerates the CoM toward -y; torso roll damping on top.
+  const double tx = g.k_com_y * mg * cy + g.d_com_y * mg * cyd - g.kd_tilt_Nmsprad * w[0];
   tau[cm::kActLeftFootPitch] = tau[cm::kActRightFootPitch] = 0.5 * ty;
   tau[cm::kActLeftFootRoll] = tau[cm::kActRightFootRoll] = 0.5 * tx;
   return tau;
