@@ -1,6 +1,9 @@
 // Lockstep in one process: the drivers' MasterNodeSet + the emulated nodes + World.
 #include "stride/simhost/session.h"
 
+#include "stride/core/model/robot_indices.h"
+#include "stride/simhost/stand_pd.h"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -87,6 +90,33 @@ TEST(Session, SilentNodeMakesItsDriveTimeOutAndMasterFault) {
   // The silent drive cannot send its EMCY; the other drives go to damping when the
   // master faults (their EMCYs are not sent: the master commands damping, not a timeout).
   EXPECT_NEAR(s.duration_s, 1.0, 1e-9) << js;
+}
+
+TEST(Session, PushAtAGaitPhase) {
+  // The stand-in plus a left knee flexion from t = 0.5 s lifts the left foot: a push
+  // "0.1 s after the first left lift-off" must start 0.1 s after that event.
+  Scenario sc = standing(1.2);
+  sc.stop_after_fall_s = 10.0;
+  sc.pushes.push_back(PushSpec{true, 0.0, GaitEvent::kLeftLiftoff, 1, 0.1, 0.05, {20.0, 0.0, 0.0}});
+  const Controller lift = [](const drivers::NodeSample& ns, double t_s) {
+    auto tau = standPd(ns);
+    if (t_s > 0.5) tau[stride::core::model::kActLeftKnee] = -150.0;  // flex hard: foot leaves the ground
+    if (t_s > 0.5) tau[stride::core::model::kActLeftFootPitch] = tau[stride::core::model::kActLeftFootRoll] = 0.0;
+    return tau;
+  };
+  const Summary s = runLockstepInProcess(sc, {}, lift);
+  ASSERT_EQ(s.pushes.size(), 1u);
+  EXPECT_GT(s.pushes[0].t_start_s, 0.6);
+  EXPECT_LT(s.pushes[0].t_start_s, 0.9);
+  EXPECT_NE(s.pushes[0].trigger.find("left_liftoff #1"), std::string::npos) << s.pushes[0].trigger;
+}
+
+TEST(Session, ActuatorLagDelaysTheTorque) {
+  // With a 20 ms lag the drives still stand the robot (the PD is slow enough).
+  Scenario sc = standing(1.0);
+  sc.actuator_lag_s = 0.02;
+  const Summary s = runLockstepInProcess(sc, {});
+  EXPECT_FALSE(s.fell);
 }
 
 }  // namespace
