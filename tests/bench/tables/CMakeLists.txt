@@ -1,0 +1,1 @@
+stride_add_benchmark(tables_bench SOURCES tables_bench.cc LIBS stride_dp stride_tables_blobs stride_core_tables)
