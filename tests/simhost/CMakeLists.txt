@@ -10,3 +10,8 @@ stride_add_gtest(simhost_scenario_test LABELS unit
 target_compile_definitions(simhost_scenario_test PRIVATE STRIDE_SIMHOST_SCENARIOS="${PROJECT_SOURCE_DIR}/simhost/scenarios")
 stride_add_gtest(simhost_nodes_test LABELS unit
   SOURCES nodes_test.cc LIBS stride_simhost stride_drivers)
+# stride-sim -> log -> tools/simlog -> tools/render, end to end (Debian python3 + numpy + matplotlib).
+add_test(NAME simhost_render_smoke
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/render_smoke.sh $<TARGET_FILE:stride-sim> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/render_smoke)
+set_tests_properties(simhost_render_smoke PROPERTIES LABELS integration TIMEOUT 300)
