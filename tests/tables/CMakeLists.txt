@@ -10,3 +10,10 @@ add_test(NAME tables_dp_ground_truth_refinement COMMAND tables_dp_ground_truth_t
   --gtest_filter=GroundTruthRefinement.*)
 set_tests_properties(tables_dp_ground_truth_refinement PROPERTIES LABELS slow TIMEOUT 600)
 stride_add_gtest(tables_solver_agreement_test LABELS unit SOURCES solver_agreement_test.cc LIBS stride_dp TIMEOUT 120)
+stride_add_gtest(tables_spec_test LABELS unit SOURCES spec_test.cc LIBS stride_dp)
+target_compile_definitions(tables_spec_test PRIVATE STRIDE_SPEC_DIR="${PROJECT_SOURCE_DIR}/tables/specs")
+# stride-dp inspect: exit 0 on a good blob, non-zero on anything else.
+add_test(NAME tables_dp_inspect_good COMMAND stride-dp inspect ${CMAKE_BINARY_DIR}/tables/stand_x.stbl)
+add_test(NAME tables_dp_inspect_bad COMMAND stride-dp inspect ${PROJECT_SOURCE_DIR}/tables/specs/stand_x.json)
+set_tests_properties(tables_dp_inspect_good tables_dp_inspect_bad PROPERTIES LABELS unit)
+set_tests_properties(tables_dp_inspect_bad PROPERTIES WILL_FAIL TRUE)

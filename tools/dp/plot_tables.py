@@ -121,7 +121,7 @@ def slices(blob_dir, out_dir):
     for col, (f, lab) in enumerate([(0, "V_s"), (1, "tau_y [N m]")]):
         Z = s["fields"][f][:, :, it, ix]
         m = axs[0, col].pcolormesh(cd, c, Z, shading="auto", cmap="viridis" if f == 0 else "coolwarm")
-        axs[0, col].set_title(f"sagittal single support v_des 0.56: {lab} at t_td={t[it]:.2f} s, x_td={x[ix]:.2f} m")
+        axs[0, col].set_title(f"sagittal single v_des 0.56: {lab}\nat t_td={t[it]:.2f} s, x_td={x[ix]:.2f} m")
         fig.colorbar(m, ax=axs[0, col])
         Z = d["fields"][f][:, :, np.argmin(np.abs(d["axes"][2] - 0.1))]
         m = axs[1, col].pcolormesh(d["axes"][1], d["axes"][0], Z, shading="auto",

@@ -1,0 +1,63 @@
+// Spec files: every default spec parses, carries its reasons, and typos are errors.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "stride/dp/spec.h"
+
+using namespace stride::dp;
+
+namespace {
+std::string slurp(const std::string& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+}  // namespace
+
+TEST(Spec, EveryDefaultSpecParsesAndExplainsItself) {
+  for (const char* n : {"sagittal", "coronal", "swing_x", "swing_y", "swing_z", "stand_x", "stand_y"}) {
+    const std::string path = std::string(STRIDE_SPEC_DIR) + "/" + n + ".json";
+    const Spec s = load_spec_file(path);
+    EXPECT_NE(s.hash, 0u) << n;
+    const std::string text = slurp(path);
+    std::size_t whys = 0;
+    for (std::size_t at = text.find("\"why\""); at != std::string::npos; at = text.find("\"why\"", at + 1)) ++whys;
+    EXPECT_GE(whys, 10u) << n << ": every choice needs its reason";
+  }
+  const Spec sag = load_spec_file(std::string(STRIDE_SPEC_DIR) + "/sagittal.json");
+  ASSERT_EQ(sag.kind, Spec::Kind::kStance);
+  EXPECT_EQ(sag.stance.v_des_mps.size(), 8u);
+  EXPECT_DOUBLE_EQ(sag.stance.w_tau, 1.5e-5);
+  EXPECT_DOUBLE_EQ(sag.stance.num.dt_s, 0.01);
+  EXPECT_EQ(sag.stance.num.n_controls, 11);
+  EXPECT_DOUBLE_EQ(sag.stance.num.fall_value, 20.0);
+  EXPECT_EQ(sag.stance.c_m.n, 41);
+  EXPECT_DOUBLE_EQ(sag.stance.model.mass_kg, stride::tables::kMass_kg);
+}
+
+TEST(Spec, TyposAndBadValuesAreErrors) {
+  const std::string base = slurp(std::string(STRIDE_SPEC_DIR) + "/stand_x.json");
+  EXPECT_NO_THROW((void)parse_spec(base));
+  std::string typo = base;
+  typo.replace(typo.find("\"w_pos\""), 7, "\"w_poss\"");
+  EXPECT_THROW((void)parse_spec(typo), std::runtime_error);
+  EXPECT_THROW((void)parse_spec("{\"kind\": \"stance\"}"), std::runtime_error);
+  EXPECT_THROW((void)parse_spec("not json"), std::runtime_error);
+  std::string bad_axis = base;
+  bad_axis.replace(bad_axis.find("\"n\": 61"), 7, "\"n\": 1");
+  EXPECT_THROW((void)parse_spec(bad_axis), std::runtime_error);
+}
+
+TEST(Spec, HashIgnoresReasonsButNotValues) {
+  const std::string base = slurp(std::string(STRIDE_SPEC_DIR) + "/stand_x.json");
+  std::string why = base;
+  why.replace(why.find("1 cm spacing"), 12, "one centimetre");
+  EXPECT_EQ(parse_spec(base).hash, parse_spec(why).hash);
+  std::string val = base;
+  val.replace(val.find("\"n\": 61"), 7, "\"n\": 62");
+  EXPECT_NE(parse_spec(base).hash, parse_spec(val).hash);
+}
