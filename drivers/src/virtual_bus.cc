@@ -491,6 +491,13 @@ IoResult VirtualBus::write(std::span<const CanFrame> frames) noexcept {
   m.advance(t);
   r.events |= m.update_state(t);
   if (m.last_state == BusState::kBusOff) {
+    // Logical timing has no wall clock: the time this controller spends
+    // bus-off is modelled as the wire time of the frames it could not send
+    // (the bus stays idle for it meanwhile), so that a restart policy's delay
+    // passes while the owner keeps cycling.
+    if (s->cfg.timing == VirtualBusConfig::Timing::kLogical)
+      for (const CanFrame& f : frames)
+        s->bus_free_at_ns += frame_time_ns(f, s->cfg.bitrate_bps, s->cfg.data_bitrate_bps);
     unlock(s);
     m.c.tx_dropped += frames.size();
     r.status = Status::kFault;

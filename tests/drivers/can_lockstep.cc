@@ -288,6 +288,10 @@ int main(int argc, char** argv) {
   if (a.mode == "sim") return run_sim(a);
 #endif
   if (a.nodes != "echo" && a.nodes != "sim") return 2;
-  if (a.mode == "run" && !a.log.empty()) return run_master(a, "/proc/self/exe");
+  if (a.mode == "run" && !a.log.empty()) {
+    // Virtual-bus segment names are per run, so that parallel runs never share a bus.
+    if (a.kind == "vbus") a.prefix += "-" + std::to_string(getpid());
+    return run_master(a, "/proc/self/exe");
+  }
   return 2;
 }

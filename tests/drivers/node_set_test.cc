@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstring>
 #include <cmath>
 #include <memory>
 #include <vector>
@@ -141,4 +142,89 @@ TEST(NodeSet, CycleIsAllocationFree) {
     r.set->read(0);  // master side only (the echo nodes are test code that allocates)
   }
   EXPECT_EQ(g.allocations(), 0u);
+}
+
+// ---- the node set over the user-space virtual bus with injected faults -------
+
+#include <unistd.h>
+
+#include "stride/drivers/virtual_bus.h"
+
+namespace {
+struct VRig {
+  BusMap map = default_bus_map();
+  std::vector<std::unique_ptr<VirtualBus>> m, n;
+  std::vector<std::unique_ptr<test::EchoNodes>> nodes;
+  std::array<CanBus*, kMaxBuses> ptrs{};
+  std::unique_ptr<MasterNodeSet> set;
+  std::array<double, kNumJoints> tau{};
+  std::vector<std::string> names;
+  explicit VRig(const FaultConfig& faults_bus0) {
+    for (int b = 0; b < map.num_buses; ++b) {
+      VirtualBusConfig c;
+      c.timing = VirtualBusConfig::Timing::kLogical;
+      if (b == 0) c.faults = faults_bus0;
+      names.push_back("nodeset-" + std::to_string(getpid()) + "-" + std::to_string(b));
+      m.push_back(VirtualBus::create(names.back(), c, "master"));
+      n.push_back(VirtualBus::attach(names.back(), "nodes"));
+      ptrs[static_cast<std::size_t>(b)] = m.back().get();
+      nodes.push_back(std::make_unique<test::EchoNodes>(map, b, *n.back()));
+    }
+    NodeSetOptions opt;
+    opt.joint_config.tau_max_Nm = 150.0;
+    set = std::make_unique<MasterNodeSet>(map, std::span<CanBus* const>(ptrs.data(), 4), opt);
+  }
+  ~VRig() {
+    for (const auto& s : names) VirtualBus::unlink(s);
+  }
+  void cycle() {
+    set->write(tau, true);
+    for (auto& nd : nodes) nd->poll();
+    set->read(0);
+  }
+};
+}  // namespace
+
+TEST(NodeSetOverVirtualBus, LossIsSeenAsStaleFramesNotAsGarbage) {
+  FaultConfig f;
+  f.loss_rate = 0.02;
+  f.seed = 99;
+  VRig r(f);
+  r.set->configure();
+  for (int i = 0; i < 400; ++i) {
+    if (r.set->phase() == SetPhase::kInactive) r.set->activate();
+    r.cycle();
+  }
+  // Bus 0 (IMU, both hip yaws) lost frames: its nodes were stale sometimes; the
+  // other buses never.
+  const NodeHealth& imu = r.set->health(node_index(kImuNode));
+  EXPECT_GT(imu.stale_cycles, 0u);
+  EXPECT_EQ(r.set->health(node_index(joint_node(0))).stale_cycles, 0u);
+  EXPECT_GT(r.m[0]->counters().lost + r.n[0]->counters().lost, 0u);
+  EXPECT_EQ(r.set->codec_counters().rejected(), 0u);
+}
+
+TEST(NodeSetOverVirtualBus, MasterBusOffFaultsTheSetAndTheBusRestarts) {
+  FaultConfig f;
+  f.bus_off_at_frame = 400;
+  f.bus_off_ns = 1000000;  // 1 ms of bus time
+  std::strncpy(f.bus_off_endpoint.data(), "master", f.bus_off_endpoint.size() - 1);
+  VRig r(f);
+  RestartPolicy p;
+  p.mode = RestartPolicy::Mode::kAuto;
+  p.delay_ms = 2;
+  p.max_restarts = 3;
+  r.m[0]->set_restart_policy(p);
+  r.set->configure();
+  bool saw_bus_off = false;
+  for (int i = 0; i < 200; ++i) {
+    if (r.set->phase() == SetPhase::kInactive) r.set->activate();
+    r.cycle();
+    saw_bus_off = saw_bus_off || r.set->bus_off_mask() == 1u;
+  }
+  EXPECT_TRUE(saw_bus_off);
+  EXPECT_EQ(r.set->phase(), SetPhase::kFault);
+  EXPECT_EQ(r.m[0]->counters().bus_off_events, 1u);
+  EXPECT_EQ(r.m[0]->counters().restarts, 1u);
+  EXPECT_EQ(r.m[0]->status().state, BusState::kErrorActive);
 }

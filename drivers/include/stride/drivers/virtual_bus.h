@@ -12,7 +12,9 @@
 /// load and arbitration delay are real. Timing::kRealTime delivers a frame when
 /// CLOCK_MONOTONIC passes its end of transmission; Timing::kLogical serialises
 /// frames on a modelled clock and delivers them at once (for lockstep runs that
-/// go faster than real time) while still stamping modelled times.
+/// go faster than real time) while still stamping modelled times; the modelled
+/// clock advances with the frames on the bus, and for an endpoint that is
+/// bus-off with the wire time of the frames its write() could not send.
 ///
 /// Fault injection (FaultConfig, in the shared segment, so any process - e.g.
 /// the simulator's fault scheduler - may change it during a run): loss rate,
