@@ -158,3 +158,117 @@ TEST(EmbeddedTables, StandingStillAtZeroSpeed) {
   EXPECT_FALSE(w.fell);
   EXPECT_NEAR(w.mean_speed_late, 0.0, 0.05);
 }
+
+namespace {
+
+// Sagittal + coronal point-mass walker: LIPM CoM in x and y (mirrored coronal frame:
+// touchdown maps c_y -> y_td - c_y, cdot_y -> -cdot_y), ideal swing feet; the shared
+// decision (t_td, x_td, y_td) / t_t by brute-force argmin of V_s + V_r over the stored grids.
+struct Walk2 {
+  int steps = 0;
+  bool fell = false;
+  double min_width = 1e9, max_width = 0.0, mean_width = 0.0, speed_late = 0.0;
+};
+
+Walk2 walk2(double v_des, double duration_s, double push_y_mps) {
+  char name[64];
+  std::snprintf(name, sizeof name, "sagittal_single_v%.2f", v_des);
+  const ct::TableView sx = must_load(name, ct::Subsystem::kSagittalSingle, 4);
+  std::snprintf(name, sizeof name, "sagittal_double_v%.2f", v_des);
+  const ct::TableView dx = must_load(name, ct::Subsystem::kSagittalDouble, 3);
+  const ct::TableView sy = must_load("coronal_single", ct::Subsystem::kCoronalSingle, 4);
+  const ct::TableView dy = must_load("coronal_double", ct::Subsystem::kCoronalDouble, 3);
+  EXPECT_EQ(sx.axes[2].n, sy.axes[2].n);
+  EXPECT_EQ(dx.axes[2].n, dy.axes[2].n);
+  namespace k = stride::tables;
+  const double dt = k::kControlPeriod_s, m = k::kMass_kg, h = k::kLipmHeight_m;
+  double cx = 0.0, vx = 0.0, cy = 0.1, vy = 0.0, foot_x = 0.0, late_x0 = 0.0;
+  bool single = false, pushed = false;
+  Walk2 w;
+  double sum = 0.0;
+  const double late_t0 = duration_s - 4.0;
+  for (double t = 0.0; t < duration_s; t += dt) {
+    if (t >= late_t0 && t - dt < late_t0) late_x0 = foot_x + cx;
+    if (!pushed && push_y_mps != 0.0 && t > 3.0 && single) {
+      vy += push_y_mps;  // toward the swing side
+      pushed = true;
+    }
+    double tx = 0.0, ty = 0.0;
+    if (single) {
+      double best = 1e300, bt = 0, bx = 0, by = 0;
+      for (std::uint32_t i = 0; i < sx.axes[2].n; ++i) {
+        const double ti = sx.axes[2].min + i * sx.axes[2].step();
+        double vxm = 1e300, vym = 1e300, xi = 0, yi = 0;
+        for (std::uint32_t j = 0; j < sx.axes[3].n; ++j) {
+          const double x[4] = {cx, vx, ti, sx.axes[3].min + j * sx.axes[3].step()};
+          const double v = stride::test::table_interp(sx, 0, x);
+          if (v < vxm) vxm = v, xi = x[3];
+        }
+        for (std::uint32_t j = 0; j < sy.axes[3].n; ++j) {
+          const double x[4] = {cy, vy, ti, sy.axes[3].min + j * sy.axes[3].step()};
+          const double v = stride::test::table_interp(sy, 0, x);
+          if (v < vym) vym = v, yi = x[3];
+        }
+        if (vxm + vym < best) best = vxm + vym, bt = ti, bx = xi, by = yi;
+      }
+      if (bt <= 1e-9) {
+        foot_x += bx;
+        cx -= bx;
+        cy = by - cy;
+        vy = -vy;
+        single = false;
+        ++w.steps;
+        w.min_width = std::min(w.min_width, by);
+        w.max_width = std::max(w.max_width, by);
+        sum += by;
+      } else {
+        const double a[4] = {cx, vx, bt, bx}, b[4] = {cy, vy, bt, by};
+        tx = stride::test::table_interp(sx, 1, a);
+        ty = stride::test::table_interp(sy, 1, b);
+      }
+    } else {
+      double best = 1e300, bt = 0;
+      for (std::uint32_t i = 0; i < dx.axes[2].n; ++i) {
+        const double ti = dx.axes[2].min + i * dx.axes[2].step();
+        const double a[3] = {cx, vx, ti}, b[3] = {cy, vy, ti};
+        const double v = stride::test::table_interp(dx, 0, a) + stride::test::table_interp(dy, 0, b);
+        if (v < best) best = v, bt = ti;
+      }
+      if (bt <= 1e-9) {
+        single = true;
+      } else {
+        const double a[3] = {cx, vx, bt}, b[3] = {cy, vy, bt};
+        tx = stride::test::table_interp(dx, 1, a);
+        ty = stride::test::table_interp(dy, 1, b);
+      }
+    }
+    const double ax = (single ? k::kOmegaSq_1ps2 * cx : 0.0) + tx / (m * h);
+    const double ay = (single ? k::kOmegaSq_1ps2 * cy : 0.0) + ty / (m * h);
+    cx += vx * dt + 0.5 * ax * dt * dt;
+    vx += ax * dt;
+    cy += vy * dt + 0.5 * ay * dt * dt;
+    vy += ay * dt;
+    if (std::fabs(cx) > 0.6 || cy < -0.3 || cy > 0.6) {
+      w.fell = true;
+      break;
+    }
+  }
+  w.mean_width = w.steps > 0 ? sum / w.steps : 0.0;
+  w.speed_late = (foot_x + cx - late_x0) / 4.0;
+  return w;
+}
+
+}  // namespace
+
+TEST(EmbeddedTables, SagittalPlusCoronalPointMassWalkerKeepsTheLegsApartAndSurvivesASidePush) {
+  for (double push : {0.0, 0.38}) {
+    const Walk2 w = walk2(0.56, 10.0, push);
+    std::printf("v_des 0.56 + coronal, side push %.2f m/s: %d steps, speed over the last 4 s %.3f m/s, step "
+                "width min %.3f mean %.3f max %.3f m%s\n",
+                push, w.steps, w.speed_late, w.min_width, w.mean_width, w.max_width, w.fell ? " (FELL)" : "");
+    EXPECT_FALSE(w.fell);
+    EXPECT_GT(w.steps, 10);
+    EXPECT_GE(w.min_width, 0.12) << "feet must stay apart";
+    EXPECT_NEAR(w.speed_late, 0.56, 0.1);
+  }
+}
