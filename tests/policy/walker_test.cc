@@ -63,6 +63,7 @@ struct Real {
     CoordinatorConfig cfg;
     if (const char* e = std::getenv("STRIDE_POLICY_POLISH")) cfg.polish_iterations = std::atoi(e);
     if (const char* e = std::getenv("STRIDE_POLICY_CAND")) cfg.num_candidates = std::atoi(e);
+    if (const char* e = std::getenv("STRIDE_POLICY_ACCEPT")) cfg.refine_accept = std::atof(e);
     if (const char* e = std::getenv("STRIDE_POLICY_NODESCAN")) cfg.node_scan = std::atoi(e) != 0;
     if (const char* e = std::getenv("STRIDE_POLICY_H0")) cfg.polish_initial_step = std::atof(e);
     if (const char* e = std::getenv("STRIDE_POLICY_SCAN")) cfg.true_scan_stride = std::atoi(e);

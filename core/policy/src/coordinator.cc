@@ -440,10 +440,15 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
         const float f = delta < 0.0f ? 1.0f + delta : delta;
         const float t = td_samples_[k0] + f * (td_samples_[k0 + 1] - td_samples_[k0]);
         const Combined c = combined_at(t, k0, f);
-        t_best = t;
-        x_best = c.x;
-        y_best = c.y;
-        best = c.total;
+        // Keep the refinement only where the minimum is a flat bottom: next to a
+        // kink (fall plateaus, the terminal region) the vertex of the parabola
+        // lands on the steep side.
+        if (c.total <= best + static_cast<float>(cfg_.refine_accept)) {
+          t_best = t;
+          x_best = c.x;
+          y_best = c.y;
+          best = c.total;
+        }
       }
     }
   } else if (M > 0) {

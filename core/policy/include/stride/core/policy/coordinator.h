@@ -95,6 +95,9 @@ struct CoordinatorConfig {
   /// fits (piecewise linear in t), so t* tends to stick to layers.
   enum class Refine : std::uint8_t { kParabolic = 0, kSubsample = 1 };
   Refine refine = Refine::kParabolic;
+  /// kParabolic: the refined t is kept only if the fitted sum there is at most
+  /// this much (value units) above the best sample's.
+  double refine_accept = 0.005;
   int refine_subdivisions = 8;
   /// Pattern-search iterations polishing x_td and y_td on the full 4-D tables
   /// (0 = off). The parabolic fits are local (curvature at the minimum) while
