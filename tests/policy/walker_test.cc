@@ -23,6 +23,7 @@
 #include "brute_force.h"
 #include "stride/core/policy/coordinator.h"
 #include "stride/core/policy/policy_tables.h"
+#include "stride/core/policy/standing.h"
 #include "stride/tables/blobs.h"
 #include "walker.h"
 
@@ -320,6 +321,42 @@ TEST(Walker, WholeWalkAllocatesNothing) {
   run_until(w, 10.0);
   EXPECT_EQ(guard.allocations(), 0u);
   EXPECT_FALSE(w.s.fallen);
+}
+
+TEST(Standing, RealStandTablesRecoverForwardPushes) {
+  // The two 2-D standing policies on the real tables (paper VI, Fig. 8): forward
+  // pushes on the LIPM (origin midway between the feet), up to close to the
+  // capture bound omega * l_f = 0.32 m/s beyond which no CoP within the feet can
+  // stop the CoM without a step (0.4 m/s falls, as it must).
+  REQUIRE_TABLES();
+  ASSERT_TRUE(real().report.standing_complete);
+  StandingController sc;
+  ASSERT_EQ(StandingController::build(real().standing.stand_x, real().standing.stand_y, StandingConfig{}, &sc),
+            Status::kOk);
+  for (double push : {0.1, 0.2, 0.28}) {
+    StandingInputs in;
+    in.cdot_mps[0] = push;
+    in.cdot_mps[1] = 0.3 * push;
+    StandingOutputs out;
+    double max_c = 0.0;
+    const double dt = 0.0025, w2 = 9.81 / 0.95;
+    for (int k = 0; k < 1600; ++k) {  // 4 s, exact LIPM steps with tau held
+      ASSERT_NE(sc.step(in, out), Status::kNonFinite);
+      for (int a = 0; a < 2; ++a) {
+        const double u = (a == 0 ? out.tau_y_Nm : out.tau_x_Nm) / (78.0 * 0.95), w = std::sqrt(w2);
+        const double c0 = in.c_m[a] + u / w2, v0 = in.cdot_mps[a];
+        in.c_m[a] = -u / w2 + c0 * std::cosh(w * dt) + v0 / w * std::sinh(w * dt);
+        in.cdot_mps[a] = c0 * w * std::sinh(w * dt) + v0 * std::cosh(w * dt);
+      }
+      max_c = std::max(max_c, std::fabs(in.c_m[0]));
+      // The CoP stays within the two-foot support (|tau_y| <= l_f m g).
+      ASSERT_LE(std::fabs(out.tau_y_Nm), 0.10 * 78.0 * 9.81 * 1.05);
+    }
+    std::printf("standing push %.1f m/s: max |c_x| %.3f m, final c (%.4f, %.4f) m\n", push, max_c, in.c_m[0], in.c_m[1]);
+    EXPECT_LT(std::fabs(in.c_m[0]), 0.01);
+    EXPECT_LT(std::fabs(in.c_m[1]), 0.01);
+    EXPECT_LT(std::fabs(in.cdot_mps[0]), 0.02);
+  }
 }
 
 }  // namespace
