@@ -30,6 +30,12 @@ if(TARGET stride_core_lowlevel AND TARGET stride_core_estimation AND TARGET stri
     stride_core_estimation stride_core_policy stride_core_model PRIVATE stride_warnings)
   target_compile_options(stride_firmware_core PRIVATE -Werror)
   target_compile_definitions(stride_firmware_core PUBLIC STRIDE_FIRMWARE_HAVE_CORE=1)
+  # The embedded policy tables (issue 3) for preflight's table check and the standing policies.
+  if(TARGET stride_tables_blobs AND EXISTS ${PROJECT_SOURCE_DIR}/core/policy/src/policy_tables.cc)
+    target_sources(stride_firmware_core PRIVATE src/core_tables.cc)
+    target_link_libraries(stride_firmware_core PUBLIC stride_tables_blobs)
+    target_compile_definitions(stride_firmware_core PUBLIC STRIDE_FIRMWARE_HAVE_TABLES=1)
+  endif()
 endif()
 
 # The bus factory needs the drivers' CanBus implementations (issue 7); they

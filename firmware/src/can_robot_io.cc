@@ -191,7 +191,7 @@ void CanRobotIo::write(std::int64_t, const ActuatorCommands& c) noexcept {
       if (node.bus != b || node.kind != NodeKind::kJoint) continue;
       const int j = node.index;
       proto::JointCommand jc;
-      jc.sync_counter = sync_;
+      jc.sync_counter = next;  // the SYNC at which it takes effect (PROTOCOL.md, drivers MasterNodeSet)
       jc.q_des_rad = 0.0;
       jc.qd_des_radps = 0.0;
       if (c.torque_enable) {

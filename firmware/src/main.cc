@@ -19,6 +19,9 @@
 #ifdef STRIDE_FIRMWARE_HAVE_CORE
 #include "stride/firmware/core_stand.h"
 #endif
+#ifdef STRIDE_FIRMWARE_HAVE_TABLES
+#include "stride/firmware/core_tables.h"
+#endif
 #include "stride/firmware/tables_check.h"
 
 namespace fw = stride::firmware;
@@ -85,15 +88,29 @@ int main(int argc, char** argv) {
   }
 
   // Tables, controllers.
+#ifdef STRIDE_FIRMWARE_HAVE_TABLES
+  auto core_tables = std::make_unique<fw::CoreTables>();
+  fw::load_core_tables(*core_tables);
+  const fw::TablesCheck tables = core_tables->check;
+  const stride::core::policy::StandingController* standing =
+      core_tables->standing_ready ? &core_tables->standing_ctrl : nullptr;
+#else
   const fw::TablesCheck tables = fw::check_tables();
-  if (!tables.real) std::fprintf(stderr, "stride-firmware: warning: %s\n", tables.note.c_str());
+#ifdef STRIDE_FIRMWARE_HAVE_CORE
+  const stride::core::policy::StandingController* standing = nullptr;
+#else
+  const void* standing = nullptr;
+#endif
+#endif
+  std::fprintf(stderr, "stride-firmware: %s%s\n", tables.real ? "" : "warning: ", tables.note.c_str());
   fw::PostureHoldAdapter posture(cfg, "stand: posture-hold ADAPTER (joint PD; core chain not used)");
   fw::PostureHoldAdapter walk(cfg, "walk: posture-hold ADAPTER (ICS coordinator not linked)");
   fw::ModeController* stand_ctrl = &posture;
 #ifdef STRIDE_FIRMWARE_HAVE_CORE
-  auto core_stand = std::make_unique<fw::CoreStandController>();
+  auto core_stand = std::make_unique<fw::CoreStandController>(standing);
   if (stand_kind == "core") stand_ctrl = core_stand.get();
 #else
+  (void)standing;
   if (stand_kind == "core") std::fprintf(stderr, "stride-firmware: warning: core stand chain not built in; using the posture adapter\n");
 #endif
   std::fprintf(stderr, "stride-firmware: stand controller: %s\nstride-firmware: walk controller: %s\n", stand_ctrl->name(),

@@ -17,3 +17,10 @@ if(TARGET stride_firmware_core)
     LIBS stride_firmware_core stride_drivers)
   target_compile_definitions(firmware_core_stand_test PRIVATE ${_fw_cfg})
 endif()
+
+# Supervisor causes through the simulator's fault injection (simhost, issue 6).
+if(TARGET stride_firmware_core AND TARGET stride_simhost)
+  stride_add_gtest(firmware_sim_faults_test LABELS integration SOURCES sim_faults_test.cc
+    LIBS stride_firmware_core stride_simhost stride_drivers TIMEOUT 600)
+  target_compile_definitions(firmware_sim_faults_test PRIVATE ${_fw_cfg})
+endif()

@@ -1,0 +1,28 @@
+#pragma once
+/// @file
+/// The embedded policy tables (stride_tables_blobs), validated by the core's
+/// loader and assembled for the coordinator and the standing controller
+/// (core/policy's assemble_policy_tables). The result's TablesCheck is what
+/// preflight looks at: a blob that fails validation (magic, version, size,
+/// CRC, non-finite, axes) or missing standing tables refuse torque enable.
+/// Not RT-safe: runs once at start-up; the views point into the binary's data.
+
+#include "stride/core/policy/policy_tables.h"
+#include "stride/core/policy/standing.h"
+#include "stride/firmware/tables_check.h"
+
+namespace stride::firmware {
+
+struct CoreTables {
+  TablesCheck check;
+  stride::core::policy::PolicyTables walking{};
+  stride::core::policy::StandingTables standing{};
+  stride::core::policy::AssemblyReport report{};
+  stride::core::policy::StandingController standing_ctrl{};
+  bool standing_ready = false;   ///< standing_ctrl built from the embedded stand tables
+};
+
+/// Validates and assembles every embedded blob into `out`. Not RT-safe.
+void load_core_tables(CoreTables& out);
+
+}  // namespace stride::firmware

@@ -1,0 +1,211 @@
+// Each supervisor cause through the SIMULATOR's fault injection: the firmware
+// cycle (FirmwareCycle + CanRobotIo + the core stand chain) and simhost's
+// SimSession (Simbody robot + emulated nodes + FaultyBus) in one process, in
+// lockstep over in-process CAN buses: the firmware writes commands + SYNC,
+// the session polls and advances one period, the firmware reads the answers.
+// A cause injected by the scenario must end in safe stop with its reason, in
+// the first cycle whose data shows it.
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "stride/drivers/inprocess_bus.h"
+#include "stride/firmware/can_robot_io.h"
+#include "stride/firmware/config.h"
+#include "stride/firmware/controllers.h"
+#include "stride/firmware/core_stand.h"
+#include "stride/firmware/cycle.h"
+#include "stride/simhost/fault_bus.h"
+#include "stride/simhost/scenario.h"
+#include "stride/simhost/session.h"
+
+namespace fw = stride::firmware;
+namespace sv = stride::core::supervisor;
+namespace drv = stride::drivers;
+namespace sh = stride::simhost;
+
+namespace {
+
+struct SimRig {
+  explicit SimRig(const std::string& scenario_json) {
+    auto r = fw::load_config(STRIDE_FW_DEFAULT_CONFIG);
+    if (!r.config) std::abort();
+    cfg = *r.config;
+    // simhost's nodes send heartbeats only while the world advances, and the world waits on the
+    // hoist until every drive is in torque: before torque enable only the boot-up heartbeat exists.
+    // Accept it for preflight here (the robot's nodes beat from power-on; reported to simhost).
+    cfg.limits.heartbeat_timeout_ns = 10'000'000'000;
+    std::string err;
+    if (!sh::parseScenario(scenario_json, "test", sc, &err)) {
+      ADD_FAILURE() << err;
+      std::abort();
+    }
+    const drv::BusMap map = drv::default_bus_map();
+    for (int b = 0; b < map.num_buses; ++b) {
+      hubs.push_back(std::make_unique<drv::InProcessHub>(cfg.buses[b].name, 4096, false));
+      fw_raw.push_back(hubs.back()->attach("firmware"));
+      // The firmware's own endpoint can be put bus-off (a fault of the firmware's controller).
+      fw_fault.push_back(std::make_unique<sh::FaultyBus>(*fw_raw.back(), [this] { return t_s(); }, 7 + b));
+      sim_raw.push_back(hubs.back()->attach("sim"));
+      fw_buses.push_back(fw_fault.back().get());
+      sim_buses.push_back(sim_raw.back().get());
+    }
+    session = std::make_unique<sh::SimSession>(sc, map, sim_buses);
+    if (io.configure(cfg, fw_buses) != stride::core::Status::kOk) std::abort();
+    if (io.activate() != stride::core::Status::kOk) std::abort();
+    fw::CycleResources res;
+    res.io = &io;
+    res.stand = &stand;
+    res.walk = &walk;
+    res.commands = &commands;
+    res.estop = &estop;
+    res.tables_status = stride::core::Status::kOk;
+    if (cycle.configure(cfg, res) != stride::core::Status::kOk) std::abort();
+    if (cycle.activate(0) != stride::core::Status::kOk) std::abort();
+  }
+  double t_s() const { return static_cast<double>(t_ns) * 1e-9; }
+  /// One lockstep period.
+  void period() {
+    cycle.cycle(t_ns, timing);
+    session->poll();
+    session->advancePeriod();
+    t_ns += cfg.period_ns;
+  }
+  /// Runs until safe stop or `max_s` of firmware time; returns the cycle count at the trip (0 if none).
+  std::uint64_t run_until_safe_stop(double max_s) {
+    while (t_s() < max_s) {
+      period();
+      if (cycle.mode() == fw::Mode::kSafeStop) return cycle.cycles();
+    }
+    return 0;
+  }
+
+  fw::FirmwareConfig cfg;
+  sh::Scenario sc;
+  std::vector<std::unique_ptr<drv::InProcessHub>> hubs;
+  std::vector<std::unique_ptr<drv::CanBus>> fw_raw, sim_raw;
+  std::vector<std::unique_ptr<sh::FaultyBus>> fw_fault;
+  std::vector<drv::CanBus*> fw_buses, sim_buses;
+  std::unique_ptr<sh::SimSession> session;
+  fw::CanRobotIo io;
+  fw::CoreStandController stand;
+  fw::ZeroTorqueController walk;
+  fw::SpscRing<fw::Command> commands{64};
+  std::atomic<bool> estop{false};
+  fw::FirmwareCycle cycle;
+  fw::CycleTiming timing;
+  std::int64_t t_ns = 0;
+};
+
+std::string scenario(const std::string& faults) {
+  return R"({"name": "fw-fault", "duration_s": 4.0, "seed": 5, "faults": [)" + faults + "]}";
+}
+
+// The robot stands on the simulator without any fault for 1.5 s: the baseline
+// every cause test relies on (no spurious trip).
+TEST(SimFaults, StandsWithoutFault) {
+  SimRig rig(scenario(""));
+  EXPECT_EQ(rig.run_until_safe_stop(1.5), 0u)
+      << sv::to_string(rig.cycle.supervisor().last_trip().verdict.reason) << " index "
+      << int(rig.cycle.supervisor().last_trip().verdict.index) << " at cycle " << rig.cycle.supervisor().last_trip().cycle;
+  EXPECT_EQ(rig.cycle.mode(), fw::Mode::kStand)
+      << "preflight: " << sv::to_string(rig.cycle.last_preflight().reason) << " index "
+      << int(rig.cycle.last_preflight().index) << " value " << rig.cycle.last_preflight().value
+      << " rx " << rig.cycle.status().rx_frames << " rejected " << rig.cycle.status().rx_rejected;
+  EXPECT_TRUE(rig.session->released());
+  EXPECT_GT(rig.session->clock_s(), 1.0) << "world time " << rig.session->world().time_s();
+}
+
+TEST(SimFaults, SilentNodeIsStale) {
+  SimRig rig(scenario(R"({"t_s": 1.0, "duration_s": 0.5, "type": "silent", "node": "L_KNEE"})"));
+  ASSERT_GT(rig.run_until_safe_stop(2.0), 0u);
+  const auto& v = rig.cycle.supervisor().last_trip().verdict;
+  EXPECT_EQ(v.reason, sv::Reason::kNodeStale);
+  EXPECT_EQ(v.index, 3);  // L_KNEE is node 4, slot 3 of the configuration
+  EXPECT_GT(v.value, 7.5e-3);  // past its deadline
+  EXPECT_LE(v.value, 10.0e-3 + 1e-9);  // ... by at most one period: tripped in the first cycle past it
+}
+
+TEST(SimFaults, DriveFaultEmergency) {
+  SimRig rig(scenario(R"({"t_s": 1.0, "duration_s": 0.5, "type": "drive_fault", "node": "R_HIP_Z"})"));
+  ASSERT_GT(rig.run_until_safe_stop(2.0), 0u);
+  const auto& v = rig.cycle.supervisor().last_trip().verdict;
+  EXPECT_EQ(v.reason, sv::Reason::kNodeFault);
+  EXPECT_EQ(v.index, 6);
+}
+
+TEST(SimFaults, SensorFaultEmergency) {
+  SimRig rig(scenario(R"({"t_s": 1.0, "duration_s": 0.2, "type": "sensor_fault", "node": "IMU"})"));
+  ASSERT_GT(rig.run_until_safe_stop(2.0), 0u);
+  const auto& v = rig.cycle.supervisor().last_trip().verdict;
+  EXPECT_EQ(v.reason, sv::Reason::kNodeFault);
+  EXPECT_EQ(v.index, 12);
+}
+
+TEST(SimFaults, SimulatorSideBusOffMakesItsNodesStale) {
+  SimRig rig(scenario(R"({"t_s": 1.0, "duration_s": 0.05, "type": "bus_off", "bus": 2})"));
+  ASSERT_GT(rig.run_until_safe_stop(2.0), 0u);
+  const auto& v = rig.cycle.supervisor().last_trip().verdict;
+  EXPECT_EQ(v.reason, sv::Reason::kNodeStale);
+  EXPECT_EQ(rig.cfg.nodes[v.index].bus, 2);
+}
+
+TEST(SimFaults, FirmwareSideBusOff) {
+  SimRig rig(scenario(""));
+  ASSERT_EQ(rig.run_until_safe_stop(1.0), 0u);
+  sh::BusFaults f;
+  f.bus_off = true;
+  rig.fw_fault[1]->setFaults(f);
+  const std::uint64_t before = rig.cycle.cycles();
+  rig.period();
+  EXPECT_EQ(rig.cycle.mode(), fw::Mode::kSafeStop);
+  EXPECT_EQ(rig.cycle.supervisor().last_trip().verdict.reason, sv::Reason::kBusOff);
+  EXPECT_EQ(rig.cycle.supervisor().last_trip().verdict.index, 1);
+  EXPECT_EQ(rig.cycle.supervisor().last_trip().cycle, before + 1);
+}
+
+TEST(SimFaults, LossAndCorruptionAreStaleNotUndefined) {
+  // 30 % loss on bus 0: some node misses its deadline; corrupted frames are rejected and counted.
+  SimRig rig(scenario(R"({"t_s": 1.0, "duration_s": 1.0, "type": "bus", "bus": 0, "loss_rate": 0.3, "corrupt_rate": 0.1})"));
+  ASSERT_GT(rig.run_until_safe_stop(2.5), 0u);
+  EXPECT_EQ(rig.cycle.supervisor().last_trip().verdict.reason, sv::Reason::kNodeStale);
+}
+
+TEST(SimFaults, EStopDuringStand) {
+  SimRig rig(scenario(""));
+  ASSERT_EQ(rig.run_until_safe_stop(1.0), 0u);
+  rig.estop.store(true);
+  rig.period();
+  EXPECT_EQ(rig.cycle.mode(), fw::Mode::kSafeStop);
+  EXPECT_EQ(rig.cycle.supervisor().last_trip().verdict.reason, sv::Reason::kEStop);
+}
+
+TEST(SimFaults, AStalledSimulatorIsOverruns) {
+  SimRig rig(scenario(""));
+  ASSERT_EQ(rig.run_until_safe_stop(1.0), 0u);
+  // The loop counts a missed simulator step as an overrun (run_lockstep does this on a
+  // wait_step timeout); three in a row trip.
+  for (int k = 1; k <= 3 && rig.cycle.mode() != fw::Mode::kSafeStop; ++k) {
+    rig.timing.consecutive_overruns = static_cast<std::uint32_t>(k);
+    rig.timing.overruns += 1;
+    rig.period();
+  }
+  EXPECT_EQ(rig.cycle.mode(), fw::Mode::kSafeStop);
+  EXPECT_EQ(rig.cycle.supervisor().last_trip().verdict.reason, sv::Reason::kOverruns);
+}
+
+TEST(SimFaults, HardPushEndsInSafeStop) {
+  // 150 N s (1500 N for 0.1 s) forward at the torso: the robot is knocked over; the supervisor stops it on
+  // the first limit it crosses (tilt, a joint limit or a torque limit).
+  SimRig rig(R"({"name": "fw-push", "duration_s": 4.0, "seed": 5,
+                "pushes": [{"t_s": 1.0, "duration_s": 0.1, "impulse_Ns": 150, "direction_deg": 0}]})");
+  ASSERT_GT(rig.run_until_safe_stop(3.5), 0u);
+  const auto r = rig.cycle.supervisor().last_trip().verdict.reason;
+  EXPECT_TRUE(r == sv::Reason::kTilt || r == sv::Reason::kJointLimit || r == sv::Reason::kTorqueLimit ||
+              r == sv::Reason::kOutOfRange)
+      << sv::to_string(r);
+}
+
+}  // namespace
