@@ -327,9 +327,13 @@ int NodeEmulator::poll() {
         if (f.id == kCobSync && f.len == 1 && f.flags == 0 && f.data[0] != last_sync_ && f.data[0] >= 1 &&
             f.data[0] <= kSyncCounterMax) {
           const int delta = last_sync_ == 0 ? 1 : (f.data[0] - last_sync_ + kSyncCounterMax) % kSyncCounterMax;
-          periods += delta;
-          syncs_ += static_cast<std::uint64_t>(delta);
-          last_sync_ = f.data[0];
+          // More than half the counter range ahead = an older SYNC still queued on another
+          // bus (buses are read one after the other): not a new period.
+          if (delta <= kSyncCounterMax / 2) {
+            periods += delta;
+            syncs_ += static_cast<std::uint64_t>(delta);
+            last_sync_ = f.data[0];
+          }
         }
         handle(b, f);
       }

@@ -279,7 +279,19 @@ void SimSession::advancePeriod() {
   afterPeriod();
 }
 
-void SimSession::advanceTo(double t_s) {
+void SimSession::advanceTo(double t_wall_s) {
+  if (!released_) {  // on the hoist: the world waits, its time origin moves with the wall
+    bool all_torque = true;
+    for (int j = 0; j < cm::kNumLegJoints; ++j)
+      all_torque = all_torque && nodes_->driveState(j) == proto::DriveState::kTorque;
+    hold_s_ = t_wall_s;
+    if (!all_torque && hold_s_ < sc_.initial.hold_max_s) {
+      clock_s_ = t_wall_s;
+      return;
+    }
+    released_ = true;
+  }
+  const double t_s = t_wall_s - hold_s_;
   const double step = world_->step_s();
   const double end = std::min(t_s, sc_.duration_s);
   while (world_->time_s() + step <= end + 1e-12) {
@@ -288,8 +300,7 @@ void SimSession::advanceTo(double t_s) {
     const std::int64_t n = std::llround(world_->time_s() / step);
     if (n % std::llround(kPeriod_s / step) == 0) afterPeriod();
   }
-  clock_s_ = world_->time_s();
-  released_ = true;
+  clock_s_ = world_->time_s() + hold_s_;
 }
 
 bool SimSession::finished() const {

@@ -86,8 +86,9 @@ class SimSession {
   int poll();
   /// Advances one control period (or, on the hoist, only counts it).
   void advancePeriod();
-  /// Real time: advances to simulated time t_s (whole steps; not beyond the duration).
-  void advanceTo(double t_s);
+  /// Real time: advances to wall time t_wall_s since the start (whole steps, not beyond
+  /// the duration); while on the hoist the world waits and its time origin moves.
+  void advanceTo(double t_wall_s);
   /// True when the duration is reached or the robot fell stop_after_fall_s ago.
   [[nodiscard]] bool finished() const;
   /// Time of the fault/delay clock: simulated time plus time spent on the hoist.
