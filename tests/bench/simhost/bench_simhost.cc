@@ -139,7 +139,7 @@ void BM_LockstepVirtualBus(benchmark::State& state) {
         continue;
       }
       if (now_s() - last_sync > 5.0) break;
-      (void)ptrs[0]->wait_readable(200000);
+      (void)ptrs[0]->wait_readable(1000000);  // returns at the next frame; 1 ms cap
     }
     const double w = now_s() - w0, c = threadCpuSeconds() - c0;
     ::kill(child, SIGTERM);
