@@ -6,3 +6,6 @@ target_compile_definitions(stride-jitter PRIVATE
 if(TARGET stride_firmware_core)
   target_link_libraries(stride-jitter PRIVATE stride_firmware_core)
 endif()
+# simhost is added after firmware/ (top-level order): test for it at generate time.
+target_link_libraries(stride-jitter PRIVATE $<$<TARGET_EXISTS:stride_simhost>:stride_simhost>)
+target_compile_definitions(stride-jitter PRIVATE $<$<TARGET_EXISTS:stride_simhost>:STRIDE_JITTER_HAVE_SIM=1>)

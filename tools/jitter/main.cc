@@ -27,6 +27,14 @@
 #include "stride/firmware/controllers.h"
 #include "stride/firmware/cycle.h"
 #include "stride/firmware/fake_nodes.h"
+#ifdef STRIDE_JITTER_HAVE_SIM
+#include "stride/drivers/bus_map.h"
+#include "stride/simhost/scenario.h"
+#include "stride/simhost/session.h"
+#endif
+#ifdef STRIDE_FIRMWARE_HAVE_TABLES
+#include "stride/firmware/core_tables.h"
+#endif
 #include "stride/firmware/rt.h"
 #ifdef STRIDE_FIRMWARE_HAVE_CORE
 #include "stride/firmware/core_stand.h"
@@ -115,12 +123,18 @@ int main(int argc, char** argv) {
   double duration_s = 10.0;
   int priority = -1, cpu = -2;
   bool no_cyclictest = false, walk = false;
-  std::string robot = "fake", json_path, stand_kind = "core";
+#ifdef STRIDE_JITTER_HAVE_SIM
+  std::string robot = "sim";
+#else
+  std::string robot = "fake";
+#endif
+  std::string json_path, stand_kind = "core";
   app.add_option("-c,--config", config_path, "firmware configuration (buses are replaced by in-process buses)");
   app.add_option("-d,--duration", duration_s, "seconds of firmware loop (and again of cyclictest)");
   app.add_option("-p,--priority", priority, "SCHED_FIFO priority (default: the configuration's rt.priority)");
   app.add_option("--cpu", cpu, "CPU for the RT thread and cyclictest (default: rt.cpu; -1 = none)");
-  app.add_option("--robot", robot, "robot behind the buses: fake (FakeNodes adapter)")->check(CLI::IsMember({"fake"}));
+  app.add_option("--robot", robot, "robot behind the buses: sim (simhost in real time, its own thread) or fake (FakeNodes adapter)")
+      ->check(CLI::IsMember({"sim", "fake"}));
   app.add_flag("--walk", walk, "send start walking once standing (exercises the walk mode)");
   app.add_flag("--no-cyclictest", no_cyclictest, "skip the cyclictest reference run");
   app.add_option("--json", json_path, "write the figures as JSON to this file");
@@ -145,6 +159,25 @@ int main(int argc, char** argv) {
   fw::fake::FakeNodes nodes(cfg);
   fw::CanRobotIo io;
   auto buses = nodes.firmware_buses();
+#ifdef STRIDE_JITTER_HAVE_SIM
+  // The simulator: simhost's session on the robot side of the same in-process hubs
+  // (FakeNodes' robot endpoints), paced to the wall clock in its own thread.
+  std::unique_ptr<stride::simhost::SimSession> session;
+  if (robot == "sim") {
+    stride::simhost::Scenario sc;
+    std::string serr;
+    const std::string text = "{\"name\": \"jitter-stand\", \"duration_s\": " + std::to_string(duration_s + 10.0) + "}";
+    if (!stride::simhost::parseScenario(text, "stride-jitter", sc, &serr)) {
+      std::fprintf(stderr, "stride-jitter: %s\n", serr.c_str());
+      return 2;
+    }
+    std::vector<stride::drivers::CanBus*> sim_buses;
+    for (std::size_t b = 0; b < cfg.buses.size(); ++b) sim_buses.push_back(&nodes.robot_bus(static_cast<int>(b)));
+    session = std::make_unique<stride::simhost::SimSession>(sc, stride::drivers::default_bus_map(), sim_buses);
+    // simhost's nodes beat only while the world advances (not on the hoist): accept the boot-up heartbeat.
+    cfg.limits.heartbeat_timeout_ns = 60'000'000'000;
+  }
+#endif
   if (io.configure(cfg, buses) != stride::core::Status::kOk || io.activate() != stride::core::Status::kOk) {
     std::fprintf(stderr, "stride-jitter: cannot configure the node I/O\n");
     return 3;
@@ -152,7 +185,13 @@ int main(int argc, char** argv) {
   fw::PostureHoldAdapter posture(cfg, "stand posture-hold adapter");
   fw::ModeController* stand_ctrl = &posture;
 #ifdef STRIDE_FIRMWARE_HAVE_CORE
+#ifdef STRIDE_FIRMWARE_HAVE_TABLES
+  auto core_tables = std::make_unique<fw::CoreTables>();
+  fw::load_core_tables(*core_tables);
+  auto core_stand = std::make_unique<fw::CoreStandController>(core_tables->standing_ready ? &core_tables->standing_ctrl : nullptr);
+#else
   auto core_stand = std::make_unique<fw::CoreStandController>();
+#endif
   if (stand_kind == "core") stand_ctrl = core_stand.get();
   // A standing posture (bent knees) so that the core chain has a well-posed robot to work on.
   for (int s = 0; s < 2; ++s) {
@@ -191,6 +230,22 @@ int main(int argc, char** argv) {
     rc.stack_prefault_bytes = 0;
     fw::RtSetupReport ignored;
     fw::setup_rt_thread(rc, ignored);
+#ifdef STRIDE_JITTER_HAVE_SIM
+    if (session) {
+      const std::int64_t t0 = fw::monotonic_ns();
+      while (!done.load()) {
+        (void)nodes.robot_bus(0).wait_readable(500'000);
+        session->poll();
+        session->advanceTo(static_cast<double>(fw::monotonic_ns() - t0) * 1e-9);
+        if (walk && status.read().mode == fw::Mode::kStand) {
+          fw::Command c;
+          c.kind = fw::CommandKind::kStartWalking;
+          (void)commands.push(c);
+        }
+      }
+      return;
+    }
+#endif
     while (!done.load()) {
       (void)nodes.robot_bus(0).wait_readable(2'000'000);
       nodes.step();
@@ -223,7 +278,7 @@ int main(int argc, char** argv) {
   if (!no_cyclictest) ct = run_cyclictest(period_us, cfg.rt.priority, cfg.rt.cpu, duration_s);
 
   const auto& trip = cycle.supervisor().last_trip();
-  std::printf("stride-jitter: %.1f s at %d us period, SCHED_FIFO %d, CPU %d%s, robot=%s (FakeNodes adapter, in-process CAN)\n"
+  std::printf("stride-jitter: %.1f s at %d us period, SCHED_FIFO %d, CPU %d%s, robot=%s (in-process CAN)\n"
               "  stand controller: %s\n",
               duration_s, period_us, cfg.rt.priority, cfg.rt.cpu, rt.degraded() ? " (DEGRADED RT)" : "", robot.c_str(),
               stand_ctrl->name());
@@ -253,7 +308,7 @@ int main(int argc, char** argv) {
     std::ofstream j(json_path);
     j << "{\n  \"duration_s\": " << duration_s << ",\n  \"period_us\": " << period_us << ",\n  \"priority\": "
       << cfg.rt.priority << ",\n  \"cpu\": " << cfg.rt.cpu << ",\n  \"degraded_rt\": " << (rt.degraded() ? "true" : "false")
-      << ",\n  \"robot\": \"fake-nodes-adapter\",\n  \"stand_controller\": \"" << stand_ctrl->name() << "\",\n  \"cycles\": " << stats.cycles << ",\n  \"overruns\": " << stats.overruns
+      << ",\n  \"robot\": \"" << robot << "\",\n  \"stand_controller\": \"" << stand_ctrl->name() << "\",\n  \"cycles\": " << stats.cycles << ",\n  \"overruns\": " << stats.overruns
       << ",\n  \"final_mode\": \"" << fw::to_string(cycle.mode()) << "\",\n  \"wake_latency_us\": {\"p50\": " << lat.p50 * 1e-3
       << ", \"p99\": " << lat.p99 * 1e-3 << ", \"p999\": " << lat.p999 * 1e-3 << ", \"max\": " << lat.max * 1e-3
       << "},\n  \"compute_us\": {\"p50\": " << comp.p50 * 1e-3 << ", \"p99\": " << comp.p99 * 1e-3 << ", \"p999\": "
