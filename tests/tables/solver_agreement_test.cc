@@ -104,3 +104,27 @@ TEST(SolverAgreement, StandingFastAndRandomActionAgree) {
   }
   EXPECT_LE(d, 0.01 * (hi - lo));
 }
+
+TEST(SolverAgreement, WarmStartedSpeedSetEqualsColdSolves) {
+  const StanceSpec s = small_stance(StanceSpec::Plane::kSagittal);
+  SolverOptions o;
+  o.threads = 2;
+  o.tol = 1e-5;
+  const std::vector<double> speeds = {0.25, 0.56, 1.0};
+  const std::vector<StanceResult> warm = solve_stance_set(s, speeds, o);
+  ASSERT_EQ(warm.size(), speeds.size());
+  for (std::size_t k = 0; k < speeds.size(); ++k) {
+    const StanceResult cold = solve_stance(s, speeds[k], o);
+    ASSERT_TRUE(warm[k].report.converged);
+    double lo = 1e300, hi = -1e300, d = 0.0;
+    for (std::size_t i = 0; i < cold.single.fields[0].size(); ++i) {
+      lo = std::min(lo, static_cast<double>(cold.single.fields[0][i]));
+      hi = std::max(hi, static_cast<double>(cold.single.fields[0][i]));
+      d = std::max(d, std::fabs(static_cast<double>(cold.single.fields[0][i]) - warm[k].single.fields[0][i]));
+    }
+    EXPECT_LE(d, 0.001 * (hi - lo)) << speeds[k];
+    if (k > 0) {
+      EXPECT_LE(warm[k].report.iterations, cold.report.iterations) << speeds[k];
+    }
+  }
+}
