@@ -129,7 +129,7 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
   const Vec3 alpha_des = config_.kp_torso_accel_1ps2 * e - config_.kd_torso_accel_1ps * omega;
 
   // 2. Contact wrenches.
-  const std::array<bool, 2>& contact = est.contact;
+  const std::array<bool, 2> contact = {est.contact[0] && !cmd.lift[0], est.contact[1] && !cmd.lift[1]};
   const int n_contact = (contact[0] ? 1 : 0) + (contact[1] ? 1 : 0);
   Status status = Status::kOk;
   if (n_contact == 2) {

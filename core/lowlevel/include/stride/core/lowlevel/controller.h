@@ -87,6 +87,9 @@ struct LowLevelCommand {
   double cddot_y_des_mps2 = 0.0;
   model::Vec3 pddot_swing_des_W_mps2 = model::Vec3::Zero();  ///< used in single support
   double torso_yaw_des_rad = 0.0;
+  /// Feet the high level wants off the ground (lift-off at the end of double
+  /// support): treated as swing feet even while their sensors still see load.
+  std::array<bool, 2> lift{false, false};
 };
 
 /// The result of one step, with diagnostics.

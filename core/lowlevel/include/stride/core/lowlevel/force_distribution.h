@@ -42,7 +42,7 @@ struct ForceDistributionConfig {
   double foot_half_width_m = stride::tables::kFootHalfWidth_m;    ///< w_f
   double foot_half_length_m = stride::tables::kFootHalfLength_m;  ///< l_f
   double cop_margin = 0.95;      ///< use this fraction of the CoP limits
-  double fz_min_N = 10.0;        ///< least normal force per foot
+  double fz_min_N = 40.0;        ///< least normal force per foot (above the estimator's contact_off_N)
   double a_torque_1pm2 = 100.0;  ///< eq. 39 weight a on the foot torques, 1/m^2
   double eps_split_1pN = 1e-4;   ///< regularisation of the vertical split toward fbar
   double k_eq_force_1pN = 1e6;   ///< equality penalty on the force rows, 1/N
