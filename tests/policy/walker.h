@@ -33,6 +33,7 @@ struct WalkerState {
   int steps = 0;                      // touchdowns so far
   double phase_start_s = 0.0;         // time of the last transition
   bool fallen = false;
+  bool stalled = false;               // ended because double support never ended
 };
 
 /// One record per cycle (for assertions and plots).
@@ -181,7 +182,13 @@ class PointMassWalker {
     // Fallen: the CoM far from the stance foot (beyond any table) or a
     // single support that never ends.
     const double dx = s.c_w[0] - s.stance_w[0], dy = s.c_w[1] - s.stance_w[1];
-    if (std::fabs(dx) > 0.6 || std::fabs(dy) > 0.5 || s.t_s - s.phase_start_s > 1.5) s.fallen = true;
+    if (std::fabs(dx) > 0.6 || std::fabs(dy) > 0.5) s.fallen = true;
+    // A phase that never ends: in single support a fall; in double support the
+    // walk has stalled (t_t* stuck at the top of its axis), which also ends the run.
+    if (s.t_s - s.phase_start_s > 1.5) {
+      s.fallen = true;
+      s.stalled = s.phase == cp::Phase::kDoubleSupport;
+    }
     return !s.fallen;
   }
 

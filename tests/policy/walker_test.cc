@@ -152,7 +152,9 @@ TEST(Walker, ChangesSpeedWhenTheSagittalTableIsSwitched) {
   for (int k = 0; k < 3; ++k) {
     w.sagittal_index = real().c.sagittal_index_for(v[k]);  // mid-step, no transition logic
     run_until(w, t_switch[k] + 5.0);
-    ASSERT_FALSE(w.s.fallen) << "fell at " << w.s.t_s << " after switching to " << v[k];
+    if (w.s.fallen) maybe_dump(w, "speed_switch");
+    ASSERT_FALSE(w.s.fallen) << (w.s.stalled ? "stalled in double support at " : "fell at ") << w.s.t_s
+                             << " after switching to " << v[k];
     // The last 2 s of each segment: the mean forward speed is near the new v_des
     // (a time average: slow walking takes long, irregular steps).
     const double mean = mean_speed(w, t_switch[k] + 3.0, t_switch[k] + 5.0);
