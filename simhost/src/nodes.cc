@@ -374,13 +374,27 @@ void NodeEmulator::advanceSteps(std::int64_t n) {
     applyTorques();
     world_.step(1);
     const std::int64_t steps = std::llround(world_.time_s() / world_.step_s());
-    if (steps >= next_heartbeat_step_) {
+    if (!external_heartbeat_clock_ && steps >= next_heartbeat_step_) {
       next_heartbeat_step_ += heartbeat_steps_;
       updateFaults();
       for (int ni = 0; ni < kNumNodes; ++ni) heartbeat(ni);
       flush();
     }
   }
+}
+
+void NodeEmulator::serviceHeartbeats(double t_s) {
+  if (!external_heartbeat_clock_) {
+    external_heartbeat_clock_ = true;
+    next_heartbeat_s_ = t_s + kHeartbeatPeriod_ms * 1e-3;
+    return;
+  }
+  if (t_s + 1e-9 < next_heartbeat_s_) return;
+  next_heartbeat_s_ += kHeartbeatPeriod_ms * 1e-3;
+  if (next_heartbeat_s_ <= t_s) next_heartbeat_s_ = t_s + kHeartbeatPeriod_ms * 1e-3;
+  updateFaults();
+  for (int ni = 0; ni < kNumNodes; ++ni) heartbeat(ni);
+  flush();
 }
 
 void NodeEmulator::advancePeriod() {

@@ -115,6 +115,7 @@ SimSession::SimSession(const Scenario& scenario, const BusMap& map, std::span<Ca
   }
   nodes_->setFrameTap([this](const FrameEvent& e) { logFrame(e); });
   nodes_->boot();
+  nodes_->serviceHeartbeats(0.0);  // heartbeats on the session clock from now on
   logTruth();
 }
 
@@ -263,6 +264,7 @@ void SimSession::afterPeriod() {
 
 void SimSession::advancePeriod() {
   clock_s_ += kPeriod_s;
+  nodes_->serviceHeartbeats(clock_s_);
   if (!released_) {
     bool all_torque = true;
     for (int j = 0; j < cm::kNumLegJoints; ++j)
@@ -287,6 +289,7 @@ void SimSession::advanceTo(double t_wall_s) {
     hold_s_ = t_wall_s;
     if (!all_torque && hold_s_ < sc_.initial.hold_max_s) {
       clock_s_ = t_wall_s;
+      nodes_->serviceHeartbeats(clock_s_);
       return;
     }
     released_ = true;
@@ -301,6 +304,7 @@ void SimSession::advanceTo(double t_wall_s) {
     if (n % std::llround(kPeriod_s / step) == 0) afterPeriod();
   }
   clock_s_ = world_->time_s() + hold_s_;
+  nodes_->serviceHeartbeats(clock_s_);
 }
 
 bool SimSession::finished() const {

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -26,6 +27,9 @@ using namespace stride;
 using namespace stride::simhost;
 
 namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+void onSignal(int) { g_stop = 1; }
 
 // Sends one operator command to the firmware's control socket (Unix datagram; a
 // leading '@' is the abstract namespace). Best effort: the answer is not awaited.
@@ -75,6 +79,8 @@ int main(int argc, char** argv) {
   app.add_option("--control-socket", control_socket, "send the scenario's operator commands to this firmware socket");
   app.add_option("--idle-timeout", idle_timeout_s, "lockstep: give up after this long without a SYNC [s]");
   CLI11_PARSE(app, argc, argv);
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);  // stop early, still writing the log and the summary
 
   Scenario sc;
   std::string err;
@@ -136,7 +142,7 @@ int main(int argc, char** argv) {
     for (const CommandSpec& c : session.takeDueCommands()) sendControl(control_socket, commandText(c));
   };
   if (timing == "lockstep") {
-    while (!session.finished()) {
+    while (!session.finished() && !g_stop) {
       forwardCommands();
       const int periods = session.poll();
       if (periods > 0) {
@@ -155,7 +161,7 @@ int main(int argc, char** argv) {
     // Real time: physics follows the wall clock; SYNCs are handled when they arrive
     // (sampled at the physics time then, within one integration step).
     const auto t0 = clock::now();
-    while (!session.finished()) {
+    while (!session.finished() && !g_stop) {
       forwardCommands();
       if (session.poll() > 0) last_sync = clock::now();
       const double now_s = std::chrono::duration<double>(clock::now() - t0).count();

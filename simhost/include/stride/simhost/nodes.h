@@ -94,6 +94,12 @@ class NodeEmulator {
   /// Advances by one control period (2.5 ms).
   void advancePeriod();
 
+  /// Sends the heartbeats that fell due by time t_s [s] on the caller's clock. Once
+  /// called, heartbeats follow that clock only (SimSession uses its session clock, which
+  /// runs on the hoist too, so a master's preflight sees heartbeats before the release);
+  /// otherwise they follow simulated time in advanceSteps().
+  void serviceHeartbeats(double t_s);
+
   /// Adds a node-level fault (any time; takes effect when its window starts).
   void addFault(const NodeFault& fault);
   /// Called for every frame received from or sent to a bus (e.g. to log it).
@@ -168,6 +174,8 @@ class NodeEmulator {
   std::uint64_t emcy_count_ = 0;
   std::int64_t next_heartbeat_step_ = 0;
   std::int64_t heartbeat_steps_ = 200;
+  bool external_heartbeat_clock_ = false;
+  double next_heartbeat_s_ = 0.0;
 };
 
 }  // namespace stride::simhost
