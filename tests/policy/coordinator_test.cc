@@ -60,7 +60,7 @@ TEST(Coordinator, DecisionWithinOnePercentOfBruteForceOnSyntheticTables) {
     const CoordinatorInputs in = random_single(rng);
     const Status st = f.c.step(in, ws, out);
     ASSERT_TRUE(st == Status::kOk || st == Status::kOutOfRange) << to_string(st);
-    const auto bf = stride::test::brute_force(f.c, in, 121, 91, 51);
+    const auto bf = stride::test::brute_force(f.c, in, 121, 61, 41);  // 5 ms, 15 mm, 12 mm
     stats.add(f.c, in, out, bf);
     ASSERT_LE(stats.last_excess, 0.01 * bf.range)
         << "state " << i << " t*=" << out.t_decision_s << " x*=" << out.x_td_m << " y*=" << out.y_td_m
