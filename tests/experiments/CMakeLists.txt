@@ -1,0 +1,24 @@
+# tests/experiments: smoke tests of the experiment runners at reduced size.
+# The runners themselves (tools/experiments) are built from here because
+# tests/ is added after firmware/ and simhost/, whose targets they check for.
+add_subdirectory(${PROJECT_SOURCE_DIR}/tools/experiments ${CMAKE_BINARY_DIR}/tools/experiments)
+
+if(TARGET stride_experiments)
+  stride_add_gtest(experiments_runner_test LABELS integration SOURCES runner_test.cc LIBS stride_experiments
+    TIMEOUT 600)
+  target_compile_definitions(experiments_runner_test PRIVATE
+    STRIDE_FW_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json"
+    STRIDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # The Python runners at reduced size, on this build's binaries (slow: several simulations).
+  find_program(STRIDE_SYSTEM_PYTHON /usr/bin/python3)
+  if(STRIDE_SYSTEM_PYTHON)
+    add_test(NAME experiments_stand_balance_smoke
+      COMMAND ${STRIDE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/tools/experiments/stand_balance
+              --max 20 --step 10 --tol 5 --duration 3 --out ${CMAKE_BINARY_DIR}/experiments-smoke/stand_balance)
+    add_test(NAME experiments_pointmass_smoke
+      COMMAND ${STRIDE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/tools/experiments/walking from_rest --backend pointmass)
+    set_tests_properties(experiments_stand_balance_smoke experiments_pointmass_smoke PROPERTIES
+      LABELS "slow" TIMEOUT 900
+      ENVIRONMENT "STRIDE_BUILD=${CMAKE_BINARY_DIR};STRIDE_EXPERIMENTS_OUT=${CMAKE_BINARY_DIR}/experiments-smoke")
+  endif()
+endif()

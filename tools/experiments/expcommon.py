@@ -1,0 +1,131 @@
+"""Shared helpers of the experiment runners (tools/experiments/*).
+
+Binaries come from $STRIDE_BUILD/bin (default <repo>/build/bin); outputs go to
+$STRIDE_EXPERIMENTS_OUT/<name> (default <repo>/build/experiments/<name>).
+Plots use matplotlib (Agg): run these with /usr/bin/python3.
+"""
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BUILD = os.environ.get("STRIDE_BUILD", os.path.join(REPO, "build"))
+BIN = os.path.join(BUILD, "bin")
+OUT_ROOT = os.environ.get("STRIDE_EXPERIMENTS_OUT", os.path.join(BUILD, "experiments"))
+SCENARIOS = os.path.join(REPO, "tools", "experiments", "scenarios")
+
+# Model constants (tables/include/stride/tables/constants.h; DESIGN.md section 3).
+MASS_KG = 78.0
+G = 9.81
+LIPM_H_M = 0.95
+OMEGA = math.sqrt(G / LIPM_H_M)
+FOOT_HALF_LENGTH_M = 0.10
+
+STANDIN_LABEL = "POINT-MASS STAND-IN (LIPM + ideal swing foot + real coordinator), NOT the robot"
+
+
+def out_dir(name):
+    d = os.path.join(OUT_ROOT, name)
+    os.makedirs(d, exist_ok=True)
+    return d
+
+
+def binary(name):
+    p = os.path.join(BIN, name)
+    if not os.access(p, os.X_OK):
+        sys.exit(f"{name} not found in {BIN}: build first (cmake --build --preset default), or set STRIDE_BUILD")
+    return p
+
+
+def run_json(cmd, timeout=1800):
+    """Runs a command that prints one JSON document on stdout; returns it."""
+    r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=timeout)
+    if r.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({r.returncode}): {r.stderr.strip()[-2000:]}")
+    return json.loads(r.stdout)
+
+
+def experiment(args, out=None, stand="policy"):
+    """One stride-experiment run (firmware <-> CAN <-> simulated robot); returns its summary."""
+    cmd = [binary("stride-experiment"), "--stand", stand] + list(args)
+    if out:
+        cmd += ["-o", out]
+    else:
+        cmd += ["--trace-every", "0"]
+    return run_json(cmd)
+
+
+def pointmass(args, out=None):
+    """One stride-pointmass run (the development stand-in); returns its summary."""
+    cmd = [binary("stride-pointmass")] + list(args)
+    if out:
+        cmd += ["-o", out]
+    else:
+        cmd += ["--trace-every", "0"]
+    return run_json(cmd)
+
+
+def pmap(fn, items, jobs=None):
+    """Maps fn over items on `jobs` worker threads (each runs a subprocess, so the cores are used)."""
+    jobs = jobs or int(os.environ.get("STRIDE_JOBS", os.cpu_count() or 1))
+    with ThreadPoolExecutor(max_workers=jobs) as ex:
+        return list(ex.map(fn, items))
+
+
+def read_csv(path):
+    """CSV with a header -> dict of column name -> list of floats."""
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    cols = {h: [] for h in rows[0]}
+    for r in rows[1:]:
+        for h, v in zip(rows[0], r):
+            cols[h].append(float(v))
+    return cols
+
+
+def write_json(path, obj):
+    with open(path, "w") as f:
+        json.dump(obj, f, indent=2)
+        f.write("\n")
+
+
+def write_csv(path, header, rows):
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+def bisect(survives, lo, hi, tol):
+    """Largest x in [lo, hi] with survives(x), assuming monotone; survives(lo) is assumed True.
+    Returns (lo, hi, evaluations): lo survived, hi failed (or hi = the upper bound if it survived)."""
+    n = 0
+    if survives(hi):
+        return hi, hi, 1
+    n += 1
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        n += 1
+        if survives(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo, hi, n
+
+
+class Timer:
+    def __enter__(self):
+        self.t0 = time.time()
+        return self
+
+    def __exit__(self, *a):
+        self.s = time.time() - self.t0

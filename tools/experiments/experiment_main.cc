@@ -1,0 +1,64 @@
+// stride-experiment: one experiment run, the firmware against the simulated robot
+// over in-process CAN in lockstep (runner.h). Writes <out>/summary.json and
+// <out>/trace.csv. The Python runners in tools/experiments/ call it.
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "runner.h"
+
+namespace ex = stride::experiments;
+namespace sh = stride::simhost;
+
+int main(int argc, char** argv) {
+  CLI::App app{"stride-experiment: firmware <-> CAN <-> simulated robot, lockstep, one run"};
+  std::string scenario_path, out_dir, stand = "policy";
+  ex::RunOptions opt;
+  opt.firmware_config = STRIDE_FW_DEFAULT_CONFIG;
+  double push_impulse = NAN, push_dir = 0.0, push_t = 2.0, push_duration = 0.1, duration = NAN;
+  bool quiet = false;
+  app.add_option("-s,--scenario", scenario_path, "scenario JSON (simhost/README.md)")->required();
+  app.add_option("-o,--out", out_dir, "output folder (summary.json, trace.csv); empty: print the summary only");
+  app.add_option("-c,--config", opt.firmware_config, "firmware configuration");
+  app.add_option("--stand", stand, "stand controller: policy (standing tables), core-pd, posture")
+      ->check(CLI::IsMember({"policy", "core-pd", "posture"}));
+  app.add_option("--trace-every", opt.trace_every, "trace row every N periods (0: none)");
+  app.add_option("--push-impulse", push_impulse, "replace the scenario's pushes by one push of this impulse [N s]");
+  app.add_option("--push-dir", push_dir, "... direction [deg], 0 = +x forward, 90 = +y left");
+  app.add_option("--push-t", push_t, "... start time [s]");
+  app.add_option("--push-duration", push_duration, "... duration [s]");
+  app.add_option("--duration", duration, "override the scenario's duration [s]");
+  app.add_flag("-q,--quiet", quiet, "no summary on stdout");
+  CLI11_PARSE(app, argc, argv);
+  opt.stand = stand == "policy" ? ex::StandKind::kPolicy : stand == "core-pd" ? ex::StandKind::kCorePd
+                                                                              : ex::StandKind::kPosture;
+  sh::Scenario sc;
+  std::string err;
+  if (!sh::loadScenario(scenario_path, sc, &err)) {
+    std::fprintf(stderr, "stride-experiment: %s\n", err.c_str());
+    return 2;
+  }
+  if (!std::isnan(duration)) sc.duration_s = duration;
+  if (!std::isnan(push_impulse)) {
+    sc.pushes.clear();
+    sh::PushSpec p;
+    p.t_s = push_t;
+    p.duration_s = push_duration;
+    const double f = push_impulse / push_duration, a = push_dir * M_PI / 180.0;
+    p.force_W_N = {f * std::cos(a), f * std::sin(a), 0.0};
+    sc.pushes.push_back(p);
+  }
+  ex::RunResult r;
+  if (!ex::run(sc, opt, &r, &err)) {
+    std::fprintf(stderr, "stride-experiment: %s\n", err.c_str());
+    return 3;
+  }
+  if (!out_dir.empty() && !ex::write_outputs(out_dir, sc, opt, r, &err)) {
+    std::fprintf(stderr, "stride-experiment: %s\n", err.c_str());
+    return 4;
+  }
+  if (!quiet) std::printf("%s\n", ex::summary_json(sc, opt, r).c_str());
+  return 0;
+}

@@ -1,0 +1,305 @@
+#include "runner.h"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "stride/core/policy/policy_tables.h"
+#include "stride/core/policy/standing.h"
+#include "stride/drivers/bus_map.h"
+#include "stride/drivers/inprocess_bus.h"
+#include "stride/firmware/can_robot_io.h"
+#include "stride/firmware/commands.h"
+#include "stride/firmware/config.h"
+#include "stride/firmware/controllers.h"
+#include "stride/firmware/core_stand.h"
+#include "stride/firmware/cycle.h"
+#include "stride/tables/blobs.h"
+
+namespace stride::experiments {
+
+namespace fw = stride::firmware;
+namespace sh = stride::simhost;
+namespace dr = stride::drivers;
+namespace cp = stride::core::policy;
+using stride::core::Status;
+
+const char* to_string(StandKind k) {
+  switch (k) {
+    case StandKind::kPolicy: return "policy";
+    case StandKind::kCorePd: return "core-pd";
+    case StandKind::kPosture: return "posture";
+  }
+  return "?";
+}
+
+namespace {
+
+double norm2(double a, double b) { return std::sqrt(a * a + b * b); }
+
+}  // namespace
+
+bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, std::string* error) {
+  RunResult& r = *out;
+  r = RunResult{};
+  const fw::ConfigResult loaded = fw::load_config(opt.firmware_config);
+  if (!loaded.config) {
+    *error = "firmware configuration refused: " + loaded.error.message();
+    return false;
+  }
+  fw::FirmwareConfig cfg = *loaded.config;
+  cfg.log_path.clear();
+  const dr::BusMap& map = dr::default_bus_map();
+  if (static_cast<int>(cfg.buses.size()) != map.num_buses) {
+    *error = "firmware configuration has " + std::to_string(cfg.buses.size()) + " buses, the simulator's bus map " +
+             std::to_string(map.num_buses);
+    return false;
+  }
+
+
+  // In-process CAN: one hub per bus, the firmware's end and the simulator's end.
+  std::vector<std::unique_ptr<dr::InProcessHub>> hubs;
+  std::vector<std::unique_ptr<dr::InProcessBus>> fw_ends, sim_ends;
+  std::vector<dr::CanBus*> fw_ptrs, sim_ptrs;
+  for (int b = 0; b < map.num_buses; ++b) {
+    hubs.push_back(std::make_unique<dr::InProcessHub>(map.buses[b].name.data(), 4096, false));
+    fw_ends.push_back(hubs.back()->attach("firmware"));
+    sim_ends.push_back(hubs.back()->attach("sim"));
+    fw_ptrs.push_back(fw_ends.back().get());
+    sim_ptrs.push_back(sim_ends.back().get());
+  }
+
+  // Controllers.
+  cp::StandingController standing;
+  bool have_standing = false;
+  if (opt.stand == StandKind::kPolicy) {
+    cp::PolicyTables walking;
+    cp::StandingTables st;
+    cp::AssemblyReport rep;
+    (void)cp::assemble_policy_tables(stride::tables::embedded_blobs(), &walking, &st, &rep);
+    if (!rep.standing_complete) {
+      *error = "the embedded tables have no standing policies (stand_x, stand_y)";
+      return false;
+    }
+    if (cp::StandingController::build(st.stand_x, st.stand_y, cp::StandingConfig{}, &standing) != Status::kOk) {
+      *error = "the standing policies did not build";
+      return false;
+    }
+    have_standing = true;
+  }
+  auto core_stand = std::make_unique<fw::CoreStandController>(have_standing ? &standing : nullptr);
+  fw::PostureHoldAdapter posture(cfg, "stand: posture-hold ADAPTER (joint PD, no balance)");
+  // No walking controller is wired into the firmware yet: walk mode is the firmware's own adapter.
+  fw::PostureHoldAdapter walk(cfg, "walk: posture-hold ADAPTER (ICS coordinator not wired into the firmware)");
+  fw::ModeController* stand_ctrl = opt.stand == StandKind::kPosture ? static_cast<fw::ModeController*>(&posture)
+                                                                    : static_cast<fw::ModeController*>(core_stand.get());
+  r.stand_controller = stand_ctrl->name();
+  r.stand_is_adapter = stand_ctrl->is_adapter();
+  r.walk_controller = walk.name();
+  r.walk_is_adapter = walk.is_adapter();
+
+  sh::SimSession session(scenario, map, sim_ptrs, sh::SessionOptions{});
+  fw::CanRobotIo io;
+  if (io.configure(cfg, fw_ptrs) != Status::kOk) {
+    *error = "firmware node map does not match the CAN protocol";
+    return false;
+  }
+  fw::SpscRing<fw::Command> commands(64);
+  std::atomic<bool> estop{false};
+  fw::FirmwareCycle cycle;
+  fw::CycleResources res;
+  res.io = &io;
+  res.stand = stand_ctrl;
+  res.walk = &walk;
+  res.commands = &commands;
+  res.estop = &estop;
+  res.tables_status = Status::kOk;  // the tables were validated above (or are not used)
+  if (cycle.configure(cfg, res) != Status::kOk) {
+    *error = "firmware cycle configuration refused";
+    return false;
+  }
+
+  if (io.activate() != Status::kOk) {
+    *error = "NMT start not sent on every bus";
+    return false;
+  }
+  (void)cycle.activate(0);
+
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = sh::threadCpuSeconds();
+  fw::CycleTiming timing;
+  std::int64_t now_ns = 0;
+  std::uint64_t seq = 0;
+  long period = 0;
+  bool have_foot0 = false;
+  std::array<std::array<double, 2>, 2> foot0{};
+  bool pushed_seen = false;
+  fw::Mode last_mode = fw::Mode::kBoot;
+  while (!session.finished()) {
+    for (const sh::CommandSpec& c : session.takeDueCommands()) {
+      fw::Command fc;
+      fc.seq = ++seq;
+      if (c.kind == sh::CommandSpec::Kind::kStart) {
+        fc.kind = fw::CommandKind::kStartWalking;
+      } else if (c.kind == sh::CommandSpec::Kind::kStop) {
+        fc.kind = fw::CommandKind::kStop;
+      } else {
+        fc.kind = fw::CommandKind::kSetVdes;
+        fc.value = c.v_des_mps;
+      }
+      (void)commands.push(fc);
+    }
+    cycle.cycle(now_ns, timing);
+    session.poll();
+    session.advancePeriod();
+    now_ns += cfg.period_ns;
+    ++period;
+    if (cycle.mode() != last_mode) {
+      r.mode_changes.push_back({session.clock_s(), fw::to_string(cycle.mode())});
+      last_mode = cycle.mode();
+    }
+    if (cycle.mode() == fw::Mode::kStand && r.first_stand_s < 0.0) r.first_stand_s = session.clock_s();
+    if (!session.released()) r.hoist_s = session.clock_s();
+    if (cycle.mode() == fw::Mode::kPreflight && cycle.last_preflight().tripped()) {
+      const auto& v = cycle.last_preflight();
+      r.preflight_last = std::string(stride::core::supervisor::to_string(v.reason)) + " index " +
+                         std::to_string(v.index) + " value " + std::to_string(v.value);
+    }
+    if (!session.released()) {
+      if (session.clock_s() > scenario.initial.hold_max_s + 1.0) break;
+      continue;
+    }
+    const sh::GroundTruth& g = session.world().truth();
+    if (!have_foot0) {
+      for (int f = 0; f < 2; ++f) foot0[f] = {g.foot[f].p_W_m[0], g.foot[f].p_W_m[1]};
+      have_foot0 = true;
+    }
+    // "Stepping" is judged from the first push on (from release when there is none).
+    if (g.f_W_push_N[0] != 0.0 || g.f_W_push_N[1] != 0.0 || g.f_W_push_N[2] != 0.0) pushed_seen = true;
+    const bool after_push = pushed_seen || scenario.pushes.empty();
+    for (int f = 0; f < 2; ++f) {
+      const double d = norm2(g.foot[f].p_W_m[0] - foot0[f][0], g.foot[f].p_W_m[1] - foot0[f][1]);
+      r.max_foot_move_m = std::max(r.max_foot_move_m, d);
+      if (after_push && (d > opt.foot_moved_threshold_m || !g.foot[f].in_contact)) r.stepped = true;
+    }
+    if (opt.trace_every > 0 && period % opt.trace_every == 0) {
+      TraceRow row{};
+      row.t_s = g.t_s;
+      row.mode = static_cast<int>(cycle.mode());
+      row.com_m = g.p_W_com_m;
+      row.vcom_mps = g.v_W_com_mps;
+      row.foot_l_m = g.foot[0].p_W_m;
+      row.foot_r_m = g.foot[1].p_W_m;
+      row.fz_N = {g.foot[0].f_W_N[2], g.foot[1].f_W_N[2]};
+      row.contact = {g.foot[0].in_contact ? 1 : 0, g.foot[1].in_contact ? 1 : 0};
+      row.tilt_rad = g.tilt_rad;
+      row.push_N = g.f_W_push_N;
+      if (stand_ctrl == core_stand.get()) {
+        const auto& e = core_stand->estimate();
+        row.est_com_m = {e.com_W_m.x(), e.com_W_m.y(), e.com_W_m.z()};
+        row.est_vcom_mps = {e.comdot_W_mps.x(), e.comdot_W_mps.y(), e.comdot_W_mps.z()};
+      }
+      double tmax = 0.0;
+      for (double t : cycle.last_commands().tau_Nm) tmax = std::max(tmax, std::fabs(t));
+      row.tau_max_Nm = tmax;
+      r.trace.push_back(row);
+    }
+  }
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  session.setWallTime(r.wall_s, sh::threadCpuSeconds() - cpu0);
+  io.deactivate();
+  r.sim = session.summary();
+  r.sim_json = session.summaryJson();
+  r.final_mode = fw::to_string(cycle.mode());
+  r.tripped = cycle.supervisor().tripped();
+  if (r.tripped) r.trip_reason = stride::core::supervisor::to_string(cycle.supervisor().last_trip().verdict.reason);
+  const sh::GroundTruth& g = session.world().truth();
+  r.final_vcom_mps = {g.v_W_com_mps[0], g.v_W_com_mps[1]};
+  r.recovered = !r.sim.fell && !r.tripped && session.released() &&
+                norm2(r.final_vcom_mps[0], r.final_vcom_mps[1]) < 0.1;
+  return true;
+}
+
+std::string summary_json(const sh::Scenario& scenario, const RunOptions& opt, const RunResult& r) {
+  nlohmann::json j;
+  j["scenario"] = scenario.name;
+  j["chain"] = "stride-firmware cycle (CanRobotIo, FirmwareCycle, supervisor) <-> in-process CAN buses <-> "
+               "simhost emulated nodes + Simbody, lockstep";
+  j["stand_kind"] = to_string(opt.stand);
+  j["stand_controller"] = r.stand_controller;
+  j["stand_is_adapter"] = r.stand_is_adapter;
+  j["walk_controller"] = r.walk_controller;
+  j["walk_is_adapter"] = r.walk_is_adapter;
+  j["final_mode"] = r.final_mode;
+  j["tripped"] = r.tripped;
+  j["trip_reason"] = r.trip_reason;
+  j["first_stand_clock_s"] = r.first_stand_s;
+  j["hoist_s"] = r.hoist_s;
+  j["preflight_last_refusal"] = r.preflight_last;
+  nlohmann::json mc = nlohmann::json::array();
+  for (const auto& m : r.mode_changes) mc.push_back({{"clock_s", m.first}, {"mode", m.second}});
+  j["mode_changes"] = mc;
+  j["stepped"] = r.stepped;
+  j["max_foot_move_m"] = r.max_foot_move_m;
+  j["final_vcom_mps"] = r.final_vcom_mps;
+  j["recovered"] = r.recovered;
+  j["fell"] = r.sim.fell;
+  j["wall_s"] = r.wall_s;
+  nlohmann::json pushes = nlohmann::json::array();
+  for (const auto& p : r.sim.pushes) {
+    const double imp = std::sqrt(p.force_W_N[0] * p.force_W_N[0] + p.force_W_N[1] * p.force_W_N[1] +
+                                 p.force_W_N[2] * p.force_W_N[2]) * p.duration_s;
+    pushes.push_back({{"t_start_s", p.t_start_s}, {"duration_s", p.duration_s}, {"force_W_N", p.force_W_N},
+                      {"impulse_Ns", imp}, {"trigger", p.trigger}});
+  }
+  j["pushes_applied"] = pushes;
+  j["sim"] = nlohmann::json::parse(r.sim_json, nullptr, false);
+  return j.dump(2);
+}
+
+bool write_outputs(const std::string& dir, const sh::Scenario& scenario, const RunOptions& opt, const RunResult& r,
+                   std::string* error) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) {
+    *error = dir + ": " + ec.message();
+    return false;
+  }
+  {
+    std::ofstream s(dir + "/summary.json");
+    s << summary_json(scenario, opt, r) << "\n";
+    if (!s) {
+      *error = dir + "/summary.json: write failed";
+      return false;
+    }
+  }
+  if (opt.trace_every > 0) {
+    std::ofstream t(dir + "/trace.csv");
+    t << "t_s,mode,com_x_m,com_y_m,com_z_m,vcom_x_mps,vcom_y_mps,vcom_z_mps,foot_l_x_m,foot_l_y_m,foot_l_z_m,"
+         "foot_r_x_m,foot_r_y_m,foot_r_z_m,fz_l_N,fz_r_N,contact_l,contact_r,tilt_rad,push_x_N,push_y_N,push_z_N,"
+         "est_com_x_m,est_com_y_m,est_com_z_m,est_vcom_x_mps,est_vcom_y_mps,est_vcom_z_mps,tau_max_Nm\n";
+    char buf[1024];
+    for (const TraceRow& w : r.trace) {
+      std::snprintf(buf, sizeof buf,
+                    "%.4f,%d,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.2f,%.2f,%d,%d,%.5f,%.2f,%.2f,"
+                    "%.2f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.2f\n",
+                    w.t_s, w.mode, w.com_m[0], w.com_m[1], w.com_m[2], w.vcom_mps[0], w.vcom_mps[1], w.vcom_mps[2],
+                    w.foot_l_m[0], w.foot_l_m[1], w.foot_l_m[2], w.foot_r_m[0], w.foot_r_m[1], w.foot_r_m[2], w.fz_N[0],
+                    w.fz_N[1], w.contact[0], w.contact[1], w.tilt_rad, w.push_N[0], w.push_N[1], w.push_N[2],
+                    w.est_com_m[0], w.est_com_m[1], w.est_com_m[2], w.est_vcom_mps[0], w.est_vcom_mps[1],
+                    w.est_vcom_mps[2], w.tau_max_Nm);
+      t << buf;
+    }
+    if (!t) {
+      *error = dir + "/trace.csv: write failed";
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace stride::experiments

@@ -1,0 +1,85 @@
+#pragma once
+/// @file
+/// One experiment run: the deployed firmware cycle (stride_firmware_lib: CanRobotIo,
+/// FirmwareCycle, supervisor, the mode controllers) against the simulated robot
+/// (simhost's SimSession: Simbody world + emulated CAN nodes) in lockstep over the
+/// drivers' in-process CAN buses. Every torque goes firmware -> CAN frames -> emulated
+/// drive -> Simbody; every measurement comes back the same way. Host tool, not RT code.
+///
+/// Per control period it records one row of ground truth and firmware state (trace),
+/// and at the end a summary (simhost's summary + the firmware's view + stepping
+/// metrics). Used by stride-experiment (one run, files) and stride-demo.
+
+#include <array>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "stride/simhost/scenario.h"
+#include "stride/simhost/session.h"
+
+namespace stride::experiments {
+
+/// Which controller the firmware's stand mode uses.
+enum class StandKind {
+  kPolicy,   ///< CoreStandController with the two 2-D standing policies (embedded tables)
+  kCorePd,   ///< CoreStandController with its CoM-PD adapter (no tables)
+  kPosture,  ///< the firmware's PostureHoldAdapter (joint PD, no balance)
+};
+
+struct RunOptions {
+  std::string firmware_config;  ///< firmware JSON (bus kinds are replaced by in-process)
+  StandKind stand = StandKind::kPolicy;
+  int trace_every = 1;          ///< a trace row every N control periods (0: no trace)
+  double foot_moved_threshold_m = 0.02;  ///< a foot that moved more than this = "stepped"
+};
+
+/// One trace row (per control period, after the physics step).
+struct TraceRow {
+  double t_s;                  ///< simulated time since release from the hoist
+  int mode;                    ///< firmware::Mode
+  std::array<double, 3> com_m, vcom_mps;          ///< ground truth, world
+  std::array<double, 3> foot_l_m, foot_r_m;       ///< ground truth foot points
+  std::array<double, 2> fz_N;                     ///< ground normal force per foot
+  std::array<int, 2> contact;
+  double tilt_rad;
+  std::array<double, 3> push_N;
+  std::array<double, 3> est_com_m, est_vcom_mps;  ///< the firmware's estimate (core stand only)
+  double tau_max_Nm;                              ///< largest |commanded torque|
+};
+
+struct RunResult {
+  simhost::Summary sim;
+  std::string sim_json;                 ///< SimSession::summaryJson()
+  std::string stand_controller;         ///< name() of the stand controller
+  std::string walk_controller;
+  bool stand_is_adapter = true;
+  bool walk_is_adapter = true;
+  std::string final_mode;
+  bool tripped = false;
+  std::string trip_reason;
+  double first_stand_s = -1.0;          ///< session clock (hoist included) when the firmware entered stand
+  std::string preflight_last;           ///< the last reason preflight refused (while in preflight)
+  double hoist_s = 0.0;                 ///< session clock at release from the hoist
+  std::vector<std::pair<double, std::string>> mode_changes;  ///< (session clock, firmware mode)
+  bool stepped = false;                 ///< a foot lost contact or moved > threshold after the first push
+  double max_foot_move_m = 0.0;         ///< after release
+  bool recovered = false;               ///< !fell && !tripped && at the end |vcom| < 0.1 m/s
+  std::array<double, 2> final_vcom_mps{};
+  std::vector<TraceRow> trace;
+  double wall_s = 0.0;
+};
+
+/// Runs `scenario` to its end. On a set-up error returns false and sets *error.
+bool run(const simhost::Scenario& scenario, const RunOptions& opt, RunResult* out, std::string* error);
+
+/// Writes trace.csv and summary.json into `dir` (created). Returns false on I/O error.
+bool write_outputs(const std::string& dir, const simhost::Scenario& scenario, const RunOptions& opt,
+                   const RunResult& r, std::string* error);
+
+/// The summary as JSON text (what summary.json holds).
+std::string summary_json(const simhost::Scenario& scenario, const RunOptions& opt, const RunResult& r);
+
+const char* to_string(StandKind k);
+
+}  // namespace stride::experiments
