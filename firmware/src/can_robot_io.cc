@@ -230,16 +230,27 @@ bool CanRobotIo::step_complete() const noexcept {
 
 bool CanRobotIo::wait_step(std::int64_t timeout_ns) noexcept {
   if (cfg_ == nullptr || sync_ == 0) return true;  // nothing asked yet
-  // Waits on each bus in turn in short slices (a frame on any bus ends a slice early).
-  std::int64_t left = timeout_ns;
+  // Waits on each bus in turn in short slices (a frame on any bus ends a slice early) until
+  // every node has answered the last SYNC. Once some node has answered, the simulator is alive:
+  // a node still missing after kGrace_ns more is left to the supervisor's per-node deadline
+  // (stale data), instead of stalling the loop (which would read as overruns).
   constexpr std::int64_t kSlice_ns = 100'000;
+  constexpr std::int64_t kGrace_ns = 20'000'000;
+  std::int64_t left = timeout_ns;
+  std::int64_t grace_left = -1;
   for (int b = 0;; b = (b + 1) % num_buses_) {
     drain();
     if (step_complete()) return true;
-    if (left <= 0) return false;
+    if (grace_left < 0) {
+      for (std::size_t k = 0; k < cfg_->nodes.size(); ++k)
+        if (node_sync_[k] == sync_ && step_mask_[k] != 0) grace_left = kGrace_ns;
+    }
+    if (grace_left == 0) return true;
+    if (left <= 0) return grace_left >= 0;
     const std::int64_t w = left < kSlice_ns ? left : kSlice_ns;
     (void)buses_[b]->wait_readable(w);
     left -= w;
+    if (grace_left > 0) grace_left = grace_left > w ? grace_left - w : 0;
   }
 }
 
