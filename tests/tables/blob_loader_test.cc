@@ -36,7 +36,7 @@ GridTable small_table(std::uint32_t seed = 1) {
 // A copy in 16-byte aligned storage, as embedded blobs are.
 struct Aligned {
   explicit Aligned(const std::vector<std::uint8_t>& b) : buf((b.size() + 15) / 16 + 1) {
-    std::memcpy(data(), b.data(), b.size());
+    if (!b.empty()) std::memcpy(data(), b.data(), b.size());
     size = b.size();
   }
   std::uint8_t* data() { return reinterpret_cast<std::uint8_t*>(buf.data()); }
