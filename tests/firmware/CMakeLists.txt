@@ -24,3 +24,11 @@ if(TARGET stride_firmware_core AND TARGET stride_simhost)
     LIBS stride_firmware_core stride_simhost stride_drivers TIMEOUT 600)
   target_compile_definitions(firmware_sim_faults_test PRIVATE ${_fw_cfg})
 endif()
+
+# stride-firmware + stride-sim as two processes over the user-space virtual bus (lockstep).
+if(TARGET stride-sim AND TARGET stride-firmware)
+  add_test(NAME firmware_two_process_test
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/two_process_test.sh $<TARGET_FILE:stride-sim> $<TARGET_FILE:stride-firmware>
+            ${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json)
+  set_tests_properties(firmware_two_process_test PROPERTIES LABELS integration TIMEOUT 120)
+endif()
