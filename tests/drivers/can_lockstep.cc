@@ -95,39 +95,80 @@ int run_nodes(const Args& a) {
 }
 
 #ifdef STRIDE_LOCKSTEP_SIMHOST
+/// Holds the frames of one bus back until the simulator releases a whole cycle:
+/// everything up to and including the next SYNC. With every bus released at once,
+/// NodeEmulator::poll() handles the buses in a fixed order (0, 1, ...), so what a
+/// node samples never depends on which bus's SYNC arrived first (a drive that
+/// latches its command changes what a foot sensor on another bus reports).
+class GateBus final : public CanBus {
+ public:
+  explicit GateBus(CanBus& inner) : inner_(inner) {}
+  /// Moves everything received into the hold queue; true when it holds a SYNC.
+  bool pump() {
+    std::array<CanFrame, 64> buf;
+    for (;;) {
+      const IoResult r = inner_.read(buf);
+      for (std::uint32_t i = 0; i < r.count; ++i) held_.push_back(buf[i]);
+      if (r.count < buf.size()) break;
+    }
+    for (const CanFrame& f : held_)
+      if (f.id == stride::drivers::proto::kCobSync) return true;
+    return false;
+  }
+  void release_cycle() { open_ = true; }
+  IoResult read(std::span<CanFrame> out) noexcept override {
+    IoResult r;
+    while (open_ && !held_.empty() && r.count < out.size()) {
+      out[r.count++] = held_.front();
+      const bool sync = held_.front().id == stride::drivers::proto::kCobSync;
+      held_.erase(held_.begin());
+      if (sync) open_ = false;
+    }
+    return r;
+  }
+  IoResult write(std::span<const CanFrame> f) noexcept override { return inner_.write(f); }
+  BusStatus status() const noexcept override { return inner_.status(); }
+  BusCounters counters() const noexcept override { return inner_.counters(); }
+  Status set_filters(std::span<const CanFilter> f) noexcept override { return inner_.set_filters(f); }
+  void set_restart_policy(const RestartPolicy& p) noexcept override { inner_.set_restart_policy(p); }
+  void poll_restart() noexcept override { inner_.poll_restart(); }
+  Status restart() noexcept override { return inner_.restart(); }
+  bool wait_readable(std::int64_t t) noexcept override { return inner_.wait_readable(t); }
+  const char* name() const noexcept override { return inner_.name(); }
+
+ private:
+  CanBus& inner_;
+  std::vector<CanFrame> held_;
+  bool open_ = false;
+};
+
 int run_sim(const Args& a) {
   const BusMap map = default_bus_map();
   std::vector<std::unique_ptr<CanBus>> buses;
+  std::vector<std::unique_ptr<GateBus>> gates;
   std::array<CanBus*, kMaxBuses> ptrs{};
   for (int b = 0; b < map.num_buses; ++b) {
     buses.push_back(open_bus(a, b, false, "sim"));
     if (!buses.back()) return 2;
-    ptrs[static_cast<std::size_t>(b)] = buses.back().get();
+    gates.push_back(std::make_unique<GateBus>(*buses.back()));
+    ptrs[static_cast<std::size_t>(b)] = gates.back().get();
   }
   signal(SIGTERM, on_term);
   stride::simhost::World world;
   world.resetStanding();
   stride::simhost::NodeEmulator nodes(world, map, std::span<CanBus* const>(ptrs.data(), static_cast<std::size_t>(map.num_buses)));
-  // SYNC counters seen per bus; advance when the current one is seen on all buses.
-  std::array<int, kMaxBuses> last_sync{};
-  last_sync.fill(-1);
-  nodes.setFrameTap([&](const stride::simhost::FrameEvent& e) {
-    if (!e.tx && e.frame.id == stride::drivers::proto::kCobSync && e.frame.len == 1)
-      last_sync[static_cast<std::size_t>(e.bus)] = e.frame.data[0];
-  });
   nodes.boot();
-  int advanced_for = -1;
+  // Lockstep: once SYNC k is held on every bus, release that cycle on all buses,
+  // handle it (fixed bus order), then advance the world one period.
   while (g_stop == 0) {
     bool any = false;
     for (auto& bus : buses) any = bus->wait_readable(any ? 0 : 2000000) || any;
+    bool all = true;
+    for (auto& g : gates) all = g->pump() && all;
+    if (!all) continue;
+    for (auto& g : gates) g->release_cycle();
     nodes.poll();
-    const int k = last_sync[0];
-    bool all = k >= 0 && k != advanced_for;
-    for (int b = 1; b < map.num_buses; ++b) all = all && last_sync[static_cast<std::size_t>(b)] == k;
-    if (all) {
-      nodes.advancePeriod();
-      advanced_for = k;
-    }
+    nodes.advancePeriod();
   }
   return nodes.codec().rejected() == 0 ? 0 : 1;
 }
