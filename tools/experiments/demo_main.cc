@@ -62,9 +62,10 @@ int main(int argc, char** argv) {
               r.sim.fell ? ("FELL (" + r.sim.fall_reason + ")").c_str() : "stayed up", r.final_mode.c_str(),
               r.tripped ? ", supervisor trip: " : "", r.trip_reason.c_str(), r.max_foot_move_m,
               r.stepped ? "a foot moved or lifted" : "no step");
-  std::printf("  final CoM velocity (%.3f, %.3f) m/s; mean forward speed %.3f m/s over [%.1f, %.1f] s\n",
-              r.final_vcom_mps[0], r.final_vcom_mps[1], r.sim.mean_speed_mps, r.sim.speed_window_s[0],
-              r.sim.speed_window_s[1]);
+  std::printf("  final CoM velocity (%.3f, %.3f) m/s\n", r.final_vcom_mps[0], r.final_vcom_mps[1]);
+  if (!r.walk_is_adapter)
+    std::printf("  mean forward speed %.3f m/s over [%.1f, %.1f] s\n", r.sim.mean_speed_mps, r.sim.speed_window_s[0],
+                r.sim.speed_window_s[1]);
   if (!ex::write_outputs(out_dir, sc, opt, r, &err)) {
     std::fprintf(stderr, "stride-demo: %s\n", err.c_str());
     return 4;
