@@ -203,8 +203,21 @@ void NodeEmulator::handle(int bus, const CanFrame& f) {
   }
 }
 
+bool NodeEmulator::syncSeenOnAllBuses() const {
+  for (int b = 0; b < map_.num_buses; ++b)
+    if (buses_[b] != nullptr && bus_sync_[b] != last_sync_) return false;
+  return true;
+}
+
 void NodeEmulator::onSync(int bus, std::uint8_t counter) {
-  const GroundTruth& g = world_.truth();  // sampled at this SYNC instant
+  // One sample per SYNC period, whatever order the buses deliver their SYNCs in (a
+  // torque latched on one bus must not change what another bus's sensors report).
+  bus_sync_[bus] = counter;
+  if (sampled_counter_ != counter || counter == 0) {
+    sample_ = world_.truth();
+    sampled_counter_ = counter;
+  }
+  const GroundTruth& g = sample_;
   CanFrame f;
   for (int ni = 0; ni < kNumNodes; ++ni) {
     Node& n = nodes_[ni];

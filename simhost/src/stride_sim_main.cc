@@ -147,6 +147,12 @@ int main(int argc, char** argv) {
       const int periods = session.poll();
       if (periods > 0) {
         last_sync = clock::now();
+        // Buses deliver independently: let this SYNC reach every bus (bounded: a lost
+        // SYNC never comes) before the period is integrated.
+        for (int spin = 0; spin < 40 && !session.nodes().syncSeenOnAllBuses(); ++spin) {
+          (void)ptrs[0]->wait_readable(50000);
+          (void)session.poll();
+        }
         for (int i = 0; i < periods && !session.finished(); ++i) session.advancePeriod();
         continue;
       }

@@ -135,6 +135,10 @@ void BM_LockstepVirtualBus(benchmark::State& state) {
       const int periods = session.poll();
       if (periods > 0) {
         last_sync = now_s();
+        for (int spin = 0; spin < 40 && !session.nodes().syncSeenOnAllBuses(); ++spin) {
+          (void)ptrs[0]->wait_readable(50000);
+          (void)session.poll();
+        }
         for (int i = 0; i < periods && !session.finished(); ++i) session.advancePeriod();
         continue;
       }

@@ -117,6 +117,10 @@ class NodeEmulator {
   [[nodiscard]] std::uint64_t syncs() const { return syncs_; }
   /// Counter of the last SYNC (0 = none yet).
   [[nodiscard]] std::uint8_t lastSyncCounter() const { return last_sync_; }
+  /// True when the last SYNC counter has been seen on every bus (a lockstep driver over
+  /// buses that deliver independently waits for this before integrating the period, so
+  /// every node latches its command and samples at the same instant).
+  [[nodiscard]] bool syncSeenOnAllBuses() const;
   /// EMCYs sent so far.
   [[nodiscard]] std::uint64_t emcyCount() const { return emcy_count_; }
   /// Frames rejected by the nodes' decoders.
@@ -170,6 +174,9 @@ class NodeEmulator {
   std::function<void(const FrameEvent&)> tap_;
   drivers::proto::CodecCounters codec_{};
   std::uint8_t last_sync_ = 0;
+  std::array<std::uint8_t, drivers::kMaxBuses> bus_sync_{};  ///< last SYNC counter per bus
+  std::uint8_t sampled_counter_ = 0;  ///< SYNC counter of sample_
+  GroundTruth sample_{};              ///< the world at that SYNC (shared by every bus)
   std::uint64_t syncs_ = 0;
   std::uint64_t emcy_count_ = 0;
   std::int64_t next_heartbeat_step_ = 0;
