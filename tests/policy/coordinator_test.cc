@@ -144,6 +144,80 @@ TEST(Coordinator, DoubleSupportSearchFindsTheBruteForceMinimum) {
   }
 }
 
+// The receding t_t decision at the top of the t_t axis (issue: a walker stalled
+// in double support, t_t* = 0.2 s every cycle). A state whose summed double-support
+// value falls toward the axis top: without the elapsed time the search re-picks the
+// edge forever; with it, t_t* is the minimum over [0, 0.2 - elapsed] and lift-off
+// is due within 0.2 s of touchdown.
+TEST(Coordinator, DoubleSupportEndsWithinTheTtAxisOnceTheElapsedTimeIsKnown) {
+  Fixture f;
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs out;
+  CoordinatorInputs in;
+  in.phase = Phase::kDoubleSupport;
+  in.stance = Side::kRight;  // mirrored y = world y
+  in.sagittal_index = 0;
+  in.c_m[0] = 0.44;          // sagittal prefers t_t ~ 0.19 s
+  in.cdot_mps[0] = 0.3;
+  in.c_m[1] = 0.1;
+  in.cdot_mps[1] = 0.6;      // coronal prefers t_t ~ 0.26 s: beyond the axis
+  const auto m = Coordinator::mirror(in);
+  GridTable<3> sd, cd;
+  ASSERT_EQ(GridTable<3>::make(f.b.tables.sagittal[0].dbl, 2, &sd), Status::kOk);
+  ASSERT_EQ(GridTable<3>::make(f.b.tables.coronal_double, 2, &cd), Status::kOk);
+  auto total = [&](float t) {
+    const float xs[3] = {m.cx, m.vx, t}, xr[3] = {m.cy, m.vy, t};
+    return sd.lookup(0, xs) + cd.lookup(0, xr);
+  };
+  ASSERT_LT(total(0.2f), total(0.19f));  // the value falls toward the edge
+
+  // Unknown elapsed time (the default): the edge, cycle after cycle.
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_NE(f.c.step(in, ws, out), Status::kNonFinite);
+    EXPECT_NEAR(out.t_decision_s, 0.2, 1e-6);
+    EXPECT_FALSE(out.transition_due);
+  }
+  // Known elapsed time: t_t* = the minimum over the remaining horizon, which here
+  // is its top, and it counts down with the clock to lift-off at 0.2 s.
+  bool lifted = false;
+  for (int n = 0; n <= 90; ++n) {
+    const double el = 0.0025 * n;
+    in.time_in_phase_s = el;
+    ASSERT_NE(f.c.step(in, ws, out), Status::kNonFinite);
+    const float cap = static_cast<float>(std::max(0.0, 0.2 - el));
+    EXPECT_LE(out.t_decision_s, cap + 1e-6) << "elapsed " << el;
+    float best = INFINITY;
+    for (int k = 0; k <= 400; ++k) {
+      const float t = cap * k / 400.0f;
+      best = std::min(best, total(t));
+    }
+    EXPECT_LE(total(static_cast<float>(out.t_decision_s)) - best, 1e-4f) << "elapsed " << el;
+    if (out.transition_due) {
+      lifted = true;
+      EXPECT_GE(el, 0.2 - 0.0025 - 1e-9);
+      break;
+    }
+  }
+  EXPECT_TRUE(lifted) << "double support did not end within the t_t axis";
+
+  // A state whose optimum is inside the horizon: the elapsed time changes nothing.
+  in.c_m[0] = 0.0;
+  in.cdot_mps[1] = 0.0;  // sagittal ~0.10 s, coronal ~0.08 s
+  in.time_in_phase_s = -1.0;
+  ASSERT_NE(f.c.step(in, ws, out), Status::kNonFinite);
+  const double free_t = out.t_decision_s;
+  ASSERT_LT(free_t, 0.15);
+  in.time_in_phase_s = 0.03;
+  ASSERT_NE(f.c.step(in, ws, out), Status::kNonFinite);
+  EXPECT_DOUBLE_EQ(out.t_decision_s, free_t);
+  // A NaN elapsed time counts as unknown.
+  in.time_in_phase_s = std::nan("");
+  in.c_m[0] = 0.44;
+  in.cdot_mps[1] = 0.6;
+  ASSERT_NE(f.c.step(in, ws, out), Status::kNonFinite);
+  EXPECT_NEAR(out.t_decision_s, 0.2, 1e-6);
+}
+
 TEST(Coordinator, SagittalTableSwitchesAtAnyInstant) {
   Fixture f;
   ASSERT_EQ(f.c.num_sagittal(), 2);

@@ -69,6 +69,7 @@ struct Real {
     if (const char* e = std::getenv("STRIDE_POLICY_H0")) cfg.polish_initial_step = std::atof(e);
     if (const char* e = std::getenv("STRIDE_POLICY_SCAN")) cfg.true_scan_stride = std::atoi(e);
     if (const char* e = std::getenv("STRIDE_POLICY_CAND_IT")) cfg.candidate_polish_iterations = std::atoi(e);
+    if (const char* e = std::getenv("STRIDE_POLICY_TD_SAMPLES")) cfg.num_td_samples = std::atoi(e);
     if (const char* e = std::getenv("STRIDE_POLICY_REFINE")) cfg.refine = static_cast<CoordinatorConfig::Refine>(std::atoi(e));
     if (assembled == Status::kOk) built = Coordinator::build(walking, cfg, &c);
   }

@@ -559,6 +559,14 @@ Status Coordinator::step_double(const CoordinatorInputs& in, CoordinatorWorkspac
   const Stencil<3> sr = cor_double_.locate_leading(kr);
 
   const int K = num_dt_;
+  // Latest lift-off allowed (see CoordinatorInputs::time_in_phase_s): the t_t
+  // clock counts down from touchdown as the tables assume.
+  const float t_top = dt_samples_[K - 1];
+  float t_cap = t_top;
+  if (in.time_in_phase_s >= 0.0) {
+    t_cap = t_top - static_cast<float>(in.time_in_phase_s);
+    if (t_cap < dt_samples_[0]) t_cap = dt_samples_[0];
+  }
   int kbest = 0;
   float best = INFINITY;
   for (int k = 0; k < K; ++k) {
@@ -570,15 +578,26 @@ Status Coordinator::step_double(const CoordinatorInputs& in, CoordinatorWorkspac
     out.v_swing_x[k] = out.v_swing_y[k] = out.v_swing_z[k] = 0.0f;
     out.x_td_star_m[k] = out.y_td_star_m[k] = 0.0f;
     out.total_value[k] = vs + vr;
-    if (vs + vr < best) {
+    if (dt_samples_[k] <= t_cap && vs + vr < best) {
       best = vs + vr;
       kbest = k;
     }
   }
   out.num_samples = K;
   float t_best = dt_samples_[kbest];
+  // The cap between two samples: the cap itself is a candidate too.
+  bool at_cap = false;
+  if (t_cap < t_top && t_cap > dt_samples_[kbest]) {
+    const float vs = S.dbl.sample_sweep(0, ss.base, ss.frac, S.dbl.axis_pos(2, t_cap));
+    const float vr = cor_double_.sample_sweep(0, sr.base, sr.frac, cor_double_.axis_pos(2, t_cap));
+    if (vs + vr < best) {
+      best = vs + vr;
+      t_best = t_cap;
+      at_cap = true;
+    }
+  }
   const int M = cfg_.refine == CoordinatorConfig::Refine::kParabolic ? 0 : cfg_.refine_subdivisions;
-  if (cfg_.refine == CoordinatorConfig::Refine::kParabolic && kbest > 0 && kbest + 1 < K) {
+  if (!at_cap && cfg_.refine == CoordinatorConfig::Refine::kParabolic && kbest > 0 && kbest + 1 < K) {
     const float fm = out.total_value[kbest - 1], f0 = out.total_value[kbest], fp = out.total_value[kbest + 1];
     const float d2 = fm - 2.0f * f0 + fp;
     if (d2 > 0.0f) {
@@ -586,13 +605,15 @@ Status Coordinator::step_double(const CoordinatorInputs& in, CoordinatorWorkspac
       if (delta < -0.5f) delta = -0.5f;
       if (delta > 0.5f) delta = 0.5f;
       t_best = dt_samples_[kbest] + delta * (dt_samples_[1] - dt_samples_[0]);
+      if (t_best > t_cap) t_best = t_cap;
     }
   }
-  for (int side = -1; side <= 1 && M > 0; side += 2) {
+  for (int side = -1; side <= 1 && M > 0 && !at_cap; side += 2) {
     const int k0 = side < 0 ? kbest - 1 : kbest;
     if (k0 < 0 || k0 + 1 >= K) continue;
     for (int j = 1; j < M; ++j) {
       const float t = dt_samples_[k0] + static_cast<float>(j) / static_cast<float>(M) * (dt_samples_[k0 + 1] - dt_samples_[k0]);
+      if (t > t_cap) break;
       const float vs = S.dbl.sample_sweep(0, ss.base, ss.frac, S.dbl.axis_pos(2, t));
       const float vr = cor_double_.sample_sweep(0, sr.base, sr.frac, cor_double_.axis_pos(2, t));
       if (vs + vr < best) {

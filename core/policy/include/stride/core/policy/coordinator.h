@@ -134,6 +134,14 @@ struct CoordinatorInputs {
   double cdot_mps[2]{};            ///< CoM horizontal velocity
   double p_swing_m[3]{};           ///< swing foot relative to the stance foot, z = height (single support)
   double pdot_swing_mps[3]{};      ///< swing foot velocity (single support)
+  /// Double support only: time since touchdown (s); < 0 = unknown (the t_t
+  /// search then spans the whole t_t axis every cycle). The tables price a
+  /// double support that counts t_t down from at most the axis top (0.2 s);
+  /// a receding search that re-picks the top edge every cycle would wait
+  /// forever. Given the elapsed time, t_t* is searched over
+  /// [0, max(0, t_t_max - time_in_phase_s)], so double support ends within
+  /// t_t_max of touchdown whatever the tables prefer.
+  double time_in_phase_s = -1.0;
 };
 
 /// Values of the five subsystems (double support: sagittal, coronal only).
