@@ -299,8 +299,8 @@ TEST(Walker, DecisionsOnRealTablesWithinOnePercentOfBruteForce) {
       const float s = in.stance == Side::kLeft ? -1.0f : 1.0f;
       const auto vd = c.full_values(in.sagittal_index, m, out.t_decision_s, out.x_td_m, s * out.y_td_m);
       const auto vb = c.full_values(in.sagittal_index, m, bf.t, bf.x, bf.y);
-      std::printf("excess %.3f: coord t %.3f x %.3f y %.3f [%.3f %.3f %.3f %.3f %.3f] bf t %.3f x %.3f y %.3f [%.3f %.3f %.3f %.3f %.3f] range %.3g\n",
-                  stats.last_excess, out.t_decision_s, out.x_td_m, s * out.y_td_m, vd.sagittal, vd.coronal, vd.swing_x,
+      std::printf("set %d excess %.3f: coord t %.3f x %.3f y %.3f [%.3f %.3f %.3f %.3f %.3f] bf t %.3f x %.3f y %.3f [%.3f %.3f %.3f %.3f %.3f] range %.3g\n",
+                  in.sagittal_index, stats.last_excess, out.t_decision_s, out.x_td_m, s * out.y_td_m, vd.sagittal, vd.coronal, vd.swing_x,
                   vd.swing_y, vd.swing_z, bf.t, bf.x, bf.y, vb.sagittal, vb.coronal, vb.swing_x, vb.swing_y, vb.swing_z,
                   bf.range);
     }
