@@ -17,3 +17,5 @@ add_test(NAME tables_dp_inspect_good COMMAND stride-dp inspect ${CMAKE_BINARY_DI
 add_test(NAME tables_dp_inspect_bad COMMAND stride-dp inspect ${PROJECT_SOURCE_DIR}/tables/specs/stand_x.json)
 set_tests_properties(tables_dp_inspect_good tables_dp_inspect_bad PROPERTIES LABELS unit)
 set_tests_properties(tables_dp_inspect_bad PROPERTIES WILL_FAIL TRUE)
+# The ASan stage builds only `stride_unit_tests`: the inspect tests need stride-dp and the blobs.
+add_dependencies(stride_unit_tests stride-dp stride_tables_blobs)
