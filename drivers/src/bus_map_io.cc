@@ -28,7 +28,8 @@ int node_from(const nlohmann::json& v) {
 }
 }  // namespace
 
-bool parse_bus_map(const std::string& text, BusMap& out, std::string* error) {
+namespace {
+bool parse_bus_map_checked(const std::string& text, BusMap& out, std::string* error) {
   auto fail = [&](const std::string& e) {
     if (error) *error = e;
     return false;
@@ -70,6 +71,18 @@ bool parse_bus_map(const std::string& text, BusMap& out, std::string* error) {
       return fail(std::string("bus map: node ") + proto::node_name(proto::kAllNodes[i]) + " is on no bus");
   out = m;
   return true;
+}
+}  // namespace
+
+bool parse_bus_map(const std::string& text, BusMap& out, std::string* error) {
+  // json::value() throws type_error when a field has the wrong type (e.g. "name": 5);
+  // report it as a bad file instead (found by fuzz_drivers_bus_map).
+  try {
+    return parse_bus_map_checked(text, out, error);
+  } catch (const nlohmann::json::exception& e) {
+    if (error) *error = std::string("bus map: wrong type of a field: ") + e.what();
+    return false;
+  }
 }
 
 bool load_bus_map(const std::string& path, BusMap& out, std::string* error) {
