@@ -308,6 +308,12 @@ bool parse_fault_spec(const std::string& spec, FaultConfig& out, std::string* er
       if (error) *error = "bad number in fault spec: " + item;
       return false;
     }
+    // Bound before the integer casts below (a larger double cast to an integer is UB;
+    // found by fuzz_drivers_bus_map). 1e12 ms / us / frames is far beyond any real run.
+    if (!(d <= 1e12)) {
+      if (error) *error = "number out of range (max 1e12) in fault spec: " + item;
+      return false;
+    }
     if (k == "loss") out.loss_rate = d;
     else if (k == "corrupt") out.corrupt_rate = d;
     else if (k == "delay_us") out.extra_delay_ns = static_cast<std::int64_t>(d * 1e3);
