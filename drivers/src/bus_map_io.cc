@@ -29,6 +29,18 @@ int node_from(const nlohmann::json& v) {
 }  // namespace
 
 namespace {
+template <typename U>
+bool read_u32(const nlohmann::json& j, const char* key, std::uint32_t def, U& out) {
+  if (!j.contains(key)) {
+    out = static_cast<U>(def);
+    return true;
+  }
+  const auto& v = j[key];
+  if (!v.is_number_unsigned() || v.get<std::uint64_t>() > 0xFFFFFFFFull) return false;
+  out = static_cast<U>(v.get<std::uint64_t>());
+  return true;
+}
+
 bool parse_bus_map_checked(const std::string& text, BusMap& out, std::string* error) {
   auto fail = [&](const std::string& e) {
     if (error) *error = e;
@@ -52,9 +64,12 @@ bool parse_bus_map_checked(const std::string& text, BusMap& out, std::string* er
     const std::string name = jb.value("name", "can" + std::to_string(b));
     if (name.empty() || name.size() >= s.name.size()) return fail("bus map: bad bus name '" + name + "'");
     std::copy(name.begin(), name.end(), s.name.begin());
-    s.bitrate_bps = jb.value("bitrate_bps", 1000000u);
+    // Integers are read through read_u32: json::get<unsigned>() of a large float is UB
+    // (found by fuzz_drivers_bus_map).
+    if (!read_u32(jb, "bitrate_bps", 1000000u, s.bitrate_bps) ||
+        !read_u32(jb, "data_bitrate_bps", 0u, s.data_bitrate_bps))
+      return fail("bus map: " + name + ": bitrate_bps / data_bitrate_bps must be non-negative integers");
     s.fd = jb.value("fd", false);
-    s.data_bitrate_bps = jb.value("data_bitrate_bps", 0u);
     if (s.bitrate_bps == 0 || s.bitrate_bps > 1000000) return fail("bus map: " + name + ": bitrate_bps in 1..1000000");
     if (!jb.contains("nodes") || !jb["nodes"].is_array()) return fail("bus map: " + name + ": 'nodes' array missing");
     for (const auto& jn : jb["nodes"]) {
