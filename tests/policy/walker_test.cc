@@ -71,6 +71,9 @@ struct Real {
     if (const char* e = std::getenv("STRIDE_POLICY_CAND_IT")) cfg.candidate_polish_iterations = std::atoi(e);
     if (const char* e = std::getenv("STRIDE_POLICY_TD_SAMPLES")) cfg.num_td_samples = std::atoi(e);
     if (const char* e = std::getenv("STRIDE_POLICY_REFINE")) cfg.refine = static_cast<CoordinatorConfig::Refine>(std::atoi(e));
+    if (const char* e = std::getenv("STRIDE_POLICY_SEARCH")) cfg.search = static_cast<CoordinatorConfig::Search>(std::atoi(e));
+    if (const char* e = std::getenv("STRIDE_POLICY_SCAN_REFINE")) cfg.scan_refine = std::atoi(e) != 0;
+    if (const char* e = std::getenv("STRIDE_POLICY_SCAN_TERM")) cfg.scan_terminal_step_s = std::atof(e);
     if (assembled == Status::kOk) built = Coordinator::build(walking, cfg, &c);
   }
 };
@@ -272,49 +275,80 @@ TEST(Walker, LateralPushMakesCoronalPreferEarlierTouchdownAndCoordinatedWiderEar
   }
 }
 
-// KNOWN FAILURE, disabled so that CI can land the rest (issue 4 stays open for it):
-// on the w_vel = 100 sagittal tables (tables/specs/sagittal.json) 4 of 1000 states,
-// all in the v_des 0.0 / 1.0 / 1.2 sets, come out at up to 1.58 % of the value range
-// (target 1 %): the fit-based t_td choice misses a second minimum or lands where V_x is
-// steep. Proof (a) on synthetic tables passes in coordinator_test.cc (3.8e-5). Run with
-// --gtest_also_run_disabled_tests to see it; the fix belongs in the coordinator's search.
-TEST(Walker, DISABLED_DecisionsOnRealTablesWithinOnePercentOfBruteForce) {
-  // Proof (a) on the real tables, over states visited by the walker (pushed and not).
+// Proof (a) on the real tables, for EVERY sagittal set: 1000 seeded states per
+// set (8000 for the default 8 sets), half of them visited by the walker (single
+// support, every 3rd cycle, with random velocity offsets of up to 0.3 m/s on
+// both axes), half uniformly random over a box around the walking states. The
+// coordinator's decision must come within 1 % of the value range of the
+// brute-force minimum over a dense (t_td, x_td, y_td) grid of the interpolated
+// sum of the five values. (Session 1's fit-based search failed this at 4 of
+// 1000 states, up to 1.58 %; the default search is now the exact table scan.)
+TEST(Walker, DecisionsOnRealTablesWithinOnePercentOfBruteForce) {
   REQUIRE_TABLES();
   const Coordinator& c = real().c;
-  PointMassWalker w(c);
-  w.sagittal_index = c.sagittal_index_for(0.56);
+  constexpr int kWalkStates = 500, kRandomStates = 500;
+  std::vector<CoordinatorInputs> pool;
+  {
+    PointMassWalker w(c);
+    w.sagittal_index = c.sagittal_index_for(0.56);
+    while (static_cast<int>(pool.size()) < kWalkStates && w.step())
+      if (w.s.phase == Phase::kSingleSupport && (w.log.size() % 3) == 0) pool.push_back(w.inputs());
+    ASSERT_FALSE(w.s.fallen);
+    ASSERT_EQ(static_cast<int>(pool.size()), kWalkStates);
+  }
   std::mt19937 rng(5);
-  std::uniform_real_distribution<double> U(-0.3, 0.3);
-  stride::test::BruteForceStats stats;
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  auto r = [&](double lo, double hi) { return lo + (hi - lo) * U(rng); };
   CoordinatorWorkspace ws;
   CoordinatorOutputs out;
-  int n = 0;
-  while (n < 1000 && w.step()) {
-    if (w.s.phase != Phase::kSingleSupport || (w.log.size() % 3) != 0) continue;
-    CoordinatorInputs in = w.inputs();
-    in.cdot_mps[0] += U(rng);
-    in.cdot_mps[1] += U(rng);
-    in.sagittal_index = static_cast<int>(rng() % c.num_sagittal());
-    (void)c.step(in, ws, out);
-    const auto bf = stride::test::brute_force(c, in, 121, 91, 51);
-    stats.add(c, in, out, bf);
-    EXPECT_LE(stats.last_excess, 0.01 * bf.range) << "state " << n;
-    if (std::getenv("STRIDE_BF_VERBOSE") && stats.last_excess > 0.05) {
-      const auto m = Coordinator::mirror(in);
-      const float s = in.stance == Side::kLeft ? -1.0f : 1.0f;
-      const auto vd = c.full_values(in.sagittal_index, m, out.t_decision_s, out.x_td_m, s * out.y_td_m);
-      const auto vb = c.full_values(in.sagittal_index, m, bf.t, bf.x, bf.y);
-      std::printf("set %d excess %.3f: coord t %.3f x %.3f y %.3f [%.3f %.3f %.3f %.3f %.3f] bf t %.3f x %.3f y %.3f [%.3f %.3f %.3f %.3f %.3f] range %.3g\n",
-                  in.sagittal_index, stats.last_excess, out.t_decision_s, out.x_td_m, s * out.y_td_m, vd.sagittal, vd.coronal, vd.swing_x,
-                  vd.swing_y, vd.swing_z, bf.t, bf.x, bf.y, vb.sagittal, vb.coronal, vb.swing_x, vb.swing_y, vb.swing_z,
-                  bf.range);
+  stride::test::BruteForceStats all;
+  for (int si = 0; si < c.num_sagittal(); ++si) {
+    stride::test::BruteForceStats stats;
+    const double v_des = c.sagittal_v_des(si);
+    for (int n = 0; n < kWalkStates + kRandomStates; ++n) {
+      CoordinatorInputs in;
+      if (n < kWalkStates) {
+        in = pool[static_cast<std::size_t>(n)];
+        in.cdot_mps[0] += r(-0.3, 0.3);
+        in.cdot_mps[1] += r(-0.3, 0.3);
+      } else {
+        in.phase = Phase::kSingleSupport;
+        in.stance = U(rng) < 0.5 ? Side::kLeft : Side::kRight;
+        const double sg = in.stance == Side::kLeft ? -1.0 : 1.0;  // world y toward the swing side
+        in.c_m[0] = r(-0.2, 0.3);
+        in.cdot_mps[0] = r(v_des - 0.5, v_des + 0.5);
+        in.c_m[1] = sg * r(-0.05, 0.2);
+        in.cdot_mps[1] = sg * r(-0.5, 0.5);
+        in.p_swing_m[0] = r(-0.4, 0.4);
+        in.p_swing_m[1] = sg * r(0.1, 0.35);
+        in.p_swing_m[2] = r(0.0, 0.1);
+        in.pdot_swing_mps[0] = r(-1.5, 2.5);
+        in.pdot_swing_mps[1] = sg * r(-1.0, 1.0);
+        in.pdot_swing_mps[2] = r(-0.6, 0.6);
+      }
+      in.sagittal_index = si;
+      ASSERT_NE(c.step(in, ws, out), Status::kNonFinite);
+      const auto bf = stride::test::brute_force(c, in, 121, 91, 51);
+      stats.add(c, in, out, bf);
+      all.add(c, in, out, bf);
+      EXPECT_LE(stats.last_excess, 0.01 * bf.range) << "set " << si << " (v_des " << v_des << ") state " << n;
+      if (std::getenv("STRIDE_BF_VERBOSE") && stats.last_excess > 0.05) {
+        const auto m = Coordinator::mirror(in);
+        const float s = in.stance == Side::kLeft ? -1.0f : 1.0f;
+        const auto vd = c.full_values(si, m, out.t_decision_s, out.x_td_m, s * out.y_td_m);
+        const auto vb = c.full_values(si, m, bf.t, bf.x, bf.y);
+        std::printf("set %d excess %.3f: coord t %.3f x %.3f y %.3f [%.3f %.3f %.3f %.3f %.3f] bf t %.3f x %.3f y "
+                    "%.3f [%.3f %.3f %.3f %.3f %.3f] range %.3g\n",
+                    si, stats.last_excess, out.t_decision_s, out.x_td_m, s * out.y_td_m, vd.sagittal, vd.coronal,
+                    vd.swing_x, vd.swing_y, vd.swing_z, bf.t, bf.x, bf.y, vb.sagittal, vb.coronal, vb.swing_x,
+                    vb.swing_y, vb.swing_z, bf.range);
+      }
     }
-    ++n;
+    EXPECT_EQ(stats.n, kWalkStates + kRandomStates);
+    std::printf("set %d (v_des %.2f): %s\n", si, v_des, stats.summary().c_str());
   }
-  EXPECT_FALSE(w.s.fallen);
-  EXPECT_GE(n, 1000);
-  std::printf("real tables, %s\n", stats.summary().c_str());
+  EXPECT_EQ(all.n, c.num_sagittal() * (kWalkStates + kRandomStates));
+  std::printf("real tables, all sets: %s\n", all.summary().c_str());
 }
 
 TEST(Walker, WholeWalkAllocatesNothing) {

@@ -49,6 +49,176 @@ Parabola fit_at(const GridTable<R>& t, const Stencil<R>& s, AxisPos p) noexcept 
   return q;
 }
 
+
+// --- kTableScan helpers: field 0 of a table along one axis, for a fixed state.
+
+// Rank-4 stance table along its last axis (all n nodes), bilinear in axes 0, 1
+// (fractions f0, f1, d at the lower corner of axes 0..2) and linear in axis 2 (t).
+template <typename T>
+void stance_row(const T* d, std::size_t s0, std::size_t s1, std::size_t s2, int n, float f0, float f1, float ft,
+                float scale, float offset, float* out) noexcept {
+  const T* a = d;
+  const T* b = d + s1;
+  const T* c = d + s0;
+  const T* e = d + s0 + s1;
+  for (int j = 0; j < n; ++j) {
+    const float v0 = static_cast<float>(a[j]) + f1 * (static_cast<float>(b[j]) - static_cast<float>(a[j]));
+    const float v1 = static_cast<float>(c[j]) + f1 * (static_cast<float>(e[j]) - static_cast<float>(c[j]));
+    out[j] = v0 + f0 * (v1 - v0);
+  }
+  if (ft != 0.0f) {
+    a += s2;
+    b += s2;
+    c += s2;
+    e += s2;
+    for (int j = 0; j < n; ++j) {
+      const float v0 = static_cast<float>(a[j]) + f1 * (static_cast<float>(b[j]) - static_cast<float>(a[j]));
+      const float v1 = static_cast<float>(c[j]) + f1 * (static_cast<float>(e[j]) - static_cast<float>(c[j]));
+      const float w = v0 + f0 * (v1 - v0);
+      out[j] += ft * (w - out[j]);
+    }
+  }
+  if (scale != 1.0f || offset != 0.0f)
+    for (int j = 0; j < n; ++j) out[j] = offset + scale * out[j];
+}
+
+void stance_row(const GridTable<4>& g, const AxisPos& p0, const AxisPos& p1, const AxisPos& pt, float* out) noexcept {
+  const tables::FieldDesc& fd = g.view().fields[0];
+  const std::size_t base = p0.i * g.stride(0) + p1.i * g.stride(1) + pt.i * g.stride(2);
+  const int n = static_cast<int>(g.n(3));
+  if (fd.quant == tables::Quant::kFloat32)
+    stance_row(static_cast<const float*>(g.view().field_data[0]) + base, g.stride(0), g.stride(1), g.stride(2), n,
+               p0.f, p1.f, pt.f, 1.0f, 0.0f, out);
+  else
+    stance_row(static_cast<const std::int16_t*>(g.view().field_data[0]) + base, g.stride(0), g.stride(1), g.stride(2),
+               n, p0.f, p1.f, pt.f, fd.scale, fd.offset, out);
+}
+
+// Rank-3 swing table {e, v, t} at e nodes e0 .. e0 + ne - 1, linear in v and t.
+template <typename T>
+void swing_row(const T* d, std::size_t s0, std::size_t s1, std::size_t s2, int ne, float fv, float ft, float scale,
+               float offset, float* out) noexcept {
+  for (int i = 0; i < ne; ++i) {
+    const T* p = d + static_cast<std::size_t>(i) * s0;
+    float v = static_cast<float>(p[0]) + fv * (static_cast<float>(p[s1]) - static_cast<float>(p[0]));
+    if (ft != 0.0f) {
+      const float w = static_cast<float>(p[s2]) + fv * (static_cast<float>(p[s1 + s2]) - static_cast<float>(p[s2]));
+      v += ft * (w - v);
+    }
+    out[i] = offset + scale * v;
+  }
+}
+
+void swing_row(const GridTable<3>& g, int e0, int ne, const AxisPos& pv, const AxisPos& pt, float* out) noexcept {
+  const tables::FieldDesc& fd = g.view().fields[0];
+  const std::size_t base = static_cast<std::size_t>(e0) * g.stride(0) + pv.i * g.stride(1) + pt.i * g.stride(2);
+  if (fd.quant == tables::Quant::kFloat32)
+    swing_row(static_cast<const float*>(g.view().field_data[0]) + base, g.stride(0), g.stride(1), g.stride(2), ne, pv.f,
+              pt.f, 1.0f, 0.0f, out);
+  else
+    swing_row(static_cast<const std::int16_t*>(g.view().field_data[0]) + base, g.stride(0), g.stride(1), g.stride(2), ne,
+              pv.f, pt.f, fd.scale, fd.offset, out);
+}
+
+// Breakpoints of u -> V_stance(u) + V_swing(p - u) for one cycle: the decision
+// nodes u_j (positions p - u_j on the swing e axis) and the swing e nodes whose
+// u = p - e lies strictly inside the decision range (positions on the u axis).
+void setup_axis(const GridTable<4>& st, const GridTable<3>& sw, float p, CoordinatorWorkspace::ScanAxis& a) noexcept {
+  a.n_u = static_cast<int>(st.n(3));
+  int e0 = static_cast<int>(sw.n(0)), e1 = 0;
+  for (int j = 0; j < a.n_u; ++j) {
+    const AxisPos pe = sw.axis_pos(0, p - st.axis_value(3, static_cast<std::uint32_t>(j)));
+    const int i = static_cast<int>(pe.i);
+    if (i < e0) e0 = i;
+    if (i + 1 > e1) e1 = i + 1;
+    a.ie[j] = static_cast<std::uint8_t>(i);  // absolute for now
+    a.fe[j] = pe.f;
+  }
+  for (int j = 0; j < a.n_u; ++j) a.ie[j] = static_cast<std::uint8_t>(a.ie[j] - e0);
+  a.e0 = e0;
+  a.ne = e1 - e0 + 1;
+  const float lo = st.axis_min(3), hi = st.axis_max(3);
+  int nb = 0;
+  for (int i = e0; i <= e1; ++i) {
+    const float u = p - sw.axis_value(0, static_cast<std::uint32_t>(i));
+    if (!(u > lo && u < hi)) continue;
+    const AxisPos pu = st.axis_pos(3, u);
+    a.bi[nb] = static_cast<std::uint8_t>(i - e0);
+    a.bj[nb] = static_cast<std::uint8_t>(pu.i);
+    a.bf[nb] = pu.f;
+    ++nb;
+  }
+  a.nb = nb;
+}
+
+// Exact minimum over u of the piecewise-linear stance[] (on the u nodes) plus the
+// piecewise-linear swing[] (on the e nodes): every breakpoint. *u_out = argmin
+// (grid coordinate), parts in *vs, *vw.
+float min_table(const CoordinatorWorkspace::ScanAxis& a, float u_min, float u_step, float p, float e_min,
+                float e_step, float* u_out, float* vs, float* vw) noexcept {
+  float best = INFINITY, bs = 0.0f, bw = 0.0f, bu = u_min;
+  for (int j = 0; j < a.n_u; ++j) {
+    const int i = a.ie[j];
+    const float w = a.swing[i] + a.fe[j] * (a.swing[i + 1] - a.swing[i]);
+    const float v = a.stance[j] + w;
+    if (v < best) {
+      best = v;
+      bs = a.stance[j];
+      bw = w;
+      bu = u_min + u_step * static_cast<float>(j);
+    }
+  }
+  for (int b = 0; b < a.nb; ++b) {
+    const int j = a.bj[b];
+    const float st = a.stance[j] + a.bf[b] * (a.stance[j + 1] - a.stance[j]);
+    const float w = a.swing[a.bi[b]];
+    const float v = st + w;
+    if (v < best) {
+      best = v;
+      bs = st;
+      bw = w;
+      bu = p - (e_min + e_step * static_cast<float>(a.e0 + a.bi[b]));
+    }
+  }
+  *u_out = bu;
+  *vs = bs;
+  *vw = bw;
+  return best;
+}
+
+// Exact minimum over u of stance[] (piecewise linear) plus min(q(u), cap),
+// q(u) = c0 + A (u - uc)^2 (the analytic terminal swing value; cap <= 0: none).
+float min_terminal(const CoordinatorWorkspace::ScanAxis& a, float u_min, float u_step, float c0, float A, float uc,
+                   float cap, float* u_out, float* vs, float* vw) noexcept {
+  auto q = [&](float u) {
+    const float v = c0 + A * (u - uc) * (u - uc);
+    return (cap > 0.0f && v > cap) ? cap : v;
+  };
+  float best = INFINITY, bs = 0.0f, bw = 0.0f, bu = u_min;
+  auto consider = [&](float u, float st) {
+    const float w = q(u);
+    if (st + w < best) {
+      best = st + w;
+      bs = st;
+      bw = w;
+      bu = u;
+    }
+  };
+  // The nodes (also the minimum of stance + cap, the capped branch).
+  for (int j = 0; j < a.n_u; ++j) consider(u_min + u_step * static_cast<float>(j), a.stance[j]);
+  // Inside each cell: stance linear, q convex: the stationary point.
+  const float inv2A = A > 0.0f ? 0.5f / A : 0.0f;
+  for (int j = 0; j + 1 < a.n_u; ++j) {
+    const float sl = (a.stance[j + 1] - a.stance[j]) / u_step;
+    const float u0 = u_min + u_step * static_cast<float>(j);
+    const float u = uc - sl * inv2A;
+    if (u > u0 && u < u0 + u_step) consider(u, a.stance[j] + sl * (u - u0));
+  }
+  *u_out = bu;
+  *vs = bs;
+  *vw = bw;
+  return best;
+}
 }  // namespace
 
 Status Coordinator::build(const PolicyTables& t, const CoordinatorConfig& cfg, Coordinator* out) noexcept {
@@ -109,6 +279,56 @@ Status Coordinator::build(const PolicyTables& t, const CoordinatorConfig& cfg, C
     c.swing_z_t_[k] = c.swing_[2].axis_pos(2, c.td_samples_[k]);
   }
   for (int k = 0; k < Kd; ++k) c.cor_dbl_t_[k] = c.cor_double_.axis_pos(2, c.dt_samples_[k]);
+
+  // kTableScan: the t_td nodes of every single-support table (union), the
+  // terminal samples and swing_terminal_s; sorted, duplicates removed.
+  if (cfg.search == CoordinatorConfig::Search::kTableScan) {
+    if (c.cor_single_.n(3) > static_cast<std::uint32_t>(kMaxScanNodes) ||
+        c.swing_[0].n(0) > static_cast<std::uint32_t>(kMaxScanNodes) ||
+        c.swing_[1].n(0) > static_cast<std::uint32_t>(kMaxScanNodes))
+      return Status::kInvalidArgument;
+    for (int i = 0; i < c.num_sagittal_; ++i)
+      if (c.sag_[i].single.n(3) > static_cast<std::uint32_t>(kMaxScanNodes)) return Status::kInvalidArgument;
+    float cand[4 * kMaxTdSamples];
+    int nc = 0;
+    auto push = [&](float tv) {
+      if (!(tv >= c.td_lo_ - 1e-6f && tv <= c.td_hi_ + 1e-6f) || nc >= 4 * kMaxTdSamples) return;
+      cand[nc++] = tv;
+    };
+    auto push_axis = [&](const auto& g, int axis) {
+      for (std::uint32_t i = 0; i < g.n(axis); ++i) push(g.axis_value(axis, i));
+    };
+    for (int i = 0; i < c.num_sagittal_; ++i) push_axis(c.sag_[i].single, 2);
+    push_axis(c.cor_single_, 2);
+    for (int a = 0; a < 3; ++a) push_axis(c.swing_[a], 2);
+    const float tsw = static_cast<float>(cfg.swing_terminal_s);
+    if (tsw > 0.0f) {
+      push(tsw);
+      const float h = static_cast<float>(cfg.scan_terminal_step_s);
+      if (h > 0.0f)
+        for (int j = 1; static_cast<float>(j) * h < tsw - 1e-6f && j < kMaxTdSamples; ++j) push(static_cast<float>(j) * h);
+    }
+    for (int i = 1; i < nc; ++i)  // insertion sort (build time)
+      for (int j = i; j > 0 && cand[j - 1] > cand[j]; --j) {
+        const float tmp = cand[j];
+        cand[j] = cand[j - 1];
+        cand[j - 1] = tmp;
+      }
+    int ns = 0;
+    for (int i = 0; i < nc; ++i) {
+      if (ns > 0 && cand[i] - c.scan_samples_[ns - 1] < 1e-5f) continue;
+      if (ns >= kMaxTdSamples) return Status::kInvalidArgument;
+      c.scan_samples_[ns++] = cand[i];
+    }
+    if (ns < 1) return Status::kInvalidArgument;
+    c.num_scan_ = ns;
+    for (int k = 0; k < ns; ++k) {
+      const float tk = c.scan_samples_[k];
+      for (int i = 0; i < c.num_sagittal_; ++i) c.sag_[i].scan_t[k] = c.sag_[i].single.axis_pos(2, tk);
+      c.scan_cor_t_[k] = c.cor_single_.axis_pos(2, tk);
+      for (int a = 0; a < 3; ++a) c.scan_swing_t_[a][k] = c.swing_[a].axis_pos(2, tk);
+    }
+  }
   c.ready_ = true;
   *out = c;
   return Status::kOk;
@@ -243,15 +463,13 @@ Status Coordinator::step(const CoordinatorInputs& in, CoordinatorWorkspace& ws, 
   return st;
 }
 
-Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspace& ws,
-                                CoordinatorOutputs& out) const noexcept {
-  const float s = sign_of(in.stance);
-  const MirroredState m = mirror(in);
-  const Sag& S = sag_[in.sagittal_index];
+void Coordinator::fits_single(const MirroredState& m, const Sag& S, const Tails& tl, float s, CoordinatorWorkspace& ws,
+                              CoordinatorOutputs& out, bool* oor, float* t_best_p, float* x_best_p,
+                              float* y_best_p) const noexcept {
   const float tsw = static_cast<float>(cfg_.swing_terminal_s);
   const float xlo = S.single.axis_min(3), xhi = S.single.axis_max(3);
   const float ylo = cor_single_.axis_min(3), yhi = cor_single_.axis_max(3);
-  bool o[5] = {false, false, false, false, false};
+  bool* o = oor;
 
   // Stencils over the state axes, shared by every t_td sample.
   const float ks[2] = {m.cx, m.vx};
@@ -267,7 +485,6 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
   o[2] |= sx.out_of_range;
   o[3] |= sy.out_of_range;
   o[4] |= sz.out_of_range;
-  const Tails tl = tails(m, &o[2]);
 
   // Swing parabolas in x_td (y_td): x_td = p - e, so the vertex is p - e0.
   auto swing_fit = [&](int axis, float t, int k, const Stencil<2>& st, float p, float v) -> Parabola {
@@ -409,6 +626,9 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
   float t_best = td_samples_[kbest];
   float x_best = out.x_td_star_m[kbest];
   float y_best = out.y_td_star_m[kbest] * s;
+  float& t_best_out = *t_best_p;
+  float& x_best_out = *x_best_p;
+  float& y_best_out = *y_best_p;
   // Fits (and terminal parabolas) at any t, interpolated between samples k0, k0+1.
   auto combined_at = [&](float t, int k0, float f) -> Combined {
     Parabola px, py;
@@ -495,6 +715,121 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
          cor_single_, ylo, yhi, y_best);
   }
   if (cfg_.polish_iterations > 0) (void)polish(t_best, x_best, y_best, cfg_.polish_iterations);
+  t_best_out = t_best;
+  x_best_out = x_best;
+  y_best_out = y_best;
+}
+
+void Coordinator::scan_single(const MirroredState& m, const Sag& S, const Tails& tl, float s, CoordinatorWorkspace& ws,
+                              CoordinatorOutputs& out, float* t_best, float* x_best, float* y_best) const noexcept {
+  const float tsw = static_cast<float>(cfg_.swing_terminal_s);
+  const float capv = static_cast<float>(cfg_.swing_terminal_value_cap);
+  CoordinatorWorkspace::ScanAxis& ax = ws.scan[0];
+  CoordinatorWorkspace::ScanAxis& ay = ws.scan[1];
+  // Per cycle: state positions and the breakpoints (they depend on p only).
+  const AxisPos sc = S.single.axis_pos(0, m.cx), sv = S.single.axis_pos(1, m.vx);
+  const AxisPos rc = cor_single_.axis_pos(0, m.cy), rv = cor_single_.axis_pos(1, m.vy);
+  const AxisPos xv = swing_[0].axis_pos(1, m.vpx), yv = swing_[1].axis_pos(1, m.vpy);
+  const float kz[2] = {m.pz, m.vpz};
+  const Stencil<3> sz = swing_[2].locate_leading(kz);
+  setup_axis(S.single, swing_[0], m.px, ax);
+  setup_axis(cor_single_, swing_[1], m.py, ay);
+  const float xmin = S.single.axis_min(3), xstep = S.single.axis_step(3);
+  const float ymin = cor_single_.axis_min(3), ystep = cor_single_.axis_step(3);
+  const float exmin = swing_[0].axis_min(0), exstep = swing_[0].axis_step(0);
+  const float eymin = swing_[1].axis_min(0), eystep = swing_[1].axis_step(0);
+
+  // The exact minimum over x_td and y_td at one t (positions on each table's t axis).
+  struct At {
+    float total, x, y, vs, vr, vx, vy, vz;
+  };
+  auto at = [&](float t, const AxisPos& ps, const AxisPos& pr, const AxisPos& px, const AxisPos& py,
+                const AxisPos& pz) -> At {
+    At r{};
+    stance_row(S.single, sc, sv, ps, ax.stance.data());
+    stance_row(cor_single_, rc, rv, pr, ay.stance.data());
+    if (t < tsw) {
+      const Parabola qx = terminal_parabola(0, m.vpx, t), qy = terminal_parabola(1, m.vpy, t);
+      // In u = x_td: e = p - u, so q(u) = v0 + a (u - (p - e0))^2.
+      const float bx = min_terminal(ax, xmin, xstep, tl.v[0] + qx.v0, qx.a, m.px - qx.u0, capv, &r.x, &r.vs, &r.vx);
+      const float by = min_terminal(ay, ymin, ystep, tl.v[1] + qy.v0, qy.a, m.py - qy.u0, capv, &r.y, &r.vr, &r.vy);
+      r.vz = cap(tl.v[2] + terminal_parabola(2, m.vpz, t).eval(m.pz));
+      r.total = bx + by + r.vz;
+    } else {
+      swing_row(swing_[0], ax.e0, ax.ne, xv, px, ax.swing.data());
+      swing_row(swing_[1], ay.e0, ay.ne, yv, py, ay.swing.data());
+      const float bx = min_table(ax, xmin, xstep, m.px, exmin, exstep, &r.x, &r.vs, &r.vx);
+      const float by = min_table(ay, ymin, ystep, m.py, eymin, eystep, &r.y, &r.vr, &r.vy);
+      r.vz = swing_[2].sample_sweep(0, sz.base, sz.frac, pz);
+      r.total = bx + by + r.vz;
+    }
+    return r;
+  };
+
+  const int N = num_scan_;
+  int kb = 0;
+  float best = INFINITY;
+  for (int k = 0; k < N; ++k) {
+    const float t = scan_samples_[k];
+    const At r = at(t, S.scan_t[k], scan_cor_t_[k], scan_swing_t_[0][k], scan_swing_t_[1][k], scan_swing_t_[2][k]);
+    out.t_s[k] = t;
+    out.total_value[k] = r.total;
+    out.v_sagittal[k] = r.vs;
+    out.v_coronal[k] = r.vr;
+    out.v_swing_x[k] = r.vx;
+    out.v_swing_y[k] = r.vy;
+    out.v_swing_z[k] = r.vz;
+    out.x_td_star_m[k] = r.x;
+    out.y_td_star_m[k] = s * r.y;
+    if (r.total < best) {
+      best = r.total;
+      kb = k;
+    }
+  }
+  out.num_samples = N;
+  float tb = scan_samples_[kb], xb = out.x_td_star_m[kb], yb = s * out.y_td_star_m[kb];
+  // Refinement: the vertex of the parabola through the best sample and its
+  // neighbours, evaluated exactly; kept if within refine_accept of the best.
+  if (cfg_.scan_refine && kb > 0 && kb + 1 < N) {
+    const float t0 = scan_samples_[kb - 1], t1 = tb, t2 = scan_samples_[kb + 1];
+    const float g0 = out.total_value[kb - 1], g1 = best, g2 = out.total_value[kb + 1];
+    const float a = (t1 - t0) * (g1 - g2), b = (t1 - t2) * (g1 - g0);
+    const float den = a - b;
+    if (den != 0.0f) {
+      float tr = t1 - 0.5f * ((t1 - t0) * a - (t1 - t2) * b) / den;
+      if (tr > t0 && tr < t2 && std::fabs(tr - t1) > 1e-4f) {
+        const At r = at(tr, S.single.axis_pos(2, tr), cor_single_.axis_pos(2, tr), swing_[0].axis_pos(2, tr),
+                        swing_[1].axis_pos(2, tr), swing_[2].axis_pos(2, tr));
+        if (r.total <= best + static_cast<float>(cfg_.refine_accept)) {
+          tb = tr;
+          xb = r.x;
+          yb = r.y;
+        }
+      }
+    }
+  }
+  *t_best = tb;
+  *x_best = xb;
+  *y_best = yb;
+}
+
+Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspace& ws,
+                                CoordinatorOutputs& out) const noexcept {
+  const float s = sign_of(in.stance);
+  const MirroredState m = mirror(in);
+  const Sag& S = sag_[in.sagittal_index];
+  const float tsw = static_cast<float>(cfg_.swing_terminal_s);
+  bool o[5] = {false, false, false, false, false};
+  const Tails tl = tails(m, &o[2]);
+  float t_best = 0.0f, x_best = 0.0f, y_best = 0.0f;
+  if (cfg_.search == CoordinatorConfig::Search::kFits) {
+    fits_single(m, S, tl, s, ws, out, o, &t_best, &x_best, &y_best);
+  } else {
+    scan_single(m, S, tl, s, ws, out, &t_best, &x_best, &y_best);
+    const float kz[2] = {m.pz, m.vpz};
+    o[4] |= swing_[2].locate_leading(kz).out_of_range;
+  }
+
 
   // Controls from each policy at the decision.
   const float xs[4] = {m.cx, m.vx, t_best, x_best};

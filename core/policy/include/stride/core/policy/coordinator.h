@@ -120,6 +120,37 @@ struct CoordinatorConfig {
   int true_scan_stride = 2;
   /// transition_due when the chosen t_td / t_t is at or below this (s).
   double transition_threshold_s = 0.5 * stride::tables::kControlPeriod_s;
+  /// How the single-support decision is searched.
+  /// - kTableScan (default): the exact minimum of the interpolated sum of the
+  ///   five FULL tables over the t_td samples (see scan_* below). At each t_td
+  ///   sample, x_td enters only V_s + V_x and y_td only V_r + V_y, each a
+  ///   piecewise-linear function of its decision (multilinear tables), so its
+  ///   minimum is at a breakpoint: a node of the x_td (y_td) axis or a point
+  ///   where the swing shift p - x_td is a node of the swing table's e axis;
+  ///   every breakpoint is evaluated (below swing_terminal_s the swing value is
+  ///   the analytic parabola: minimised exactly per x_td cell). Between two
+  ///   t_td nodes of the tables every such minimum is concave in t_td, so on
+  ///   the tables' t_td nodes the scan is the global minimum of the summed
+  ///   tables (the brute force of proof (a) can only be equal or worse there).
+  ///   Fixed work per cycle: no iteration count depends on the state.
+  /// - kFits: the paper's method (IV-A-2): sums of the parabolic fits give
+  ///   x_td*(t), y_td*(t), then the candidate re-ranking, refinement and
+  ///   polish configured above (num_candidates, true_scan_stride,
+  ///   polish_iterations, node_scan). Kept for comparison and as a cheaper mode.
+  /// Both fill the per-t output arrays (kTableScan: the full-table values at
+  /// the scan's x_td*(t), y_td*(t); kFits: the fits').
+  enum class Search : std::uint8_t { kTableScan = 0, kFits = 1 };
+  Search search = Search::kTableScan;
+  /// kTableScan: extra t_td samples inside the analytic terminal region
+  /// [0, swing_terminal_s) at this spacing (s), plus swing_terminal_s itself
+  /// (where the swing values switch to the tables); <= 0: only the table nodes.
+  double scan_terminal_step_s = 0.005;
+  /// kTableScan: after the scan, the parabola through the best sample and its
+  /// neighbours gives a refined t_td (the scan's value there is evaluated
+  /// exactly and kept only if at most refine_accept above the best sample),
+  /// so that t_td* can count down between table layers. false: t_td* is
+  /// always a scan sample (the minimum of the summed tables).
+  bool scan_refine = true;
 };
 
 enum class Phase : std::uint8_t { kSingleSupport = 0, kDoubleSupport = 1 };
@@ -188,10 +219,28 @@ struct CoordinatorOutputs {
   std::array<float, kMaxTdSamples> y_td_star_m{};  ///< world-side
 };
 
+inline constexpr int kMaxScanNodes = 96;  ///< nodes of a decision (x_td, y_td) or swing shift axis (kTableScan)
+
 /// Per-cycle scratch (fixed size). One per thread that calls step().
 struct CoordinatorWorkspace {
   std::array<Parabola, kMaxTdSamples> fit_s{}, fit_r{}, fit_x{}, fit_y{};
   std::array<float, kMaxTdSamples> vz{};
+  /// kTableScan: per decision axis (0 = x_td, 1 = y_td), the breakpoints of one
+  /// cycle (they depend on the swing-foot position only) and one t sample's
+  /// value profiles. Internal to Coordinator::step.
+  struct ScanAxis {
+    int n_u = 0;                                   ///< decision-axis nodes
+    int e0 = 0, ne = 0;                            ///< swing e nodes used: e0 .. e0 + ne - 1
+    int nb = 0;                                    ///< e-node breakpoints inside the decision range
+    std::array<std::uint8_t, kMaxScanNodes> ie{};  ///< per decision node: swing e index - e0
+    std::array<float, kMaxScanNodes> fe{};         ///< and fraction
+    std::array<std::uint8_t, kMaxScanNodes> bi{};  ///< per breakpoint: swing e index - e0
+    std::array<std::uint8_t, kMaxScanNodes> bj{};  ///< decision-axis cell
+    std::array<float, kMaxScanNodes> bf{};         ///< and fraction
+    std::array<float, kMaxScanNodes> stance{};     ///< V_s (V_r) at the decision nodes
+    std::array<float, kMaxScanNodes> swing{};      ///< V_x (V_y) at the swing e nodes e0..
+  };
+  std::array<ScanAxis, 2> scan{};
 };
 
 /// The coordinator: immutable after build().
@@ -250,6 +299,7 @@ class Coordinator {
     GridTable<3> fit;
     std::array<AxisPos, kMaxTdSamples> fit_t{};  ///< fit t-axis position of each t_td sample
     std::array<AxisPos, kMaxTdSamples> dbl_t{};  ///< double-table t-axis position of each t_t sample
+    std::array<AxisPos, kMaxTdSamples> scan_t{};  ///< single-table t-axis position of each scan sample
   };
 
   struct Tails {
@@ -262,6 +312,12 @@ class Coordinator {
                                   bool* oor) const noexcept;
 
   Status step_single(const CoordinatorInputs& in, CoordinatorWorkspace& ws, CoordinatorOutputs& out) const noexcept;
+  /// kTableScan's search: the minimum (t_td, x_td, y_td mirrored) and the per-t outputs.
+  void scan_single(const MirroredState& m, const Sag& S, const Tails& tl, float s, CoordinatorWorkspace& ws,
+                   CoordinatorOutputs& out, float* t_best, float* x_best, float* y_best) const noexcept;
+  /// kFits' search (the paper's method with re-ranking and polish).
+  void fits_single(const MirroredState& m, const Sag& S, const Tails& tl, float s, CoordinatorWorkspace& ws,
+                   CoordinatorOutputs& out, bool* oor, float* t_best, float* x_best, float* y_best) const noexcept;
   Status step_double(const CoordinatorInputs& in, CoordinatorWorkspace& ws, CoordinatorOutputs& out) const noexcept;
 
   CoordinatorConfig cfg_{};
@@ -276,6 +332,11 @@ class Coordinator {
   std::array<AxisPos, kMaxTdSamples> cor_dbl_t_{};
   std::array<AxisPos, kMaxTdSamples> swing_fit_t_[2]{};
   std::array<AxisPos, kMaxTdSamples> swing_z_t_{};
+  // kTableScan: the t_td scan samples and their positions on each table's t axis.
+  std::array<float, kMaxTdSamples> scan_samples_{};
+  std::array<AxisPos, kMaxTdSamples> scan_cor_t_{};
+  std::array<AxisPos, kMaxTdSamples> scan_swing_t_[3]{};
+  int num_scan_ = 0;
   std::array<float, kMaxTdSamples> td_samples_{};
   std::array<float, kMaxTdSamples> dt_samples_{};
   int num_td_ = 0;

@@ -1,0 +1,138 @@
+// The coordinator's whole cycle on the REAL embedded tables (stride_tables_blobs),
+// both single-support searches side by side in one run:
+//   search 0 = kTableScan (default: exact minimum of the summed full tables),
+//   search 1 = kFits (the paper's fits + re-ranking + polish; session 1's default).
+// States: a walk (consecutive 400 Hz cycles of the point-mass walker at
+// v_des 0.56 with lateral pushes, so the tables' working set moves as on the
+// robot) or shuffled single-support states of that walk with random velocity
+// offsets and a random sagittal set (cache-unfriendly). Per-call wall time
+// (steady_clock) and thread CPU time as median / p99 / p99.9 counters.
+// Run under `chrt -f 50` on a loaded machine; quote `uptime` with the figures.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <ctime>
+#include <random>
+#include <vector>
+
+#include "../../policy/walker.h"
+#include "stride/core/policy/coordinator.h"
+#include "stride/core/policy/policy_tables.h"
+#include "stride/tables/blobs.h"
+
+namespace {
+using namespace stride::core;
+using namespace stride::core::policy;
+
+struct RealTables {
+  PolicyTables walking;
+  StandingTables standing;
+  AssemblyReport report;
+  Status st = Status::kNotReady;
+  RealTables() { st = assemble_policy_tables(stride::tables::embedded_blobs(), &walking, &standing, &report); }
+};
+const RealTables& real() {
+  static const RealTables r;
+  return r;
+}
+
+// Inputs of a walk: every cycle (single and double support) of 20 s of walking,
+// pushed laterally (0.38 m/s) every 3 s, alternating sides.
+const std::vector<CoordinatorInputs>& walk_states() {
+  static const std::vector<CoordinatorInputs> v = [] {
+    std::vector<CoordinatorInputs> r;
+    Coordinator c;
+    if (Coordinator::build(real().walking, CoordinatorConfig{}, &c) != Status::kOk) return r;
+    stride::test::PointMassWalker w(c);
+    w.sagittal_index = c.sagittal_index_for(0.56);
+    double next_push = 3.0, dir = 1.0;
+    while (w.s.t_s < 20.0 && w.step()) {
+      r.push_back(w.inputs());
+      if (w.s.t_s >= next_push) {
+        w.push(0.0, dir * 0.38);
+        dir = -dir;
+        next_push += 3.0;
+      }
+    }
+    return r;
+  }();
+  return v;
+}
+
+void BM_RealCycle(benchmark::State& state) {
+  if (real().st != Status::kOk) {
+    state.SkipWithError("embedded tables did not assemble");
+    return;
+  }
+  CoordinatorConfig cfg;
+  cfg.search = state.range(0) == 0 ? CoordinatorConfig::Search::kTableScan : CoordinatorConfig::Search::kFits;
+  Coordinator c;
+  if (Coordinator::build(real().walking, cfg, &c) != Status::kOk) {
+    state.SkipWithError("build failed");
+    return;
+  }
+  const int mode = static_cast<int>(state.range(1));  // 0 walk (all cycles), 1 walk (single support only), 2 shuffled
+  std::vector<CoordinatorInputs> ins;
+  for (const auto& in : walk_states())
+    if (mode == 0 || in.phase == Phase::kSingleSupport) ins.push_back(in);
+  if (ins.empty()) {
+    state.SkipWithError("no walk states");
+    return;
+  }
+  if (mode == 2) {
+    std::mt19937 rng(11);
+    std::shuffle(ins.begin(), ins.end(), rng);
+    std::uniform_real_distribution<double> U(-0.3, 0.3);
+    for (auto& in : ins) {
+      in.cdot_mps[0] += U(rng);
+      in.cdot_mps[1] += U(rng);
+      in.sagittal_index = static_cast<int>(rng() % static_cast<unsigned>(c.num_sagittal()));
+    }
+  }
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs out;
+  std::vector<double> ns, cpu;
+  ns.reserve(1 << 20);
+  cpu.reserve(1 << 20);
+  auto thread_ns = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return 1e9 * static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec);
+  };
+  std::size_t i = 0;
+  const std::size_t n = ins.size();
+  for (auto _ : state) {
+    const CoordinatorInputs& in = ins[i % n];
+    const double c0 = thread_ns();
+    const auto t0 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(c.step(in, ws, out));
+    const auto t1 = std::chrono::steady_clock::now();
+    const double c1 = thread_ns();
+    benchmark::ClobberMemory();
+    if (ns.size() < ns.capacity()) {
+      ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+      cpu.push_back(c1 - c0);
+    }
+    ++i;
+  }
+  std::sort(ns.begin(), ns.end());
+  std::sort(cpu.begin(), cpu.end());
+  auto pct = [](const std::vector<double>& v, double p) {
+    return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+  };
+  state.counters["median_ns"] = pct(ns, 0.5);
+  state.counters["p99_ns"] = pct(ns, 0.99);
+  state.counters["p999_ns"] = pct(ns, 0.999);
+  state.counters["max_ns"] = ns.empty() ? 0.0 : ns.back();
+  state.counters["cpu_median_ns"] = pct(cpu, 0.5);
+  state.counters["cpu_p999_ns"] = pct(cpu, 0.999);
+  state.counters["samples"] = static_cast<double>(ns.size());
+}
+BENCHMARK(BM_RealCycle)
+    ->ArgsProduct({{0, 1}, {0, 1, 2}})
+    ->ArgNames({"fits", "states"})
+    ->MinTime(2.0)
+    ->Unit(benchmark::kMicrosecond);
+
+}  // namespace
