@@ -19,7 +19,7 @@ stride_simbody_target(stride_simhost_world)
 
 # Emulated CAN nodes, bus faults, scenarios, sessions (C++20, no Simbody headers).
 find_package(nlohmann_json REQUIRED)
-add_library(stride_simhost STATIC src/nodes.cc src/fault_bus.cc src/stand_pd.cc src/scenario.cc src/session.cc)
+add_library(stride_simhost STATIC src/nodes.cc src/fault_bus.cc src/lockstep_gate.cc src/stand_pd.cc src/scenario.cc src/session.cc)
 target_include_directories(stride_simhost PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(stride_simhost PUBLIC stride_simhost_world stride_drivers stride_core_model
   PRIVATE nlohmann_json::nlohmann_json stride_warnings)

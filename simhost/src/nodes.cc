@@ -406,8 +406,9 @@ void NodeEmulator::serviceHeartbeats(double t_s) {
   next_heartbeat_s_ += kHeartbeatPeriod_ms * 1e-3;
   if (next_heartbeat_s_ <= t_s) next_heartbeat_s_ = t_s + kHeartbeatPeriod_ms * 1e-3;
   updateFaults();
+  // Queued, not sent: they go out with the next poll(), ahead of that SYNC's answers, so a
+  // lockstep master reads them in a fixed cycle (not whenever the integration ends).
   for (int ni = 0; ni < kNumNodes; ++ni) heartbeat(ni);
-  flush();
 }
 
 void NodeEmulator::advancePeriod() {

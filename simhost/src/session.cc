@@ -114,7 +114,10 @@ SimSession::SimSession(const Scenario& scenario, const BusMap& map, std::span<Ca
     }
   }
   nodes_->setFrameTap([this](const FrameEvent& e) { logFrame(e); });
-  nodes_->boot();
+  if (!opt_.defer_boot) {
+    nodes_->boot();
+    booted_ = true;
+  }
   nodes_->serviceHeartbeats(0.0);  // heartbeats on the session clock from now on
   logTruth();
 }
@@ -188,6 +191,10 @@ void SimSession::updateBusFaults() {
 }
 
 int SimSession::poll() {
+  if (!booted_) {
+    nodes_->boot();
+    booted_ = true;
+  }
   updateBusFaults();
   return nodes_->poll();
 }
@@ -357,6 +364,11 @@ Summary SimSession::summary() const {
   s.pushes = applied_;
   s.frames_rx = frames_rx_;
   s.frames_tx = frames_tx_;
+  for (const auto& fb : fbus_) {
+    const BusCounters c = fb->counters();
+    s.frames_lost += c.lost;
+    s.frames_corrupted += c.rx_corrupted;
+  }
   s.emcy = nodes_->emcyCount();
   s.syncs = nodes_->syncs();
   s.sim_steps = g.steps;
@@ -397,6 +409,8 @@ std::string SimSession::summaryJson() const {
   j["pushes_applied"] = pushes;
   j["frames_from_master"] = s.frames_rx;
   j["frames_from_nodes"] = s.frames_tx;
+  j["frames_lost"] = s.frames_lost;
+  j["frames_corrupted"] = s.frames_corrupted;
   j["emcy_sent"] = s.emcy;
   j["sync_periods"] = s.syncs;
   j["sim_steps"] = s.sim_steps;

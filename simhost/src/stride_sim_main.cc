@@ -4,6 +4,7 @@
 // or in real time (physics paced to the wall clock; the firmware's SYNC is the time
 // master), and writes the log and the JSON summary. See simhost/README.md.
 #include <CLI/CLI.hpp>
+#include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
@@ -21,6 +22,7 @@
 #include "stride/drivers/bus_map_io.h"
 #include "stride/drivers/socketcan_bus.h"
 #include "stride/drivers/virtual_bus.h"
+#include "stride/simhost/lockstep_gate.h"
 #include "stride/simhost/session.h"
 
 using namespace stride;
@@ -32,19 +34,40 @@ volatile std::sig_atomic_t g_stop = 0;
 void onSignal(int) { g_stop = 1; }
 
 // Sends one operator command to the firmware's control socket (Unix datagram; a
-// leading '@' is the abstract namespace). Best effort: the answer is not awaited.
-void sendControl(const std::string& path, const std::string& text) {
-  if (path.empty()) return;
+// leading '@' is the abstract namespace) and waits (at most timeout_ms) for its answer:
+// the firmware answers "ok queued ..." once the command is in its RT thread's queue.
+// In lockstep the simulator does this before it answers the SYNC, so the firmware's
+// cycle that reads those answers is the one that takes the command: a fixed cycle,
+// whatever the timing. Returns false (and prints why) without an "ok" answer.
+bool sendControl(const std::string& path, const std::string& text, int timeout_ms) {
+  if (path.empty()) return true;
   const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) return;
+  if (fd < 0) return false;
+  sockaddr_un self{};
+  self.sun_family = AF_UNIX;  // autobind an abstract address so the firmware can answer
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&self), sizeof(sa_family_t)) != 0) {
+    ::close(fd);
+    return false;
+  }
   sockaddr_un a{};
   a.sun_family = AF_UNIX;
   std::size_t n = std::min(path.size(), sizeof(a.sun_path) - 1);
   std::memcpy(a.sun_path, path.data(), n);
   if (path[0] == '@') a.sun_path[0] = '\0';
   const socklen_t len = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + n + (path[0] == '@' ? 0 : 1));
-  (void)::sendto(fd, text.data(), text.size(), 0, reinterpret_cast<sockaddr*>(&a), len);
+  bool ok = ::sendto(fd, text.data(), text.size(), 0, reinterpret_cast<sockaddr*>(&a), len) >= 0;
+  char buf[256] = {};
+  if (ok) {
+    pollfd p{fd, POLLIN, 0};
+    ok = ::poll(&p, 1, timeout_ms) > 0;
+    const ssize_t r = ok ? ::recv(fd, buf, sizeof buf - 1, 0) : -1;
+    ok = r >= 2 && std::strncmp(buf, "ok", 2) == 0;
+  }
   ::close(fd);
+  if (!ok)
+    std::fprintf(stderr, "stride-sim: operator command \"%s\" to %s: %s\n", text.c_str(), path.c_str(),
+                 buf[0] != 0 ? buf : "no answer");
+  return ok;
 }
 
 std::string commandText(const CommandSpec& c) {
@@ -61,7 +84,7 @@ std::string commandText(const CommandSpec& c) {
 int main(int argc, char** argv) {
   CLI::App app{"stride-sim: the Simbody robot and its emulated CAN nodes"};
   std::string scenario_path, bus_kind = "virtual", timing = "lockstep", log_path, summary_path, bus_map_path;
-  std::string prefix, control_socket;
+  std::string prefix, control_socket, ready_file;
   bool vbus_logical = false, no_frames = false;
   double idle_timeout_s = 10.0;
   app.add_option("scenario", scenario_path, "scenario JSON file (simhost/README.md)")->required();
@@ -78,6 +101,8 @@ int main(int argc, char** argv) {
   app.add_option("--summary", summary_path, "JSON summary (default: stdout)");
   app.add_option("--control-socket", control_socket, "send the scenario's operator commands to this firmware socket");
   app.add_option("--idle-timeout", idle_timeout_s, "lockstep: give up after this long without a SYNC [s]");
+  app.add_option("--ready-file", ready_file,
+                 "write this file once the buses are open and the nodes are up (start the master after it)");
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);  // stop early, still writing the log and the summary
@@ -127,10 +152,16 @@ int main(int argc, char** argv) {
     ptrs.push_back(bus.get());
     buses.push_back(std::move(bus));
   }
+  // Lockstep: the nodes see the buses through a gate that releases one whole cycle (up
+  // to SYNC k) on every bus at once, handled in bus order (deterministic; lockstep_gate.h).
+  const bool lockstep = timing == "lockstep";
+  LockstepGate gate(ptrs);
   SessionOptions so;
   so.log_path = log_path;
   so.log_frames = !no_frames;
-  SimSession session(sc, map, ptrs, so);
+  so.defer_boot = lockstep;  // boot-ups with the first cycle: the same log whatever the start order
+  SimSession session(sc, map, lockstep ? gate.buses() : std::span<drivers::CanBus* const>(ptrs), so);
+  if (!ready_file.empty()) std::ofstream(ready_file) << "ready\n";
   std::fprintf(stderr, "stride-sim: scenario \"%s\", %d buses (%s), %s timing, %.1f s\n", sc.name.c_str(),
                map.num_buses, bus_kind.c_str(), timing.c_str(), sc.duration_s);
   using clock = std::chrono::steady_clock;
@@ -139,30 +170,39 @@ int main(int argc, char** argv) {
   auto last_sync = clock::now();
   int rc = 0;
   auto forwardCommands = [&] {
-    for (const CommandSpec& c : session.takeDueCommands()) sendControl(control_socket, commandText(c));
+    for (const CommandSpec& c : session.takeDueCommands()) (void)sendControl(control_socket, commandText(c), 2000);
   };
-  if (timing == "lockstep") {
+  if (lockstep) {
+    // One cycle: wait until SYNC k is held on every bus; forward the operator commands due
+    // (acknowledged: queued in the firmware before it can read this cycle's answers);
+    // release the cycle; the nodes latch, sample and answer (bus order); integrate.
+    // Ends at the scenario's end, or when the master stops the nodes (NMT stop to all on
+    // every bus: the firmware's shutdown), or (an error) after idle_timeout_s without SYNC.
     while (!session.finished() && !g_stop) {
-      forwardCommands();
-      const int periods = session.poll();
-      if (periods > 0) {
+      if (gate.cycleReady()) {
+        forwardCommands();
+        gate.releaseCycle();
+        const int periods = session.poll();
         last_sync = clock::now();
-        // Buses deliver independently: let this SYNC reach every bus (bounded: a lost
-        // SYNC never comes) before the period is integrated.
-        for (int spin = 0; spin < 40 && !session.nodes().syncSeenOnAllBuses(); ++spin) {
-          (void)ptrs[0]->wait_readable(50000);
-          (void)session.poll();
-        }
         for (int i = 0; i < periods && !session.finished(); ++i) session.advancePeriod();
         continue;
+      }
+      if (gate.masterStopped()) {
+        gate.releaseAll();
+        (void)session.poll();
+        std::fprintf(stderr, "stride-sim: the master stopped the nodes (NMT stop): ending the run\n");
+        break;
       }
       if (std::chrono::duration<double>(clock::now() - last_sync).count() > idle_timeout_s) {
         std::fprintf(stderr, "stride-sim: no SYNC for %.1f s: the master is gone; stopping\n", idle_timeout_s);
         rc = 4;
         break;
       }
-      (void)ptrs[0]->wait_readable(1000000);  // 1 ms; SYNC goes out on every bus
+      (void)gate.waitAndPump(1000000);  // 1 ms
     }
+    if (session.finished())
+      std::fprintf(stderr, "stride-sim: scenario finished at t = %.4f s; the nodes stop answering\n",
+                   session.world().time_s());
   } else {
     // Real time: physics follows the wall clock; SYNCs are handled when they arrive
     // (sampled at the physics time then, within one integration step).

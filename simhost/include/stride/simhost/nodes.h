@@ -97,7 +97,9 @@ class NodeEmulator {
   /// Sends the heartbeats that fell due by time t_s [s] on the caller's clock. Once
   /// called, heartbeats follow that clock only (SimSession uses its session clock, which
   /// runs on the hoist too, so a master's preflight sees heartbeats before the release);
-  /// otherwise they follow simulated time in advanceSteps().
+  /// otherwise they follow simulated time in advanceSteps(). The heartbeats are queued and
+  /// sent by the next poll(), ahead of the answers to the SYNC it handles (a lockstep master
+  /// then sees them in a fixed cycle, whatever the timing of the two processes).
   void serviceHeartbeats(double t_s);
 
   /// Adds a node-level fault (any time; takes effect when its window starts).

@@ -39,6 +39,10 @@ struct SessionOptions {
   std::string log_path;        ///< empty: no log
   bool log_frames = true;      ///< bus traffic in the log
   int log_every_periods = 1;   ///< truth record decimation
+  /// Send the nodes' boot-up heartbeats at the first poll() instead of at construction
+  /// (a lockstep simulator process: the boot-ups then reach a master that attached
+  /// after the simulator started, in a fixed place of the log, whatever the start order).
+  bool defer_boot = false;
 };
 
 /// A push as applied (for the summary).
@@ -68,6 +72,7 @@ struct Summary {
   int step_count = 0;               ///< touchdowns (either foot) after the first lift-off
   std::vector<AppliedPush> pushes;
   std::uint64_t frames_rx = 0, frames_tx = 0, emcy = 0, syncs = 0;
+  std::uint64_t frames_lost = 0, frames_corrupted = 0;  ///< by the scenario's bus faults (all buses)
   std::int64_t sim_steps = 0;
   double wall_s = 0.0;
   double real_time_factor = 0.0;    ///< simulated / wall time
@@ -129,6 +134,7 @@ class SimSession {
   std::FILE* log_ = nullptr;
   std::vector<double> rec_;
   bool released_ = false;
+  bool booted_ = false;
   double clock_s_ = 0.0;
   double hold_s_ = 0.0;
   std::size_t next_command_ = 0;

@@ -1,0 +1,105 @@
+#include "stride/simhost/lockstep_gate.h"
+
+#include <array>
+
+#include "stride/drivers/protocol.h"
+
+namespace stride::simhost {
+
+using namespace stride::drivers;
+
+namespace {
+bool isSync(const CanFrame& f) { return f.id == proto::kCobSync && f.flags == 0; }
+bool isStopAll(const CanFrame& f) {
+  const auto stop = static_cast<std::uint8_t>(proto::NmtCommand::kStop);
+  const auto reset = static_cast<std::uint8_t>(proto::NmtCommand::kResetNode);
+  return f.id == proto::kCobNmt && f.len == 2 && f.flags == 0 && f.data[1] == 0 &&
+         (f.data[0] == stop || f.data[0] == reset);
+}
+}  // namespace
+
+void GateBus::pump() {
+  std::array<CanFrame, 64> buf;
+  for (int guard = 0; guard < 1024; ++guard) {
+    const IoResult r = inner_.read(buf);
+    for (std::uint32_t i = 0; i < r.count; ++i) {
+      held_.push_back(buf[i]);
+      if (isSync(buf[i])) ++syncs_held_;
+    }
+    if (r.count < buf.size()) break;
+  }
+}
+
+bool GateBus::holdsMasterStop() const {
+  if (syncs_held_ > 0) return false;
+  for (const CanFrame& f : held_)
+    if (isStopAll(f)) return true;
+  return false;
+}
+
+std::size_t GateBus::countToSync() const {
+  std::size_t n = 0;
+  for (const CanFrame& f : held_) {
+    ++n;
+    if (isSync(f)) return n;
+  }
+  return n;  // no SYNC: everything
+}
+
+IoResult GateBus::read(std::span<CanFrame> out) noexcept {
+  IoResult r;
+  while (release_ > 0 && r.count < out.size()) {
+    const CanFrame& f = held_.front();
+    if (isSync(f)) --syncs_held_;
+    out[r.count++] = f;
+    held_.pop_front();
+    --release_;
+  }
+  return r;
+}
+
+LockstepGate::LockstepGate(std::span<CanBus* const> raw_buses) {
+  for (CanBus* b : raw_buses) {
+    raw_.push_back(b);
+    gates_.push_back(std::make_unique<GateBus>(*b));
+    ptrs_.push_back(gates_.back().get());
+  }
+}
+
+bool LockstepGate::waitAndPump(std::int64_t timeout_ns) {
+  bool any = false;
+  // Wait on the first bus that is not yet complete (SYNC goes out on every bus last).
+  CanBus* wait_on = raw_.empty() ? nullptr : raw_.front();
+  for (std::size_t b = 0; b < gates_.size(); ++b)
+    if (!gates_[b]->holdsSync()) {
+      wait_on = raw_[b];
+      break;
+    }
+  if (wait_on != nullptr) any = wait_on->wait_readable(timeout_ns);
+  for (auto& g : gates_) g->pump();
+  return any;
+}
+
+bool LockstepGate::cycleReady() const {
+  if (gates_.empty()) return false;
+  for (const auto& g : gates_)
+    if (!g->holdsSync()) return false;
+  return true;
+}
+
+bool LockstepGate::masterStopped() const {
+  if (gates_.empty()) return false;
+  for (const auto& g : gates_)
+    if (!g->holdsMasterStop()) return false;
+  return true;
+}
+
+void LockstepGate::releaseCycle() {
+  for (auto& g : gates_) g->releaseCycle();
+}
+
+void LockstepGate::releaseAll() {
+  for (auto& g : gates_) g->releaseAll();
+}
+
+}  // namespace stride::simhost
