@@ -97,6 +97,24 @@ TEST(FirmwareCycle, OperatorCommands) {
   EXPECT_EQ(rig.cycle.mode(), Mode::kStand);
 }
 
+// Stop from walk waits for the walk controller (it slows down and ends in
+// double support first): the mode stays walk until stopped(), then stand.
+TEST(FirmwareCycle, StopWaitsForTheWalkControllerToFinish) {
+  Rig rig;
+  ASSERT_TRUE(rig.run_until(Mode::kStand));
+  rig.command(fw::CommandKind::kStartWalking);
+  rig.run();
+  ASSERT_EQ(rig.cycle.mode(), Mode::kWalk);
+  rig.walk.stop_done = false;
+  rig.command(fw::CommandKind::kStop);
+  rig.run(10);
+  EXPECT_TRUE(rig.walk.stop_requested);
+  EXPECT_EQ(rig.cycle.mode(), Mode::kWalk);
+  rig.walk.stop_done = true;
+  rig.run();
+  EXPECT_EQ(rig.cycle.mode(), Mode::kStand);
+}
+
 TEST(FirmwareCycle, CalibrationOffsetsAndSigns) {
   auto cfg = stride::test::default_config();
   cfg.joints[3].sign = -1.0;

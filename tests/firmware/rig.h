@@ -30,8 +30,12 @@ class ScriptedController final : public stride::firmware::ModeController {
     tau = out;
     return status;
   }
+  void request_stop() noexcept override { stop_requested = true; }
+  bool stopped() const noexcept override { return stop_done; }
   stride::firmware::Torques out{};
   stride::core::Status status = stride::core::Status::kOk;
+  bool stop_requested = false;
+  bool stop_done = true;  ///< what stopped() answers (true: a stop completes at once)
 };
 
 struct Rig {
