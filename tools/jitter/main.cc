@@ -38,6 +38,7 @@
 #include "stride/firmware/rt.h"
 #ifdef STRIDE_FIRMWARE_HAVE_CORE
 #include "stride/firmware/core_stand.h"
+#include "stride/firmware/core_walk.h"
 #endif
 
 namespace fw = stride::firmware;
@@ -199,7 +200,16 @@ int main(int argc, char** argv) {
     nodes.q_raw[s * 4 + 3] = 0.5;
   }
 #endif
-  fw::PostureHoldAdapter walk_ctrl(cfg, "walk posture-hold adapter");
+  fw::PostureHoldAdapter walk_adapter(cfg, "walk posture-hold adapter (no coordinator built in)");
+  fw::ModeController* walk_ctrl = &walk_adapter;
+#if defined(STRIDE_FIRMWARE_HAVE_CORE) && defined(STRIDE_FIRMWARE_HAVE_TABLES)
+  std::unique_ptr<fw::CoreWalkController> core_walk;
+  if (core_tables->walking_ready) {
+    core_walk = std::make_unique<fw::CoreWalkController>(&core_tables->coordinator);
+    walk_ctrl = core_walk.get();
+  }
+#endif
+  if (walk) std::fprintf(stderr, "stride-jitter: walk controller: %s\n", walk_ctrl->name());
   fw::Logger logger(cfg.log_ring_records);
   std::string err;
   if (!logger.start("", err)) return 4;
@@ -210,7 +220,7 @@ int main(int argc, char** argv) {
   fw::CycleResources res;
   res.io = &io;
   res.stand = stand_ctrl;
-  res.walk = &walk_ctrl;
+  res.walk = walk_ctrl;
   res.commands = &commands;
   res.estop = &estop;
   res.status = &status;
