@@ -69,6 +69,62 @@ TEST(Coordinator, DecisionWithinOnePercentOfBruteForceOnSyntheticTables) {
   std::printf("%s\n", stats.summary().c_str());
 }
 
+// kTableScan without its refinement returns the minimum of the summed tables
+// over its samples, which contain every t_td node and the brute force's t
+// samples below swing_terminal_s; between nodes the per-t minimum is concave in
+// t_td. So the brute force (a grid over the same function) can never beat it.
+TEST(Coordinator, TableScanIsNeverWorseThanTheBruteForce) {
+  stride::test::Bundle b = stride::test::make_synthetic_bundle(7);
+  CoordinatorConfig cfg;
+  cfg.swing_effort_weight = {1e-3, 1e-3, 1e-3};
+  cfg.scan_refine = false;
+  Coordinator c;
+  ASSERT_EQ(Coordinator::build(b.tables, cfg, &c), Status::kOk);
+  std::mt19937 rng(43);
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs out;
+  stride::test::BruteForceStats stats;
+  for (int i = 0; i < 1000; ++i) {
+    const CoordinatorInputs in = random_single(rng);
+    const Status st = c.step(in, ws, out);
+    ASSERT_TRUE(st == Status::kOk || st == Status::kOutOfRange) << to_string(st);
+    const auto bf = stride::test::brute_force(c, in, 121, 61, 41);
+    stats.add(c, in, out, bf);
+    // float rounding only (values ~1..100)
+    ASSERT_LE(stats.last_excess, 2e-5 * std::fabs(bf.best) + 1e-5) << "state " << i << " t*=" << out.t_decision_s
+                                                                     << " bf t=" << bf.t;
+    // The per-t outputs hold the scan: their minimum is the decision's value.
+    float mn = INFINITY;
+    for (int k = 0; k < out.num_samples; ++k) mn = std::min(mn, out.total_value[k]);
+    ASSERT_NEAR(mn, out.values.total(), 1e-4f * std::fabs(mn) + 1e-4f) << "state " << i;
+  }
+  std::printf("kTableScan (no refinement): %s\n", stats.summary().c_str());
+}
+
+// The paper's fit-based search (kFits) stays available and within 1 % on the
+// synthetic tables.
+TEST(Coordinator, FitsSearchWithinOnePercentOfBruteForceOnSyntheticTables) {
+  stride::test::Bundle b = stride::test::make_synthetic_bundle(7);
+  CoordinatorConfig cfg;
+  cfg.swing_effort_weight = {1e-3, 1e-3, 1e-3};
+  cfg.search = CoordinatorConfig::Search::kFits;
+  Coordinator c;
+  ASSERT_EQ(Coordinator::build(b.tables, cfg, &c), Status::kOk);
+  std::mt19937 rng(44);
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs out;
+  stride::test::BruteForceStats stats;
+  for (int i = 0; i < 1000; ++i) {
+    const CoordinatorInputs in = random_single(rng);
+    const Status st = c.step(in, ws, out);
+    ASSERT_TRUE(st == Status::kOk || st == Status::kOutOfRange) << to_string(st);
+    const auto bf = stride::test::brute_force(c, in, 121, 61, 41);
+    stats.add(c, in, out, bf);
+    ASSERT_LE(stats.last_excess, 0.01 * bf.range) << "state " << i;
+  }
+  std::printf("kFits: %s\n", stats.summary().c_str());
+}
+
 TEST(Coordinator, CoronalMirrorIsHandledInside) {
   Fixture f;
   std::mt19937 rng(3);
@@ -292,7 +348,9 @@ TEST(Coordinator, TerminalSwingControllerMeetsTheTarget) {
         v += static_cast<float>(dt * a);
       }
       EXPECT_NEAR(e, 0.0f, 1e-4f);
-      if (free == 0) EXPECT_NEAR(v, 0.0f, 1e-3f);
+      if (free == 0) {
+        EXPECT_NEAR(v, 0.0f, 1e-3f);
+      }
       // The predicted cost of the plan (a cubic sampled at 400 Hz: within 20 %).
       const float predicted = c.terminal_parabola(0, v_start, 0.03f).eval(e_start);
       EXPECT_NEAR(cost, predicted, 0.2 * predicted + 1e-6);

@@ -133,7 +133,24 @@ TEST(Walker, WalksFromRestToVdesWithin3sAndHoldsWithin5Percent) {
     ++checked;
   }
   EXPECT_GT(checked, 8);
-  std::printf("steps %d, step widths: last %.3f m; speeds %s\n", w.s.steps, w.step_width.back(), speeds_str(w).c_str());
+  // Walking quality figures (printed, compared across searches in the report):
+  // mean |step speed - v_des| after 3 s, and the mean summed value at the
+  // decision over single support after 3 s (the tables' cost-to-go estimate).
+  double err = 0.0, val = 0.0;
+  int ne = 0, nv = 0;
+  for (auto [t, v] : sp)
+    if (t - 0.6 >= 3.0) {
+      err += std::fabs(v - v_des);
+      ++ne;
+    }
+  for (const auto& r : w.log)
+    if (r.t_s >= 3.0 && r.phase == Phase::kSingleSupport) {
+      val += r.values.total();
+      ++nv;
+    }
+  std::printf("steps %d, step widths: last %.3f m; mean |v - v_des| %.4f m/s; mean single-support value %.3f; "
+              "speeds %s\n",
+              w.s.steps, w.step_width.back(), ne ? err / ne : 0.0, nv ? val / nv : 0.0, speeds_str(w).c_str());
 }
 
 double mean_speed(const PointMassWalker& w, double t0, double t1) {
@@ -209,7 +226,13 @@ TEST_P(WalkerPush, RecoversA038mpsLateralVelocityChange) {
   // Recovered: still walking 5 s later, at about the gait it had before the push
   // (the walk may settle on a neighbouring limit cycle: speed within 15 %, step
   // width within 6 cm).
-  EXPECT_NEAR(mean_speed(w, t_push + 3.0, t_push + 5.0), before, 0.15 * before);
+  const double after = mean_speed(w, t_push + 3.0, t_push + 5.0);
+  double max_dy = 0.0;  // largest lateral CoM excursion from the stance foot after the push
+  for (const auto& r : w.log)
+    if (r.t_s >= t_push) max_dy = std::max(max_dy, std::fabs(r.c_rel[1]));
+  std::printf("push phase %d dir %+.0f at %.3f s: speed %.3f -> %.3f m/s, width %.3f -> %.3f m, max |c_y| %.3f m\n",
+              phase, dir, t_push, before, after, width_before, w.step_width.back(), max_dy);
+  EXPECT_NEAR(after, before, 0.15 * before);
   EXPECT_NEAR(w.step_width.back(), width_before, 0.06);
 }
 

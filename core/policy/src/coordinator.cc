@@ -53,33 +53,31 @@ Parabola fit_at(const GridTable<R>& t, const Stencil<R>& s, AxisPos p) noexcept 
 // --- kTableScan helpers: field 0 of a table along one axis, for a fixed state.
 
 // Rank-4 stance table along its last axis (all n nodes), bilinear in axes 0, 1
-// (fractions f0, f1, d at the lower corner of axes 0..2) and linear in axis 2 (t).
+// (fractions f0, f1; d at the lower corner of axes 0..2) and linear in axis 2 (t).
+// Written for the vectoriser (see CMakeLists.txt): no aliasing, no branches inside.
 template <typename T>
-void stance_row(const T* d, std::size_t s0, std::size_t s1, std::size_t s2, int n, float f0, float f1, float ft,
-                float scale, float offset, float* out) noexcept {
-  const T* a = d;
-  const T* b = d + s1;
-  const T* c = d + s0;
-  const T* e = d + s0 + s1;
-  for (int j = 0; j < n; ++j) {
-    const float v0 = static_cast<float>(a[j]) + f1 * (static_cast<float>(b[j]) - static_cast<float>(a[j]));
-    const float v1 = static_cast<float>(c[j]) + f1 * (static_cast<float>(e[j]) - static_cast<float>(c[j]));
-    out[j] = v0 + f0 * (v1 - v0);
+void stance_row(const T* __restrict d, std::size_t s0, std::size_t s1, std::size_t s2, int n, float f0, float f1,
+                float ft, float scale, float offset, float* __restrict out) noexcept {
+  const float w11 = f0 * f1, w10 = f0 - w11, w01 = f1 - w11, w00 = 1.0f - f0 - f1 + w11;
+  const T* __restrict a = d;
+  const T* __restrict b = d + s1;
+  const T* __restrict c = d + s0;
+  const T* __restrict e = d + s0 + s1;
+  if (ft == 0.0f) {
+    const float k00 = scale * w00, k01 = scale * w01, k10 = scale * w10, k11 = scale * w11;
+    for (int j = 0; j < n; ++j)
+      out[j] = offset + k00 * static_cast<float>(a[j]) + k01 * static_cast<float>(b[j]) +
+               k10 * static_cast<float>(c[j]) + k11 * static_cast<float>(e[j]);
+    return;
   }
-  if (ft != 0.0f) {
-    a += s2;
-    b += s2;
-    c += s2;
-    e += s2;
-    for (int j = 0; j < n; ++j) {
-      const float v0 = static_cast<float>(a[j]) + f1 * (static_cast<float>(b[j]) - static_cast<float>(a[j]));
-      const float v1 = static_cast<float>(c[j]) + f1 * (static_cast<float>(e[j]) - static_cast<float>(c[j]));
-      const float w = v0 + f0 * (v1 - v0);
-      out[j] += ft * (w - out[j]);
-    }
-  }
-  if (scale != 1.0f || offset != 0.0f)
-    for (int j = 0; j < n; ++j) out[j] = offset + scale * out[j];
+  const float g = 1.0f - ft;
+  const float k00 = scale * g * w00, k01 = scale * g * w01, k10 = scale * g * w10, k11 = scale * g * w11;
+  const float h00 = scale * ft * w00, h01 = scale * ft * w01, h10 = scale * ft * w10, h11 = scale * ft * w11;
+  for (int j = 0; j < n; ++j)
+    out[j] = offset + k00 * static_cast<float>(a[j]) + k01 * static_cast<float>(b[j]) +
+             k10 * static_cast<float>(c[j]) + k11 * static_cast<float>(e[j]) + h00 * static_cast<float>(a[j + s2]) +
+             h01 * static_cast<float>(b[j + s2]) + h10 * static_cast<float>(c[j + s2]) +
+             h11 * static_cast<float>(e[j + s2]);
 }
 
 void stance_row(const GridTable<4>& g, const AxisPos& p0, const AxisPos& p1, const AxisPos& pt, float* out) noexcept {
@@ -96,16 +94,14 @@ void stance_row(const GridTable<4>& g, const AxisPos& p0, const AxisPos& p1, con
 
 // Rank-3 swing table {e, v, t} at e nodes e0 .. e0 + ne - 1, linear in v and t.
 template <typename T>
-void swing_row(const T* d, std::size_t s0, std::size_t s1, std::size_t s2, int ne, float fv, float ft, float scale,
-               float offset, float* out) noexcept {
+void swing_row(const T* __restrict d, std::size_t s0, std::size_t s1, std::size_t s2, int ne, float fv, float ft,
+               float scale, float offset, float* __restrict out) noexcept {
+  const float k00 = scale * (1.0f - fv) * (1.0f - ft), k01 = scale * fv * (1.0f - ft);
+  const float k10 = scale * (1.0f - fv) * ft, k11 = scale * fv * ft;
   for (int i = 0; i < ne; ++i) {
-    const T* p = d + static_cast<std::size_t>(i) * s0;
-    float v = static_cast<float>(p[0]) + fv * (static_cast<float>(p[s1]) - static_cast<float>(p[0]));
-    if (ft != 0.0f) {
-      const float w = static_cast<float>(p[s2]) + fv * (static_cast<float>(p[s1 + s2]) - static_cast<float>(p[s2]));
-      v += ft * (w - v);
-    }
-    out[i] = offset + scale * v;
+    const T* __restrict p = d + static_cast<std::size_t>(i) * s0;
+    out[i] = offset + k00 * static_cast<float>(p[0]) + k01 * static_cast<float>(p[s1]) +
+             k10 * static_cast<float>(p[s2]) + k11 * static_cast<float>(p[s1 + s2]);
   }
 }
 
@@ -152,73 +148,83 @@ void setup_axis(const GridTable<4>& st, const GridTable<3>& sw, float p, Coordin
 }
 
 // Exact minimum over u of the piecewise-linear stance[] (on the u nodes) plus the
-// piecewise-linear swing[] (on the e nodes): every breakpoint. *u_out = argmin
-// (grid coordinate), parts in *vs, *vw.
+// piecewise-linear swing[] (on the e nodes): every breakpoint. *u_out = argmin,
+// parts in *vs, *vw. Branch-free loops (the argmin by selects), parts recomputed once.
 float min_table(const CoordinatorWorkspace::ScanAxis& a, float u_min, float u_step, float p, float e_min,
                 float e_step, float* u_out, float* vs, float* vw) noexcept {
-  float best = INFINITY, bs = 0.0f, bw = 0.0f, bu = u_min;
+  const float* __restrict st = a.stance.data();
+  const float* __restrict sw = a.swing.data();
+  float best = INFINITY;
+  int bj = 0;
   for (int j = 0; j < a.n_u; ++j) {
     const int i = a.ie[j];
-    const float w = a.swing[i] + a.fe[j] * (a.swing[i + 1] - a.swing[i]);
-    const float v = a.stance[j] + w;
-    if (v < best) {
-      best = v;
-      bs = a.stance[j];
-      bw = w;
-      bu = u_min + u_step * static_cast<float>(j);
-    }
+    const float v = st[j] + (sw[i] + a.fe[j] * (sw[i + 1] - sw[i]));
+    const bool lt = v < best;
+    best = lt ? v : best;
+    bj = lt ? j : bj;
   }
+  float bestb = INFINITY;
+  int bb = 0;
   for (int b = 0; b < a.nb; ++b) {
     const int j = a.bj[b];
-    const float st = a.stance[j] + a.bf[b] * (a.stance[j + 1] - a.stance[j]);
-    const float w = a.swing[a.bi[b]];
-    const float v = st + w;
-    if (v < best) {
-      best = v;
-      bs = st;
-      bw = w;
-      bu = p - (e_min + e_step * static_cast<float>(a.e0 + a.bi[b]));
-    }
+    const float v = (st[j] + a.bf[b] * (st[j + 1] - st[j])) + sw[a.bi[b]];
+    const bool lt = v < bestb;
+    bestb = lt ? v : bestb;
+    bb = lt ? b : bb;
   }
-  *u_out = bu;
-  *vs = bs;
-  *vw = bw;
+  if (bestb < best) {
+    const int j = a.bj[bb];
+    *vs = st[j] + a.bf[bb] * (st[j + 1] - st[j]);
+    *vw = sw[a.bi[bb]];
+    *u_out = p - (e_min + e_step * static_cast<float>(a.e0 + a.bi[bb]));
+    return bestb;
+  }
+  const int i = a.ie[bj];
+  *vs = st[bj];
+  *vw = sw[i] + a.fe[bj] * (sw[i + 1] - sw[i]);
+  *u_out = u_min + u_step * static_cast<float>(bj);
   return best;
 }
 
 // Exact minimum over u of stance[] (piecewise linear) plus min(q(u), cap),
-// q(u) = c0 + A (u - uc)^2 (the analytic terminal swing value; cap <= 0: none).
+// q(u) = c0 + A (u - uc)^2 (the analytic terminal swing value; cap <= 0: none):
+// the nodes (which also hold the minimum of stance + cap) and, inside each cell
+// (stance linear, q convex), the stationary point clamped to the cell.
 float min_terminal(const CoordinatorWorkspace::ScanAxis& a, float u_min, float u_step, float c0, float A, float uc,
                    float cap, float* u_out, float* vs, float* vw) noexcept {
-  auto q = [&](float u) {
-    const float v = c0 + A * (u - uc) * (u - uc);
-    return (cap > 0.0f && v > cap) ? cap : v;
-  };
-  float best = INFINITY, bs = 0.0f, bw = 0.0f, bu = u_min;
-  auto consider = [&](float u, float st) {
-    const float w = q(u);
-    if (st + w < best) {
-      best = st + w;
-      bs = st;
-      bw = w;
-      bu = u;
-    }
-  };
-  // The nodes (also the minimum of stance + cap, the capped branch).
-  for (int j = 0; j < a.n_u; ++j) consider(u_min + u_step * static_cast<float>(j), a.stance[j]);
-  // Inside each cell: stance linear, q convex: the stationary point.
+  const float capv = cap > 0.0f ? cap : INFINITY;
+  const float* __restrict st = a.stance.data();
+  float best = INFINITY, bu = u_min, bs = 0.0f;
+  for (int j = 0; j < a.n_u; ++j) {
+    const float u = u_min + u_step * static_cast<float>(j);
+    const float q0 = c0 + A * (u - uc) * (u - uc);
+    const float q = q0 < capv ? q0 : capv;
+    const float v = st[j] + q;
+    const bool lt = v < best;
+    best = lt ? v : best;
+    bu = lt ? u : bu;
+    bs = lt ? st[j] : bs;
+  }
   const float inv2A = A > 0.0f ? 0.5f / A : 0.0f;
+  const float inv_h = 1.0f / u_step;
   for (int j = 0; j + 1 < a.n_u; ++j) {
-    const float sl = (a.stance[j + 1] - a.stance[j]) / u_step;
+    const float sl = (st[j + 1] - st[j]) * inv_h;
     const float u0 = u_min + u_step * static_cast<float>(j);
-    const float u = uc - sl * inv2A;
-    if (u > u0 && u < u0 + u_step) consider(u, a.stance[j] + sl * (u - u0));
+    const float u = clampf(uc - sl * inv2A, u0, u0 + u_step);
+    const float sv = st[j] + sl * (u - u0);
+    const float q0 = c0 + A * (u - uc) * (u - uc);
+    const float v = sv + (q0 < capv ? q0 : capv);
+    const bool lt = v < best;
+    best = lt ? v : best;
+    bu = lt ? u : bu;
+    bs = lt ? sv : bs;
   }
   *u_out = bu;
   *vs = bs;
-  *vw = bw;
+  *vw = best - bs;
   return best;
 }
+
 }  // namespace
 
 Status Coordinator::build(const PolicyTables& t, const CoordinatorConfig& cfg, Coordinator* out) noexcept {
@@ -285,7 +291,8 @@ Status Coordinator::build(const PolicyTables& t, const CoordinatorConfig& cfg, C
   if (cfg.search == CoordinatorConfig::Search::kTableScan) {
     if (c.cor_single_.n(3) > static_cast<std::uint32_t>(kMaxScanNodes) ||
         c.swing_[0].n(0) > static_cast<std::uint32_t>(kMaxScanNodes) ||
-        c.swing_[1].n(0) > static_cast<std::uint32_t>(kMaxScanNodes))
+        c.swing_[1].n(0) > static_cast<std::uint32_t>(kMaxScanNodes) ||
+        c.swing_[2].n(2) > static_cast<std::uint32_t>(kMaxTdSamples))
       return Status::kInvalidArgument;
     for (int i = 0; i < c.num_sagittal_; ++i)
       if (c.sag_[i].single.n(3) > static_cast<std::uint32_t>(kMaxScanNodes)) return Status::kInvalidArgument;
@@ -730,8 +737,21 @@ void Coordinator::scan_single(const MirroredState& m, const Sag& S, const Tails&
   const AxisPos sc = S.single.axis_pos(0, m.cx), sv = S.single.axis_pos(1, m.vx);
   const AxisPos rc = cor_single_.axis_pos(0, m.cy), rv = cor_single_.axis_pos(1, m.vy);
   const AxisPos xv = swing_[0].axis_pos(1, m.vpx), yv = swing_[1].axis_pos(1, m.vpy);
-  const float kz[2] = {m.pz, m.vpz};
-  const Stencil<3> sz = swing_[2].locate_leading(kz);
+  // V_z at every t node of its table (bilinear in p_z, pdot_z; t is the last axis).
+  float zrow[kMaxTdSamples];
+  {
+    const GridTable<3>& z = swing_[2];
+    const AxisPos zp = z.axis_pos(0, m.pz), zv = z.axis_pos(1, m.vpz);
+    const tables::FieldDesc& fd = z.view().fields[0];
+    const std::size_t base = zp.i * z.stride(0) + zv.i * z.stride(1);
+    const int n = static_cast<int>(z.n(2));
+    if (fd.quant == tables::Quant::kFloat32)
+      stance_row(static_cast<const float*>(z.view().field_data[0]) + base, z.stride(0), z.stride(1), 0, n, zp.f, zv.f,
+                 0.0f, 1.0f, 0.0f, zrow);
+    else
+      stance_row(static_cast<const std::int16_t*>(z.view().field_data[0]) + base, z.stride(0), z.stride(1), 0, n, zp.f,
+                 zv.f, 0.0f, fd.scale, fd.offset, zrow);
+  }
   setup_axis(S.single, swing_[0], m.px, ax);
   setup_axis(cor_single_, swing_[1], m.py, ay);
   const float xmin = S.single.axis_min(3), xstep = S.single.axis_step(3);
@@ -760,7 +780,7 @@ void Coordinator::scan_single(const MirroredState& m, const Sag& S, const Tails&
       swing_row(swing_[1], ay.e0, ay.ne, yv, py, ay.swing.data());
       const float bx = min_table(ax, xmin, xstep, m.px, exmin, exstep, &r.x, &r.vs, &r.vx);
       const float by = min_table(ay, ymin, ystep, m.py, eymin, eystep, &r.y, &r.vr, &r.vy);
-      r.vz = swing_[2].sample_sweep(0, sz.base, sz.frac, pz);
+      r.vz = zrow[pz.i] + pz.f * (zrow[pz.i + 1] - zrow[pz.i]);
       r.total = bx + by + r.vz;
     }
     return r;

@@ -84,11 +84,12 @@ struct CoordinatorConfig {
   double swing_terminal_value_cap = 20.0;
   /// Shortest horizon the analytic controller divides by (s).
   double swing_min_horizon_s = 0.5 * stride::tables::kControlPeriod_s;
-  /// Number of t_td samples of the coarse search; 0 = the stance fit's t_td grid.
+  /// (kFits) Number of t_td samples of the coarse search; 0 = the stance fit's t_td grid.
+  /// (kTableScan samples the tables' own t_td nodes, see `search`.)
   int num_td_samples = 0;
   /// Number of t_t samples in double support; 0 = 4 per grid step of the double tables.
   int num_dt_samples = 0;
-  /// Refinement of the coarse t_td / t_t minimum. kParabolic: vertex of the
+  /// Refinement of the coarse t_td (kFits) / t_t (double support) minimum. kParabolic: vertex of the
   /// parabola through the minimum and its neighbours (smooth in the state, so
   /// t_td* counts down smoothly instead of sticking to grid layers);
   /// kSubsample: refine_subdivisions sub-samples on each side, exact for the
@@ -96,26 +97,27 @@ struct CoordinatorConfig {
   enum class Refine : std::uint8_t { kParabolic = 0, kSubsample = 1 };
   Refine refine = Refine::kParabolic;
   /// kParabolic: the refined t is kept only if the fitted sum there is at most
-  /// this much (value units) above the best sample's.
+  /// this much (value units) above the best sample's (kTableScan with
+  /// scan_refine: the exact summed tables' value; this bounds its excess).
   double refine_accept = 0.005;
   int refine_subdivisions = 8;
-  /// Pattern-search iterations polishing x_td and y_td on the full 4-D tables
+  /// (kFits) Pattern-search iterations polishing x_td and y_td on the full 4-D tables
   /// (0 = off). The parabolic fits are local (curvature at the minimum) while
   /// the stance values are strongly asymmetric in x_td (a steep wall toward
   /// short steps, a gentle slope toward long ones): without the polish the sum
   /// with the swing value lands on too-short steps (point-mass walker: 0.42
   /// instead of 0.47 m/s on the same tables). Each iteration is 4 lookups.
   int polish_iterations = 6;
-  /// Before the polish, evaluate every x_td and y_td grid node of the full
+  /// (kFits) Before the polish, evaluate every x_td and y_td grid node of the full
   /// tables at t_td* (about 2 (n_x + n_y) lookups) and start from the best.
   bool node_scan = false;
-  /// First pattern-search step, in grid steps of the x_td / y_td axes.
+  /// (kFits) First pattern-search step, in grid steps of the x_td / y_td axes.
   double polish_initial_step = 3.0;
-  /// The fitted sum's lowest local minima over t_td re-ranked on the full tables
+  /// (kFits) The fitted sum's lowest local minima over t_td re-ranked on the full tables
   /// (x_td, y_td polished with candidate_polish_iterations each); 1 = off.
   int num_candidates = 3;
   int candidate_polish_iterations = 2;
-  /// Also evaluate the full tables at every n-th t_td sample (at the fits'
+  /// (kFits) Also evaluate the full tables at every n-th t_td sample (at the fits'
   /// x_td*(t), y_td*(t)) when re-ranking; 0 = off.
   int true_scan_stride = 2;
   /// transition_due when the chosen t_td / t_t is at or below this (s).
@@ -205,8 +207,11 @@ struct CoordinatorOutputs {
   bool terminal_swing = false;       ///< the analytic terminal swing controller is active
   std::uint8_t out_of_range = 0;     ///< OutOfRangeBit mask
   SubsystemValues values;            ///< each subsystem's value at the decision (full tables)
-  /// The 1-D search, for plots (paper Fig. 4): per t sample, the value of each
-  /// subsystem at x_td*(t), y_td*(t) from the fits, and their sum.
+  /// The 1-D search, for plots (paper Fig. 4): per t sample (ascending, not
+  /// necessarily evenly spaced), the value of each subsystem at x_td*(t),
+  /// y_td*(t) and their sum: kTableScan: the full tables' values at the exact
+  /// per-t minimisers (t samples = the tables' t_td nodes plus the terminal
+  /// samples); kFits: the fits' values at the fits' vertices.
   int num_samples = 0;
   std::array<float, kMaxTdSamples> t_s{};
   std::array<float, kMaxTdSamples> total_value{};
