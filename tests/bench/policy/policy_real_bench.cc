@@ -72,10 +72,11 @@ void BM_RealCycle(benchmark::State& state) {
     state.SkipWithError("build failed");
     return;
   }
-  const int mode = static_cast<int>(state.range(1));  // 0 walk (all cycles), 1 walk (single support only), 2 shuffled
+  // 0 walk (all cycles), 1 walk (single support only), 2 shuffled single support, 3 walk (double support only)
+  const int mode = static_cast<int>(state.range(1));
   std::vector<CoordinatorInputs> ins;
   for (const auto& in : walk_states())
-    if (mode == 0 || in.phase == Phase::kSingleSupport) ins.push_back(in);
+    if (mode == 0 || (mode == 3) == (in.phase == Phase::kDoubleSupport)) ins.push_back(in);
   if (ins.empty()) {
     state.SkipWithError("no walk states");
     return;
@@ -92,6 +93,9 @@ void BM_RealCycle(benchmark::State& state) {
   }
   CoordinatorWorkspace ws;
   CoordinatorOutputs out;
+  // Warm-up: the first touch of each table page is a page fault (the firmware
+  // prefaults / locks its tables at start-up; the cycle is measured without).
+  for (const auto& in : ins) benchmark::DoNotOptimize(c.step(in, ws, out));
   std::vector<double> ns, cpu;
   ns.reserve(1 << 20);
   cpu.reserve(1 << 20);
@@ -130,9 +134,54 @@ void BM_RealCycle(benchmark::State& state) {
   state.counters["samples"] = static_cast<double>(ns.size());
 }
 BENCHMARK(BM_RealCycle)
-    ->ArgsProduct({{0, 1}, {0, 1, 2}})
+    ->ArgsProduct({{0, 1}, {0, 1, 2, 3}})
     ->ArgNames({"fits", "states"})
     ->MinTime(2.0)
     ->Unit(benchmark::kMicrosecond);
+
+// The work per state, without interference: each single-support walk state is
+// run 15 times back to back and its fastest run kept; the counters are the
+// median and the maximum over states of that minimum (a fixed-work search has
+// a narrow spread; the p99.9 of BM_RealCycle above is then machine noise).
+void BM_RealCyclePerStateMin(benchmark::State& state) {
+  if (real().st != Status::kOk) {
+    state.SkipWithError("embedded tables did not assemble");
+    return;
+  }
+  CoordinatorConfig cfg;
+  cfg.search = state.range(0) == 0 ? CoordinatorConfig::Search::kTableScan : CoordinatorConfig::Search::kFits;
+  Coordinator c;
+  if (Coordinator::build(real().walking, cfg, &c) != Status::kOk) {
+    state.SkipWithError("build failed");
+    return;
+  }
+  std::vector<CoordinatorInputs> ins;
+  for (const auto& in : walk_states())
+    if (in.phase == Phase::kSingleSupport) ins.push_back(in);
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs out;
+  std::vector<double> mins;
+  for (auto _ : state) {
+    mins.clear();
+    for (const auto& in : ins) {
+      double best = 1e300;
+      for (int r = 0; r < 15; ++r) {
+        const auto t0 = std::chrono::steady_clock::now();
+        benchmark::DoNotOptimize(c.step(in, ws, out));
+        const auto t1 = std::chrono::steady_clock::now();
+        benchmark::ClobberMemory();
+        best = std::min(best, std::chrono::duration<double, std::nano>(t1 - t0).count());
+      }
+      mins.push_back(best);
+    }
+  }
+  std::sort(mins.begin(), mins.end());
+  if (mins.empty()) return;
+  state.counters["state_min_median_ns"] = mins[mins.size() / 2];
+  state.counters["state_min_p999_ns"] = mins[std::min(mins.size() - 1, static_cast<std::size_t>(0.999 * static_cast<double>(mins.size())))];
+  state.counters["state_min_max_ns"] = mins.back();
+  state.counters["states"] = static_cast<double>(mins.size());
+}
+BENCHMARK(BM_RealCyclePerStateMin)->Arg(0)->Arg(1)->ArgName("fits")->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
