@@ -1,12 +1,23 @@
 #include "stride/firmware/can_robot_io.h"
 
 #include <cmath>
+#include <ctime>
 
 namespace stride::firmware {
 
 using stride::core::Status;
 namespace drv = stride::drivers;
 namespace proto = stride::drivers::proto;
+
+namespace {
+// Elapsed-time bookkeeping of wait_step() (a wait that returns early must not be counted
+// as the whole slice, or the timeouts would shrink with every frame that arrives).
+std::int64_t monotonic_ns_for_wait() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+}  // namespace
 
 Status CanRobotIo::configure(const FirmwareConfig& cfg, std::span<drv::CanBus* const> buses) {
   if (buses.size() != cfg.buses.size() || buses.size() > static_cast<std::size_t>(kMaxBuses)) return Status::kInvalidArgument;
@@ -230,27 +241,41 @@ bool CanRobotIo::step_complete() const noexcept {
 
 bool CanRobotIo::wait_step(std::int64_t timeout_ns) noexcept {
   if (cfg_ == nullptr || sync_ == 0) return true;  // nothing asked yet
-  // Waits on each bus in turn in short slices (a frame on any bus ends a slice early) until
-  // every node has answered the last SYNC. Once some node has answered, the simulator is alive:
-  // a node still missing after kGrace_ns more is left to the supervisor's per-node deadline
-  // (stale data), instead of stalling the loop (which would read as overruns).
-  constexpr std::int64_t kSlice_ns = 100'000;
+  // Waits until every node has answered the last SYNC. It blocks on one bus that still has
+  // a node missing (its answer wakes the wait; no polling in short slices, which costs a
+  // timer tick per slice where timers are coarse, e.g. inside user-mode Linux). Once some
+  // node has answered, the simulator is alive: a node still missing after kGrace_ns more
+  // is left to the supervisor's per-node deadline (stale data), instead of stalling the
+  // loop (which would read as overruns).
+  constexpr std::int64_t kSlice_ns = 10'000'000;
   constexpr std::int64_t kGrace_ns = 20'000'000;
   std::int64_t left = timeout_ns;
   std::int64_t grace_left = -1;
-  for (int b = 0;; b = (b + 1) % num_buses_) {
+  for (;;) {
     drain();
-    if (step_complete()) return true;
+    // The last bus with a node missing: a simulator answers bus after bus, so one wake-up
+    // per cycle is the usual case.
+    int missing_bus = -1;
+    for (std::size_t k = 0; k < cfg_->nodes.size(); ++k) {
+      const std::uint8_t want = cfg_->nodes[k].kind == NodeKind::kImu ? 0x7 : 0x1;
+      if (node_sync_[k] == sync_ && (step_mask_[k] & want) == want) continue;
+      if (cfg_->nodes[k].bus > missing_bus) missing_bus = cfg_->nodes[k].bus;
+    }
+    if (missing_bus < 0) return true;  // step complete
     if (grace_left < 0) {
       for (std::size_t k = 0; k < cfg_->nodes.size(); ++k)
         if (node_sync_[k] == sync_ && step_mask_[k] != 0) grace_left = kGrace_ns;
     }
     if (grace_left == 0) return true;
     if (left <= 0) return grace_left >= 0;
-    const std::int64_t w = left < kSlice_ns ? left : kSlice_ns;
-    (void)buses_[b]->wait_readable(w);
-    left -= w;
-    if (grace_left > 0) grace_left = grace_left > w ? grace_left - w : 0;
+    std::int64_t w = left < kSlice_ns ? left : kSlice_ns;
+    if (grace_left > 0 && grace_left < w) w = grace_left;
+    const std::int64_t t0 = monotonic_ns_for_wait();
+    (void)buses_[missing_bus]->wait_readable(w);
+    const std::int64_t used = monotonic_ns_for_wait() - t0;
+    const std::int64_t spent = used < w ? (used > 0 ? used : 0) : w;
+    left -= spent;
+    if (grace_left > 0) grace_left = grace_left > spent ? grace_left - spent : 0;
   }
 }
 

@@ -68,9 +68,10 @@ LockstepGate::LockstepGate(std::span<CanBus* const> raw_buses) {
 
 bool LockstepGate::waitAndPump(std::int64_t timeout_ns) {
   bool any = false;
-  // Wait on the first bus that is not yet complete (SYNC goes out on every bus last).
-  CanBus* wait_on = raw_.empty() ? nullptr : raw_.front();
-  for (std::size_t b = 0; b < gates_.size(); ++b)
+  // Wait on the last bus that does not hold its SYNC yet (a master writes bus after bus,
+  // SYNC last: one wake-up per cycle is the usual case).
+  CanBus* wait_on = raw_.empty() ? nullptr : raw_.back();
+  for (std::size_t b = gates_.size(); b-- > 0;)
     if (!gates_[b]->holdsSync()) {
       wait_on = raw_[b];
       break;

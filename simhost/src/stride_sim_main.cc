@@ -198,7 +198,7 @@ int main(int argc, char** argv) {
         rc = 4;
         break;
       }
-      (void)gate.waitAndPump(1000000);  // 1 ms
+      (void)gate.waitAndPump(20000000);  // 20 ms (a frame ends the wait at once)
     }
     if (session.finished())
       std::fprintf(stderr, "stride-sim: scenario finished at t = %.4f s; the nodes stop answering\n",

@@ -25,12 +25,22 @@ add_executable(drivers_socketcan_test socketcan_test.cc)
 target_link_libraries(drivers_socketcan_test PRIVATE stride_test_support GTest::gtest GTest::gtest_main
   stride_drivers stride_warnings)
 
-# The vcan test: real SocketCAN inside UML vs the user-space virtual bus.
+# The vcan test: real SocketCAN inside UML vs the user-space virtual bus: the real
+# stride-firmware + stride-sim pair (the driver-level test master when they are not built).
 # Skipped (exit 77, reason printed) only where user-mode Linux cannot start.
-add_test(NAME drivers_vcan_lockstep
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_lockstep.sh ${PROJECT_SOURCE_DIR}/tools/uml/stride-uml-run
-          $<TARGET_FILE:stride-can-lockstep> $<TARGET_FILE:drivers_socketcan_test>
-          ${CMAKE_CURRENT_BINARY_DIR}/vcan)
+if(TARGET stride-firmware AND TARGET stride-sim)
+  add_test(NAME drivers_vcan_lockstep
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_lockstep.sh firmware ${PROJECT_SOURCE_DIR}/tools/uml/stride-uml-run
+            ${PROJECT_SOURCE_DIR}/tests/simhost/run_pair.sh $<TARGET_FILE:stride-sim> $<TARGET_FILE:stride-firmware>
+            ${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json
+            ${PROJECT_SOURCE_DIR}/simhost/scenarios/pair_determinism.json
+            $<TARGET_FILE:drivers_socketcan_test> ${CMAKE_CURRENT_BINARY_DIR}/vcan)
+else()
+  add_test(NAME drivers_vcan_lockstep
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_lockstep.sh testmaster ${PROJECT_SOURCE_DIR}/tools/uml/stride-uml-run
+            $<TARGET_FILE:stride-can-lockstep> $<TARGET_FILE:drivers_socketcan_test>
+            ${CMAKE_CURRENT_BINARY_DIR}/vcan)
+endif()
 set_tests_properties(drivers_vcan_lockstep PROPERTIES LABELS vcan TIMEOUT 600 SKIP_RETURN_CODE 77)
 
 stride_add_gtest(drivers_config_test LABELS unit SOURCES config_test.cc LIBS stride_drivers_config)

@@ -12,11 +12,11 @@ SIM=$1 FW=$2 CFG=$3 SCN=$4 W=$5
 here=$(cd "$(dirname "$0")" && pwd)
 mkdir -p "$W"
 fail() { echo "FAIL: $*"; exit 1; }
-"$here/run_pair.sh" "$SIM" "$FW" "$CFG" "$SCN" "$W/a" virtual 3 || fail "run a"
+"$here/run_pair.sh" "$SIM" "$FW" "$CFG" "$SCN" "$W/a" virtual 1.25 || fail "run a"
 # Run b with a disturbing pair alongside (different timing, same inputs for b).
-"$here/run_pair.sh" "$SIM" "$FW" "$CFG" "$SCN" "$W/noise" virtual 3 >/dev/null 2>&1 &
+"$here/run_pair.sh" "$SIM" "$FW" "$CFG" "$SCN" "$W/noise" virtual 1.25 >/dev/null 2>&1 &
 noise=$!
-"$here/run_pair.sh" "$SIM" "$FW" "$CFG" "$SCN" "$W/b" virtual 3 || fail "run b"
+"$here/run_pair.sh" "$SIM" "$FW" "$CFG" "$SCN" "$W/b" virtual 1.25 || fail "run b"
 wait $noise
 cat "$W/a/fw.txt" "$W/a/sim.txt"
 for f in sim.bin fw.det; do
