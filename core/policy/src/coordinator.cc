@@ -150,9 +150,8 @@ void setup_axis(const GridTable<4>& st, const GridTable<3>& sw, float p, Coordin
 // Exact minimum over u of the piecewise-linear stance[] (on the u nodes) plus the
 // piecewise-linear swing[] (on the e nodes): every breakpoint. *u_out = argmin,
 // parts in *vs, *vw. Branch-free loops (the argmin by selects), parts recomputed once.
-float min_table(const CoordinatorWorkspace::ScanAxis& a, float u_min, float u_step, float p, float e_min,
-                float e_step, float* u_out, float* vs, float* vw) noexcept {
-  const float* __restrict st = a.stance.data();
+float min_table(const CoordinatorWorkspace::ScanAxis& a, const float* __restrict st, float u_min, float u_step,
+                float p, float e_min, float e_step, float* u_out, float* vs, float* vw) noexcept {
   const float* __restrict sw = a.swing.data();
   float best = INFINITY;
   int bj = 0;
@@ -186,42 +185,49 @@ float min_table(const CoordinatorWorkspace::ScanAxis& a, float u_min, float u_st
   return best;
 }
 
-// Exact minimum over u of stance[] (piecewise linear) plus min(q(u), cap),
+// Exact minimum over u of stance st[] (piecewise linear) plus min(q(u), cap),
 // q(u) = c0 + A (u - uc)^2 (the analytic terminal swing value; cap <= 0: none):
 // the nodes (which also hold the minimum of stance + cap) and, inside each cell
-// (stance linear, q convex), the stationary point clamped to the cell.
-float min_terminal(const CoordinatorWorkspace::ScanAxis& a, float u_min, float u_step, float c0, float A, float uc,
+// (stance linear, q convex), the stationary point clamped to the cell. Two
+// passes: candidate values (straight-line, vectorisable), then the argmin.
+float min_terminal(int n, const float* __restrict st, float u_min, float u_step, float c0, float A, float uc,
                    float cap, float* u_out, float* vs, float* vw) noexcept {
   const float capv = cap > 0.0f ? cap : INFINITY;
-  const float* __restrict st = a.stance.data();
-  float best = INFINITY, bu = u_min, bs = 0.0f;
-  for (int j = 0; j < a.n_u; ++j) {
-    const float u = u_min + u_step * static_cast<float>(j);
-    const float q0 = c0 + A * (u - uc) * (u - uc);
-    const float q = q0 < capv ? q0 : capv;
-    const float v = st[j] + q;
-    const bool lt = v < best;
-    best = lt ? v : best;
-    bu = lt ? u : bu;
-    bs = lt ? st[j] : bs;
-  }
   const float inv2A = A > 0.0f ? 0.5f / A : 0.0f;
   const float inv_h = 1.0f / u_step;
-  for (int j = 0; j + 1 < a.n_u; ++j) {
+  float val[2 * kMaxScanNodes];
+  float uu[2 * kMaxScanNodes];
+  float ss[2 * kMaxScanNodes];
+  for (int j = 0; j < n; ++j) {
+    const float u = u_min + u_step * static_cast<float>(j);
+    const float q0 = c0 + A * (u - uc) * (u - uc);
+    val[j] = st[j] + (q0 < capv ? q0 : capv);
+    uu[j] = u;
+    ss[j] = st[j];
+  }
+  for (int j = 0; j + 1 < n; ++j) {
     const float sl = (st[j + 1] - st[j]) * inv_h;
     const float u0 = u_min + u_step * static_cast<float>(j);
-    const float u = clampf(uc - sl * inv2A, u0, u0 + u_step);
+    float u = uc - sl * inv2A;
+    u = u < u0 ? u0 : u;
+    u = u > u0 + u_step ? u0 + u_step : u;
     const float sv = st[j] + sl * (u - u0);
     const float q0 = c0 + A * (u - uc) * (u - uc);
-    const float v = sv + (q0 < capv ? q0 : capv);
-    const bool lt = v < best;
-    best = lt ? v : best;
-    bu = lt ? u : bu;
-    bs = lt ? sv : bs;
+    val[n + j] = sv + (q0 < capv ? q0 : capv);
+    uu[n + j] = u;
+    ss[n + j] = sv;
   }
-  *u_out = bu;
-  *vs = bs;
-  *vw = best - bs;
+  const int m = 2 * n - 1;
+  float best = INFINITY;
+  int bi = 0;
+  for (int i = 0; i < m; ++i) {
+    const bool lt = val[i] < best;
+    best = lt ? val[i] : best;
+    bi = lt ? i : bi;
+  }
+  *u_out = uu[bi];
+  *vs = ss[bi];
+  *vw = best - ss[bi];
   return best;
 }
 
@@ -763,23 +769,56 @@ void Coordinator::scan_single(const MirroredState& m, const Sag& S, const Tails&
   struct At {
     float total, x, y, vs, vr, vx, vy, vz;
   };
+  // Stance rows (all decision nodes) at a t position: node rows are computed
+  // once per cycle each (two cached), rows between nodes (the terminal samples,
+  // swing_terminal_s, the refinement) are interpolated from them.
+  ax.node_idx = {-1, -1};
+  ay.node_idx = {-1, -1};
+  auto node_row = [](const GridTable<4>& g, const AxisPos& p0, const AxisPos& p1, int i, int keep,
+                     CoordinatorWorkspace::ScanAxis& a) -> const float* {
+    if (a.node_idx[0] == i) return a.node_row[0].data();
+    if (a.node_idx[1] == i) return a.node_row[1].data();
+    const int slot = a.node_idx[0] == keep ? 1 : 0;
+    AxisPos pn;
+    pn.i = static_cast<std::uint32_t>(i);
+    if (pn.i > g.n(2) - 2) {  // the last node: the upper corner of the last cell
+      pn.i = g.n(2) - 2;
+      pn.f = 1.0f;
+    }
+    stance_row(g, p0, p1, pn, a.node_row[slot].data());
+    a.node_idx[slot] = i;
+    return a.node_row[slot].data();
+  };
+  auto row_at = [&](const GridTable<4>& g, const AxisPos& p0, const AxisPos& p1, const AxisPos& pt,
+                    CoordinatorWorkspace::ScanAxis& a) -> const float* {
+    const int i = static_cast<int>(pt.i);
+    const float* r0 = node_row(g, p0, p1, i, -2, a);
+    if (pt.f == 0.0f) return r0;
+    const float* r1 = node_row(g, p0, p1, i + 1, i, a);
+    float* o = a.stance.data();
+    const int n = static_cast<int>(g.n(3));
+    for (int j = 0; j < n; ++j) o[j] = r0[j] + pt.f * (r1[j] - r0[j]);
+    return o;
+  };
   auto at = [&](float t, const AxisPos& ps, const AxisPos& pr, const AxisPos& px, const AxisPos& py,
                 const AxisPos& pz) -> At {
     At r{};
-    stance_row(S.single, sc, sv, ps, ax.stance.data());
-    stance_row(cor_single_, rc, rv, pr, ay.stance.data());
+    const float* stx = row_at(S.single, sc, sv, ps, ax);
+    const float* sty = row_at(cor_single_, rc, rv, pr, ay);
     if (t < tsw) {
       const Parabola qx = terminal_parabola(0, m.vpx, t), qy = terminal_parabola(1, m.vpy, t);
       // In u = x_td: e = p - u, so q(u) = v0 + a (u - (p - e0))^2.
-      const float bx = min_terminal(ax, xmin, xstep, tl.v[0] + qx.v0, qx.a, m.px - qx.u0, capv, &r.x, &r.vs, &r.vx);
-      const float by = min_terminal(ay, ymin, ystep, tl.v[1] + qy.v0, qy.a, m.py - qy.u0, capv, &r.y, &r.vr, &r.vy);
+      const float bx = min_terminal(ax.n_u, stx, xmin, xstep, tl.v[0] + qx.v0, qx.a, m.px - qx.u0, capv, &r.x, &r.vs,
+                                    &r.vx);
+      const float by = min_terminal(ay.n_u, sty, ymin, ystep, tl.v[1] + qy.v0, qy.a, m.py - qy.u0, capv, &r.y, &r.vr,
+                                    &r.vy);
       r.vz = cap(tl.v[2] + terminal_parabola(2, m.vpz, t).eval(m.pz));
       r.total = bx + by + r.vz;
     } else {
       swing_row(swing_[0], ax.e0, ax.ne, xv, px, ax.swing.data());
       swing_row(swing_[1], ay.e0, ay.ne, yv, py, ay.swing.data());
-      const float bx = min_table(ax, xmin, xstep, m.px, exmin, exstep, &r.x, &r.vs, &r.vx);
-      const float by = min_table(ay, ymin, ystep, m.py, eymin, eystep, &r.y, &r.vr, &r.vy);
+      const float bx = min_table(ax, stx, xmin, xstep, m.px, exmin, exstep, &r.x, &r.vs, &r.vx);
+      const float by = min_table(ay, sty, ymin, ystep, m.py, eymin, eystep, &r.y, &r.vr, &r.vy);
       r.vz = zrow[pz.i] + pz.f * (zrow[pz.i + 1] - zrow[pz.i]);
       r.total = bx + by + r.vz;
     }

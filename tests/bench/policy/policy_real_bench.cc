@@ -1,7 +1,8 @@
 // The coordinator's whole cycle on the REAL embedded tables (stride_tables_blobs),
-// both single-support searches side by side in one run:
+// the single-support searches side by side in one run:
 //   search 0 = kTableScan (default: exact minimum of the summed full tables),
-//   search 1 = kFits (the paper's fits + re-ranking + polish; session 1's default).
+//   search 1 = kFits (the paper's fits + re-ranking + polish; session 1's default),
+//   search 2, 3 = kTableScan with fewer terminal samples (0.01 s step; none).
 // States: a walk (consecutive 400 Hz cycles of the point-mass walker at
 // v_des 0.56 with lateral pushes, so the tables' working set moves as on the
 // robot) or shuffled single-support states of that walk with random velocity
@@ -60,13 +61,22 @@ const std::vector<CoordinatorInputs>& walk_states() {
   return v;
 }
 
+// search: 0 kTableScan (default), 1 kFits, 2 kTableScan with terminal samples
+// every 0.01 s, 3 kTableScan with no terminal samples but swing_terminal_s.
+CoordinatorConfig variant(int v) {
+  CoordinatorConfig cfg;
+  if (v == 1) cfg.search = CoordinatorConfig::Search::kFits;
+  if (v == 2) cfg.scan_terminal_step_s = 0.01;
+  if (v == 3) cfg.scan_terminal_step_s = 0.0;
+  return cfg;
+}
+
 void BM_RealCycle(benchmark::State& state) {
   if (real().st != Status::kOk) {
     state.SkipWithError("embedded tables did not assemble");
     return;
   }
-  CoordinatorConfig cfg;
-  cfg.search = state.range(0) == 0 ? CoordinatorConfig::Search::kTableScan : CoordinatorConfig::Search::kFits;
+  const CoordinatorConfig cfg = variant(static_cast<int>(state.range(0)));
   Coordinator c;
   if (Coordinator::build(real().walking, cfg, &c) != Status::kOk) {
     state.SkipWithError("build failed");
@@ -134,8 +144,8 @@ void BM_RealCycle(benchmark::State& state) {
   state.counters["samples"] = static_cast<double>(ns.size());
 }
 BENCHMARK(BM_RealCycle)
-    ->ArgsProduct({{0, 1}, {0, 1, 2, 3}})
-    ->ArgNames({"fits", "states"})
+    ->ArgsProduct({{0, 1, 2, 3}, {0, 1, 2, 3}})
+    ->ArgNames({"search", "states"})
     ->MinTime(2.0)
     ->Unit(benchmark::kMicrosecond);
 
@@ -148,8 +158,7 @@ void BM_RealCyclePerStateMin(benchmark::State& state) {
     state.SkipWithError("embedded tables did not assemble");
     return;
   }
-  CoordinatorConfig cfg;
-  cfg.search = state.range(0) == 0 ? CoordinatorConfig::Search::kTableScan : CoordinatorConfig::Search::kFits;
+  const CoordinatorConfig cfg = variant(static_cast<int>(state.range(0)));
   Coordinator c;
   if (Coordinator::build(real().walking, cfg, &c) != Status::kOk) {
     state.SkipWithError("build failed");
@@ -182,6 +191,6 @@ void BM_RealCyclePerStateMin(benchmark::State& state) {
   state.counters["state_min_max_ns"] = mins.back();
   state.counters["states"] = static_cast<double>(mins.size());
 }
-BENCHMARK(BM_RealCyclePerStateMin)->Arg(0)->Arg(1)->ArgName("fits")->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RealCyclePerStateMin)->DenseRange(0, 3)->ArgName("search")->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace

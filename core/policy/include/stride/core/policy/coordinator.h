@@ -242,8 +242,10 @@ struct CoordinatorWorkspace {
     std::array<std::uint8_t, kMaxScanNodes> bi{};  ///< per breakpoint: swing e index - e0
     std::array<std::uint8_t, kMaxScanNodes> bj{};  ///< decision-axis cell
     std::array<float, kMaxScanNodes> bf{};         ///< and fraction
-    std::array<float, kMaxScanNodes> stance{};     ///< V_s (V_r) at the decision nodes
+    std::array<float, kMaxScanNodes> stance{};     ///< V_s (V_r) at the decision nodes, between t nodes
     std::array<float, kMaxScanNodes> swing{};      ///< V_x (V_y) at the swing e nodes e0..
+    std::array<int, 2> node_idx{-1, -1};           ///< t nodes of the two cached stance rows
+    std::array<std::array<float, kMaxScanNodes>, 2> node_row{};  ///< V_s (V_r) at a t node
   };
   std::array<ScanAxis, 2> scan{};
 };
