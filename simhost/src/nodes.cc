@@ -166,6 +166,8 @@ void NodeEmulator::handle(int bus, const CanFrame& f) {
   const auto on_this_bus = [&](int ni) { return nodes_[ni].bus == bus && !nodes_[ni].silent; };
   switch (m.id.kind) {
     case MsgKind::kNmt:
+      if (m.nmt.node == 0)
+        bus_stopped_[bus] = m.nmt.command == NmtCommand::kStop || m.nmt.command == NmtCommand::kResetNode;
       for (int i = 0; i < kNumNodes; ++i)
         if (on_this_bus(i) && (m.nmt.node == 0 || m.nmt.node == nodes_[i].id)) nmtCommand(i, m.nmt.command);
       break;
@@ -201,6 +203,16 @@ void NodeEmulator::handle(int bus, const CanFrame& f) {
     case MsgKind::kSync: onSync(bus, m.sync.counter); break;
     default: break;  // other masters' or nodes' frames
   }
+}
+
+bool NodeEmulator::masterStopped() const {
+  bool any = false;
+  for (int b = 0; b < map_.num_buses; ++b) {
+    if (buses_[b] == nullptr) continue;
+    if (!bus_stopped_[b]) return false;
+    any = true;
+  }
+  return any;
 }
 
 bool NodeEmulator::syncSeenOnAllBuses() const {

@@ -210,6 +210,10 @@ int main(int argc, char** argv) {
     while (!session.finished() && !g_stop) {
       forwardCommands();
       if (session.poll() > 0) last_sync = clock::now();
+      if (session.nodes().masterStopped()) {
+        std::fprintf(stderr, "stride-sim: the master stopped the nodes (NMT stop): ending the run\n");
+        break;
+      }
       const double now_s = std::chrono::duration<double>(clock::now() - t0).count();
       session.advanceTo(now_s);
       (void)ptrs[0]->wait_readable(200000);  // 0.2 ms

@@ -24,3 +24,11 @@ if(TARGET stride-firmware)
             ${PROJECT_SOURCE_DIR}/simhost/scenarios/pair_determinism.json ${CMAKE_CURRENT_BINARY_DIR}/pair_determinism)
   set_tests_properties(simhost_pair_determinism PROPERTIES LABELS integration TIMEOUT 300)
 endif()
+# Real-time mode: stride-sim paced to the wall clock, stride-firmware's real-time loop the
+# time master; the robot stands (no wall-clock assertion).
+if(TARGET stride-firmware)
+  add_test(NAME simhost_realtime_stand
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/realtime_stand.sh $<TARGET_FILE:stride-sim> $<TARGET_FILE:stride-firmware>
+            ${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json ${CMAKE_CURRENT_BINARY_DIR}/realtime_stand)
+  set_tests_properties(simhost_realtime_stand PROPERTIES LABELS integration TIMEOUT 120)
+endif()

@@ -123,6 +123,9 @@ class NodeEmulator {
   /// buses that deliver independently waits for this before integrating the period, so
   /// every node latches its command and samples at the same instant).
   [[nodiscard]] bool syncSeenOnAllBuses() const;
+  /// True when the master has sent an NMT stop (or reset) to all nodes on every bus and
+  /// no NMT start since (a master that shut down; stride-sim ends its run on it).
+  [[nodiscard]] bool masterStopped() const;
   /// EMCYs sent so far.
   [[nodiscard]] std::uint64_t emcyCount() const { return emcy_count_; }
   /// Frames rejected by the nodes' decoders.
@@ -177,6 +180,7 @@ class NodeEmulator {
   drivers::proto::CodecCounters codec_{};
   std::uint8_t last_sync_ = 0;
   std::array<std::uint8_t, drivers::kMaxBuses> bus_sync_{};  ///< last SYNC counter per bus
+  std::array<bool, drivers::kMaxBuses> bus_stopped_{};       ///< NMT stop to all seen on the bus
   std::uint8_t sampled_counter_ = 0;  ///< SYNC counter of sample_
   GroundTruth sample_{};              ///< the world at that SYNC (shared by every bus)
   std::uint64_t syncs_ = 0;
