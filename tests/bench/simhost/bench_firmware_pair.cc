@@ -1,0 +1,118 @@
+// Real-time factor of lockstep with the FIRMWARE CYCLE in the same process (issue 6):
+// stride-firmware's FirmwareCycle + CanRobotIo + the core stand chain on the embedded
+// tables (what stride-firmware runs), simhost's SimSession (emulated nodes + Simbody
+// World), four in-process CAN buses, one thread (one core): per period the firmware
+// reads the answers, computes and writes commands + SYNC; the session answers and
+// integrates. Counters:
+//   sim_s      simulated seconds per iteration (after the hoist)
+//   rtf_wall   simulated / wall time     (noisy on this shared 2-core machine)
+//   rtf_cpu    simulated / CPU time of the thread (firmware + simulator together)
+//   fw_us_cpu  CPU time of the firmware's cycle per period [us]
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "stride/drivers/inprocess_bus.h"
+#include "stride/firmware/can_robot_io.h"
+#include "stride/firmware/config.h"
+#include "stride/firmware/controllers.h"
+#include "stride/firmware/core_stand.h"
+#include "stride/firmware/core_tables.h"
+#include "stride/firmware/cycle.h"
+#include "stride/simhost/session.h"
+
+namespace fw = stride::firmware;
+namespace drv = stride::drivers;
+namespace sh = stride::simhost;
+
+namespace {
+
+double wall_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+const fw::CoreTables& tables() {
+  static const auto* t = [] {
+    auto* c = new fw::CoreTables();
+    fw::load_core_tables(*c);
+    return c;
+  }();
+  return *t;
+}
+
+void BM_LockstepFirmwareInProcess(benchmark::State& state) {
+  auto r = fw::load_config(STRIDE_FW_DEFAULT_CONFIG);
+  if (!r.config) {
+    state.SkipWithError(r.error.message().c_str());
+    return;
+  }
+  const fw::FirmwareConfig cfg = *r.config;
+  sh::Scenario sc;
+  sc.name = "bench_firmware_stand";
+  sc.duration_s = 5.0;
+  const drv::BusMap map = drv::default_bus_map();
+  double sim = 0, wall = 0, cpu = 0, fw_cpu = 0;
+  std::int64_t periods = 0;
+  for (auto _ : state) {
+    std::vector<std::unique_ptr<drv::InProcessHub>> hubs;
+    std::vector<std::unique_ptr<drv::CanBus>> fw_raw, sim_raw;
+    std::vector<drv::CanBus*> fw_buses, sim_buses;
+    for (int b = 0; b < map.num_buses; ++b) {
+      hubs.push_back(std::make_unique<drv::InProcessHub>(cfg.buses[b].name, 4096, false));
+      fw_raw.push_back(hubs.back()->attach("firmware"));
+      sim_raw.push_back(hubs.back()->attach("sim"));
+      fw_buses.push_back(fw_raw.back().get());
+      sim_buses.push_back(sim_raw.back().get());
+    }
+    sh::SimSession session(sc, map, sim_buses);
+    fw::CanRobotIo io;
+    const auto& t = tables();
+    fw::CoreStandController stand(t.standing_ready ? &t.standing_ctrl : nullptr);
+    fw::ZeroTorqueController walk;
+    fw::SpscRing<fw::Command> commands{64};
+    std::atomic<bool> estop{false};
+    fw::FirmwareCycle cycle;
+    fw::CycleTiming timing;
+    fw::CycleResources res;
+    res.io = &io;
+    res.stand = &stand;
+    res.walk = &walk;
+    res.commands = &commands;
+    res.estop = &estop;
+    res.tables_status = t.check.status;
+    if (io.configure(cfg, fw_buses) != stride::core::Status::kOk || io.activate() != stride::core::Status::kOk ||
+        cycle.configure(cfg, res) != stride::core::Status::kOk || cycle.activate(0) != stride::core::Status::kOk) {
+      state.SkipWithError("firmware set-up refused");
+      return;
+    }
+    const double w0 = wall_s(), c0 = sh::threadCpuSeconds();
+    std::int64_t t_ns = 0;
+    while (!session.finished()) {
+      const double f0 = sh::threadCpuSeconds();
+      cycle.cycle(t_ns, timing);
+      fw_cpu += sh::threadCpuSeconds() - f0;
+      session.poll();
+      session.advancePeriod();
+      t_ns += cfg.period_ns;
+      ++periods;
+      if (t_ns > 20'000'000'000) break;  // never released from the hoist
+    }
+    wall += wall_s() - w0;
+    cpu += sh::threadCpuSeconds() - c0;
+    const sh::Summary s = session.summary();
+    sim += s.duration_s;
+    if (s.fell) state.SkipWithError("the robot fell");
+    if (cycle.mode() != fw::Mode::kStand) state.SkipWithError("the firmware is not in stand at the end");
+  }
+  state.counters["sim_s"] = sim / double(state.iterations());
+  state.counters["rtf_wall"] = sim / wall;
+  state.counters["rtf_cpu"] = sim / cpu;
+  state.counters["fw_us_cpu"] = 1e6 * fw_cpu / double(periods);
+}
+BENCHMARK(BM_LockstepFirmwareInProcess)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+}  // namespace
+
