@@ -46,7 +46,9 @@ struct WalkConfig {
   double max_double_support_s = 1.0;   ///< so is a double support longer than this while walking
   double seek_ground_mps2 = 3.0;       ///< extra downward swing acceleration once touchdown is overdue
   double stop_speed_mps = 0.08;        ///< |CoM velocity| under which a stopping robot counts as stopped
-  double v_des_ramp_mps2 = 0.5;        ///< rate of the commanded speed ramp (start, set v_des, stop)
+  /// Rate of the commanded speed ramp (start, set v_des, stop), m/s^2; 0 = the
+  /// operator's v_des at once (the paper switches the sagittal table instantly).
+  double v_des_ramp_mps2 = 0.0;
 };
 
 /// One cycle's view of the gait, for logs and experiments.
