@@ -23,6 +23,13 @@ target_link_libraries(stride_drivers PUBLIC stride_drivers_proto stride_core_com
 target_compile_options(stride_drivers PRIVATE -Werror)
 target_sources(stride_drivers PRIVATE src/node_set.cc)
 
+# stride_json_position: JSON pointer -> line/column for error messages, shared by every
+# JSON reader (firmware configuration, simhost scenarios); std only.
+add_library(stride_json_position STATIC src/json_position.cc)
+target_include_directories(stride_json_position PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(stride_json_position PRIVATE stride_warnings)
+target_compile_options(stride_json_position PRIVATE -Werror)
+
 # stride_drivers_config: JSON bus map, worst-case bus load, DBC generation (not RT).
 find_package(nlohmann_json REQUIRED)
 add_library(stride_drivers_config STATIC src/bus_map_io.cc src/busload.cc src/dbc.cc)

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "stride/drivers/json_position.h"
 #include "stride/drivers/protocol.h"
 
 namespace stride::simhost {
@@ -22,98 +23,9 @@ const char* to_string(GaitEvent e) {
   return "?";
 }
 
-int lineOfOffset(const std::string& text, std::size_t offset) {
-  int line = 1;
-  for (std::size_t i = 0; i < offset && i < text.size(); ++i)
-    if (text[i] == '\n') ++line;
-  return line;
-}
+int lineOfOffset(const std::string& text, std::size_t offset) { return json_position::lineOf(text, offset); }
 
 namespace {
-
-// Byte offset of every value in a (valid) JSON text, by JSON pointer: nlohmann does not
-// keep positions, so semantic errors find their line through this small scanner.
-class PositionIndex {
- public:
-  explicit PositionIndex(const std::string& t) : t_(t) {
-    skipWs();
-    value("");
-  }
-  std::size_t offset(const std::string& ptr) const {
-    // The longest existing prefix of ptr (a missing field: its parent object).
-    std::string p = ptr;
-    for (;;) {
-      auto it = pos_.find(p);
-      if (it != pos_.end()) return it->second;
-      const auto slash = p.rfind('/');
-      if (slash == std::string::npos) return 0;
-      p = p.substr(0, slash);
-    }
-  }
-
- private:
-  void skipWs() {
-    while (i_ < t_.size() && (t_[i_] == ' ' || t_[i_] == '\n' || t_[i_] == '\r' || t_[i_] == '\t')) ++i_;
-  }
-  std::string str() {
-    std::string s;
-    ++i_;  // opening quote
-    while (i_ < t_.size() && t_[i_] != '"') {
-      if (t_[i_] == '\\') ++i_;
-      if (i_ < t_.size()) s += t_[i_++];
-    }
-    ++i_;
-    return s;
-  }
-  static std::string escape(const std::string& k) {
-    std::string r;
-    for (char c : k) {
-      if (c == '~') r += "~0";
-      else if (c == '/') r += "~1";
-      else r += c;
-    }
-    return r;
-  }
-  void value(const std::string& ptr) {
-    pos_[ptr] = i_;
-    if (i_ >= t_.size()) return;
-    const char c = t_[i_];
-    if (c == '{') {
-      ++i_;
-      skipWs();
-      while (i_ < t_.size() && t_[i_] != '}') {
-        const std::string key = str();
-        skipWs();
-        ++i_;  // ':'
-        skipWs();
-        value(ptr + "/" + escape(key));
-        skipWs();
-        if (i_ < t_.size() && t_[i_] == ',') ++i_;
-        skipWs();
-      }
-      ++i_;
-    } else if (c == '[') {
-      ++i_;
-      skipWs();
-      for (int n = 0; i_ < t_.size() && t_[i_] != ']'; ++n) {
-        value(ptr + "/" + std::to_string(n));
-        skipWs();
-        if (i_ < t_.size() && t_[i_] == ',') ++i_;
-        skipWs();
-      }
-      ++i_;
-    } else if (c == '"') {
-      str();
-    } else {
-      while (i_ < t_.size() && t_[i_] != ',' && t_[i_] != '}' && t_[i_] != ']' && t_[i_] != ' ' &&
-             t_[i_] != '\n' && t_[i_] != '\r' && t_[i_] != '\t')
-        ++i_;
-    }
-  }
-  const std::string& t_;
-  std::size_t i_ = 0;
-  std::map<std::string, std::size_t> pos_;
-};
 
 struct FieldError {
   std::string ptr, what;
@@ -353,7 +265,7 @@ bool parseScenario(const std::string& text, const std::string& origin, Scenario&
     parse(r, root, sc);
   } catch (const FieldError& fe) {
     if (error) {
-      PositionIndex idx(text);
+      const json_position::PositionIndex idx(text);
       *error = origin + ":" + std::to_string(lineOfOffset(text, idx.offset(fe.ptr))) + ": " +
                (fe.ptr.empty() ? "/" : fe.ptr) + ": " + fe.what;
     }

@@ -53,3 +53,5 @@ set_tests_properties(drivers_busload_default_map PROPERTIES LABELS unit)
 stride_add_gtest(drivers_node_set_test LABELS unit SOURCES node_set_test.cc LIBS stride_test_echo_nodes)
 # The ASan stage builds only `stride_unit_tests`: the tool this unit test runs must be in it.
 add_dependencies(stride_unit_tests stride-busload)
+
+stride_add_gtest(drivers_json_position_test LABELS unit SOURCES json_position_test.cc LIBS stride_json_position)
