@@ -142,8 +142,12 @@ void BM_CoordinatorCycle(benchmark::State& state) {
   // (CLOCK_THREAD_CPUTIME_ID: excludes preemption by the other sessions on
   // this shared 2-core machine; run under `chrt -f 50` for clean wall times).
   std::vector<double> ns, cpu;
-  ns.reserve(1 << 20);
-  cpu.reserve(1 << 20);
+  // Pre-faulted sample buffers: first-touch page faults while the loop runs
+  // would pollute the caches between calls (it made the first benchmark of a
+  // run ~1.6x slower than its repetitions).
+  ns.assign(1 << 20, 0.0);
+  cpu.assign(1 << 20, 0.0);
+  std::size_t n_s = 0;
   auto thread_ns = [] {
     timespec ts{};
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
@@ -157,12 +161,15 @@ void BM_CoordinatorCycle(benchmark::State& state) {
     const auto t1 = std::chrono::steady_clock::now();
     const double c1 = thread_ns();
     benchmark::ClobberMemory();
-    if (ns.size() < ns.capacity()) {
-      ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
-      cpu.push_back(c1 - c0);
+    if (n_s < ns.size()) {
+      ns[n_s] = std::chrono::duration<double, std::nano>(t1 - t0).count();
+      cpu[n_s] = c1 - c0;
+      ++n_s;
     }
     ++i;
   }
+  ns.resize(n_s);
+  cpu.resize(n_s);
   std::sort(ns.begin(), ns.end());
   std::sort(cpu.begin(), cpu.end());
   auto pct = [](const std::vector<double>& v, double p) {

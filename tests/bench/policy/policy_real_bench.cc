@@ -107,8 +107,12 @@ void BM_RealCycle(benchmark::State& state) {
   // prefaults / locks its tables at start-up; the cycle is measured without).
   for (const auto& in : ins) benchmark::DoNotOptimize(c.step(in, ws, out));
   std::vector<double> ns, cpu;
-  ns.reserve(1 << 20);
-  cpu.reserve(1 << 20);
+  // Pre-faulted sample buffers: first-touch page faults while the loop runs
+  // would pollute the caches between calls (it made the first benchmark of a
+  // run ~1.6x slower than its repetitions).
+  ns.assign(1 << 20, 0.0);
+  cpu.assign(1 << 20, 0.0);
+  std::size_t n_s = 0;
   auto thread_ns = [] {
     timespec ts{};
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
@@ -124,12 +128,15 @@ void BM_RealCycle(benchmark::State& state) {
     const auto t1 = std::chrono::steady_clock::now();
     const double c1 = thread_ns();
     benchmark::ClobberMemory();
-    if (ns.size() < ns.capacity()) {
-      ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
-      cpu.push_back(c1 - c0);
+    if (n_s < ns.size()) {
+      ns[n_s] = std::chrono::duration<double, std::nano>(t1 - t0).count();
+      cpu[n_s] = c1 - c0;
+      ++n_s;
     }
     ++i;
   }
+  ns.resize(n_s);
+  cpu.resize(n_s);
   std::sort(ns.begin(), ns.end());
   std::sort(cpu.begin(), cpu.end());
   auto pct = [](const std::vector<double>& v, double p) {
