@@ -245,6 +245,21 @@ FirmwareConfig walk(const json& root) {
   c.control_socket = o.str("control_socket", c.control_socket);
   c.auto_stand = o.boolean("auto_stand", true);
 
+  if (o.has("walk")) {  // optional: the gait state machine's tunables
+    Obj w(o.at("walk"), "/walk");
+    WalkConfig& k = c.walk;
+    k.min_double_support_s = w.num("min_double_support_s", 0.0, 1.0, k.min_double_support_s);
+    k.min_swing_s = w.num("min_swing_s", 0.0, 1.0, k.min_swing_s);
+    k.min_clearance_m = w.num("min_clearance_m", 0.0, 0.2, k.min_clearance_m);
+    k.max_swing_s = w.num("max_swing_s", 0.1, 10.0, k.max_swing_s);
+    k.max_double_support_s = w.num("max_double_support_s", 0.1, 10.0, k.max_double_support_s);
+    k.seek_ground_mps2 = w.num("seek_ground_mps2", 0.0, 50.0, k.seek_ground_mps2);
+    k.stop_speed_mps = w.num("stop_speed_mps", 0.0, 1.0, k.stop_speed_mps);
+    k.v_des_ramp_mps2 = w.num("v_des_ramp_mps2", 0.0, 100.0, k.v_des_ramp_mps2);
+    if (!(k.min_swing_s < k.max_swing_s)) throw Fail{"/walk/max_swing_s", "must be greater than min_swing_s"};
+    w.done();
+  }
+
   {  // rt
     Obj r(o.at("rt"), "/rt");
     c.rt.priority = static_cast<int>(r.integer("priority", 1, 99));

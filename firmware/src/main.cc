@@ -113,7 +113,7 @@ int main(int argc, char** argv) {
 #ifdef STRIDE_FIRMWARE_HAVE_TABLES
   std::unique_ptr<fw::CoreWalkController> core_walk;
   if (core_tables->walking_ready) {
-    core_walk = std::make_unique<fw::CoreWalkController>(&core_tables->coordinator);
+    core_walk = std::make_unique<fw::CoreWalkController>(&core_tables->coordinator, cfg.walk);
     walk_ctrl = core_walk.get();
   }
 #endif

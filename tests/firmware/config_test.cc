@@ -199,3 +199,18 @@ TEST(FirmwareConfig, UnreadableFile) {
   EXPECT_EQ(r.error.line, 0);
   EXPECT_EQ(r.error.reason, "cannot open the file");
 }
+
+// The walk section: read into FirmwareConfig::walk; a bad value names its key and line.
+TEST(FirmwareConfig, WalkSection) {
+  const fw::ConfigResult ok = fw::parse_config(edited("\"min_swing_s\": 0.12", "\"min_swing_s\": 0.15"), "walk.json");
+  ASSERT_TRUE(ok.config) << ok.error.message();
+  EXPECT_DOUBLE_EQ(ok.config->walk.min_swing_s, 0.15);
+  const std::string text = edited("\"seek_ground_mps2\": 3.0", "\"seek_ground_mps2\": -1");
+  const fw::ConfigResult bad = fw::parse_config(text, "walk.json");
+  ASSERT_FALSE(bad.config);
+  EXPECT_EQ(bad.error.path, "/walk/seek_ground_mps2");
+  EXPECT_EQ(bad.error.line, line_of(text, "\"seek_ground_mps2\""));
+  const fw::ConfigResult typo = fw::parse_config(edited("\"min_swing_s\"", "\"min_swing_sec\""), "walk.json");
+  ASSERT_FALSE(typo.config);
+  EXPECT_EQ(typo.error.path, "/walk/min_swing_sec");
+}

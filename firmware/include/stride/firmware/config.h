@@ -76,6 +76,21 @@ struct RtConfig {
   bool require_rt = false;    ///< true: refuse to run (instead of degraded mode) when RT setup fails
 };
 
+/// Tunables of walk mode's gait state machine (CoreWalkController, core_walk.h);
+/// the configuration's optional "walk" object. Units in the names.
+struct WalkConfig {
+  double min_double_support_s = 0.02;  ///< no lift-off sooner after touchdown
+  double min_swing_s = 0.12;           ///< no touchdown sooner after lift-off
+  double min_clearance_m = 0.01;       ///< the swing foot must have risen this high before a touchdown counts
+  double max_swing_s = 1.0;            ///< a swing longer than this is a controller fault
+  double max_double_support_s = 1.0;   ///< so is a double support longer than this while walking
+  double seek_ground_mps2 = 3.0;       ///< extra downward swing acceleration once touchdown is overdue
+  double stop_speed_mps = 0.08;        ///< |CoM velocity| under which a stopping robot counts as stopped
+  /// Rate of the commanded speed ramp (start, set v_des, stop), m/s^2; 0 = the
+  /// operator's v_des at once (the paper switches the sagittal table instantly).
+  double v_des_ramp_mps2 = 0.0;
+};
+
 struct FirmwareConfig {
   std::string source;          ///< the file it came from
   std::int64_t period_ns = 2'500'000;  ///< control period (400 Hz)
@@ -94,6 +109,7 @@ struct FirmwareConfig {
   std::string log_path = "stride-firmware.log";
   std::uint32_t log_ring_records = 4096;  ///< power of two
   bool auto_stand = true;      ///< enable torque and stand when preflight passes (else wait for "stand")
+  WalkConfig walk{};           ///< walk mode's gait state machine ("walk", optional)
 };
 
 /// Why a file was refused.

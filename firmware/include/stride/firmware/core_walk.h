@@ -37,20 +37,6 @@
 
 namespace stride::firmware {
 
-/// Tunables of the gait state machine. Units in the names.
-struct WalkConfig {
-  double min_double_support_s = 0.02;  ///< no lift-off sooner after touchdown
-  double min_swing_s = 0.12;           ///< no touchdown sooner after lift-off
-  double min_clearance_m = 0.01;       ///< the swing foot must have risen this high before a touchdown counts
-  double max_swing_s = 1.0;            ///< a swing longer than this is a controller fault
-  double max_double_support_s = 1.0;   ///< so is a double support longer than this while walking
-  double seek_ground_mps2 = 3.0;       ///< extra downward swing acceleration once touchdown is overdue
-  double stop_speed_mps = 0.08;        ///< |CoM velocity| under which a stopping robot counts as stopped
-  /// Rate of the commanded speed ramp (start, set v_des, stop), m/s^2; 0 = the
-  /// operator's v_des at once (the paper switches the sagittal table instantly).
-  double v_des_ramp_mps2 = 0.0;
-};
-
 /// One cycle's view of the gait, for logs and experiments.
 struct WalkTelemetry {
   stride::core::policy::Phase phase = stride::core::policy::Phase::kDoubleSupport;
