@@ -96,6 +96,14 @@ void stance_row(const GridTable<4>& g, const AxisPos& p0, const AxisPos& p1, con
 template <typename T>
 void swing_row(const T* __restrict d, std::size_t s0, std::size_t s1, std::size_t s2, int ne, float fv, float ft,
                float scale, float offset, float* __restrict out) noexcept {
+  if (ft == 0.0f) {  // at a t node (every table-region sample but swing_terminal_s): two reads per node
+    const float k0 = scale * (1.0f - fv), k1 = scale * fv;
+    for (int i = 0; i < ne; ++i) {
+      const T* __restrict p = d + static_cast<std::size_t>(i) * s0;
+      out[i] = offset + k0 * static_cast<float>(p[0]) + k1 * static_cast<float>(p[s1]);
+    }
+    return;
+  }
   const float k00 = scale * (1.0f - fv) * (1.0f - ft), k01 = scale * fv * (1.0f - ft);
   const float k10 = scale * (1.0f - fv) * ft, k11 = scale * fv * ft;
   for (int i = 0; i < ne; ++i) {
