@@ -1,5 +1,7 @@
 #include "stride/firmware/core_stand.h"
 
+#include "stride/firmware/core_measurements.h"
+
 #include <cmath>
 
 namespace stride::firmware {
@@ -9,16 +11,7 @@ using stride::core::Status;
 CoreStandController::CoreStandController(const stride::core::policy::StandingController* standing)
     : est_(model_), ll_(model_), standing_(standing) {}
 
-void CoreStandController::convert(const ControlContext& ctx) noexcept {
-  const Measurements& m = *ctx.m;
-  em_.t_s = static_cast<double>(ctx.t_ns) * 1e-9;
-  em_.joint_pos_rad = m.q_rad;
-  em_.joint_vel_radps = m.qd_radps;
-  em_.joint_torque_Nm = m.tau_Nm;
-  em_.quat_WT = m.imu_quat_wxyz;
-  em_.omega_T_radps = m.imu_gyro_radps;
-  em_.foot_force_W_N = m.foot_force_N;  // the foot sensors' axes are Ground's at the point foot (PROTOCOL.md)
-}
+void CoreStandController::convert(const ControlContext& ctx) noexcept { to_core_measurements(ctx, em_); }
 
 void CoreStandController::enter(const ControlContext& ctx, const Torques&) noexcept {
   convert(ctx);

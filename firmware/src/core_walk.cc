@@ -1,5 +1,7 @@
 #include "stride/firmware/core_walk.h"
 
+#include "stride/firmware/core_measurements.h"
+
 #include <cmath>
 
 namespace stride::firmware {
@@ -18,16 +20,7 @@ constexpr int idx(cp::Side s) noexcept { return s == cp::Side::kLeft ? 0 : 1; }
 CoreWalkController::CoreWalkController(const cp::Coordinator* coordinator, const WalkConfig& config)
     : coord_(coordinator), cfg_(config), est_(model_), ll_(model_) {}
 
-void CoreWalkController::convert(const ControlContext& ctx) noexcept {
-  const Measurements& m = *ctx.m;
-  em_.t_s = static_cast<double>(ctx.t_ns) * 1e-9;
-  em_.joint_pos_rad = m.q_rad;
-  em_.joint_vel_radps = m.qd_radps;
-  em_.joint_torque_Nm = m.tau_Nm;
-  em_.quat_WT = m.imu_quat_wxyz;
-  em_.omega_T_radps = m.imu_gyro_radps;
-  em_.foot_force_W_N = m.foot_force_N;  // Ground axes at the point foot (drivers/PROTOCOL.md)
-}
+void CoreWalkController::convert(const ControlContext& ctx) noexcept { to_core_measurements(ctx, em_); }
 
 void CoreWalkController::enter(const ControlContext& ctx, const Torques&) noexcept {
   convert(ctx);
