@@ -3,3 +3,9 @@ stride_add_benchmark(bench_firmware_cycle SOURCES bench_firmware_cycle.cc
 target_include_directories(bench_firmware_cycle PRIVATE ${PROJECT_SOURCE_DIR}/tests/firmware)
 target_compile_definitions(bench_firmware_cycle PRIVATE
   STRIDE_FW_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json")
+
+# The walk cycle's compute time on the simulated robot (a measuring tool, not a
+# Google Benchmark: it needs the closed loop to reach walking states).
+if(TARGET stride_experiments)
+  include(${PROJECT_SOURCE_DIR}/tools/walk-timing/CMakeLists.txt)
+endif()
