@@ -27,20 +27,20 @@ inline BruteForce brute_force(const core::policy::Coordinator& c, const core::po
   for (int it = 0; it < nt; ++it) {
     const float t = c.td_min() + (c.td_max() - c.td_min()) * it / (nt - 1);
     float bx = INFINITY, wx = -INFINITY, xb = x0, by = INFINITY, wy = -INFINITY, yb = y0, vz = 0.0f;
-    for (int ix = 0; ix < nx; ++ix) {
+    // One full_values call gives V_s + V_x at x and V_r + V_y at y: walk both
+    // grids together (the x and y sub-problems are independent).
+    for (int i = 0; i < std::max(nx, ny); ++i) {
+      const int ix = std::min(i, nx - 1), iy = std::min(i, ny - 1);
       const float x = x0 + (x1 - x0) * ix / (nx - 1);
-      const auto v = c.full_values(si, m, t, x, 0.5f * (y0 + y1));
-      const float p = v.sagittal + v.swing_x;
-      vz = v.swing_z;
-      if (p < bx) { bx = p; xb = x; }
-      wx = std::max(wx, p);
-    }
-    for (int iy = 0; iy < ny; ++iy) {
       const float y = y0 + (y1 - y0) * iy / (ny - 1);
-      const auto v = c.full_values(si, m, t, 0.5f * (x0 + x1), y);
-      const float p = v.coronal + v.swing_y;
-      if (p < by) { by = p; yb = y; }
-      wy = std::max(wy, p);
+      const auto v = c.full_values(si, m, t, x, y);
+      vz = v.swing_z;
+      const float px = v.sagittal + v.swing_x;
+      if (px < bx) { bx = px; xb = x; }
+      wx = std::max(wx, px);
+      const float py = v.coronal + v.swing_y;
+      if (py < by) { by = py; yb = y; }
+      wy = std::max(wy, py);
     }
     const float tot = bx + by + vz;
     if (tot < r.best) { r.best = tot; r.t = t; r.x = xb; r.y = yb; }
