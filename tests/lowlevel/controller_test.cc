@@ -92,7 +92,9 @@ struct Fd {
   std::array<Vec3, 2> f;
 };
 Fd forward_dynamics(const Data& d, const std::array<bool, 2>& contact, const LowLevelOutput& o) {
-  const int nc = 3 * ((contact[0] ? 1 : 0) + (contact[1] ? 1 : 0));
+  // Per contact foot: the point (3 rows) and no spin about the vertical (1 row,
+  // the ground's torsional friction, as in simhost), which the DBFC plans with.
+  const int nc = 4 * ((contact[0] ? 1 : 0) + (contact[1] ? 1 : 0));
   const int n = kNu + nc;
   Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, n);
   Eigen::VectorXd r = Eigen::VectorXd::Zero(n);
@@ -113,7 +115,10 @@ Fd forward_dynamics(const Data& d, const std::array<bool, 2>& contact, const Low
     K.block(0, row, kNu, 3) = -d.J_foot[l].transpose();
     K.block(row, 0, 3, kNu) = d.J_foot[l];
     r.segment(row, 3) = -d.Jdotu_foot_mps2[l];
-    row += 3;
+    K.block(0, row + 3, kNu, 1) = -d.Jw_shank[l].row(2).transpose();
+    K.block(row + 3, 0, 1, kNu) = d.Jw_shank[l].row(2);
+    r(row + 3) = -d.Jdotu_shank_radps2[l].z();
+    row += 4;
   }
   const Eigen::VectorXd x = K.fullPivLu().solve(r);
   Fd out;
@@ -123,7 +128,7 @@ Fd forward_dynamics(const Data& d, const std::array<bool, 2>& contact, const Low
     out.f[static_cast<std::size_t>(l)].setZero();
     if (!contact[static_cast<std::size_t>(l)]) continue;
     out.f[static_cast<std::size_t>(l)] = x.segment(row, 3);
-    row += 3;
+    row += 4;
   }
   return out;
 }
@@ -149,6 +154,9 @@ void run_cases(std::array<bool, 2> contact, std::uint64_t seed) {
     cmd.cddot_y_des_mps2 = (single ? w2 * rel.y() : 0.0) + 0.15 * n01(rng);
     cmd.pddot_swing_des_W_mps2 = Vec3(2 * n01(rng), 1 * n01(rng), 2 * n01(rng));
     cmd.torso_yaw_des_rad = estimation::yaw_of(e.R_WT);
+    // A foot is a swing foot only when the high level lifts it (an unlifted
+    // foot that loses its load is held as a contact: HeldFootLatch below).
+    cmd.lift = {!contact[0], !contact[1]};
     ctl.reset();
     LowLevelOutput o;
     const Status st = ctl.step(e, d, cmd, 0.0025, o);
@@ -185,6 +193,68 @@ void run_cases(std::array<bool, 2> contact, std::uint64_t seed) {
 TEST(LowLevel, DoubleSupportTorquesProduceDesiredAccelerations) { run_cases({true, true}, 40); }
 TEST(LowLevel, LeftSupportTorquesProduceDesiredAccelerations) { run_cases({true, false}, 41); }
 
+// The lift latch: a foot that loses its load without having been lifted is
+// planned as a contact (held, little shear); once lifted it stays a swing foot
+// after lift goes false until it is loaded again; then it is held again.
+TEST(LowLevel, HeldFootLatch) {
+  Model model;
+  LowLevelController ctl(model);
+  std::mt19937_64 rng(44);
+  const Sample s = random_state(rng, model, {true, true});
+  Data d;
+  const Estimate both = estimate_of(model, s, {true, true}, d);
+  Estimate left_only = both;
+  left_only.contact = {true, false};
+  LowLevelCommand cmd;
+  LowLevelOutput o;
+  const double fz_min = ctl.config().distribution.fz_min_N;
+  const double k = ctl.config().held_limit_scale;
+  auto step = [&](const Estimate& e) { (void)ctl.step(e, d, cmd, 0.0025, o); };
+
+  step(both);
+  EXPECT_TRUE(o.contact[0] && o.contact[1]);
+  EXPECT_FALSE(o.held[1]);
+  // Right foot unloaded, never lifted: held as a contact with bounded shear.
+  step(left_only);
+  EXPECT_TRUE(o.contact[1]);
+  EXPECT_TRUE(o.held[1]);
+  EXPECT_GE(o.wrench[1].f_W_N.z(), fz_min - 1e-9);
+  const double fz = o.wrench[1].f_W_N.z();
+  const double mu = k * ctl.config().distribution.mu / std::sqrt(2.0);
+  EXPECT_LE(std::abs(o.wrench[1].f_W_N.x()), mu * fz + 1e-9);
+  EXPECT_LE(std::abs(o.wrench[1].f_W_N.y()), mu * fz + 1e-9);
+  EXPECT_LE(std::abs(o.wrench[1].tau_x_Nm), k * ctl.config().distribution.foot_half_width_m * fz + 1e-9);
+  // Lifted (still loaded): swing; lift released while unloaded: still swing.
+  cmd.lift = {false, true};
+  step(both);
+  EXPECT_FALSE(o.contact[1]);
+  EXPECT_EQ(o.wrench[1].f_W_N.z(), 0.0);
+  cmd.lift = {false, false};
+  step(left_only);
+  EXPECT_FALSE(o.contact[1]);
+  EXPECT_FALSE(o.held[1]);
+  EXPECT_EQ(o.tau_Nm[static_cast<std::size_t>(kActRightFootRoll)], 0.0);
+  // Touchdown (loaded again): a contact; unloaded again without a lift: held.
+  step(both);
+  EXPECT_TRUE(o.contact[1]);
+  step(left_only);
+  EXPECT_TRUE(o.held[1]);
+  // reset() forgets the lift.
+  cmd.lift = {false, true};
+  step(both);
+  ctl.reset();
+  cmd.lift = {false, false};
+  step(left_only);
+  EXPECT_TRUE(o.held[1]);
+  // The old behaviour on request: the sensor alone decides.
+  LowLevelConfig cfg;
+  cfg.hold_unlifted_feet = false;
+  LowLevelController plain(model, cfg);
+  (void)plain.step(left_only, d, cmd, 0.0025, o);
+  EXPECT_FALSE(o.contact[1]);
+  EXPECT_FALSE(o.held[1]);
+}
+
 TEST(LowLevel, ImpossibleDemandIsFlaggedNotFatal) {
   Model model;
   LowLevelController ctl(model);
@@ -193,6 +263,7 @@ TEST(LowLevel, ImpossibleDemandIsFlaggedNotFatal) {
   Data d;
   const Estimate e = estimate_of(model, s, {true, false}, d);
   LowLevelCommand cmd;
+  cmd.lift = {false, true};     // single support on the left
   cmd.cddot_x_des_mps2 = 20.0;  // far beyond friction and CoP
   LowLevelOutput o;
   EXPECT_EQ(ctl.step(e, d, cmd, 0.0025, o), Status::kInfeasible);

@@ -89,6 +89,39 @@ TEST(ForceDistribution, RandomDemandsAlwaysReturnFeasibleWrenches) {
   EXPECT_GT(infeasible, 100);  // the generator does produce impossible demands
 }
 
+// Per-foot limit scale (a held foot with no sensed load): that foot's shear
+// and torques stay within the scaled limits on arbitrary demands.
+TEST(ForceDistribution, ScaledFootLimitsHold) {
+  ForceDistributionConfig cfg;
+  ForceDistributionConfig scaled = cfg;
+  const double k = 0.1;
+  scaled.mu *= k;
+  scaled.foot_half_width_m *= k;
+  scaled.foot_half_length_m *= k;
+  std::mt19937_64 rng(39);
+  std::normal_distribution<double> n01(0, 1);
+  for (int i = 0; i < 1000; ++i) {
+    const Vec3 pL(0.2 * n01(rng), 0.1, 0), pR(0.2 * n01(rng), -0.1, 0);
+    const Vec3 c(0.1 * n01(rng), 0.1 * n01(rng), 0.95);
+    const Vec3 f(100 * n01(rng), 100 * n01(rng), 765 + 200 * n01(rng));
+    const Vec3 n(50 * n01(rng), 50 * n01(rng), 10 * n01(rng));
+    const std::size_t held = static_cast<std::size_t>(i % 2);
+    std::array<double, 2> scale = {1.0, 1.0};
+    scale[held] = k;
+    ForceDistribution out;
+    const Status s = distribute_forces(cfg, f, n, c, pL, pR, out, scale);
+    ASSERT_TRUE(s == Status::kOk || s == Status::kInfeasible);
+    EXPECT_TRUE(wrench_feasible(scaled, out.foot[held], 1e-9)) << "case " << i;
+    EXPECT_TRUE(wrench_feasible(cfg, out.foot[1 - held], 1e-9)) << "case " << i;
+  }
+  // Out-of-range scales are taken as 1.
+  ForceDistribution a, b;
+  const Vec3 pL(0, 0.1, 0), pR(0, -0.1, 0), c(0, 0.05, 0.95);
+  ASSERT_EQ(distribute_forces(cfg, Vec3(0, 50, kM * kG), Vec3(20, 0, 0), c, pL, pR, a), Status::kOk);
+  ASSERT_EQ(distribute_forces(cfg, Vec3(0, 50, kM * kG), Vec3(20, 0, 0), c, pL, pR, b, {NAN, 2.0}), Status::kOk);
+  EXPECT_NEAR((a.foot[0].f_W_N - b.foot[0].f_W_N).norm(), 0.0, 1e-12);
+}
+
 TEST(ForceDistribution, ImpossibleDemandsAreFlagged) {
   ForceDistributionConfig cfg;
   const Vec3 pL(0, 0.1, 0), pR(0, -0.1, 0), c(0, 0, 0.95);

@@ -1,20 +1,20 @@
 // The simulated robot (simhost's Simbody world with contact), standing under
-// the low-level controller with zero desired CoM accelerations for 10 s, in
-// process: estimation from the simulated sensors, the controller's 12 torques
-// into the world every 2.5 ms. Asserts that it stays upright and still, and
-// states the estimator's error against the simulator's ground truth.
+// the low-level controller, in process: estimation from the simulated
+// sensors, the controller's 12 torques into the world every 2.5 ms.
+//  - zero desired CoM accelerations for 10 s: upright and still (drift bound),
+//    with the estimator's error against the simulator's ground truth;
+//  - pushes in every direction under the firmware's standing chain (the
+//    standing policy, or the CoM PD adapter): side, diagonal, forward.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
-#include "stride/core/estimation/state_estimator.h"
-#include "stride/core/lowlevel/controller.h"
-#include "stride/simhost/world.h"
+#include "stand_sim_harness.h"
 
 namespace {
 
-using namespace stride::core;
-using namespace stride::core::model;
+using namespace stride::test::stand;
 
 // Drift bounds asserted over the 10 s (after the first 0.5 s of settling).
 constexpr double kComDrift_m = 0.01;       ///< horizontal CoM excursion from its settled place
@@ -24,36 +24,6 @@ constexpr double kHeightErr_m = 0.01;      ///< CoM height above the feet vs. h 
 // Estimator error bounds vs. ground truth (standing, whole run).
 constexpr double kEstComErr_m = 0.005;
 constexpr double kEstComVelErr_mps = 0.02;
-
-estimation::Measurements measure(const stride::simhost::GroundTruth& t) {
-  estimation::Measurements m;
-  m.t_s = t.t_s;
-  for (int i = 0; i < kNumLegJoints; ++i) {
-    m.joint_pos_rad[static_cast<std::size_t>(i)] = t.q[static_cast<std::size_t>(kQLeftHip + i)];
-    m.joint_vel_radps[static_cast<std::size_t>(i)] = t.u[static_cast<std::size_t>(kULeftHip + i)];
-    m.joint_torque_Nm[static_cast<std::size_t>(i)] = t.tau_applied[static_cast<std::size_t>(i)];
-  }
-  m.quat_WT = t.quat_WT;
-  m.omega_T_radps = t.omega_T_radps;
-  for (int l = 0; l < 2; ++l) m.foot_force_W_N[static_cast<std::size_t>(l)] = t.foot[static_cast<std::size_t>(l)].f_W_N;
-  return m;
-}
-
-// Knee angle of simhost's standing pose that puts the CoM at h above the feet.
-double knee_for_height(const Model& model, double h) {
-  double lo = 0.0, hi = 1.5;
-  Data d;
-  for (int i = 0; i < 60; ++i) {
-    const double k = 0.5 * (lo + hi);
-    const auto qa = stride::simhost::World::standingQ(k);
-    VecQ q;
-    for (int j = 0; j < kNq; ++j) q[j] = qa[static_cast<std::size_t>(j)];
-    forward_kinematics(model, q, VecU::Zero(), d);
-    const double ch = d.com_W_m.z() - d.p_W_foot_m[0].z();
-    (ch > h ? lo : hi) = k;
-  }
-  return 0.5 * (lo + hi);
-}
 
 TEST(StandingSim, StaysUprightAndStillFor10s) {
   Model model;
@@ -114,6 +84,47 @@ TEST(StandingSim, StaysUprightAndStillFor10s) {
   EXPECT_LT(max_est_vcom, kEstComVelErr_mps);
   EXPECT_EQ(infeasible, 0);
   EXPECT_EQ(saturated, 0);
+}
+
+struct PushCase {
+  double impulse_Ns, dir_deg;
+};
+
+void expect_recovers(StandHigh high, const std::vector<PushCase>& cases) {
+  for (const PushCase& pc : cases) {
+    const PushResult r = run_push(high, pc.impulse_Ns, pc.dir_deg);
+    std::printf("%s %5.1f N s at %4.0f deg: %s\n", high == StandHigh::kPd ? "PD    " : "policy", pc.impulse_Ns,
+                pc.dir_deg, describe(r).c_str());
+    EXPECT_TRUE(r.recovered) << pc.impulse_Ns << " N s at " << pc.dir_deg << " deg: " << describe(r);
+  }
+}
+
+// Side pushes in both directions, diagonals, and forward/backward for
+// comparison (directions: 0 = +x forward, 90 = +y left).
+TEST(StandingPush, PolicyChainRecoversSideAndDiagonalPushes) {
+  ASSERT_TRUE(standing_policy().ready());
+  expect_recovers(StandHigh::kPolicy, {{10, 90}, {10, -90}, {20, 90}, {20, -90}, {25, 90}, {25, -90},
+                                       {15, 45}, {15, -45}, {15, 135}, {15, -135}, {15, 0}, {15, 180}});
+}
+
+TEST(StandingPush, PdChainRecoversSideAndDiagonalPushes) {
+  expect_recovers(StandHigh::kPd, {{10, 90}, {10, -90}, {15, 90}, {15, -90}, {10, 45}, {10, -45}, {10, 135},
+                                   {10, -135}, {10, 0}, {10, 180}});
+}
+
+// The regression above: with the old behaviour (a foot out of contact is a
+// swing foot whatever the high level asked) the 10 N s push toward -y is lost.
+// Keeps the mechanism honest: if this ever recovers, the held-foot test above
+// no longer tests what it says.
+TEST(StandingPush, WithoutHoldingUnliftedFeetTheSidePushIsLost) {
+  lowlevel::LowLevelConfig llc;
+  llc.hold_unlifted_feet = false;
+  const PushResult r = run_push(StandHigh::kPd, 10, -90, llc);
+  std::printf("PD 10 N s at -90 deg, hold_unlifted_feet = false: %s\n", describe(r).c_str());
+  EXPECT_FALSE(r.recovered);
+  const PushResult held = run_push(StandHigh::kPd, 10, -90);
+  EXPECT_TRUE(held.recovered) << describe(held);
+  EXPECT_GT(held.held_cycles, 0) << "the push no longer unloads a foot: pick a harder one";
 }
 
 }  // namespace

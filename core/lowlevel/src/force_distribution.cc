@@ -43,14 +43,16 @@ void build_equalities(const Vec3& rL, const Vec3& rR, MatE& A) {
   A(4, 9) = 1.0;  // tRy
 }
 
-void build_inequalities(const ForceDistributionConfig& cfg, MatI& G, VecI& g) {
+void build_inequalities(const ForceDistributionConfig& cfg, const std::array<double, 2>& scale, MatI& G,
+                        VecI& g) {
   G.setZero();
   g.setZero();
-  const double mu = cfg.mu / std::sqrt(2.0);
-  const double wf = cfg.cop_margin * cfg.foot_half_width_m;
-  const double lf = cfg.cop_margin * cfg.foot_half_length_m;
   int r = 0;
   for (int foot = 0; foot < 2; ++foot) {
+    const double k = scale[static_cast<std::size_t>(foot)];
+    const double mu = k * cfg.mu / std::sqrt(2.0);
+    const double wf = k * cfg.cop_margin * cfg.foot_half_width_m;
+    const double lf = k * cfg.cop_margin * cfg.foot_half_length_m;
     const int fx = 3 * foot, fy = 3 * foot + 1, fz = 3 * foot + 2;
     const int tx = 6 + 2 * foot, ty = 7 + 2 * foot;
     G(r, fz) = -1.0;  // -fz <= -fz_min
@@ -149,11 +151,16 @@ bool wrench_feasible(const ForceDistributionConfig& cfg, const FootWrench& w, do
 
 Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W_N,
                          const Vec3& n_des_com_W_Nm, const Vec3& c_W_m, const Vec3& p_W_left_m,
-                         const Vec3& p_W_right_m, ForceDistribution& out) noexcept {
+                         const Vec3& p_W_right_m, ForceDistribution& out,
+                         const std::array<double, 2>& limit_scale_in) noexcept {
   if (!f_des_W_N.allFinite() || !n_des_com_W_Nm.allFinite() || !c_W_m.allFinite() ||
       !p_W_left_m.allFinite() || !p_W_right_m.allFinite()) {
     return Status::kNonFinite;
   }
+  // Scales outside (0, 1] (or NaN) are taken as 1; a floor keeps opposite
+  // friction/CoP rows from both being active (the working set stays independent).
+  std::array<double, 2> limit_scale = limit_scale_in;
+  for (double& k : limit_scale) k = (k > 0.0 && k <= 1.0) ? std::max(k, 1e-3) : 1.0;
   const Vec3 rL = p_W_left_m - c_W_m, rR = p_W_right_m - c_W_m;
   MatE A;
   build_equalities(rL, rR, A);
@@ -161,7 +168,7 @@ Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W
   b << f_des_W_N, n_des_com_W_Nm;
   MatI G;
   VecI g;
-  build_inequalities(cfg, G, g);
+  build_inequalities(cfg, limit_scale, G, g);
   Eigen::Matrix<double, kNe, 1> k_eq;
   k_eq << cfg.k_eq_force_1pN, cfg.k_eq_force_1pN, cfg.k_eq_force_1pN, cfg.k_eq_moment_1pNm2,
       cfg.k_eq_moment_1pNm2, cfg.k_eq_moment_1pNm2;
@@ -211,11 +218,12 @@ Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W
 
   // The active-set iterate meets the limits to round-off (~1e-6 relative,
   // the penalty makes H ill-conditioned); clamp so that they hold exactly.
-  const double mu = cfg.mu / std::sqrt(2.0);
-  const double wf = cfg.cop_margin * cfg.foot_half_width_m;
-  const double lf = cfg.cop_margin * cfg.foot_half_length_m;
   auto clamp = [](double v, double lim) { return std::min(std::max(v, -lim), lim); };
   for (int foot = 0; foot < 2; ++foot) {
+    const double k = limit_scale[static_cast<std::size_t>(foot)];
+    const double mu = k * cfg.mu / std::sqrt(2.0);
+    const double wf = k * cfg.cop_margin * cfg.foot_half_width_m;
+    const double lf = k * cfg.cop_margin * cfg.foot_half_length_m;
     const double fz = std::max(x(fz_index(foot)), cfg.fz_min_N);
     x(fz_index(foot)) = fz;
     x(3 * foot) = clamp(x(3 * foot), mu * fz);

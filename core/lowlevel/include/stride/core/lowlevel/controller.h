@@ -64,6 +64,15 @@ struct DbfcWeights {
   double eps_udot = 1e-4; ///< joint accelerations, per (rad/s^2)^2
   double eps_tau = 1e-6;  ///< joint torques, per (N m)^2
   double d_null_1ps = 10.0;  ///< joint damping the udot regulariser pulls toward, 1/s
+  /// Hip-yaw posture row: udot_yaw = -kp q_yaw - kd u_yaw, per (rad/s^2)^2. A
+  /// swing leg's twist about its hip-foot line is free of the foot task and
+  /// drifts to the joint limit without it; a stance leg's is fixed by the
+  /// no-spin row of the foot, which outweighs this by far.
+  double yaw_posture = 1.0;
+  double kp_yaw_posture_1ps2 = 100.0;
+  double kd_yaw_posture_1ps = 20.0;
+  /// Regulariser of the planned ground yaw torques of the stance feet, per (N m)^2.
+  double eps_tau_z = 1e-6;
 };
 
 /// Gains and limits. Units in the names.
@@ -73,10 +82,28 @@ struct LowLevelConfig {
   double kd_height_1ps = 20.0;
   double kp_torso_Nmprad = 1200.0;  ///< desired moment per rad of torso attitude error
   double kd_torso_Nmsprad = 150.0;
+  /// Clamp of the yaw part of the attitude PD's moment. Point feet carry no
+  /// yaw torque: the yaw moment comes from opposite shear at the feet (double
+  /// support only), at most ~mu/sqrt(2) fz d/2 ~ 27 N m with all the friction.
+  /// A yaw error built up in single support (~0.04 rad after a lift-off) would
+  /// otherwise ask for 50 N m at the touchdown and make the distribution
+  /// infeasible, distorting the CoM force rows for a yaw correction.
+  double yaw_moment_limit_Nm = 10.0;
   double kp_torso_accel_1ps2 = 100.0;  ///< torso angular-acceleration target of the DBFC row
   double kd_torso_accel_1ps = 20.0;
   double ki_swing_1ps = 1.0;            ///< eq. 41 integrator gain
   double swing_int_limit_mps2 = 5.0;    ///< clamp of the integrator state
+  /// A foot becomes a swing foot only when the high level lifts it
+  /// (LowLevelCommand::lift); a foot whose sensor loses the load without
+  /// having been lifted (a side push unloading it while standing, a bounce at
+  /// touchdown) is still planned as a contact, so its leg keeps pressing it
+  /// down instead of hovering it as a swing foot with the command's (usually
+  /// zero) swing acceleration. false: the estimator's contact alone decides.
+  bool hold_unlifted_feet = true;
+  /// Friction and CoP limits of a held foot (sensor below contact_off) as a
+  /// fraction of the normal ones: it may carry load but little shear, so the
+  /// plan does not drag it.
+  double held_limit_scale = 0.1;
   DbfcWeights weights{};
   ForceDistributionConfig distribution{};
 };
@@ -89,6 +116,9 @@ struct LowLevelCommand {
   double torso_yaw_des_rad = 0.0;
   /// Feet the high level wants off the ground (lift-off at the end of double
   /// support): treated as swing feet even while their sensors still see load.
+  /// A foot lifted once stays a swing foot (after lift goes false) until its
+  /// sensor sees load again; a foot never lifted is held as a contact
+  /// (LowLevelConfig::hold_unlifted_feet).
   std::array<bool, 2> lift{false, false};
 };
 
@@ -101,8 +131,11 @@ struct LowLevelOutput {
   model::Vec3 n_des_com_W_Nm = model::Vec3::Zero();
   model::Vec3 swing_int_mps2 = model::Vec3::Zero();  ///< eq. 41 state
   double base_residual_N = 0.0;         ///< |base rows of the dynamics| at the solution
+  std::array<bool, 2> contact{};        ///< the contact set planned with ([0] left)
+  std::array<bool, 2> held{};           ///< planned as contact although the sensor sees no load
   bool force_infeasible = false;        ///< wrench demand clamped / distribution infeasible
   bool torque_saturated = false;        ///< a joint torque hit its limit
+  bool yaw_slip_risk = false;           ///< a planned foot yaw torque exceeds the torsional friction mu_r fz
 };
 
 /// The controller. Immutable configuration, small state (integrator).
@@ -129,6 +162,7 @@ class LowLevelController {
   model::Vec3 prev_swing_des_ = model::Vec3::Zero();
   int last_transitions_ = -1;
   bool have_prev_ = false;
+  std::array<bool, 2> lifted_{false, false};  ///< lifted by the high level, not yet loaded again
 };
 
 /// DBFC alone (step 3), for tests and benchmarks: given the kinematics with M

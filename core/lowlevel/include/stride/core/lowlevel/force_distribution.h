@@ -55,6 +55,10 @@ struct FootWrench {
   Vec3 f_W_N = Vec3::Zero();   ///< force of the ground on the foot
   double tau_x_Nm = 0.0;       ///< roll torque of the ground on the foot (Ground x)
   double tau_y_Nm = 0.0;       ///< pitch torque (Ground y)
+  /// Yaw torque (Ground z). Not commanded (no yaw drive at a point foot): the
+  /// ground's torsional friction gives it, |tau_z| <= mu_r fz (eq. 38). The
+  /// DBFC plans with it so that its plan matches a foot that does not spin.
+  double tau_z_Nm = 0.0;
 };
 
 /// The result: [0] left, [1] right, and the achieved total (for diagnostics).
@@ -69,11 +73,15 @@ struct ForceDistribution {
 
 /// Distributes f_des (Ground, N) and n_des (about c_W, N m) over the feet at
 /// p_W_left, p_W_right. Returns kOk, or kInfeasible with the nearest feasible
-/// distribution in out. Real-time safe.
+/// distribution in out. limit_scale ([0] left) multiplies one foot's friction
+/// and CoP limits (in (0, 1]; e.g. a foot whose sensor sees almost no load is
+/// given little shear and torque, so the plan does not lean on friction it
+/// does not have). Real-time safe.
 [[nodiscard]] Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W_N,
                                        const Vec3& n_des_com_W_Nm, const Vec3& c_W_m,
                                        const Vec3& p_W_left_m, const Vec3& p_W_right_m,
-                                       ForceDistribution& out) noexcept;
+                                       ForceDistribution& out,
+                                       const std::array<double, 2>& limit_scale = {1.0, 1.0}) noexcept;
 
 /// Checks a wrench against (36)-(37) and the unilateral bound with a relative
 /// tolerance: true when feasible. For tests and supervisors.
