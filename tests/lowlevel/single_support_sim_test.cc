@@ -43,6 +43,14 @@ constexpr double kStanceMove_m = 0.005;     ///< stance foot horizontal motion, 
 constexpr double kStanceMoveSs_m = 0.0005;  ///< the same from lift-off to touchdown
 constexpr double kTilt_rad = 0.03;          ///< torso tilt, any time
 constexpr double kComOverFoot_m = 0.02;     ///< |CoM_xy - stance foot| during the hold
+// Estimator vs ground truth, noise-free sensors, ICS frame (relative to the
+// stance foot), every cycle of the run: relative quantities are pure leg
+// kinematics plus the IMU, so exact to round-off (with seeded sensor noise:
+// tests/estimation/estimator_sim_test.cc).
+constexpr double kEstComIcs_m = 1e-9;
+constexpr double kEstComIcsVel_mps = 1e-9;
+constexpr double kEstSwingIcs_m = 1e-9;
+constexpr double kEstSwingIcsVel_mps = 1e-9;
 
 struct Profile {
   double z, zd, zdd;
@@ -75,6 +83,7 @@ TEST(SingleSupportSim, StandsOnOneFootWithTheOtherLiftedAndHeld) {
          z_max_hold = 0;
   int acc_n = 0, infeasible_ss = 0, saturated = 0, ss_cycles = 0;
   double t_lift = -1, t_land = -1;
+  double est_c = 0, est_cv = 0, est_sw = 0, est_swv = 0;
   double tilt_stage[5] = {0, 0, 0, 0, 0};
   int infeasible_stage[5] = {0, 0, 0, 0, 0};
   Vec3 stance_at_lift = Vec3::Zero();
@@ -97,6 +106,22 @@ TEST(SingleSupportSim, StandsOnOneFootWithTheOtherLiftedAndHeld) {
       ++acc_n;
     }
     have_prev = false;
+
+    // Estimator vs truth in the estimate's own ICS frame (relative to the
+    // stance foot; the heading and mirror of the estimate), every cycle.
+    {
+      const auto sti = static_cast<std::size_t>(side_index(e.stance));
+      const auto swi = 1 - sti;
+      const double ch = std::cos(e.heading_rad), sh = std::sin(e.heading_rad);
+      auto to_ics = [&](const std::array<double, 3>& a, const std::array<double, 3>& b) {
+        const Vec3 v(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+        return Vec3(ch * v.x() + sh * v.y(), e.mirror * (-sh * v.x() + ch * v.y()), v.z());
+      };
+      est_c = std::max(est_c, (e.c_ics_m - to_ics(t.p_W_com_m, t.foot[sti].p_W_m)).norm());
+      est_cv = std::max(est_cv, (e.cdot_ics_mps - to_ics(t.v_W_com_mps, t.foot[sti].v_W_mps)).norm());
+      est_sw = std::max(est_sw, (e.p_ics_swing_m - to_ics(t.foot[swi].p_W_m, t.foot[sti].p_W_m)).norm());
+      est_swv = std::max(est_swv, (e.v_ics_swing_mps - to_ics(t.foot[swi].v_W_mps, t.foot[sti].v_W_mps)).norm());
+    }
 
     lowlevel::LowLevelCommand cmd;
     const Vec3 target = e.p_W_foot_m[0];  // CoM over the left (stance) foot
@@ -181,7 +206,14 @@ TEST(SingleSupportSim, StandsOnOneFootWithTheOtherLiftedAndHeld) {
               t_lift, t_land, ss_cycles, infeasible_ss, saturated, pos_err, pos_err_abs, acc_rms, acc_err_max, acc_n, z_min_hold,
               z_max_hold, stance_move, tilt, com_off, tf.foot[0].in_contact, tf.foot[1].in_contact,
               std::hypot(tf.v_W_com_mps[0], tf.v_W_com_mps[1]));
+  std::printf("estimator vs truth (ICS, whole run incl. lift-off and touchdown): CoM %.2e m, %.2e m/s; swing foot "
+              "%.2e m, %.2e m/s\n",
+              est_c, est_cv, est_sw, est_swv);
   ASSERT_GT(t_lift, 0.0) << "the CoM never settled over the stance foot";
+  EXPECT_LT(est_c, kEstComIcs_m);
+  EXPECT_LT(est_cv, kEstComIcsVel_mps);
+  EXPECT_LT(est_sw, kEstSwingIcs_m);
+  EXPECT_LT(est_swv, kEstSwingIcsVel_mps);
   EXPECT_GT(t_land, t_lift + kRaise_s + kHold_s + 0.2);
   EXPECT_GE(ss_cycles, static_cast<int>((2 * kRaise_s + kHold_s) / dt) - 20);
   EXPECT_LT(pos_err, kSwingPosErr_m);
