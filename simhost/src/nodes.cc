@@ -225,6 +225,7 @@ void NodeEmulator::onSync(int bus, std::uint8_t counter) {
   // One sample per SYNC period, whatever order the buses deliver their SYNCs in (a
   // torque latched on one bus must not change what another bus's sensors report).
   bus_sync_[bus] = counter;
+  last_sync_t_s_ = world_.time_s();
   if (sampled_counter_ != counter || counter == 0) {
     sample_ = world_.truth();
     sampled_counter_ = counter;
@@ -398,6 +399,7 @@ void NodeEmulator::advanceSteps(std::int64_t n) {
     updateTargets();
     applyTorques();
     world_.step(1);
+    syncLossCheck();
     const std::int64_t steps = std::llround(world_.time_s() / world_.step_s());
     if (!external_heartbeat_clock_ && steps >= next_heartbeat_step_) {
       next_heartbeat_step_ += heartbeat_steps_;
@@ -406,6 +408,22 @@ void NodeEmulator::advanceSteps(std::int64_t n) {
       flush();
     }
   }
+}
+
+void NodeEmulator::syncLossCheck() {
+  // PROTOCOL.md section 4: a drive that saw no SYNC for the consumer time drops to damping
+  // (EMCY 0x8130). Only real-time runs get here: in lockstep the world advances per SYNC.
+  if (last_sync_t_s_ < 0.0 || world_.time_s() - last_sync_t_s_ <= kHeartbeatTimeout_ms * 1e-3 + 1e-9) return;
+  bool any = false;
+  for (int j = 0; j < kNumJoints; ++j) {
+    Drive& d = drives_[j];
+    const int ni = node_index(joint_node(j));
+    if (d.state != DriveState::kTorque || nodes_[ni].silent) continue;
+    d.state = DriveState::kDamping;
+    emcy(ni, EmcyCode::kHeartbeatLost, static_cast<std::uint32_t>(j));
+    any = true;
+  }
+  if (any) flush();
 }
 
 void NodeEmulator::serviceHeartbeats(double t_s) {

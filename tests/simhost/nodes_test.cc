@@ -224,6 +224,18 @@ TEST_F(NodesTest, CommandTimeoutGoesToDampingWithEmcy) {
   EXPECT_EQ(m.at({MsgKind::kEmcy, joint_node(0)}).emcy.code, EmcyCode::kRpdoTimeout);
 }
 
+// PROTOCOL.md section 4: no SYNC for 250 ms (the master died) -> damping + EMCY 0x8130.
+TEST_F(NodesTest, SyncLossGoesToDampingWithEmcy) {
+  enableAll();
+  nodes->advanceSteps(480);  // 240 ms at 0.5 ms: still within the consumer time
+  EXPECT_EQ(nodes->driveState(0), DriveState::kTorque);
+  drain();
+  nodes->advanceSteps(30);  // 255 ms
+  for (int j = 0; j < kNumJoints; ++j) EXPECT_EQ(nodes->driveState(j), DriveState::kDamping) << j;
+  auto m = decodeAll(drain());
+  EXPECT_EQ(m.at({MsgKind::kEmcy, joint_node(3)}).emcy.code, EmcyCode::kHeartbeatLost);
+}
+
 TEST_F(NodesTest, EstopLatchesUntilResetNode) {
   enableAll();
   CanFrame f;

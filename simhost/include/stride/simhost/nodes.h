@@ -16,7 +16,9 @@
 ///   latched torque and the torque the joint gets; no fresh command for
 ///   cmd_timeout_syncs SYNCs in kTorque -> kDamping (tau = -kd_safe qd) and an EMCY
 ///   kRpdoTimeout; kTorque while not enabled -> EMCY kCommandRejected; e-stop frame ->
-///   torque off, kEstop latched, EMCY kEstopReceived.
+///   torque off, kEstop latched, EMCY kEstopReceived; no SYNC for kHeartbeatTimeout_ms
+///   (250 ms of simulated time, a master that died in a real-time run) in kTorque ->
+///   kDamping and EMCY kHeartbeatLost (PROTOCOL.md section 4).
 /// - On each SYNC every operational node samples the simulator at that instant and
 ///   sends its TPDOs (joint: JointState; IMU: gyro, accel, quaternion; foot: force,
 ///   moment), stamped with the SYNC counter.
@@ -162,6 +164,7 @@ class NodeEmulator {
   void heartbeat(int node_index);
   void nmtCommand(int node_index, drivers::proto::NmtCommand c);
   void updateFaults();
+  void syncLossCheck();
   void updateTargets();
   void applyTorques();
   void flush();
@@ -188,6 +191,7 @@ class NodeEmulator {
   std::int64_t next_heartbeat_step_ = 0;
   std::int64_t heartbeat_steps_ = 200;
   bool external_heartbeat_clock_ = false;
+  double last_sync_t_s_ = -1.0;  ///< world time of the last SYNC (-1: none yet)
   double next_heartbeat_s_ = 0.0;
 };
 
