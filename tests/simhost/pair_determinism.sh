@@ -4,7 +4,8 @@
 # second time with the machine busier: a third, unrelated pair runs alongside); the
 # simulator's logs (ground truth + every frame) must be bitwise identical, and so must
 # the firmware's logs without their two wall-clock columns. Also checks that the run
-# did something: preflight passed, stand reached, the operator command took effect,
+# did something: preflight passed, stand reached, the operator commands took effect
+# (walking started),
 # the push was applied, frames were lost to the scenario's bus fault, no overrun.
 # Usage: pair_determinism.sh STRIDE_SIM STRIDE_FIRMWARE FW_CONFIG SCENARIO WORKDIR
 set -uo pipefail
@@ -26,7 +27,8 @@ done
 echo "sim.bin bitwise identical ($(wc -c < "$W/a/sim.bin") bytes); fw.det bitwise identical ($(wc -l < "$W/a/fw.det") lines)"
 grep -q '^E [0-9]* [0-9.]* preflight 0 ' "$W/a/fw.log" || fail "preflight did not pass"
 grep -q '^E [0-9]* [0-9.]* mode 2 ' "$W/a/fw.log" || fail "never reached stand"
-grep -q '^E [0-9]* [0-9.]* command ' "$W/a/fw.log" || fail "the operator command never reached the firmware"
+grep -q '^E [0-9]* [0-9.]* command ' "$W/a/fw.log" || fail "the operator commands never reached the firmware"
+grep -q '^E [0-9]* [0-9.]* mode 3 ' "$W/a/fw.log" || fail "never started walking"
 grep -q ' 0 overruns' "$W/a/fw.txt" || fail "overruns in lockstep"
 grep -q '"impulse_Ns"' "$W/a/summary.json" || fail "no push applied"
 grep -q '"frames_lost": [1-9]' "$W/a/summary.json" || fail "the bus fault lost no frame"
