@@ -5,10 +5,13 @@
 # bit timing. Passes when preflight passes on the hoist, the firmware reaches stand
 # and stays there without a supervisor trip for its 3 s, the simulator ends on the
 # firmware's NMT stop, and the robot did not fall (the simulator's ground truth).
-# Nothing here compares a wall-clock figure. The firmware's node deadline and overrun
-# limit are relaxed (50 ms, 40 in a row) so that a loaded CI machine's scheduling does
-# not trip it: the test is about the real-time mode working, not about latency
-# (tools/jitter measures that).
+# Nothing here compares a wall-clock figure. The firmware runs with its RT set-up
+# (SCHED_FIFO 80 on CPU 1 from its configuration; degraded mode with a warning where
+# refused) and the simulator under SCHED_FIFO 70 when chrt is allowed, and the
+# firmware's node deadline and overrun limit are relaxed (100 ms, 40 in a row), so that
+# a loaded CI machine's scheduling does not trip it (seen: 44 ms wake-up latency with
+# three tests and a UML in parallel): the test is about the real-time mode working,
+# not about latency (tools/jitter measures that).
 # Usage: realtime_stand.sh STRIDE_SIM STRIDE_FIRMWARE FW_CONFIG WORKDIR
 set -uo pipefail
 SIM=$1 FW=$2 CFG=$3 W=$4
@@ -18,17 +21,18 @@ p="r$(( ($$ * 32768 + RANDOM) % 1000000 ))"
 sed -e "s/\"kind\": \"socketcan\"/\"kind\": \"virtual\"/" \
     -e "s/\"name\": \"can/\"name\": \"${p}can/" -e "s/\"bus\": \"can/\"bus\": \"${p}can/" \
     -e "s|/var/log/stride/firmware.log|$W/fw.log|" -e "s|/run/stride/ctl.sock|@stride-rt-$p|" \
-    -e "s/\"node_deadline_ms\": [0-9.]*/\"node_deadline_ms\": 50/" \
+    -e "s/\"node_deadline_ms\": [0-9.]*/\"node_deadline_ms\": 100/" \
     -e "s/\"max_consecutive_overruns\": [0-9]*/\"max_consecutive_overruns\": 40/" "$CFG" > "$W/fw.json"
 cat > "$W/scn.json" <<'SCN'
 {"name": "realtime_stand", "duration_s": 20.0, "initial": {"knee_rad": 0.3, "hold_until_torque": true, "hold_max_s": 5}}
 SCN
-"$SIM" "$W/scn.json" --bus virtual --prefix "$p" --timing realtime --ready-file "$W/ready" \
+rt=(); chrt -f 70 true 2>/dev/null && rt=(chrt -f 70)
+"${rt[@]}" "$SIM" "$W/scn.json" --bus virtual --prefix "$p" --timing realtime --ready-file "$W/ready" \
   --log "$W/sim.bin" --summary "$W/summary.json" > "$W/sim.txt" 2>&1 &
 sim=$!
 for _ in $(seq 600); do [ -f "$W/ready" ] && break; kill -0 $sim 2>/dev/null || break; sleep 0.05; done
 [ -f "$W/ready" ] || { kill $sim 2>/dev/null; fail "the simulator did not come up"; }
-"$FW" -c "$W/fw.json" --no-rt --duration 3 > "$W/fw.txt" 2>&1
+"$FW" -c "$W/fw.json" --duration 3 > "$W/fw.txt" 2>&1
 fw_rc=$?
 [ $fw_rc -eq 0 ] || { kill $sim 2>/dev/null; fail "firmware exit $fw_rc"; }
 wait $sim || fail "simulator exit $?"
