@@ -32,6 +32,7 @@
 
 #include "echo_nodes.h"
 #ifdef STRIDE_LOCKSTEP_SIMHOST
+#include "stride/simhost/lockstep_gate.h"
 #include "stride/simhost/nodes.h"
 #include "stride/simhost/world.h"
 #endif
@@ -95,52 +96,10 @@ int run_nodes(const Args& a) {
 }
 
 #ifdef STRIDE_LOCKSTEP_SIMHOST
-/// Holds the frames of one bus back until the simulator releases a whole cycle:
-/// everything up to and including the next SYNC. With every bus released at once,
-/// NodeEmulator::poll() handles the buses in a fixed order (0, 1, ...), so what a
-/// node samples never depends on which bus's SYNC arrived first (a drive that
-/// latches its command changes what a foot sensor on another bus reports).
-class GateBus final : public CanBus {
- public:
-  explicit GateBus(CanBus& inner) : inner_(inner) {}
-  /// Moves everything received into the hold queue; true when it holds a SYNC.
-  bool pump() {
-    std::array<CanFrame, 64> buf;
-    for (;;) {
-      const IoResult r = inner_.read(buf);
-      for (std::uint32_t i = 0; i < r.count; ++i) held_.push_back(buf[i]);
-      if (r.count < buf.size()) break;
-    }
-    for (const CanFrame& f : held_)
-      if (f.id == stride::drivers::proto::kCobSync) return true;
-    return false;
-  }
-  void release_cycle() { open_ = true; }
-  IoResult read(std::span<CanFrame> out) noexcept override {
-    IoResult r;
-    while (open_ && !held_.empty() && r.count < out.size()) {
-      out[r.count++] = held_.front();
-      const bool sync = held_.front().id == stride::drivers::proto::kCobSync;
-      held_.erase(held_.begin());
-      if (sync) open_ = false;
-    }
-    return r;
-  }
-  IoResult write(std::span<const CanFrame> f) noexcept override { return inner_.write(f); }
-  BusStatus status() const noexcept override { return inner_.status(); }
-  BusCounters counters() const noexcept override { return inner_.counters(); }
-  Status set_filters(std::span<const CanFilter> f) noexcept override { return inner_.set_filters(f); }
-  void set_restart_policy(const RestartPolicy& p) noexcept override { inner_.set_restart_policy(p); }
-  void poll_restart() noexcept override { inner_.poll_restart(); }
-  Status restart() noexcept override { return inner_.restart(); }
-  bool wait_readable(std::int64_t t) noexcept override { return inner_.wait_readable(t); }
-  const char* name() const noexcept override { return inner_.name(); }
-
- private:
-  CanBus& inner_;
-  std::vector<CanFrame> held_;
-  bool open_ = false;
-};
+// The simulator's lockstep gate (simhost/lockstep_gate.h, what stride-sim uses): holds the
+// frames of each bus back until SYNC k is held on every bus, then releases that cycle on
+// all buses at once, so NodeEmulator::poll() handles them in a fixed bus order.
+using stride::simhost::GateBus;
 
 int run_sim(const Args& a) {
   const BusMap map = default_bus_map();
@@ -164,9 +123,12 @@ int run_sim(const Args& a) {
     bool any = false;
     for (auto& bus : buses) any = bus->wait_readable(any ? 0 : 2000000) || any;
     bool all = true;
-    for (auto& g : gates) all = g->pump() && all;
+    for (auto& g : gates) {
+      g->pump();
+      all = g->holdsSync() && all;
+    }
     if (!all) continue;
-    for (auto& g : gates) g->release_cycle();
+    for (auto& g : gates) g->releaseCycle();
     nodes.poll();
     nodes.advancePeriod();
   }
