@@ -18,7 +18,7 @@ add_library(stride_firmware_lib STATIC
 target_include_directories(stride_firmware_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(stride_firmware_lib
   PUBLIC stride_core_supervisor stride_core_common stride_drivers_proto Threads::Threads
-  PRIVATE nlohmann_json::nlohmann_json stride_warnings)
+  PRIVATE nlohmann_json::nlohmann_json stride_json_position stride_warnings)
 target_compile_options(stride_firmware_lib PRIVATE -Werror)
 
 # The stand controller over the core's estimator, standing policies and low

@@ -5,11 +5,12 @@
 
 #include <cmath>
 #include <fstream>
-#include <map>
 #include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
+
+#include "stride/drivers/json_position.h"
 
 namespace stride::firmware {
 
@@ -27,103 +28,10 @@ std::string ConfigError::message() const {
 }
 
 void line_column(const std::string& text, std::size_t byte_offset, int& line, int& column) {
-  line = 1;
-  column = 1;
-  const std::size_t end = byte_offset < text.size() ? byte_offset : text.size();
-  for (std::size_t i = 0; i < end; ++i) {
-    if (text[i] == '\n') {
-      ++line;
-      column = 1;
-    } else {
-      ++column;
-    }
-  }
+  stride::json_position::lineColumn(text, byte_offset, line, column);
 }
 
 namespace {
-
-// ---- where each value stands: JSON pointer -> byte offset -------------------
-// Runs only on text nlohmann has already accepted, so it can be simple.
-class PositionIndex {
- public:
-  explicit PositionIndex(const std::string& t) : t_(t) { value(""); }
-  /// Offset of the value at `path`, or of its nearest existing ancestor.
-  std::size_t find(std::string path) const {
-    for (;;) {
-      auto it = pos_.find(path);
-      if (it != pos_.end()) return it->second;
-      if (path.empty()) return 0;
-      path.erase(path.rfind('/'));
-    }
-  }
-
- private:
-  void ws() {
-    while (i_ < t_.size() && (t_[i_] == ' ' || t_[i_] == '\t' || t_[i_] == '\n' || t_[i_] == '\r')) ++i_;
-  }
-  std::string str() {
-    std::string s;
-    ++i_;  // opening quote
-    while (i_ < t_.size() && t_[i_] != '"') {
-      if (t_[i_] == '\\') ++i_;
-      if (i_ < t_.size()) s += t_[i_++];
-    }
-    ++i_;
-    return s;
-  }
-  static std::string escape(const std::string& k) {
-    std::string e;
-    for (char c : k) {
-      if (c == '~') e += "~0";
-      else if (c == '/') e += "~1";
-      else e += c;
-    }
-    return e;
-  }
-  void value(const std::string& path) {
-    ws();
-    if (i_ >= t_.size()) return;
-    pos_[path] = i_;
-    const char c = t_[i_];
-    if (c == '{') {
-      ++i_;
-      ws();
-      while (i_ < t_.size() && t_[i_] != '}') {
-        const std::size_t key_at = i_;
-        const std::string key = str();
-        const std::string child = path + "/" + escape(key);
-        ws();
-        ++i_;  // ':'
-        value(child);
-        key_pos_.emplace(child, key_at);
-        ws();
-        if (i_ < t_.size() && t_[i_] == ',') ++i_;
-        ws();
-      }
-      ++i_;
-    } else if (c == '[') {
-      ++i_;
-      ws();
-      for (int k = 0; i_ < t_.size() && t_[i_] != ']'; ++k) {
-        value(path + "/" + std::to_string(k));
-        ws();
-        if (i_ < t_.size() && t_[i_] == ',') ++i_;
-        ws();
-      }
-      ++i_;
-    } else if (c == '"') {
-      str();
-    } else {
-      while (i_ < t_.size() && t_[i_] != ',' && t_[i_] != '}' && t_[i_] != ']' && t_[i_] != ' ' &&
-             t_[i_] != '\n' && t_[i_] != '\r' && t_[i_] != '\t')
-        ++i_;
-    }
-  }
-  const std::string& t_;
-  std::size_t i_ = 0;
-  std::map<std::string, std::size_t> pos_;
-  std::map<std::string, std::size_t> key_pos_;
-};
 
 // ---- the schema walk ---------------------------------------------------------
 struct Fail {
@@ -411,8 +319,8 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
     r.config = walk(root);
     r.config->source = name;
   } catch (const Fail& f) {
-    const PositionIndex index(text);
-    line_column(text, index.find(f.path), r.error.line, r.error.column);
+    const stride::json_position::PositionIndex index(text);
+    line_column(text, index.offset(f.path), r.error.line, r.error.column);
     r.error.path = f.path.empty() ? "/" : f.path;
     r.error.reason = f.reason;
   } catch (const json::exception& e) {
