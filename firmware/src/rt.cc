@@ -154,12 +154,15 @@ LoopStats run_lockstep(FirmwareCycle& cycle, RobotIo& io, std::int64_t period_ns
     }
     timing.consecutive_overruns = consecutive;
     timing.overruns = st.overruns;
-    timing.wake_latency_ns = static_cast<std::int32_t>(std::min<std::int64_t>(wake - w0, INT32_MAX));
+    // The cycle (and so the log) sees no wall-clock timing in lockstep: the same
+    // inputs then give a bitwise-identical log. The real figures go to the stats.
+    const auto wake_ns = static_cast<std::int32_t>(std::min<std::int64_t>(wake - w0, INT32_MAX));
+    timing.wake_latency_ns = 0;
+    timing.last_compute_ns = 0;
     cycle.cycle(t_sim, timing);
     const std::int64_t end = monotonic_ns();
     const auto compute = static_cast<std::int32_t>(std::min<std::int64_t>(end - wake, INT32_MAX));
-    timing.last_compute_ns = compute;
-    if (recorder != nullptr) recorder->add(timing.wake_latency_ns, compute);
+    if (recorder != nullptr) recorder->add(wake_ns, compute);
     st.max_compute_ns = std::max(st.max_compute_ns, compute);
     ++st.cycles;
     t_sim += period_ns;

@@ -3,7 +3,7 @@
 # as two processes over the user-space virtual bus, the same scenario run twice (the
 # second time with the machine busier: a third, unrelated pair runs alongside); the
 # simulator's logs (ground truth + every frame) must be bitwise identical, and so must
-# the firmware's logs without their two wall-clock columns. Also checks that the run
+# the firmware's logs (lockstep writes no wall-clock timing into them). Also checks that the run
 # did something: preflight passed, stand reached, the operator commands took effect
 # (walking started),
 # the push was applied, frames were lost to the scenario's bus fault, no overrun.

@@ -4,7 +4,7 @@
 # e.g. inside user-mode Linux), and leaves in OUTDIR:
 #   sim.bin       the simulator's log (ground truth + every bus frame; simulated time only)
 #   fw.log        the firmware's log
-#   fw.det        fw.log without its two wall-clock columns (wake_us, compute_us of C lines)
+#   fw.det        fw.log as written (in lockstep it carries no wall-clock timing: compared raw)
 #   summary.json, sim.txt, fw.txt
 # The simulator starts first and writes a ready file; the firmware starts after it,
 # runs FW_DURATION s of cycles and stops the nodes (NMT stop), which ends the simulator.
@@ -39,7 +39,7 @@ fw_rc=$?
 [ $fw_rc -eq 0 ] || kill $sim 2>/dev/null
 wait $sim
 sim_rc=$?
-awk '$1 == "C" { $5 = "-"; $6 = "-" } { print }' "$OUT/fw.log" > "$OUT/fw.det" 2>/dev/null
+cp "$OUT/fw.log" "$OUT/fw.det" 2>/dev/null  # lockstep: the firmware logs no wall-clock timing
 if [ $fw_rc -ne 0 ] || [ $sim_rc -ne 0 ]; then
   echo "run_pair: firmware exit $fw_rc, simulator exit $sim_rc"; cat "$OUT/fw.txt" "$OUT/sim.txt"; exit 1
 fi
