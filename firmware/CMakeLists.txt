@@ -25,7 +25,7 @@ target_compile_options(stride_firmware_lib PRIVATE -Werror)
 # level, as soon as those modules exist (issues 4 and 5).
 if(TARGET stride_core_lowlevel AND TARGET stride_core_estimation AND TARGET stride_core_policy
    AND EXISTS ${PROJECT_SOURCE_DIR}/core/lowlevel/include/stride/core/lowlevel/controller.h)
-  add_library(stride_firmware_core STATIC src/core_stand.cc)
+  add_library(stride_firmware_core STATIC src/core_stand.cc src/core_walk.cc)
   target_link_libraries(stride_firmware_core PUBLIC stride_firmware_lib stride_core_lowlevel
     stride_core_estimation stride_core_policy stride_core_model PRIVATE stride_warnings)
   target_compile_options(stride_firmware_core PRIVATE -Werror)

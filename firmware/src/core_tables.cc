@@ -31,7 +31,15 @@ void load_core_tables(CoreTables& out) {
       note += std::string("; standing controller refused the tables: ") + stride::core::to_string(b);
     }
   }
-  note += r.walking_complete ? "; walking set complete" : "; walking set incomplete";
+  if (r.walking_complete) {
+    const Status b = stride::core::policy::Coordinator::build(out.walking, {}, &out.coordinator);
+    out.walking_ready = b == Status::kOk;
+    note += out.walking_ready ? "; walking set complete, coordinator built"
+                              : std::string("; walking set complete but the coordinator refused it: ") +
+                                    stride::core::to_string(b);
+  } else {
+    note += "; walking set incomplete (walk mode refused)";
+  }
   if (s != Status::kOk && r.blobs_rejected == 0 && r.walking_complete) note += std::string(" (") + stride::core::to_string(s) + ")";
   out.check.note = note;
 }

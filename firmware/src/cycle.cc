@@ -87,6 +87,7 @@ void FirmwareCycle::enter(Mode m, std::int64_t now_ns) noexcept {
   ctrl_->enter(ctx, cmd_.tau_Nm);  // the last command actually sent (clamped, finite)
   mode_ = m;
   t_mode_ns_ = now_ns;
+  stop_requested_ = false;
   if (m == Mode::kPreflight) {
     t_preflight_ok_ns_ = -1;
     preflight_timeout_logged_ = false;
@@ -122,7 +123,11 @@ void FirmwareCycle::handle(const Command& c, std::int64_t now_ns) noexcept {
       if (mode_ == Mode::kStand && res_.walk != nullptr) enter(Mode::kWalk, now_ns);
       break;
     case CommandKind::kStop:
-      if (mode_ == Mode::kWalk) enter(Mode::kStand, now_ns);
+      // The walk controller slows down and ends in double support first (cycle() switches once stopped()).
+      if (mode_ == Mode::kWalk) {
+        ctrl_->request_stop();
+        stop_requested_ = true;
+      }
       break;
     case CommandKind::kStand:
       stand_requested_ = true;
@@ -223,6 +228,9 @@ void FirmwareCycle::cycle(std::int64_t now_ns, const CycleTiming& timing) noexce
     }
     if (v.tripped()) {
       trip(v, now_ns);  // enters safe stop now: this cycle's torques are safe-stop torques
+    } else if (mode_ == Mode::kWalk && stop_requested_ && ctrl_->stopped()) {
+      stop_requested_ = false;
+      enter(Mode::kStand, now_ns);  // stand takes over from the next cycle; this cycle's walk torques are sent
     }
   } else if (mode_ == Mode::kSafeStop) {
     // Keep recording a cause seen while already stopping (e.g. an e-stop during the ramp).

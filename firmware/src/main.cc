@@ -18,6 +18,7 @@
 #include "stride/firmware/rt.h"
 #ifdef STRIDE_FIRMWARE_HAVE_CORE
 #include "stride/firmware/core_stand.h"
+#include "stride/firmware/core_walk.h"
 #endif
 #ifdef STRIDE_FIRMWARE_HAVE_TABLES
 #include "stride/firmware/core_tables.h"
@@ -104,17 +105,24 @@ int main(int argc, char** argv) {
 #endif
   std::fprintf(stderr, "stride-firmware: %s%s\n", tables.real ? "" : "warning: ", tables.note.c_str());
   fw::PostureHoldAdapter posture(cfg, "stand: posture-hold ADAPTER (joint PD; core chain not used)");
-  fw::PostureHoldAdapter walk(cfg, "walk: posture-hold ADAPTER (ICS coordinator not linked)");
   fw::ModeController* stand_ctrl = &posture;
+  fw::ModeController* walk_ctrl = nullptr;  // no walk mode without the coordinator (start is refused)
 #ifdef STRIDE_FIRMWARE_HAVE_CORE
   auto core_stand = std::make_unique<fw::CoreStandController>(standing);
   if (stand_kind == "core") stand_ctrl = core_stand.get();
+#ifdef STRIDE_FIRMWARE_HAVE_TABLES
+  std::unique_ptr<fw::CoreWalkController> core_walk;
+  if (core_tables->walking_ready) {
+    core_walk = std::make_unique<fw::CoreWalkController>(&core_tables->coordinator);
+    walk_ctrl = core_walk.get();
+  }
+#endif
 #else
   (void)standing;
   if (stand_kind == "core") std::fprintf(stderr, "stride-firmware: warning: core stand chain not built in; using the posture adapter\n");
 #endif
   std::fprintf(stderr, "stride-firmware: stand controller: %s\nstride-firmware: walk controller: %s\n", stand_ctrl->name(),
-               walk.name());
+               walk_ctrl != nullptr ? walk_ctrl->name() : "none (no coordinator: start walking is refused)");
 
   // Non-RT threads: logger, control socket.
   fw::Logger logger(cfg.log_ring_records);
@@ -136,7 +144,7 @@ int main(int argc, char** argv) {
   fw::CycleResources res;
   res.io = &io;
   res.stand = stand_ctrl;
-  res.walk = &walk;
+  res.walk = walk_ctrl;
   res.commands = &commands;
   res.estop = &estop;
   res.status = &status;

@@ -17,6 +17,7 @@
 #include "stride/firmware/config.h"
 #include "stride/firmware/controllers.h"
 #include "stride/firmware/core_stand.h"
+#include "stride/firmware/core_walk.h"
 #include "stride/firmware/cycle.h"
 #include "stride/tables/blobs.h"
 
@@ -73,14 +74,14 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
     sim_ptrs.push_back(sim_ends.back().get());
   }
 
-  // Controllers.
+  // Controllers. The embedded tables: the standing policies and the walking set (coordinator).
+  cp::PolicyTables walking;
+  cp::StandingTables st;
+  cp::AssemblyReport rep;
+  (void)cp::assemble_policy_tables(stride::tables::embedded_blobs(), &walking, &st, &rep);
   cp::StandingController standing;
   bool have_standing = false;
   if (opt.stand == StandKind::kPolicy) {
-    cp::PolicyTables walking;
-    cp::StandingTables st;
-    cp::AssemblyReport rep;
-    (void)cp::assemble_policy_tables(stride::tables::embedded_blobs(), &walking, &st, &rep);
     if (!rep.standing_complete) {
       *error = "the embedded tables have no standing policies (stand_x, stand_y)";
       return false;
@@ -91,16 +92,20 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
     }
     have_standing = true;
   }
+  auto coordinator = std::make_unique<cp::Coordinator>();
+  if (!rep.walking_complete || cp::Coordinator::build(walking, opt.coordinator, coordinator.get()) != Status::kOk) {
+    *error = "the embedded walking tables did not build a coordinator";
+    return false;
+  }
   auto core_stand = std::make_unique<fw::CoreStandController>(have_standing ? &standing : nullptr);
   fw::PostureHoldAdapter posture(cfg, "stand: posture-hold ADAPTER (joint PD, no balance)");
-  // No walking controller is wired into the firmware yet: walk mode is the firmware's own adapter.
-  fw::PostureHoldAdapter walk(cfg, "walk: posture-hold ADAPTER (ICS coordinator not wired into the firmware)");
+  auto walk = std::make_unique<fw::CoreWalkController>(coordinator.get(), opt.walk);
   fw::ModeController* stand_ctrl = opt.stand == StandKind::kPosture ? static_cast<fw::ModeController*>(&posture)
                                                                     : static_cast<fw::ModeController*>(core_stand.get());
   r.stand_controller = stand_ctrl->name();
   r.stand_is_adapter = stand_ctrl->is_adapter();
-  r.walk_controller = walk.name();
-  r.walk_is_adapter = walk.is_adapter();
+  r.walk_controller = walk->name();
+  r.walk_is_adapter = walk->is_adapter();
 
   sh::SimSession session(scenario, map, sim_ptrs, sh::SessionOptions{});
   fw::CanRobotIo io;
@@ -114,7 +119,7 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
   fw::CycleResources res;
   res.io = &io;
   res.stand = stand_ctrl;
-  res.walk = &walk;
+  res.walk = walk.get();
   res.commands = &commands;
   res.estop = &estop;
   res.tables_status = Status::kOk;  // the tables were validated above (or are not used)
@@ -198,7 +203,24 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
       row.contact = {g.foot[0].in_contact ? 1 : 0, g.foot[1].in_contact ? 1 : 0};
       row.tilt_rad = g.tilt_rad;
       row.push_N = g.f_W_push_N;
-      if (stand_ctrl == core_stand.get()) {
+      {
+        const auto& qq = g.quat_WT;  // w x y z
+        row.yaw_rad = std::atan2(2.0 * (qq[0] * qq[3] + qq[1] * qq[2]), 1.0 - 2.0 * (qq[2] * qq[2] + qq[3] * qq[3]));
+        for (int j = 0; j < 8; ++j) row.q_leg_rad[static_cast<std::size_t>(j)] = g.q[static_cast<std::size_t>(7 + j)];
+      }
+      if (cycle.mode() == fw::Mode::kWalk) {
+        const auto& e = walk->estimate();
+        row.est_com_m = {e.com_W_m.x(), e.com_W_m.y(), e.com_W_m.z()};
+        row.est_vcom_mps = {e.comdot_W_mps.x(), e.comdot_W_mps.y(), e.comdot_W_mps.z()};
+        const fw::WalkTelemetry& wt = walk->telemetry();
+        row.walk_phase = static_cast<int>(wt.phase);
+        row.walk_stance = static_cast<int>(wt.stance);
+        row.t_decision_s = wt.out.t_decision_s;
+        row.x_td_m = wt.out.x_td_m;
+        row.y_td_m = wt.out.y_td_m;
+        row.walk_steps = wt.steps;
+        row.sagittal_index = wt.sagittal_index;
+      } else if (stand_ctrl == core_stand.get()) {
         const auto& e = core_stand->estimate();
         row.est_com_m = {e.com_W_m.x(), e.com_W_m.y(), e.com_W_m.z()};
         row.est_vcom_mps = {e.comdot_W_mps.x(), e.comdot_W_mps.y(), e.comdot_W_mps.z()};
@@ -216,7 +238,11 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
   r.sim_json = session.summaryJson();
   r.final_mode = fw::to_string(cycle.mode());
   r.tripped = cycle.supervisor().tripped();
-  if (r.tripped) r.trip_reason = stride::core::supervisor::to_string(cycle.supervisor().last_trip().verdict.reason);
+  if (r.tripped) {
+    const auto& v = cycle.supervisor().last_trip().verdict;
+    r.trip_reason = std::string(stride::core::supervisor::to_string(v.reason)) + " (index " + std::to_string(v.index) +
+                    ", value " + std::to_string(v.value) + ")";
+  }
   const sh::GroundTruth& g = session.world().truth();
   r.final_vcom_mps = {g.v_W_com_mps[0], g.v_W_com_mps[1]};
   r.recovered = !r.sim.fell && !r.tripped && session.released() &&
@@ -281,17 +307,22 @@ bool write_outputs(const std::string& dir, const sh::Scenario& scenario, const R
     std::ofstream t(dir + "/trace.csv");
     t << "t_s,mode,com_x_m,com_y_m,com_z_m,vcom_x_mps,vcom_y_mps,vcom_z_mps,foot_l_x_m,foot_l_y_m,foot_l_z_m,"
          "foot_r_x_m,foot_r_y_m,foot_r_z_m,fz_l_N,fz_r_N,contact_l,contact_r,tilt_rad,push_x_N,push_y_N,push_z_N,"
-         "est_com_x_m,est_com_y_m,est_com_z_m,est_vcom_x_mps,est_vcom_y_mps,est_vcom_z_mps,tau_max_Nm\n";
+         "est_com_x_m,est_com_y_m,est_com_z_m,est_vcom_x_mps,est_vcom_y_mps,est_vcom_z_mps,tau_max_Nm,"
+         "walk_phase,walk_stance,t_decision_s,x_td_m,y_td_m,walk_steps,sagittal_index,yaw_rad,"
+         "q_lhx,q_lhy,q_lhz,q_lk,q_rhx,q_rhy,q_rhz,q_rk\n";
     char buf[1024];
     for (const TraceRow& w : r.trace) {
       std::snprintf(buf, sizeof buf,
                     "%.4f,%d,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.2f,%.2f,%d,%d,%.5f,%.2f,%.2f,"
-                    "%.2f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.2f\n",
+                    "%.2f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.2f,%d,%d,%.4f,%.4f,%.4f,%d,%d,%.5f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,"
+                    "%.4f,%.4f\n",
                     w.t_s, w.mode, w.com_m[0], w.com_m[1], w.com_m[2], w.vcom_mps[0], w.vcom_mps[1], w.vcom_mps[2],
                     w.foot_l_m[0], w.foot_l_m[1], w.foot_l_m[2], w.foot_r_m[0], w.foot_r_m[1], w.foot_r_m[2], w.fz_N[0],
                     w.fz_N[1], w.contact[0], w.contact[1], w.tilt_rad, w.push_N[0], w.push_N[1], w.push_N[2],
                     w.est_com_m[0], w.est_com_m[1], w.est_com_m[2], w.est_vcom_mps[0], w.est_vcom_mps[1],
-                    w.est_vcom_mps[2], w.tau_max_Nm);
+                    w.est_vcom_mps[2], w.tau_max_Nm, w.walk_phase, w.walk_stance, w.t_decision_s, w.x_td_m,
+                    w.y_td_m, w.walk_steps, w.sagittal_index, w.yaw_rad, w.q_leg_rad[0], w.q_leg_rad[1],
+                    w.q_leg_rad[2], w.q_leg_rad[3], w.q_leg_rad[4], w.q_leg_rad[5], w.q_leg_rad[6], w.q_leg_rad[7]);
       t << buf;
     }
     if (!t) {

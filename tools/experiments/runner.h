@@ -15,6 +15,8 @@
 #include <utility>
 #include <vector>
 
+#include "stride/core/policy/coordinator.h"
+#include "stride/firmware/core_walk.h"
 #include "stride/simhost/scenario.h"
 #include "stride/simhost/session.h"
 
@@ -32,6 +34,8 @@ struct RunOptions {
   StandKind stand = StandKind::kPolicy;
   int trace_every = 1;          ///< a trace row every N control periods (0: no trace)
   double foot_moved_threshold_m = 0.02;  ///< a foot that moved more than this = "stepped"
+  stride::core::policy::CoordinatorConfig coordinator{};  ///< walk mode's coordinator
+  stride::firmware::WalkConfig walk{};                    ///< walk mode's gait state machine
 };
 
 /// One trace row (per control period, after the physics step).
@@ -46,6 +50,15 @@ struct TraceRow {
   std::array<double, 3> push_N;
   std::array<double, 3> est_com_m, est_vcom_mps;  ///< the firmware's estimate (core stand only)
   double tau_max_Nm;                              ///< largest |commanded torque|
+  // Walk mode only (else -1 / 0): the controller's gait state and decision.
+  int walk_phase = -1;        ///< core::policy::Phase (0 single, 1 double support)
+  int walk_stance = -1;       ///< 0 left, 1 right
+  double t_decision_s = 0.0;  ///< t_td* (single) or t_t* (double support)
+  double x_td_m = 0.0, y_td_m = 0.0;  ///< touchdown place, heading frame, relative to the stance foot
+  int walk_steps = 0;         ///< touchdowns since walk mode was entered
+  int sagittal_index = -1;
+  double yaw_rad = 0.0;                 ///< torso yaw, ground truth
+  std::array<double, 8> q_leg_rad{};    ///< ground truth leg joints: l hip x y z, l knee, r hip x y z, r knee
 };
 
 struct RunResult {

@@ -38,6 +38,12 @@ class ModeController {
   virtual void enter(const ControlContext& ctx, const Torques& tau_last) noexcept = 0;
   /// One step: writes 12 torques. A non-kOk status is a controller fault. RT-safe.
   [[nodiscard]] virtual stride::core::Status step(const ControlContext& ctx, Torques& tau_out) noexcept = 0;
+  /// The operator asked to stop (walk -> stand). A controller that needs to
+  /// finish something first (the walk controller: slow down and end in double
+  /// support) starts doing so; the cycle switches mode once stopped(). RT-safe.
+  virtual void request_stop() noexcept {}
+  /// True when a requested stop is complete (default: at once). RT-safe.
+  [[nodiscard]] virtual bool stopped() const noexcept { return true; }
 };
 
 /// Safe stop (real, not an adapter): joint damping tau = -kd qd plus the torque

@@ -7,6 +7,7 @@
 /// CRC, non-finite, axes) or missing standing tables refuse torque enable.
 /// Not RT-safe: runs once at start-up; the views point into the binary's data.
 
+#include "stride/core/policy/coordinator.h"
 #include "stride/core/policy/policy_tables.h"
 #include "stride/core/policy/standing.h"
 #include "stride/firmware/tables_check.h"
@@ -20,9 +21,12 @@ struct CoreTables {
   stride::core::policy::AssemblyReport report{};
   stride::core::policy::StandingController standing_ctrl{};
   bool standing_ready = false;   ///< standing_ctrl built from the embedded stand tables
+  stride::core::policy::Coordinator coordinator{};  ///< the ICS coordinator over `walking`
+  bool walking_ready = false;    ///< coordinator built from the embedded walking set
 };
 
-/// Validates and assembles every embedded blob into `out`. Not RT-safe.
+/// Validates and assembles every embedded blob into `out` and builds the
+/// standing controller and the coordinator (default CoordinatorConfig). Not RT-safe.
 void load_core_tables(CoreTables& out);
 
 }  // namespace stride::firmware

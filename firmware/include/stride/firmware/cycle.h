@@ -109,6 +109,7 @@ class FirmwareCycle {
   std::int64_t t_preflight_ok_ns_ = -1;   ///< since when preflight passes continuously
   bool preflight_timeout_logged_ = false;
   bool stand_requested_ = false;
+  bool stop_requested_ = false;  ///< walk -> stand asked for, waiting for the walk controller's stopped()
   bool estop_latched_ = false;
   double v_des_mps_ = 0.0;
   std::int64_t last_now_ns_ = 0;

@@ -1,0 +1,101 @@
+#pragma once
+/// @file
+/// CoreWalkController: walk mode over the core's real chain (paper IV, DESIGN.md 2-5):
+///   StateEstimator -> gait state (phase, stance foot, heading frame) ->
+///   ICS Coordinator (touchdown time and place, CoM and swing-foot accelerations) ->
+///   LowLevelController (CoM height / torso PD, force distribution, DBFC, lift) -> 12 torques.
+///
+/// Gait state. The controller keeps its own phase and stance foot, because the
+/// transitions are decisions, not sensor events:
+///  - double support -> single support when the coordinator's t_t* is due
+///    (transition_due): the trailing foot is lifted (LowLevelCommand::lift)
+///    while its sensor may still see load;
+///  - single support -> double support when the swing foot's contact is sensed
+///    (the estimator's hysteresis) after at least min_swing_s, once it has been
+///    off the ground. A swing that the coordinator says is due but that has not
+///    touched down keeps the coordinator's (terminal) swing command, plus a
+///    bounded downward push so the foot finds the ground.
+/// The coordinator works in a heading frame (x along the walking direction,
+/// latched when walk mode is entered) with the origin at the stance foot; the
+/// coronal mirror is the coordinator's own business. Outputs are rotated back
+/// to Ground for the low level.
+///
+/// Stop. request_stop() ramps the commanded speed to 0 (the nearest sagittal
+/// table); once the robot is in double support, slower than stop_speed_mps,
+/// stopped() is true and the cycle returns to stand.
+///
+/// Construct off the RT thread; enter() and step() are RT-safe (no heap, no
+/// system calls: everything lives in this object).
+
+#include <cstdint>
+
+#include "stride/core/estimation/state_estimator.h"
+#include "stride/core/lowlevel/controller.h"
+#include "stride/core/model/dynamics.h"
+#include "stride/core/policy/coordinator.h"
+#include "stride/firmware/controllers.h"
+
+namespace stride::firmware {
+
+/// Tunables of the gait state machine. Units in the names.
+struct WalkConfig {
+  double min_double_support_s = 0.02;  ///< no lift-off sooner after touchdown
+  double min_swing_s = 0.12;           ///< no touchdown sooner after lift-off
+  double min_clearance_m = 0.01;       ///< the swing foot must have risen this high before a touchdown counts
+  double max_swing_s = 1.0;            ///< a swing longer than this is a controller fault
+  double max_double_support_s = 1.0;   ///< so is a double support longer than this while walking
+  double seek_ground_mps2 = 3.0;       ///< extra downward swing acceleration once touchdown is overdue
+  double stop_speed_mps = 0.08;        ///< |CoM velocity| under which a stopping robot counts as stopped
+  double v_des_ramp_mps2 = 0.5;        ///< rate of the commanded speed ramp (start, set v_des, stop)
+};
+
+/// One cycle's view of the gait, for logs and experiments.
+struct WalkTelemetry {
+  stride::core::policy::Phase phase = stride::core::policy::Phase::kDoubleSupport;
+  stride::core::policy::Side stance = stride::core::policy::Side::kLeft;
+  double time_in_phase_s = 0.0;
+  double v_cmd_mps = 0.0;   ///< the ramped commanded speed
+  int sagittal_index = 0;   ///< the table set in use
+  int steps = 0;            ///< touchdowns since enter()
+  stride::core::policy::CoordinatorOutputs out{};
+};
+
+class CoreWalkController final : public ModeController {
+ public:
+  /// coordinator: built, must outlive this object. Not RT-safe.
+  explicit CoreWalkController(const stride::core::policy::Coordinator* coordinator, const WalkConfig& config = {});
+  const char* name() const noexcept override { return "walk: estimator + ICS coordinator + low level (core)"; }
+  bool is_adapter() const noexcept override { return false; }
+  void enter(const ControlContext& ctx, const Torques& tau_last) noexcept override;
+  stride::core::Status step(const ControlContext& ctx, Torques& tau_out) noexcept override;
+  void request_stop() noexcept override { stopping_ = true; }
+  [[nodiscard]] bool stopped() const noexcept override { return stopped_; }
+
+  [[nodiscard]] const WalkTelemetry& telemetry() const noexcept { return tel_; }
+  [[nodiscard]] const stride::core::estimation::Estimate& estimate() const noexcept { return est_.estimate(); }
+  [[nodiscard]] const stride::core::lowlevel::LowLevelOutput& lowlevel_output() const noexcept { return ll_out_; }
+
+ private:
+  void convert(const ControlContext& ctx) noexcept;
+  void liftoff(double t_s) noexcept;
+  void touchdown(double t_s) noexcept;
+
+  const stride::core::policy::Coordinator* coord_;
+  WalkConfig cfg_;
+  stride::core::model::Model model_{};
+  stride::core::estimation::StateEstimator est_;
+  stride::core::lowlevel::LowLevelController ll_;
+  stride::core::estimation::Measurements em_{};
+  stride::core::lowlevel::LowLevelOutput ll_out_{};
+  stride::core::policy::CoordinatorWorkspace ws_{};
+  WalkTelemetry tel_{};
+  double heading_rad_ = 0.0;
+  double phase_start_s_ = 0.0;
+  double t_last_s_ = 0.0;
+  double max_swing_height_m_ = 0.0;
+  bool ready_ = false;
+  bool stopping_ = false;
+  bool stopped_ = false;
+};
+
+}  // namespace stride::firmware

@@ -1,0 +1,166 @@
+#include "stride/firmware/core_walk.h"
+
+#include <cmath>
+
+namespace stride::firmware {
+
+using stride::core::Status;
+namespace cp = stride::core::policy;
+namespace mdl = stride::core::model;
+
+namespace {
+
+constexpr int other(cp::Side s) noexcept { return s == cp::Side::kLeft ? 1 : 0; }
+constexpr int idx(cp::Side s) noexcept { return s == cp::Side::kLeft ? 0 : 1; }
+
+}  // namespace
+
+CoreWalkController::CoreWalkController(const cp::Coordinator* coordinator, const WalkConfig& config)
+    : coord_(coordinator), cfg_(config), est_(model_), ll_(model_) {}
+
+void CoreWalkController::convert(const ControlContext& ctx) noexcept {
+  const Measurements& m = *ctx.m;
+  em_.t_s = static_cast<double>(ctx.t_ns) * 1e-9;
+  em_.joint_pos_rad = m.q_rad;
+  em_.joint_vel_radps = m.qd_radps;
+  em_.joint_torque_Nm = m.tau_Nm;
+  em_.quat_WT = m.imu_quat_wxyz;
+  em_.omega_T_radps = m.imu_gyro_radps;
+  em_.foot_force_W_N = m.foot_force_N;  // Ground axes at the point foot (drivers/PROTOCOL.md)
+}
+
+void CoreWalkController::enter(const ControlContext& ctx, const Torques&) noexcept {
+  convert(ctx);
+  ready_ = coord_ != nullptr && coord_->ready() && est_.reset(em_) == Status::kOk;
+  ll_.reset();
+  tel_ = WalkTelemetry{};
+  stopping_ = false;
+  stopped_ = false;
+  t_last_s_ = em_.t_s;
+  phase_start_s_ = em_.t_s;
+  max_swing_height_m_ = 0.0;
+  if (!ready_) return;
+  const auto& e = est_.estimate();
+  heading_rad_ = e.heading_rad;
+  // Start in double support. The next stance foot is the one nearer the CoM
+  // along the lateral axis, so the first swing unloads the lighter leg.
+  const double s = std::sin(heading_rad_), c = std::cos(heading_rad_);
+  auto lateral = [&](const mdl::Vec3& p) { return -s * (p.x() - e.com_W_m.x()) + c * (p.y() - e.com_W_m.y()); };
+  tel_.stance = std::fabs(lateral(e.p_W_foot_m[1])) < std::fabs(lateral(e.p_W_foot_m[0])) ? cp::Side::kRight
+                                                                                          : cp::Side::kLeft;
+  tel_.phase = cp::Phase::kDoubleSupport;
+}
+
+void CoreWalkController::liftoff(double t_s) noexcept {
+  tel_.phase = cp::Phase::kSingleSupport;
+  phase_start_s_ = t_s;
+  max_swing_height_m_ = 0.0;
+}
+
+void CoreWalkController::touchdown(double t_s) noexcept {
+  tel_.stance = tel_.stance == cp::Side::kLeft ? cp::Side::kRight : cp::Side::kLeft;
+  tel_.phase = cp::Phase::kDoubleSupport;
+  phase_start_s_ = t_s;
+  ++tel_.steps;
+}
+
+Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noexcept {
+  convert(ctx);
+  if (!ready_) return Status::kNotReady;
+  if (const Status s = est_.update(em_); s != Status::kOk) return s;
+  const auto& e = est_.estimate();
+  const double t_s = em_.t_s;
+  const double dt_s = ctx.dt_s;
+  t_last_s_ = t_s;
+
+  // Commanded speed: the operator's v_des (0 once stopping), ramped if configured.
+  const double v_target = stopping_ ? 0.0 : ctx.v_des_mps;
+  if (cfg_.v_des_ramp_mps2 > 0.0) {
+    const double dv_max = cfg_.v_des_ramp_mps2 * dt_s;
+    const double dv = v_target - tel_.v_cmd_mps;
+    tel_.v_cmd_mps += dv > dv_max ? dv_max : (dv < -dv_max ? -dv_max : dv);
+  } else {
+    tel_.v_cmd_mps = v_target;
+  }
+  tel_.sagittal_index = coord_->sagittal_index_for(tel_.v_cmd_mps);
+
+  // The phase logic: at most one transition per cycle, after which this
+  // cycle's control is computed in the new phase (2 passes, bounded).
+  const double cs = std::cos(heading_rad_), sn = std::sin(heading_rad_);
+  auto to_h = [&](const mdl::Vec3& w, double* out2) {
+    out2[0] = cs * w.x() + sn * w.y();
+    out2[1] = -sn * w.x() + cs * w.y();
+  };
+  cp::CoordinatorOutputs& out = tel_.out;
+  bool single = false;
+  int sw = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    const int st = idx(tel_.stance);
+    sw = other(tel_.stance);
+    single = tel_.phase == cp::Phase::kSingleSupport;
+    tel_.time_in_phase_s = t_s - phase_start_s_;
+    const bool may_switch = pass == 0;
+
+    // Touchdown: the swing foot's sensor sees the ground after a real swing.
+    if (single) {
+      const double h = e.p_W_foot_m[sw].z();
+      if (h > max_swing_height_m_) max_swing_height_m_ = h;
+      if (may_switch && e.contact[sw] && tel_.time_in_phase_s >= cfg_.min_swing_s &&
+          max_swing_height_m_ >= cfg_.min_clearance_m) {
+        touchdown(t_s);
+        continue;
+      }
+      if (tel_.time_in_phase_s > cfg_.max_swing_s) return Status::kInfeasible;
+    } else if (!stopping_ && tel_.time_in_phase_s > cfg_.max_double_support_s) {
+      return Status::kInfeasible;
+    }
+
+    // Coordinator inputs, heading frame, origin at the stance foot.
+    cp::CoordinatorInputs in;
+    in.phase = tel_.phase;
+    in.stance = tel_.stance;
+    in.sagittal_index = tel_.sagittal_index;
+    to_h(e.com_W_m - e.p_W_foot_m[st], in.c_m);
+    to_h(e.comdot_W_mps, in.cdot_mps);
+    if (single) {
+      to_h(e.p_W_foot_m[sw] - e.p_W_foot_m[st], in.p_swing_m);
+      to_h(e.v_W_foot_mps[sw], in.pdot_swing_mps);
+      in.p_swing_m[2] = e.p_W_foot_m[sw].z() - e.p_W_foot_m[st].z();
+      in.pdot_swing_mps[2] = e.v_W_foot_mps[sw].z();
+    } else {
+      in.time_in_phase_s = tel_.time_in_phase_s;
+    }
+    const Status cs_st = coord_->step(in, ws_, out);
+    if (cs_st != Status::kOk && cs_st != Status::kOutOfRange) return cs_st;
+
+    // Stopped: in double support, slow, and asked to stop. Stay in double support.
+    const double speed = std::hypot(e.comdot_W_mps.x(), e.comdot_W_mps.y());
+    if (stopping_ && !single && speed < cfg_.stop_speed_mps) stopped_ = true;
+
+    // Lift-off when the coordinator's t_t* is due (not once stopped).
+    if (may_switch && !single && !stopped_ && out.transition_due &&
+        tel_.time_in_phase_s >= cfg_.min_double_support_s) {
+      liftoff(t_s);
+      continue;
+    }
+    break;
+  }
+
+  stride::core::lowlevel::LowLevelCommand cmd;
+  cmd.cddot_x_des_mps2 = cs * out.cddot_des_mps2[0] - sn * out.cddot_des_mps2[1];
+  cmd.cddot_y_des_mps2 = sn * out.cddot_des_mps2[0] + cs * out.cddot_des_mps2[1];
+  cmd.torso_yaw_des_rad = heading_rad_;
+  if (single) {
+    double az = out.pddot_swing_des_mps2[2];
+    if (out.transition_due && !e.contact[sw]) az -= cfg_.seek_ground_mps2;  // overdue: find the ground
+    cmd.pddot_swing_des_W_mps2 = mdl::Vec3(cs * out.pddot_swing_des_mps2[0] - sn * out.pddot_swing_des_mps2[1],
+                                           sn * out.pddot_swing_des_mps2[0] + cs * out.pddot_swing_des_mps2[1], az);
+    cmd.lift[static_cast<std::size_t>(sw)] = true;
+  }
+  const Status s = ll_.step(e, est_.data(), cmd, dt_s, ll_out_);
+  if (s == Status::kNonFinite) return s;
+  tau_out = ll_out_.tau_Nm;
+  return Status::kOk;
+}
+
+}  // namespace stride::firmware
