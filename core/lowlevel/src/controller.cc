@@ -37,6 +37,7 @@ VecU contact_generalized_force(const Data& data, const std::array<bool, 2>& cont
     g += data.J_foot[li].transpose() * wrench[li].f_W_N;
     g += data.Jw_shank[li].row(0).transpose() * wrench[li].tau_x_Nm;
     g += data.Jw_shank[li].row(1).transpose() * wrench[li].tau_y_Nm;
+    g += data.Jw_shank[li].row(2).transpose() * wrench[li].tau_z_Nm;
   }
   return g;
 }
@@ -44,23 +45,36 @@ VecU contact_generalized_force(const Data& data, const std::array<bool, 2>& cont
 double dbfc_solve(const Model& model, const Data& data, const DbfcWeights& w,
                   const std::array<bool, 2>& contact, const std::array<FootWrench, 2>& wrench,
                   const Vec3& pddot_swing_W, const Vec3& alpha_torso_W, VecU& udot,
-                  Eigen::Matrix<double, kNumLegJoints, 1>& tau_j) noexcept {
-  const VecU gc = contact_generalized_force(data, contact, wrench);
-  const VecU r_dyn = gc - data.h;  // M udot = r_dyn + S^T tau_j
+                  Eigen::Matrix<double, kNumLegJoints, 1>& tau_j, std::array<double, 2>* tau_z_Nm) noexcept {
+  // Unknowns x = [udot (14); tau_z of the left and right foot (2)]. The yaw
+  // torques are the ground's torsional friction: not commanded, but the plan
+  // must include them, or a stance foot that does not spin (and the leg twist
+  // it fixes) is inconsistent with the dynamics. Given wrench[].tau_z_Nm is ignored.
+  constexpr int kN = kNu + 2;
+  using MatN = Eigen::Matrix<double, kN, kN>;
+  using VecN = Eigen::Matrix<double, kN, 1>;
+  std::array<FootWrench, 2> wr = wrench;
+  wr[0].tau_z_Nm = wr[1].tau_z_Nm = 0.0;
+  const VecU gc = contact_generalized_force(data, contact, wr);
+  const VecU r_dyn = gc - data.h;  // M udot - Jz^T tau_z = r_dyn + S^T tau_j
   const double inv_m = 1.0 / model.total_mass_kg;
+  // Dynamics rows as functions of x: D x = M udot - sum_i Jz_i^T tau_z_i.
+  Eigen::Matrix<double, kNu, kN> D;
+  D.leftCols<kNu>() = data.M;
+  for (int l = 0; l < kNumLegs; ++l) D.col(kNu + l) = -data.Jw_shank[static_cast<std::size_t>(l)].row(2).transpose();
 
-  MatUU H = MatUU::Zero();
-  VecU b = VecU::Zero();
-  // Base rows (unactuated): M_B udot = r_B, scaled by 1/m.
+  MatN H = MatN::Zero();
+  VecN b = VecN::Zero();
+  // Base rows (unactuated): (D x)_B = r_B, scaled by 1/m.
   {
-    const Eigen::Matrix<double, 6, kNu> A = data.M.topRows<6>() * inv_m;
+    const Eigen::Matrix<double, 6, kN> A = D.topRows<6>() * inv_m;
     const Eigen::Matrix<double, 6, 1> r = r_dyn.head<6>() * inv_m;
     H.noalias() += w.base * A.transpose() * A;
     b.noalias() += w.base * A.transpose() * r;
   }
-  // Torque regulariser: tau_j = M_J udot - r_J.
+  // Torque regulariser: tau_j = (D x)_J - r_J.
   {
-    const Eigen::Matrix<double, kNumLegJoints, kNu> A = data.M.bottomRows<kNumLegJoints>();
+    const Eigen::Matrix<double, kNumLegJoints, kN> A = D.bottomRows<kNumLegJoints>();
     const Eigen::Matrix<double, kNumLegJoints, 1> r = r_dyn.tail<kNumLegJoints>();
     H.noalias() += w.eps_tau * A.transpose() * A;
     b.noalias() += w.eps_tau * A.transpose() * r;
@@ -72,12 +86,20 @@ double dbfc_solve(const Model& model, const Data& data, const DbfcWeights& w,
     const Jac3& J = data.J_foot[li];
     if (contact[li]) {
       const Vec3 r = -data.Jdotu_foot_mps2[li];
-      H.noalias() += w.stance * J.transpose() * J;
-      b.noalias() += w.stance * J.transpose() * r;
-    } else if (n_contact == 1) {
-      const Vec3 r = pddot_swing_W - data.Jdotu_foot_mps2[li];
-      H.noalias() += w.swing * J.transpose() * J;
-      b.noalias() += w.swing * J.transpose() * r;
+      H.topLeftCorner<kNu, kNu>().noalias() += w.stance * J.transpose() * J;
+      b.head<kNu>().noalias() += w.stance * J.transpose() * r;
+      // The foot does not spin about the vertical (torsional friction holds it).
+      const Eigen::Matrix<double, 1, kNu> Jz = data.Jw_shank[li].row(2);
+      H.topLeftCorner<kNu, kNu>().noalias() += w.stance * Jz.transpose() * Jz;
+      b.head<kNu>().noalias() += w.stance * Jz.transpose() * (-data.Jdotu_shank_radps2[li].z());
+      H(kNu + l, kNu + l) += w.eps_tau_z;
+    } else {
+      H(kNu + l, kNu + l) += w.base;  // no contact, no yaw torque
+      if (n_contact == 1) {
+        const Vec3 r = pddot_swing_W - data.Jdotu_foot_mps2[li];
+        H.topLeftCorner<kNu, kNu>().noalias() += w.swing * J.transpose() * J;
+        b.head<kNu>().noalias() += w.swing * J.transpose() * r;
+      }
     }
   }
   // Torso angular acceleration: udot[0..2] in these coordinates.
@@ -90,11 +112,21 @@ double dbfc_solve(const Model& model, const Data& data, const DbfcWeights& w,
     H(i, i) += w.eps_udot;
     b(i) += w.eps_udot * (-w.d_null_1ps * data.u[i]);
   }
-  const Eigen::LLT<MatUU> llt(H);
-  udot = llt.solve(b);
-  const VecU Mud = data.M * udot;
-  tau_j = Mud.tail<kNumLegJoints>() - r_dyn.tail<kNumLegJoints>();
-  return (Mud.head<6>() - r_dyn.head<6>()).norm();
+  // The hip yaws, toward zero: a swing leg's twist about its hip-foot line is
+  // not set by the foot task, and damping alone lets it drift.
+  for (int l = 0; l < kNumLegs; ++l) {
+    const Side s = static_cast<Side>(l);
+    const int iu = u_hip(s) + 2, iq = q_hip(s) + 2;
+    H(iu, iu) += w.yaw_posture;
+    b(iu) += w.yaw_posture * (-w.kp_yaw_posture_1ps2 * data.q[iq] - w.kd_yaw_posture_1ps * data.u[iu]);
+  }
+  const Eigen::LLT<MatN> llt(H);
+  const VecN x = llt.solve(b);
+  udot = x.head<kNu>();
+  if (tau_z_Nm != nullptr) *tau_z_Nm = {x(kNu), x(kNu + 1)};
+  const VecU Dx = D * x;
+  tau_j = Dx.tail<kNumLegJoints>() - r_dyn.tail<kNumLegJoints>();
+  return (Dx.head<6>() - r_dyn.head<6>()).norm();
 }
 
 LowLevelController::LowLevelController(const Model& model, const LowLevelConfig& config) noexcept
@@ -106,6 +138,7 @@ void LowLevelController::reset() noexcept {
   prev_swing_des_.setZero();
   have_prev_ = false;
   last_transitions_ = -1;
+  lifted_ = {false, false};
 }
 
 Status LowLevelController::step(const estimation::Estimate& est, Data& data, const LowLevelCommand& cmd,
@@ -129,7 +162,16 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
   const Vec3 alpha_des = config_.kp_torso_accel_1ps2 * e - config_.kd_torso_accel_1ps * omega;
 
   // 2. Contact wrenches.
-  const std::array<bool, 2> contact = {est.contact[0] && !cmd.lift[0], est.contact[1] && !cmd.lift[1]};
+  std::array<bool, 2> contact{};
+  for (std::size_t l = 0; l < 2; ++l) {
+    if (cmd.lift[l]) {
+      lifted_[l] = true;
+    } else if (est.contact[l]) {
+      lifted_[l] = false;  // loaded again (touchdown) and no longer lifted
+    }
+    const bool hold = config_.hold_unlifted_feet && !lifted_[l] && !est.contact[l];
+    contact[l] = !cmd.lift[l] && (est.contact[l] || hold);
+  }
   const int n_contact = (contact[0] ? 1 : 0) + (contact[1] ? 1 : 0);
   Status status = Status::kOk;
   if (n_contact == 2) {
@@ -145,7 +187,8 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
     w.f_W_N = out.f_des_W_N;
     const Vec3 tau = out.n_des_com_W_Nm - (data.p_W_foot_m[st] - data.com_W_m).cross(out.f_des_W_N);
     w.tau_x_Nm = tau.x();
-    w.tau_y_Nm = tau.y();  // tau.z (yaw) is not commanded: point feet
+    w.tau_y_Nm = tau.y();
+    // tau.z is not commanded (point feet): the DBFC plans the ground's torsional friction.
     out.force_infeasible = clamp_wrench(config_.distribution, w);
   } else {
     out.force_infeasible = true;  // flight: no wrench can be applied
@@ -177,8 +220,14 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
 
   // 3. DBFC.
   Eigen::Matrix<double, kNumLegJoints, 1> tau_j;
-  out.base_residual_N =
-      dbfc_solve(model_, data, config_.weights, contact, out.wrench, pddot_swing, alpha_des, out.udot_planned, tau_j);
+  std::array<double, 2> tau_z{};
+  out.base_residual_N = dbfc_solve(model_, data, config_.weights, contact, out.wrench, pddot_swing, alpha_des,
+                                   out.udot_planned, tau_j, &tau_z);
+  for (std::size_t l = 0; l < 2; ++l) {
+    out.wrench[l].tau_z_Nm = tau_z[l];
+    const double lim = stride::tables::kYawFriction_m * std::max(out.wrench[l].f_W_N.z(), 0.0);
+    if (contact[l] && std::abs(tau_z[l]) > lim) out.yaw_slip_risk = true;
+  }
 
   // 5. Torque limits.
   for (int i = 0; i < kNumLegJoints; ++i) {

@@ -64,6 +64,15 @@ struct DbfcWeights {
   double eps_udot = 1e-4; ///< joint accelerations, per (rad/s^2)^2
   double eps_tau = 1e-6;  ///< joint torques, per (N m)^2
   double d_null_1ps = 10.0;  ///< joint damping the udot regulariser pulls toward, 1/s
+  /// Hip-yaw posture row: udot_yaw = -kp q_yaw - kd u_yaw, per (rad/s^2)^2. A
+  /// swing leg's twist about its hip-foot line is free of the foot task and
+  /// drifts to the joint limit without it; a stance leg's is fixed by the
+  /// no-spin row of the foot, which outweighs this by far.
+  double yaw_posture = 1.0;
+  double kp_yaw_posture_1ps2 = 100.0;
+  double kd_yaw_posture_1ps = 20.0;
+  /// Regulariser of the planned ground yaw torques of the stance feet, per (N m)^2.
+  double eps_tau_z = 1e-6;
 };
 
 /// Gains and limits. Units in the names.
@@ -77,6 +86,10 @@ struct LowLevelConfig {
   double kd_torso_accel_1ps = 20.0;
   double ki_swing_1ps = 1.0;            ///< eq. 41 integrator gain
   double swing_int_limit_mps2 = 5.0;    ///< clamp of the integrator state
+  /// A foot becomes a swing foot only when the high level lifts it
+  /// (LowLevelCommand::lift); a foot whose sensor loses the load without
+  /// having been lifted (a bounce at touchdown) is still planned as a contact.
+  bool hold_unlifted_feet = true;
   DbfcWeights weights{};
   ForceDistributionConfig distribution{};
 };
@@ -103,6 +116,7 @@ struct LowLevelOutput {
   double base_residual_N = 0.0;         ///< |base rows of the dynamics| at the solution
   bool force_infeasible = false;        ///< wrench demand clamped / distribution infeasible
   bool torque_saturated = false;        ///< a joint torque hit its limit
+  bool yaw_slip_risk = false;           ///< a planned foot yaw torque exceeds the torsional friction mu_r fz
 };
 
 /// The controller. Immutable configuration, small state (integrator).
@@ -129,16 +143,19 @@ class LowLevelController {
   model::Vec3 prev_swing_des_ = model::Vec3::Zero();
   int last_transitions_ = -1;
   bool have_prev_ = false;
+  std::array<bool, 2> lifted_{false, false};  ///< lifted by the high level, not yet loaded again
 };
 
 /// DBFC alone (step 3), for tests and benchmarks: given the kinematics with M
 /// and h computed, the contact flags, the wrenches and the desired swing and
-/// torso accelerations, fills udot and the 8 joint torques (unclamped).
+/// torso accelerations, fills udot and the 8 joint torques (unclamped), and
+/// the ground yaw torques the plan relies on (the feet do not spin; optional).
 /// Returns the base-row residual (N). Real-time safe.
 double dbfc_solve(const model::Model& model, const model::Data& data, const DbfcWeights& w,
                   const std::array<bool, 2>& contact, const std::array<FootWrench, 2>& wrench,
                   const model::Vec3& pddot_swing_W, const model::Vec3& alpha_torso_W, VecU& udot,
-                  Eigen::Matrix<double, model::kNumLegJoints, 1>& tau_j) noexcept;
+                  Eigen::Matrix<double, model::kNumLegJoints, 1>& tau_j,
+                  std::array<double, 2>* tau_z_Nm = nullptr) noexcept;
 
 /// Generalized force of the contact wrenches: sum_i Jp_i^T f_i + Jw_i^T tau_i.
 [[nodiscard]] VecU contact_generalized_force(const model::Data& data, const std::array<bool, 2>& contact,

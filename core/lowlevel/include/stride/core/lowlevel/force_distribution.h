@@ -55,6 +55,10 @@ struct FootWrench {
   Vec3 f_W_N = Vec3::Zero();   ///< force of the ground on the foot
   double tau_x_Nm = 0.0;       ///< roll torque of the ground on the foot (Ground x)
   double tau_y_Nm = 0.0;       ///< pitch torque (Ground y)
+  /// Yaw torque (Ground z). Not commanded (no yaw drive at a point foot): the
+  /// ground's torsional friction gives it, |tau_z| <= mu_r fz (eq. 38). The
+  /// DBFC plans with it so that its plan matches a foot that does not spin.
+  double tau_z_Nm = 0.0;
 };
 
 /// The result: [0] left, [1] right, and the achieved total (for diagnostics).
