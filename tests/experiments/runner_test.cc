@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "runner.h"
 
@@ -64,4 +65,84 @@ TEST(ExperimentRunner, AHugePushIsNotRecovered) {
   std::string err;
   ASSERT_TRUE(ex::run(standing_push(120.0, 0.0), options(ex::StandKind::kPolicy), &r, &err)) << err;
   EXPECT_FALSE(r.recovered && !r.stepped);
+}
+
+namespace {
+// From rest: stand, then start walking at v_des (and more commands).
+sh::Scenario walking(double v_des_mps, double duration_s, std::vector<sh::CommandSpec> more = {}) {
+  sh::Scenario sc;
+  std::string err;
+  EXPECT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/demo_walk.json", sc,
+                               &err)) << err;
+  sc.duration_s = duration_s;
+  sc.pushes.clear();
+  sh::CommandSpec v;
+  v.t_s = 0.5;
+  v.kind = sh::CommandSpec::Kind::kVdes;
+  v.v_des_mps = v_des_mps;
+  sh::CommandSpec s;
+  s.t_s = 0.5;
+  s.kind = sh::CommandSpec::Kind::kStart;
+  sc.commands = {v, s};
+  for (const auto& c : more) sc.commands.push_back(c);
+  return sc;
+}
+// Mean forward CoM speed (ground truth) over [t0, t1] of the trace.
+double mean_speed(const ex::RunResult& r, double t0, double t1) {
+  double x0 = NAN, x1 = NAN, ta = 0, tb = 0;
+  for (const auto& row : r.trace) {
+    if (std::isnan(x0) && row.t_s >= t0) { x0 = row.com_m[0]; ta = row.t_s; }
+    if (row.t_s <= t1) { x1 = row.com_m[0]; tb = row.t_s; }
+  }
+  return (x1 - x0) / (tb - ta);
+}
+}  // namespace
+
+// The Simbody robot walks: the firmware's walk mode (estimator -> ICS
+// coordinator -> low level) over CAN, from rest to v_des 0.56 m/s, within 5 %
+// over the last 3 s of an 8 s walk, stepping all the way.
+TEST(ExperimentRunner, FirmwareWalksTheSimbodyRobotAtVdes) {
+  ex::RunResult r;
+  std::string err;
+  ASSERT_TRUE(ex::run(walking(0.56, 8.0), options(ex::StandKind::kPolicy), &r, &err)) << err;
+  EXPECT_FALSE(r.walk_is_adapter) << r.walk_controller;
+  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
+  EXPECT_FALSE(r.tripped) << r.trip_reason;
+  EXPECT_EQ(r.final_mode, "walk");
+  const double v = mean_speed(r, 5.0, 8.0);
+  EXPECT_NEAR(v, 0.56, 0.05 * 0.56);
+  int steps = 0;
+  for (const auto& row : r.trace) steps = std::max(steps, row.walk_steps);
+  EXPECT_GE(steps, 10);
+}
+
+// Stop: the walk controller switches to the v_des 0 table, ends in double
+// support, and the cycle returns to stand; the robot stands still at the end.
+TEST(ExperimentRunner, StopEndsInStandWithoutFalling) {
+  sh::CommandSpec stop;
+  stop.t_s = 4.0;
+  stop.kind = sh::CommandSpec::Kind::kStop;
+  ex::RunResult r;
+  std::string err;
+  ASSERT_TRUE(ex::run(walking(0.5, 9.0, {stop}), options(ex::StandKind::kPolicy), &r, &err)) << err;
+  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
+  EXPECT_FALSE(r.tripped) << r.trip_reason;
+  EXPECT_EQ(r.final_mode, "stand");
+  EXPECT_LT(std::hypot(r.final_vcom_mps[0], r.final_vcom_mps[1]), 0.1);
+}
+
+// The paper's side push while walking: 30 N s to the left, 0.2 s after the
+// 5th left lift-off, recovered (walking on, not fallen, no trip).
+TEST(ExperimentRunner, WalkingRecoversA30NsSidePush) {
+  sh::Scenario sc;
+  std::string err;
+  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/demo_walk.json", sc,
+                               &err)) << err;
+  sc.duration_s = 9.0;
+  ex::RunResult r;
+  ASSERT_TRUE(ex::run(sc, options(ex::StandKind::kPolicy), &r, &err)) << err;
+  ASSERT_EQ(r.sim.pushes.size(), 1u);
+  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
+  EXPECT_FALSE(r.tripped) << r.trip_reason;
+  EXPECT_EQ(r.final_mode, "walk");
 }
