@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "alloc_guard.h"
 #include "runner.h"
 
 namespace ex = stride::experiments;
@@ -145,4 +147,38 @@ TEST(ExperimentRunner, WalkingRecoversA30NsSidePush) {
   EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
   EXPECT_FALSE(r.tripped) << r.trip_reason;
   EXPECT_EQ(r.final_mode, "walk");
+}
+
+namespace {
+class AllocCounter final : public ex::CycleObserver {
+ public:
+  void begin() override { guard_ = std::make_unique<stride::test::AllocGuard>(); }
+  void end() override {
+    allocations += guard_->allocations();
+    guard_.reset();
+    ++cycles;
+  }
+  std::uint64_t allocations = 0;
+  long cycles = 0;
+
+ private:
+  std::unique_ptr<stride::test::AllocGuard> guard_;
+};
+}  // namespace
+
+// The real cycle code walking the real (simulated) robot does not touch the
+// heap: every firmware cycle of a 27 s walk (over 10,000 cycles in walk mode,
+// with stance switches, lift-offs and touchdowns) runs under the allocation guard.
+TEST(ExperimentRunner, WalkingCyclesDoNotTouchTheHeap) {
+  AllocCounter counter;
+  ex::RunOptions o = options(ex::StandKind::kPolicy);
+  o.observer = &counter;
+  o.trace_every = 0;
+  ex::RunResult r;
+  std::string err;
+  ASSERT_TRUE(ex::run(walking(0.56, 27.0), o, &r, &err)) << err;
+  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
+  EXPECT_EQ(r.final_mode, "walk");
+  EXPECT_GT(counter.cycles, 10800);
+  EXPECT_EQ(counter.allocations, 0u);
 }

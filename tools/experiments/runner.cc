@@ -158,7 +158,9 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
       }
       (void)commands.push(fc);
     }
+    if (opt.observer != nullptr) opt.observer->begin();
     cycle.cycle(now_ns, timing);
+    if (opt.observer != nullptr) opt.observer->end();
     session.poll();
     session.advancePeriod();
     now_ns += cfg.period_ns;

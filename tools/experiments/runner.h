@@ -29,6 +29,15 @@ enum class StandKind {
   kPosture,  ///< the firmware's PostureHoldAdapter (joint PD, no balance)
 };
 
+/// Called around every firmware cycle (e.g. a test's allocation guard); the
+/// simulator's work is outside begin()..end().
+class CycleObserver {
+ public:
+  virtual ~CycleObserver() = default;
+  virtual void begin() = 0;
+  virtual void end() = 0;
+};
+
 struct RunOptions {
   std::string firmware_config;  ///< firmware JSON (bus kinds are replaced by in-process)
   StandKind stand = StandKind::kPolicy;
@@ -36,6 +45,7 @@ struct RunOptions {
   double foot_moved_threshold_m = 0.02;  ///< a foot that moved more than this = "stepped"
   stride::core::policy::CoordinatorConfig coordinator{};  ///< walk mode's coordinator
   stride::firmware::WalkConfig walk{};                    ///< walk mode's gait state machine
+  CycleObserver* observer = nullptr;                      ///< optional, around each firmware cycle
 };
 
 /// One trace row (per control period, after the physics step).
