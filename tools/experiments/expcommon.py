@@ -129,3 +129,44 @@ class Timer:
 
     def __exit__(self, *a):
         self.s = time.time() - self.t0
+
+
+# ---- the robot's walking runs (stride-experiment summaries and traces) ----
+
+ROBOT_LABEL = "ROBOT: firmware walk mode (estimator -> ICS coordinator -> low level) <-> CAN <-> Simbody, lockstep"
+
+
+def touchdowns(s):
+    """The walk controller's touchdowns of a stride-experiment summary: list of dicts
+    (t_s, foot 'l'/'r', com_m, foot_m)."""
+    return [e for e in s.get("walk_events", []) if e["event"] == "touchdown"]
+
+
+def stride_speeds(s):
+    """Mean forward CoM speed over each stride (two steps: touchdown i-2 -> i), at the end
+    time of the stride: [(t_s, v_mps)]. Two steps cancel the left/right asymmetry of a step."""
+    td = touchdowns(s)
+    return [(td[i]["t_s"], (td[i]["com_m"][0] - td[i - 2]["com_m"][0]) / (td[i]["t_s"] - td[i - 2]["t_s"]))
+            for i in range(2, len(td)) if td[i]["t_s"] > td[i - 2]["t_s"]]
+
+
+def step_speeds_robot(s):
+    """Mean forward CoM speed over each step (touchdown i-1 -> i): [(t_s, v_mps)]."""
+    td = touchdowns(s)
+    return [(td[i]["t_s"], (td[i]["com_m"][0] - td[i - 1]["com_m"][0]) / (td[i]["t_s"] - td[i - 1]["t_s"]))
+            for i in range(1, len(td)) if td[i]["t_s"] > td[i - 1]["t_s"]]
+
+
+def window_speed(c, t0, t1):
+    """CoM x displacement over [t0, t1] / (t1 - t0) from a trace (dict of columns); nan if not covered."""
+    t = c["t_s"]
+    if not t or t[-1] < t1 - 0.01 or t[0] > t0 + 0.01:
+        return float("nan")
+    i0 = min(range(len(t)), key=lambda k: abs(t[k] - t0))
+    i1 = min(range(len(t)), key=lambda k: abs(t[k] - t1))
+    return (c["com_x_m"][i1] - c["com_x_m"][i0]) / (t[i1] - t[i0])
+
+
+def walk_ok(s):
+    """Survived the run: no fall, no supervisor trip, still in walk mode at the end."""
+    return (not s["fell"]) and (not s["tripped"]) and s["final_mode"] == "walk"

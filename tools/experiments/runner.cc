@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -144,6 +145,7 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
   std::array<std::array<double, 2>, 2> foot0{};
   bool pushed_seen = false;
   fw::Mode last_mode = fw::Mode::kBoot;
+  int prev_phase = -1, prev_stance = -1;
   while (!session.finished()) {
     for (const sh::CommandSpec& c : session.takeDueCommands()) {
       fw::Command fc;
@@ -186,7 +188,45 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
       have_foot0 = true;
     }
     // "Stepping" is judged from the first push on (from release when there is none).
-    if (g.f_W_push_N[0] != 0.0 || g.f_W_push_N[1] != 0.0 || g.f_W_push_N[2] != 0.0) pushed_seen = true;
+    if (g.f_W_push_N[0] != 0.0 || g.f_W_push_N[1] != 0.0 || g.f_W_push_N[2] != 0.0) {
+      if (!pushed_seen) r.first_push_s = g.t_s;
+      pushed_seen = true;
+    }
+    r.t_end_s = g.t_s;
+    if (cycle.mode() == fw::Mode::kWalk) {
+      const fw::WalkTelemetry& wt = walk->telemetry();
+      const int ph = static_cast<int>(wt.phase), stance_i = static_cast<int>(wt.stance);
+      if (prev_phase >= 0 && ph != prev_phase) {
+        WalkEvent e{};
+        e.t_s = g.t_s;
+        e.touchdown = wt.phase == cp::Phase::kDoubleSupport;
+        e.foot = e.touchdown ? 1 - prev_stance : 1 - stance_i;  // the swing foot that landed / the one that lifted
+        e.com_m = g.p_W_com_m;
+        e.foot_m = g.foot[e.foot].p_W_m;
+        r.walk_events.push_back(e);
+      }
+      prev_phase = ph;
+      prev_stance = stance_i;
+      if (opt.fig4_after_push_s >= 0.0 && r.fig4.t_s < 0.0 && pushed_seen &&
+          g.t_s >= r.first_push_s + opt.fig4_after_push_s - 1e-9 && wt.phase == cp::Phase::kSingleSupport &&
+          wt.out.num_samples > 0) {
+        Fig4Cycle& f = r.fig4;
+        f.t_s = g.t_s;
+        f.time_in_phase_s = wt.time_in_phase_s;
+        f.stance = stance_i;
+        f.t_decision_s = wt.out.t_decision_s;
+        f.x_td_m = wt.out.x_td_m;
+        f.y_td_m = wt.out.y_td_m;
+        for (int k = 0; k < wt.out.num_samples; ++k) {
+          const auto i = static_cast<std::size_t>(k);
+          f.samples.push_back({wt.out.t_s[i], wt.out.total_value[i], wt.out.v_sagittal[i], wt.out.v_coronal[i],
+                               wt.out.v_swing_x[i], wt.out.v_swing_y[i], wt.out.v_swing_z[i], wt.out.x_td_star_m[i],
+                               wt.out.y_td_star_m[i]});
+        }
+      }
+    } else {
+      prev_phase = -1;
+    }
     const bool after_push = pushed_seen || scenario.pushes.empty();
     for (int f = 0; f < 2; ++f) {
       const double d = norm2(g.foot[f].p_W_m[0] - foot0[f][0], g.foot[f].p_W_m[1] - foot0[f][1]);
@@ -232,6 +272,7 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
       row.tau_max_Nm = tmax;
       r.trace.push_back(row);
     }
+    if (opt.end_after_push_s >= 0.0 && pushed_seen && g.t_s >= r.first_push_s + opt.end_after_push_s - 1e-9) break;
   }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   session.setWallTime(r.wall_s, sh::threadCpuSeconds() - cpu0);
@@ -285,6 +326,22 @@ std::string summary_json(const sh::Scenario& scenario, const RunOptions& opt, co
                       {"impulse_Ns", imp}, {"trigger", p.trigger}});
   }
   j["pushes_applied"] = pushes;
+  j["first_push_s"] = r.first_push_s;
+  j["t_end_s"] = r.t_end_s;
+  j["survived"] = !r.sim.fell && !r.tripped;
+  {
+    nlohmann::json ev = nlohmann::json::array();
+    for (const WalkEvent& e : r.walk_events)
+      ev.push_back({{"t_s", e.t_s}, {"event", e.touchdown ? "touchdown" : "liftoff"}, {"foot", e.foot == 0 ? "l" : "r"},
+                    {"com_m", e.com_m}, {"foot_m", e.foot_m}});
+    j["walk_events"] = ev;
+  }
+  if (r.fig4.t_s >= 0.0) {
+    j["fig4_cycle"] = {{"t_s", r.fig4.t_s}, {"time_in_phase_s", r.fig4.time_in_phase_s},
+                       {"stance", r.fig4.stance == 0 ? "l" : "r"}, {"t_decision_s", r.fig4.t_decision_s},
+                       {"x_td_m", r.fig4.x_td_m}, {"y_td_m", r.fig4.y_td_m},
+                       {"num_samples", r.fig4.samples.size()}};
+  }
   j["sim"] = nlohmann::json::parse(r.sim_json, nullptr, false);
   return j.dump(2);
 }
@@ -302,6 +359,20 @@ bool write_outputs(const std::string& dir, const sh::Scenario& scenario, const R
     s << summary_json(scenario, opt, r) << "\n";
     if (!s) {
       *error = dir + "/summary.json: write failed";
+      return false;
+    }
+  }
+  if (!r.fig4.samples.empty()) {
+    std::ofstream f(dir + "/fig4.csv");
+    f << "t_td_s,total,sagittal,coronal,swing_x,swing_y,swing_z,x_td_m,y_td_m\n";
+    char buf[256];
+    for (const ValueSample& v : r.fig4.samples) {
+      std::snprintf(buf, sizeof buf, "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4f,%.4f\n", v.t_td_s, v.total, v.sagittal,
+                    v.coronal, v.swing_x, v.swing_y, v.swing_z, v.x_td_m, v.y_td_m);
+      f << buf;
+    }
+    if (!f) {
+      *error = dir + "/fig4.csv: write failed";
       return false;
     }
   }

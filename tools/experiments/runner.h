@@ -46,6 +46,36 @@ struct RunOptions {
   stride::core::policy::CoordinatorConfig coordinator{};  ///< walk mode's coordinator
   stride::firmware::WalkConfig walk{};                    ///< walk mode's gait state machine
   CycleObserver* observer = nullptr;                      ///< optional, around each firmware cycle
+  /// >= 0: end the run this long after the first push started (push sweeps).
+  double end_after_push_s = -1.0;
+  /// >= 0: keep the coordinator's t_td search (paper Fig. 4: per-sample values of
+  /// every subsystem and their sum) of the first single-support walk cycle at
+  /// least this long after the first push started (RunResult::fig4).
+  double fig4_after_push_s = -1.0;
+};
+
+/// One sample of the coordinator's 1-D search over t_td (CoordinatorOutputs arrays).
+struct ValueSample {
+  double t_td_s, total, sagittal, coronal, swing_x, swing_y, swing_z;
+  double x_td_m, y_td_m;  ///< x_td*(t), y_td*(t): heading frame, world-side, relative to the stance foot
+};
+
+/// The walk cycle whose search RunResult::fig4 holds.
+struct Fig4Cycle {
+  double t_s = -1.0;           ///< simulated time of the cycle (-1: none kept)
+  double time_in_phase_s = 0.0;
+  int stance = -1;             ///< 0 left, 1 right
+  double t_decision_s = 0.0, x_td_m = 0.0, y_td_m = 0.0;  ///< the decision taken
+  std::vector<ValueSample> samples;
+};
+
+/// A gait event of the walk controller (its own phase changes, not contact sensing).
+struct WalkEvent {
+  double t_s;
+  bool touchdown;                   ///< true: double support began; false: a lift-off
+  int foot;                         ///< the foot that touched down / lifted: 0 left, 1 right
+  std::array<double, 3> com_m;      ///< ground truth CoM at the event
+  std::array<double, 3> foot_m;     ///< ground truth position of that foot
 };
 
 /// One trace row (per control period, after the physics step).
@@ -91,12 +121,16 @@ struct RunResult {
   std::array<double, 2> final_vcom_mps{};
   std::vector<TraceRow> trace;
   double wall_s = 0.0;
+  double first_push_s = -1.0;           ///< simulated time the first push started (-1: none)
+  double t_end_s = 0.0;                 ///< simulated time at the end of the run
+  std::vector<WalkEvent> walk_events;   ///< lift-offs and touchdowns in walk mode
+  Fig4Cycle fig4;                       ///< see RunOptions::fig4_after_push_s
 };
 
 /// Runs `scenario` to its end. On a set-up error returns false and sets *error.
 bool run(const simhost::Scenario& scenario, const RunOptions& opt, RunResult* out, std::string* error);
 
-/// Writes trace.csv and summary.json into `dir` (created). Returns false on I/O error.
+/// Writes trace.csv, summary.json (and fig4.csv when a search was kept) into `dir` (created). Returns false on I/O error.
 bool write_outputs(const std::string& dir, const simhost::Scenario& scenario, const RunOptions& opt,
                    const RunResult& r, std::string* error);
 
