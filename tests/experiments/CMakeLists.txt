@@ -17,7 +17,14 @@ if(TARGET stride_experiments)
               --max 20 --step 10 --tol 5 --duration 3 --out ${CMAKE_BINARY_DIR}/experiments-smoke/stand_balance)
     add_test(NAME experiments_pointmass_smoke
       COMMAND ${STRIDE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/tools/experiments/walking from_rest --backend pointmass)
-    set_tests_properties(experiments_stand_balance_smoke experiments_pointmass_smoke PROPERTIES
+    # The robot walking runners: from rest (Fig. 2) and a 2 x 1 push sweep at 16 N s resolution.
+    add_test(NAME experiments_walking_smoke
+      COMMAND ${STRIDE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/tools/experiments/walking from_rest)
+    add_test(NAME experiments_push_sweep_smoke
+      COMMAND ${STRIDE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/tools/experiments/push_sweep --directions 2
+              --timings 0.2 --tol 16 --out ${CMAKE_BINARY_DIR}/experiments-smoke/push_sweep)
+    set_tests_properties(experiments_stand_balance_smoke experiments_pointmass_smoke experiments_walking_smoke
+                         experiments_push_sweep_smoke PROPERTIES
       LABELS "slow" TIMEOUT 900
       ENVIRONMENT "STRIDE_BUILD=${CMAKE_BINARY_DIR};STRIDE_EXPERIMENTS_OUT=${CMAKE_BINARY_DIR}/experiments-smoke")
   endif()

@@ -182,3 +182,65 @@ TEST(ExperimentRunner, WalkingCyclesDoNotTouchTheHeap) {
   EXPECT_GT(counter.cycles, 10800);
   EXPECT_EQ(counter.allocations, 0u);
 }
+
+// What the experiments read besides the trace: the walk controller's lift-offs
+// and touchdowns (alternating, one touchdown per step the controller counts), the
+// run ended a set time after the push, and the coordinator's t_td search of one
+// single-support cycle after the push (Fig. 4): increasing t_td samples whose
+// summed value is the sum of the five subsystems', and whose minimum is where the
+// decision was taken (within the refinement between neighbouring samples).
+TEST(ExperimentRunner, WalkEventsAndTheCoordinatorsSearchAfterAPush) {
+  sh::Scenario sc;
+  std::string err;
+  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/demo_walk.json", sc,
+                               &err)) << err;
+  ex::RunOptions o = options(ex::StandKind::kPolicy);
+  o.trace_every = 1;
+  o.fig4_after_push_s = 0.1;
+  o.end_after_push_s = 0.5;
+  ex::RunResult r;
+  ASSERT_TRUE(ex::run(sc, o, &r, &err)) << err;
+  ASSERT_EQ(r.sim.pushes.size(), 1u);
+  EXPECT_NEAR(r.first_push_s, r.sim.pushes[0].t_start_s, 0.0051);
+  EXPECT_NEAR(r.t_end_s, r.first_push_s + 0.5, 0.0051);  // ended early (the scenario lasts 16 s)
+  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
+
+  ASSERT_GE(r.walk_events.size(), 10u);
+  int touchdowns = 0;
+  for (std::size_t i = 0; i < r.walk_events.size(); ++i) {
+    const ex::WalkEvent& e = r.walk_events[i];
+    EXPECT_EQ(e.touchdown, i % 2 == 1) << "event " << i;  // lift-off, touchdown, lift-off, ...
+    if (i > 0) {
+      EXPECT_GT(e.t_s, r.walk_events[i - 1].t_s);
+    }
+    if (e.touchdown) {
+      ++touchdowns;
+      EXPECT_EQ(e.foot, r.walk_events[i - 1].foot) << "the lifted foot landed";
+      EXPECT_LT(e.foot_m[2], 0.03) << "a touchdown foot is on the ground";
+    }
+  }
+  int steps = 0;
+  for (const auto& row : r.trace) steps = std::max(steps, row.walk_steps);
+  EXPECT_EQ(touchdowns, steps);
+
+  const ex::Fig4Cycle& f = r.fig4;
+  ASSERT_GE(f.t_s, r.first_push_s + 0.1 - 1e-9);
+  ASSERT_GE(f.samples.size(), 10u);
+  double best = INFINITY;
+  std::size_t kb = 0;
+  for (std::size_t k = 0; k < f.samples.size(); ++k) {
+    const ex::ValueSample& v = f.samples[k];
+    if (k > 0) {
+      EXPECT_GT(v.t_td_s, f.samples[k - 1].t_td_s);
+    }
+    const double sum = v.sagittal + v.coronal + v.swing_x + v.swing_y + v.swing_z;
+    EXPECT_NEAR(v.total, sum, 1e-4 * std::max(1.0, std::fabs(sum))) << "sample " << k;
+    if (v.total < best) {
+      best = v.total;
+      kb = k;
+    }
+  }
+  const double lo = f.samples[kb > 0 ? kb - 1 : kb].t_td_s, hi = f.samples[std::min(kb + 1, f.samples.size() - 1)].t_td_s;
+  EXPECT_GE(f.t_decision_s, lo - 1e-6);
+  EXPECT_LE(f.t_decision_s, hi + 1e-6);
+}

@@ -160,7 +160,7 @@ def step_speeds_robot(s):
 def window_speed(c, t0, t1):
     """CoM x displacement over [t0, t1] / (t1 - t0) from a trace (dict of columns); nan if not covered."""
     t = c["t_s"]
-    if not t or t[-1] < t1 - 0.01 or t[0] > t0 + 0.01:
+    if not t or t[-1] < t1 - 0.05 or t[0] > t0 + 0.05:
         return float("nan")
     i0 = min(range(len(t)), key=lambda k: abs(t[k] - t0))
     i1 = min(range(len(t)), key=lambda k: abs(t[k] - t1))
