@@ -159,6 +159,7 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
   const Vec3 e = err.angle() * err.axis();
   const Vec3& omega = est.omega_W_torso_radps;
   out.n_des_com_W_Nm = config_.kp_torso_Nmprad * e - config_.kd_torso_Nmsprad * omega;
+  out.n_des_com_W_Nm.z() = clamp(out.n_des_com_W_Nm.z(), config_.yaw_moment_limit_Nm);
   const Vec3 alpha_des = config_.kp_torso_accel_1ps2 * e - config_.kd_torso_accel_1ps * omega;
 
   // 2. Contact wrenches.
@@ -171,13 +172,17 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
     }
     const bool hold = config_.hold_unlifted_feet && !lifted_[l] && !est.contact[l];
     contact[l] = !cmd.lift[l] && (est.contact[l] || hold);
+    out.held[l] = hold;
   }
+  out.contact = contact;
   const int n_contact = (contact[0] ? 1 : 0) + (contact[1] ? 1 : 0);
   Status status = Status::kOk;
   if (n_contact == 2) {
     ForceDistribution dist;
+    const std::array<double, 2> scale = {out.held[0] ? config_.held_limit_scale : 1.0,
+                                         out.held[1] ? config_.held_limit_scale : 1.0};
     const Status s = distribute_forces(config_.distribution, out.f_des_W_N, out.n_des_com_W_Nm,
-                                       data.com_W_m, data.p_W_foot_m[0], data.p_W_foot_m[1], dist);
+                                       data.com_W_m, data.p_W_foot_m[0], data.p_W_foot_m[1], dist, scale);
     if (s == Status::kNonFinite) return Status::kNonFinite;
     out.wrench = dist.foot;
     out.force_infeasible = s == Status::kInfeasible;

@@ -82,14 +82,28 @@ struct LowLevelConfig {
   double kd_height_1ps = 20.0;
   double kp_torso_Nmprad = 1200.0;  ///< desired moment per rad of torso attitude error
   double kd_torso_Nmsprad = 150.0;
+  /// Clamp of the yaw part of the attitude PD's moment. Point feet carry no
+  /// yaw torque: the yaw moment comes from opposite shear at the feet (double
+  /// support only), at most ~mu/sqrt(2) fz d/2 ~ 27 N m with all the friction.
+  /// A yaw error built up in single support (~0.04 rad after a lift-off) would
+  /// otherwise ask for 50 N m at the touchdown and make the distribution
+  /// infeasible, distorting the CoM force rows for a yaw correction.
+  double yaw_moment_limit_Nm = 10.0;
   double kp_torso_accel_1ps2 = 100.0;  ///< torso angular-acceleration target of the DBFC row
   double kd_torso_accel_1ps = 20.0;
   double ki_swing_1ps = 1.0;            ///< eq. 41 integrator gain
   double swing_int_limit_mps2 = 5.0;    ///< clamp of the integrator state
   /// A foot becomes a swing foot only when the high level lifts it
   /// (LowLevelCommand::lift); a foot whose sensor loses the load without
-  /// having been lifted (a bounce at touchdown) is still planned as a contact.
+  /// having been lifted (a side push unloading it while standing, a bounce at
+  /// touchdown) is still planned as a contact, so its leg keeps pressing it
+  /// down instead of hovering it as a swing foot with the command's (usually
+  /// zero) swing acceleration. false: the estimator's contact alone decides.
   bool hold_unlifted_feet = true;
+  /// Friction and CoP limits of a held foot (sensor below contact_off) as a
+  /// fraction of the normal ones: it may carry load but little shear, so the
+  /// plan does not drag it.
+  double held_limit_scale = 0.1;
   DbfcWeights weights{};
   ForceDistributionConfig distribution{};
 };
@@ -102,6 +116,9 @@ struct LowLevelCommand {
   double torso_yaw_des_rad = 0.0;
   /// Feet the high level wants off the ground (lift-off at the end of double
   /// support): treated as swing feet even while their sensors still see load.
+  /// A foot lifted once stays a swing foot (after lift goes false) until its
+  /// sensor sees load again; a foot never lifted is held as a contact
+  /// (LowLevelConfig::hold_unlifted_feet).
   std::array<bool, 2> lift{false, false};
 };
 
@@ -114,6 +131,8 @@ struct LowLevelOutput {
   model::Vec3 n_des_com_W_Nm = model::Vec3::Zero();
   model::Vec3 swing_int_mps2 = model::Vec3::Zero();  ///< eq. 41 state
   double base_residual_N = 0.0;         ///< |base rows of the dynamics| at the solution
+  std::array<bool, 2> contact{};        ///< the contact set planned with ([0] left)
+  std::array<bool, 2> held{};           ///< planned as contact although the sensor sees no load
   bool force_infeasible = false;        ///< wrench demand clamped / distribution infeasible
   bool torque_saturated = false;        ///< a joint torque hit its limit
   bool yaw_slip_risk = false;           ///< a planned foot yaw torque exceeds the torsional friction mu_r fz
@@ -148,14 +167,12 @@ class LowLevelController {
 
 /// DBFC alone (step 3), for tests and benchmarks: given the kinematics with M
 /// and h computed, the contact flags, the wrenches and the desired swing and
-/// torso accelerations, fills udot and the 8 joint torques (unclamped), and
-/// the ground yaw torques the plan relies on (the feet do not spin; optional).
+/// torso accelerations, fills udot and the 8 joint torques (unclamped).
 /// Returns the base-row residual (N). Real-time safe.
 double dbfc_solve(const model::Model& model, const model::Data& data, const DbfcWeights& w,
                   const std::array<bool, 2>& contact, const std::array<FootWrench, 2>& wrench,
                   const model::Vec3& pddot_swing_W, const model::Vec3& alpha_torso_W, VecU& udot,
-                  Eigen::Matrix<double, model::kNumLegJoints, 1>& tau_j,
-                  std::array<double, 2>* tau_z_Nm = nullptr) noexcept;
+                  Eigen::Matrix<double, model::kNumLegJoints, 1>& tau_j) noexcept;
 
 /// Generalized force of the contact wrenches: sum_i Jp_i^T f_i + Jw_i^T tau_i.
 [[nodiscard]] VecU contact_generalized_force(const model::Data& data, const std::array<bool, 2>& contact,

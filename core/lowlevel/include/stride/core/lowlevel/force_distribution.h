@@ -73,11 +73,15 @@ struct ForceDistribution {
 
 /// Distributes f_des (Ground, N) and n_des (about c_W, N m) over the feet at
 /// p_W_left, p_W_right. Returns kOk, or kInfeasible with the nearest feasible
-/// distribution in out. Real-time safe.
+/// distribution in out. limit_scale ([0] left) multiplies one foot's friction
+/// and CoP limits (in (0, 1]; e.g. a foot whose sensor sees almost no load is
+/// given little shear and torque, so the plan does not lean on friction it
+/// does not have). Real-time safe.
 [[nodiscard]] Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W_N,
                                        const Vec3& n_des_com_W_Nm, const Vec3& c_W_m,
                                        const Vec3& p_W_left_m, const Vec3& p_W_right_m,
-                                       ForceDistribution& out) noexcept;
+                                       ForceDistribution& out,
+                                       const std::array<double, 2>& limit_scale = {1.0, 1.0}) noexcept;
 
 /// Checks a wrench against (36)-(37) and the unilateral bound with a relative
 /// tolerance: true when feasible. For tests and supervisors.
