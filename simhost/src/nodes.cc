@@ -44,8 +44,10 @@ NodeEmulator::NodeEmulator(World& world, const BusMap& map, std::span<CanBus* co
   for (int j = 0; j < kNumJoints; ++j) {
     if (opt_.tau_rating_Nm[j] <= 0.0) {
       const bool knee = j == cm::kActLeftKnee || j == cm::kActRightKnee;
+      const bool yaw = j == cm::kActLeftHipZ || j == cm::kActRightHipZ;
       opt_.tau_rating_Nm[j] = j >= cm::kNumLegJoints ? cm::kFootTorqueLimit_Nm
                               : knee                 ? cm::kKneeTorqueLimit_Nm
+                              : yaw                  ? cm::kHipYawTorqueLimit_Nm
                                                      : cm::kHipTorqueLimit_Nm;
     }
     drives_[j].config.tau_max_Nm = opt_.tau_rating_Nm[j];

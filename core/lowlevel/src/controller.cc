@@ -237,7 +237,8 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
   // 5. Torque limits.
   for (int i = 0; i < kNumLegJoints; ++i) {
     const bool knee = (i == kActLeftKnee || i == kActRightKnee);
-    const double lim = knee ? kKneeTorqueLimit_Nm : kHipTorqueLimit_Nm;
+    const bool yaw = (i == kActLeftHipZ || i == kActRightHipZ);
+    const double lim = knee ? kKneeTorqueLimit_Nm : (yaw ? kHipYawTorqueLimit_Nm : kHipTorqueLimit_Nm);
     const double t = clamp(tau_j[i], lim);
     out.torque_saturated = out.torque_saturated || t != tau_j[i];
     out.tau_Nm[static_cast<std::size_t>(i)] = t;

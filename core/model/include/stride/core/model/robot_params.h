@@ -37,7 +37,9 @@ inline constexpr double kTotalMass_kg = kTorso.mass_kg + 2.0 * (kThigh.mass_kg +
 inline constexpr double kFootPointZ_m = -kShankLength_m;
 
 /// Actuator torque limits (symmetric, |tau| <= limit), the drives' ratings.
-inline constexpr double kHipTorqueLimit_Nm = 300.0;   ///< each hip axis
+inline constexpr double kHipTorqueLimit_Nm = 300.0;   ///< hip roll and pitch
+/// Hip yaw (rotation about the thigh): a smaller drive, as in the firmware configuration.
+inline constexpr double kHipYawTorqueLimit_Nm = 150.0;
 inline constexpr double kKneeTorqueLimit_Nm = 300.0;
 /// Foot roll/pitch torques are bounded by the CoP limits (w_f fz, l_f fz) and,
 /// as a drive rating, by this value.
