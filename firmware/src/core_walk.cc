@@ -29,7 +29,6 @@ void CoreWalkController::enter(const ControlContext& ctx, const Torques&) noexce
   tel_ = WalkTelemetry{};
   stopping_ = false;
   stopped_ = false;
-  t_last_s_ = em_.t_s;
   phase_start_s_ = em_.t_s;
   max_swing_height_m_ = 0.0;
   if (!ready_) return;
@@ -64,7 +63,6 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
   const auto& e = est_.estimate();
   const double t_s = em_.t_s;
   const double dt_s = ctx.dt_s;
-  t_last_s_ = t_s;
 
   // Commanded speed: the operator's v_des (0 once stopping), ramped if configured.
   const double v_target = stopping_ ? 0.0 : ctx.v_des_mps;

@@ -79,7 +79,6 @@ class CoreWalkController final : public ModeController {
   WalkTelemetry tel_{};
   double heading_rad_ = 0.0;
   double phase_start_s_ = 0.0;
-  double t_last_s_ = 0.0;
   double max_swing_height_m_ = 0.0;
   bool ready_ = false;
   bool stopping_ = false;
