@@ -9,9 +9,12 @@
 // non-RT responder thread. The firmware's side is exactly what runs on the robot
 // except that the buses are in-process instead of SocketCAN.
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -23,6 +26,7 @@
 #include <CLI/CLI.hpp>
 
 #include "stride/firmware/can_robot_io.h"
+#include "stride/firmware/compute_floor.h"
 #include "stride/firmware/config.h"
 #include "stride/firmware/controllers.h"
 #include "stride/firmware/cycle.h"
@@ -116,6 +120,59 @@ CyclictestResult run_cyclictest(int period_us, int priority, int cpu, double dur
   return r;
 }
 
+// Times the firmware cycle's bus phases (read + decode, encode + write) so that the
+// compute figure can be split into bus I/O and the rest (estimation, supervision,
+// control, logging). Preallocated; add() is RT-safe.
+class TimedRobotIo final : public fw::RobotIo {
+ public:
+  TimedRobotIo(fw::RobotIo& inner, std::size_t capacity) : inner_(inner) {
+    read_ns_.reserve(capacity);
+    write_ns_.reserve(capacity);
+  }
+  void read(std::int64_t now_ns, fw::Measurements& m) noexcept override {
+    const std::int64_t t0 = fw::monotonic_ns();
+    inner_.read(now_ns, m);
+    add(read_ns_, fw::monotonic_ns() - t0);
+  }
+  void write(std::int64_t now_ns, const fw::ActuatorCommands& c) noexcept override {
+    const std::int64_t t0 = fw::monotonic_ns();
+    inner_.write(now_ns, c);
+    add(write_ns_, fw::monotonic_ns() - t0);
+  }
+  [[nodiscard]] const std::vector<std::int32_t>& read_ns() const noexcept { return read_ns_; }
+  [[nodiscard]] const std::vector<std::int32_t>& write_ns() const noexcept { return write_ns_; }
+
+ private:
+  static void add(std::vector<std::int32_t>& v, std::int64_t ns) noexcept {
+    if (v.size() < v.capacity()) v.push_back(static_cast<std::int32_t>(std::min<std::int64_t>(ns, INT32_MAX)));
+  }
+  fw::RobotIo& inner_;
+  std::vector<std::int32_t> read_ns_, write_ns_;
+};
+
+// Times the controller's step (estimation + coordinator + low level in walk mode).
+class TimedController final : public fw::ModeController {
+ public:
+  TimedController(fw::ModeController& inner, std::size_t capacity) : inner_(inner) { step_ns_.reserve(capacity); }
+  [[nodiscard]] const char* name() const noexcept override { return inner_.name(); }
+  [[nodiscard]] bool is_adapter() const noexcept override { return inner_.is_adapter(); }
+  void enter(const fw::ControlContext& ctx, const fw::Torques& tau_last) noexcept override { inner_.enter(ctx, tau_last); }
+  [[nodiscard]] stride::core::Status step(const fw::ControlContext& ctx, fw::Torques& tau_out) noexcept override {
+    const std::int64_t t0 = fw::monotonic_ns();
+    const stride::core::Status st = inner_.step(ctx, tau_out);
+    if (step_ns_.size() < step_ns_.capacity())
+      step_ns_.push_back(static_cast<std::int32_t>(std::min<std::int64_t>(fw::monotonic_ns() - t0, INT32_MAX)));
+    return st;
+  }
+  void request_stop() noexcept override { inner_.request_stop(); }
+  [[nodiscard]] bool stopped() const noexcept override { return inner_.stopped(); }
+  [[nodiscard]] const std::vector<std::int32_t>& step_ns() const noexcept { return step_ns_; }
+
+ private:
+  fw::ModeController& inner_;
+  std::vector<std::int32_t> step_ns_;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -124,6 +181,7 @@ int main(int argc, char** argv) {
   double duration_s = 10.0;
   int priority = -1, cpu = -2;
   bool no_cyclictest = false, walk = false;
+  double floor_us = 20.0;
 #ifdef STRIDE_JITTER_HAVE_SIM
   std::string robot = "sim";
 #else
@@ -138,6 +196,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"sim", "fake"}));
   app.add_flag("--walk", walk, "send start walking once standing (exercises the walk mode)");
   app.add_flag("--no-cyclictest", no_cyclictest, "skip the cyclictest reference run");
+  app.add_option("--floor-us", floor_us,
+                 "compute-floor kernels of 0.5x/1x/2x this many us beside the firmware (0 = none; see compute_floor.h)")
+      ->check(CLI::Range(0.0, 1000.0));
   app.add_option("--json", json_path, "write the figures as JSON to this file");
   app.add_option("--stand", stand_kind, "stand controller: core (estimator + low level) or posture (joint PD adapter)")
       ->check(CLI::IsMember({"core", "posture"}));
@@ -216,11 +277,14 @@ int main(int argc, char** argv) {
   fw::SpscRing<fw::Command> commands(64);
   std::atomic<bool> estop{false};
   fw::SeqLock<fw::StatusSnapshot> status;
+  const std::uint64_t n_cycles = static_cast<std::uint64_t>(duration_s * 1e9 / static_cast<double>(cfg.period_ns));
+  TimedRobotIo timed_io(io, n_cycles + 16);
   fw::FirmwareCycle cycle;
   fw::CycleResources res;
-  res.io = &io;
+  res.io = &timed_io;
+  TimedController timed_walk(*walk_ctrl, n_cycles + 16);
   res.stand = stand_ctrl;
-  res.walk = walk_ctrl;
+  res.walk = &timed_walk;
   res.commands = &commands;
   res.estop = &estop;
   res.status = &status;
@@ -242,9 +306,21 @@ int main(int argc, char** argv) {
     fw::setup_rt_thread(rc, ignored);
 #ifdef STRIDE_JITTER_HAVE_SIM
     if (session) {
+      // The simulator polls its buses on its own 250 us clock instead of waiting on them:
+      // a waiting reader makes every firmware write wake it (a futex wake and an
+      // inter-processor interrupt, ~20 us of the firmware's cycle on this VM), which no
+      // robot's drives cost the firmware (on the robot the drives are across the wire).
       const std::int64_t t0 = fw::monotonic_ns();
+      constexpr std::int64_t kPollNs = 250'000;
+      timespec next{};
+      clock_gettime(CLOCK_MONOTONIC, &next);
       while (!done.load()) {
-        (void)nodes.robot_bus(0).wait_readable(500'000);
+        next.tv_nsec += kPollNs;
+        if (next.tv_nsec >= 1'000'000'000) {
+          next.tv_nsec -= 1'000'000'000;
+          ++next.tv_sec;
+        }
+        clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
         session->poll();
         session->advanceTo(static_cast<double>(fw::monotonic_ns() - t0) * 1e-9);
         if (walk && status.read().mode == fw::Mode::kStand) {
@@ -267,23 +343,59 @@ int main(int argc, char** argv) {
     }
   });
 
-  const std::uint64_t n_cycles = static_cast<std::uint64_t>(duration_s * 1e9 / static_cast<double>(cfg.period_ns));
   fw::TimingRecorder rec(n_cycles + 16);
   fw::LoopStats stats;
+  // The compute floor (compute_floor.h): fixed ALU kernels of 0.5x, 1x and 2x
+  // --floor-us, run back to back by a thread on the firmware's CPU and priority,
+  // half a period after each firmware cycle, for the whole run: the machine's
+  // compute-time tail for work of that size, beside the firmware, in the same run.
+  std::atomic<std::int64_t> rt_start_ns{0};
+  constexpr int kFloorSizes = 3;
+  const double floor_scale[kFloorSizes] = {0.5, 1.0, 2.0};
+  std::vector<std::int32_t> floor_ns[kFloorSizes];
+  fw::ComputeFloor floor_kernel[kFloorSizes];
+  std::thread floor_thread;
+  if (floor_us > 0) {
+    for (auto& v : floor_ns) v.reserve(n_cycles + 16);
+    floor_thread = std::thread([&] {
+      fw::RtConfig rc = cfg.rt;
+      rc.stack_prefault_bytes = 0;
+      fw::RtSetupReport ignored;
+      fw::setup_rt_thread(rc, ignored);
+      for (int k = 0; k < kFloorSizes; ++k)
+        floor_kernel[k].calibrate(static_cast<std::int64_t>(floor_us * 1e3 * floor_scale[k]));
+      std::int64_t t0 = 0;
+      while ((t0 = rt_start_ns.load()) == 0 && !done.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      double sink = 0;
+      for (std::uint64_t c = 1; c <= n_cycles && !done.load(); ++c) {
+        const std::int64_t at = t0 + static_cast<std::int64_t>(c) * cfg.period_ns + cfg.period_ns / 2;
+        const timespec ts{static_cast<time_t>(at / 1'000'000'000), static_cast<long>(at % 1'000'000'000)};
+        clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+        for (int k = 0; k < kFloorSizes; ++k)
+          floor_ns[k].push_back(static_cast<std::int32_t>(floor_kernel[k].timed_run_ns(static_cast<double>(c), &sink)));
+      }
+      if (sink == 42.0) std::fprintf(stderr, " ");  // keeps the kernels' results alive
+    });
+  }
+
   std::thread rt_thread([&] {
     fw::setup_rt_thread(cfg.rt, rt);
     (void)cycle.activate(fw::monotonic_ns());
+    rt_start_ns.store(fw::monotonic_ns());
     stats = fw::run_realtime(cycle, cfg.period_ns, stop, n_cycles, &rec, rt.degraded());
     cycle.deactivate(fw::monotonic_ns());
   });
   rt_thread.join();
   done.store(true);
   responder.join();
+  if (floor_thread.joinable()) floor_thread.join();
   logger.stop();
   for (const auto& w : rt.warnings) std::fprintf(stderr, "stride-jitter: warning: %s\n", w.c_str());
 
   const fw::Percentiles lat = fw::percentiles(rec.latency_ns());
   const fw::Percentiles comp = fw::percentiles(rec.compute_ns());
+  const fw::Percentiles rd = fw::percentiles(timed_io.read_ns());
+  const fw::Percentiles wr = fw::percentiles(timed_io.write_ns());
   CyclictestResult ct;
   if (!no_cyclictest) ct = run_cyclictest(period_us, cfg.rt.priority, cfg.rt.cpu, duration_s);
 
@@ -302,6 +414,24 @@ int main(int argc, char** argv) {
               lat.p999 * 1e-3, lat.max * 1e-3);
   std::printf("  %-28s %9.1f %9.1f %9.1f %9.1f\n", "firmware cycle compute", comp.p50 * 1e-3, comp.p99 * 1e-3,
               comp.p999 * 1e-3, comp.max * 1e-3);
+  std::printf("  %-28s %9.1f %9.1f %9.1f %9.1f\n", "  of which bus read+decode", rd.p50 * 1e-3, rd.p99 * 1e-3,
+              rd.p999 * 1e-3, rd.max * 1e-3);
+  std::printf("  %-28s %9.1f %9.1f %9.1f %9.1f\n", "  of which encode+bus write", wr.p50 * 1e-3, wr.p99 * 1e-3,
+              wr.p999 * 1e-3, wr.max * 1e-3);
+  if (!timed_walk.step_ns().empty()) {
+    const fw::Percentiles ws = fw::percentiles(timed_walk.step_ns());
+    std::printf("  %-28s %9.1f %9.1f %9.1f %9.1f   (%zu walk cycles)\n", "  of which walk controller", ws.p50 * 1e-3,
+                ws.p99 * 1e-3, ws.p999 * 1e-3, ws.max * 1e-3, ws.n);
+  }
+  fw::Percentiles floor_p[kFloorSizes];
+  if (floor_us > 0) {
+    for (int k = 0; k < kFloorSizes; ++k) {
+      floor_p[k] = fw::percentiles(floor_ns[k]);
+      std::printf("  %-28s %9.1f %9.1f %9.1f %9.1f\n",
+                  (std::string("compute floor, ") + std::to_string(static_cast<int>(floor_us * floor_scale[k])) + " us kernel").c_str(),
+                  floor_p[k].p50 * 1e-3, floor_p[k].p99 * 1e-3, floor_p[k].p999 * 1e-3, floor_p[k].max * 1e-3);
+    }
+  }
   double ratio = NAN;
   if (!no_cyclictest) {
     if (ct.ok) {
@@ -326,6 +456,14 @@ int main(int argc, char** argv) {
     if (ct.ok)
       j << ",\n  \"cyclictest_latency_us\": {\"p50\": " << ct.latency_us.p50 << ", \"p99\": " << ct.latency_us.p99
         << ", \"p999\": " << ct.latency_us.p999 << ", \"max\": " << ct.latency_us.max << "},\n  \"p999_ratio\": " << ratio;
+    if (floor_us > 0) {
+      j << ",\n  \"compute_floor_us\": [";
+      for (int k = 0; k < kFloorSizes; ++k)
+        j << (k ? ", " : "") << "{\"kernel_us\": " << floor_us * floor_scale[k] << ", \"p50\": " << floor_p[k].p50 * 1e-3
+          << ", \"p99\": " << floor_p[k].p99 * 1e-3 << ", \"p999\": " << floor_p[k].p999 * 1e-3
+          << ", \"max\": " << floor_p[k].max * 1e-3 << "}";
+      j << "]";
+    }
     j << "\n}\n";
   }
   return 0;

@@ -20,6 +20,7 @@
 #include "../../policy/walker.h"
 #include "stride/core/policy/coordinator.h"
 #include "stride/core/policy/policy_tables.h"
+#include "stride/firmware/compute_floor.h"
 #include "stride/tables/blobs.h"
 
 namespace {
@@ -199,5 +200,74 @@ void BM_RealCyclePerStateMin(benchmark::State& state) {
   state.counters["states"] = static_cast<double>(mins.size());
 }
 BENCHMARK(BM_RealCyclePerStateMin)->DenseRange(0, 3)->ArgName("search")->Iterations(1)->Unit(benchmark::kMillisecond);
+
+// The coordinator beside the machine's compute floor (firmware/compute_floor.h),
+// interleaved call by call in one loop: a fixed ALU kernel calibrated to the
+// coordinator's median, so both see the same interrupts, hypervisor exits and
+// other-core load. floor_p999_ns is the smallest p99.9 that any code of this
+// median can have on this machine now; p999_ns / floor_p999_ns is the
+// coordinator's own share of its tail. Walk states, single support, default search.
+void BM_RealCycleVsFloor(benchmark::State& state) {
+  if (real().st != Status::kOk) {
+    state.SkipWithError("embedded tables did not assemble");
+    return;
+  }
+  Coordinator c;
+  if (Coordinator::build(real().walking, CoordinatorConfig{}, &c) != Status::kOk) {
+    state.SkipWithError("build failed");
+    return;
+  }
+  std::vector<CoordinatorInputs> ins;
+  for (const auto& in : walk_states())
+    if (in.phase == Phase::kSingleSupport) ins.push_back(in);
+  if (ins.empty()) {
+    state.SkipWithError("no walk states");
+    return;
+  }
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs out;
+  std::vector<double> warm;
+  for (const auto& in : ins) {
+    const auto t0 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(c.step(in, ws, out));
+    warm.push_back(std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::nth_element(warm.begin(), warm.begin() + static_cast<std::ptrdiff_t>(warm.size() / 2), warm.end());
+  stride::firmware::ComputeFloor floor;
+  floor.calibrate(static_cast<std::int64_t>(warm[warm.size() / 2]));
+  std::vector<double> ns(1 << 20, 0.0), fl(1 << 20, 0.0);
+  std::size_t n_s = 0, i = 0;
+  double sink = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(c.step(ins[i % ins.size()], ws, out));
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::ClobberMemory();
+    const double f = static_cast<double>(floor.timed_run_ns(static_cast<double>(i), &sink));
+    if (n_s < ns.size()) {
+      ns[n_s] = std::chrono::duration<double, std::nano>(t1 - t0).count();
+      fl[n_s] = f;
+      ++n_s;
+    }
+    ++i;
+  }
+  benchmark::DoNotOptimize(sink);
+  ns.resize(n_s);
+  fl.resize(n_s);
+  std::sort(ns.begin(), ns.end());
+  std::sort(fl.begin(), fl.end());
+  auto pct = [](const std::vector<double>& v, double p) {
+    return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+  };
+  state.counters["median_ns"] = pct(ns, 0.5);
+  state.counters["p99_ns"] = pct(ns, 0.99);
+  state.counters["p999_ns"] = pct(ns, 0.999);
+  state.counters["floor_median_ns"] = pct(fl, 0.5);
+  state.counters["floor_p99_ns"] = pct(fl, 0.99);
+  state.counters["floor_p999_ns"] = pct(fl, 0.999);
+  state.counters["p999_over_floor"] = pct(fl, 0.999) > 0 ? pct(ns, 0.999) / pct(fl, 0.999) : 0.0;
+  state.counters["samples"] = static_cast<double>(n_s);
+}
+BENCHMARK(BM_RealCycleVsFloor)->MinTime(4.0)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
