@@ -15,6 +15,8 @@
 
 #include "runner.h"
 
+#include "stride/firmware/compute_floor.h"
+
 namespace ex = stride::experiments;
 namespace sh = stride::simhost;
 
@@ -26,8 +28,13 @@ double now_s(clockid_t c) {
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
+// Times each cycle; from cycle kCalibrateAt on, also runs the compute floor
+// (firmware/compute_floor.h: a fixed ALU kernel calibrated to the median of the
+// cycles so far) right after each cycle, timed the same way: the machine's tail
+// for work of the firmware's median, in the same run and thread.
 class Timer final : public ex::CycleObserver {
  public:
+  static constexpr std::size_t kCalibrateAt = 1000;
   void begin() override {
     cpu0_ = now_s(CLOCK_THREAD_CPUTIME_ID);
     wall0_ = now_s(CLOCK_MONOTONIC);
@@ -35,8 +42,24 @@ class Timer final : public ex::CycleObserver {
   void end() override {
     cpu_us.push_back(1e6 * (now_s(CLOCK_THREAD_CPUTIME_ID) - cpu0_));
     wall_us.push_back(1e6 * (now_s(CLOCK_MONOTONIC) - wall0_));
+    if (!with_floor) return;
+    if (cpu_us.size() == kCalibrateAt) {
+      std::vector<double> recent(cpu_us.end() - kCalibrateAt / 2, cpu_us.end());
+      std::nth_element(recent.begin(), recent.begin() + static_cast<std::ptrdiff_t>(recent.size() / 2), recent.end());
+      floor_target_us = recent[recent.size() / 2];
+      floor.calibrate(static_cast<std::int64_t>(floor_target_us * 1e3));
+    } else if (cpu_us.size() > kCalibrateAt) {
+      const double c0 = now_s(CLOCK_THREAD_CPUTIME_ID), w0 = now_s(CLOCK_MONOTONIC);
+      sink_ += floor.run(static_cast<double>(cpu_us.size()));
+      floor_cpu_us.push_back(1e6 * (now_s(CLOCK_THREAD_CPUTIME_ID) - c0));
+      floor_wall_us.push_back(1e6 * (now_s(CLOCK_MONOTONIC) - w0));
+    }
   }
-  std::vector<double> cpu_us, wall_us;
+  bool with_floor = true;
+  std::vector<double> cpu_us, wall_us, floor_cpu_us, floor_wall_us;
+  double floor_target_us = 0;
+  stride::firmware::ComputeFloor floor;
+  double sink_ = 0;
 
  private:
   double cpu0_ = 0, wall0_ = 0;
@@ -57,6 +80,8 @@ int main(int argc, char** argv) {
   double duration_s = 20.0;
   app.add_option("-s,--scenario", scenario_path, "scenario JSON (default: the walking demo)");
   app.add_option("-d,--duration", duration_s, "simulated seconds");
+  bool no_floor = false;
+  app.add_flag("--no-floor", no_floor, "do not run the compute-floor kernel after each cycle");
   CLI11_PARSE(app, argc, argv);
   sh::Scenario sc;
   std::string err;
@@ -66,6 +91,7 @@ int main(int argc, char** argv) {
   }
   sc.duration_s = duration_s;
   Timer timer;
+  timer.with_floor = !no_floor;
   ex::RunOptions opt;
   opt.firmware_config = STRIDE_FW_DEFAULT_CONFIG;
   opt.trace_every = 1;
@@ -97,5 +123,15 @@ int main(int argc, char** argv) {
               pct(cpu_single, 99), pct(cpu_single, 99.9), pct(cpu_single, 100), cpu_single.size());
   std::printf("  CPU, double support %9.1f %9.1f %9.1f %9.1f  (%zu cycles)\n", pct(cpu_double, 50),
               pct(cpu_double, 99), pct(cpu_double, 99.9), pct(cpu_double, 100), cpu_double.size());
+  if (!timer.floor_cpu_us.empty()) {
+    const auto& f = timer.floor_cpu_us;
+    std::printf("  compute floor CPU  %9.1f %9.1f %9.1f %9.1f  (fixed ALU kernel calibrated to %.1f us, run after each\n"
+                "                                                        cycle from cycle %zu: %zu samples; compute_floor.h)\n",
+                pct(f, 50), pct(f, 99), pct(f, 99.9), pct(f, 100), timer.floor_target_us, Timer::kCalibrateAt,
+                f.size());
+    const auto& fw_ = timer.floor_wall_us;
+    std::printf("  compute floor wall %9.1f %9.1f %9.1f %9.1f\n", pct(fw_, 50), pct(fw_, 99), pct(fw_, 99.9), pct(fw_, 100));
+  }
+  if (timer.sink_ == 42.0) std::printf(" \n");
   return r.sim.fell ? 1 : 0;
 }
