@@ -168,7 +168,9 @@ int main(int argc, char** argv) {
     }
     (void)cycle.activate(lockstep ? 0 : fw::monotonic_ns());
     if (lockstep) {
-      stats = fw::run_lockstep(cycle, io, cfg.period_ns, g_stop, max_cycles, 1'000'000'000, nullptr);
+      // 1 s per step at most; 5 in a row and the simulator has gone: end (the supervisor has
+      // safe-stopped on the overruns by then) rather than wait out a timeout per cycle.
+      stats = fw::run_lockstep(cycle, io, cfg.period_ns, g_stop, max_cycles, 1'000'000'000, nullptr, 5);
     } else {
       stats = fw::run_realtime(cycle, cfg.period_ns, g_stop, max_cycles, nullptr, rt.degraded() || no_rt);
     }
@@ -179,6 +181,8 @@ int main(int argc, char** argv) {
   control.stop();
   logger.stop();
   const auto& tr = cycle.supervisor().last_trip();
+  if (stats.clock_lost)
+    std::fprintf(stderr, "stride-firmware: lockstep: the simulator stopped stepping (5 step timeouts in a row): stopped\n");
   std::fprintf(stderr,
                "stride-firmware: %llu cycles, %llu overruns (max %u in a row), max latency %.1f us, max compute %.1f us, "
                "final mode %s, log dropped %llu%s%s\n",

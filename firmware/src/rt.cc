@@ -136,11 +136,13 @@ LoopStats run_realtime(FirmwareCycle& cycle, std::int64_t period_ns, const std::
 }
 
 LoopStats run_lockstep(FirmwareCycle& cycle, RobotIo& io, std::int64_t period_ns, const std::atomic<bool>& stop,
-                       std::uint64_t max_cycles, std::int64_t step_timeout_ns, TimingRecorder* recorder) noexcept {
+                       std::uint64_t max_cycles, std::int64_t step_timeout_ns, TimingRecorder* recorder,
+                       std::uint32_t max_consecutive_timeouts) noexcept {
   LoopStats st;
   CycleTiming timing;
   std::uint32_t consecutive = 0;
   std::int64_t t_sim = 0;
+  bool ever_stepped = false;  // a simulator that has not started yet is not lost
   while (!stop.load(std::memory_order_relaxed) && (max_cycles == 0 || st.cycles < max_cycles)) {
     const std::int64_t w0 = monotonic_ns();
     const bool stepped = io.wait_step(step_timeout_ns);
@@ -166,6 +168,11 @@ LoopStats run_lockstep(FirmwareCycle& cycle, RobotIo& io, std::int64_t period_ns
     st.max_compute_ns = std::max(st.max_compute_ns, compute);
     ++st.cycles;
     t_sim += period_ns;
+    ever_stepped = ever_stepped || (stepped && st.cycles > 0);  // the first wait has nothing to wait for
+    if (max_consecutive_timeouts > 0 && ever_stepped && consecutive >= max_consecutive_timeouts) {
+      st.clock_lost = true;  // the simulator is the clock and has stopped: no more cycles to run
+      break;
+    }
   }
   return st;
 }

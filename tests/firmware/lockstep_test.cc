@@ -16,8 +16,11 @@ namespace {
 struct Responder {
   explicit Responder(stride::test::FakeRobot& r) : robot(r), th([this] {
     while (!done.load()) {
-      (void)robot.robot_bus(0).wait_readable(1'000'000);
-      if (!mute.load()) robot.step();
+      const bool readable = robot.robot_bus(0).wait_readable(1'000'000);
+      if (!mute.load() && budget.load() != 0) {
+        robot.step();
+        if (readable && budget.load() > 0) budget.fetch_sub(1);
+      }
     }
   }) {}
   ~Responder() {
@@ -27,6 +30,7 @@ struct Responder {
   stride::test::FakeRobot& robot;
   std::atomic<bool> done{false};
   std::atomic<bool> mute{false};
+  std::atomic<int> budget{-1};  ///< steps left to answer before going silent (-1 = unlimited)
   std::thread th;
 };
 }  // namespace
@@ -55,4 +59,17 @@ TEST(Lockstep, ASilentSimulatorEndsInSafeStop) {
   EXPECT_GE(st.overruns, 3u);
   EXPECT_EQ(rig.cycle.mode(), fw::Mode::kSafeStop);
   EXPECT_EQ(rig.cycle.supervisor().last_trip().verdict.reason, sv::Reason::kOverruns);
+}
+
+TEST(Lockstep, ASimulatorThatStopsSteppingEndsTheLoop) {
+  stride::test::Rig rig;
+  Responder resp(rig.robot);
+  resp.budget.store(200);  // the simulator answers 200 steps, then stops (its scenario ended)
+  std::atomic<bool> stop{false};
+  // 2000 cycles asked, but the clock is gone after 4 timeouts in a row: the loop ends there.
+  const fw::LoopStats st = fw::run_lockstep(rig.cycle, rig.io, rig.cfg.period_ns, stop, 2000, 2'000'000, nullptr, 4);
+  EXPECT_TRUE(st.clock_lost);
+  EXPECT_LE(st.cycles, 210u);
+  EXPECT_EQ(st.max_consecutive_overruns, 4u);
+  EXPECT_EQ(rig.cycle.mode(), fw::Mode::kSafeStop);
 }

@@ -76,6 +76,7 @@ struct LoopStats {
   std::uint32_t max_consecutive_overruns = 0;
   std::int32_t max_latency_ns = 0;
   std::int32_t max_compute_ns = 0;
+  bool clock_lost = false;             ///< lockstep: ended because the simulator stopped stepping
 };
 
 /// Runs cycle.cycle() every period until `stop` is set or max_cycles (0 =
@@ -87,8 +88,12 @@ LoopStats run_realtime(FirmwareCycle& cycle, std::int64_t period_ns, const std::
 /// Lockstep: waits for the simulator's step through RobotIo::wait_step() (up to
 /// step_timeout_ns; a timeout is counted as an overrun, so a simulator that
 /// stops sends the robot to safe stop through the overrun check) and runs the
-/// cycle at simulated time t0_ns + k * period_ns. RT-safe.
+/// cycle at simulated time t0_ns + k * period_ns. In lockstep the simulator is
+/// the clock: once it has stepped, after `max_consecutive_timeouts` timeouts in a row (0 = never) the
+/// loop ends with LoopStats::clock_lost (the overrun check has sent the robot to
+/// safe stop by then), instead of waiting out a timeout per cycle. RT-safe.
 LoopStats run_lockstep(FirmwareCycle& cycle, RobotIo& io, std::int64_t period_ns, const std::atomic<bool>& stop,
-                       std::uint64_t max_cycles, std::int64_t step_timeout_ns, TimingRecorder* recorder) noexcept;
+                       std::uint64_t max_cycles, std::int64_t step_timeout_ns, TimingRecorder* recorder,
+                       std::uint32_t max_consecutive_timeouts = 0) noexcept;
 
 }  // namespace stride::firmware
