@@ -6,7 +6,7 @@
 # tables of the default build instead of running an ASan-slowed DP).
 
 # The default set: tables/specs/<name>.json.
-set(STRIDE_TABLE_SPECS sagittal coronal swing_x swing_y swing_z stand_x stand_y)
+set(STRIDE_TABLE_SPECS sagittal sagittal_fast coronal swing_x swing_y swing_z stand_x stand_y)
 
 if(DEFINED ENV{STRIDE_TABLE_CACHE})
   set(_stride_cache_default "$ENV{STRIDE_TABLE_CACHE}")

@@ -962,8 +962,10 @@ Status Coordinator::step_double(const CoordinatorInputs& in, CoordinatorWorkspac
 
   const int K = num_dt_;
   // Latest lift-off allowed (see CoordinatorInputs::time_in_phase_s): the t_t
-  // clock counts down from touchdown as the tables assume.
-  const float t_top = dt_samples_[K - 1];
+  // clock counts down from touchdown as the tables assume. A set whose double
+  // support axis is shorter than the samples' (the fast sets: the trailing leg's
+  // reach) caps the double support at its own axis.
+  const float t_top = std::fmin(dt_samples_[K - 1], S.dbl.axis_max(2));
   float t_cap = t_top;
   if (in.time_in_phase_s >= 0.0) {
     t_cap = t_top - static_cast<float>(in.time_in_phase_s);
