@@ -9,6 +9,12 @@ if(TARGET stride_experiments)
   target_compile_definitions(experiments_runner_test PRIVATE
     STRIDE_FW_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json"
     STRIDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # Top speed (issue 9): a 15 s walk ramped through the fast tables to v_des 1.1 (~1.5 s).
+  stride_add_gtest(experiments_top_speed_test LABELS slow SOURCES top_speed_test.cc LIBS stride_experiments
+    TIMEOUT 600)
+  target_compile_definitions(experiments_top_speed_test PRIVATE
+    STRIDE_FW_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json"
+    STRIDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # The Python runners at reduced size, on this build's binaries (slow: several simulations).
   find_program(STRIDE_SYSTEM_PYTHON /usr/bin/python3)
   if(STRIDE_SYSTEM_PYTHON)

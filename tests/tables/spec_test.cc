@@ -19,7 +19,7 @@ std::string slurp(const std::string& p) {
 }  // namespace
 
 TEST(Spec, EveryDefaultSpecParsesAndExplainsItself) {
-  for (const char* n : {"sagittal", "coronal", "swing_x", "swing_y", "swing_z", "stand_x", "stand_y"}) {
+  for (const char* n : {"sagittal", "sagittal_fast", "coronal", "swing_x", "swing_y", "swing_z", "stand_x", "stand_y"}) {
     const std::string path = std::string(STRIDE_SPEC_DIR) + "/" + n + ".json";
     const Spec s = load_spec_file(path);
     EXPECT_NE(s.hash, 0u) << n;
@@ -30,7 +30,11 @@ TEST(Spec, EveryDefaultSpecParsesAndExplainsItself) {
   }
   const Spec sag = load_spec_file(std::string(STRIDE_SPEC_DIR) + "/sagittal.json");
   ASSERT_EQ(sag.kind, Spec::Kind::kStance);
-  EXPECT_EQ(sag.stance.v_des_mps.size(), 8u);
+  EXPECT_EQ(sag.stance.v_des_mps.size(), 5u);  // 0.0-0.63; the fast sets are in sagittal_fast.json
+  const Spec fast = load_spec_file(std::string(STRIDE_SPEC_DIR) + "/sagittal_fast.json");
+  EXPECT_EQ(fast.stance.name, "sagittal");
+  EXPECT_EQ(fast.stance.v_des_mps.size(), 3u);
+  EXPECT_LE(sag.stance.v_des_mps.size() + fast.stance.v_des_mps.size(), 8u);  // kMaxSagittalTables
   EXPECT_DOUBLE_EQ(sag.stance.w_tau, 1.5e-5);
   EXPECT_DOUBLE_EQ(sag.stance.num.dt_s, 0.01);
   EXPECT_EQ(sag.stance.num.n_controls, 11);
