@@ -80,12 +80,18 @@ struct Walk {
   bool fell = false;
 };
 
-Walk walk(double v_des, double duration_s) {
+// From rest at v_start (default: v_des), switched to the v_des tables at t_switch_s.
+Walk walk(double v_des, double duration_s, double v_start = -1.0, double t_switch_s = 0.0) {
+  if (v_start < 0.0) v_start = v_des;
   char name[64];
   std::snprintf(name, sizeof name, "sagittal_single_v%.2f", v_des);
-  const ct::TableView ss = must_load(name, ct::Subsystem::kSagittalSingle, 4);
+  const ct::TableView ss_des = must_load(name, ct::Subsystem::kSagittalSingle, 4);
   std::snprintf(name, sizeof name, "sagittal_double_v%.2f", v_des);
-  const ct::TableView ds = must_load(name, ct::Subsystem::kSagittalDouble, 3);
+  const ct::TableView ds_des = must_load(name, ct::Subsystem::kSagittalDouble, 3);
+  std::snprintf(name, sizeof name, "sagittal_single_v%.2f", v_start);
+  const ct::TableView ss_start = must_load(name, ct::Subsystem::kSagittalSingle, 4);
+  std::snprintf(name, sizeof name, "sagittal_double_v%.2f", v_start);
+  const ct::TableView ds_start = must_load(name, ct::Subsystem::kSagittalDouble, 3);
   namespace k = stride::tables;
   const double dt = k::kControlPeriod_s, m = k::kMass_kg, h = k::kLipmHeight_m;
   double c = 0.0, cd = 0.0, x_world = 0.0, foot_world = 0.0;
@@ -95,6 +101,8 @@ Walk walk(double v_des, double duration_s) {
   const double late_t0 = duration_s - 4.0;
   for (double t = 0.0; t < duration_s; t += dt) {
     if (t >= late_t0 && t - dt < late_t0) late_start_x = foot_world + c;
+    const ct::TableView& ss = t < t_switch_s ? ss_start : ss_des;
+    const ct::TableView& ds = t < t_switch_s ? ds_start : ds_des;
     double tau = 0.0;
     if (single) {
       double best = 1e300, bt = 0, bx = 0;
@@ -142,13 +150,20 @@ Walk walk(double v_des, double duration_s) {
 
 }  // namespace
 
+// 0.56 from rest; the fastest set (sagittal_fast.json: reach-bounded, it does not
+// start from rest on the robot either) switched to from a 0.56 walk at 4 s, with
+// steps no quicker than 0.2 s. (The 1.0 set in this walker, which has no swing
+// leg and so no swing cost, touches down at the c_m edge every ~0.05 s: not a gait
+// test for it; the robot walks it, tools/experiments/top_speed.)
 TEST(EmbeddedTables, SagittalPointMassWalkerReachesDesiredSpeed) {
-  for (double v_des : {0.56, 1.0}) {
-    const Walk w = walk(v_des, 10.0);
-    std::printf("v_des %.2f: %d steps, mean speed over the last 4 s %.3f m/s%s\n", v_des, w.steps,
-                w.mean_speed_late, w.fell ? " (FELL)" : "");
+  for (double v_des : {0.56, 1.1}) {
+    const bool fast = v_des > 0.7;
+    const Walk w = fast ? walk(v_des, 12.0, 0.56, 4.0) : walk(v_des, 10.0);
+    std::printf("v_des %.2f%s: %d steps, mean speed over the last 4 s %.3f m/s%s\n", v_des,
+                fast ? " (from 0.56 at 4 s)" : "", w.steps, w.mean_speed_late, w.fell ? " (FELL)" : "");
     EXPECT_FALSE(w.fell);
     EXPECT_GT(w.steps, 10);
+    if (fast) EXPECT_LE(w.steps, 8.0 / 0.2);  // 8 s at the fast set
     EXPECT_NEAR(w.mean_speed_late, v_des, 0.15 * v_des);
   }
 }
