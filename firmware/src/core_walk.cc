@@ -84,6 +84,8 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
   };
   cp::CoordinatorOutputs& out = tel_.out;
   bool single = false;
+  bool lifted_now = false;  // this cycle's pass 0 lifted off (pass 1 checks the swing it starts)
+  const double phase_start_before_s = phase_start_s_;
   int sw = 0;
   for (int pass = 0; pass < 2; ++pass) {
     const int st = idx(tel_.stance);
@@ -124,6 +126,23 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
     const Status cs_st = coord_->step(in, ws_, out);
     if (cs_st != Status::kOk && cs_st != Status::kOutOfRange) return cs_st;
 
+    // A lift-off whose swing the single-support search would end at once (t_td*
+    // shorter than the shortest swing a touchdown counts after) is not started:
+    // the double-support tables price only the stance axes and may lift off
+    // although the five-subsystem search then prefers to put the foot straight
+    // back (after an early touchdown, with the CoM still behind the new stance
+    // foot). Such a "swing" drags the loaded foot on the ground. Stay in double
+    // support with pass 0's control; the check repeats every cycle.
+    if (lifted_now && out.t_decision_s < cfg_.min_planned_swing_s) {
+      tel_.phase = cp::Phase::kDoubleSupport;
+      phase_start_s_ = phase_start_before_s;
+      tel_.time_in_phase_s = t_s - phase_start_s_;
+      out = dbl_out_;
+      single = false;
+      ++tel_.deferred_liftoffs;
+      break;
+    }
+
     // Stopped: in double support, slow, and asked to stop. Stay in double support.
     const double speed = std::hypot(e.comdot_W_mps.x(), e.comdot_W_mps.y());
     if (stopping_ && !single && speed < cfg_.stop_speed_mps) stopped_ = true;
@@ -131,6 +150,10 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
     // Lift-off when the coordinator's t_t* is due (not once stopped).
     if (may_switch && !single && !stopped_ && out.transition_due &&
         tel_.time_in_phase_s >= cfg_.min_double_support_s) {
+      if (cfg_.min_planned_swing_s > 0.0) {
+        dbl_out_ = out;
+        lifted_now = true;
+      }
       liftoff(t_s);
       continue;
     }

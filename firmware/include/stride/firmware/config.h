@@ -81,6 +81,9 @@ struct RtConfig {
 struct WalkConfig {
   double min_double_support_s = 0.02;  ///< no lift-off sooner after touchdown
   double min_swing_s = 0.12;           ///< no touchdown sooner after lift-off
+  /// A lift-off is not started while the coordinator's single-support search
+  /// (evaluated in that cycle) plans a touchdown sooner than this (s); 0 = off.
+  double min_planned_swing_s = 0.12;
   double min_clearance_m = 0.01;       ///< the swing foot must have risen this high before a touchdown counts
   double max_swing_s = 1.0;            ///< a swing longer than this is a controller fault
   double max_double_support_s = 1.0;   ///< so is a double support longer than this while walking

@@ -9,7 +9,9 @@
 /// transitions are decisions, not sensor events:
 ///  - double support -> single support when the coordinator's t_t* is due
 ///    (transition_due): the trailing foot is lifted (LowLevelCommand::lift)
-///    while its sensor may still see load;
+///    while its sensor may still see load; unless the single-support search
+///    of that same cycle plans a swing shorter than min_planned_swing_s (it
+///    would put the foot straight back): then double support goes on;
 ///  - single support -> double support when the swing foot's contact is sensed
 ///    (the estimator's hysteresis) after at least min_swing_s, once it has been
 ///    off the ground. A swing that the coordinator says is due but that has not
@@ -45,6 +47,7 @@ struct WalkTelemetry {
   double v_cmd_mps = 0.0;   ///< the ramped commanded speed
   int sagittal_index = 0;   ///< the table set in use
   int steps = 0;            ///< touchdowns since enter()
+  int deferred_liftoffs = 0;  ///< lift-offs not started (planned swing shorter than min_planned_swing_s)
   stride::core::policy::CoordinatorOutputs out{};
 };
 
@@ -76,6 +79,7 @@ class CoreWalkController final : public ModeController {
   stride::core::estimation::Measurements em_{};
   stride::core::lowlevel::LowLevelOutput ll_out_{};
   stride::core::policy::CoordinatorWorkspace ws_{};
+  stride::core::policy::CoordinatorOutputs dbl_out_{};  ///< a lift-off cycle's double-support outputs
   WalkTelemetry tel_{};
   double heading_rad_ = 0.0;
   double phase_start_s_ = 0.0;
