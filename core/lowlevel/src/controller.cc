@@ -195,6 +195,20 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
     w.tau_y_Nm = tau.y();
     // tau.z is not commanded (point feet): the DBFC plans the ground's torsional friction.
     out.force_infeasible = clamp_wrench(config_.distribution, w);
+    if (out.force_infeasible && config_.attitude_priority > 0.0) {
+      // Moment about the CoM of the clamped wrench = n_des (x, y):
+      //   n_x = r_y f_z - r_z f_y + tau_x,  n_y = r_z f_x - r_x f_z + tau_y,  r = p - c.
+      const Vec3 r = data.p_W_foot_m[st] - data.com_W_m;
+      if (r.z() < -0.3) {
+        const double fz = w.f_W_N.z();
+        const double fx = (out.n_des_com_W_Nm.y() - w.tau_y_Nm + r.x() * fz) / r.z();
+        const double fy = (r.y() * fz + w.tau_x_Nm - out.n_des_com_W_Nm.x()) / r.z();
+        const double a = std::min(config_.attitude_priority, 1.0);
+        w.f_W_N.x() += a * (fx - w.f_W_N.x());
+        w.f_W_N.y() += a * (fy - w.f_W_N.y());
+        clamp_wrench(config_.distribution, w);  // friction
+      }
+    }
   } else {
     out.force_infeasible = true;  // flight: no wrench can be applied
   }

@@ -104,6 +104,16 @@ struct LowLevelConfig {
   /// fraction of the normal ones: it may carry load but little shear, so the
   /// plan does not drag it.
   double held_limit_scale = 0.1;
+  /// Single support, stance wrench clamped onto the CoP limits: the horizontal
+  /// force moves this fraction of the way from the demanded one to the one
+  /// whose moment about the CoM, with the clamped foot torque, is the attitude
+  /// PD's (0 = keep the demanded force, 1 = attitude first). With a point foot
+  /// the torso is held upright only by the ankle torque: a horizontal force
+  /// beyond the CoP limit is paid for in angular momentum, i.e. the torso
+  /// rotates (a 14 N s right push early in the left swing rolled it 0.34 rad
+  /// in 0.45 s with tau_x at the limit, and the robot fell). 0.5 survived the
+  /// most cells of the push sweep at 20 N s (61/80; 0: 52, 1: 56).
+  double attitude_priority = 0.5;
   DbfcWeights weights{};
   ForceDistributionConfig distribution{};
 };
