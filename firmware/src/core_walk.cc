@@ -103,6 +103,17 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
         touchdown(t_s);
         continue;
       }
+      // An aborted swing: the lifted foot never cleared the ground, still
+      // carries load, and the coordinator (last cycle) now plans its touchdown
+      // sooner than the shortest swing: it would be dragged on the ground as a
+      // swing foot. Back to double support on the same stance foot.
+      if (may_switch && cfg_.abort_unclear_swing && e.contact[sw] && max_swing_height_m_ < cfg_.min_clearance_m &&
+          out.t_decision_s < cfg_.min_planned_swing_s) {
+        tel_.phase = cp::Phase::kDoubleSupport;
+        phase_start_s_ = t_s;
+        ++tel_.aborted_swings;
+        continue;
+      }
       if (tel_.time_in_phase_s > cfg_.max_swing_s) return Status::kInfeasible;
     } else if (!stopping_ && tel_.time_in_phase_s > cfg_.max_double_support_s) {
       return Status::kInfeasible;

@@ -84,6 +84,10 @@ struct WalkConfig {
   /// A lift-off is not started while the coordinator's single-support search
   /// (evaluated in that cycle) plans a touchdown sooner than this (s); 0 = off.
   double min_planned_swing_s = 0.12;
+  /// A swing whose foot never cleared min_clearance_m and still carries load is
+  /// given up (back to double support, same stance foot) once the coordinator
+  /// plans its touchdown sooner than min_planned_swing_s.
+  bool abort_unclear_swing = true;
   double min_clearance_m = 0.01;       ///< the swing foot must have risen this high before a touchdown counts
   double max_swing_s = 1.0;            ///< a swing longer than this is a controller fault
   double max_double_support_s = 1.0;   ///< so is a double support longer than this while walking

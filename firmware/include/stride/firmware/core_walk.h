@@ -47,6 +47,7 @@ struct WalkTelemetry {
   double v_cmd_mps = 0.0;   ///< the ramped commanded speed
   int sagittal_index = 0;   ///< the table set in use
   int steps = 0;            ///< touchdowns since enter()
+  int aborted_swings = 0;     ///< swings given up before clearing the ground (abort_unclear_swing)
   int deferred_liftoffs = 0;  ///< lift-offs not started (planned swing shorter than min_planned_swing_s)
   stride::core::policy::CoordinatorOutputs out{};
 };
