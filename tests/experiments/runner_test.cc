@@ -149,6 +149,48 @@ TEST(ExperimentRunner, WalkingRecoversA30NsSidePush) {
   EXPECT_EQ(r.final_mode, "walk");
 }
 
+// The push sweep's old minimum cell (issue 9): a left-back (112.5 deg) push at
+// the start of the left swing (0.0 s after the 5th left lift-off). The push
+// makes the left foot land early; the double-support tables then lifted the
+// right foot at once although the single-support search put it straight back
+// (t_td* ~ 0.01 s, x_td* = -0.25 m): the loaded foot was dragged and the
+// supervisor tripped (8 N s survived, 9 N s fell, before). Now the walk
+// controller keeps double support until the search plans a real swing
+// (WalkConfig::min_planned_swing_s) and gives up a swing whose loaded foot
+// never cleared the ground (abort_unclear_swing), and 18 N s is survived
+// (either rule off: it falls).
+TEST(ExperimentRunner, WalkingSurvivesAnEarlyLeftBackPush) {
+  sh::Scenario sc;
+  std::string err;
+  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/walk_push.json", sc,
+                               &err)) << err;
+  ASSERT_EQ(sc.pushes.size(), 1u);
+  sh::PushSpec& p = sc.pushes[0];
+  ASSERT_TRUE(p.at_phase);
+  ASSERT_EQ(p.occurrence, 5);
+  p.delay_s = 0.0;
+  p.duration_s = 0.1;
+  const double f = 18.0 / p.duration_s, a = 112.5 * M_PI / 180.0;
+  p.force_W_N = {f * std::cos(a), f * std::sin(a), 0.0};
+  ex::RunOptions o = options(ex::StandKind::kPolicy);
+  o.trace_every = 1;
+  o.end_after_push_s = 3.0;
+  ex::RunResult r;
+  ASSERT_TRUE(ex::run(sc, o, &r, &err)) << err;
+  ASSERT_EQ(r.sim.pushes.size(), 1u);
+  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
+  EXPECT_FALSE(r.tripped) << r.trip_reason;
+  EXPECT_EQ(r.final_mode, "walk");
+  EXPECT_NEAR(r.t_end_s, r.first_push_s + 3.0, 0.0051);
+  // It walked on: at least 4 touchdowns after the push.
+  int after = 0;
+  for (const ex::WalkEvent& e : r.walk_events) after += (e.touchdown && e.t_s > r.first_push_s) ? 1 : 0;
+  EXPECT_GE(after, 4);
+  // And the new rule is what carried it: a lift-off was deferred.
+  ASSERT_FALSE(r.trace.empty());
+  EXPECT_GT(r.trace.back().deferred_liftoffs, 0);
+}
+
 namespace {
 class AllocCounter final : public ex::CycleObserver {
  public:

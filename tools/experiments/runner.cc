@@ -249,6 +249,8 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
         const auto& qq = g.quat_WT;  // w x y z
         row.yaw_rad = std::atan2(2.0 * (qq[0] * qq[3] + qq[1] * qq[2]), 1.0 - 2.0 * (qq[2] * qq[2] + qq[3] * qq[3]));
         for (int j = 0; j < 8; ++j) row.q_leg_rad[static_cast<std::size_t>(j)] = g.q[static_cast<std::size_t>(7 + j)];
+        row.roll_rad = std::atan2(2.0 * (qq[0] * qq[1] + qq[2] * qq[3]), 1.0 - 2.0 * (qq[1] * qq[1] + qq[2] * qq[2]));
+        row.pitch_rad = std::asin(std::clamp(2.0 * (qq[0] * qq[2] - qq[3] * qq[1]), -1.0, 1.0));
       }
       if (cycle.mode() == fw::Mode::kWalk) {
         const auto& e = walk->estimate();
@@ -262,6 +264,11 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
         row.y_td_m = wt.out.y_td_m;
         row.walk_steps = wt.steps;
         row.sagittal_index = wt.sagittal_index;
+        row.tau_x_Nm = wt.out.tau_x_Nm;
+        row.tau_y_Nm = wt.out.tau_y_Nm;
+        const auto& ll = walk->lowlevel_output();
+        row.ll_flags = (ll.torque_saturated ? 1 : 0) | (ll.force_infeasible ? 2 : 0) | (ll.yaw_slip_risk ? 4 : 0);
+        row.deferred_liftoffs = wt.deferred_liftoffs;
       } else if (stand_ctrl == core_stand.get()) {
         const auto& e = core_stand->estimate();
         row.est_com_m = {e.com_W_m.x(), e.com_W_m.y(), e.com_W_m.z()};
@@ -382,20 +389,22 @@ bool write_outputs(const std::string& dir, const sh::Scenario& scenario, const R
          "foot_r_x_m,foot_r_y_m,foot_r_z_m,fz_l_N,fz_r_N,contact_l,contact_r,tilt_rad,push_x_N,push_y_N,push_z_N,"
          "est_com_x_m,est_com_y_m,est_com_z_m,est_vcom_x_mps,est_vcom_y_mps,est_vcom_z_mps,tau_max_Nm,"
          "walk_phase,walk_stance,t_decision_s,x_td_m,y_td_m,walk_steps,sagittal_index,yaw_rad,"
-         "q_lhx,q_lhy,q_lhz,q_lk,q_rhx,q_rhy,q_rhz,q_rk\n";
-    char buf[1024];
+         "q_lhx,q_lhy,q_lhz,q_lk,q_rhx,q_rhy,q_rhz,q_rk,roll_rad,pitch_rad,tau_x_Nm,tau_y_Nm,ll_flags,"
+         "deferred_liftoffs\n";
+    char buf[1280];
     for (const TraceRow& w : r.trace) {
       std::snprintf(buf, sizeof buf,
                     "%.4f,%d,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.2f,%.2f,%d,%d,%.5f,%.2f,%.2f,"
                     "%.2f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.2f,%d,%d,%.4f,%.4f,%.4f,%d,%d,%.5f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,"
-                    "%.4f,%.4f\n",
+                    "%.4f,%.4f,%.5f,%.5f,%.2f,%.2f,%d,%d\n",
                     w.t_s, w.mode, w.com_m[0], w.com_m[1], w.com_m[2], w.vcom_mps[0], w.vcom_mps[1], w.vcom_mps[2],
                     w.foot_l_m[0], w.foot_l_m[1], w.foot_l_m[2], w.foot_r_m[0], w.foot_r_m[1], w.foot_r_m[2], w.fz_N[0],
                     w.fz_N[1], w.contact[0], w.contact[1], w.tilt_rad, w.push_N[0], w.push_N[1], w.push_N[2],
                     w.est_com_m[0], w.est_com_m[1], w.est_com_m[2], w.est_vcom_mps[0], w.est_vcom_mps[1],
                     w.est_vcom_mps[2], w.tau_max_Nm, w.walk_phase, w.walk_stance, w.t_decision_s, w.x_td_m,
                     w.y_td_m, w.walk_steps, w.sagittal_index, w.yaw_rad, w.q_leg_rad[0], w.q_leg_rad[1],
-                    w.q_leg_rad[2], w.q_leg_rad[3], w.q_leg_rad[4], w.q_leg_rad[5], w.q_leg_rad[6], w.q_leg_rad[7]);
+                    w.q_leg_rad[2], w.q_leg_rad[3], w.q_leg_rad[4], w.q_leg_rad[5], w.q_leg_rad[6], w.q_leg_rad[7], w.roll_rad, w.pitch_rad,
+                    w.tau_x_Nm, w.tau_y_Nm, w.ll_flags, w.deferred_liftoffs);
       t << buf;
     }
     if (!t) {

@@ -99,6 +99,11 @@ struct TraceRow {
   int sagittal_index = -1;
   double yaw_rad = 0.0;                 ///< torso yaw, ground truth
   std::array<double, 8> q_leg_rad{};    ///< ground truth leg joints: l hip x y z, l knee, r hip x y z, r knee
+  double roll_rad = 0.0, pitch_rad = 0.0;  ///< torso roll / pitch, ground truth (ZYX Euler)
+  // Walk mode only: the coordinator's LIPM controls and the low level's flags.
+  double tau_x_Nm = 0.0, tau_y_Nm = 0.0;   ///< coronal / sagittal control, world-side
+  int ll_flags = 0;                       ///< 1 torque saturated, 2 force infeasible, 4 yaw slip risk
+  int deferred_liftoffs = 0;              ///< WalkTelemetry::deferred_liftoffs
 };
 
 struct RunResult {
