@@ -2,6 +2,7 @@
 
 #include "stride/firmware/core_measurements.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace stride::firmware {
@@ -25,6 +26,7 @@ void CoreWalkController::convert(const ControlContext& ctx) noexcept { to_core_m
 void CoreWalkController::enter(const ControlContext& ctx, const Torques&) noexcept {
   convert(ctx);
   ready_ = coord_ != nullptr && coord_->ready() && est_.reset(em_) == Status::kOk;
+  td_latched_ = false;
   ll_.reset();
   tel_ = WalkTelemetry{};
   stopping_ = false;
@@ -45,6 +47,7 @@ void CoreWalkController::enter(const ControlContext& ctx, const Torques&) noexce
 
 void CoreWalkController::liftoff(double t_s) noexcept {
   tel_.phase = cp::Phase::kSingleSupport;
+  td_latched_ = false;
   phase_start_s_ = t_s;
   max_swing_height_m_ = 0.0;
 }
@@ -53,6 +56,7 @@ void CoreWalkController::touchdown(double t_s) noexcept {
   tel_.stance = tel_.stance == cp::Side::kLeft ? cp::Side::kRight : cp::Side::kLeft;
   tel_.phase = cp::Phase::kDoubleSupport;
   phase_start_s_ = t_s;
+  td_latched_ = false;
   ++tel_.steps;
 }
 
@@ -152,6 +156,31 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
       single = false;
       ++tel_.deferred_liftoffs;
       break;
+    }
+
+    // Latched sagittal touchdown place: once the planned touchdown is closer
+    // than latch_touchdown_x_s, x_td* is held and the swing foot's x goes there
+    // on the coordinator's own analytic terminal controller (minimum-effort
+    // cubic, zero touchdown velocity) over the latched time (or the current
+    // t_td*, if later). Unlatched, t_td* can recede at a terminal sample
+    // (0.04 s) while x_td* still moves forward: after a right push late in the
+    // left swing the right foot landed at 3 m/s and slid, the estimator (stance
+    // feet at rest) saw the CoM move backward at 1 m/s, and the sagittal value
+    // went to its fall level. y and z stay the coordinator's: the lateral
+    // target must still widen late after a side push (the 30 N s left push).
+    if (single && cfg_.latch_touchdown_x_s > 0.0) {
+      if (!td_latched_ && out.t_decision_s < cfg_.latch_touchdown_x_s) {
+        td_latched_ = true;
+        td_x_m_ = out.x_td_m;
+        td_t_s_ = t_s + out.t_decision_s;
+      }
+      if (td_latched_) {
+        const double T = std::max(td_t_s_ - t_s, out.t_decision_s);
+        out.pddot_swing_des_mps2[0] =
+            coord_->terminal_accel(0, static_cast<float>(in.p_swing_m[0] - td_x_m_),
+                                   static_cast<float>(in.pdot_swing_mps[0]), static_cast<float>(T));
+        out.x_td_m = td_x_m_;
+      }
     }
 
     // Stopped: in double support, slow, and asked to stop. Stay in double support.

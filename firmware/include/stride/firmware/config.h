@@ -88,6 +88,10 @@ struct WalkConfig {
   /// given up (back to double support, same stance foot) once the coordinator
   /// plans its touchdown sooner than min_planned_swing_s.
   bool abort_unclear_swing = true;
+  /// Once the planned touchdown is closer than this (s), x_td is held and the
+  /// swing foot's x follows the analytic terminal controller to it; 0 = off.
+  /// Above the coordinator's 0.04 s terminal scan sample, where t_td* can recede.
+  double latch_touchdown_x_s = 0.045;
   double min_clearance_m = 0.01;       ///< the swing foot must have risen this high before a touchdown counts
   double max_swing_s = 1.0;            ///< a swing longer than this is a controller fault
   double max_double_support_s = 1.0;   ///< so is a double support longer than this while walking

@@ -85,6 +85,9 @@ class CoreWalkController final : public ModeController {
   double heading_rad_ = 0.0;
   double phase_start_s_ = 0.0;
   double max_swing_height_m_ = 0.0;
+  bool td_latched_ = false;           ///< x_td held (WalkConfig::latch_touchdown_x_s)
+  double td_x_m_ = 0.0;               ///< the held x_td (heading frame, relative to the stance foot)
+  double td_t_s_ = 0.0;               ///< the touchdown time when it was latched
   bool ready_ = false;
   bool stopping_ = false;
   bool stopped_ = false;
