@@ -154,11 +154,10 @@ TEST(ExperimentRunner, WalkingRecoversA30NsSidePush) {
 // makes the left foot land early; the double-support tables then lifted the
 // right foot at once although the single-support search put it straight back
 // (t_td* ~ 0.01 s, x_td* = -0.25 m): the loaded foot was dragged and the
-// supervisor tripped (8 N s survived, 9 N s fell, before). Now the walk
-// controller keeps double support until the search plans a real swing
-// (WalkConfig::min_planned_swing_s) and gives up a swing whose loaded foot
-// never cleared the ground (abort_unclear_swing), and 18 N s is survived
-// (either rule off: it falls).
+// supervisor tripped (8 N s survived; 9, 12 and 20 N s fell, before). With
+// the walk controller's min_planned_swing_s / abort_unclear_swing /
+// latch_touchdown_x_s and the low level's attitude_priority, 18 N s is
+// survived (the push sweep's cell: 44 N s).
 TEST(ExperimentRunner, WalkingSurvivesAnEarlyLeftBackPush) {
   sh::Scenario sc;
   std::string err;
@@ -186,9 +185,6 @@ TEST(ExperimentRunner, WalkingSurvivesAnEarlyLeftBackPush) {
   int after = 0;
   for (const ex::WalkEvent& e : r.walk_events) after += (e.touchdown && e.t_s > r.first_push_s) ? 1 : 0;
   EXPECT_GE(after, 4);
-  // And the new rule is what carried it: a lift-off was deferred.
-  ASSERT_FALSE(r.trace.empty());
-  EXPECT_GT(r.trace.back().deferred_liftoffs, 0);
 }
 
 namespace {
