@@ -2,6 +2,7 @@
 
 #include "stride/firmware/core_measurements.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace stride::firmware {
@@ -25,6 +26,7 @@ void CoreWalkController::convert(const ControlContext& ctx) noexcept { to_core_m
 void CoreWalkController::enter(const ControlContext& ctx, const Torques&) noexcept {
   convert(ctx);
   ready_ = coord_ != nullptr && coord_->ready() && est_.reset(em_) == Status::kOk;
+  td_latched_ = false;
   ll_.reset();
   tel_ = WalkTelemetry{};
   stopping_ = false;
@@ -45,6 +47,7 @@ void CoreWalkController::enter(const ControlContext& ctx, const Torques&) noexce
 
 void CoreWalkController::liftoff(double t_s) noexcept {
   tel_.phase = cp::Phase::kSingleSupport;
+  td_latched_ = false;
   phase_start_s_ = t_s;
   max_swing_height_m_ = 0.0;
 }
@@ -53,6 +56,7 @@ void CoreWalkController::touchdown(double t_s) noexcept {
   tel_.stance = tel_.stance == cp::Side::kLeft ? cp::Side::kRight : cp::Side::kLeft;
   tel_.phase = cp::Phase::kDoubleSupport;
   phase_start_s_ = t_s;
+  td_latched_ = false;
   ++tel_.steps;
 }
 
@@ -84,6 +88,8 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
   };
   cp::CoordinatorOutputs& out = tel_.out;
   bool single = false;
+  bool lifted_now = false;  // this cycle's pass 0 lifted off (pass 1 checks the swing it starts)
+  const double phase_start_before_s = phase_start_s_;
   int sw = 0;
   for (int pass = 0; pass < 2; ++pass) {
     const int st = idx(tel_.stance);
@@ -99,6 +105,17 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
       if (may_switch && e.contact[sw] && tel_.time_in_phase_s >= cfg_.min_swing_s &&
           max_swing_height_m_ >= cfg_.min_clearance_m) {
         touchdown(t_s);
+        continue;
+      }
+      // An aborted swing: the lifted foot never cleared the ground, still
+      // carries load, and the coordinator (last cycle) now plans its touchdown
+      // sooner than the shortest swing: it would be dragged on the ground as a
+      // swing foot. Back to double support on the same stance foot.
+      if (may_switch && cfg_.abort_unclear_swing && e.contact[sw] && max_swing_height_m_ < cfg_.min_clearance_m &&
+          out.t_decision_s < cfg_.min_planned_swing_s) {
+        tel_.phase = cp::Phase::kDoubleSupport;
+        phase_start_s_ = t_s;
+        ++tel_.aborted_swings;
         continue;
       }
       if (tel_.time_in_phase_s > cfg_.max_swing_s) return Status::kInfeasible;
@@ -124,6 +141,48 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
     const Status cs_st = coord_->step(in, ws_, out);
     if (cs_st != Status::kOk && cs_st != Status::kOutOfRange) return cs_st;
 
+    // A lift-off whose swing the single-support search would end at once (t_td*
+    // shorter than the shortest swing a touchdown counts after) is not started:
+    // the double-support tables price only the stance axes and may lift off
+    // although the five-subsystem search then prefers to put the foot straight
+    // back (after an early touchdown, with the CoM still behind the new stance
+    // foot). Such a "swing" drags the loaded foot on the ground. Stay in double
+    // support with pass 0's control; the check repeats every cycle.
+    if (lifted_now && out.t_decision_s < cfg_.min_planned_swing_s) {
+      tel_.phase = cp::Phase::kDoubleSupport;
+      phase_start_s_ = phase_start_before_s;
+      tel_.time_in_phase_s = t_s - phase_start_s_;
+      out = dbl_out_;
+      single = false;
+      ++tel_.deferred_liftoffs;
+      break;
+    }
+
+    // Latched sagittal touchdown place: once the planned touchdown is closer
+    // than latch_touchdown_x_s, x_td* is held and the swing foot's x goes there
+    // on the coordinator's own analytic terminal controller (minimum-effort
+    // cubic, zero touchdown velocity) over the latched time (or the current
+    // t_td*, if later). Unlatched, t_td* can recede at a terminal sample
+    // (0.04 s) while x_td* still moves forward: after a right push late in the
+    // left swing the right foot landed at 3 m/s and slid, the estimator (stance
+    // feet at rest) saw the CoM move backward at 1 m/s, and the sagittal value
+    // went to its fall level. y and z stay the coordinator's: the lateral
+    // target must still widen late after a side push (the 30 N s left push).
+    if (single && cfg_.latch_touchdown_x_s > 0.0) {
+      if (!td_latched_ && out.t_decision_s < cfg_.latch_touchdown_x_s) {
+        td_latched_ = true;
+        td_x_m_ = out.x_td_m;
+        td_t_s_ = t_s + out.t_decision_s;
+      }
+      if (td_latched_) {
+        const double T = std::max(td_t_s_ - t_s, out.t_decision_s);
+        out.pddot_swing_des_mps2[0] =
+            coord_->terminal_accel(0, static_cast<float>(in.p_swing_m[0] - td_x_m_),
+                                   static_cast<float>(in.pdot_swing_mps[0]), static_cast<float>(T));
+        out.x_td_m = td_x_m_;
+      }
+    }
+
     // Stopped: in double support, slow, and asked to stop. Stay in double support.
     const double speed = std::hypot(e.comdot_W_mps.x(), e.comdot_W_mps.y());
     if (stopping_ && !single && speed < cfg_.stop_speed_mps) stopped_ = true;
@@ -131,6 +190,10 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
     // Lift-off when the coordinator's t_t* is due (not once stopped).
     if (may_switch && !single && !stopped_ && out.transition_due &&
         tel_.time_in_phase_s >= cfg_.min_double_support_s) {
+      if (cfg_.min_planned_swing_s > 0.0) {
+        dbl_out_ = out;
+        lifted_now = true;
+      }
       liftoff(t_s);
       continue;
     }

@@ -81,6 +81,17 @@ struct RtConfig {
 struct WalkConfig {
   double min_double_support_s = 0.02;  ///< no lift-off sooner after touchdown
   double min_swing_s = 0.12;           ///< no touchdown sooner after lift-off
+  /// A lift-off is not started while the coordinator's single-support search
+  /// (evaluated in that cycle) plans a touchdown sooner than this (s); 0 = off.
+  double min_planned_swing_s = 0.12;
+  /// A swing whose foot never cleared min_clearance_m and still carries load is
+  /// given up (back to double support, same stance foot) once the coordinator
+  /// plans its touchdown sooner than min_planned_swing_s.
+  bool abort_unclear_swing = true;
+  /// Once the planned touchdown is closer than this (s), x_td is held and the
+  /// swing foot's x follows the analytic terminal controller to it; 0 = off.
+  /// Above the coordinator's 0.04 s terminal scan sample, where t_td* can recede.
+  double latch_touchdown_x_s = 0.045;
   double min_clearance_m = 0.01;       ///< the swing foot must have risen this high before a touchdown counts
   double max_swing_s = 1.0;            ///< a swing longer than this is a controller fault
   double max_double_support_s = 1.0;   ///< so is a double support longer than this while walking
