@@ -204,6 +204,7 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
   cmd.cddot_x_des_mps2 = cs * out.cddot_des_mps2[0] - sn * out.cddot_des_mps2[1];
   cmd.cddot_y_des_mps2 = sn * out.cddot_des_mps2[0] + cs * out.cddot_des_mps2[1];
   cmd.torso_yaw_des_rad = heading_rad_;
+  cmd.attitude_priority_scale = tel_.v_cmd_mps <= cfg_.attitude_priority_max_v_des_mps ? 1.0 : 0.0;
   if (single) {
     double az = out.pddot_swing_des_mps2[2];
     if (out.transition_due && !e.contact[sw]) az -= cfg_.seek_ground_mps2;  // overdue: find the ground

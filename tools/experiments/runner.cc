@@ -100,7 +100,7 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
   }
   auto core_stand = std::make_unique<fw::CoreStandController>(have_standing ? &standing : nullptr);
   fw::PostureHoldAdapter posture(cfg, "stand: posture-hold ADAPTER (joint PD, no balance)");
-  auto walk = std::make_unique<fw::CoreWalkController>(coordinator.get(), opt.walk);
+  auto walk = std::make_unique<fw::CoreWalkController>(coordinator.get(), opt.walk ? *opt.walk : cfg.walk);
   fw::ModeController* stand_ctrl = opt.stand == StandKind::kPosture ? static_cast<fw::ModeController*>(&posture)
                                                                     : static_cast<fw::ModeController*>(core_stand.get());
   r.stand_controller = stand_ctrl->name();

@@ -11,6 +11,7 @@
 /// metrics). Used by stride-experiment (one run, files) and stride-demo.
 
 #include <array>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -44,7 +45,9 @@ struct RunOptions {
   int trace_every = 1;          ///< a trace row every N control periods (0: no trace)
   double foot_moved_threshold_m = 0.02;  ///< a foot that moved more than this = "stepped"
   stride::core::policy::CoordinatorConfig coordinator{};  ///< walk mode's coordinator
-  stride::firmware::WalkConfig walk{};                    ///< walk mode's gait state machine
+  /// Walk mode's gait state machine. Unset: the firmware configuration's "walk"
+  /// section (what stride-firmware runs with the same file).
+  std::optional<stride::firmware::WalkConfig> walk{};
   CycleObserver* observer = nullptr;                      ///< optional, around each firmware cycle
   /// >= 0: end the run this long after the first push started (push sweeps).
   double end_after_push_s = -1.0;

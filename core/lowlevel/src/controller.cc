@@ -1,5 +1,7 @@
 #include "stride/core/lowlevel/controller.h"
 
+#include <algorithm>
+
 #include <cmath>
 
 #include <Eigen/Cholesky>
@@ -195,7 +197,8 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
     w.tau_y_Nm = tau.y();
     // tau.z is not commanded (point feet): the DBFC plans the ground's torsional friction.
     out.force_infeasible = clamp_wrench(config_.distribution, w);
-    if (out.force_infeasible && config_.attitude_priority > 0.0) {
+    const double priority = config_.attitude_priority * std::clamp(cmd.attitude_priority_scale, 0.0, 1.0);
+    if (out.force_infeasible && priority > 0.0) {
       // Moment about the CoM of the clamped wrench = n_des (x, y):
       //   n_x = r_y f_z - r_z f_y + tau_x,  n_y = r_z f_x - r_x f_z + tau_y,  r = p - c.
       const Vec3 r = data.p_W_foot_m[st] - data.com_W_m;
@@ -203,7 +206,7 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
         const double fz = w.f_W_N.z();
         const double fx = (out.n_des_com_W_Nm.y() - w.tau_y_Nm + r.x() * fz) / r.z();
         const double fy = (r.y() * fz + w.tau_x_Nm - out.n_des_com_W_Nm.x()) / r.z();
-        const double a = std::min(config_.attitude_priority, 1.0);
+        const double a = std::min(priority, 1.0);
         w.f_W_N.x() += a * (fx - w.f_W_N.x());
         w.f_W_N.y() += a * (fy - w.f_W_N.y());
         clamp_wrench(config_.distribution, w);  // friction

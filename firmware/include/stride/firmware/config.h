@@ -92,6 +92,13 @@ struct WalkConfig {
   /// swing foot's x follows the analytic terminal controller to it; 0 = off.
   /// Above the coordinator's 0.04 s terminal scan sample, where t_td* can recede.
   double latch_touchdown_x_s = 0.045;
+  /// The low level's attitude priority (LowLevelConfig::attitude_priority: the
+  /// horizontal force yields to the torso's moment when the CoP is at the foot's
+  /// edge) is applied while the commanded speed is at most this, and off above.
+  /// Measured: on the fast tables (v_des 0.8-1.1, 0.25 s single support) it made
+  /// 0.8 walk 11 % fast and 1.1 fall after a switch from 0.56; at 0.56 it raises
+  /// the push-sweep mean from 26.3 to 35.7 N s (min 13 -> 15, cells < 20 N s 25 -> 8).
+  double attitude_priority_max_v_des_mps = 0.7;
   double min_clearance_m = 0.01;       ///< the swing foot must have risen this high before a touchdown counts
   double max_swing_s = 1.0;            ///< a swing longer than this is a controller fault
   double max_double_support_s = 1.0;   ///< so is a double support longer than this while walking

@@ -130,6 +130,10 @@ struct LowLevelCommand {
   /// sensor sees load again; a foot never lifted is held as a contact
   /// (LowLevelConfig::hold_unlifted_feet).
   std::array<bool, 2> lift{false, false};
+  /// Scales LowLevelConfig::attitude_priority this cycle (0..1): the high level
+  /// schedules it with the gait (the walk controller turns it off on the fast
+  /// tables, whose quicker cadence it destabilised).
+  double attitude_priority_scale = 1.0;
 };
 
 /// The result of one step, with diagnostics.
