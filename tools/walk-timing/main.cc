@@ -104,13 +104,17 @@ int main(int argc, char** argv) {
   // Trace rows are written after each cycle once released from the hoist; the
   // cycles before release are the first ones. Keep the walk-mode cycles.
   const std::size_t n = timer.cpu_us.size(), rows = r.trace.size();
-  std::vector<double> cpu, wall, cpu_single, cpu_double;
+  std::vector<double> cpu, wall, cpu_single, cpu_double, cpu_transition;
   for (std::size_t i = 0; i < rows && i < n; ++i) {
     if (r.trace[i].mode != 3) continue;  // firmware::Mode::kWalk
     const double c = timer.cpu_us[n - rows + i];
     cpu.push_back(c);
     wall.push_back(timer.wall_us[n - rows + i]);
-    (r.trace[i].walk_phase == 0 ? cpu_single : cpu_double).push_back(c);
+    // A cycle whose phase differs from the previous one's is a lift-off or touchdown
+    // cycle: the walk controller runs the coordinator a second time in it.
+    const bool transition = i > 0 && r.trace[i - 1].mode == 3 && r.trace[i - 1].walk_phase != r.trace[i].walk_phase;
+    if (transition) cpu_transition.push_back(c);
+    else (r.trace[i].walk_phase == 0 ? cpu_single : cpu_double).push_back(c);
   }
   std::printf("stride-walk-timing: %zu walk-mode cycles of %zu (%s, fell=%d, final mode %s)\n", cpu.size(), n,
               sc.name.c_str(), r.sim.fell ? 1 : 0, r.final_mode.c_str());
@@ -123,6 +127,9 @@ int main(int argc, char** argv) {
               pct(cpu_single, 99), pct(cpu_single, 99.9), pct(cpu_single, 100), cpu_single.size());
   std::printf("  CPU, double support %9.1f %9.1f %9.1f %9.1f  (%zu cycles)\n", pct(cpu_double, 50),
               pct(cpu_double, 99), pct(cpu_double, 99.9), pct(cpu_double, 100), cpu_double.size());
+  std::printf("  CPU, phase changes %9.1f %9.1f %9.1f %9.1f  (%zu lift-off/touchdown cycles: two coordinator passes)\n",
+              pct(cpu_transition, 50), pct(cpu_transition, 99), pct(cpu_transition, 99.9), pct(cpu_transition, 100),
+              cpu_transition.size());
   if (!timer.floor_cpu_us.empty()) {
     const auto& f = timer.floor_cpu_us;
     std::printf("  compute floor CPU  %9.1f %9.1f %9.1f %9.1f  (fixed ALU kernel calibrated to %.1f us, run after each\n"
