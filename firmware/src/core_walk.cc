@@ -26,7 +26,6 @@ void CoreWalkController::convert(const ControlContext& ctx) noexcept { to_core_m
 void CoreWalkController::enter(const ControlContext& ctx, const Torques&) noexcept {
   convert(ctx);
   ready_ = coord_ != nullptr && coord_->ready() && est_.reset(em_) == Status::kOk;
-  td_latched_ = false;
   ll_.reset();
   tel_ = WalkTelemetry{};
   stopping_ = false;
@@ -56,7 +55,6 @@ void CoreWalkController::touchdown(double t_s) noexcept {
   tel_.stance = tel_.stance == cp::Side::kLeft ? cp::Side::kRight : cp::Side::kLeft;
   tel_.phase = cp::Phase::kDoubleSupport;
   phase_start_s_ = t_s;
-  td_latched_ = false;
   ++tel_.steps;
 }
 

@@ -366,15 +366,13 @@ int main(int argc, char** argv) {
         floor_kernel[k].calibrate(static_cast<std::int64_t>(floor_us * 1e3 * floor_scale[k]));
       std::int64_t t0 = 0;
       while ((t0 = rt_start_ns.load()) == 0 && !done.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-      double sink = 0;
       for (std::uint64_t c = 1; c <= n_cycles && !done.load(); ++c) {
         const std::int64_t at = t0 + static_cast<std::int64_t>(c) * cfg.period_ns + cfg.period_ns / 2;
         const timespec ts{static_cast<time_t>(at / 1'000'000'000), static_cast<long>(at % 1'000'000'000)};
         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
         for (int k = 0; k < kFloorSizes; ++k)
-          floor_ns[k].push_back(static_cast<std::int32_t>(floor_kernel[k].timed_run_ns(static_cast<double>(c), &sink)));
+          floor_ns[k].push_back(static_cast<std::int32_t>(floor_kernel[k].timed_run_ns(static_cast<double>(c))));
       }
-      if (sink == 42.0) std::fprintf(stderr, " ");  // keeps the kernels' results alive
     });
   }
 

@@ -50,7 +50,7 @@ class Timer final : public ex::CycleObserver {
       floor.calibrate(static_cast<std::int64_t>(floor_target_us * 1e3));
     } else if (cpu_us.size() > kCalibrateAt) {
       const double c0 = now_s(CLOCK_THREAD_CPUTIME_ID), w0 = now_s(CLOCK_MONOTONIC);
-      sink_ += floor.run(static_cast<double>(cpu_us.size()));
+      floor.run(static_cast<double>(cpu_us.size()));
       floor_cpu_us.push_back(1e6 * (now_s(CLOCK_THREAD_CPUTIME_ID) - c0));
       floor_wall_us.push_back(1e6 * (now_s(CLOCK_MONOTONIC) - w0));
     }
@@ -59,7 +59,6 @@ class Timer final : public ex::CycleObserver {
   std::vector<double> cpu_us, wall_us, floor_cpu_us, floor_wall_us;
   double floor_target_us = 0;
   stride::firmware::ComputeFloor floor;
-  double sink_ = 0;
 
  private:
   double cpu0_ = 0, wall0_ = 0;
@@ -139,6 +138,5 @@ int main(int argc, char** argv) {
     const auto& fw_ = timer.floor_wall_us;
     std::printf("  compute floor wall %9.1f %9.1f %9.1f %9.1f\n", pct(fw_, 50), pct(fw_, 99), pct(fw_, 99.9), pct(fw_, 100));
   }
-  if (timer.sink_ == 42.0) std::printf(" \n");
   return r.sim.fell ? 1 : 0;
 }

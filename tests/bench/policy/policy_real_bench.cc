@@ -62,6 +62,11 @@ const std::vector<CoordinatorInputs>& walk_states() {
   return v;
 }
 
+// Percentile p (0..1) of sorted samples.
+double pct(const std::vector<double>& v, double p) {
+  return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+}
+
 // search: 0 kTableScan (default), 1 kFits, 2 kTableScan with terminal samples
 // every 0.01 s, 3 kTableScan with no terminal samples but swing_terminal_s.
 CoordinatorConfig variant(int v) {
@@ -140,9 +145,6 @@ void BM_RealCycle(benchmark::State& state) {
   cpu.resize(n_s);
   std::sort(ns.begin(), ns.end());
   std::sort(cpu.begin(), cpu.end());
-  auto pct = [](const std::vector<double>& v, double p) {
-    return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
-  };
   state.counters["median_ns"] = pct(ns, 0.5);
   state.counters["p99_ns"] = pct(ns, 0.99);
   state.counters["p999_ns"] = pct(ns, 0.999);
@@ -237,13 +239,12 @@ void BM_RealCycleVsFloor(benchmark::State& state) {
   floor.calibrate(static_cast<std::int64_t>(warm[warm.size() / 2]));
   std::vector<double> ns(1 << 20, 0.0), fl(1 << 20, 0.0);
   std::size_t n_s = 0, i = 0;
-  double sink = 0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(c.step(ins[i % ins.size()], ws, out));
     const auto t1 = std::chrono::steady_clock::now();
     benchmark::ClobberMemory();
-    const double f = static_cast<double>(floor.timed_run_ns(static_cast<double>(i), &sink));
+    const double f = static_cast<double>(floor.timed_run_ns(static_cast<double>(i)));
     if (n_s < ns.size()) {
       ns[n_s] = std::chrono::duration<double, std::nano>(t1 - t0).count();
       fl[n_s] = f;
@@ -251,14 +252,10 @@ void BM_RealCycleVsFloor(benchmark::State& state) {
     }
     ++i;
   }
-  benchmark::DoNotOptimize(sink);
   ns.resize(n_s);
   fl.resize(n_s);
   std::sort(ns.begin(), ns.end());
   std::sort(fl.begin(), fl.end());
-  auto pct = [](const std::vector<double>& v, double p) {
-    return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
-  };
   state.counters["median_ns"] = pct(ns, 0.5);
   state.counters["p99_ns"] = pct(ns, 0.99);
   state.counters["p999_ns"] = pct(ns, 0.999);

@@ -23,20 +23,20 @@ namespace stride::firmware {
 class ComputeFloor {
  public:
   /// Runs the fixed kernel: `iterations_` steps of a two-variable FP recurrence.
-  /// Returns a value that depends on every step (so that it cannot be elided).
-  [[nodiscard]] double run(double seed) const noexcept {
+  /// Its result goes to a volatile member, so that the work cannot be elided.
+  void run(double seed) noexcept {
     double a = seed, b = 1.0;
     for (std::int64_t i = 0; i < iterations_; ++i) {
       a = a * 1.0000001 + 1e-9;
       b = b * 0.9999999 + a * 1e-12;
     }
-    return a + b;
+    result_ = a + b;
   }
 
   /// Times one run() with the steady clock, ns.
-  [[nodiscard]] std::int64_t timed_run_ns(double seed, double* sink) const noexcept {
+  [[nodiscard]] std::int64_t timed_run_ns(double seed) noexcept {
     const auto t0 = std::chrono::steady_clock::now();
-    *sink += run(seed);
+    run(seed);
     const auto t1 = std::chrono::steady_clock::now();
     return std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
   }
@@ -46,22 +46,20 @@ class ComputeFloor {
   /// scaled). Not RT (a few ms of work).
   void calibrate(std::int64_t target_ns) {
     iterations_ = 1000;
-    double sink = 0;
     for (int round = 0; round < 4; ++round) {
       std::vector<std::int64_t> t(101);
-      for (auto& x : t) x = timed_run_ns(static_cast<double>(round), &sink);
+      for (auto& x : t) x = timed_run_ns(static_cast<double>(round));
       std::nth_element(t.begin(), t.begin() + 50, t.end());
       const double per_iter_ns = static_cast<double>(std::max<std::int64_t>(t[50], 1)) / static_cast<double>(iterations_);
       iterations_ = std::max<std::int64_t>(1, static_cast<std::int64_t>(static_cast<double>(target_ns) / per_iter_ns));
     }
-    sink_ = sink;
   }
 
   [[nodiscard]] std::int64_t iterations() const noexcept { return iterations_; }
 
  private:
   std::int64_t iterations_ = 1000;
-  double sink_ = 0;
+  volatile double result_ = 0;  ///< run()'s result: keeps the kernel observable
 };
 
 }  // namespace stride::firmware
