@@ -22,6 +22,10 @@ BUILD = os.environ.get("STRIDE_BUILD", os.path.join(REPO, "build"))
 BIN = os.path.join(BUILD, "bin")
 OUT_ROOT = os.environ.get("STRIDE_EXPERIMENTS_OUT", os.path.join(BUILD, "experiments"))
 SCENARIOS = os.path.join(REPO, "tools", "experiments", "scenarios")
+# A firmware configuration for every stride-experiment run (its "walk" section
+# applies); unset: the firmware's default configuration. For trying a variant:
+#   STRIDE_FIRMWARE_CONFIG=/tmp/variant.json tools/experiments/push_sweep
+FIRMWARE_CONFIG = os.environ.get("STRIDE_FIRMWARE_CONFIG", "")
 
 # Model constants (tables/include/stride/tables/constants.h; DESIGN.md section 3).
 MASS_KG = 78.0
@@ -57,6 +61,8 @@ def run_json(cmd, timeout=1800):
 def experiment(args, out=None, stand="policy"):
     """One stride-experiment run (firmware <-> CAN <-> simulated robot); returns its summary."""
     cmd = [binary("stride-experiment"), "--stand", stand] + list(args)
+    if FIRMWARE_CONFIG:
+        cmd += ["-c", FIRMWARE_CONFIG]
     if out:
         cmd += ["-o", out]
     else:

@@ -49,6 +49,14 @@ namespace fw = stride::firmware;
 
 namespace {
 
+#ifdef STRIDE_FIRMWARE_HAVE_CORE
+using WalkTelemetry = fw::WalkTelemetry;
+#else
+struct WalkTelemetry {  // no core walk controller in this build: nothing changes phase
+  int phase = 0;
+};
+#endif
+
 struct CyclictestResult {
   bool ok = false;
   std::string error;
@@ -151,26 +159,47 @@ class TimedRobotIo final : public fw::RobotIo {
 };
 
 // Times the controller's step (estimation + coordinator + low level in walk mode).
+// With the core walk controller's telemetry it also marks the phase-change cycles
+// (lift-off, touchdown, aborted swing): the lift-off cycle runs the coordinator twice.
 class TimedController final : public fw::ModeController {
  public:
-  TimedController(fw::ModeController& inner, std::size_t capacity) : inner_(inner) { step_ns_.reserve(capacity); }
+  /// `cycles_read`: the bus-read timings, whose count numbers the cycles (for the CSV).
+  TimedController(fw::ModeController& inner, std::size_t capacity, const WalkTelemetry* tel = nullptr,
+                  const std::vector<std::int32_t>* cycles_read = nullptr)
+      : inner_(inner), tel_(tel), cycles_read_(cycles_read) {
+    step_ns_.reserve(capacity);
+    phase_change_.reserve(capacity);
+    cycle_.reserve(capacity);
+  }
   [[nodiscard]] const char* name() const noexcept override { return inner_.name(); }
   [[nodiscard]] bool is_adapter() const noexcept override { return inner_.is_adapter(); }
   void enter(const fw::ControlContext& ctx, const fw::Torques& tau_last) noexcept override { inner_.enter(ctx, tau_last); }
   [[nodiscard]] stride::core::Status step(const fw::ControlContext& ctx, fw::Torques& tau_out) noexcept override {
+    const auto phase_before = tel_ ? tel_->phase : decltype(tel_->phase){};
     const std::int64_t t0 = fw::monotonic_ns();
     const stride::core::Status st = inner_.step(ctx, tau_out);
-    if (step_ns_.size() < step_ns_.capacity())
-      step_ns_.push_back(static_cast<std::int32_t>(std::min<std::int64_t>(fw::monotonic_ns() - t0, INT32_MAX)));
+    const std::int64_t dt = fw::monotonic_ns() - t0;
+    if (step_ns_.size() < step_ns_.capacity()) {
+      step_ns_.push_back(static_cast<std::int32_t>(std::min<std::int64_t>(dt, INT32_MAX)));
+      phase_change_.push_back(tel_ != nullptr && tel_->phase != phase_before ? 1 : 0);
+      cycle_.push_back(cycles_read_ != nullptr && !cycles_read_->empty() ? static_cast<std::int32_t>(cycles_read_->size() - 1) : -1);
+    }
     return st;
   }
   void request_stop() noexcept override { inner_.request_stop(); }
   [[nodiscard]] bool stopped() const noexcept override { return inner_.stopped(); }
   [[nodiscard]] const std::vector<std::int32_t>& step_ns() const noexcept { return step_ns_; }
+  /// Per step: 1 if the walk phase changed in it (needs the telemetry), else 0.
+  [[nodiscard]] const std::vector<std::uint8_t>& phase_change() const noexcept { return phase_change_; }
+  /// Per step: the firmware cycle it ran in (-1 without `cycles_read`).
+  [[nodiscard]] const std::vector<std::int32_t>& cycle() const noexcept { return cycle_; }
 
  private:
   fw::ModeController& inner_;
-  std::vector<std::int32_t> step_ns_;
+  const WalkTelemetry* tel_;
+  const std::vector<std::int32_t>* cycles_read_;
+  std::vector<std::int32_t> step_ns_, cycle_;
+  std::vector<std::uint8_t> phase_change_;
 };
 
 }  // namespace
@@ -187,7 +216,7 @@ int main(int argc, char** argv) {
 #else
   std::string robot = "fake";
 #endif
-  std::string json_path, stand_kind = "core";
+  std::string json_path, cycles_csv, stand_kind = "core";
   app.add_option("-c,--config", config_path, "firmware configuration (buses are replaced by in-process buses)");
   app.add_option("-d,--duration", duration_s, "seconds of firmware loop (and again of cyclictest)");
   app.add_option("-p,--priority", priority, "SCHED_FIFO priority (default: the configuration's rt.priority)");
@@ -200,6 +229,7 @@ int main(int argc, char** argv) {
                  "compute-floor kernels of 0.5x/1x/2x this many us beside the firmware (0 = none; see compute_floor.h)")
       ->check(CLI::Range(0.0, 1000.0));
   app.add_option("--json", json_path, "write the figures as JSON to this file");
+  app.add_option("--cycles-csv", cycles_csv, "write every cycle's timings (ns) to this CSV file");
   app.add_option("--stand", stand_kind, "stand controller: core (estimator + low level) or posture (joint PD adapter)")
       ->check(CLI::IsMember({"core", "posture"}));
   CLI11_PARSE(app, argc, argv);
@@ -282,7 +312,11 @@ int main(int argc, char** argv) {
   fw::FirmwareCycle cycle;
   fw::CycleResources res;
   res.io = &timed_io;
-  TimedController timed_walk(*walk_ctrl, n_cycles + 16);
+  const WalkTelemetry* walk_tel = nullptr;
+#if defined(STRIDE_FIRMWARE_HAVE_CORE) && defined(STRIDE_FIRMWARE_HAVE_TABLES)
+  if (core_walk) walk_tel = &core_walk->telemetry();
+#endif
+  TimedController timed_walk(*walk_ctrl, n_cycles + 16, walk_tel, &timed_io.read_ns());
   res.stand = stand_ctrl;
   res.walk = &timed_walk;
   res.commands = &commands;
@@ -420,6 +454,40 @@ int main(int argc, char** argv) {
     const fw::Percentiles ws = fw::percentiles(timed_walk.step_ns());
     std::printf("  %-28s %9.1f %9.1f %9.1f %9.1f   (%zu walk cycles)\n", "  of which walk controller", ws.p50 * 1e-3,
                 ws.p99 * 1e-3, ws.p999 * 1e-3, ws.max * 1e-3, ws.n);
+    // The same steps split by phase change (the lift-off cycle runs the coordinator twice).
+    std::vector<std::int32_t> changed, steady;
+    for (std::size_t i = 0; i < timed_walk.step_ns().size(); ++i)
+      (timed_walk.phase_change()[i] ? changed : steady).push_back(timed_walk.step_ns()[i]);
+    if (!changed.empty()) {
+      const fw::Percentiles pc = fw::percentiles(changed), ps = fw::percentiles(steady);
+      std::printf("  %-28s %9.1f %9.1f %9.1f %9.1f   (%zu cycles)\n", "    walk, phase unchanged", ps.p50 * 1e-3,
+                  ps.p99 * 1e-3, ps.p999 * 1e-3, ps.max * 1e-3, ps.n);
+      std::printf("  %-28s %9.1f %9.1f %9.1f %9.1f   (%zu lift-off/touchdown cycles)\n", "    walk, phase changes",
+                  pc.p50 * 1e-3, pc.p99 * 1e-3, pc.p999 * 1e-3, pc.max * 1e-3, pc.n);
+    }
+  }
+  if (!cycles_csv.empty()) {
+    // One row per cycle: wake-up latency, compute and bus phases (ns), and, for the
+    // walk cycles, the walk controller's step and its phase-change flag.
+    std::ofstream f(cycles_csv);
+    f << "cycle,latency_ns,compute_ns,read_ns,write_ns,walk_step_ns,phase_change\n";
+    const auto& lv = rec.latency_ns();
+    const auto& cv = rec.compute_ns();
+    std::vector<std::int32_t> walk_at(lv.size(), -1);
+    for (std::size_t k = 0; k < timed_walk.cycle().size(); ++k) {
+      const std::int32_t c = timed_walk.cycle()[k];
+      if (c >= 0 && static_cast<std::size_t>(c) < walk_at.size()) walk_at[static_cast<std::size_t>(c)] = static_cast<std::int32_t>(k);
+    }
+    auto at = [](const std::vector<std::int32_t>& v, std::size_t i) { return i < v.size() ? v[i] : -1; };
+    for (std::size_t i = 0; i < lv.size(); ++i) {
+      f << i << ',' << lv[i] << ',' << cv[i] << ',' << at(timed_io.read_ns(), i) << ',' << at(timed_io.write_ns(), i) << ',';
+      if (walk_at[i] >= 0) {
+        const auto k = static_cast<std::size_t>(walk_at[i]);
+        f << timed_walk.step_ns()[k] << ',' << static_cast<int>(timed_walk.phase_change()[k]) << '\n';
+      } else {
+        f << ",\n";
+      }
+    }
   }
   fw::Percentiles floor_p[kFloorSizes];
   if (floor_us > 0) {

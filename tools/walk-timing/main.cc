@@ -79,6 +79,8 @@ int main(int argc, char** argv) {
   double duration_s = 20.0;
   app.add_option("-s,--scenario", scenario_path, "scenario JSON (default: the walking demo)");
   app.add_option("-d,--duration", duration_s, "simulated seconds");
+  std::string config_path = STRIDE_FW_DEFAULT_CONFIG;
+  app.add_option("-c,--config", config_path, "firmware configuration (its walk section applies)");
   bool no_floor = false;
   app.add_flag("--no-floor", no_floor, "do not run the compute-floor kernel after each cycle");
   CLI11_PARSE(app, argc, argv);
@@ -92,7 +94,7 @@ int main(int argc, char** argv) {
   Timer timer;
   timer.with_floor = !no_floor;
   ex::RunOptions opt;
-  opt.firmware_config = STRIDE_FW_DEFAULT_CONFIG;
+  opt.firmware_config = config_path;
   opt.trace_every = 1;
   opt.observer = &timer;
   ex::RunResult r;
