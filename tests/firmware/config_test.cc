@@ -66,9 +66,15 @@ TEST(FirmwareConfig, DefaultAgreesWithProtocolAndBusMap) {
   }
   namespace proto = stride::drivers::proto;
   for (const fw::NodeConfig& n : r.config->nodes) {
-    if (n.kind == fw::NodeKind::kJoint) EXPECT_EQ(n.id, proto::joint_node(n.index)) << n.name;
-    if (n.kind == fw::NodeKind::kImu) EXPECT_EQ(n.id, proto::kImuNode);
-    if (n.kind == fw::NodeKind::kFoot) EXPECT_EQ(n.id, proto::foot_node(n.index));
+    if (n.kind == fw::NodeKind::kJoint) {
+      EXPECT_EQ(n.id, proto::joint_node(n.index)) << n.name;
+    }
+    if (n.kind == fw::NodeKind::kImu) {
+      EXPECT_EQ(n.id, proto::kImuNode);
+    }
+    if (n.kind == fw::NodeKind::kFoot) {
+      EXPECT_EQ(n.id, proto::foot_node(n.index));
+    }
     EXPECT_EQ(map.bus_of(n.id), n.bus) << n.name;
   }
 }

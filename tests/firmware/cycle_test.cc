@@ -172,7 +172,9 @@ TEST_P(SupervisorCause, SafeStopInTheSameCycle) {
   EXPECT_EQ(rig.cycle.mode(), Mode::kSafeStop) << c.name;
   const auto& trip = rig.cycle.supervisor().last_trip();
   EXPECT_EQ(trip.verdict.reason, c.reason) << c.name << ": " << sv::to_string(trip.verdict.reason);
-  if (c.index >= 0) EXPECT_EQ(trip.verdict.index, c.index) << c.name;
+  if (c.index >= 0) {
+    EXPECT_EQ(trip.verdict.index, c.index) << c.name;
+  }
   EXPECT_EQ(trip.cycle, before + 1) << c.name;
   // The torque written in that same cycle is already the safe-stop torque (ramp starts at
   // the last command sent; never more than it).

@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -228,6 +229,11 @@ int main(int argc, char** argv) {
   app.add_option("--floor-us", floor_us,
                  "compute-floor kernels of 0.5x/1x/2x this many us beside the firmware (0 = none; see compute_floor.h)")
       ->check(CLI::Range(0.0, 1000.0));
+  std::vector<int> floor_mem_kib{32, 256, 2048};
+  app.add_option("--floor-mem-kib", floor_mem_kib,
+                 "memory-floor kernels (MemoryFloor, compute_floor.h) of --floor-us each, over these working "
+                 "sets (KiB)")
+      ->check(CLI::Range(1, 1 << 20));
   app.add_option("--json", json_path, "write the figures as JSON to this file");
   app.add_option("--cycles-csv", cycles_csv, "write every cycle's timings (ns) to this CSV file");
   app.add_option("--stand", stand_kind, "stand controller: core (estimator + low level) or posture (joint PD adapter)")
@@ -388,6 +394,16 @@ int main(int argc, char** argv) {
   const double floor_scale[kFloorSizes] = {0.5, 1.0, 2.0};
   std::vector<std::int32_t> floor_ns[kFloorSizes];
   fw::ComputeFloor floor_kernel[kFloorSizes];
+  // Memory floors: the same slot, --floor-us each, over working sets like a controller's.
+  std::vector<std::unique_ptr<fw::MemoryFloor>> mem_kernel;
+  std::vector<std::vector<std::int32_t>> mem_ns;
+  if (floor_us > 0) {
+    for (int kib : floor_mem_kib) {
+      mem_kernel.push_back(std::make_unique<fw::MemoryFloor>(static_cast<std::size_t>(kib) * 1024));
+      mem_ns.emplace_back();
+      mem_ns.back().reserve(n_cycles + 16);
+    }
+  }
   std::thread floor_thread;
   if (floor_us > 0) {
     for (auto& v : floor_ns) v.reserve(n_cycles + 16);
@@ -398,6 +414,7 @@ int main(int argc, char** argv) {
       fw::setup_rt_thread(rc, ignored);
       for (int k = 0; k < kFloorSizes; ++k)
         floor_kernel[k].calibrate(static_cast<std::int64_t>(floor_us * 1e3 * floor_scale[k]));
+      for (auto& m : mem_kernel) m->calibrate(static_cast<std::int64_t>(floor_us * 1e3));
       std::int64_t t0 = 0;
       while ((t0 = rt_start_ns.load()) == 0 && !done.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
       for (std::uint64_t c = 1; c <= n_cycles && !done.load(); ++c) {
@@ -406,6 +423,9 @@ int main(int argc, char** argv) {
         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
         for (int k = 0; k < kFloorSizes; ++k)
           floor_ns[k].push_back(static_cast<std::int32_t>(floor_kernel[k].timed_run_ns(static_cast<double>(c))));
+        for (std::size_t k = 0; k < mem_kernel.size(); ++k)
+          mem_ns[k].push_back(
+              static_cast<std::int32_t>(std::min<std::int64_t>(mem_kernel[k]->timed_run_ns(), INT32_MAX)));
       }
     });
   }
@@ -498,6 +518,14 @@ int main(int argc, char** argv) {
                   floor_p[k].p50 * 1e-3, floor_p[k].p99 * 1e-3, floor_p[k].p999 * 1e-3, floor_p[k].max * 1e-3);
     }
   }
+  std::vector<fw::Percentiles> mem_p;
+  for (std::size_t k = 0; k < mem_kernel.size(); ++k) {
+    mem_p.push_back(fw::percentiles(mem_ns[k]));
+    const auto& p = mem_p.back();
+    std::printf("  %-28s %9.1f %9.1f %9.1f %9.1f\n",
+                ("memory floor, " + std::to_string(floor_mem_kib[k]) + " KiB").c_str(), p.p50 * 1e-3,
+                p.p99 * 1e-3, p.p999 * 1e-3, p.max * 1e-3);
+  }
   double ratio = NAN;
   if (!no_cyclictest) {
     if (ct.ok) {
@@ -528,6 +556,12 @@ int main(int argc, char** argv) {
         j << (k ? ", " : "") << "{\"kernel_us\": " << floor_us * floor_scale[k] << ", \"p50\": " << floor_p[k].p50 * 1e-3
           << ", \"p99\": " << floor_p[k].p99 * 1e-3 << ", \"p999\": " << floor_p[k].p999 * 1e-3
           << ", \"max\": " << floor_p[k].max * 1e-3 << "}";
+      j << "]";
+      j << ",\n  \"memory_floor_us\": [";
+      for (std::size_t k = 0; k < mem_p.size(); ++k)
+        j << (k ? ", " : "") << "{\"working_set_kib\": " << floor_mem_kib[k]
+          << ", \"p50\": " << mem_p[k].p50 * 1e-3 << ", \"p99\": " << mem_p[k].p99 * 1e-3
+          << ", \"p999\": " << mem_p[k].p999 * 1e-3 << ", \"max\": " << mem_p[k].max * 1e-3 << "}";
       j << "]";
     }
     j << "\n}\n";

@@ -49,6 +49,42 @@ Parabola fit_at(const GridTable<R>& t, const Stencil<R>& s, AxisPos p) noexcept 
   return q;
 }
 
+// --- Software prefetch of the table regions a search reads.
+//
+// Why: a phase's tables go cold while the other phase runs (and, on a shared
+// machine, while the thread sleeps), and the search reads them as a few hundred
+// short rows whose addresses it knows up front. Issued together at the start,
+// the misses overlap instead of stalling one by one (stride-jitter: lift-off and
+// touchdown cycles ran at 3-4x the median). A hint only: results are unchanged.
+constexpr std::size_t kCacheLineBytes = 64;
+
+void prefetch_bytes(const void* p, std::size_t bytes) noexcept {
+  const char* c = static_cast<const char*>(p);
+#if defined(__GNUC__) || defined(__clang__)
+  for (std::size_t o = 0; o < bytes; o += kCacheLineBytes) __builtin_prefetch(c + o, 0, 3);
+  if (bytes > 0) __builtin_prefetch(c + bytes - 1, 0, 3);
+#else
+  (void)c;
+  (void)bytes;
+#endif
+}
+
+std::size_t elem_bytes(const tables::FieldDesc& fd) noexcept {
+  return fd.quant == tables::Quant::kFloat32 ? sizeof(float) : sizeof(std::int16_t);
+}
+
+// Field 0 of table g: the `count` elements from the four corners (i0, i1),
+// (i0, i1 + 1), (i0 + 1, i1), (i0 + 1, i1 + 1) of its first two axes on.
+template <int R>
+void prefetch_corners(const GridTable<R>& g, std::uint32_t i0, std::uint32_t i1, std::size_t offset,
+                      std::size_t count) noexcept {
+  const tables::FieldDesc& fd = g.view().fields[0];
+  const std::size_t e = elem_bytes(fd);
+  const char* d = static_cast<const char*>(g.view().field_data[0]);
+  for (std::uint32_t a = 0; a < 2; ++a)
+    for (std::uint32_t b = 0; b < 2; ++b)
+      prefetch_bytes(d + e * ((i0 + a) * g.stride(0) + (i1 + b) * g.stride(1) + offset), e * count);
+}
 
 // --- kTableScan helpers: field 0 of a table along one axis, for a fixed state.
 
@@ -768,6 +804,22 @@ void Coordinator::scan_single(const MirroredState& m, const Sag& S, const Tails&
   }
   setup_axis(S.single, swing_[0], m.px, ax);
   setup_axis(cor_single_, swing_[1], m.py, ay);
+  // Everything the scan below reads of field 0: the stance tables' (c, cdot)
+  // corners over all t_td and x_td, the swing tables' e rows over all t_td.
+  if (cfg_.prefetch) {
+    prefetch_corners(S.single, sc.i, sv.i, 0, S.single.n(2) * S.single.n(3));
+    prefetch_corners(cor_single_, rc.i, rv.i, 0, cor_single_.n(2) * cor_single_.n(3));
+    for (int k = 0; k < 2; ++k) {
+      const CoordinatorWorkspace::ScanAxis& a = k == 0 ? ax : ay;
+      const GridTable<3>& g = swing_[k];
+      const AxisPos& pv = k == 0 ? xv : yv;
+      const std::size_t e = elem_bytes(g.view().fields[0]);
+      const char* d = static_cast<const char*>(g.view().field_data[0]);
+      for (int i = 0; i < a.ne; ++i)
+        prefetch_bytes(d + e * (static_cast<std::size_t>(a.e0 + i) * g.stride(0) + pv.i * g.stride(1)),
+                       e * (g.stride(1) + g.n(2)));  // both v corners: rows pv.i and pv.i + 1 are adjacent
+    }
+  }
   const float xmin = S.single.axis_min(3), xstep = S.single.axis_step(3);
   const float ymin = cor_single_.axis_min(3), ystep = cor_single_.axis_step(3);
   const float exmin = swing_[0].axis_min(0), exstep = swing_[0].axis_step(0);

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <ctime>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "../../policy/walker.h"
@@ -266,5 +267,73 @@ void BM_RealCycleVsFloor(benchmark::State& state) {
   state.counters["samples"] = static_cast<double>(n_s);
 }
 BENCHMARK(BM_RealCycleVsFloor)->MinTime(4.0)->Unit(benchmark::kMicrosecond);
+
+// Cold caches, as in a phase-change cycle (the phase's tables untouched while the
+// other phase ran) or after a sleep on a shared CPU: before each call a 64 MiB
+// buffer is streamed through the caches. The coordinator with and without
+// CoordinatorConfig::prefetch, alternately on the same states (single support of
+// the walk, every 20th cycle), so both see the same machine. Wall time, ns.
+// cold:0 is the same without the flush (20 passes): what the prefetches cost warm.
+void BM_RealCycleColdPrefetch(benchmark::State& state) {
+  if (real().st != Status::kOk) {
+    state.SkipWithError("embedded tables did not assemble");
+    return;
+  }
+  // 0 no prefetch, 1 prefetch. (Tried: the tables copied into transparent huge
+  // pages, MADV_HUGEPAGE: no gain cold, so the cold cost is not the tables' TLB misses.)
+  constexpr int kVariants = 2;
+  Coordinator c[kVariants];
+  for (int k = 0; k < kVariants; ++k) {
+    CoordinatorConfig cfg;
+    cfg.prefetch = k == 1;
+    if (Coordinator::build(real().walking, cfg, &c[k]) != Status::kOk) {
+      state.SkipWithError("build failed");
+      return;
+    }
+  }
+  std::vector<CoordinatorInputs> ins;
+  std::size_t n_single = 0;
+  for (const auto& in : walk_states())
+    if (in.phase == Phase::kSingleSupport && n_single++ % 20 == 0) ins.push_back(in);
+  std::vector<unsigned char> evict(64u << 20, 1);
+  volatile unsigned sink = 0;
+  auto flush = [&] {
+    unsigned acc = 0;
+    for (std::size_t i = 0; i < evict.size(); i += 64) acc += evict[i]++;
+    sink = sink + acc;
+  };
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs out;
+  const bool cold = state.range(0) == 1;
+  std::vector<double> ns[kVariants];
+  for (auto _ : state) {
+    for (int rep = 0; rep < (cold ? 1 : 20); ++rep) {
+      for (const auto& in : ins) {
+        for (int k = 0; k < kVariants; ++k) {
+          if (cold) flush();
+          const auto t0 = std::chrono::steady_clock::now();
+          benchmark::DoNotOptimize(c[k].step(in, ws, out));
+          ns[k].push_back(
+              std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count());
+        }
+      }
+    }
+  }
+  for (int k = 0; k < kVariants; ++k) {
+    std::sort(ns[k].begin(), ns[k].end());
+    const char* tag = k == 0 ? "no_prefetch_" : "prefetch_";
+    state.counters[std::string(tag) + "median_ns"] = pct(ns[k], 0.5);
+    state.counters[std::string(tag) + "p90_ns"] = pct(ns[k], 0.9);
+    state.counters[std::string(tag) + "p99_ns"] = pct(ns[k], 0.99);
+  }
+  state.counters["median_ratio"] = pct(ns[0], 0.5) > 0 ? pct(ns[1], 0.5) / pct(ns[0], 0.5) : 0.0;
+  state.counters["samples"] = static_cast<double>(ns[0].size());
+}
+BENCHMARK(BM_RealCycleColdPrefetch)
+    ->Arg(1)
+    ->Arg(0)
+    ->ArgName("cold")
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -15,7 +15,9 @@
 /// calibrate() (run() does no allocation and no system call besides the vDSO clock).
 #include <algorithm>
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace stride::firmware {
@@ -60,6 +62,73 @@ class ComputeFloor {
  private:
   std::int64_t iterations_ = 1000;
   volatile double result_ = 0;  ///< run()'s result: keeps the kernel observable
+};
+
+/// The same idea for work that touches memory: a dependent chase through a
+/// buffer of `working_set_bytes` (cache lines in a seeded random cyclic order,
+/// so no prefetcher helps), calibrated to a target median like ComputeFloor.
+/// Its p99.9 at a median and working set adds what the ALU kernel cannot show:
+/// cache lines evicted while the thread slept (by the other core, other
+/// processes on this one) and memory contention. Compare a controller whose
+/// tail exceeds ComputeFloor's with this kernel at a working set like its own.
+class MemoryFloor {
+ public:
+  static constexpr std::size_t kLineBytes = 64;
+
+  /// Allocates the buffer and links its lines (not RT).
+  explicit MemoryFloor(std::size_t working_set_bytes, std::uint64_t seed = 1)
+      : lines_(std::max<std::size_t>(working_set_bytes / kLineBytes, 2)), buf_(lines_ * kLineWords) {
+    std::vector<std::size_t> order(lines_);
+    for (std::size_t i = 0; i < lines_; ++i) order[i] = i;
+    std::uint64_t x = seed * 0x9E3779B97F4A7C15ull + 1;  // xorshift64: seeded, deterministic
+    for (std::size_t i = lines_ - 1; i > 0; --i) {
+      x ^= x << 13;
+      x ^= x >> 7;
+      x ^= x << 17;
+      std::swap(order[i], order[x % (i + 1)]);
+    }
+    for (std::size_t i = 0; i < lines_; ++i)
+      buf_[order[i] * kLineWords] = order[(i + 1) % lines_] * kLineWords;
+  }
+
+  /// Follows `steps_` links from where the last run stopped (RT-safe: no allocation, no system call).
+  void run() noexcept {
+    std::size_t at = at_;
+    for (std::int64_t i = 0; i < steps_; ++i) at = buf_[at];
+    at_ = at;
+  }
+
+  [[nodiscard]] std::int64_t timed_run_ns() noexcept {
+    const auto t0 = std::chrono::steady_clock::now();
+    run();
+    const auto t1 = std::chrono::steady_clock::now();
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
+  }
+
+  /// Sets the step count so that the median run takes about `target_ns` now,
+  /// with the buffer warm (as a controller's data is between back-to-back cycles). Not RT.
+  void calibrate(std::int64_t target_ns) {
+    steps_ = static_cast<std::int64_t>(lines_);
+    for (int round = 0; round < 4; ++round) {
+      std::vector<std::int64_t> t(101);
+      for (auto& v : t) v = timed_run_ns();
+      std::nth_element(t.begin(), t.begin() + 50, t.end());
+      const double per_step_ns =
+          static_cast<double>(std::max<std::int64_t>(t[50], 1)) / static_cast<double>(steps_);
+      steps_ =
+          std::max<std::int64_t>(1, static_cast<std::int64_t>(static_cast<double>(target_ns) / per_step_ns));
+    }
+  }
+
+  [[nodiscard]] std::size_t working_set_bytes() const noexcept { return lines_ * kLineBytes; }
+  [[nodiscard]] std::int64_t steps() const noexcept { return steps_; }
+
+ private:
+  static constexpr std::size_t kLineWords = kLineBytes / sizeof(std::size_t);
+  std::size_t lines_;
+  std::vector<std::size_t> buf_;  ///< one link per line (the first word), the rest padding
+  std::int64_t steps_ = 1;
+  volatile std::size_t at_ = 0;  ///< where the chase stopped: keeps it observable
 };
 
 }  // namespace stride::firmware

@@ -153,6 +153,11 @@ struct CoordinatorConfig {
   /// so that t_td* can count down between table layers. false: t_td* is
   /// always a scan sample (the minimum of the summed tables).
   bool scan_refine = true;
+  /// kTableScan: prefetch the table rows the scan will read before it starts
+  /// (a hint: results are identical either way). The tables of a phase go cold
+  /// while the other phase runs; the prefetches overlap the misses of the
+  /// phase-change cycles instead of taking them one after the other.
+  bool prefetch = true;
 };
 
 enum class Phase : std::uint8_t { kSingleSupport = 0, kDoubleSupport = 1 };
