@@ -229,10 +229,12 @@ int main(int argc, char** argv) {
   app.add_option("--floor-us", floor_us,
                  "compute-floor kernels of 0.5x/1x/2x this many us beside the firmware (0 = none; see compute_floor.h)")
       ->check(CLI::Range(0.0, 1000.0));
-  std::vector<int> floor_mem_kib{32, 256, 2048};
+  // Off by default: on the firmware's CPU a chase through more than a few tens of KiB
+  // evicts the firmware's own cache lines every cycle (its median doubled with 2 MiB).
+  std::vector<int> floor_mem_kib;
   app.add_option("--floor-mem-kib", floor_mem_kib,
                  "memory-floor kernels (MemoryFloor, compute_floor.h) of --floor-us each, over these working "
-                 "sets (KiB)")
+                 "sets (KiB; they share the firmware's caches: use a separate run)")
       ->check(CLI::Range(1, 1 << 20));
   app.add_option("--json", json_path, "write the figures as JSON to this file");
   app.add_option("--cycles-csv", cycles_csv, "write every cycle's timings (ns) to this CSV file");
