@@ -389,6 +389,54 @@ TEST(Walker, WholeWalkAllocatesNothing) {
   EXPECT_FALSE(w.s.fallen);
 }
 
+// CoordinatorConfig::prefetch is a cache hint only: over a pushed walk (single
+// and double support, both sides, every set's tables touched by the same
+// states) every output of a coordinator with it equals the one without, bit for bit.
+TEST(Walker, PrefetchChangesNoOutput) {
+  REQUIRE_TABLES();
+  CoordinatorConfig with, without;
+  with.prefetch = true;
+  without.prefetch = false;
+  Coordinator a, b;
+  ASSERT_EQ(Coordinator::build(real().walking, with, &a), Status::kOk);
+  ASSERT_EQ(Coordinator::build(real().walking, without, &b), Status::kOk);
+  PointMassWalker w(a);
+  w.sagittal_index = a.sagittal_index_for(0.56);
+  CoordinatorWorkspace wsa, wsb;
+  CoordinatorOutputs oa, ob;
+  int compared = 0, single = 0;
+  double next_push = 2.0, dir = 1.0;
+  while (w.s.t_s < 8.0 && w.step()) {
+    if (w.s.t_s >= next_push) {
+      w.push(0.0, dir * 0.3);
+      dir = -dir;
+      next_push += 2.0;
+    }
+    for (int si = 0; si < a.num_sagittal(); ++si) {
+      CoordinatorInputs in = w.inputs();
+      in.sagittal_index = si;
+      const Status sa = a.step(in, wsa, oa), sb = b.step(in, wsb, ob);
+      ASSERT_EQ(sa, sb);
+      ASSERT_EQ(std::memcmp(&oa.cddot_des_mps2, &ob.cddot_des_mps2, sizeof oa.cddot_des_mps2), 0) << w.s.t_s;
+      ASSERT_EQ(std::memcmp(&oa.pddot_swing_des_mps2, &ob.pddot_swing_des_mps2, sizeof oa.pddot_swing_des_mps2), 0);
+      ASSERT_EQ(oa.t_decision_s, ob.t_decision_s);
+      ASSERT_EQ(oa.x_td_m, ob.x_td_m);
+      ASSERT_EQ(oa.y_td_m, ob.y_td_m);
+      ASSERT_EQ(oa.tau_x_Nm, ob.tau_x_Nm);
+      ASSERT_EQ(oa.tau_y_Nm, ob.tau_y_Nm);
+      ASSERT_EQ(oa.transition_due, ob.transition_due);
+      ASSERT_EQ(oa.out_of_range, ob.out_of_range);
+      ASSERT_EQ(oa.num_samples, ob.num_samples);
+      ASSERT_EQ(oa.total_value, ob.total_value);
+      ++compared;
+      if (in.phase == Phase::kSingleSupport) ++single;
+    }
+  }
+  EXPECT_FALSE(w.s.fallen);
+  EXPECT_GT(single, 1000);
+  EXPECT_GT(compared, single);
+}
+
 TEST(Standing, RealStandTablesRecoverForwardPushes) {
   // The two 2-D standing policies on the real tables (paper VI, Fig. 8): forward
   // pushes on the LIPM (origin midway between the feet), up to close to the
