@@ -120,7 +120,7 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
   fw::CycleResources res;
   res.io = &io;
   res.stand = stand_ctrl;
-  res.walk = walk.get();
+  res.walk = opt.wrap_walk ? opt.wrap_walk(*walk) : walk.get();
   res.commands = &commands;
   res.estop = &estop;
   res.tables_status = Status::kOk;  // the tables were validated above (or are not used)

@@ -11,6 +11,7 @@
 /// metrics). Used by stride-experiment (one run, files) and stride-demo.
 
 #include <array>
+#include <functional>
 #include <optional>
 #include <string>
 #include <utility>
@@ -49,6 +50,9 @@ struct RunOptions {
   /// section (what stride-firmware runs with the same file).
   std::optional<stride::firmware::WalkConfig> walk{};
   CycleObserver* observer = nullptr;                      ///< optional, around each firmware cycle
+  /// Optional: given walk mode's controller, returns the one the cycle uses
+  /// (a decorator around it, e.g. to record what it is fed; it must outlive the run).
+  std::function<stride::firmware::ModeController*(stride::firmware::ModeController&)> wrap_walk{};
   /// >= 0: end the run this long after the first push started (push sweeps).
   double end_after_push_s = -1.0;
   /// >= 0: keep the coordinator's t_td search (paper Fig. 4: per-sample values of
