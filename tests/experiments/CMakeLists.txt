@@ -9,6 +9,12 @@ if(TARGET stride_experiments)
   target_compile_definitions(experiments_runner_test PRIVATE
     STRIDE_FW_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json"
     STRIDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # Determinism of the walk controller: a recorded walk replayed bit for bit (walk_replay.h).
+  stride_add_gtest(experiments_replay_test LABELS integration SOURCES replay_test.cc
+    LIBS stride_experiments TIMEOUT 600)
+  target_compile_definitions(experiments_replay_test PRIVATE
+    STRIDE_FW_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json"
+    STRIDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # Top speed (issue 9): a 15 s walk ramped through the fast tables to v_des 1.1 (~1.5 s).
   stride_add_gtest(experiments_top_speed_test LABELS slow SOURCES top_speed_test.cc LIBS stride_experiments
     TIMEOUT 600)

@@ -16,10 +16,9 @@
 #include <CLI/CLI.hpp>
 
 #include "runner.h"
+#include "walk_replay.h"
 
 #include "stride/firmware/compute_floor.h"
-#include "stride/firmware/config.h"
-#include "stride/firmware/core_tables.h"
 
 namespace ex = stride::experiments;
 namespace sh = stride::simhost;
@@ -68,50 +67,6 @@ class Timer final : public ex::CycleObserver {
   double cpu0_ = 0, wall0_ = 0;
 };
 
-// Records what walk mode's controller is fed (the context of enter() and of every
-// step, with a copy of the measurements) and the torques it returns, for the replay.
-class WalkRecorder final : public stride::firmware::ModeController {
- public:
-  struct Step {
-    stride::firmware::Measurements m;
-    stride::firmware::ControlContext ctx;
-    stride::firmware::Torques tau;
-    stride::core::Status status;
-  };
-  explicit WalkRecorder(stride::firmware::ModeController& inner) : inner_(inner) {}
-  [[nodiscard]] const char* name() const noexcept override { return inner_.name(); }
-  [[nodiscard]] bool is_adapter() const noexcept override { return inner_.is_adapter(); }
-  void enter(const stride::firmware::ControlContext& ctx, const stride::firmware::Torques& tau_last) noexcept override {
-    if (!entered_) {  // the first walk entry only: the replay starts from it
-      entered_ = true;
-      enter_m_ = *ctx.m;
-      enter_ctx_ = ctx;
-      enter_tau_ = tau_last;
-    }
-    inner_.enter(ctx, tau_last);
-  }
-  [[nodiscard]] stride::core::Status step(const stride::firmware::ControlContext& ctx,
-                                          stride::firmware::Torques& tau_out) noexcept override {
-    const stride::core::Status st = inner_.step(ctx, tau_out);
-    if (entered_ && !left_) steps.push_back(Step{*ctx.m, ctx, tau_out, st});
-    return st;
-  }
-  void request_stop() noexcept override {
-    left_ = true;  // the replay covers the walk up to the first stop request
-    inner_.request_stop();
-  }
-  [[nodiscard]] bool stopped() const noexcept override { return inner_.stopped(); }
-
-  std::vector<Step> steps;
-  bool entered_ = false, left_ = false;
-  stride::firmware::Measurements enter_m_{};
-  stride::firmware::ControlContext enter_ctx_{};
-  stride::firmware::Torques enter_tau_{};
-
- private:
-  stride::firmware::ModeController& inner_;
-};
-
 double pct(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -119,53 +74,37 @@ double pct(std::vector<double> v, double p) {
   return v[std::min(i, v.size() - 1)];
 }
 
-// The walk controller alone, back to back: a fresh controller (same tables,
-// same configuration) is fed the recorded contexts, `passes` times. It must give
-// the recorded torques bit for bit (the controller is deterministic); its time
-// per step is then the code's own cost with the caches and the CPU to itself
-// (no simulator between the cycles), beside a floor kernel at its median.
-void replay(const WalkRecorder& rec, const std::string& config_path, int passes, bool with_floor) {
-  namespace fw = stride::firmware;
-  auto loaded = fw::load_config(config_path);
-  if (!loaded.config) {
-    std::fprintf(stderr, "stride-walk-timing: replay: %s\n", loaded.error.message().c_str());
-    return;
-  }
-  auto tables = std::make_unique<fw::CoreTables>();
-  fw::load_core_tables(*tables);
-  if (!tables->walking_ready) {
-    std::fprintf(stderr, "stride-walk-timing: replay: the walking tables did not build\n");
-    return;
-  }
+// The replay (walk_replay.h) timed: thread CPU time per step, and from the
+// second pass on a floor kernel calibrated to the first pass's median after each.
+void timed_replay(const ex::WalkRecorder& rec, const std::string& config_path, int passes, bool with_floor) {
   std::vector<double> cpu, floor_cpu;
-  std::size_t mismatches = 0;
-  fw::ComputeFloor floor;
-  for (int pass = 0; pass < passes; ++pass) {
-    fw::CoreWalkController walk(&tables->coordinator, loaded.config->walk);
-    fw::ControlContext ctx = rec.enter_ctx_;
-    ctx.m = &rec.enter_m_;
-    walk.enter(ctx, rec.enter_tau_);
-    for (const auto& s : rec.steps) {
-      ctx = s.ctx;
-      ctx.m = &s.m;
-      fw::Torques tau{};
-      const double c0 = now_s(CLOCK_THREAD_CPUTIME_ID);
-      const stride::core::Status st = walk.step(ctx, tau);
-      cpu.push_back(1e6 * (now_s(CLOCK_THREAD_CPUTIME_ID) - c0));
-      if (st != s.status || std::memcmp(tau.data(), s.tau.data(), sizeof(tau)) != 0) ++mismatches;
-      if (with_floor && pass > 0) {  // calibrated after the first pass, to that pass's median
-        const double f0 = now_s(CLOCK_THREAD_CPUTIME_ID);
-        floor.run(static_cast<double>(cpu.size()));
-        floor_cpu.push_back(1e6 * (now_s(CLOCK_THREAD_CPUTIME_ID) - f0));
-      }
-    }
-    if (with_floor && pass == 0) floor.calibrate(static_cast<std::int64_t>(pct(cpu, 50) * 1e3));
+  stride::firmware::ComputeFloor floor;
+  int calibrated_pass = -1;
+  const ex::ReplayResult r =
+      ex::replay_walk(rec, config_path, passes, [&](int pass, std::size_t, const std::function<void()>& step) {
+        if (with_floor && pass == 1 && calibrated_pass < 0) {
+          floor.calibrate(static_cast<std::int64_t>(pct(cpu, 50) * 1e3));
+          calibrated_pass = pass;
+        }
+        const double c0 = now_s(CLOCK_THREAD_CPUTIME_ID);
+        step();
+        cpu.push_back(1e6 * (now_s(CLOCK_THREAD_CPUTIME_ID) - c0));
+        if (calibrated_pass >= 0) {
+          const double f0 = now_s(CLOCK_THREAD_CPUTIME_ID);
+          floor.run(static_cast<double>(cpu.size()));
+          floor_cpu.push_back(1e6 * (now_s(CLOCK_THREAD_CPUTIME_ID) - f0));
+        }
+      });
+  if (!r.ok) {
+    std::fprintf(stderr, "stride-walk-timing: replay: %s\n", r.error.c_str());
+    return;
   }
   std::printf("  replay: the recorded walk (%zu steps) through a fresh walk controller, %d passes back to back:\n"
               "  %s torques (bitwise, every step of every pass)\n",
-              rec.steps.size(), passes, mismatches == 0 ? "identical" : "MISMATCHED");
-  if (mismatches != 0) std::printf("  (%zu steps differ)\n", mismatches);
-  std::printf("  walk step CPU      %9.1f %9.1f %9.1f %9.1f\n", pct(cpu, 50), pct(cpu, 99), pct(cpu, 99.9), pct(cpu, 100));
+              rec.steps.size(), passes, r.mismatches == 0 ? "identical" : "MISMATCHED");
+  if (r.mismatches != 0) std::printf("  (%zu steps differ)\n", r.mismatches);
+  std::printf("  walk step CPU      %9.1f %9.1f %9.1f %9.1f\n", pct(cpu, 50), pct(cpu, 99), pct(cpu, 99.9),
+              pct(cpu, 100));
   if (!floor_cpu.empty())
     std::printf("  compute floor CPU  %9.1f %9.1f %9.1f %9.1f  (calibrated to the first pass's median)\n",
                 pct(floor_cpu, 50), pct(floor_cpu, 99), pct(floor_cpu, 99.9), pct(floor_cpu, 100));
@@ -200,10 +139,9 @@ int main(int argc, char** argv) {
   opt.firmware_config = config_path;
   opt.trace_every = 1;
   opt.observer = &timer;
-  std::unique_ptr<WalkRecorder> recorder;
+  std::unique_ptr<ex::WalkRecorder> recorder;
   opt.wrap_walk = [&](stride::firmware::ModeController& inner) -> stride::firmware::ModeController* {
-    recorder = std::make_unique<WalkRecorder>(inner);
-    recorder->steps.reserve(static_cast<std::size_t>(duration_s * 400.0) + 16);
+    recorder = std::make_unique<ex::WalkRecorder>(inner, static_cast<std::size_t>(duration_s * 400.0) + 16);
     return recorder.get();
   };
   ex::RunResult r;
@@ -249,6 +187,6 @@ int main(int argc, char** argv) {
     const auto& fw_ = timer.floor_wall_us;
     std::printf("  compute floor wall %9.1f %9.1f %9.1f %9.1f\n", pct(fw_, 50), pct(fw_, 99), pct(fw_, 99.9), pct(fw_, 100));
   }
-  if (replays > 0 && recorder && !recorder->steps.empty()) replay(*recorder, config_path, replays, !no_floor);
+  if (replays > 0 && recorder && !recorder->steps.empty()) timed_replay(*recorder, config_path, replays, !no_floor);
   return r.sim.fell ? 1 : 0;
 }

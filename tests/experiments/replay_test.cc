@@ -1,0 +1,58 @@
+// The walk controller is a deterministic function of what it is fed: a walk
+// recorded against the Simbody robot (over in-process CAN, lockstep) and fed
+// again to fresh controllers gives the recorded torques bit for bit, every step
+// of every pass; and the check is sensitive (a changed gait setting differs).
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <string>
+
+#include "runner.h"
+#include "walk_replay.h"
+
+namespace ex = stride::experiments;
+namespace sh = stride::simhost;
+
+namespace {
+sh::Scenario walk_scenario(double duration_s) {
+  sh::Scenario sc;
+  std::string err;
+  EXPECT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/walk_push.json", sc, &err))
+      << err;
+  sc.duration_s = duration_s;  // the push (after the 5th left lift-off) comes later: a plain walk from rest
+  return sc;
+}
+}  // namespace
+
+TEST(WalkReplay, ARecordedWalkReplaysBitForBit) {
+  ex::RunOptions opt;
+  opt.firmware_config = STRIDE_FW_DEFAULT_CONFIG;
+  opt.trace_every = 0;
+  std::unique_ptr<ex::WalkRecorder> rec;
+  opt.wrap_walk = [&](stride::firmware::ModeController& inner) -> stride::firmware::ModeController* {
+    rec = std::make_unique<ex::WalkRecorder>(inner, 2000);
+    return rec.get();
+  };
+  ex::RunResult r;
+  std::string err;
+  ASSERT_TRUE(ex::run(walk_scenario(4.0), opt, &r, &err)) << err;
+  ASSERT_TRUE(rec);
+  ASSERT_TRUE(rec->entered);
+  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
+  EXPECT_GT(rec->steps.size(), 1000u);  // walk mode from ~0.5 s
+
+  const ex::ReplayResult same = ex::replay_walk(*rec, STRIDE_FW_DEFAULT_CONFIG, 2);
+  ASSERT_TRUE(same.ok) << same.error;
+  EXPECT_EQ(same.steps, 2 * rec->steps.size());
+  EXPECT_EQ(same.mismatches, 0u);
+
+  // Sensitivity: the same recording through a controller with a different gait
+  // setting (no lift-off sooner than 0.3 s after touchdown) must differ.
+  auto loaded = stride::firmware::load_config(STRIDE_FW_DEFAULT_CONFIG);
+  ASSERT_TRUE(loaded.config);
+  stride::firmware::WalkConfig changed = loaded.config->walk;
+  changed.min_double_support_s = 0.3;
+  const ex::ReplayResult other = ex::replay_walk(*rec, changed, 1);
+  ASSERT_TRUE(other.ok) << other.error;
+  EXPECT_GT(other.mismatches, 100u);
+}

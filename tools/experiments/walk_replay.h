@@ -1,0 +1,128 @@
+#pragma once
+/// @file walk_replay.h
+/// Record what walk mode's controller is fed in a run (RunOptions::wrap_walk),
+/// then feed it again to a fresh controller: the walk controller is
+/// deterministic, so the replay must give the recorded torques bit for bit, and
+/// its time per step is the code's own cost with the CPU and caches to itself
+/// (no simulator between the cycles). Used by stride-walk-timing and the tests.
+#include <cstring>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "stride/firmware/config.h"
+#include "stride/firmware/controllers.h"
+#include "stride/firmware/core_tables.h"
+#include "stride/firmware/core_walk.h"
+
+namespace stride::experiments {
+
+/// A ModeController decorator that records the first walk entry (enter()) and
+/// every step up to the first stop request: the context, a copy of the
+/// measurements, and the torques and status the wrapped controller returned.
+class WalkRecorder final : public stride::firmware::ModeController {
+ public:
+  struct Step {
+    stride::firmware::Measurements m;
+    stride::firmware::ControlContext ctx;  ///< ctx.m is rebound to `m` on replay
+    stride::firmware::Torques tau;
+    stride::core::Status status;
+  };
+  explicit WalkRecorder(stride::firmware::ModeController& inner, std::size_t reserve_steps = 0) : inner_(inner) {
+    steps.reserve(reserve_steps);
+  }
+  [[nodiscard]] const char* name() const noexcept override { return inner_.name(); }
+  [[nodiscard]] bool is_adapter() const noexcept override { return inner_.is_adapter(); }
+  void enter(const stride::firmware::ControlContext& ctx, const stride::firmware::Torques& tau_last) noexcept override {
+    if (!entered) {
+      entered = true;
+      enter_m = *ctx.m;
+      enter_ctx = ctx;
+      enter_tau = tau_last;
+    }
+    inner_.enter(ctx, tau_last);
+  }
+  [[nodiscard]] stride::core::Status step(const stride::firmware::ControlContext& ctx,
+                                          stride::firmware::Torques& tau_out) noexcept override {
+    const stride::core::Status st = inner_.step(ctx, tau_out);
+    if (entered && !stop_requested) steps.push_back(Step{*ctx.m, ctx, tau_out, st});  // not RT: a test-rig tool
+    return st;
+  }
+  void request_stop() noexcept override {
+    stop_requested = true;
+    inner_.request_stop();
+  }
+  [[nodiscard]] bool stopped() const noexcept override { return inner_.stopped(); }
+
+  std::vector<Step> steps;
+  bool entered = false, stop_requested = false;
+  stride::firmware::Measurements enter_m{};
+  stride::firmware::ControlContext enter_ctx{};
+  stride::firmware::Torques enter_tau{};
+
+ private:
+  stride::firmware::ModeController& inner_;
+};
+
+/// The outcome of replaying a recording through a fresh walk controller.
+struct ReplayResult {
+  bool ok = false;             ///< the configuration loaded and the tables built
+  std::string error;
+  std::size_t steps = 0;       ///< steps replayed (all passes)
+  std::size_t mismatches = 0;  ///< steps whose torques or status differ from the recording (bitwise)
+};
+
+using AroundStep = std::function<void(int pass, std::size_t step, const std::function<void()>& run_step)>;
+
+/// Replays `rec` through a fresh CoreWalkController on the embedded tables with
+/// gait settings `walk_cfg`, `passes` times. `around_step(pass, i, fn)` runs
+/// fn() (one step) and may time it; empty: just run it.
+inline ReplayResult replay_walk(const WalkRecorder& rec, const stride::firmware::WalkConfig& walk_cfg, int passes,
+                                const AroundStep& around_step = {}) {
+  namespace fw = stride::firmware;
+  ReplayResult r;
+  auto tables = std::make_unique<fw::CoreTables>();
+  fw::load_core_tables(*tables);
+  if (!tables->walking_ready) {
+    r.error = "the embedded walking tables did not build a coordinator";
+    return r;
+  }
+  r.ok = true;
+  for (int pass = 0; pass < passes; ++pass) {
+    fw::CoreWalkController walk(&tables->coordinator, walk_cfg);
+    fw::ControlContext ctx = rec.enter_ctx;
+    ctx.m = &rec.enter_m;
+    walk.enter(ctx, rec.enter_tau);
+    for (std::size_t i = 0; i < rec.steps.size(); ++i) {
+      const auto& s = rec.steps[i];
+      ctx = s.ctx;
+      ctx.m = &s.m;
+      fw::Torques tau{};
+      stride::core::Status st = stride::core::Status::kOk;
+      const std::function<void()> one = [&] { st = walk.step(ctx, tau); };
+      if (around_step) {
+        around_step(pass, i, one);
+      } else {
+        one();
+      }
+      ++r.steps;
+      if (st != s.status || std::memcmp(tau.data(), s.tau.data(), sizeof(tau)) != 0) ++r.mismatches;
+    }
+  }
+  return r;
+}
+
+/// The same with the walk section of the firmware configuration at `config_path`.
+inline ReplayResult replay_walk(const WalkRecorder& rec, const std::string& config_path, int passes,
+                                const AroundStep& around_step = {}) {
+  auto loaded = stride::firmware::load_config(config_path);
+  if (!loaded.config) {
+    ReplayResult r;
+    r.error = loaded.error.message();
+    return r;
+  }
+  return replay_walk(rec, loaded.config->walk, passes, around_step);
+}
+
+}  // namespace stride::experiments
