@@ -8,7 +8,7 @@
 #include <string>
 
 #include "runner.h"
-#include "walk_replay.h"
+#include "stride/firmware/walk_replay.h"
 
 namespace ex = stride::experiments;
 namespace sh = stride::simhost;
@@ -28,9 +28,9 @@ TEST(WalkReplay, ARecordedWalkReplaysBitForBit) {
   ex::RunOptions opt;
   opt.firmware_config = STRIDE_FW_DEFAULT_CONFIG;
   opt.trace_every = 0;
-  std::unique_ptr<ex::WalkRecorder> rec;
+  std::unique_ptr<stride::firmware::WalkRecorder> rec;
   opt.wrap_walk = [&](stride::firmware::ModeController& inner) -> stride::firmware::ModeController* {
-    rec = std::make_unique<ex::WalkRecorder>(inner, 2000);
+    rec = std::make_unique<stride::firmware::WalkRecorder>(inner, 2000);
     return rec.get();
   };
   ex::RunResult r;
@@ -41,7 +41,7 @@ TEST(WalkReplay, ARecordedWalkReplaysBitForBit) {
   EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
   EXPECT_GT(rec->steps.size(), 1000u);  // walk mode from ~0.5 s
 
-  const ex::ReplayResult same = ex::replay_walk(*rec, STRIDE_FW_DEFAULT_CONFIG, 2);
+  const stride::firmware::ReplayResult same = stride::firmware::replay_walk(*rec, STRIDE_FW_DEFAULT_CONFIG, 2);
   ASSERT_TRUE(same.ok) << same.error;
   EXPECT_EQ(same.steps, 2 * rec->steps.size());
   EXPECT_EQ(same.mismatches, 0u);
@@ -52,7 +52,7 @@ TEST(WalkReplay, ARecordedWalkReplaysBitForBit) {
   ASSERT_TRUE(loaded.config);
   stride::firmware::WalkConfig changed = loaded.config->walk;
   changed.min_double_support_s = 0.3;
-  const ex::ReplayResult other = ex::replay_walk(*rec, changed, 1);
+  const stride::firmware::ReplayResult other = stride::firmware::replay_walk(*rec, changed, 1);
   ASSERT_TRUE(other.ok) << other.error;
   EXPECT_GT(other.mismatches, 100u);
 }

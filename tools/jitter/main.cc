@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -44,6 +45,9 @@
 #ifdef STRIDE_FIRMWARE_HAVE_CORE
 #include "stride/firmware/core_stand.h"
 #include "stride/firmware/core_walk.h"
+#endif
+#if defined(STRIDE_FIRMWARE_HAVE_CORE) && defined(STRIDE_FIRMWARE_HAVE_TABLES)
+#include "stride/firmware/walk_replay.h"
 #endif
 
 namespace fw = stride::firmware;
@@ -226,6 +230,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"sim", "fake"}));
   app.add_flag("--walk", walk, "send start walking once standing (exercises the walk mode)");
   app.add_flag("--no-cyclictest", no_cyclictest, "skip the cyclictest reference run");
+  bool no_replay = false;
+  app.add_flag("--no-replay", no_replay,
+               "with --walk: skip the real-time replay of the recorded walk without the simulator");
   app.add_option("--floor-us", floor_us,
                  "compute-floor kernels of 0.5x/1x/2x this many us beside the firmware (0 = none; see compute_floor.h)")
       ->check(CLI::Range(0.0, 1000.0));
@@ -242,6 +249,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"core", "posture"}));
   CLI11_PARSE(app, argc, argv);
 
+  const bool replay = !no_replay;
   auto loaded = fw::load_config(config_path);
   if (!loaded.config) {
     std::fprintf(stderr, "stride-jitter: %s\n", loaded.error.message().c_str());
@@ -301,11 +309,18 @@ int main(int argc, char** argv) {
 #endif
   fw::PostureHoldAdapter walk_adapter(cfg, "walk posture-hold adapter (no coordinator built in)");
   fw::ModeController* walk_ctrl = &walk_adapter;
+  const std::uint64_t n_cycles_planned = static_cast<std::uint64_t>(duration_s * 1e9 / static_cast<double>(cfg.period_ns));
 #if defined(STRIDE_FIRMWARE_HAVE_CORE) && defined(STRIDE_FIRMWARE_HAVE_TABLES)
   std::unique_ptr<fw::CoreWalkController> core_walk;
+  std::unique_ptr<fw::WalkRecorder> walk_recorder;
   if (core_tables->walking_ready) {
     core_walk = std::make_unique<fw::CoreWalkController>(&core_tables->coordinator, cfg.walk);
     walk_ctrl = core_walk.get();
+    if (walk && replay) {
+      // Records what the walk controller is fed (reserved: no allocation in the RT thread).
+      walk_recorder = std::make_unique<fw::WalkRecorder>(*core_walk, n_cycles_planned + 16);
+      walk_ctrl = walk_recorder.get();
+    }
   }
 #endif
   if (walk) std::fprintf(stderr, "stride-jitter: walk controller: %s\n", walk_ctrl->name());
@@ -451,6 +466,33 @@ int main(int argc, char** argv) {
   const fw::Percentiles rd = fw::percentiles(timed_io.read_ns());
   const fw::Percentiles wr = fw::percentiles(timed_io.write_ns());
   CyclictestResult ct;
+  // The walk controller alone in real time: the recorded walk fed to a fresh walk
+  // controller at the same period, priority and CPU, with the simulator stopped.
+  // Against the "walk controller" row above: what the real-time simulator on the
+  // other core (and the rest of the test rig) adds to the controller's time.
+  std::vector<std::int32_t> replay_ns;
+  std::size_t replay_mismatches = 0;
+#if defined(STRIDE_FIRMWARE_HAVE_CORE) && defined(STRIDE_FIRMWARE_HAVE_TABLES)
+  if (walk_recorder && !walk_recorder->steps.empty()) {
+    replay_ns.reserve(walk_recorder->steps.size());
+    std::thread replay_thread([&] {
+      fw::RtSetupReport ignored;
+      fw::setup_rt_thread(cfg.rt, ignored);
+      std::int64_t next = fw::monotonic_ns();
+      const fw::ReplayResult rr = fw::replay_walk(
+          *walk_recorder, cfg.walk, 1, [&](int, std::size_t, const std::function<void()>& run_step) {
+            next += cfg.period_ns;
+            const timespec ts{static_cast<time_t>(next / 1'000'000'000), static_cast<long>(next % 1'000'000'000)};
+            clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+            const std::int64_t t0 = fw::monotonic_ns();
+            run_step();
+            replay_ns.push_back(static_cast<std::int32_t>(std::min<std::int64_t>(fw::monotonic_ns() - t0, INT32_MAX)));
+          });
+      replay_mismatches = rr.ok ? rr.mismatches : walk_recorder->steps.size();
+    });
+    replay_thread.join();
+  }
+#endif
   if (!no_cyclictest) ct = run_cyclictest(period_us, cfg.rt.priority, cfg.rt.cpu, duration_s);
 
   const auto& trip = cycle.supervisor().last_trip();
@@ -510,6 +552,12 @@ int main(int argc, char** argv) {
         f << ",\n";
       }
     }
+  }
+  if (!replay_ns.empty()) {
+    const fw::Percentiles rp = fw::percentiles(replay_ns);
+    std::printf("  %-28s %9.1f %9.1f %9.1f %9.1f   (%zu steps, %s torques)\n", "  walk, RT replay, no sim",
+                rp.p50 * 1e-3, rp.p99 * 1e-3, rp.p999 * 1e-3, rp.max * 1e-3, rp.n,
+                replay_mismatches == 0 ? "identical" : "MISMATCHED");
   }
   fw::Percentiles floor_p[kFloorSizes];
   if (floor_us > 0) {

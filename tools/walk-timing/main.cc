@@ -16,7 +16,7 @@
 #include <CLI/CLI.hpp>
 
 #include "runner.h"
-#include "walk_replay.h"
+#include "stride/firmware/walk_replay.h"
 
 #include "stride/firmware/compute_floor.h"
 
@@ -76,12 +76,12 @@ double pct(std::vector<double> v, double p) {
 
 // The replay (walk_replay.h) timed: thread CPU time per step, and from the
 // second pass on a floor kernel calibrated to the first pass's median after each.
-void timed_replay(const ex::WalkRecorder& rec, const std::string& config_path, int passes, bool with_floor) {
+void timed_replay(const stride::firmware::WalkRecorder& rec, const std::string& config_path, int passes, bool with_floor) {
   std::vector<double> cpu, floor_cpu;
   stride::firmware::ComputeFloor floor;
   int calibrated_pass = -1;
-  const ex::ReplayResult r =
-      ex::replay_walk(rec, config_path, passes, [&](int pass, std::size_t, const std::function<void()>& step) {
+  const stride::firmware::ReplayResult r =
+      stride::firmware::replay_walk(rec, config_path, passes, [&](int pass, std::size_t, const std::function<void()>& step) {
         if (with_floor && pass == 1 && calibrated_pass < 0) {
           floor.calibrate(static_cast<std::int64_t>(pct(cpu, 50) * 1e3));
           calibrated_pass = pass;
@@ -139,9 +139,9 @@ int main(int argc, char** argv) {
   opt.firmware_config = config_path;
   opt.trace_every = 1;
   opt.observer = &timer;
-  std::unique_ptr<ex::WalkRecorder> recorder;
+  std::unique_ptr<stride::firmware::WalkRecorder> recorder;
   opt.wrap_walk = [&](stride::firmware::ModeController& inner) -> stride::firmware::ModeController* {
-    recorder = std::make_unique<ex::WalkRecorder>(inner, static_cast<std::size_t>(duration_s * 400.0) + 16);
+    recorder = std::make_unique<stride::firmware::WalkRecorder>(inner, static_cast<std::size_t>(duration_s * 400.0) + 16);
     return recorder.get();
   };
   ex::RunResult r;

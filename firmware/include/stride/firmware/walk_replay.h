@@ -4,7 +4,9 @@
 /// then feed it again to a fresh controller: the walk controller is
 /// deterministic, so the replay must give the recorded torques bit for bit, and
 /// its time per step is the code's own cost with the CPU and caches to itself
-/// (no simulator between the cycles). Used by stride-walk-timing and the tests.
+/// (no simulator between the cycles). Test-rig code (not RT: the recorder grows
+/// a vector unless reserved), used by stride-walk-timing, stride-jitter and the
+/// tests; needs the embedded tables (stride_firmware_core with tables).
 #include <cstring>
 #include <functional>
 #include <memory>
@@ -16,25 +18,25 @@
 #include "stride/firmware/core_tables.h"
 #include "stride/firmware/core_walk.h"
 
-namespace stride::experiments {
+namespace stride::firmware {
 
 /// A ModeController decorator that records the first walk entry (enter()) and
 /// every step up to the first stop request: the context, a copy of the
 /// measurements, and the torques and status the wrapped controller returned.
-class WalkRecorder final : public stride::firmware::ModeController {
+class WalkRecorder final : public ModeController {
  public:
   struct Step {
-    stride::firmware::Measurements m;
-    stride::firmware::ControlContext ctx;  ///< ctx.m is rebound to `m` on replay
-    stride::firmware::Torques tau;
+    Measurements m;
+    ControlContext ctx;  ///< ctx.m is rebound to `m` on replay
+    Torques tau;
     stride::core::Status status;
   };
-  explicit WalkRecorder(stride::firmware::ModeController& inner, std::size_t reserve_steps = 0) : inner_(inner) {
+  explicit WalkRecorder(ModeController& inner, std::size_t reserve_steps = 0) : inner_(inner) {
     steps.reserve(reserve_steps);
   }
   [[nodiscard]] const char* name() const noexcept override { return inner_.name(); }
   [[nodiscard]] bool is_adapter() const noexcept override { return inner_.is_adapter(); }
-  void enter(const stride::firmware::ControlContext& ctx, const stride::firmware::Torques& tau_last) noexcept override {
+  void enter(const ControlContext& ctx, const Torques& tau_last) noexcept override {
     if (!entered) {
       entered = true;
       enter_m = *ctx.m;
@@ -43,8 +45,8 @@ class WalkRecorder final : public stride::firmware::ModeController {
     }
     inner_.enter(ctx, tau_last);
   }
-  [[nodiscard]] stride::core::Status step(const stride::firmware::ControlContext& ctx,
-                                          stride::firmware::Torques& tau_out) noexcept override {
+  [[nodiscard]] stride::core::Status step(const ControlContext& ctx,
+                                          Torques& tau_out) noexcept override {
     const stride::core::Status st = inner_.step(ctx, tau_out);
     if (entered && !stop_requested) steps.push_back(Step{*ctx.m, ctx, tau_out, st});  // not RT: a test-rig tool
     return st;
@@ -57,12 +59,12 @@ class WalkRecorder final : public stride::firmware::ModeController {
 
   std::vector<Step> steps;
   bool entered = false, stop_requested = false;
-  stride::firmware::Measurements enter_m{};
-  stride::firmware::ControlContext enter_ctx{};
-  stride::firmware::Torques enter_tau{};
+  Measurements enter_m{};
+  ControlContext enter_ctx{};
+  Torques enter_tau{};
 
  private:
-  stride::firmware::ModeController& inner_;
+  ModeController& inner_;
 };
 
 /// The outcome of replaying a recording through a fresh walk controller.
@@ -78,27 +80,26 @@ using AroundStep = std::function<void(int pass, std::size_t step, const std::fun
 /// Replays `rec` through a fresh CoreWalkController on the embedded tables with
 /// gait settings `walk_cfg`, `passes` times. `around_step(pass, i, fn)` runs
 /// fn() (one step) and may time it; empty: just run it.
-inline ReplayResult replay_walk(const WalkRecorder& rec, const stride::firmware::WalkConfig& walk_cfg, int passes,
+inline ReplayResult replay_walk(const WalkRecorder& rec, const WalkConfig& walk_cfg, int passes,
                                 const AroundStep& around_step = {}) {
-  namespace fw = stride::firmware;
   ReplayResult r;
-  auto tables = std::make_unique<fw::CoreTables>();
-  fw::load_core_tables(*tables);
+  auto tables = std::make_unique<CoreTables>();
+  load_core_tables(*tables);
   if (!tables->walking_ready) {
     r.error = "the embedded walking tables did not build a coordinator";
     return r;
   }
   r.ok = true;
   for (int pass = 0; pass < passes; ++pass) {
-    fw::CoreWalkController walk(&tables->coordinator, walk_cfg);
-    fw::ControlContext ctx = rec.enter_ctx;
+    CoreWalkController walk(&tables->coordinator, walk_cfg);
+    ControlContext ctx = rec.enter_ctx;
     ctx.m = &rec.enter_m;
     walk.enter(ctx, rec.enter_tau);
     for (std::size_t i = 0; i < rec.steps.size(); ++i) {
       const auto& s = rec.steps[i];
       ctx = s.ctx;
       ctx.m = &s.m;
-      fw::Torques tau{};
+      Torques tau{};
       stride::core::Status st = stride::core::Status::kOk;
       const std::function<void()> one = [&] { st = walk.step(ctx, tau); };
       if (around_step) {
@@ -116,7 +117,7 @@ inline ReplayResult replay_walk(const WalkRecorder& rec, const stride::firmware:
 /// The same with the walk section of the firmware configuration at `config_path`.
 inline ReplayResult replay_walk(const WalkRecorder& rec, const std::string& config_path, int passes,
                                 const AroundStep& around_step = {}) {
-  auto loaded = stride::firmware::load_config(config_path);
+  auto loaded = load_config(config_path);
   if (!loaded.config) {
     ReplayResult r;
     r.error = loaded.error.message();
@@ -125,4 +126,4 @@ inline ReplayResult replay_walk(const WalkRecorder& rec, const std::string& conf
   return replay_walk(rec, loaded.config->walk, passes, around_step);
 }
 
-}  // namespace stride::experiments
+}  // namespace stride::firmware
