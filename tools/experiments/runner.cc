@@ -245,6 +245,9 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
       row.contact = {g.foot[0].in_contact ? 1 : 0, g.foot[1].in_contact ? 1 : 0};
       row.tilt_rad = g.tilt_rad;
       row.push_N = g.f_W_push_N;
+      row.vfoot_l_mps = {g.foot[0].v_W_mps[0], g.foot[0].v_W_mps[1]};
+      row.vfoot_r_mps = {g.foot[1].v_W_mps[0], g.foot[1].v_W_mps[1]};
+      row.omega_T_radps = g.omega_T_radps;
       {
         const auto& qq = g.quat_WT;  // w x y z
         row.yaw_rad = std::atan2(2.0 * (qq[0] * qq[3] + qq[1] * qq[2]), 1.0 - 2.0 * (qq[2] * qq[2] + qq[3] * qq[3]));
@@ -269,6 +272,11 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
         const auto& ll = walk->lowlevel_output();
         row.ll_flags = (ll.torque_saturated ? 1 : 0) | (ll.force_infeasible ? 2 : 0) | (ll.yaw_slip_risk ? 4 : 0);
         row.deferred_liftoffs = wt.deferred_liftoffs;
+        row.plan_fy_N = {ll.wrench[0].f_W_N.y(), ll.wrench[1].f_W_N.y()};
+        row.plan_fz_N = {ll.wrench[0].f_W_N.z(), ll.wrench[1].f_W_N.z()};
+        row.f_des_N = {ll.f_des_W_N.x(), ll.f_des_W_N.y()};
+        row.n_des_Nm = {ll.n_des_com_W_Nm.x(), ll.n_des_com_W_Nm.y()};
+        row.ll_contact = (ll.contact[0] ? 1 : 0) | (ll.contact[1] ? 2 : 0) | (ll.held[0] ? 4 : 0) | (ll.held[1] ? 8 : 0);
       } else if (stand_ctrl == core_stand.get()) {
         const auto& e = core_stand->estimate();
         row.est_com_m = {e.com_W_m.x(), e.com_W_m.y(), e.com_W_m.z()};
@@ -390,13 +398,14 @@ bool write_outputs(const std::string& dir, const sh::Scenario& scenario, const R
          "est_com_x_m,est_com_y_m,est_com_z_m,est_vcom_x_mps,est_vcom_y_mps,est_vcom_z_mps,tau_max_Nm,"
          "walk_phase,walk_stance,t_decision_s,x_td_m,y_td_m,walk_steps,sagittal_index,yaw_rad,"
          "q_lhx,q_lhy,q_lhz,q_lk,q_rhx,q_rhy,q_rhz,q_rk,roll_rad,pitch_rad,tau_x_Nm,tau_y_Nm,ll_flags,"
-         "deferred_liftoffs\n";
+         "deferred_liftoffs,vfoot_l_x_mps,vfoot_l_y_mps,vfoot_r_x_mps,vfoot_r_y_mps,omega_x_radps,omega_y_radps,"
+         "omega_z_radps,plan_fy_l_N,plan_fy_r_N,plan_fz_l_N,plan_fz_r_N,ll_contact,f_des_x_N,f_des_y_N,n_des_x_Nm,n_des_y_Nm\n";
     char buf[1280];
     for (const TraceRow& w : r.trace) {
       std::snprintf(buf, sizeof buf,
                     "%.4f,%d,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.2f,%.2f,%d,%d,%.5f,%.2f,%.2f,"
                     "%.2f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.2f,%d,%d,%.4f,%.4f,%.4f,%d,%d,%.5f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,"
-                    "%.4f,%.4f,%.5f,%.5f,%.2f,%.2f,%d,%d\n",
+                    "%.4f,%.4f,%.5f,%.5f,%.2f,%.2f,%d,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.1f,%.1f,%.1f,%.1f,%d,%.1f,%.1f,%.1f,%.1f\n",
                     w.t_s, w.mode, w.com_m[0], w.com_m[1], w.com_m[2], w.vcom_mps[0], w.vcom_mps[1], w.vcom_mps[2],
                     w.foot_l_m[0], w.foot_l_m[1], w.foot_l_m[2], w.foot_r_m[0], w.foot_r_m[1], w.foot_r_m[2], w.fz_N[0],
                     w.fz_N[1], w.contact[0], w.contact[1], w.tilt_rad, w.push_N[0], w.push_N[1], w.push_N[2],
@@ -404,7 +413,9 @@ bool write_outputs(const std::string& dir, const sh::Scenario& scenario, const R
                     w.est_vcom_mps[2], w.tau_max_Nm, w.walk_phase, w.walk_stance, w.t_decision_s, w.x_td_m,
                     w.y_td_m, w.walk_steps, w.sagittal_index, w.yaw_rad, w.q_leg_rad[0], w.q_leg_rad[1],
                     w.q_leg_rad[2], w.q_leg_rad[3], w.q_leg_rad[4], w.q_leg_rad[5], w.q_leg_rad[6], w.q_leg_rad[7], w.roll_rad, w.pitch_rad,
-                    w.tau_x_Nm, w.tau_y_Nm, w.ll_flags, w.deferred_liftoffs);
+                    w.tau_x_Nm, w.tau_y_Nm, w.ll_flags, w.deferred_liftoffs, w.vfoot_l_mps[0], w.vfoot_l_mps[1],
+                    w.vfoot_r_mps[0], w.vfoot_r_mps[1], w.omega_T_radps[0], w.omega_T_radps[1], w.omega_T_radps[2], w.plan_fy_N[0], w.plan_fy_N[1],
+                    w.plan_fz_N[0], w.plan_fz_N[1], w.ll_contact, w.f_des_N[0], w.f_des_N[1], w.n_des_Nm[0], w.n_des_Nm[1]);
       t << buf;
     }
     if (!t) {

@@ -107,6 +107,12 @@ struct TraceRow {
   double tau_x_Nm = 0.0, tau_y_Nm = 0.0;   ///< coronal / sagittal control, world-side
   int ll_flags = 0;                       ///< 1 torque saturated, 2 force infeasible, 4 yaw slip risk
   int deferred_liftoffs = 0;              ///< WalkTelemetry::deferred_liftoffs
+  std::array<double, 2> vfoot_l_mps{}, vfoot_r_mps{};  ///< ground truth foot point velocity, x y
+  std::array<double, 3> omega_T_radps{};                ///< ground truth torso angular velocity (gyro), torso frame
+  // Walk mode only: the low level's planned contact forces (Ground, N), left then right.
+  std::array<double, 2> plan_fy_N{}, plan_fz_N{};
+  std::array<double, 2> f_des_N{}, n_des_Nm{};  ///< the low level's desired total force / moment about the CoM (x y)
+  int ll_contact = 0;  ///< planned contact set: 1 left, 2 right, +4 left held, +8 right held
 };
 
 struct RunResult {
