@@ -161,6 +161,7 @@ FirmwareConfig walk(const json& root) {
     k.min_planned_swing_s = w.num("min_planned_swing_s", 0.0, 1.0, k.min_planned_swing_s);
     k.abort_unclear_swing = w.boolean("abort_unclear_swing", k.abort_unclear_swing);
     k.latch_touchdown_x_s = w.num("latch_touchdown_x_s", 0.0, 0.2, k.latch_touchdown_x_s);
+    k.liftoff_knee_rad = w.num("liftoff_knee_rad", 0.0, 1.5, k.liftoff_knee_rad);
     k.attitude_priority_max_v_des_mps =
         w.num("attitude_priority_max_v_des_mps", 0.0, 5.0, k.attitude_priority_max_v_des_mps);
     k.min_clearance_m = w.num("min_clearance_m", 0.0, 0.2, k.min_clearance_m);

@@ -185,8 +185,17 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
     const double speed = std::hypot(e.comdot_W_mps.x(), e.comdot_W_mps.y());
     if (stopping_ && !single && speed < cfg_.stop_speed_mps) stopped_ = true;
 
-    // Lift-off when the coordinator's t_t* is due (not once stopped).
-    if (may_switch && !single && !stopped_ && out.transition_due &&
+    // Lift-off when the coordinator's t_t* is due (not once stopped), or when
+    // the trailing leg nears full extension: the double-support tables know
+    // nothing of the leg's reach, and a trailing knee driven straight (a long
+    // step after a push, 0.52 -> 0.05 rad in a 0.17 s double support) saturated
+    // the torques and tripped on joint velocity at the lift-off.
+    const bool out_of_reach =
+        cfg_.liftoff_knee_rad > 0.0 && e.q[mdl::q_knee(static_cast<mdl::Side>(sw))] < cfg_.liftoff_knee_rad;
+    if (out_of_reach && may_switch && !single && !stopped_ && !out.transition_due &&
+        tel_.time_in_phase_s >= cfg_.min_double_support_s)
+      ++tel_.reach_liftoffs;
+    if (may_switch && !single && !stopped_ && (out.transition_due || out_of_reach) &&
         tel_.time_in_phase_s >= cfg_.min_double_support_s) {
       if (cfg_.min_planned_swing_s > 0.0) {
         dbl_out_ = out;

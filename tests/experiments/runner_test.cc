@@ -187,6 +187,43 @@ TEST(ExperimentRunner, WalkingSurvivesAnEarlyLeftBackPush) {
   EXPECT_GE(after, 4);
 }
 
+// A sweep minimum cell of session 3 (issue 9): a right-forward (292.5 deg)
+// push at the start of the left swing (0.0 s after the 5th left lift-off,
+// toward the stance foot). The left foot lands narrow and far ahead, the
+// double support that follows lasts ~0.17 s (its tables do not see the legs'
+// reach) and the trailing right knee was driven from 0.5 to 0.05 rad: torques
+// saturated and a joint-velocity trip followed the lift-off (15 N s survived;
+// 16, 18 and 20 N s tripped). With the walk controller's liftoff_knee_rad
+// (the trailing foot lifts once its knee is straighter than 0.3 rad) 20 N s is
+// survived (checked to trip with liftoff_knee_rad = 0).
+TEST(ExperimentRunner, WalkingSurvivesAnEarlyRightForwardPush) {
+  sh::Scenario sc;
+  std::string err;
+  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/walk_push.json", sc,
+                               &err)) << err;
+  ASSERT_EQ(sc.pushes.size(), 1u);
+  sh::PushSpec& p = sc.pushes[0];
+  ASSERT_TRUE(p.at_phase);
+  ASSERT_EQ(p.occurrence, 5);
+  p.delay_s = 0.0;
+  p.duration_s = 0.1;
+  const double f = 20.0 / p.duration_s, a = 292.5 * M_PI / 180.0;
+  p.force_W_N = {f * std::cos(a), f * std::sin(a), 0.0};
+  ex::RunOptions o = options(ex::StandKind::kPolicy);
+  o.trace_every = 0;
+  o.end_after_push_s = 3.0;
+  ex::RunResult r;
+  ASSERT_TRUE(ex::run(sc, o, &r, &err)) << err;
+  ASSERT_EQ(r.sim.pushes.size(), 1u);
+  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
+  EXPECT_FALSE(r.tripped) << r.trip_reason;
+  EXPECT_EQ(r.final_mode, "walk");
+  EXPECT_NEAR(r.t_end_s, r.first_push_s + 3.0, 0.0051);
+  int after = 0;
+  for (const ex::WalkEvent& e : r.walk_events) after += (e.touchdown && e.t_s > r.first_push_s) ? 1 : 0;
+  EXPECT_GE(after, 4);
+}
+
 namespace {
 class AllocCounter final : public ex::CycleObserver {
  public:

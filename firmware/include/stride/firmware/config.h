@@ -92,6 +92,10 @@ struct WalkConfig {
   /// swing foot's x follows the analytic terminal controller to it; 0 = off.
   /// Above the coordinator's 0.04 s terminal scan sample, where t_td* can recede.
   double latch_touchdown_x_s = 0.045;
+  /// Double support: lift the trailing foot off (whatever t_t* says) once its
+  /// knee is straighter than this (rad); 0 = off. Nominal walking keeps it
+  /// above 0.6 rad. Why: the double-support tables do not see the leg's reach.
+  double liftoff_knee_rad = 0.3;
   /// The low level's attitude priority (LowLevelConfig::attitude_priority: the
   /// horizontal force yields to the torso's moment when the CoP is at the foot's
   /// edge) is applied while the commanded speed is at most this, and off above.

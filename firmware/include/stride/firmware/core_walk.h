@@ -49,6 +49,7 @@ struct WalkTelemetry {
   int steps = 0;            ///< touchdowns since enter()
   int aborted_swings = 0;     ///< swings given up before clearing the ground (abort_unclear_swing)
   int deferred_liftoffs = 0;  ///< lift-offs not started (planned swing shorter than min_planned_swing_s)
+  int reach_liftoffs = 0;     ///< lift-offs forced by the trailing knee (WalkConfig::liftoff_knee_rad)
   stride::core::policy::CoordinatorOutputs out{};
 };
 
