@@ -107,6 +107,33 @@ TEST(Dynamics, MassMatrixSymmetricPositiveDefiniteAndEnergy) {
   }
 }
 
+// feet_kinematics computes the feet by the same operations as forward_kinematics:
+// equal bit for bit over random states (the estimator's first pass relies on it).
+TEST(Dynamics, FeetKinematicsEqualsTheFullPassBitForBit) {
+  Model model;
+  Data full, feet;
+  std::mt19937_64 rng(13);
+  std::normal_distribution<double> n01(0, 1);
+  for (int n = 0; n < 200; ++n) {
+    VecQ q = standing_q();
+    Eigen::Quaterniond qq(1.0 + 0.1 * n01(rng), 0.1 * n01(rng), 0.1 * n01(rng), 0.1 * n01(rng));  // normalized inside
+    q[0] = qq.w(); q[1] = qq.x(); q[2] = qq.y(); q[3] = qq.z();
+    for (int i = 0; i < 3; ++i) q[kQTorsoPos + i] = n01(rng);
+    for (int i = kUFirstJoint; i < kNu; ++i) q[i + 1] = 0.5 * n01(rng);
+    VecU u;
+    for (int i = 0; i < kNu; ++i) u[i] = n01(rng);
+    forward_kinematics(model, q, u, full);
+    feet_kinematics(model, q, u, feet);
+    for (int l = 0; l < kNumLegs; ++l) {
+      const auto li = static_cast<std::size_t>(l);
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_EQ(feet.p_W_foot_m[li][k], full.p_W_foot_m[li][k]) << n;
+        EXPECT_EQ(feet.v_W_foot_mps[li][k], full.v_W_foot_mps[li][k]) << n;
+      }
+    }
+  }
+}
+
 TEST(Dynamics, NoHeap) {
   Model model;
   Data d;
@@ -115,6 +142,7 @@ TEST(Dynamics, NoHeap) {
   stride::test::AllocGuard guard;
   for (int i = 0; i < 1000; ++i) {
     q[kQLeftKnee] = 0.001 * i;
+    feet_kinematics(model, q, u, d);
     forward_kinematics(model, q, u, d);
     mass_matrix(model, d);
     bias_forces(model, d);

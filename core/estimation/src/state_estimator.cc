@@ -115,7 +115,7 @@ Status StateEstimator::update(const Measurements& m) noexcept {
     q[kQLeftHip + i] = m.joint_pos_rad[static_cast<std::size_t>(i)];
     u[kULeftHip + i] = m.joint_vel_radps[static_cast<std::size_t>(i)];
   }
-  forward_kinematics(model_, q, u, data_);
+  feet_kinematics(model_, q, u, data_);  // only the feet are read before step 7's full pass
   const std::array<Vec3, kNumLegs> p_rel = data_.p_W_foot_m;
   const std::array<Vec3, kNumLegs> v_rel = data_.v_W_foot_mps;
 

@@ -138,7 +138,13 @@ Model::Model() noexcept {
   p_shank_foot_m = Vec3(0, 0, kFootPointZ_m);
 }
 
-void forward_kinematics(const Model& model, const VecQ& q, const VecU& u, Data& d) noexcept {
+namespace {
+
+// The kinematic chain: d.q (quaternion normalized), d.u, every body's R_WB,
+// p_WB_m, motion axes S and spatial velocity V_WB; with `accel` also A0_WB.
+// Shared by forward_kinematics and feet_kinematics, so that both compute the
+// feet from the same operations (bit for bit).
+void chain(const Model& model, const VecQ& q, const VecU& u, Data& d, bool accel) noexcept {
   d.q = q;
   d.u = u;
   Eigen::Quaterniond quat(q[0], q[1], q[2], q[3]);
@@ -160,7 +166,7 @@ void forward_kinematics(const Model& model, const VecQ& q, const VecU& u, Data& 
     d.S.col(3 + i) << 0, 0, 0, e;
   }
   d.V_WB[kBodyTorso] << w0, v0 + p0.cross(w0);
-  d.A0_WB[kBodyTorso] << 0, 0, 0, v0.cross(w0);
+  if (accel) d.A0_WB[kBodyTorso] << 0, 0, 0, v0.cross(w0);
 
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const Side s = static_cast<Side>(leg);
@@ -178,14 +184,14 @@ void forward_kinematics(const Model& model, const VecQ& q, const VecU& u, Data& 
     d.S.col(uh + 1) = revolute_axis(R1.col(1), p_hip);
     d.S.col(uh + 2) = revolute_axis(d.R_WB[th].col(2), p_hip);
     Vec6 V = d.V_WB[kBodyTorso];
-    Vec6 A = d.A0_WB[kBodyTorso];
+    Vec6 A = accel ? d.A0_WB[kBodyTorso] : Vec6::Zero();
     for (int k = 0; k < 3; ++k) {
       const Vec6 Su = d.S.col(uh + k) * u[uh + k];
-      A += crm(V, Su);
+      if (accel) A += crm(V, Su);
       V += Su;
     }
     d.V_WB[th] = V;
-    d.A0_WB[th] = A;
+    if (accel) d.A0_WB[th] = A;
     // Knee: pitch about the thigh's y at the thigh's end.
     const int qk = q_knee(s), uk = u_knee(s);
     const Vec3 p_knee = p_hip + d.R_WB[th] * model.body[sh].p_P_joint_m;
@@ -193,9 +199,28 @@ void forward_kinematics(const Model& model, const VecQ& q, const VecU& u, Data& 
     d.p_WB_m[sh] = p_knee;
     d.S.col(uk) = revolute_axis(d.R_WB[th].col(1), p_knee);
     const Vec6 Su = d.S.col(uk) * u[uk];
-    d.A0_WB[sh] = A + crm(V, Su);
+    if (accel) d.A0_WB[sh] = A + crm(V, Su);
     d.V_WB[sh] = V + Su;
   }
+}
+
+// Foot point of leg `leg` and its velocity (both kinematics functions).
+void foot_point(const Model& model, Data& d, int leg) noexcept {
+  const auto l = static_cast<std::size_t>(leg);
+  const auto shi = static_cast<std::size_t>(body_shank(static_cast<Side>(leg)));
+  d.p_W_foot_m[l] = d.p_WB_m[shi] + d.R_WB[shi] * model.p_shank_foot_m;
+  d.v_W_foot_mps[l] = point_velocity(d.V_WB[shi], d.p_W_foot_m[l]);
+}
+
+}  // namespace
+
+void feet_kinematics(const Model& model, const VecQ& q, const VecU& u, Data& d) noexcept {
+  chain(model, q, u, d, false);
+  for (int leg = 0; leg < kNumLegs; ++leg) foot_point(model, d, leg);
+}
+
+void forward_kinematics(const Model& model, const VecQ& q, const VecU& u, Data& d) noexcept {
+  chain(model, q, u, d, true);
 
   // CoMs, whole-body CoM and its Jacobian, angular momentum.
   d.com_W_m.setZero();
@@ -231,13 +256,12 @@ void forward_kinematics(const Model& model, const VecQ& q, const VecU& u, Data& 
     const auto l = static_cast<std::size_t>(leg);
     const int sh = body_shank(static_cast<Side>(leg));
     const auto shi = static_cast<std::size_t>(sh);
-    const Vec3 pf = d.p_WB_m[shi] + d.R_WB[shi] * model.p_shank_foot_m;
-    d.p_W_foot_m[l] = pf;
+    foot_point(model, d, leg);
+    const Vec3& pf = d.p_W_foot_m[l];
     point_jacobian(d, sh, pf, d.J_foot[l]);
     for (int k = 0; k < kNu; ++k) {
       d.Jw_shank[l].col(k) = supports(kDofBody[k], sh) ? Vec3(d.S.col(k).head<3>()) : Vec3::Zero();
     }
-    d.v_W_foot_mps[l] = point_velocity(d.V_WB[shi], pf);
     d.Jdotu_foot_mps2[l] = point_accel(d.V_WB[shi], d.A0_WB[shi], pf);
     d.Jdotu_shank_radps2[l] = d.A0_WB[shi].head<3>();
   }

@@ -93,6 +93,13 @@ struct Data {
 /// into d.q). Real-time safe.
 void forward_kinematics(const Model& model, const VecQ& q, const VecU& u, Data& d) noexcept;
 
+/// The feet only: fills d.q, d.u, the bodies' R_WB, p_WB_m, S, V_WB and the
+/// feet's p_W_foot_m and v_W_foot_mps, by the same operations as
+/// forward_kinematics (bit for bit); everything else in `d` is left as it was.
+/// About a third of forward_kinematics' work (no Jacobians, CoM, momentum or
+/// accelerations). Real-time safe.
+void feet_kinematics(const Model& model, const VecQ& q, const VecU& u, Data& d) noexcept;
+
 /// Composite-rigid-body algorithm: d.M. Needs forward_kinematics. Real-time safe.
 void mass_matrix(const Model& model, Data& d) noexcept;
 
