@@ -133,6 +133,7 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
       to_h(e.v_W_foot_mps[sw], in.pdot_swing_mps);
       in.p_swing_m[2] = e.p_W_foot_m[sw].z() - e.p_W_foot_m[st].z();
       in.pdot_swing_mps[2] = e.v_W_foot_mps[sw].z();
+      if (tel_.v_cmd_mps <= cfg_.reach_bound_max_v_des_mps) in.max_step_ahead_of_com_m = cfg_.max_step_ahead_of_com_m;
     } else {
       in.time_in_phase_s = tel_.time_in_phase_s;
     }

@@ -224,6 +224,39 @@ TEST(ExperimentRunner, WalkingSurvivesAnEarlyRightForwardPush) {
   EXPECT_GE(after, 4);
 }
 
+// The sweep's 0 deg, 0.0 s cell: a forward push at the start of the left
+// swing. The single-support search put the left foot 0.26 m ahead of the CoM
+// (the 0.0-0.63 tables allow x_td to 0.65 m); the swing knee straightened at
+// 15 rad/s and the supervisor tripped (19 N s survived, 20 tripped). With the
+// walk controller's max_step_ahead_of_com_m (0.24 m) 20 N s is survived
+// (checked to trip with the key at 0).
+TEST(ExperimentRunner, WalkingSurvivesAnEarlyForwardPush) {
+  sh::Scenario sc;
+  std::string err;
+  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/walk_push.json", sc,
+                               &err)) << err;
+  ASSERT_EQ(sc.pushes.size(), 1u);
+  sh::PushSpec& p = sc.pushes[0];
+  ASSERT_TRUE(p.at_phase);
+  ASSERT_EQ(p.occurrence, 5);
+  p.delay_s = 0.0;
+  p.duration_s = 0.1;
+  p.force_W_N = {20.0 / p.duration_s, 0.0, 0.0};
+  ex::RunOptions o = options(ex::StandKind::kPolicy);
+  o.trace_every = 0;
+  o.end_after_push_s = 3.0;
+  ex::RunResult r;
+  ASSERT_TRUE(ex::run(sc, o, &r, &err)) << err;
+  ASSERT_EQ(r.sim.pushes.size(), 1u);
+  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
+  EXPECT_FALSE(r.tripped) << r.trip_reason;
+  EXPECT_EQ(r.final_mode, "walk");
+  EXPECT_NEAR(r.t_end_s, r.first_push_s + 3.0, 0.0051);
+  int after = 0;
+  for (const ex::WalkEvent& e : r.walk_events) after += (e.touchdown && e.t_s > r.first_push_s) ? 1 : 0;
+  EXPECT_GE(after, 4);
+}
+
 namespace {
 class AllocCounter final : public ex::CycleObserver {
  public:

@@ -153,6 +153,31 @@ TEST(Coordinator, CoronalMirrorIsHandledInside) {
   }
 }
 
+// The reach bound (CoordinatorInputs::max_step_ahead_of_com_m): the chosen
+// x_td is at most the bound (plus one x_td cell: the scan's breakpoints inside
+// the cell that straddles it carry only part of the penalty) ahead of the
+// CoM's predicted place at the chosen t_td; and the bound does bind (the
+// unbounded search chooses longer steps for many of these states).
+TEST(Coordinator, ReachBoundKeepsTheStepWithinReachOfTheCom) {
+  Fixture f;
+  std::mt19937 rng(11);
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs free_out, out;
+  const double d = 0.1, cell = 0.05, w2 = stride::tables::kOmegaSq_1ps2;
+  int bound = 0;
+  for (int i = 0; i < 300; ++i) {
+    CoordinatorInputs in = random_single(rng);
+    (void)f.c.step(in, ws, free_out);
+    in.max_step_ahead_of_com_m = d;
+    (void)f.c.step(in, ws, out);
+    auto reach = [&](double t) { return in.c_m[0] + in.cdot_mps[0] * t + 0.5 * w2 * in.c_m[0] * t * t + d; };
+    if (free_out.x_td_m > reach(free_out.t_decision_s) + cell) ++bound;
+    if (reach(out.t_decision_s) < f.c.xtd_min(in.sagittal_index) + cell) continue;  // no node within reach
+    EXPECT_LE(out.x_td_m, reach(out.t_decision_s) + cell + 1e-4) << i;
+  }
+  EXPECT_GT(bound, 30);
+}
+
 TEST(Coordinator, LipmAccelerationsFromThePolicyTorques) {
   Fixture f;
   std::mt19937 rng(5);

@@ -742,7 +742,8 @@ void Coordinator::fits_single(const MirroredState& m, const Sag& S, const Tails&
 }
 
 void Coordinator::scan_single(const MirroredState& m, const Sag& S, const Tails& tl, float s, CoordinatorWorkspace& ws,
-                              CoordinatorOutputs& out, float* t_best, float* x_best, float* y_best) const noexcept {
+                              CoordinatorOutputs& out, float* t_best, float* x_best, float* y_best,
+                              float reach_m) const noexcept {
   const float tsw = static_cast<float>(cfg_.swing_terminal_s);
   const float capv = static_cast<float>(cfg_.swing_terminal_value_cap);
   CoordinatorWorkspace::ScanAxis& ax = ws.scan[0];
@@ -772,6 +773,9 @@ void Coordinator::scan_single(const MirroredState& m, const Sag& S, const Tails&
   const float ymin = cor_single_.axis_min(3), ystep = cor_single_.axis_step(3);
   const float exmin = swing_[0].axis_min(0), exstep = swing_[0].axis_step(0);
   const float eymin = swing_[1].axis_min(0), eystep = swing_[1].axis_step(0);
+  const float reach = static_cast<float>(reach_m);
+  const float penalty = static_cast<float>(cfg_.reach_penalty);
+  const float w2f = static_cast<float>(cfg_.omega_sq_1ps2);
 
   // The exact minimum over x_td and y_td at one t (positions on each table's t axis).
   struct At {
@@ -813,6 +817,13 @@ void Coordinator::scan_single(const MirroredState& m, const Sag& S, const Tails&
     At r{};
     const float* stx = row_at(S.single, sc, sv, ps, ax);
     const float* sty = row_at(cor_single_, rc, rv, pr, ay);
+    if (reach > 0.0f) {  // x_td beyond the leg's reach from the CoM at t: penalised
+      const float xr = m.cx + m.vx * t + 0.5f * w2f * m.cx * t * t + reach;
+      float* b = ax.bounded.data();
+      for (int j = 0; j < ax.n_u; ++j)
+        b[j] = stx[j] + ((xmin + xstep * static_cast<float>(j)) > xr ? penalty : 0.0f);
+      stx = b;
+    }
     if (t < tsw) {
       const Parabola qx = terminal_parabola(0, m.vpx, t), qy = terminal_parabola(1, m.vpy, t);
       // In u = x_td: e = p - u, so q(u) = v0 + a (u - (p - e0))^2.
@@ -892,7 +903,7 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
   if (cfg_.search == CoordinatorConfig::Search::kFits) {
     fits_single(m, S, tl, s, ws, out, o, &t_best, &x_best, &y_best);
   } else {
-    scan_single(m, S, tl, s, ws, out, &t_best, &x_best, &y_best);
+    scan_single(m, S, tl, s, ws, out, &t_best, &x_best, &y_best, static_cast<float>(in.max_step_ahead_of_com_m));
     const float kz[2] = {m.pz, m.vpz};
     o[4] |= swing_[2].locate_leading(kz).out_of_range;
   }

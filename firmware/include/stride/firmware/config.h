@@ -103,6 +103,17 @@ struct WalkConfig {
   /// 0.8 walk 11 % fast and 1.1 fall after a switch from 0.56; at 0.56 it raises
   /// the push-sweep mean from 26.3 to 35.7 N s (min 13 -> 15, cells < 20 N s 25 -> 8).
   double attitude_priority_max_v_des_mps = 0.7;
+  /// Single support: the coordinator searches x_td only up to this far ahead of
+  /// the CoM's predicted place at touchdown (CoordinatorInputs::
+  /// max_step_ahead_of_com_m; m; 0 = off), while the commanded speed is at most
+  /// reach_bound_max_v_des_mps. Why: the 0.0-0.63 tables allow steps the leg
+  /// cannot reach; a 20 N s forward push at left lift-off put the foot 0.26 m
+  /// ahead of the CoM and the straightening swing knee tripped the supervisor.
+  /// The fast tables keep their steps within reach by their grid (c_m <= 0.19
+  /// m), and walk 1.1 m/s landing 0.215 m ahead: there the bound (0.24-0.26)
+  /// made the switch from 0.56 unsteady.
+  double max_step_ahead_of_com_m = 0.24;
+  double reach_bound_max_v_des_mps = 0.7;
   double min_clearance_m = 0.01;       ///< the swing foot must have risen this high before a touchdown counts
   double max_swing_s = 1.0;            ///< a swing longer than this is a controller fault
   double max_double_support_s = 1.0;   ///< so is a double support longer than this while walking

@@ -153,6 +153,9 @@ struct CoordinatorConfig {
   /// so that t_td* can count down between table layers. false: t_td* is
   /// always a scan sample (the minimum of the summed tables).
   bool scan_refine = true;
+  /// kTableScan: value units added to a touchdown place beyond the reach bound
+  /// (CoordinatorInputs::max_step_ahead_of_com_m).
+  double reach_penalty = 100.0;
 };
 
 enum class Phase : std::uint8_t { kSingleSupport = 0, kDoubleSupport = 1 };
@@ -175,6 +178,15 @@ struct CoordinatorInputs {
   /// [0, max(0, t_t_max - time_in_phase_s)], so double support ends within
   /// t_t_max of touchdown whatever the tables prefer.
   double time_in_phase_s = -1.0;
+  /// Single support, kTableScan: x_td is searched only up to this far ahead of
+  /// the CoM's predicted place at each t_td sample (LIPM to second order,
+  /// c + cdot t + omega^2 c t^2 / 2; m); places beyond it cost reach_penalty
+  /// more. <= 0: no bound. Why: the 0.0-0.63 m/s tables allow steps the leg
+  /// cannot reach (x_td to 0.65 m): after a 20 N s forward push at left
+  /// lift-off the search put the foot 0.26 m ahead of the CoM, the swing knee
+  /// straightened at 15 rad/s and the supervisor tripped. The caller schedules
+  /// it (the fast tables' grid already keeps the steps within reach).
+  double max_step_ahead_of_com_m = 0.0;
 };
 
 /// Values of the five subsystems (double support: sagittal, coronal only).
@@ -243,6 +255,7 @@ struct CoordinatorWorkspace {
     std::array<std::uint8_t, kMaxScanNodes> bj{};  ///< decision-axis cell
     std::array<float, kMaxScanNodes> bf{};         ///< and fraction
     std::array<float, kMaxScanNodes> stance{};     ///< V_s (V_r) at the decision nodes, between t nodes
+    std::array<float, kMaxScanNodes> bounded{};    ///< the stance row with the reach penalty (x only)
     std::array<float, kMaxScanNodes> swing{};      ///< V_x (V_y) at the swing e nodes e0..
     std::array<int, 2> node_idx{-1, -1};           ///< t nodes of the two cached stance rows
     std::array<std::array<float, kMaxScanNodes>, 2> node_row{};  ///< V_s (V_r) at a t node
@@ -321,7 +334,8 @@ class Coordinator {
   Status step_single(const CoordinatorInputs& in, CoordinatorWorkspace& ws, CoordinatorOutputs& out) const noexcept;
   /// kTableScan's search: the minimum (t_td, x_td, y_td mirrored) and the per-t outputs.
   void scan_single(const MirroredState& m, const Sag& S, const Tails& tl, float s, CoordinatorWorkspace& ws,
-                   CoordinatorOutputs& out, float* t_best, float* x_best, float* y_best) const noexcept;
+                   CoordinatorOutputs& out, float* t_best, float* x_best, float* y_best,
+                   float reach_m) const noexcept;
   /// kFits' search (the paper's method with re-ranking and polish).
   void fits_single(const MirroredState& m, const Sag& S, const Tails& tl, float s, CoordinatorWorkspace& ws,
                    CoordinatorOutputs& out, bool* oor, float* t_best, float* x_best, float* y_best) const noexcept;
