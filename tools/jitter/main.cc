@@ -8,6 +8,8 @@
 // firmware library's FakeNodes adapter on in-process buses, answered by a
 // non-RT responder thread. The firmware's side is exactly what runs on the robot
 // except that the buses are in-process instead of SocketCAN.
+#include <pthread.h>
+#include <sched.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -230,6 +232,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"sim", "fake"}));
   app.add_flag("--walk", walk, "send start walking once standing (exercises the walk mode)");
   app.add_flag("--no-cyclictest", no_cyclictest, "skip the cyclictest reference run");
+  bool busy_poll = false;
+  app.add_flag("--busy-poll", busy_poll,
+               "keep the RT CPU out of idle: a SCHED_IDLE thread spins there (no memory traffic) for the whole run, "
+               "as idle=poll would on the robot; on a VM an idle vCPU is halted and its core lent out");
   bool no_replay = false;
   app.add_flag("--no-replay", no_replay,
                "with --walk: skip the real-time replay of the recorded walk without the simulator");
@@ -447,6 +453,26 @@ int main(int argc, char** argv) {
     });
   }
 
+  // --busy-poll: the spinner runs whenever the RT thread sleeps; the RT thread preempts it.
+  std::atomic<bool> spin_done{false};
+  std::thread spinner;
+  if (busy_poll) {
+    spinner = std::thread([&] {
+      if (cfg.rt.cpu >= 0) {
+        cpu_set_t set;
+        CPU_ZERO(&set);
+        CPU_SET(cfg.rt.cpu, &set);
+        (void)pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
+      }
+      sched_param sp{};
+      (void)pthread_setschedparam(pthread_self(), SCHED_IDLE, &sp);
+      while (!spin_done.load(std::memory_order_relaxed)) {
+#if defined(__x86_64__) || defined(__i386__)
+        __builtin_ia32_pause();
+#endif
+      }
+    });
+  }
   std::thread rt_thread([&] {
     fw::setup_rt_thread(cfg.rt, rt);
     (void)cycle.activate(fw::monotonic_ns());
@@ -494,11 +520,14 @@ int main(int argc, char** argv) {
   }
 #endif
   if (!no_cyclictest) ct = run_cyclictest(period_us, cfg.rt.priority, cfg.rt.cpu, duration_s);
+  spin_done.store(true);
+  if (spinner.joinable()) spinner.join();
 
   const auto& trip = cycle.supervisor().last_trip();
-  std::printf("stride-jitter: %.1f s at %d us period, SCHED_FIFO %d, CPU %d%s, robot=%s (in-process CAN)\n"
+  std::printf("stride-jitter: %.1f s at %d us period, SCHED_FIFO %d, CPU %d%s%s, robot=%s (in-process CAN)\n"
               "  stand controller: %s\n",
-              duration_s, period_us, cfg.rt.priority, cfg.rt.cpu, rt.degraded() ? " (DEGRADED RT)" : "", robot.c_str(),
+              duration_s, period_us, cfg.rt.priority, cfg.rt.cpu, rt.degraded() ? " (DEGRADED RT)" : "",
+              busy_poll ? ", busy-poll" : "", robot.c_str(),
               stand_ctrl->name());
   std::printf("  final mode %s%s%s; %llu cycles, %llu overruns (max %u in a row), %llu missed periods\n",
               fw::to_string(cycle.mode()), trip.verdict.tripped() ? ", trip: " : "",
