@@ -22,8 +22,9 @@ sh::Scenario standing_push(double impulse_Ns, double dir_deg, double duration_s 
   const double f = impulse_Ns / p.duration_s, a = dir_deg * M_PI / 180.0;
   p.force_W_N = {f * std::cos(a), f * std::sin(a), 0.0};
   std::string err;
-  EXPECT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/stand_push_forward.json",
-                               sc, &err)) << err;
+  EXPECT_TRUE(sh::loadScenario(
+      std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/stand_push_forward.json", sc, &err))
+      << err;
   sc.duration_s = duration_s;
   sc.pushes = {p};
   return sc;
@@ -34,6 +35,38 @@ ex::RunOptions options(ex::StandKind k) {
   o.stand = k;
   o.trace_every = 10;
   return o;
+}
+// walk_push.json with its push replaced by `impulse_Ns` toward `dir_deg` (0 =
+// forward, 90 = left) over 0.1 s at the start of the 5th left swing (0.0 s
+// after the lift-off); the robot must walk on: no fall, no trip, still in walk
+// mode 3 s later, at least 4 touchdowns after the push.
+void expect_walks_on_after_early_push(double impulse_Ns, double dir_deg) {
+  sh::Scenario sc;
+  std::string err;
+  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/walk_push.json",
+                               sc, &err))
+      << err;
+  ASSERT_EQ(sc.pushes.size(), 1u);
+  sh::PushSpec& p = sc.pushes[0];
+  ASSERT_TRUE(p.at_phase);
+  ASSERT_EQ(p.occurrence, 5);
+  p.delay_s = 0.0;
+  p.duration_s = 0.1;
+  const double f = impulse_Ns / p.duration_s, a = dir_deg * M_PI / 180.0;
+  p.force_W_N = {f * std::cos(a), f * std::sin(a), 0.0};
+  ex::RunOptions o = options(ex::StandKind::kPolicy);
+  o.trace_every = 0;
+  o.end_after_push_s = 3.0;
+  ex::RunResult r;
+  ASSERT_TRUE(ex::run(sc, o, &r, &err)) << err;
+  ASSERT_EQ(r.sim.pushes.size(), 1u);
+  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
+  EXPECT_FALSE(r.tripped) << r.trip_reason;
+  EXPECT_EQ(r.final_mode, "walk");
+  EXPECT_NEAR(r.t_end_s, r.first_push_s + 3.0, 0.0051);
+  int after = 0;
+  for (const ex::WalkEvent& e : r.walk_events) after += (e.touchdown && e.t_s > r.first_push_s) ? 1 : 0;
+  EXPECT_GE(after, 4);
 }
 }  // namespace
 
@@ -74,8 +107,9 @@ namespace {
 sh::Scenario walking(double v_des_mps, double duration_s, std::vector<sh::CommandSpec> more = {}) {
   sh::Scenario sc;
   std::string err;
-  EXPECT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/demo_walk.json", sc,
-                               &err)) << err;
+  EXPECT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/demo_walk.json",
+                               sc, &err))
+      << err;
   sc.duration_s = duration_s;
   sc.pushes.clear();
   sh::CommandSpec v;
@@ -93,8 +127,14 @@ sh::Scenario walking(double v_des_mps, double duration_s, std::vector<sh::Comman
 double mean_speed(const ex::RunResult& r, double t0, double t1) {
   double x0 = NAN, x1 = NAN, ta = 0, tb = 0;
   for (const auto& row : r.trace) {
-    if (std::isnan(x0) && row.t_s >= t0) { x0 = row.com_m[0]; ta = row.t_s; }
-    if (row.t_s <= t1) { x1 = row.com_m[0]; tb = row.t_s; }
+    if (std::isnan(x0) && row.t_s >= t0) {
+      x0 = row.com_m[0];
+      ta = row.t_s;
+    }
+    if (row.t_s <= t1) {
+      x1 = row.com_m[0];
+      tb = row.t_s;
+    }
   }
   return (x1 - x0) / (tb - ta);
 }
@@ -138,8 +178,9 @@ TEST(ExperimentRunner, StopEndsInStandWithoutFalling) {
 TEST(ExperimentRunner, WalkingRecoversA30NsSidePush) {
   sh::Scenario sc;
   std::string err;
-  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/demo_walk.json", sc,
-                               &err)) << err;
+  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/demo_walk.json",
+                               sc, &err))
+      << err;
   sc.duration_s = 9.0;
   ex::RunResult r;
   ASSERT_TRUE(ex::run(sc, options(ex::StandKind::kPolicy), &r, &err)) << err;
@@ -158,34 +199,7 @@ TEST(ExperimentRunner, WalkingRecoversA30NsSidePush) {
 // the walk controller's min_planned_swing_s / abort_unclear_swing /
 // latch_touchdown_x_s and the low level's attitude_priority, 18 N s is
 // survived (the push sweep's cell: 44 N s).
-TEST(ExperimentRunner, WalkingSurvivesAnEarlyLeftBackPush) {
-  sh::Scenario sc;
-  std::string err;
-  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/walk_push.json", sc,
-                               &err)) << err;
-  ASSERT_EQ(sc.pushes.size(), 1u);
-  sh::PushSpec& p = sc.pushes[0];
-  ASSERT_TRUE(p.at_phase);
-  ASSERT_EQ(p.occurrence, 5);
-  p.delay_s = 0.0;
-  p.duration_s = 0.1;
-  const double f = 18.0 / p.duration_s, a = 112.5 * M_PI / 180.0;
-  p.force_W_N = {f * std::cos(a), f * std::sin(a), 0.0};
-  ex::RunOptions o = options(ex::StandKind::kPolicy);
-  o.trace_every = 1;
-  o.end_after_push_s = 3.0;
-  ex::RunResult r;
-  ASSERT_TRUE(ex::run(sc, o, &r, &err)) << err;
-  ASSERT_EQ(r.sim.pushes.size(), 1u);
-  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
-  EXPECT_FALSE(r.tripped) << r.trip_reason;
-  EXPECT_EQ(r.final_mode, "walk");
-  EXPECT_NEAR(r.t_end_s, r.first_push_s + 3.0, 0.0051);
-  // It walked on: at least 4 touchdowns after the push.
-  int after = 0;
-  for (const ex::WalkEvent& e : r.walk_events) after += (e.touchdown && e.t_s > r.first_push_s) ? 1 : 0;
-  EXPECT_GE(after, 4);
-}
+TEST(ExperimentRunner, WalkingSurvivesAnEarlyLeftBackPush) { expect_walks_on_after_early_push(18.0, 112.5); }
 
 // A sweep minimum cell of session 3 (issue 9): a right-forward (292.5 deg)
 // push at the start of the left swing (0.0 s after the 5th left lift-off,
@@ -197,31 +211,7 @@ TEST(ExperimentRunner, WalkingSurvivesAnEarlyLeftBackPush) {
 // (the trailing foot lifts once its knee is straighter than 0.3 rad) 20 N s is
 // survived (checked to trip with liftoff_knee_rad = 0).
 TEST(ExperimentRunner, WalkingSurvivesAnEarlyRightForwardPush) {
-  sh::Scenario sc;
-  std::string err;
-  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/walk_push.json", sc,
-                               &err)) << err;
-  ASSERT_EQ(sc.pushes.size(), 1u);
-  sh::PushSpec& p = sc.pushes[0];
-  ASSERT_TRUE(p.at_phase);
-  ASSERT_EQ(p.occurrence, 5);
-  p.delay_s = 0.0;
-  p.duration_s = 0.1;
-  const double f = 20.0 / p.duration_s, a = 292.5 * M_PI / 180.0;
-  p.force_W_N = {f * std::cos(a), f * std::sin(a), 0.0};
-  ex::RunOptions o = options(ex::StandKind::kPolicy);
-  o.trace_every = 0;
-  o.end_after_push_s = 3.0;
-  ex::RunResult r;
-  ASSERT_TRUE(ex::run(sc, o, &r, &err)) << err;
-  ASSERT_EQ(r.sim.pushes.size(), 1u);
-  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
-  EXPECT_FALSE(r.tripped) << r.trip_reason;
-  EXPECT_EQ(r.final_mode, "walk");
-  EXPECT_NEAR(r.t_end_s, r.first_push_s + 3.0, 0.0051);
-  int after = 0;
-  for (const ex::WalkEvent& e : r.walk_events) after += (e.touchdown && e.t_s > r.first_push_s) ? 1 : 0;
-  EXPECT_GE(after, 4);
+  expect_walks_on_after_early_push(20.0, 292.5);
 }
 
 // The sweep's 0 deg, 0.0 s cell: a forward push at the start of the left
@@ -230,32 +220,7 @@ TEST(ExperimentRunner, WalkingSurvivesAnEarlyRightForwardPush) {
 // 15 rad/s and the supervisor tripped (19 N s survived, 20 tripped). With the
 // walk controller's max_step_ahead_of_com_m (0.24 m) 20 N s is survived
 // (checked to trip with the key at 0).
-TEST(ExperimentRunner, WalkingSurvivesAnEarlyForwardPush) {
-  sh::Scenario sc;
-  std::string err;
-  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/walk_push.json", sc,
-                               &err)) << err;
-  ASSERT_EQ(sc.pushes.size(), 1u);
-  sh::PushSpec& p = sc.pushes[0];
-  ASSERT_TRUE(p.at_phase);
-  ASSERT_EQ(p.occurrence, 5);
-  p.delay_s = 0.0;
-  p.duration_s = 0.1;
-  p.force_W_N = {20.0 / p.duration_s, 0.0, 0.0};
-  ex::RunOptions o = options(ex::StandKind::kPolicy);
-  o.trace_every = 0;
-  o.end_after_push_s = 3.0;
-  ex::RunResult r;
-  ASSERT_TRUE(ex::run(sc, o, &r, &err)) << err;
-  ASSERT_EQ(r.sim.pushes.size(), 1u);
-  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
-  EXPECT_FALSE(r.tripped) << r.trip_reason;
-  EXPECT_EQ(r.final_mode, "walk");
-  EXPECT_NEAR(r.t_end_s, r.first_push_s + 3.0, 0.0051);
-  int after = 0;
-  for (const ex::WalkEvent& e : r.walk_events) after += (e.touchdown && e.t_s > r.first_push_s) ? 1 : 0;
-  EXPECT_GE(after, 4);
-}
+TEST(ExperimentRunner, WalkingSurvivesAnEarlyForwardPush) { expect_walks_on_after_early_push(20.0, 0.0); }
 
 namespace {
 class AllocCounter final : public ex::CycleObserver {
@@ -300,8 +265,9 @@ TEST(ExperimentRunner, WalkingCyclesDoNotTouchTheHeap) {
 TEST(ExperimentRunner, WalkEventsAndTheCoordinatorsSearchAfterAPush) {
   sh::Scenario sc;
   std::string err;
-  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/demo_walk.json", sc,
-                               &err)) << err;
+  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/demo_walk.json",
+                               sc, &err))
+      << err;
   ex::RunOptions o = options(ex::StandKind::kPolicy);
   o.trace_every = 1;
   o.fig4_after_push_s = 0.1;
@@ -348,7 +314,8 @@ TEST(ExperimentRunner, WalkEventsAndTheCoordinatorsSearchAfterAPush) {
       kb = k;
     }
   }
-  const double lo = f.samples[kb > 0 ? kb - 1 : kb].t_td_s, hi = f.samples[std::min(kb + 1, f.samples.size() - 1)].t_td_s;
+  const double lo = f.samples[kb > 0 ? kb - 1 : kb].t_td_s,
+               hi = f.samples[std::min(kb + 1, f.samples.size() - 1)].t_td_s;
   EXPECT_GE(f.t_decision_s, lo - 1e-6);
   EXPECT_LE(f.t_decision_s, hi + 1e-6);
 }
