@@ -159,7 +159,7 @@ int main(int argc, char** argv) {
     cpu.push_back(c);
     wall.push_back(timer.wall_us[n - rows + i]);
     // A cycle whose phase differs from the previous one's is a lift-off or touchdown
-    // cycle: the walk controller runs the coordinator a second time in it.
+    // cycle (a lift-off cycle runs the coordinator a second time, in the new phase).
     const bool transition = i > 0 && r.trace[i - 1].mode == 3 && r.trace[i - 1].walk_phase != r.trace[i].walk_phase;
     if (transition) cpu_transition.push_back(c);
     else (r.trace[i].walk_phase == 0 ? cpu_single : cpu_double).push_back(c);
@@ -175,7 +175,7 @@ int main(int argc, char** argv) {
               pct(cpu_single, 99), pct(cpu_single, 99.9), pct(cpu_single, 100), cpu_single.size());
   std::printf("  CPU, double support %9.1f %9.1f %9.1f %9.1f  (%zu cycles)\n", pct(cpu_double, 50),
               pct(cpu_double, 99), pct(cpu_double, 99.9), pct(cpu_double, 100), cpu_double.size());
-  std::printf("  CPU, phase changes %9.1f %9.1f %9.1f %9.1f  (%zu lift-off/touchdown cycles: two coordinator passes)\n",
+  std::printf("  CPU, phase changes %9.1f %9.1f %9.1f %9.1f  (%zu lift-off/touchdown cycles; a lift-off runs the coordinator twice)\n",
               pct(cpu_transition, 50), pct(cpu_transition, 99), pct(cpu_transition, 99.9), pct(cpu_transition, 100),
               cpu_transition.size());
   if (!timer.floor_cpu_us.empty()) {
