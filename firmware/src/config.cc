@@ -183,6 +183,9 @@ FirmwareConfig walk(const json& root) {
     c.rt.lock_memory = r.boolean("lock_memory", true);
     c.rt.stack_prefault_bytes = static_cast<std::uint32_t>(r.integer("stack_prefault_kib", 0, 65536, 256) * 1024);
     c.rt.require_rt = r.boolean("require_rt", false);
+    c.rt.warm_lead_us = static_cast<std::uint32_t>(r.integer("warm_lead_us", 0, 2000, 0));
+    if (static_cast<std::int64_t>(c.rt.warm_lead_us) * 1000 >= c.period_ns / 2)
+      throw Fail{"/rt/warm_lead_us", "must be shorter than half the period"};
     r.done();
   }
   {  // log

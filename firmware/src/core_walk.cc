@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <new>
 
 namespace stride::firmware {
 
@@ -19,7 +20,24 @@ constexpr int idx(cp::Side s) noexcept { return s == cp::Side::kLeft ? 0 : 1; }
 }  // namespace
 
 CoreWalkController::CoreWalkController(const cp::Coordinator* coordinator, const WalkConfig& config)
-    : coord_(coordinator), cfg_(config), est_(model_), ll_(model_) {}
+    : coord_(coordinator), cfg_(config), est_(model_), ll_(model_) {
+  dry_.storage = ::operator new(sizeof(CoreWalkController), std::align_val_t{alignof(CoreWalkController)});
+}
+
+CoreWalkController::DryCopy::~DryCopy() {
+  if (live != nullptr) live->~CoreWalkController();
+  if (storage != nullptr) ::operator delete(storage, std::align_val_t{alignof(CoreWalkController)});
+}
+
+void CoreWalkController::warm(const ControlContext& next) noexcept {
+  if (!ready_ || dry_.storage == nullptr) return;
+  if (dry_.live != nullptr) dry_.live->~CoreWalkController();
+  // The copy's estimator and low level refer to this object's model (a const
+  // reference copied with them); it lives no longer than this object.
+  dry_.live = new (dry_.storage) CoreWalkController(*this);
+  Torques scratch{};
+  (void)dry_.live->step(next, scratch);
+}
 
 void CoreWalkController::convert(const ControlContext& ctx) noexcept { to_core_measurements(ctx, em_); }
 

@@ -53,6 +53,10 @@ Status FirmwareCycle::activate(std::int64_t now_ns) noexcept {
   return Status::kOk;
 }
 
+void FirmwareCycle::warm(std::int64_t next_ns) noexcept {
+  if ((mode_ == Mode::kStand || mode_ == Mode::kWalk) && ctrl_ != nullptr) ctrl_->warm(context(next_ns));
+}
+
 ControlContext FirmwareCycle::context(std::int64_t now_ns) const noexcept {
   ControlContext c;
   c.m = &m_;

@@ -172,7 +172,8 @@ int main(int argc, char** argv) {
       // safe-stopped on the overruns by then) rather than wait out a timeout per cycle.
       stats = fw::run_lockstep(cycle, io, cfg.period_ns, g_stop, max_cycles, 1'000'000'000, nullptr, 5);
     } else {
-      stats = fw::run_realtime(cycle, cfg.period_ns, g_stop, max_cycles, nullptr, rt.degraded() || no_rt);
+      stats = fw::run_realtime(cycle, cfg.period_ns, g_stop, max_cycles, nullptr, rt.degraded() || no_rt,
+                               static_cast<std::int64_t>(cfg.rt.warm_lead_us) * 1000);
     }
     cycle.deactivate(lockstep ? 0 : fw::monotonic_ns());
   });

@@ -96,18 +96,26 @@ Percentiles percentiles(std::vector<std::int32_t> s) {
 }
 
 LoopStats run_realtime(FirmwareCycle& cycle, std::int64_t period_ns, const std::atomic<bool>& stop,
-                       std::uint64_t max_cycles, TimingRecorder* recorder, bool degraded_rt) noexcept {
+                       std::uint64_t max_cycles, TimingRecorder* recorder, bool degraded_rt,
+                       std::int64_t warm_lead_ns) noexcept {
   LoopStats st;
   CycleTiming timing;
   timing.degraded_rt = degraded_rt;
   std::uint32_t consecutive = 0;
   std::int64_t next = monotonic_ns() + period_ns;
   while (!stop.load(std::memory_order_relaxed) && (max_cycles == 0 || st.cycles < max_cycles)) {
-    const timespec ts = to_timespec(next);
+    const std::int64_t wake_at = next - warm_lead_ns;
+    const timespec ts = to_timespec(wake_at);
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
     }
-    const std::int64_t wake = monotonic_ns();
-    const std::int64_t latency = wake - next;
+    std::int64_t wake = monotonic_ns();
+    const std::int64_t latency = wake - wake_at;
+    if (warm_lead_ns > 0) {
+      cycle.warm(next);
+      // Spin to the period (bounded: at most warm_lead_ns after a punctual wake).
+      for (wake = monotonic_ns(); wake < next; wake = monotonic_ns()) {
+      }
+    }
     timing.wake_latency_ns = static_cast<std::int32_t>(std::min<std::int64_t>(latency, INT32_MAX));
     timing.consecutive_overruns = consecutive;
     timing.overruns = st.overruns;

@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "alloc_guard.h"
 #include "runner.h"
 #include "stride/firmware/walk_replay.h"
 
@@ -55,4 +56,40 @@ TEST(WalkReplay, ARecordedWalkReplaysBitForBit) {
   const stride::firmware::ReplayResult other = stride::firmware::replay_walk(*rec, changed, 1);
   ASSERT_TRUE(other.ok) << other.error;
   EXPECT_GT(other.mismatches, 100u);
+}
+
+// ModeController::warm (the real-time loop's cache warm-up, rt.warm_lead_us):
+// a dry step on a copy. Called before every step of a replayed walk it changes
+// no torque of any step, and it does not touch the heap.
+TEST(WalkReplay, WarmUpBeforeEachStepChangesNothing) {
+  ex::RunOptions opt;
+  opt.firmware_config = STRIDE_FW_DEFAULT_CONFIG;
+  opt.trace_every = 0;
+  std::unique_ptr<stride::firmware::WalkRecorder> rec;
+  opt.wrap_walk = [&](stride::firmware::ModeController& inner) -> stride::firmware::ModeController* {
+    rec = std::make_unique<stride::firmware::WalkRecorder>(inner, 2000);
+    return rec.get();
+  };
+  ex::RunResult r;
+  std::string err;
+  ASSERT_TRUE(ex::run(walk_scenario(4.0), opt, &r, &err)) << err;
+  ASSERT_TRUE(rec);
+  ASSERT_GT(rec->steps.size(), 1000u);
+  std::uint64_t warm_allocations = 0;
+  std::size_t warmed = 0;
+  const stride::firmware::ReplayResult res = stride::firmware::replay_walk(
+      *rec, STRIDE_FW_DEFAULT_CONFIG, 1,
+      [&](int, std::size_t, const std::function<void()>& run_warm, const std::function<void()>& run_step) {
+        {
+          stride::test::AllocGuard guard;
+          run_warm();
+          warm_allocations += guard.allocations();
+        }
+        ++warmed;
+        run_step();
+      });
+  ASSERT_TRUE(res.ok) << res.error;
+  EXPECT_EQ(warmed, rec->steps.size());
+  EXPECT_EQ(res.mismatches, 0u);
+  EXPECT_EQ(warm_allocations, 0u);
 }

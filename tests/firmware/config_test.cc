@@ -106,6 +106,15 @@ TEST(FirmwareConfig, OutOfRangeNamesKeyPathAndLine) {
   EXPECT_NE(r.error.reason.find("outside [1, 99]"), std::string::npos) << r.error.reason;
 }
 
+TEST(FirmwareConfig, WarmLeadMustBeShorterThanHalfThePeriod) {
+  const auto ok = fw::parse_config(edited("\"priority\": 80", "\"priority\": 80, \"warm_lead_us\": 200"), "f.json");
+  ASSERT_TRUE(ok.config) << ok.error.message();
+  EXPECT_EQ(ok.config->rt.warm_lead_us, 200u);
+  const auto r = fw::parse_config(edited("\"priority\": 80", "\"priority\": 80, \"warm_lead_us\": 1500"), "f.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.path, "/rt/warm_lead_us");
+}
+
 TEST(FirmwareConfig, WrongType) {
   const std::string text = edited("\"v_des_mps\": 0.56", "\"v_des_mps\": \"fast\"");
   const auto r = fw::parse_config(text, "f.json");

@@ -232,6 +232,11 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"sim", "fake"}));
   app.add_flag("--walk", walk, "send start walking once standing (exercises the walk mode)");
   app.add_flag("--no-cyclictest", no_cyclictest, "skip the cyclictest reference run");
+  int warm_lead_us = -1;
+  app.add_option("--warm-lead-us", warm_lead_us,
+                 "wake this long before each period to warm the controller's caches (default: the configuration's "
+                 "rt.warm_lead_us; 0 = off)")
+      ->check(CLI::Range(0, 1000));
   bool busy_poll = false;
   app.add_flag("--busy-poll", busy_poll,
                "keep the RT CPU out of idle: a SCHED_IDLE thread spins there (no memory traffic) for the whole run, "
@@ -265,6 +270,7 @@ int main(int argc, char** argv) {
   for (auto& b : cfg.buses) b.kind = fw::BusKind::kInProcess;
   if (priority > 0) cfg.rt.priority = priority;
   if (cpu != -2) cfg.rt.cpu = cpu;
+  if (warm_lead_us >= 0) cfg.rt.warm_lead_us = static_cast<std::uint32_t>(warm_lead_us);
   const int period_us = static_cast<int>(cfg.period_ns / 1000);
 
   fw::RtSetupReport rt;
@@ -477,7 +483,8 @@ int main(int argc, char** argv) {
     fw::setup_rt_thread(cfg.rt, rt);
     (void)cycle.activate(fw::monotonic_ns());
     rt_start_ns.store(fw::monotonic_ns());
-    stats = fw::run_realtime(cycle, cfg.period_ns, stop, n_cycles, &rec, rt.degraded());
+    stats = fw::run_realtime(cycle, cfg.period_ns, stop, n_cycles, &rec, rt.degraded(),
+                             static_cast<std::int64_t>(cfg.rt.warm_lead_us) * 1000);
     cycle.deactivate(fw::monotonic_ns());
   });
   rt_thread.join();
@@ -506,10 +513,18 @@ int main(int argc, char** argv) {
       fw::setup_rt_thread(cfg.rt, ignored);
       std::int64_t next = fw::monotonic_ns();
       const fw::ReplayResult rr = fw::replay_walk(
-          *walk_recorder, cfg.walk, 1, [&](int, std::size_t, const std::function<void()>& run_step) {
+          *walk_recorder, cfg.walk, 1,
+          [&](int, std::size_t, const std::function<void()>& run_warm, const std::function<void()>& run_step) {
             next += cfg.period_ns;
-            const timespec ts{static_cast<time_t>(next / 1'000'000'000), static_cast<long>(next % 1'000'000'000)};
+            // The same warm-up as the loop's (rt.warm_lead_us): wake early, warm, spin to the period.
+            const std::int64_t wake_at = next - static_cast<std::int64_t>(cfg.rt.warm_lead_us) * 1000;
+            const timespec ts{static_cast<time_t>(wake_at / 1'000'000'000), static_cast<long>(wake_at % 1'000'000'000)};
             clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+            if (cfg.rt.warm_lead_us > 0) {
+              run_warm();
+              while (fw::monotonic_ns() < next) {
+              }
+            }
             const std::int64_t t0 = fw::monotonic_ns();
             run_step();
             replay_ns.push_back(static_cast<std::int32_t>(std::min<std::int64_t>(fw::monotonic_ns() - t0, INT32_MAX)));
@@ -527,7 +542,7 @@ int main(int argc, char** argv) {
   std::printf("stride-jitter: %.1f s at %d us period, SCHED_FIFO %d, CPU %d%s%s, robot=%s (in-process CAN)\n"
               "  stand controller: %s\n",
               duration_s, period_us, cfg.rt.priority, cfg.rt.cpu, rt.degraded() ? " (DEGRADED RT)" : "",
-              busy_poll ? ", busy-poll" : "", robot.c_str(),
+              busy_poll ? ", busy-poll" : (cfg.rt.warm_lead_us > 0 ? ", cache warm-up" : ""), robot.c_str(),
               stand_ctrl->name());
   std::printf("  final mode %s%s%s; %llu cycles, %llu overruns (max %u in a row), %llu missed periods\n",
               fw::to_string(cycle.mode()), trip.verdict.tripped() ? ", trip: " : "",

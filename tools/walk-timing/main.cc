@@ -81,7 +81,7 @@ void timed_replay(const stride::firmware::WalkRecorder& rec, const std::string& 
   stride::firmware::ComputeFloor floor;
   int calibrated_pass = -1;
   const stride::firmware::ReplayResult r =
-      stride::firmware::replay_walk(rec, config_path, passes, [&](int pass, std::size_t, const std::function<void()>& step) {
+      stride::firmware::replay_walk(rec, config_path, passes, [&](int pass, std::size_t, const std::function<void()>&, const std::function<void()>& step) {
         if (with_floor && pass == 1 && calibrated_pass < 0) {
           floor.calibrate(static_cast<std::int64_t>(pct(cpu, 50) * 1e3));
           calibrated_pass = pass;

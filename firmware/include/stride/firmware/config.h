@@ -74,6 +74,11 @@ struct RtConfig {
   bool lock_memory = true;    ///< mlockall(MCL_CURRENT | MCL_FUTURE)
   std::uint32_t stack_prefault_bytes = 256 * 1024;
   bool require_rt = false;    ///< true: refuse to run (instead of degraded mode) when RT setup fails
+  /// The loop wakes this long before each period, lets the active controller
+  /// warm its caches (ModeController::warm), then spins to the period; 0 = off.
+  /// Why: after a sleep the controller's tables and code are cold (on the 2-core
+  /// VM the walk step's real-time p99.9 was 136 us cold, 39 us warmed, 200 us lead).
+  std::uint32_t warm_lead_us = 0;
 };
 
 /// Tunables of walk mode's gait state machine (CoreWalkController, core_walk.h);

@@ -44,6 +44,11 @@ class ModeController {
   virtual void request_stop() noexcept {}
   /// True when a requested stop is complete (default: at once). RT-safe.
   [[nodiscard]] virtual bool stopped() const noexcept { return true; }
+  /// Brings what the next step() reads into the caches without changing this
+  /// controller's state or output (e.g. a dry step on a copy); `next` is the next
+  /// cycle's context with the last measurements. Called by the real-time loop
+  /// RtConfig::warm_lead_us before each period (default: nothing). RT-safe.
+  virtual void warm(const ControlContext& next) noexcept { (void)next; }
 };
 
 /// Safe stop (real, not an adapter): joint damping tau = -kd qd plus the torque

@@ -63,12 +63,27 @@ class CoreWalkController final : public ModeController {
   stride::core::Status step(const ControlContext& ctx, Torques& tau_out) noexcept override;
   void request_stop() noexcept override { stopping_ = true; }
   [[nodiscard]] bool stopped() const noexcept override { return stopped_; }
+  /// A dry step on a copy of this controller (preallocated at construction, no
+  /// heap here): the estimator, coordinator and low level read what the next
+  /// step will read, so that it finds them in the caches. This object is untouched.
+  void warm(const ControlContext& next) noexcept override;
 
   [[nodiscard]] const WalkTelemetry& telemetry() const noexcept { return tel_; }
   [[nodiscard]] const stride::core::estimation::Estimate& estimate() const noexcept { return est_.estimate(); }
   [[nodiscard]] const stride::core::lowlevel::LowLevelOutput& lowlevel_output() const noexcept { return ll_out_; }
 
  private:
+  /// Storage for warm()'s copy (allocated by the constructor). Copying a
+  /// controller gives an empty one, so the copy has no copy of its own.
+  struct DryCopy {
+    DryCopy() = default;
+    DryCopy(const DryCopy&) noexcept {}
+    DryCopy& operator=(const DryCopy&) = delete;
+    ~DryCopy();
+    void* storage = nullptr;            ///< sizeof(CoreWalkController) bytes, or nullptr
+    CoreWalkController* live = nullptr;  ///< the copy constructed in `storage`, if any
+  };
+
   void convert(const ControlContext& ctx) noexcept;
   void liftoff(double t_s) noexcept;
   void touchdown(double t_s) noexcept;
@@ -92,6 +107,7 @@ class CoreWalkController final : public ModeController {
   bool ready_ = false;
   bool stopping_ = false;
   bool stopped_ = false;
+  DryCopy dry_;  ///< last: warm()'s scratch copy
 };
 
 }  // namespace stride::firmware

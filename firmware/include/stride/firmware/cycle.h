@@ -66,6 +66,10 @@ class FirmwareCycle {
   [[nodiscard]] stride::core::Status activate(std::int64_t now_ns) noexcept;
   /// One control period at time now_ns (the loop's wake-up time). RT-safe.
   void cycle(std::int64_t now_ns, const CycleTiming& timing) noexcept;
+  /// Before the cycle at `next_ns`: the active controller (stand or walk) warms
+  /// its caches on the last measurements (ModeController::warm); nothing else
+  /// happens, nothing is read or sent. RT-safe.
+  void warm(std::int64_t next_ns) noexcept;
   /// Writes a torque-off command. RT-safe.
   void deactivate(std::int64_t now_ns) noexcept;
   /// Forces safe stop with the given reason (e.g. the loop's own failure). RT-safe.

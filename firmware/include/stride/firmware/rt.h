@@ -82,8 +82,13 @@ struct LoopStats {
 /// Runs cycle.cycle() every period until `stop` is set or max_cycles (0 =
 /// unbounded) have run. Call on the RT thread after setup_rt_thread(). The loop
 /// itself makes no system call besides clock_nanosleep. RT-safe.
+/// warm_lead_ns > 0: the loop wakes that long before each period, calls
+/// cycle.warm() and spins to the period; the wake-up latency is then the
+/// early wake's (what the OS delivered), the compute time runs from the period
+/// (or from the end of the warm-up, if later) to the end of the cycle.
 LoopStats run_realtime(FirmwareCycle& cycle, std::int64_t period_ns, const std::atomic<bool>& stop,
-                       std::uint64_t max_cycles, TimingRecorder* recorder, bool degraded_rt) noexcept;
+                       std::uint64_t max_cycles, TimingRecorder* recorder, bool degraded_rt,
+                       std::int64_t warm_lead_ns = 0) noexcept;
 
 /// Lockstep: waits for the simulator's step through RobotIo::wait_step() (up to
 /// step_timeout_ns; a timeout is counted as an overrun, so a simulator that

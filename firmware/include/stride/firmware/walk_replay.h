@@ -75,11 +75,15 @@ struct ReplayResult {
   std::size_t mismatches = 0;  ///< steps whose torques or status differ from the recording (bitwise)
 };
 
-using AroundStep = std::function<void(int pass, std::size_t step, const std::function<void()>& run_step)>;
+/// Runs one replayed step: run_step() is the step; run_warm() (optional to call,
+/// before run_step) is the controller's cache warm-up (ModeController::warm) on
+/// the previous step's measurements, as the real-time loop would call it.
+using AroundStep = std::function<void(int pass, std::size_t step, const std::function<void()>& run_warm,
+                                      const std::function<void()>& run_step)>;
 
 /// Replays `rec` through a fresh CoreWalkController on the embedded tables with
 /// gait settings `walk_cfg`, `passes` times. `around_step(pass, i, fn)` runs
-/// fn() (one step) and may time it; empty: just run it.
+/// the step (see AroundStep) and may time it; empty: just run the step.
 inline ReplayResult replay_walk(const WalkRecorder& rec, const WalkConfig& walk_cfg, int passes,
                                 const AroundStep& around_step = {}) {
   ReplayResult r;
@@ -102,8 +106,14 @@ inline ReplayResult replay_walk(const WalkRecorder& rec, const WalkConfig& walk_
       Torques tau{};
       stride::core::Status st = stride::core::Status::kOk;
       const std::function<void()> one = [&] { st = walk.step(ctx, tau); };
+      const std::function<void()> warm = [&] {
+        ControlContext prev = i > 0 ? rec.steps[i - 1].ctx : ctx;
+        prev.m = i > 0 ? &rec.steps[i - 1].m : ctx.m;
+        prev.t_ns = ctx.t_ns;  // the next cycle's time, the last measurements
+        walk.warm(prev);
+      };
       if (around_step) {
-        around_step(pass, i, one);
+        around_step(pass, i, warm, one);
       } else {
         one();
       }
