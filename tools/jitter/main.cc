@@ -195,6 +195,7 @@ class TimedController final : public fw::ModeController {
   }
   void request_stop() noexcept override { inner_.request_stop(); }
   [[nodiscard]] bool stopped() const noexcept override { return inner_.stopped(); }
+  void warm(const fw::ControlContext& next) noexcept override { inner_.warm(next); }
   [[nodiscard]] const std::vector<std::int32_t>& step_ns() const noexcept { return step_ns_; }
   /// Per step: 1 if the walk phase changed in it (needs the telemetry), else 0.
   [[nodiscard]] const std::vector<std::uint8_t>& phase_change() const noexcept { return phase_change_; }

@@ -76,8 +76,8 @@ struct RtConfig {
   bool require_rt = false;    ///< true: refuse to run (instead of degraded mode) when RT setup fails
   /// The loop wakes this long before each period, lets the active controller
   /// warm its caches (ModeController::warm), then spins to the period; 0 = off.
-  /// Why: after a sleep the controller's tables and code are cold (on the 2-core
-  /// VM the walk step's real-time p99.9 was 136 us cold, 39 us warmed, 200 us lead).
+  /// Why: after a sleep the controller's tables and code are cold (2-core VM, the
+  /// walk step replayed in real time: p50 18-52 -> 13 us with a 200 us lead).
   std::uint32_t warm_lead_us = 0;
 };
 

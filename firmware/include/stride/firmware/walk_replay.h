@@ -56,6 +56,7 @@ class WalkRecorder final : public ModeController {
     inner_.request_stop();
   }
   [[nodiscard]] bool stopped() const noexcept override { return inner_.stopped(); }
+  void warm(const ControlContext& next) noexcept override { inner_.warm(next); }
 
   std::vector<Step> steps;
   bool entered = false, stop_requested = false;
