@@ -23,9 +23,10 @@ sh::Scenario walk_scenario(double duration_s) {
   sc.duration_s = duration_s;  // the push (after the 5th left lift-off) comes later: a plain walk from rest
   return sc;
 }
-}  // namespace
-
-TEST(WalkReplay, ARecordedWalkReplaysBitForBit) {
+// Runs the walk (firmware <-> CAN <-> Simbody, lockstep) with walk mode's
+// controller wrapped in a recorder; returns the recording (its steps are
+// self-contained: the wrapped controller is gone with the run).
+std::unique_ptr<stride::firmware::WalkRecorder> record_walk(double duration_s, ex::RunResult* r) {
   ex::RunOptions opt;
   opt.firmware_config = STRIDE_FW_DEFAULT_CONFIG;
   opt.trace_every = 0;
@@ -34,9 +35,15 @@ TEST(WalkReplay, ARecordedWalkReplaysBitForBit) {
     rec = std::make_unique<stride::firmware::WalkRecorder>(inner, 2000);
     return rec.get();
   };
-  ex::RunResult r;
   std::string err;
-  ASSERT_TRUE(ex::run(walk_scenario(4.0), opt, &r, &err)) << err;
+  EXPECT_TRUE(ex::run(walk_scenario(duration_s), opt, r, &err)) << err;
+  return rec;
+}
+}  // namespace
+
+TEST(WalkReplay, ARecordedWalkReplaysBitForBit) {
+  ex::RunResult r;
+  const auto rec = record_walk(4.0, &r);
   ASSERT_TRUE(rec);
   ASSERT_TRUE(rec->entered);
   EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
@@ -62,17 +69,8 @@ TEST(WalkReplay, ARecordedWalkReplaysBitForBit) {
 // a dry step on a copy. Called before every step of a replayed walk it changes
 // no torque of any step, and it does not touch the heap.
 TEST(WalkReplay, WarmUpBeforeEachStepChangesNothing) {
-  ex::RunOptions opt;
-  opt.firmware_config = STRIDE_FW_DEFAULT_CONFIG;
-  opt.trace_every = 0;
-  std::unique_ptr<stride::firmware::WalkRecorder> rec;
-  opt.wrap_walk = [&](stride::firmware::ModeController& inner) -> stride::firmware::ModeController* {
-    rec = std::make_unique<stride::firmware::WalkRecorder>(inner, 2000);
-    return rec.get();
-  };
   ex::RunResult r;
-  std::string err;
-  ASSERT_TRUE(ex::run(walk_scenario(4.0), opt, &r, &err)) << err;
+  const auto rec = record_walk(4.0, &r);
   ASSERT_TRUE(rec);
   ASSERT_GT(rec->steps.size(), 1000u);
   std::uint64_t warm_allocations = 0;
