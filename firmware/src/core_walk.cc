@@ -211,11 +211,9 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
     // the torques and tripped on joint velocity at the lift-off.
     const bool out_of_reach =
         cfg_.liftoff_knee_rad > 0.0 && e.q[mdl::q_knee(static_cast<mdl::Side>(sw))] < cfg_.liftoff_knee_rad;
-    if (out_of_reach && may_switch && !single && !stopped_ && !out.transition_due &&
-        tel_.time_in_phase_s >= cfg_.min_double_support_s)
-      ++tel_.reach_liftoffs;
     if (may_switch && !single && !stopped_ && (out.transition_due || out_of_reach) &&
         tel_.time_in_phase_s >= cfg_.min_double_support_s) {
+      if (!out.transition_due) ++tel_.reach_liftoffs;
       if (cfg_.min_planned_swing_s > 0.0) {
         dbl_out_ = out;
         lifted_now = true;

@@ -14,13 +14,6 @@ namespace stride::firmware {
 namespace {
 constexpr std::int64_t kNsPerS = 1'000'000'000;
 
-timespec to_timespec(std::int64_t ns) noexcept {
-  timespec t;
-  t.tv_sec = static_cast<time_t>(ns / kNsPerS);
-  t.tv_nsec = static_cast<long>(ns % kNsPerS);
-  return t;
-}
-
 __attribute__((noinline)) void prefault_stack(std::uint32_t bytes) {
   // Touch every page of a stack region so later growth does not page-fault on the RT path.
   constexpr std::size_t kChunk = 16 * 1024;
@@ -104,18 +97,8 @@ LoopStats run_realtime(FirmwareCycle& cycle, std::int64_t period_ns, const std::
   std::uint32_t consecutive = 0;
   std::int64_t next = monotonic_ns() + period_ns;
   while (!stop.load(std::memory_order_relaxed) && (max_cycles == 0 || st.cycles < max_cycles)) {
-    const std::int64_t wake_at = next - warm_lead_ns;
-    const timespec ts = to_timespec(wake_at);
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-    }
-    std::int64_t wake = monotonic_ns();
-    const std::int64_t latency = wake - wake_at;
-    if (warm_lead_ns > 0) {
-      cycle.warm(next);
-      // Spin to the period (bounded: at most warm_lead_ns after a punctual wake).
-      for (wake = monotonic_ns(); wake < next; wake = monotonic_ns()) {
-      }
-    }
+    std::int64_t wake = 0;
+    const std::int64_t latency = wait_for_period(next, warm_lead_ns, [&] { cycle.warm(next); }, &wake);
     timing.wake_latency_ns = static_cast<std::int32_t>(std::min<std::int64_t>(latency, INT32_MAX));
     timing.consecutive_overruns = consecutive;
     timing.overruns = st.overruns;

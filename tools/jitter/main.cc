@@ -449,7 +449,7 @@ int main(int argc, char** argv) {
       while ((t0 = rt_start_ns.load()) == 0 && !done.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
       for (std::uint64_t c = 1; c <= n_cycles && !done.load(); ++c) {
         const std::int64_t at = t0 + static_cast<std::int64_t>(c) * cfg.period_ns + cfg.period_ns / 2;
-        const timespec ts{static_cast<time_t>(at / 1'000'000'000), static_cast<long>(at % 1'000'000'000)};
+        const timespec ts = fw::to_timespec(at);
         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
         for (int k = 0; k < kFloorSizes; ++k)
           floor_ns[k].push_back(static_cast<std::int32_t>(floor_kernel[k].timed_run_ns(static_cast<double>(c))));
@@ -517,16 +517,9 @@ int main(int argc, char** argv) {
           *walk_recorder, cfg.walk, 1,
           [&](int, std::size_t, const std::function<void()>& run_warm, const std::function<void()>& run_step) {
             next += cfg.period_ns;
-            // The same warm-up as the loop's (rt.warm_lead_us): wake early, warm, spin to the period.
-            const std::int64_t wake_at = next - static_cast<std::int64_t>(cfg.rt.warm_lead_us) * 1000;
-            const timespec ts{static_cast<time_t>(wake_at / 1'000'000'000), static_cast<long>(wake_at % 1'000'000'000)};
-            clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
-            if (cfg.rt.warm_lead_us > 0) {
-              run_warm();
-              while (fw::monotonic_ns() < next) {
-              }
-            }
-            const std::int64_t t0 = fw::monotonic_ns();
+            // The same wait and warm-up as the loop's (rt.warm_lead_us).
+            std::int64_t t0 = 0;
+            (void)fw::wait_for_period(next, static_cast<std::int64_t>(cfg.rt.warm_lead_us) * 1000, run_warm, &t0);
             run_step();
             replay_ns.push_back(static_cast<std::int32_t>(std::min<std::int64_t>(fw::monotonic_ns() - t0, INT32_MAX)));
           });
@@ -543,7 +536,8 @@ int main(int argc, char** argv) {
   std::printf("stride-jitter: %.1f s at %d us period, SCHED_FIFO %d, CPU %d%s%s, robot=%s (in-process CAN)\n"
               "  stand controller: %s\n",
               duration_s, period_us, cfg.rt.priority, cfg.rt.cpu, rt.degraded() ? " (DEGRADED RT)" : "",
-              busy_poll ? ", busy-poll" : (cfg.rt.warm_lead_us > 0 ? ", cache warm-up" : ""), robot.c_str(),
+              std::string(busy_poll ? ", busy-poll" : "").append(cfg.rt.warm_lead_us > 0 ? ", cache warm-up" : "").c_str(),
+              robot.c_str(),
               stand_ctrl->name());
   std::printf("  final mode %s%s%s; %llu cycles, %llu overruns (max %u in a row), %llu missed periods\n",
               fw::to_string(cycle.mode()), trip.verdict.tripped() ? ", trip: " : "",

@@ -73,17 +73,16 @@ std::size_t elem_bytes(const tables::FieldDesc& fd) noexcept {
   return fd.quant == tables::Quant::kFloat32 ? sizeof(float) : sizeof(std::int16_t);
 }
 
-// Field 0 of table g: the `count` elements from the four corners (i0, i1),
+// Field 0 of table g: the `count` elements from each of the four corners (i0, i1),
 // (i0, i1 + 1), (i0 + 1, i1), (i0 + 1, i1 + 1) of its first two axes on.
 template <int R>
-void prefetch_corners(const GridTable<R>& g, std::uint32_t i0, std::uint32_t i1, std::size_t offset,
-                      std::size_t count) noexcept {
+void prefetch_corners(const GridTable<R>& g, std::uint32_t i0, std::uint32_t i1, std::size_t count) noexcept {
   const tables::FieldDesc& fd = g.view().fields[0];
   const std::size_t e = elem_bytes(fd);
   const char* d = static_cast<const char*>(g.view().field_data[0]);
   for (std::uint32_t a = 0; a < 2; ++a)
     for (std::uint32_t b = 0; b < 2; ++b)
-      prefetch_bytes(d + e * ((i0 + a) * g.stride(0) + (i1 + b) * g.stride(1) + offset), e * count);
+      prefetch_bytes(d + e * ((i0 + a) * g.stride(0) + (i1 + b) * g.stride(1)), e * count);
 }
 
 // --- kTableScan helpers: field 0 of a table along one axis, for a fixed state.
@@ -779,7 +778,7 @@ void Coordinator::fits_single(const MirroredState& m, const Sag& S, const Tails&
 
 void Coordinator::scan_single(const MirroredState& m, const Sag& S, const Tails& tl, float s, CoordinatorWorkspace& ws,
                               CoordinatorOutputs& out, float* t_best, float* x_best, float* y_best,
-                              float reach_m) const noexcept {
+                              float reach) const noexcept {
   const float tsw = static_cast<float>(cfg_.swing_terminal_s);
   const float capv = static_cast<float>(cfg_.swing_terminal_value_cap);
   CoordinatorWorkspace::ScanAxis& ax = ws.scan[0];
@@ -808,8 +807,8 @@ void Coordinator::scan_single(const MirroredState& m, const Sag& S, const Tails&
   // Everything the scan below reads of field 0: the stance tables' (c, cdot)
   // corners over all t_td and x_td, the swing tables' e rows over all t_td.
   if (cfg_.prefetch) {
-    prefetch_corners(S.single, sc.i, sv.i, 0, S.single.n(2) * S.single.n(3));
-    prefetch_corners(cor_single_, rc.i, rv.i, 0, cor_single_.n(2) * cor_single_.n(3));
+    prefetch_corners(S.single, sc.i, sv.i, S.single.n(2) * S.single.n(3));
+    prefetch_corners(cor_single_, rc.i, rv.i, cor_single_.n(2) * cor_single_.n(3));
     for (int k = 0; k < 2; ++k) {
       const CoordinatorWorkspace::ScanAxis& a = k == 0 ? ax : ay;
       const GridTable<3>& g = swing_[k];
@@ -825,7 +824,6 @@ void Coordinator::scan_single(const MirroredState& m, const Sag& S, const Tails&
   const float ymin = cor_single_.axis_min(3), ystep = cor_single_.axis_step(3);
   const float exmin = swing_[0].axis_min(0), exstep = swing_[0].axis_step(0);
   const float eymin = swing_[1].axis_min(0), eystep = swing_[1].axis_step(0);
-  const float reach = static_cast<float>(reach_m);
   const float penalty = static_cast<float>(cfg_.reach_penalty);
   const float w2f = static_cast<float>(cfg_.omega_sq_1ps2);
 

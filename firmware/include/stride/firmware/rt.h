@@ -12,6 +12,8 @@
 ///    simulator's step (RobotIo::wait_step) and runs at simulated time
 ///    k * period.
 
+#include <time.h>
+
 #include <atomic>
 #include <cstdint>
 #include <string>
@@ -78,6 +80,38 @@ struct LoopStats {
   std::int32_t max_compute_ns = 0;
   bool clock_lost = false;             ///< lockstep: ended because the simulator stopped stepping
 };
+
+/// Monotonic nanoseconds as a timespec (for clock_nanosleep). RT-safe.
+inline timespec to_timespec(std::int64_t ns) noexcept {
+  timespec t{};
+  t.tv_sec = static_cast<time_t>(ns / 1'000'000'000);
+  t.tv_nsec = static_cast<long>(ns % 1'000'000'000);
+  return t;
+}
+
+/// Sleeps (absolute CLOCK_MONOTONIC) until `period_ns_at - lead_ns`; with lead_ns > 0
+/// then calls warm() and spins to `period_ns_at`. Returns the wake-up latency (ns
+/// after the requested wake); *start_ns = when the period's work may start (the
+/// period, or later if the wake or the warm-up was late). RT-safe if warm() is
+/// (a template: no std::function in the loop).
+template <class Warm>
+std::int64_t wait_for_period(std::int64_t period_ns_at, std::int64_t lead_ns, Warm&& warm,
+                             std::int64_t* start_ns) noexcept {
+  const std::int64_t wake_at = period_ns_at - lead_ns;
+  const timespec ts = to_timespec(wake_at);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+  std::int64_t now = monotonic_ns();
+  const std::int64_t latency = now - wake_at;
+  if (lead_ns > 0) {
+    warm();
+    // Spin to the period (bounded: at most lead_ns after a punctual wake).
+    for (now = monotonic_ns(); now < period_ns_at; now = monotonic_ns()) {
+    }
+  }
+  *start_ns = now;
+  return latency;
+}
 
 /// Runs cycle.cycle() every period until `stop` is set or max_cycles (0 =
 /// unbounded) have run. Call on the RT thread after setup_rt_thread(). The loop
