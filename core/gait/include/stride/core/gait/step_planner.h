@@ -1,0 +1,50 @@
+#pragma once
+/// @file
+/// The seam between the gait state machine (core/gait) and the planner that decides
+/// the next touchdown: the ICS coordinator (core/policy) or the DCM step-timing
+/// adaptation planner (core/dcm). Both see the same inputs and give their decision in
+/// the coordinator's output form, so the gait, the estimator and the low level are
+/// the same whichever planner runs.
+///
+/// Frames (as core/policy/coordinator.h): heading frame, origin at the stance foot
+/// (double support: the next stance foot), y world-side.
+/// RT contract: plan() is called once per control cycle on the RT thread: no heap, no
+/// exceptions, no locks, bounded work.
+
+#include "stride/core/policy/coordinator.h"
+#include "stride/core/status.h"
+
+namespace stride::core::gait {
+
+/// One cycle's inputs to a step planner.
+struct StepPlanInputs {
+  /// The state in the coordinator's form: phase, stance side, CoM and swing foot
+  /// relative to the stance foot, time in phase (double support), reach bound.
+  policy::CoordinatorInputs state{};
+  /// The commanded forward speed after the gait's ramp [m/s] (state.sagittal_index is
+  /// the ICS table nearest to it).
+  double v_des_mps = 0.0;
+  /// Time since the current phase began [s] (single support: since lift-off; double
+  /// support: since touchdown). Always valid (>= 0).
+  double time_in_phase_s = 0.0;
+};
+
+/// A step planner: each cycle, the time and place of the next transition and the CoM
+/// and swing-foot accelerations that go with it.
+class StepPlanner {
+ public:
+  virtual ~StepPlanner() = default;
+  /// One cycle. Fills out (status, phase, cddot_des_mps2, pddot_swing_des_mps2,
+  /// tau_x_Nm, tau_y_Nm, t_decision_s, x_td_m, y_td_m, transition_due at least) and
+  /// returns out.status. A non-finite result must come back as kNonFinite with the
+  /// zero-acceleration safe command. RT-safe.
+  [[nodiscard]] virtual Status plan(const StepPlanInputs& in, policy::CoordinatorOutputs& out) noexcept = 0;
+  /// Called by the gait at every phase change (lift-off, touchdown, aborted swing), so
+  /// a planner can reset per-step state. RT-safe.
+  virtual void on_phase_change(policy::Phase new_phase, policy::Side new_stance) noexcept {
+    (void)new_phase;
+    (void)new_stance;
+  }
+};
+
+}  // namespace stride::core::gait
