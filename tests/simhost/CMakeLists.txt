@@ -32,3 +32,9 @@ if(TARGET stride-firmware)
             ${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json ${CMAKE_CURRENT_BINARY_DIR}/realtime_stand)
   set_tests_properties(simhost_realtime_stand PROPERTIES LABELS integration TIMEOUT 120)
 endif()
+# The world with the default configuration / the ideal plant against a trajectory
+# recorded before the plant existed (bitwise).
+stride_add_gtest(simhost_world_golden_test LABELS unit
+  SOURCES world_golden_test.cc LIBS stride_simhost_world stride_core_model)
+target_compile_definitions(simhost_world_golden_test PRIVATE
+  STRIDE_WORLD_GOLDEN="${CMAKE_CURRENT_SOURCE_DIR}/data/world_golden.bin")
