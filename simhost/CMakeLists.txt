@@ -12,7 +12,7 @@ target_compile_options(stride_simhost_model INTERFACE -UNDEBUG)
 stride_simbody_target(stride_simhost_model)
 
 # The simulated robot on its ground (contact, actuators, pushes); Simbody-free header.
-add_library(stride_simhost_world STATIC src/world.cc)
+add_library(stride_simhost_world STATIC src/world.cc src/plant_world.cc)
 target_include_directories(stride_simhost_world PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(stride_simhost_world PUBLIC stride_tables_constants PRIVATE stride_simhost_model stride_core_model stride_warnings)
 stride_simbody_target(stride_simhost_world)

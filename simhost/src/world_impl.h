@@ -7,11 +7,47 @@
 
 namespace stride::simhost {
 
-/// Friction memory of one foot: rest point and rest heading, set at touchdown.
+/// Friction memory of one point foot: rest point and rest heading, set at touchdown.
 struct ContactMemory {
   bool anchored = false;
   SimTK::Vec2 p0{0, 0};
   double psi0 = 0.0;
+};
+
+/// Memory of one contact point on a shaped ground (or of a rigid foot's sole corner):
+/// the friction rest point (Ground, 3D) and the approach speed at touchdown.
+struct PointMemory {
+  bool anchored = false;
+  SimTK::Vec3 p0{0, 0, 0};
+  double v_in_mps = 0.0;
+};
+
+/// Contact of a point with the ground: penetration along the local normal.
+struct GroundContact {
+  double depth_m = 0.0;     ///< > 0: penetrating
+  SimTK::Vec3 n{0, 0, 1};   ///< unit normal of the surface there (out of the ground)
+};
+
+/// The ground's shape (GroundConfig): plane + rough patch + boxes.
+class GroundShape {
+ public:
+  explicit GroundShape(const GroundConfig& c);
+  /// True for the flat floor z = 0 (the contact then follows the original point-foot code).
+  [[nodiscard]] bool flat() const { return flat_; }
+  /// Height of the base ground (plane + rough, no boxes) and its gradient.
+  [[nodiscard]] double base_height(double x, double y, double* dhdx, double* dhdy) const;
+  /// Penetration and normal at p. Outside every box: the base ground, depth along its
+  /// normal (exact on the plane, first order on the rough patch). Inside a box's volume:
+  /// the nearest of its top and four side faces (flat faces, their own normals).
+  [[nodiscard]] GroundContact query(const SimTK::Vec3& p) const;
+  /// The surface's height at (x, y): a box's top where there is one, else the base ground.
+  [[nodiscard]] double surface_height(double x, double y) const;
+
+ private:
+  double rough_corner(long i, long j) const;
+  GroundConfig c_;
+  bool flat_ = true;
+  double tan_pitch_ = 0.0, tan_roll_ = 0.0;
 };
 
 struct World::Impl {
@@ -26,14 +62,35 @@ struct World::Impl {
   void stepOnce();
   void fillTruth();
 
+  // Contact of one point (a point foot on shaped ground, a sole corner): the force of
+  // the ground on it, in Ground. share: its fraction of the foot's stiffness/damping.
+  SimTK::Vec3 point_contact(const SimTK::Vec3& p, const SimTK::Vec3& v, double share, PointMemory& mem,
+                            bool& in_contact, bool& slipping, SimTK::Vec3& n, double& fn) const;
+  void point_foot_contact_shaped(SimTK::State& s, int side, bool commit, SimTK::Vector_<SimTK::SpatialVec>& F);
+  void rigid_foot_contact(SimTK::State& s, int side, bool commit, SimTK::Vector_<SimTK::SpatialVec>& F);
+  // Passive torque (friction, hard stop) of leg joint a from the state.
+  double passive_torque(const SimTK::State& s, int a) const;
+  // Ankle angles that put the foot flat on the ground below it, heading with the shank.
+  void level_feet(SimTK::State& s) const;
+  // Deepest penetration of either foot (point or sole corners) [m]; realized to Position.
+  double max_foot_depth(const SimTK::State& s) const;
+
   WorldConfig config;
   RobotModel model;
+  GroundShape ground;
   SimTK::Force::DiscreteForces discrete;
   SimTK::SemiExplicitEulerIntegrator integ;
+  bool passive_on = false;
   std::array<ContactMemory, 2> memory{};
+  std::array<PointMemory, 2> point_memory{};                 ///< point feet on shaped ground
+  std::array<std::array<PointMemory, 4>, 2> corner_memory{};  ///< rigid feet
+  std::array<std::array<SimTK::Vec3, 4>, 2> corners_F{};       ///< sole corners, foot frame
+  std::array<int, 2> ankle_u{};                              ///< first u of each ankle
+  std::array<double, kNumJointDrives> damping_cap{};         ///< explicit-step stability limit
   std::array<FootTruth, 2> foot{};
   std::array<double, kNumActuators> tau_cmd{};
   std::array<double, kNumActuators> tau_applied{};
+  std::array<double, kNumJointDrives> tau_passive{};
   std::array<double, 3> push{};
   std::int64_t steps = 0;
   GroundTruth truth{};

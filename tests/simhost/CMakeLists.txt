@@ -38,3 +38,6 @@ stride_add_gtest(simhost_world_golden_test LABELS unit
   SOURCES world_golden_test.cc LIBS stride_simhost_world stride_core_model)
 target_compile_definitions(simhost_world_golden_test PRIVATE
   STRIDE_WORLD_GOLDEN="${CMAKE_CURRENT_SOURCE_DIR}/data/world_golden.bin")
+# The world side of the plant: body, rigid feet, ground, contact laws, friction, stops.
+stride_add_gtest(simhost_world_plant_test LABELS unit
+  SOURCES world_plant_test.cc LIBS stride_simhost_world stride_core_model)

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "stride/core/model/robot_indices.h"
+#include "stride/simhost/plant_world.h"
 #include "stride/simhost/world.h"
 #include "stride/tables/constants.h"
 #include "world_golden_run.h"
@@ -47,6 +48,13 @@ TEST(WorldGolden, DefaultConfigIsTodaysTrajectory) {
   const std::vector<double> want = read_golden(STRIDE_WORLD_GOLDEN);
   ASSERT_FALSE(want.empty()) << STRIDE_WORLD_GOLDEN;
   expect_bitwise(rec, want);
+}
+
+TEST(WorldGolden, IdealPlantIsTodaysTrajectory) {
+  WorldConfig c;
+  apply_plant_to_world(Plant{}, 12345, &c);
+  World w(c);
+  expect_bitwise(golden_run(w), read_golden(STRIDE_WORLD_GOLDEN));
 }
 
 }  // namespace

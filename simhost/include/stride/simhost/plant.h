@@ -118,7 +118,7 @@ struct FeetPlant {
   std::string model = "point";
   double sole_length_m = 2.0 * stride::tables::kFootHalfLength_m;  ///< 0.20 m
   double sole_width_m = 2.0 * stride::tables::kFootHalfWidth_m;    ///< 0.10 m
-  double foot_mass_kg = 1.0;  ///< rigid only: the foot body (taken from the shank)
+  double foot_mass_kg = 2.0;  ///< rigid only: the foot body (taken from the shank)
 };
 
 /// A box on the ground the robot is not told of (a step, a kerb).
@@ -141,6 +141,8 @@ struct GroundPlant {
   std::vector<GroundBox> boxes;
   double rough_amplitude_m = 0.0;   ///< seeded height field, uniform in +/- this
   double rough_cell_m = 0.10;       ///< its cell size (bilinear between cell corners)
+  double rough_x_min_m = -1.0e9;    ///< the patch spans rough_x_min_m <= x <= rough_x_max_m
+  double rough_x_max_m = 1.0e9;
 };
 
 // ---- CAN bus physical layer (simhost/src/fault_bus.cc) ----

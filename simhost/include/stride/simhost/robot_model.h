@@ -41,6 +41,8 @@
 
 #include <array>
 
+#include "stride/simhost/world.h"
+
 namespace stride::simhost {
 
 /// Index of a leg: 0 left (+y), 1 right (-y).
@@ -71,7 +73,15 @@ SimTK::Vec3 hipLocationInTorso(int side);
 /// Not real-time safe (allocates); build once and reuse.
 class RobotModel {
  public:
+  /// The nominal robot (core/model's robot_params.h) with point feet.
   RobotModel();
+  /// The robot as `body` says (segment masses, CoMs, inertias, lengths, payload);
+  /// `feet.model == kRigid` adds a foot body per leg on a Universal ankle (roll about
+  /// the shank's x, then pitch about the rotated y; both coordinates in the drive's
+  /// sense, F and M frames turned by 180 deg about z) after the five bodies above,
+  /// so the first 15 q and 14 u keep the layout above: q[15..18], u[14..17] are the
+  /// left roll, left pitch, right roll, right pitch.
+  RobotModel(const BodyConfig& body, const FeetConfig& feet);
   RobotModel(const RobotModel&) = delete;
   RobotModel& operator=(const RobotModel&) = delete;
 
@@ -82,19 +92,27 @@ class RobotModel {
   SimTK::MobilizedBody::Free torso;
   std::array<SimTK::MobilizedBody::Gimbal, 2> thigh;  ///< [0] left, [1] right
   std::array<SimTK::MobilizedBody::Pin, 2> shank;     ///< [0] left, [1] right
+  std::array<SimTK::MobilizedBody::Universal, 2> foot;  ///< rigid feet only
+  bool rigid_feet = false;
+  /// Foot point (the ankle) in the shank frame, per side [m].
+  std::array<SimTK::Vec3, 2> foot_station_S;
+  /// Thigh + shank length per side [m].
+  std::array<double, 2> leg_length_m{};
+  /// CoM of the torso body (with its payload) in the torso frame [m].
+  SimTK::Vec3 torso_com_T;
 
   /// A state realized to Position: upright, legs straight, feet at z = 0 under the hips.
   [[nodiscard]] SimTK::State defaultState() const;
 
-  /// Point foot position in Ground [m]; the state must be realized to Position.
+  /// Foot point (ankle) position in Ground [m]; the state must be realized to Position.
   [[nodiscard]] SimTK::Vec3 footPosition(const SimTK::State& s, int side) const;
-  /// Point foot velocity in Ground [m/s]; the state must be realized to Velocity.
+  /// Foot point (ankle) velocity in Ground [m/s]; the state must be realized to Velocity.
   [[nodiscard]] SimTK::Vec3 footVelocity(const SimTK::State& s, int side) const;
   /// Whole-robot CoM in Ground [m]; realized to Position.
   [[nodiscard]] SimTK::Vec3 comPosition(const SimTK::State& s) const;
   /// Whole-robot CoM velocity in Ground [m/s]; realized to Velocity.
   [[nodiscard]] SimTK::Vec3 comVelocity(const SimTK::State& s) const;
-  /// Torso CoM station in the torso frame [m] (where pushes are applied).
+  /// Nominal torso CoM station in the torso frame [m] (torso_com_T: this robot's).
   [[nodiscard]] static SimTK::Vec3 torsoComInTorso();
 };
 

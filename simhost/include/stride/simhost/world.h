@@ -36,33 +36,151 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "stride/tables/constants.h"
 
 namespace stride::simhost {
 
+/// Contact law of the ground (ContactParams::law).
+enum class ContactLaw : int {
+  /// fz = max(0, k_n d - b_n vz): near-critically damped, never bounces (the default).
+  kDamped = 0,
+  /// A hard sole on a hard floor, Hunt-Crossley style: fz = max(0, k_n d + c d (-vz))
+  /// with c = 3 k_n (1 - e^2) / (4 v_in), v_in the approach speed at touchdown (per
+  /// contact point), so each impact rebounds with a coefficient of restitution close
+  /// to e (first order in 1 - e; the nearer e is to 1, the closer).
+  kBouncy = 1,
+};
+
 /// Contact model parameters. Defaults give a 2.6 mm static deflection per foot
 /// standing, a near-critically damped normal response and stay stable at h = 0.5 ms.
+/// A rigid foot splits k_normal, b_normal, k_tangent and b_tangent equally among
+/// its four sole corners (so the foot as a whole has the same stiffness).
 struct ContactParams {
-  double k_normal_Npm = 1.5e5;       ///< normal stiffness
-  double b_normal_Nspm = 2.0e3;      ///< normal damping
+  double k_normal_Npm = 1.5e5;       ///< normal stiffness (per foot)
+  double b_normal_Nspm = 2.0e3;      ///< normal damping (per foot, damped law)
   double k_tangent_Npm = 1.0e5;      ///< friction spring
   double b_tangent_Nspm = 1.0e3;     ///< friction damper
   double mu = stride::tables::kFriction;  ///< Coulomb friction coefficient
-  double k_yaw_Nmprad = 300.0;       ///< torsional friction spring
-  double b_yaw_Nmsprad = 5.0;        ///< torsional friction damper
-  double mu_yaw_m = stride::tables::kYawFriction_m;  ///< |tau_z| <= mu_yaw fz
-  double foot_half_width_m = stride::tables::kFootHalfWidth_m;    ///< w_f: |tau_x| <= w_f fz
-  double foot_half_length_m = stride::tables::kFootHalfLength_m;  ///< l_f: |tau_y| <= l_f fz
+  double k_yaw_Nmprad = 300.0;       ///< torsional friction spring (point feet)
+  double b_yaw_Nmsprad = 5.0;        ///< torsional friction damper (point feet)
+  double mu_yaw_m = stride::tables::kYawFriction_m;  ///< |tau_z| <= mu_yaw fz (point feet)
+  double foot_half_width_m = stride::tables::kFootHalfWidth_m;    ///< w_f: |tau_x| <= w_f fz (point feet)
+  double foot_half_length_m = stride::tables::kFootHalfLength_m;  ///< l_f: |tau_y| <= l_f fz (point feet)
+  ContactLaw law = ContactLaw::kDamped;
+  double restitution = 0.0;          ///< e of the bouncy law, in [0, 1)
 };
 
-/// World construction parameters.
+/// A raised box on the ground (a step, a kerb): footprint centre and size in Ground
+/// x/y, height above the base ground at its centre. Its top is flat (normal +z).
+struct GroundBoxConfig {
+  std::array<double, 2> center_xy_m{0.0, 0.0};
+  std::array<double, 2> size_xy_m{0.0, 0.0};
+  double height_m = 0.0;
+};
+
+/// The ground's shape: a plane (slope), plus a seeded rough patch, plus boxes.
+/// Default: the flat floor z = 0.
+struct GroundConfig {
+  double slope_pitch_rad = 0.0;  ///< plane z = x tan(pitch) - y tan(roll): +pitch uphill in +x
+  double slope_roll_rad = 0.0;   ///< +roll uphill in -y
+  std::vector<GroundBoxConfig> boxes;
+  /// Rough patch: heights uniform in +/- rough_amplitude_m at the corners of a square
+  /// grid of rough_cell_m (drawn from rough_seed, one value per corner), bilinear in
+  /// between, added to the plane for rough_x_min_m <= x <= rough_x_max_m (corners
+  /// outside are 0, so the patch ramps in over one cell).
+  double rough_amplitude_m = 0.0;
+  double rough_cell_m = 0.10;
+  double rough_x_min_m = -1.0e9;
+  double rough_x_max_m = 1.0e9;
+  std::uint64_t rough_seed = 0;
+};
+
+/// One rigid segment as the simulated robot has it (segment frame of robot_model.h).
+struct SegmentConfig {
+  double mass_kg = 0.0;
+  std::array<double, 3> com_m{};           ///< CoM in the segment frame
+  std::array<double, 3> inertia_kgm2{};    ///< central principal moments, segment axes
+};
+
+/// The simulated robot's body. Defaults: core/model's nominal robot_params.h.
+struct BodyConfig {
+  SegmentConfig torso = nominal_segment(0);
+  std::array<SegmentConfig, 2> thigh{nominal_segment(1), nominal_segment(1)};  ///< [0] left
+  std::array<SegmentConfig, 2> shank{nominal_segment(2), nominal_segment(2)};
+  std::array<double, 2> thigh_length_m{kNominalThighLength_m, kNominalThighLength_m};
+  std::array<double, 2> shank_length_m{kNominalShankLength_m, kNominalShankLength_m};
+  double payload_kg = 0.0;  ///< point mass fixed to the torso
+  /// Its place in the torso frame, from the nominal torso CoM (0, 0, 0.38).
+  std::array<double, 3> payload_p_T_m{0.0, 0.0, 0.0};
+
+  static constexpr double kNominalThighLength_m = 0.45;
+  static constexpr double kNominalShankLength_m = 0.45;
+  /// 0 torso, 1 thigh, 2 shank (values of robot_params.h; world.cc checks them).
+  static constexpr SegmentConfig nominal_segment(int which) {
+    return which == 0   ? SegmentConfig{50.0, {0.0, 0.0, 0.38}, {2.04, 1.875, 0.915}}
+           : which == 1 ? SegmentConfig{8.0, {0.0, 0.0, -0.225}, {0.14, 0.14, 0.02}}
+                        : SegmentConfig{6.0, {0.0, 0.0, -0.225}, {0.10, 0.10, 0.012}};
+  }
+};
+
+enum class FootModel : int {
+  kPoint = 0,  ///< a point at the shank's end; foot torques are a clamped ground moment
+  kRigid = 1,  ///< a foot body on an ankle roll-pitch joint, sole touching at 4 corners
+};
+
+/// Feet. The rigid foot: a body on a Universal (roll, then pitch) ankle at the shank's
+/// end; its sole is a sole_length x sole_width rectangle in the plane through the ankle
+/// (the controller's foot point is the ankle, on the sole, as its model assumes);
+/// its mass is taken from the shank, whose CoM moves so that shank + foot keep the
+/// shank's nominal mass and CoM (legs straight); its CoM is at the ankle.
+struct FeetConfig {
+  FootModel model = FootModel::kPoint;
+  double sole_length_m = 2.0 * stride::tables::kFootHalfLength_m;  ///< along the foot x
+  double sole_width_m = 2.0 * stride::tables::kFootHalfWidth_m;    ///< along the foot y
+  double foot_mass_kg = 2.0;
+  /// Central principal inertia (foot x, y, z); default: a uniform 0.20 x 0.10 x 0.08 m
+  /// box of 2 kg (foot plate, F/T sensor and ankle housing).
+  std::array<double, 3> foot_inertia_kgm2{2.0 * (0.01 + 0.0064) / 12.0, 2.0 * (0.04 + 0.0064) / 12.0,
+                                          2.0 * (0.04 + 0.01) / 12.0};
+};
+
+/// Passive joint torques on the 8 leg joints, computed from the state at the start of
+/// each step and held over it (like the contact).
+struct JointConfig {
+  double coulomb_Nm = 0.0;             ///< tau = -coulomb tanh(qd / coulomb_smoothing_radps)
+  double coulomb_smoothing_radps = 0.05;  ///< velocity scale of the smoothed Coulomb law
+  double viscous_Nms_per_rad = 0.0;    ///< tau = -viscous qd
+  /// Hard stops at kJointStopMin/Max_rad: tau = -(k pen + b pen_rate), never pulling.
+  bool hard_stops = false;
+  double hard_stop_stiffness_Nm_per_rad = 2.0e4;
+  double hard_stop_damping_Nms_per_rad = 200.0;
+};
+
+/// Mechanical range of the 8 leg joints (actuator order 0..7: hip x, y, z, knee, left
+/// then right), the joint limits of the firmware configuration
+/// (firmware/config/stride-firmware.json, offset 0, sign +1).
+inline constexpr std::array<double, 8> kJointStopMin_rad{-0.6, -1.6, -0.8, -0.1, -0.6, -1.6, -0.8, -0.1};
+inline constexpr std::array<double, 8> kJointStopMax_rad{0.6, 1.0, 0.8, 2.4, 0.6, 1.0, 0.8, 2.4};
+
+/// World construction parameters. The default is the nominal robot on the flat floor
+/// with point feet (and gives the same trajectories, bit for bit, as before these
+/// options existed).
 struct WorldConfig {
   /// Fixed integration step [s]; must divide the control period (2.5 ms) exactly.
   double step_s = 0.5e-3;
   ContactParams contact{};
   /// IMU location in the torso frame [m] (axes aligned with the torso frame).
   std::array<double, 3> p_T_imu_m{0.0, 0.0, 0.20};
+  BodyConfig body{};
+  FeetConfig feet{};
+  GroundConfig ground{};
+  JointConfig joints{};
+  /// reset(): move the torso vertically so that the lower foot sits at the standing
+  /// static deflection in the ground below it (a robot whose legs, feet or ground are
+  /// not the nominal ones is put down on its feet, not into the floor).
+  bool fit_feet_on_reset = false;
 };
 
 inline constexpr int kNumActuators = 12;
@@ -77,6 +195,9 @@ struct FootTruth {
   std::array<double, 2> p0_W_m{};        ///< friction rest point (valid in contact)
   bool in_contact = false;               ///< penetrating the ground (d > 0)
   bool slipping = false;                 ///< friction cone or yaw limit reached this step
+  std::array<double, 3> cop_W_m{};       ///< centre of pressure on the ground (valid in contact)
+  std::array<double, 3> n_W{0, 0, 1};    ///< ground normal at the foot (mean over touching corners)
+  int corners_in_contact = 0;            ///< rigid foot: sole corners touching (point foot: 0/1)
 };
 
 /// Everything the simulator knows at one instant (sampled at control-period boundaries).
@@ -95,6 +216,12 @@ struct GroundTruth {
   std::array<double, kNumActuators> tau_cmd{};      ///< inputs as given
   std::array<double, kNumActuators> tau_applied{};  ///< after the contact clamps (joints: as given)
   std::array<double, 3> f_W_push_N{};     ///< push force on the torso CoM
+  /// Rigid feet: ankle [side][0 roll, 1 pitch] angle and rate, in the drive's sense (a
+  /// positive foot torque tau_cmd[8..11] accelerates it positively); 0 with point feet.
+  std::array<std::array<double, 2>, 2> ankle_q_rad{};
+  std::array<std::array<double, 2>, 2> ankle_u_radps{};
+  /// Friction + hard-stop torque on each leg joint (actuator order 0..7), acting with tau_applied.
+  std::array<double, kNumJointDrives> tau_passive_Nm{};
   std::int64_t steps = 0;                 ///< integration steps since reset
   bool diverged = false;                  ///< integration failed (state frozen since); a fall
   /// Stick-figure points in Ground [m], for pictures: kPoint* order.
@@ -140,6 +267,9 @@ class World {
   /// Ground truth at the current time (recomputed lazily after each advance).
   [[nodiscard]] const GroundTruth& truth();
   [[nodiscard]] double time_s() const;
+  /// Height of the ground surface at (x, y) in Ground [m]: plane + rough patch, or the
+  /// top of a box there.
+  [[nodiscard]] double ground_height_m(double x_m, double y_m) const;
   [[nodiscard]] double step_s() const;
   [[nodiscard]] const WorldConfig& config() const;
 
