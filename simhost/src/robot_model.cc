@@ -39,7 +39,7 @@ MassProperties torso_mass_properties(const BodyConfig& b) {
                nominal.com_m[2] + b.payload_p_T_m[2]);
   const double m = t.getMass() + b.payload_kg;
   const Vec3 com = (t.getMass() * t.getMassCenter() + b.payload_kg * r) / m;
-  return MassProperties(m, com, t.getUnitInertia() * t.getMass() + Inertia::pointMassAt(r, b.payload_kg));
+  return MassProperties(m, com, t.calcInertia() + Inertia::pointMassAt(r, b.payload_kg));
 }
 
 // A shank that gives foot_mass_kg to a foot at its end: its CoM moves so that shank +

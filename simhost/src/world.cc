@@ -45,6 +45,37 @@ constexpr double kMinApproach_mps = 0.1;
 // they stay inside the explicit step's stability limit of 2.
 constexpr double kDampingCapFraction = 0.3;
 
+// The linear Hunt-Crossley law m d'' = -k d - c d d' (d > 0 in contact) scales to
+// X'' = -X - alpha X X' with alpha = c v_in / k: its restitution depends on alpha alone.
+// Returns the alpha that gives restitution e (bisection on an RK4 solution of the impact).
+double hunt_crossley_alpha(double e) {
+  auto restitution = [](double alpha) {
+    double x = 0.0, v = 1.0;
+    const double dt = 1e-3;
+    auto acc = [alpha](double x_, double v_) { return -x_ - alpha * x_ * v_; };
+    for (int i = 0; i < 100000; ++i) {
+      const double k1x = v, k1v = acc(x, v);
+      const double k2x = v + 0.5 * dt * k1v, k2v = acc(x + 0.5 * dt * k1x, v + 0.5 * dt * k1v);
+      const double k3x = v + 0.5 * dt * k2v, k3v = acc(x + 0.5 * dt * k2x, v + 0.5 * dt * k2v);
+      const double k4x = v + dt * k3v, k4v = acc(x + dt * k3x, v + dt * k3v);
+      const double xn = x + dt / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
+      const double vn = v + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+      if (xn <= 0.0 && i > 0) return -(v + (vn - v) * x / (x - xn));  // speed where X crosses 0
+      if (1.0 + alpha * vn * (xn > 0 ? 1.0 : 0.0) <= 0.0) return 0.0;  // force would pull: ends at rest
+      x = xn;
+      v = vn;
+    }
+    return 0.0;
+  };
+  double lo = 0.0, hi = 50.0;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    if (restitution(mid) > e) lo = mid;
+    else hi = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 }  // namespace
 
 GroundShape::GroundShape(const GroundConfig& c) : c_(c) {
@@ -148,6 +179,7 @@ World::Impl::Impl(const WorldConfig& c)
   const double l2 = 0.5 * c.feet.sole_length_m, w2 = 0.5 * c.feet.sole_width_m;
   for (int side = 0; side < 2; ++side)
     corners_F[side] = {Vec3(l2, w2, 0), Vec3(l2, -w2, 0), Vec3(-l2, w2, 0), Vec3(-l2, -w2, 0)};
+  if (c.contact.law == ContactLaw::kBouncy) hc_alpha = hunt_crossley_alpha(c.contact.restitution);
   const JointConfig& j = c.joints;
   passive_on = j.coulomb_Nm > 0 || j.viscous_Nms_per_rad > 0 || j.hard_stops;
   State s = model.system.getDefaultState();
@@ -185,8 +217,7 @@ Vec3 World::Impl::point_contact(const Vec3& p, const Vec3& v, double share, Poin
   }
   const double k = share * c.k_normal_Npm, d = gc.depth_m;
   if (c.law == ContactLaw::kBouncy) {
-    const double e = c.restitution;
-    const double hc = 3.0 * k * (1.0 - e * e) / (4.0 * mem.v_in_mps);
+    const double hc = hc_alpha * k / mem.v_in_mps;
     fn = std::max(0.0, k * d - hc * d * vn);
   } else {
     fn = std::max(0.0, k * d - share * c.b_normal_Nspm * vn);
@@ -303,8 +334,10 @@ void World::Impl::rigid_foot_contact(State& s, int side, bool commit, Vector_<Sp
   ft.in_contact = touching > 0;
   ft.slipping = slipping;
   ft.corners_in_contact = touching;
-  const Vec3 n = touching > 0 ? n_sum / n_sum.norm() : Vec3(0, 0, 1);
+  const Vec3 n = touching > 0 ? n_sum / n_sum.norm() : ground.query(pa).n;
   const Vec3 cop = fn_sum > 0 ? cop_num / fn_sum : pa;
+  const Vec3 z_F = R * Vec3(0, 0, 1);
+  for (int i = 0; i < 3; ++i) ft.sole_z_W[i] = z_F[i];
   for (int i = 0; i < 3; ++i) {
     ft.p_W_m[i] = pa[i];
     ft.v_W_mps[i] = va[i];

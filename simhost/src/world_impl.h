@@ -81,6 +81,7 @@ struct World::Impl {
   SimTK::Force::DiscreteForces discrete;
   SimTK::SemiExplicitEulerIntegrator integ;
   bool passive_on = false;
+  double hc_alpha = 0.0;  ///< bouncy law: c = hc_alpha k / v_in
   std::array<ContactMemory, 2> memory{};
   std::array<PointMemory, 2> point_memory{};                 ///< point feet on shaped ground
   std::array<std::array<PointMemory, 4>, 2> corner_memory{};  ///< rigid feet

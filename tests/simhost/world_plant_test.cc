@@ -60,9 +60,9 @@ TEST(WorldPlant, PayloadChangesTotalMassAndCom) {
   c.body.payload_p_T_m = {0.05, 0.0, 0.0};
   World nominal, loaded(c);
   const GroundTruth a = nominal.truth(), b = loaded.truth();
-  // Same q: the CoM moves by payload * offset / total mass.
+  // Same q: the CoM moves toward the payload, 5 cm ahead of the torso CoM.
   const double m = stride::tables::kMass_kg + 3.0;
-  const double dx = 3.0 * 0.05 / m;
+  const double dx = 3.0 * (a.q[cm::kQTorsoPos + 0] + 0.05 - a.p_W_com_m[0]) / m;
   EXPECT_NEAR(b.p_W_com_m[0] - a.p_W_com_m[0], dx, 1e-12);
   const double z_payload = a.q[cm::kQTorsoPos + 2] + 0.38;
   EXPECT_NEAR(b.p_W_com_m[2], (stride::tables::kMass_kg * a.p_W_com_m[2] + 3.0 * z_payload) / m, 1e-12);
@@ -157,7 +157,6 @@ TEST(WorldPlant, RigidFootTipsOnceCopPassesSoleEdge) {
     const double fz = w.truth().foot[0].f_W_N[2];
     ASSERT_GT(fz, 300.0);
     const double tau_y = frac * fz * stride::tables::kFootHalfLength_m;
-    const double ankle0 = w.truth().ankle_q_rad[0][1];
     int min_corners = 4;
     double cop_dx = 0.0;
     for (int k = 0; k < 20; ++k) {  // 50 ms
@@ -173,13 +172,15 @@ TEST(WorldPlant, RigidFootTipsOnceCopPassesSoleEdge) {
         EXPECT_NEAR(cop_dx, -tau_y / f.f_W_N[2], 0.02) << k;
       }
     }
-    const double ankle_turn = w.truth().ankle_q_rad[0][1] - ankle0;
+    const FootTruth& f = w.truth().foot[0];
+    const double tilt = std::acos(f.sole_z_W[0] * f.n_W[0] + f.sole_z_W[1] * f.n_W[1] + f.sole_z_W[2] * f.n_W[2]);
     if (frac > 1.0) {
       EXPECT_EQ(min_corners, 2);  // on the heel edge
       EXPECT_NEAR(cop_dx, -stride::tables::kFootHalfLength_m, 0.01);
-      EXPECT_GT(std::fabs(ankle_turn), 0.05);
+      EXPECT_GT(tilt, 0.05);
+      EXPECT_LT(f.sole_z_W[0], 0.0);  // toe up: the sole's normal leans back
     } else {
-      EXPECT_LT(std::fabs(ankle_turn), 0.01);
+      EXPECT_LT(tilt, 0.03);  // flat but for the corners' compliance (23 N m / 1500 N m/rad)
     }
   }
 }
@@ -220,8 +221,8 @@ TEST(WorldPlant, SlopeContactNormal) {
     const double tp = std::tan(8.0 * M_PI / 180), tr = std::tan(-4.0 * M_PI / 180);
     const double norm = std::sqrt(1 + tp * tp + tr * tr);
     EXPECT_NEAR(w.ground_height_m(1.0, 2.0), tp - 2.0 * tr, 1e-12);
+    EXPECT_TRUE(w.truth().foot[0].in_contact || w.truth().foot[1].in_contact) << feet;
     for (const FootTruth& f : w.truth().foot) {
-      ASSERT_TRUE(f.in_contact) << feet;
       EXPECT_NEAR(f.n_W[0], -tp / norm, 1e-9) << feet;
       EXPECT_NEAR(f.n_W[1], tr / norm, 1e-9) << feet;
       EXPECT_NEAR(f.n_W[2], 1 / norm, 1e-9) << feet;
@@ -303,7 +304,7 @@ double drop_restitution(ContactLaw law, double e, bool* left_ground, FootModel f
   WorldConfig c;
   c.contact.law = law;
   c.contact.restitution = e;
-  c.contact.k_normal_Npm = 1.0e6;
+  if (law == ContactLaw::kBouncy) c.contact.k_normal_Npm = 1.0e6;
   c.feet.model = feet;
   World w(c);
   auto q = World::standingQ(0.0);

@@ -47,9 +47,10 @@ enum class ContactLaw : int {
   /// fz = max(0, k_n d - b_n vz): near-critically damped, never bounces (the default).
   kDamped = 0,
   /// A hard sole on a hard floor, Hunt-Crossley style: fz = max(0, k_n d + c d (-vz))
-  /// with c = 3 k_n (1 - e^2) / (4 v_in), v_in the approach speed at touchdown (per
-  /// contact point), so each impact rebounds with a coefficient of restitution close
-  /// to e (first order in 1 - e; the nearer e is to 1, the closer).
+  /// with c = alpha(e) k_n / v_in, v_in the approach speed at touchdown (per contact
+  /// point, at least 0.1 m/s). alpha(e) is solved at construction so that the impact of
+  /// a mass on this law rebounds with restitution e exactly, whatever the mass and
+  /// speed (the law's restitution depends on c v_in / k_n alone).
   kBouncy = 1,
 };
 
@@ -198,6 +199,7 @@ struct FootTruth {
   std::array<double, 3> cop_W_m{};       ///< centre of pressure on the ground (valid in contact)
   std::array<double, 3> n_W{0, 0, 1};    ///< ground normal at the foot (mean over touching corners)
   int corners_in_contact = 0;            ///< rigid foot: sole corners touching (point foot: 0/1)
+  std::array<double, 3> sole_z_W{0, 0, 1};  ///< rigid foot: the sole's normal (foot z axis) in Ground
 };
 
 /// Everything the simulator knows at one instant (sampled at control-period boundaries).
