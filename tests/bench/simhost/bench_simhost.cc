@@ -1,4 +1,4 @@
-// Real-time factor of the simulator (issue 6). Counters:
+// Real-time factor of the simulator. Counters:
 //   sim_s      simulated seconds per iteration
 //   rtf_wall   simulated / wall time     (noisy on this shared 2-core machine)
 //   rtf_cpu    simulated / CPU time of the simulator thread
@@ -9,12 +9,18 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <string>
 #include <vector>
 
+#include "stride/core/model/robot_indices.h"
+#include "stride/drivers/inprocess_bus.h"
 #include "stride/drivers/node_set.h"
 #include "stride/drivers/virtual_bus.h"
+#include "stride/simhost/nodes.h"
+#include "stride/simhost/plant.h"
+#include "stride/simhost/plant_world.h"
 #include "stride/simhost/session.h"
 #include "stride/simhost/stand_pd.h"
 #include "stride/simhost/world.h"
@@ -71,6 +77,109 @@ void BM_LockstepInProcess(benchmark::State& state) {
   state.counters["rtf_cpu"] = sim / cpu;
 }
 BENCHMARK(BM_LockstepInProcess)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// The world of a `realistic`-like plant: rigid feet, body errors and a torso payload,
+// joint friction and hard stops, mu 0.6, the damped contact law (the bouncy law off).
+WorldConfig realistic_world() {
+  Plant p;
+  p.name = "realistic-like";
+  p.feet.model = "rigid";
+  p.body.mass_error_max_frac = 0.05;
+  p.body.com_error_max_m = 0.01;
+  p.body.payload_kg = 3.0;
+  p.body.payload_p_T_m = {0.05, 0.0, 0.0};
+  p.actuators.coulomb_Nm = 2.0;
+  p.actuators.viscous_Nms_per_rad = 1.0;
+  p.actuators.hard_stops = true;
+  p.ground.mu = 0.6;
+  WorldConfig c;
+  apply_plant_to_world(p, 1, &c);
+  return c;
+}
+
+WorldConfig bench_world(int which) { return which == 0 ? WorldConfig{} : realistic_world(); }
+const char* bench_world_name(int which) { return which == 0 ? "ideal" : "realistic"; }
+
+// Physics alone for the ideal (0) and the realistic-like (1) world, side by side.
+void BM_WorldPeriodPlant(benchmark::State& state) {
+  World w(bench_world(int(state.range(0))));
+  const auto q_ref = World::standingQ(0.3);
+  std::int64_t periods = 0;
+  const double c0 = threadCpuSeconds();
+  for (auto _ : state) {
+    std::array<double, 12> tau{};
+    const GroundTruth& g = w.truth();
+    for (int a = 0; a < 8; ++a) {  // joint PD on truth: stands, so the contact works as in a run
+      const int u = stride::core::model::u_of_actuator(a);
+      tau[a] = 800.0 * (q_ref[u + 1] - g.q[u + 1]) - 40.0 * g.u[u];
+    }
+    w.setActuatorTorques(tau);
+    w.advance(stride::tables::kControlPeriod_s);
+    if (++periods % 400 == 0) w.resetStanding();
+  }
+  const double sim = double(periods) * stride::tables::kControlPeriod_s;
+  state.SetLabel(bench_world_name(int(state.range(0))));
+  state.counters["rtf_cpu"] = sim / (threadCpuSeconds() - c0);
+}
+BENCHMARK(BM_WorldPeriodPlant)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// Lockstep in one process on a given world: master (MasterNodeSet + stand PD) + four
+// in-process buses + the emulated nodes + physics, standing 5 s; ideal (0) and
+// realistic-like (1) world side by side, several repetitions each (interleaved by
+// --benchmark_enable_random_interleaving, medians by --benchmark_repetitions).
+void BM_LockstepPlant(benchmark::State& state) {
+  const drivers::BusMap map = drivers::default_bus_map();
+  const double duration_s = 5.0;
+  double sim = 0, wall = 0, cpu = 0;
+  for (auto _ : state) {
+    std::vector<std::unique_ptr<drivers::InProcessHub>> hubs;
+    std::vector<std::unique_ptr<drivers::InProcessBus>> master_ends, sim_ends;
+    std::vector<drivers::CanBus*> master_ptrs, sim_ptrs;
+    for (int b = 0; b < map.num_buses; ++b) {
+      hubs.push_back(std::make_unique<drivers::InProcessHub>(map.buses[b].name.data(), 4096, false));
+      master_ends.push_back(hubs.back()->attach("master"));
+      sim_ends.push_back(hubs.back()->attach("sim"));
+      master_ptrs.push_back(master_ends.back().get());
+      sim_ptrs.push_back(sim_ends.back().get());
+    }
+    drivers::NodeSetOptions nso;
+    nso.joint_config.tau_max_Nm = 300.0;
+    nso.joint_config.kd_safe_Nmspr = 20.0;
+    nso.joint_config.cmd_timeout_syncs = 3;
+    drivers::MasterNodeSet master(map, master_ptrs, nso);
+    World world(bench_world(int(state.range(0))));
+    NodeEmulator nodes(world, map, sim_ptrs);
+    nodes.boot();
+    master.configure();
+    const double w0 = now_s(), c0 = threadCpuSeconds();
+    const std::int64_t periods = std::llround(duration_s / stride::tables::kControlPeriod_s);
+    bool torque_phase = false;
+    std::int64_t k = 0, advanced = 0;
+    for (; advanced < periods && k < periods + 4000; ++k) {
+      if (master.phase() == drivers::SetPhase::kInactive) master.activate();
+      master.read(k * 2500000);
+      master.write(standPd(master.sample()), true);
+      nodes.poll();
+      if (!torque_phase) {  // on the hoist until every leg drive is in torque mode
+        torque_phase = true;
+        for (int j = 0; j < 8; ++j) torque_phase = torque_phase && nodes.driveState(j) == drivers::proto::DriveState::kTorque;
+        if (!torque_phase) continue;
+      }
+      nodes.advancePeriod();
+      ++advanced;
+    }
+    wall += now_s() - w0;
+    cpu += threadCpuSeconds() - c0;
+    sim += double(advanced) * stride::tables::kControlPeriod_s;
+    if (world.truth().p_W_torso_com_m[2] < 0.6) state.SkipWithError("the robot fell");
+    if (advanced < periods) state.SkipWithError("the drives never reached torque mode");
+  }
+  state.SetLabel(bench_world_name(int(state.range(0))));
+  state.counters["sim_s"] = sim / double(state.iterations());
+  state.counters["rtf_wall"] = sim / wall;
+  state.counters["rtf_cpu"] = sim / cpu;
+}
+BENCHMARK(BM_LockstepPlant)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 // Lockstep over the user-space virtual bus between two processes: the child is the
 // master (MasterNodeSet + PD), the parent the simulator (SimSession), 4 buses.
