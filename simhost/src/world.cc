@@ -180,7 +180,7 @@ World::Impl::Impl(const WorldConfig& c)
   for (int side = 0; side < 2; ++side)
     corners_F[side] = {Vec3(l2, w2, 0), Vec3(l2, -w2, 0), Vec3(-l2, w2, 0), Vec3(-l2, -w2, 0)};
   if (c.contact.law == ContactLaw::kBouncy) hc_alpha = hunt_crossley_alpha(c.contact.restitution);
-  const JointConfig& j = c.joints;
+  const JointPassiveConfig& j = c.joints;
   passive_on = j.coulomb_Nm > 0 || j.viscous_Nms_per_rad > 0 || j.hard_stops;
   State s = model.system.getDefaultState();
   if (model.rigid_feet)
@@ -350,7 +350,7 @@ void World::Impl::rigid_foot_contact(State& s, int side, bool commit, Vector_<Sp
 }
 
 double World::Impl::passive_torque(const State& s, int a) const {
-  const JointConfig& j = config.joints;
+  const JointPassiveConfig& j = config.joints;
   const int u = cm::u_of_actuator(a);
   const double q = s.getQ()[u + 1], qd = s.getU()[u];  // a leg joint's q index is its u index + 1
   const double cap = damping_cap[a];

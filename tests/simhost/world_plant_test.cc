@@ -362,7 +362,7 @@ TEST(WorldPlant, BouncyRigidFootLeavesTheGroundAgain) {
 // ---- joints ----
 
 // In free fall the knee sees only its drive and its passive torques.
-GroundTruth free_fall(const JointConfig& j, double knee_tau_Nm, double t_s) {
+GroundTruth free_fall(const JointPassiveConfig& j, double knee_tau_Nm, double t_s) {
   WorldConfig c;
   c.joints = j;
   World w(c);
@@ -378,7 +378,7 @@ GroundTruth free_fall(const JointConfig& j, double knee_tau_Nm, double t_s) {
 
 TEST(WorldPlant, CoulombFrictionHoldsASmallTorqueViscousLimitsSpeed) {
   const int u = cm::kULeftKnee;
-  JointConfig none, coulomb, viscous;
+  JointPassiveConfig none, coulomb, viscous;
   coulomb.coulomb_Nm = 2.0;
   viscous.viscous_Nms_per_rad = 5.0;
   const GroundTruth a = free_fall(none, 1.0, 0.3), b = free_fall(coulomb, 1.0, 0.3), c = free_fall(viscous, 1.0, 0.5);
@@ -390,7 +390,7 @@ TEST(WorldPlant, CoulombFrictionHoldsASmallTorqueViscousLimitsSpeed) {
 
 TEST(WorldPlant, HardStopStopsAJointDrivenIntoIt) {
   const int q_knee = cm::q_knee(cm::Side::kLeft);
-  JointConfig stops;
+  JointPassiveConfig stops;
   stops.hard_stops = true;
   const GroundTruth a = free_fall({}, -30.0, 0.4), b = free_fall(stops, -30.0, 0.4);
   EXPECT_LT(a.q[q_knee], -0.5);  // no stop: far past straight

@@ -149,7 +149,7 @@ struct FeetConfig {
 
 /// Passive joint torques on the 8 leg joints, computed from the state at the start of
 /// each step and held over it (like the contact).
-struct JointConfig {
+struct JointPassiveConfig {
   double coulomb_Nm = 0.0;             ///< tau = -coulomb tanh(qd / coulomb_smoothing_radps)
   double coulomb_smoothing_radps = 0.05;  ///< velocity scale of the smoothed Coulomb law
   double viscous_Nms_per_rad = 0.0;    ///< tau = -viscous qd
@@ -177,7 +177,7 @@ struct WorldConfig {
   BodyConfig body{};
   FeetConfig feet{};
   GroundConfig ground{};
-  JointConfig joints{};
+  JointPassiveConfig joints{};
   /// reset(): move the torso vertically so that the lower foot sits at the standing
   /// static deflection in the ground below it (a robot whose legs, feet or ground are
   /// not the nominal ones is put down on its feet, not into the floor).
