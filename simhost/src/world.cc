@@ -185,7 +185,7 @@ World::Impl::Impl(const WorldConfig& c)
   State s = model.system.getDefaultState();
   if (model.rigid_feet)
     for (int side = 0; side < 2; ++side) ankle_u[side] = int(model.foot[side].getFirstUIndex(s));
-  if (passive_on) {
+  if (passive_on || model.rigid_feet) {
     const auto q0 = World::standingQ(0.3);
     for (int i = 0; i < kNq; ++i) s.updQ()[i] = q0[i];
     model.system.realize(s, Stage::Position);
@@ -194,6 +194,11 @@ World::Impl::Impl(const WorldConfig& c)
     for (int a = 0; a < kNumJointDrives; ++a) {
       const int u = cm::u_of_actuator(a);
       damping_cap[a] = kDampingCapFraction / (c.step_s * m_inv(u, u));
+    }
+    for (int i = 0; i < 4 && model.rigid_feet; ++i) {
+      const int u = ankle_u[i / 2] + i % 2;
+      ankle_damping_cap[i] = kDampingCapFraction / (c.step_s * m_inv(u, u));
+      ankle_stiffness_cap[i] = kDampingCapFraction / (c.step_s * c.step_s * m_inv(u, u));
     }
   }
 }
@@ -368,6 +373,17 @@ double World::Impl::passive_torque(const State& s, int a) const {
   return tau;
 }
 
+double World::Impl::ankle_stop_torque(const State& s, int i) const {
+  const JointPassiveConfig& j = config.joints;
+  const double q = model.foot[i / 2].getOneQ(s, i % 2), qd = model.foot[i / 2].getOneU(s, i % 2);
+  const double lim = i % 2 == 0 ? kAnkleRollStop_rad : kAnklePitchStop_rad;
+  const double k = std::min(j.hard_stop_stiffness_Nm_per_rad, ankle_stiffness_cap[i]);
+  const double b = std::min(j.hard_stop_damping_Nms_per_rad, ankle_damping_cap[i]);
+  if (q > lim) return -std::max(0.0, k * (q - lim) + b * qd);
+  if (q < -lim) return std::max(0.0, k * (-lim - q) - b * qd);
+  return 0.0;
+}
+
 void World::Impl::level_feet(State& s) const {
   if (!model.rigid_feet) return;
   const Rotation flip(Pi, ZAxis);
@@ -506,8 +522,8 @@ void World::Impl::applyJointTorques(State& s) {
   if (model.rigid_feet) {
     for (int side = 0; side < 2; ++side) {
       const int roll = cm::act_foot_roll(cm::Side(side)), pitch = cm::act_foot_pitch(cm::Side(side));
-      f[ankle_u[side]] = tau_cmd[roll];
-      f[ankle_u[side] + 1] = tau_cmd[pitch];
+      f[ankle_u[side]] = tau_cmd[roll] + ankle_stop_torque(s, 2 * side);
+      f[ankle_u[side] + 1] = tau_cmd[pitch] + ankle_stop_torque(s, 2 * side + 1);
       tau_applied[roll] = tau_cmd[roll];
       tau_applied[pitch] = tau_cmd[pitch];
     }

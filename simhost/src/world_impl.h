@@ -70,6 +70,8 @@ struct World::Impl {
   void rigid_foot_contact(SimTK::State& s, int side, bool commit, SimTK::Vector_<SimTK::SpatialVec>& F);
   // Passive torque (friction, hard stop) of leg joint a from the state.
   double passive_torque(const SimTK::State& s, int a) const;
+  // Hard-stop torque of ankle coordinate i (side * 2 + 0 roll / 1 pitch), rigid feet.
+  double ankle_stop_torque(const SimTK::State& s, int i) const;
   // Ankle angles that put the foot flat on the ground below it, heading with the shank.
   void level_feet(SimTK::State& s) const;
   // Deepest penetration of either foot (point or sole corners) [m]; realized to Position.
@@ -88,6 +90,7 @@ struct World::Impl {
   std::array<std::array<SimTK::Vec3, 4>, 2> corners_F{};       ///< sole corners, foot frame
   std::array<int, 2> ankle_u{};                              ///< first u of each ankle
   std::array<double, kNumJointDrives> damping_cap{};         ///< explicit-step stability limit
+  std::array<double, 4> ankle_damping_cap{}, ankle_stiffness_cap{};  ///< [side * 2 + roll/pitch]
   std::array<FootTruth, 2> foot{};
   std::array<double, kNumActuators> tau_cmd{};
   std::array<double, kNumActuators> tau_applied{};

@@ -205,6 +205,23 @@ TEST(WorldPlant, AnkleDrivesActuateTheAnkleJoint) {
   EXPECT_EQ(g.tau_applied[cm::kActLeftFootRoll], 0.5);
 }
 
+// A free foot driven against its ankle's mechanical range stops there.
+TEST(WorldPlant, AnkleStopsHoldAFreeFoot) {
+  World w(rigid_config());
+  auto q = World::standingQ(0.3);
+  q[cm::kQTorsoPos + 2] = 5.0;
+  w.reset(q, {});
+  std::array<double, 12> tau{};
+  tau[cm::kActLeftFootPitch] = 5.0;
+  tau[cm::kActLeftFootRoll] = -5.0;
+  w.setActuatorTorques(tau);
+  w.advance(0.4);
+  const GroundTruth& g = w.truth();
+  EXPECT_NEAR(g.ankle_q_rad[0][1], kAnklePitchStop_rad, 0.02);
+  EXPECT_NEAR(g.ankle_q_rad[0][0], -kAnkleRollStop_rad, 0.02);
+  EXPECT_NEAR(g.ankle_u_radps[0][1], 0.0, 0.1);
+}
+
 // ---- ground ----
 
 TEST(WorldPlant, SlopeContactNormal) {

@@ -18,7 +18,15 @@
 /// clamped to |tau_x| <= w_f fz and |tau_y| <= l_f fz (a positive tau_y accelerates
 /// the CoM forward, +x; a positive tau_x accelerates it toward -y).
 ///
-/// Contact (per point foot, in Ground):
+/// With WorldConfig::feet.model == kRigid, the foot torques 8..11 are instead the ankle
+/// drives' joint torques between shank and a foot body (a Universal ankle, roll then
+/// pitch, in the drive's sense) whose sole touches the ground at its four corners, each
+/// a contact point as below without the yaw spring; nothing clamps them (the CoP
+/// limit is the sole's edge). Other WorldConfig parts shape the ground (slope, boxes,
+/// a rough patch), change the contact law (bouncy), the body (segment errors, payload,
+/// leg lengths) and add joint friction and hard stops (simhost/README.md).
+///
+/// Contact (per point foot, in Ground; on shaped ground along the local normal):
 /// - normal: fz = max(0, k_n d - b_n vz) with penetration d = -z_foot > 0;
 /// - tangential: a spring-damper to a rest point p0 set at touchdown,
 ///   f_t = -k_t (p_xy - p0) - b_t v_xy; if |f_t| > mu fz the foot slips: f_t is
@@ -164,6 +172,12 @@ struct JointPassiveConfig {
 /// (firmware/config/stride-firmware.json, offset 0, sign +1).
 inline constexpr std::array<double, 8> kJointStopMin_rad{-0.6, -1.6, -0.8, -0.1, -0.6, -1.6, -0.8, -0.1};
 inline constexpr std::array<double, 8> kJointStopMax_rad{0.6, 1.0, 0.8, 2.4, 0.6, 1.0, 0.8, 2.4};
+
+/// Mechanical range of a rigid foot's ankle [rad], roll and pitch (drive sense), the
+/// same for both feet: one-sided spring-dampers (hard_stop_stiffness/damping of
+/// JointPassiveConfig) always act there, so a free foot cannot turn over.
+inline constexpr double kAnkleRollStop_rad = 0.5;
+inline constexpr double kAnklePitchStop_rad = 0.8;
 
 /// World construction parameters. The default is the nominal robot on the flat floor
 /// with point feet (and gives the same trajectories, bit for bit, as before these
