@@ -111,7 +111,8 @@ void BM_WorldPeriodPlant(benchmark::State& state) {
     const GroundTruth& g = w.truth();
     for (int a = 0; a < 8; ++a) {  // joint PD on truth: stands, so the contact works as in a run
       const int u = stride::core::model::u_of_actuator(a);
-      tau[a] = 800.0 * (q_ref[u + 1] - g.q[u + 1]) - 40.0 * g.u[u];
+      const bool yaw = a == 2 || a == 6;  // the hip yaw's small inertia takes small gains
+      tau[a] = (yaw ? 30.0 : 800.0) * (q_ref[u + 1] - g.q[u + 1]) - (yaw ? 1.0 : 40.0) * g.u[u];
     }
     w.setActuatorTorques(tau);
     w.advance(stride::tables::kControlPeriod_s);

@@ -2,7 +2,8 @@
 /// @file
 /// The Simbody multibody model of the Stride robot (DESIGN.md section 6): a torso
 /// on a Free mobilizer, two legs of thigh (Gimbal hip) and shank (Pin knee) with
-/// point feet. No contact and no actuators here: this is the bare rigid-body
+/// point feet (the nominal robot; RobotModel(BodyConfig, FeetConfig) builds a perturbed
+/// one, optionally with rigid feet on ankle joints). No contact and no actuators here: this is the bare rigid-body
 /// system that the core's own dynamics (core/model, issue 5) are cross-checked
 /// against with calcM / calcResidualForceIgnoringConstraints / calcStationJacobian.
 /// The contact, actuators and stepping live in world.h.
