@@ -205,6 +205,27 @@ TEST(WorldPlant, AnkleDrivesActuateTheAnkleJoint) {
   EXPECT_EQ(g.tau_applied[cm::kActLeftFootRoll], 0.5);
 }
 
+// A sideways push far above mu m g: the rigid soles slip, their friction held in the
+// cone corner by corner (so the foot's total tangential force stays within mu fz).
+TEST(WorldPlant, RigidFeetSlipInsideTheFrictionCone) {
+  for (double f_push : {50.0, 2000.0}) {
+    World w(rigid_config());
+    stand(w, 200);
+    const auto q_ref = World::standingQ(0.3);
+    bool slipped = false;
+    for (int k = 0; k < 80; ++k) {
+      w.setPushForce({0.0, f_push, 0.0});
+      w.setActuatorTorques(stand_pd(w.truth(), q_ref));
+      w.advance(kPeriod);
+      for (const FootTruth& f : w.truth().foot) {
+        EXPECT_LE(std::hypot(f.f_W_N[0], f.f_W_N[1]), stride::tables::kFriction * f.f_W_N[2] + 1e-9);
+        slipped |= f.slipping;
+      }
+    }
+    EXPECT_EQ(slipped, f_push > 1000.0) << f_push;
+  }
+}
+
 // A free foot driven against its ankle's mechanical range stops there.
 TEST(WorldPlant, AnkleStopsHoldAFreeFoot) {
   World w(rigid_config());
