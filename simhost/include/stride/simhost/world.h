@@ -37,8 +37,9 @@
 /// The contact forces are computed at the start of each step from the state there
 /// and held over the step (explicit, as SemiExplicitEuler evaluates them anyway).
 ///
-/// Determinism: single-threaded, no clocks, no randomness: the same sequence of
-/// calls gives bitwise-identical states.
+/// Determinism: single-threaded, no clocks, no randomness (the rough ground's heights
+/// are a fixed function of GroundConfig::rough_seed): the same configuration and
+/// sequence of calls give bitwise-identical states.
 /// Not real-time safe (Simbody allocates); the simulator is not on the robot.
 
 #include <array>
