@@ -24,15 +24,33 @@ void FaultyBus::setFaults(const BusFaults& f) {
   faults_ = f;
 }
 
-bool FaultyBus::mangle(CanFrame& f, std::uint64_t dir) {
+bool FaultyBus::mangle(CanFrame& f, std::uint64_t dir, double* extra_delay_s) {
   const std::uint64_t r = splitmix64(seed_ ^ splitmix64(++seq_ * 2 + dir));
+  *extra_delay_s = 0.0;
   if (faults_.loss_rate > 0 && unit(r) < faults_.loss_rate) {
     ++extra_.lost;
     return false;
   }
-  const std::uint64_t r2 = splitmix64(r);
-  if (faults_.corrupt_rate > 0 && f.len > 0 && unit(r2) < faults_.corrupt_rate) {
-    const std::uint64_t bit = splitmix64(r2) % (8u * f.len);
+  // Bits flipped on the wire: the CRC fails, an error frame follows, the sender tries
+  // again; every failed try costs retransmit_s; after retry_limit retries it gives up.
+  std::uint64_t x = splitmix64(r);
+  if (faults_.corrupt_rate > 0) {
+    int failed = 0;
+    while (unit(x) < faults_.corrupt_rate) {
+      ++failed;
+      ++extra_.error_frames;
+      if (failed > can_.retry_limit) {
+        ++extra_.lost;
+        return false;
+      }
+      x = splitmix64(x ^ 0x5851F42D4C957F2Dull);
+    }
+    *extra_delay_s = failed * can_.retransmit_s;
+  }
+  // Corruption the CRC does not catch: delivered with one data bit flipped.
+  const std::uint64_t u = splitmix64(r ^ 0xD1B54A32D192ED03ull);
+  if (faults_.undetected_rate > 0 && f.len > 0 && unit(u) < faults_.undetected_rate) {
+    const std::uint64_t bit = splitmix64(u) % (8u * f.len);
     f.data[bit / 8] ^= static_cast<std::uint8_t>(1u << (bit % 8));
     ++extra_.rx_corrupted;
   }
@@ -51,7 +69,8 @@ IoResult FaultyBus::read(std::span<CanFrame> out) noexcept {
         continue;
       }
       CanFrame f = buf[i];
-      if (mangle(f, 0)) rx_held_.push_back(Held{now + faults_.delay_s, f});
+      double retry_s = 0.0;
+      if (mangle(f, 0, &retry_s)) rx_held_.push_back(Held{now + faults_.delay_s + retry_s, f});
     }
     if (r.count < buf.size()) break;
   }
@@ -80,9 +99,10 @@ IoResult FaultyBus::write(std::span<const CanFrame> frames) noexcept {
   for (const CanFrame& in : frames) {
     CanFrame f = in;
     ++res.count;
-    if (!mangle(f, 1)) continue;
-    if (faults_.delay_s > 0 || !tx_held_.empty()) {
-      tx_held_.push_back(Held{now + faults_.delay_s, f});
+    double retry_s = 0.0;
+    if (!mangle(f, 1, &retry_s)) continue;
+    if (faults_.delay_s > 0 || retry_s > 0 || !tx_held_.empty()) {
+      tx_held_.push_back(Held{now + faults_.delay_s + retry_s, f});
     } else {
       (void)inner_.write(std::span<const CanFrame>(&f, 1));
     }
@@ -99,6 +119,7 @@ BusStatus FaultyBus::status() const noexcept {
 BusCounters FaultyBus::counters() const noexcept {
   BusCounters c = inner_.counters();
   c.lost += extra_.lost;
+  c.error_frames += extra_.error_frames;
   c.rx_corrupted += extra_.rx_corrupted;
   c.tx_dropped += extra_.tx_dropped;
   c.bus_off_events += bus_off_events_;

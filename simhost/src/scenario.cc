@@ -6,8 +6,11 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "json_reader.h"
 #include "stride/drivers/json_position.h"
 #include "stride/drivers/protocol.h"
+#include "stride/simhost/plant.h"
+#include "plant_json.h"
 
 namespace stride::simhost {
 
@@ -27,79 +30,11 @@ int lineOfOffset(const std::string& text, std::size_t offset) { return json_posi
 
 namespace {
 
-struct FieldError {
-  std::string ptr, what;
-};
-
-class Reader {
- public:
-  explicit Reader(const json& root) : root_(root) {}
-
-  [[noreturn]] void fail(const std::string& ptr, const std::string& what) const { throw FieldError{ptr, what}; }
-
-  const json* get(const json& obj, const std::string& ptr, const char* key, bool required) const {
-    if (!obj.is_object()) fail(ptr, "expected an object");
-    auto it = obj.find(key);
-    if (it == obj.end()) {
-      if (required) fail(ptr + "/" + key, std::string("missing required field \"") + key + "\"");
-      return nullptr;
-    }
-    return &*it;
-  }
-  double number(const json& obj, const std::string& ptr, const char* key, double def, bool required = false,
-                double lo = -1e300, double hi = 1e300) const {
-    const json* v = get(obj, ptr, key, required);
-    if (v == nullptr) return def;
-    if (!v->is_number()) fail(ptr + "/" + key, "expected a number");
-    const double d = v->get<double>();
-    if (!std::isfinite(d) || d < lo || d > hi) {
-      std::ostringstream os;
-      os << "value " << d << " out of range [" << lo << ", " << hi << "]";
-      fail(ptr + "/" + key, os.str());
-    }
-    return d;
-  }
-  std::string text(const json& obj, const std::string& ptr, const char* key, const std::string& def,
-                   bool required = false) const {
-    const json* v = get(obj, ptr, key, required);
-    if (v == nullptr) return def;
-    if (!v->is_string()) fail(ptr + "/" + key, "expected a string");
-    return v->get<std::string>();
-  }
-  bool boolean(const json& obj, const std::string& ptr, const char* key, bool def) const {
-    const json* v = get(obj, ptr, key, false);
-    if (v == nullptr) return def;
-    if (!v->is_boolean()) fail(ptr + "/" + key, "expected true or false");
-    return v->get<bool>();
-  }
-  template <std::size_t N>
-  std::array<double, N> vec(const json& obj, const std::string& ptr, const char* key, std::array<double, N> def,
-                            bool required = false) const {
-    const json* v = get(obj, ptr, key, required);
-    if (v == nullptr) return def;
-    if (!v->is_array() || v->size() != N) fail(ptr + "/" + key, "expected an array of " + std::to_string(N) + " numbers");
-    std::array<double, N> r{};
-    for (std::size_t i = 0; i < N; ++i) {
-      if (!(*v)[i].is_number()) fail(ptr + "/" + key + "/" + std::to_string(i), "expected a number");
-      r[i] = (*v)[i].get<double>();
-      if (!std::isfinite(r[i])) fail(ptr + "/" + key + "/" + std::to_string(i), "not finite");
-    }
-    return r;
-  }
-  const json& root_;
-};
+using jsonr::FieldError;
+using jsonr::Reader;
 
 void checkKeys(const Reader& r, const json& obj, const std::string& ptr, std::initializer_list<const char*> keys) {
-  if (!obj.is_object()) r.fail(ptr, "expected an object");
-  for (auto it = obj.begin(); it != obj.end(); ++it) {
-    bool known = false;
-    for (const char* k : keys) known = known || it.key() == k;
-    if (!known) {
-      std::string list;
-      for (const char* k : keys) list += std::string(list.empty() ? "" : ", ") + k;
-      r.fail(ptr + "/" + it.key(), "unknown field \"" + it.key() + "\" (known: " + list + ")");
-    }
-  }
+  jsonr::check_keys(r, obj, ptr, keys);
 }
 
 std::uint8_t parseNode(const Reader& r, const json& obj, const std::string& ptr) {
@@ -129,9 +64,10 @@ GaitEvent parseEvent(const Reader& r, const std::string& ptr, const std::string&
   r.fail(ptr, "unknown gait event \"" + s + "\" (left_liftoff, right_liftoff, left_touchdown, right_touchdown)");
 }
 
-void parse(const Reader& r, const json& root, Scenario& sc) {
+void parse(const Reader& r, const json& root, Scenario& sc, const std::string& origin) {
   checkKeys(r, root, "", {"name", "duration_s", "step_s", "seed", "actuator_lag_s", "initial", "commands", "pushes",
-                          "faults", "speed_window_s", "stop_after_fall_s", "comment"});
+                          "faults", "speed_window_s", "stop_after_fall_s", "plant", "comment"});
+  if (const json* pl = r.get(root, "", "plant", false)) parse_plant_section(r, *pl, "/plant", origin, sc.plant);
   sc.name = r.text(root, "", "name", sc.name);
   sc.duration_s = r.number(root, "", "duration_s", sc.duration_s, true, 0.0, 1e6);
   sc.step_s = r.number(root, "", "step_s", sc.step_s, false, 1e-6, 2.5e-3);
@@ -207,8 +143,8 @@ void parse(const Reader& r, const json& root, Scenario& sc) {
     for (std::size_t i = 0; i < faults->size(); ++i) {
       const std::string p = "/faults/" + std::to_string(i);
       const json& j = (*faults)[i];
-      checkKeys(r, j, p, {"t_s", "duration_s", "type", "node", "bus", "loss_rate", "corrupt_rate", "delay_s",
-                          "comment"});
+      checkKeys(r, j, p, {"t_s", "duration_s", "type", "node", "bus", "loss_rate", "corrupt_rate", "undetected_rate",
+                          "delay_s", "comment"});
       FaultSpec fs;
       fs.t_s = r.number(j, p, "t_s", 0.0, true, 0.0, 1e6);
       fs.duration_s = r.number(j, p, "duration_s", fs.duration_s, false, 0.0, 1e30);
@@ -232,6 +168,7 @@ void parse(const Reader& r, const json& root, Scenario& sc) {
         } else {
           fs.bus_faults.loss_rate = r.number(j, p, "loss_rate", 0.0, false, 0.0, 1.0);
           fs.bus_faults.corrupt_rate = r.number(j, p, "corrupt_rate", 0.0, false, 0.0, 1.0);
+          fs.bus_faults.undetected_rate = r.number(j, p, "undetected_rate", 0.0, false, 0.0, 1.0);
           fs.bus_faults.delay_s = r.number(j, p, "delay_s", 0.0, false, 0.0, 10.0);
         }
       } else {
@@ -246,29 +183,16 @@ void parse(const Reader& r, const json& root, Scenario& sc) {
 
 bool parseScenario(const std::string& text, const std::string& origin, Scenario& out, std::string* error) {
   json root;
-  try {
-    root = json::parse(text);
-  } catch (const json::parse_error& e) {
-    if (error) {
-      // e.byte is 1-based, the position of the offending character.
-      const std::size_t at = e.byte > 0 ? e.byte - 1 : 0;
-      std::string what = e.what();
-      const auto colon = what.find("parse error");
-      if (colon != std::string::npos) what = what.substr(colon);
-      *error = origin + ":" + std::to_string(lineOfOffset(text, at)) + ": JSON " + what;
-    }
-    return false;
-  }
+  if (!jsonr::parse_text(text, origin, root, error)) return false;
   Scenario sc;
   try {
-    Reader r(root);
-    parse(r, root, sc);
+    Reader r;
+    parse(r, root, sc, origin);
   } catch (const FieldError& fe) {
-    if (error) {
-      const json_position::PositionIndex idx(text);
-      *error = origin + ":" + std::to_string(lineOfOffset(text, idx.offset(fe.ptr))) + ": " +
-               (fe.ptr.empty() ? "/" : fe.ptr) + ": " + fe.what;
-    }
+    if (error) *error = jsonr::format(text, origin, fe);
+    return false;
+  } catch (const jsonr::FormattedError& fe) {
+    if (error) *error = fe.message;
     return false;
   }
   out = std::move(sc);

@@ -67,6 +67,8 @@ SimSession::SimSession(const Scenario& scenario, const BusMap& map, std::span<Ca
     : sc_(scenario), map_(map), opt_(options) {
   WorldConfig wc;
   wc.step_s = sc_.step_s;
+  // The plant's body, feet, ground and joint friction (plant_world.h) are enabled here:
+  // apply_plant_to_world(sc_.plant, sc_.seed, &wc);
   world_ = std::make_unique<World>(wc);
   auto q = World::standingQ(sc_.initial.knee_rad, sc_.initial.p_xy_m[0], sc_.initial.p_xy_m[1]);
   std::array<double, 14> u{};
@@ -75,10 +77,14 @@ SimSession::SimSession(const Scenario& scenario, const BusMap& map, std::span<Ca
   for (std::size_t b = 0; b < raw_buses.size(); ++b) {
     fbus_.push_back(std::make_unique<FaultyBus>(*raw_buses[b], [this] { return clock_s_; },
                                                 sc_.seed * 1000003ull + b));
+    fbus_.back()->setCanLayer(CanLayer{sc_.plant.can.retry_limit, sc_.plant.can.retransmit_s});
     fbus_ptrs_.push_back(fbus_.back().get());
   }
   NodeOptions no;
   no.actuator_lag_s = sc_.actuator_lag_s;
+  no.sensors = sc_.plant.sensors;
+  no.actuators = sc_.plant.actuators;
+  no.seed = sc_.seed;
   nodes_ = std::make_unique<NodeEmulator>(*world_, map_, fbus_ptrs_, no);
   for (const FaultSpec& f : sc_.faults)
     if (f.kind == FaultSpec::Kind::kNode) nodes_->addFault(f.node);
@@ -178,12 +184,14 @@ void SimSession::updateBusFaults() {
   const double t = world_->time_s();
   for (std::size_t b = 0; b < fbus_.size(); ++b) {
     BusFaults bf;
+    bf.undetected_rate = sc_.plant.can.undetected_rate;
     for (const FaultSpec& f : sc_.faults) {
       if (f.kind != FaultSpec::Kind::kBus || (f.bus >= 0 && f.bus != static_cast<int>(b))) continue;
       if (t < f.t_s || t >= f.t_s + f.duration_s) continue;
       bf.loss_rate = std::max(bf.loss_rate, f.bus_faults.loss_rate);
       bf.corrupt_rate = std::max(bf.corrupt_rate, f.bus_faults.corrupt_rate);
       bf.delay_s = std::max(bf.delay_s, f.bus_faults.delay_s);
+      bf.undetected_rate = std::max(bf.undetected_rate, f.bus_faults.undetected_rate);
       bf.bus_off = bf.bus_off || f.bus_faults.bus_off;
     }
     fbus_[b]->setFaults(bf);
@@ -368,6 +376,7 @@ Summary SimSession::summary() const {
     const BusCounters c = fb->counters();
     s.frames_lost += c.lost;
     s.frames_corrupted += c.rx_corrupted;
+    s.frames_retransmitted += c.error_frames;
   }
   s.emcy = nodes_->emcyCount();
   s.syncs = nodes_->syncs();
@@ -411,6 +420,7 @@ std::string SimSession::summaryJson() const {
   j["frames_from_nodes"] = s.frames_tx;
   j["frames_lost"] = s.frames_lost;
   j["frames_corrupted"] = s.frames_corrupted;
+  j["frames_retransmitted"] = s.frames_retransmitted;
   j["emcy_sent"] = s.emcy;
   j["sync_periods"] = s.syncs;
   j["sim_steps"] = s.sim_steps;
@@ -419,6 +429,7 @@ std::string SimSession::summaryJson() const {
   j["real_time_factor"] = s.real_time_factor;
   j["cpu_s"] = s.cpu_s;
   j["real_time_factor_cpu"] = s.real_time_factor_cpu;
+  j["plant"] = nlohmann::json::parse(plant_to_json(sc_.plant));
   return j.dump(2);
 }
 

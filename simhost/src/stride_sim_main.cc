@@ -23,6 +23,7 @@
 #include "stride/drivers/socketcan_bus.h"
 #include "stride/drivers/virtual_bus.h"
 #include "stride/simhost/lockstep_gate.h"
+#include "stride/simhost/plant.h"
 #include "stride/simhost/session.h"
 
 using namespace stride;
@@ -84,7 +85,7 @@ std::string commandText(const CommandSpec& c) {
 int main(int argc, char** argv) {
   CLI::App app{"stride-sim: the Simbody robot and its emulated CAN nodes"};
   std::string scenario_path, bus_kind = "virtual", timing = "lockstep", log_path, summary_path, bus_map_path;
-  std::string prefix, control_socket, ready_file;
+  std::string prefix, control_socket, ready_file, plant_name;
   bool vbus_logical = false, no_frames = false;
   double idle_timeout_s = 10.0;
   app.add_option("scenario", scenario_path, "scenario JSON file (simhost/README.md)")->required();
@@ -100,6 +101,8 @@ int main(int argc, char** argv) {
   app.add_flag("--no-frames", no_frames, "leave bus traffic out of the log");
   app.add_option("--summary", summary_path, "JSON summary (default: stdout)");
   app.add_option("--control-socket", control_socket, "send the scenario's operator commands to this firmware socket");
+  app.add_option("--plant", plant_name,
+                 "plant profile NAME (simhost/plants/NAME.json) or FILE; replaces the scenario's plant section");
   app.add_option("--idle-timeout", idle_timeout_s, "lockstep: give up after this long without a SYNC [s]");
   app.add_option("--ready-file", ready_file,
                  "write this file once the buses are open and the nodes are up (start the master after it)");
@@ -111,6 +114,10 @@ int main(int argc, char** argv) {
   std::string err;
   if (!loadScenario(scenario_path, sc, &err)) {
     std::fprintf(stderr, "stride-sim: %s\n", err.c_str());
+    return 2;
+  }
+  if (!plant_name.empty() && !load_plant(plant_name, sc.plant, &err)) {
+    std::fprintf(stderr, "stride-sim: --plant: %s\n", err.c_str());
     return 2;
   }
   drivers::BusMap map = drivers::default_bus_map();

@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
   bool quiet = false;
   int push_liftoff = 0;
   double push_delay = 0.0;
-  std::string vdes;
+  std::string vdes, plant_name;
   app.add_option("-s,--scenario", scenario_path, "scenario JSON (simhost/README.md)")->required();
   app.add_option("-o,--out", out_dir, "output folder (summary.json, trace.csv); empty: print the summary only");
   app.add_option("-c,--config", opt.firmware_config, "firmware configuration");
@@ -43,6 +43,8 @@ int main(int argc, char** argv) {
                  "keep the coordinator's t_td search of the first single-support cycle this long after the push "
                  "(<out>/fig4.csv)");
   app.add_option("--duration", duration, "override the scenario's duration [s]");
+  app.add_option("--plant", plant_name, "plant profile NAME (simhost/plants) or FILE: replaces the scenario's plant");
+  app.add_option("--log", opt.sim_log_path, "the simulator's binary log (frames + ground truth; tools/simlog)");
   app.add_flag("-q,--quiet", quiet, "no summary on stdout");
   CLI11_PARSE(app, argc, argv);
   opt.stand = stand == "policy" ? ex::StandKind::kPolicy : stand == "core-pd" ? ex::StandKind::kCorePd
@@ -51,6 +53,10 @@ int main(int argc, char** argv) {
   std::string err;
   if (!sh::loadScenario(scenario_path, sc, &err)) {
     std::fprintf(stderr, "stride-experiment: %s\n", err.c_str());
+    return 2;
+  }
+  if (!plant_name.empty() && !sh::load_plant(plant_name, sc.plant, &err)) {
+    std::fprintf(stderr, "stride-experiment: --plant: %s\n", err.c_str());
     return 2;
   }
   if (!std::isnan(duration)) sc.duration_s = duration;

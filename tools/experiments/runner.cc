@@ -108,7 +108,9 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
   r.walk_controller = walk->name();
   r.walk_is_adapter = walk->is_adapter();
 
-  sh::SimSession session(scenario, map, sim_ptrs, sh::SessionOptions{});
+  sh::SessionOptions so;
+  so.log_path = opt.sim_log_path;
+  sh::SimSession session(scenario, map, sim_ptrs, so);
   fw::CanRobotIo io;
   if (io.configure(cfg, fw_ptrs) != Status::kOk) {
     *error = "firmware node map does not match the CAN protocol";
@@ -358,6 +360,7 @@ std::string summary_json(const sh::Scenario& scenario, const RunOptions& opt, co
                        {"num_samples", r.fig4.samples.size()}};
   }
   j["sim"] = nlohmann::json::parse(r.sim_json, nullptr, false);
+  j["plant"] = nlohmann::json::parse(stride::simhost::plant_to_json(scenario.plant));
   return j.dump(2);
 }
 

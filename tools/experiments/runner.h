@@ -59,6 +59,7 @@ struct RunOptions {
   /// every subsystem and their sum) of the first single-support walk cycle at
   /// least this long after the first push started (RunResult::fig4).
   double fig4_after_push_s = -1.0;
+  std::string sim_log_path;  ///< non-empty: the simulator's binary log (session.h format)
 };
 
 /// One sample of the coordinator's 1-D search over t_td (CoordinatorOutputs arrays).

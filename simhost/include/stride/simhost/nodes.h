@@ -29,6 +29,13 @@
 ///   kEnableRequest after the fault window), a sensor fault (status bit kImuOk /
 ///   kFootOk cleared, EMCY kSensorFault).
 ///
+/// The plant (NodeOptions::sensors, ::actuators; simhost/README.md "Plant"): sensor
+/// noise, biases, quantisation, a drive's own differentiated and filtered velocity,
+/// the AHRS's errors, foot F/T errors and a sample latency of whole periods; each
+/// drive's torque passes a transport delay, a first- or second-order servo and torque
+/// noise, at every integration step. Every effect is off at its field's default: the
+/// ideal plant draws no random number and computes what the nodes did without one.
+///
 /// Foot drives (actuators 8..11) have no model joint: they report q = qd = 0 and the
 /// torque the ground actually transmitted (after the CoP clamp). Joint values follow
 /// core/model/robot_indices.h; IMU frame = torso frame; foot wrench in Ground axes.
@@ -38,12 +45,14 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <span>
 #include <vector>
 
 #include "stride/drivers/bus_map.h"
 #include "stride/drivers/can_bus.h"
 #include "stride/drivers/protocol.h"
+#include "stride/simhost/plant.h"
 #include "stride/simhost/world.h"
 
 namespace stride::simhost {
@@ -61,10 +70,17 @@ struct NodeFault {
 struct NodeOptions {
   /// Drive torque ratings [N m], actuator order (the clip before/with any JointConfig).
   std::array<double, drivers::proto::kNumJoints> tau_rating_Nm{};  ///< 0: from robot_params.h
-  /// First-order actuator lag time constant [s] (0 = none), all 12 drives.
+  /// First-order actuator lag time constant [s] (0 = none), all 12 drives. In series
+  /// after the plant's servo: the same as actuators.servo_order 1 with bandwidth_hz =
+  /// 1 / (2 pi actuator_lag_s), updated before each step instead of after it.
   double actuator_lag_s = 0.0;
   /// The foot sensor's own contact threshold [N].
   double foot_contact_threshold_N = 30.0;
+  /// What the sensors report and how the drives track (plant.h; defaults: exact, ideal).
+  SensorPlant sensors{};
+  ActuatorPlant actuators{};
+  /// Seed of every sensor and drive random draw (one stream per node and quantity).
+  std::uint64_t seed = 1;
 };
 
 /// One frame seen or sent by the emulation (for the log). tx: sent by a node.
@@ -168,6 +184,13 @@ class NodeEmulator {
   void updateTargets();
   void applyTorques();
   void flush();
+  // The plant (nodes.cc): sensor values of one SYNC and the drive servo.
+  struct Measured;
+  struct PlantState;
+  void init_plant();
+  void sample_plant(const GroundTruth& g, Measured& m);
+  void drive_sample();
+  void update_servos();
 
   World& world_;
   drivers::BusMap map_;
@@ -193,6 +216,11 @@ class NodeEmulator {
   bool external_heartbeat_clock_ = false;
   double last_sync_t_s_ = -1.0;  ///< world time of the last SYNC (-1: none yet)
   double next_heartbeat_s_ = 0.0;
+  std::unique_ptr<PlantState> plant_;  ///< null: the ideal plant (no sensor or drive effect)
+  std::unique_ptr<Measured> reported_; ///< what the nodes report at sampled_counter_ (with plant_)
+
+ public:
+  ~NodeEmulator();
 };
 
 }  // namespace stride::simhost

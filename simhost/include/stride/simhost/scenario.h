@@ -13,6 +13,7 @@
 
 #include "stride/simhost/fault_bus.h"
 #include "stride/simhost/nodes.h"
+#include "stride/simhost/plant.h"
 
 namespace stride::simhost {
 
@@ -67,6 +68,8 @@ struct Scenario {
   std::vector<FaultSpec> faults;
   std::array<double, 2> speed_window_s{-1.0, -1.0};  ///< mean speed window; <0: last half
   double stop_after_fall_s = 0.5;  ///< end the run this long after a fall
+  /// What the simulated robot is (plant.h; absent: the ideal plant). `--plant` replaces it.
+  Plant plant{};
 };
 
 /// Parses scenario JSON. `origin` names the source in messages. On error returns false

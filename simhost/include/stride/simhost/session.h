@@ -73,6 +73,7 @@ struct Summary {
   std::vector<AppliedPush> pushes;
   std::uint64_t frames_rx = 0, frames_tx = 0, emcy = 0, syncs = 0;
   std::uint64_t frames_lost = 0, frames_corrupted = 0;  ///< by the scenario's bus faults (all buses)
+  std::uint64_t frames_retransmitted = 0;  ///< CRC errors (error frame + retransmission), all buses
   std::int64_t sim_steps = 0;
   double wall_s = 0.0;
   double real_time_factor = 0.0;    ///< simulated / wall time
