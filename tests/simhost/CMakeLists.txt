@@ -32,3 +32,13 @@ if(TARGET stride-firmware)
             ${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json ${CMAKE_CURRENT_BINARY_DIR}/realtime_stand)
   set_tests_properties(simhost_realtime_stand PROPERTIES LABELS integration TIMEOUT 120)
 endif()
+find_package(nlohmann_json 3 REQUIRED)
+# The plant: profiles and their errors; sensors, drive servo and the CAN layer
+# measured from the frames the nodes send.
+stride_add_gtest(simhost_plant_test LABELS unit
+  SOURCES plant_test.cc LIBS stride_simhost nlohmann_json::nlohmann_json)
+target_compile_definitions(simhost_plant_test PRIVATE STRIDE_PLANTS_DIR="${PROJECT_SOURCE_DIR}/simhost/plants")
+stride_add_gtest(simhost_sensors_test LABELS unit
+  SOURCES sensors_test.cc LIBS stride_simhost stride_drivers)
+stride_add_gtest(simhost_plant_session_test LABELS integration
+  SOURCES plant_session_test.cc LIBS stride_simhost nlohmann_json::nlohmann_json)
