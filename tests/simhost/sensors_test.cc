@@ -15,6 +15,7 @@
 #include "stride/drivers/inprocess_bus.h"
 #include "stride/simhost/fault_bus.h"
 #include "stride/simhost/nodes.h"
+#include "stride/simhost/plant.h"
 #include "stride/tables/constants.h"
 
 namespace stride::simhost {
@@ -489,6 +490,57 @@ TEST(Sensors, IdealOptionsReportTheTruthExactly) {
     EXPECT_NEAR(s.joint.at(3).qd_radps, true_qd(s.truth, 3), 0.51e-3);
     EXPECT_NEAR(s.force[0].f_N[2], s.truth.foot[0].f_W_N[2], 0.051);
   }
+}
+
+TEST(Sensors, RealisticProfileSigmasFromTheFrames) {
+  // The realistic profile's white noises, measured at its own values (the frames' LSBs
+  // add LSB^2/12 of variance: 1.3 % on the gyro, 4 % on the accelerometer).
+  Plant p;
+  std::string err;
+  ASSERT_TRUE(load_plant("realistic", p, &err)) << err;
+  NodeOptions o;
+  o.sensors = p.sensors;
+  o.actuators = p.actuators;
+  o.seed = 5;
+  Rig rig(o);
+  rig.enable();
+  Stats gyro, accel, tilt, tilt_y, force, moment, torque;
+  for (int k = 0; k < kN; ++k) {
+    for (int j = 0; j < kNumJoints; ++j) rig.command(j, JointControl::kTorque, 0.0);
+    Sample s = rig.sync();  // the world stands still: only the sensors move
+    gyro.add(s.gyro.w_I_radps[0] - s.truth.omega_T_radps[0]);
+    accel.add(s.accel.f_I_mps2[1] - s.truth.f_T_imu_mps2[1]);
+    const auto r = rel(s.quat.q_WI, s.truth.quat_WT);
+    tilt.add(2.0 * r[1] / kDegRad);
+    tilt_y.add(2.0 * r[2] / kDegRad);
+    force.add(s.force[0].f_N[0] - s.truth.foot[0].f_W_N[0]);
+    moment.add(s.moment[0].tau_Nm[1] - s.truth.foot[0].tau_W_Nm[1]);
+  }
+  {  // the drives need the world to step: their own run (the robot falls; the torque is still measured)
+    NodeOptions d;
+    d.actuators = p.actuators;
+    d.seed = 5;
+    const auto y = step_response(d, 0.0, kN / 2);
+    for (std::size_t k = 10; k < y.size(); ++k) torque.add(y[k]);
+  }
+  const double g_sigma = 0.005 * 20.0, a_sigma = 25e-6 * 9.80665 * 20.0;
+  std::printf("realistic: gyro sigma configured %.4f deg/s measured %.4f; accel sigma configured %.5f m/s2 measured "
+              "%.5f; tilt noise configured 0.100 deg measured %.4f; foot force sigma configured 2.000 N measured %.3f; "
+              "moment sigma configured 0.200 N m measured %.4f; torque noise configured 1.000 N m measured %.3f "
+              "(%d samples each, torque %zu)\n",
+              g_sigma, gyro.sd() / kDegRad, a_sigma, accel.sd(), tilt.sd(), force.sd(), moment.sd(), torque.sd(), kN,
+              torque.v.size());
+  EXPECT_NEAR(gyro.sd() / kDegRad, g_sigma, 0.1 * g_sigma);
+  EXPECT_NEAR(accel.sd(), a_sigma, 0.1 * a_sigma);
+  EXPECT_NEAR(tilt.sd(), 0.1, 0.01);
+  EXPECT_NEAR(force.sd(), 2.0, 0.2);
+  EXPECT_NEAR(moment.sd(), 0.2, 0.02);
+  EXPECT_NEAR(torque.sd(), 1.0, 0.1);
+  const double tilt_bias = std::hypot(tilt.mean(), tilt_y.mean());
+  std::printf("realistic: gyro bias x %.4f deg/s (configured +/-0.05), tilt bias %.4f deg (configured 0.5)\n",
+              gyro.mean() / kDegRad, tilt_bias);
+  EXPECT_NEAR(tilt_bias, 0.5, 0.01);
+  EXPECT_NEAR(std::fabs(gyro.mean() / kDegRad), 0.05, 5.0 * g_sigma / std::sqrt(kN));
 }
 
 // ---- the CAN layer (FaultyBus): CRC errors are retransmissions, lost after the retry limit ----
