@@ -37,7 +37,8 @@ find_package(nlohmann_json 3 REQUIRED)
 # measured from the frames the nodes send.
 stride_add_gtest(simhost_plant_test LABELS unit
   SOURCES plant_test.cc LIBS stride_simhost nlohmann_json::nlohmann_json)
-target_compile_definitions(simhost_plant_test PRIVATE STRIDE_PLANTS_DIR="${PROJECT_SOURCE_DIR}/simhost/plants")
+target_compile_definitions(simhost_plant_test PRIVATE STRIDE_PLANTS_DIR="${PROJECT_SOURCE_DIR}/simhost/plants"
+  STRIDE_SIMHOST_README="${PROJECT_SOURCE_DIR}/simhost/README.md")
 stride_add_gtest(simhost_sensors_test LABELS unit
   SOURCES sensors_test.cc LIBS stride_simhost stride_drivers)
 stride_add_gtest(simhost_plant_session_test LABELS integration

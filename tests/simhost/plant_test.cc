@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <functional>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "stride/simhost/scenario.h"
@@ -95,6 +96,24 @@ TEST(Plant, ToJsonRoundTripsEveryField) {
   EXPECT_EQ(j["ground"]["boxes"][0]["height_m"], 0.02);
 }
 
+TEST(Plant, EveryFieldIsDocumented) {
+  std::ifstream in(STRIDE_SIMHOST_README);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string doc = ss.str();
+  ASSERT_FALSE(doc.empty());
+  std::function<void(const nlohmann::json&, const std::string&)> walk = [&](const nlohmann::json& v,
+                                                                            const std::string& path) {
+    if (v.is_object()) {
+      for (auto it = v.begin(); it != v.end(); ++it) walk(*it, path.empty() ? it.key() : path + "." + it.key());
+      return;
+    }
+    if (path == "name") return;
+    EXPECT_NE(doc.find("`" + path + "`"), std::string::npos) << path << " is not in simhost/README.md";
+  };
+  walk(nlohmann::json::parse(plant_to_json(Plant{})), "");
+}
+
 TEST(Plant, BaseProfileAndOverrides) {
   const std::string f = write_tmp("derived_plant.json", R"({
   "profile": "realistic",
@@ -125,6 +144,21 @@ TEST(Plant, ScenarioPlantSection) {
   EXPECT_DOUBLE_EQ(c.plant.ground.mu, 0.4);
   EXPECT_DOUBLE_EQ(c.plant.actuators.bandwidth_hz, 25.0);
   EXPECT_EQ(c.plant.name, "realistic+overrides");
+}
+
+TEST(Plant, ScenarioBusFaultUndetectedRate) {
+  Scenario sc;
+  std::string err;
+  ASSERT_TRUE(parseScenario(
+      R"({"duration_s": 1, "faults": [{"t_s": 0, "type": "bus", "corrupt_rate": 0.1, "undetected_rate": 0.001}]})",
+      "s.json", sc, &err))
+      << err;
+  ASSERT_EQ(sc.faults.size(), 1u);
+  EXPECT_DOUBLE_EQ(sc.faults[0].bus_faults.corrupt_rate, 0.1);
+  EXPECT_DOUBLE_EQ(sc.faults[0].bus_faults.undetected_rate, 0.001);
+  EXPECT_FALSE(parseScenario(R"({"duration_s": 1, "faults": [{"t_s": 0, "type": "bus", "undetected_rate": 2}]})",
+                             "s.json", sc, &err));
+  EXPECT_NE(err.find("/faults/0/undetected_rate: value 2 out of range"), std::string::npos) << err;
 }
 
 struct Bad {

@@ -439,6 +439,20 @@ TEST(Servo, FirstOrderBandwidthFromTheStepResponse) {
   }
 }
 
+TEST(Servo, ActuatorLagIsAFirstOrderServo) {
+  // The scenario's actuator_lag_s = tau is servo_order 1 at bandwidth 1 / (2 pi tau).
+  NodeOptions lag;
+  lag.actuator_lag_s = 0.010;
+  NodeOptions servo;
+  servo.actuators.servo_order = 1;
+  servo.actuators.bandwidth_hz = 1.0 / (2.0 * M_PI * 0.010);
+  const double a = fit_tau(step_response(lag, 100.0, 60), 100.0), b = fit_tau(step_response(servo, 100.0, 60), 100.0);
+  std::printf("actuator_lag_s 10 ms: fitted tau %.3f ms; servo order 1 at %.2f Hz: fitted tau %.3f ms\n", a * 1e3,
+              servo.actuators.bandwidth_hz, b * 1e3);
+  EXPECT_NEAR(a, 0.010, 3e-4);
+  EXPECT_NEAR(b, 0.010, 3e-4);
+}
+
 TEST(Servo, SecondOrderOvershootAndPeakTime) {
   NodeOptions o;
   o.actuators.servo_order = 2;
