@@ -97,6 +97,7 @@ class NodeEmulator {
   /// `buses[b]` is bus b of `map` (non-owning; must outlive this). Not RT-safe.
   NodeEmulator(World& world, const drivers::BusMap& map, std::span<drivers::CanBus* const> buses,
                const NodeOptions& options = {});
+  ~NodeEmulator();
 
   /// Sends the boot-up heartbeat of every node (call once after the buses are up).
   void boot();
@@ -125,7 +126,7 @@ class NodeEmulator {
   /// Called for every frame received from or sent to a bus (e.g. to log it).
   void setFrameTap(std::function<void(const FrameEvent&)> tap) { tap_ = std::move(tap); }
 
-  /// The torque each drive currently gives (after clip and lag), actuator order.
+  /// The torque each drive currently gives (after clip, delay, servo, lag and noise), actuator order.
   [[nodiscard]] const std::array<double, drivers::proto::kNumJoints>& torqueApplied() const {
     return tau_actual_;
   }
@@ -218,9 +219,6 @@ class NodeEmulator {
   double next_heartbeat_s_ = 0.0;
   std::unique_ptr<PlantState> plant_;  ///< null: the ideal plant (no sensor or drive effect)
   std::unique_ptr<Measured> reported_; ///< what the nodes report at sampled_counter_ (with plant_)
-
- public:
-  ~NodeEmulator();
 };
 
 }  // namespace stride::simhost
