@@ -355,17 +355,43 @@ TEST(Sensors, DifferentiatedVelocityNoiseAndLag) {
   o.sensors.joint_velocity.lowpass_hz = 100.0;
   const double dt = 0.5e-3, alpha = 1.0 - std::exp(-2.0 * M_PI * 100.0 * dt);
   const double expect = 1e-4 / dt * alpha * std::sqrt(2.0 / (2.0 - alpha));
-  // The robot falls slowly at first; the truth's own change over the lag is small beside
-  // the noise. Each leg joint's drive has its own stream: 8 x 115 samples.
+  // The drives hold no torque: the robot falls the same way in a twin without encoder
+  // noise, and the filter is linear, so the difference of the two reports is the noise
+  // alone (the lag's own error cancels). Each leg joint's drive has its own stream.
   Stats e;
-  Rig rig(o);
-  std::vector<Sample> s;
-  for (int k = 0; k < 120; ++k) s.push_back(rig.sync(true));
-  for (int j = 0; j < cm::kNumLegJoints; ++j)
-    for (int k = 5; k < 120; ++k) e.add(s[k].joint.at(j).qd_radps - true_qd(s[k].truth, j));
+  NodeOptions clean = o;
+  clean.sensors.encoder.noise_rad = 0.0;
+  Rig rig(o), twin(clean);
+  for (int k = 0; k < 200; ++k) {
+    const Sample a = rig.sync(true), b = twin.sync(true);
+    if (k >= 5)
+      for (int j = 0; j < cm::kNumLegJoints; ++j) e.add(a.joint.at(j).qd_radps - b.joint.at(j).qd_radps);
+  }
   std::printf("differentiated velocity noise: expected %.4f rad/s measured %.4f (%zu samples)\n", expect, e.sd(),
               e.v.size());
   EXPECT_NEAR(e.sd(), expect, 0.1 * expect);
+
+  // The realistic 16-bit encoder (2 pi/65536, noise 5e-5 rad, dithering the quantisation:
+  // its error about white with variance res^2/12) through the same difference and filter.
+  {
+    NodeOptions r = o, exact = o;
+    r.sensors.encoder.resolution_rad = 2.0 * M_PI / 65536.0;
+    r.sensors.encoder.noise_rad = 5e-5;
+    exact.sensors.encoder.noise_rad = 0.0;
+    const double sig = std::sqrt(5e-5 * 5e-5 + std::pow(2.0 * M_PI / 65536.0, 2) / 12.0);
+    const double want = sig / dt * alpha * std::sqrt(2.0 / (2.0 - alpha));
+    Stats q;
+    Rig ra(r), rb(exact);
+    for (int k = 0; k < 200; ++k) {
+      const Sample a = ra.sync(true), b = rb.sync(true);
+      if (k >= 5)
+        for (int j = 0; j < cm::kNumLegJoints; ++j) q.add(a.joint.at(j).qd_radps - b.joint.at(j).qd_radps);
+    }
+    std::printf("16-bit encoder differentiated at 2 kHz, 100 Hz low-pass: velocity noise expected %.4f rad/s measured "
+                "%.4f (%zu samples)\n",
+                want, q.sd(), q.v.size());
+    EXPECT_NEAR(q.sd(), want, 0.1 * want);
+  }
 
   // Lag: exact encoder; reported(t) ~ true(t - lag), lag = (1 - alpha)/alpha dt, the filter's
   // low-frequency delay (the world's semi-explicit Euler, q += h u_new, makes the backward
