@@ -43,3 +43,11 @@ stride_add_gtest(simhost_sensors_test LABELS unit
   SOURCES sensors_test.cc LIBS stride_simhost stride_drivers)
 stride_add_gtest(simhost_plant_session_test LABELS integration
   SOURCES plant_session_test.cc LIBS stride_simhost nlohmann_json::nlohmann_json)
+# The ideal plant while walking, the firmware + simulator pair: bit for bit no plant.
+if(TARGET stride-firmware)
+  add_test(NAME simhost_plant_ideal_pair
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plant_ideal_pair.sh $<TARGET_FILE:stride-sim> $<TARGET_FILE:stride-firmware>
+            ${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json
+            ${PROJECT_SOURCE_DIR}/simhost/scenarios/walk_push_phase.json ${CMAKE_CURRENT_BINARY_DIR}/plant_ideal_pair 6)
+  set_tests_properties(simhost_plant_ideal_pair PROPERTIES LABELS integration TIMEOUT 300)
+endif()
