@@ -41,3 +41,22 @@ target_compile_definitions(simhost_world_golden_test PRIVATE
 # The world side of the plant: body, rigid feet, ground, contact laws, friction, stops.
 stride_add_gtest(simhost_world_plant_test LABELS unit
   SOURCES world_plant_test.cc LIBS stride_simhost_world stride_core_model)
+find_package(nlohmann_json 3 REQUIRED)
+# The plant: profiles and their errors; sensors, drive servo and the CAN layer
+# measured from the frames the nodes send.
+stride_add_gtest(simhost_plant_test LABELS unit
+  SOURCES plant_test.cc LIBS stride_simhost nlohmann_json::nlohmann_json)
+target_compile_definitions(simhost_plant_test PRIVATE STRIDE_PLANTS_DIR="${PROJECT_SOURCE_DIR}/simhost/plants"
+  STRIDE_SIMHOST_README="${PROJECT_SOURCE_DIR}/simhost/README.md")
+stride_add_gtest(simhost_sensors_test LABELS unit
+  SOURCES sensors_test.cc LIBS stride_simhost stride_drivers)
+stride_add_gtest(simhost_plant_session_test LABELS integration
+  SOURCES plant_session_test.cc LIBS stride_simhost nlohmann_json::nlohmann_json)
+# The ideal plant while walking, the firmware + simulator pair: bit for bit no plant.
+if(TARGET stride-firmware)
+  add_test(NAME simhost_plant_ideal_pair
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plant_ideal_pair.sh $<TARGET_FILE:stride-sim> $<TARGET_FILE:stride-firmware>
+            ${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json
+            ${PROJECT_SOURCE_DIR}/simhost/scenarios/walk_push_phase.json ${CMAKE_CURRENT_BINARY_DIR}/plant_ideal_pair 6)
+  set_tests_properties(simhost_plant_ideal_pair PROPERTIES LABELS integration TIMEOUT 300)
+endif()
