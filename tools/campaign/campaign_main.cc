@@ -48,6 +48,12 @@ ex::StandKind stand_of(const std::string& s) {
   return s == "core-pd" ? ex::StandKind::kCorePd : s == "posture" ? ex::StandKind::kPosture : ex::StandKind::kPolicy;
 }
 
+/// The embedded tables, validated once per process (the workers inherit them on fork).
+const ex::AssembledTables& tables() {
+  static const ex::AssembledTables t = ex::assemble_embedded_tables();
+  return t;
+}
+
 /// Runs episode `index` in this process (trace every `trace_every` periods).
 cg::Outcome run_episode(const cg::Campaign& c, std::uint64_t seed, long index, const std::string& fw,
                         int trace_every = cg::kTraceEvery, ex::RunResult* keep = nullptr,
@@ -66,6 +72,7 @@ cg::Outcome run_episode(const cg::Campaign& c, std::uint64_t seed, long index, c
   opt.firmware_config = fw;
   opt.stand = stand_of(c.stand);
   opt.trace_every = trace_every;
+  opt.tables = &tables();
   ex::RunResult r;
   if (!ex::run(sc, opt, &r, &err)) {
     o.outcome = "error";
@@ -539,6 +546,7 @@ int main(int argc, char** argv) {
                                     : (std::filesystem::temp_directory_path() /
                                        ("stride-campaign-rank" + std::to_string(rank) + ".log")).string();
   if (rank == 0) std::remove(log.c_str());
+  (void)tables();  // before the fork: every worker shares one validated copy
   Pool pool(c, seed, fw, log);
   if (!mine.empty()) pool.run(mine, jobs, on_result, idle);
 #ifdef STRIDE_CAMPAIGN_MPI

@@ -45,6 +45,12 @@ double norm2(double a, double b) { return std::sqrt(a * a + b * b); }
 
 }  // namespace
 
+AssembledTables assemble_embedded_tables() {
+  AssembledTables t;
+  (void)cp::assemble_policy_tables(stride::tables::embedded_blobs(), &t.walking, &t.standing, &t.report);
+  return t;
+}
+
 bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, std::string* error) {
   RunResult& r = *out;
   r = RunResult{};
@@ -76,10 +82,11 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
   }
 
   // Controllers. The embedded tables: the standing policies and the walking set (coordinator).
-  cp::PolicyTables walking;
-  cp::StandingTables st;
-  cp::AssemblyReport rep;
-  (void)cp::assemble_policy_tables(stride::tables::embedded_blobs(), &walking, &st, &rep);
+  const AssembledTables local = opt.tables != nullptr ? AssembledTables{} : assemble_embedded_tables();
+  const AssembledTables& tabs = opt.tables != nullptr ? *opt.tables : local;
+  const cp::PolicyTables& walking = tabs.walking;
+  const cp::StandingTables& st = tabs.standing;
+  const cp::AssemblyReport& rep = tabs.report;
   cp::StandingController standing;
   bool have_standing = false;
   if (opt.stand == StandKind::kPolicy) {

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "stride/core/policy/coordinator.h"
+#include "stride/core/policy/policy_tables.h"
 #include "stride/firmware/core_walk.h"
 #include "stride/simhost/scenario.h"
 #include "stride/simhost/session.h"
@@ -40,6 +41,15 @@ class CycleObserver {
   virtual void end() = 0;
 };
 
+/// The embedded policy tables, validated and classified (assemble_policy_tables): views
+/// into the embedded blobs, so one copy serves any number of runs.
+struct AssembledTables {
+  stride::core::policy::PolicyTables walking{};
+  stride::core::policy::StandingTables standing{};
+  stride::core::policy::AssemblyReport report{};
+};
+AssembledTables assemble_embedded_tables();
+
 struct RunOptions {
   std::string firmware_config;  ///< firmware JSON (bus kinds are replaced by in-process)
   StandKind stand = StandKind::kPolicy;
@@ -59,6 +69,9 @@ struct RunOptions {
   /// every subsystem and their sum) of the first single-support walk cycle at
   /// least this long after the first push started (RunResult::fig4).
   double fig4_after_push_s = -1.0;
+  /// Optional: the tables assembled once by the caller (many runs in one process skip
+  /// the per-run validation of the blobs); null: run() assembles them.
+  const AssembledTables* tables = nullptr;
 };
 
 /// One sample of the coordinator's 1-D search over t_td (CoordinatorOutputs arrays).
