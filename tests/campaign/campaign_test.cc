@@ -282,3 +282,33 @@ TEST(CampaignOutput, CsvAndSummary) {
   for (const json& b : s["by_factor"]["push_phase"]) n += b["episodes"].get<long>();
   EXPECT_EQ(n, 4);
 }
+
+TEST(CampaignOutput, SwitchRatesCountOnlyEpisodesUpAtTheChange) {
+  cg::Campaign c;
+  std::string err;
+  ASSERT_TRUE(cg::load_campaign(kDir + "/switch.json", kFw, c, &err)) << err;
+  std::vector<cg::Episode> eps(3);
+  std::vector<cg::Outcome> outs(3);
+  for (long k = 0; k < 3; ++k) {
+    ASSERT_TRUE(cg::generate(c, 1, k, eps[static_cast<std::size_t>(k)], &err));
+    cg::Outcome& o = outs[static_cast<std::size_t>(k)];
+    o.index = k;
+    o.t_end_s = 18.0;
+    o.outcome = "survived";
+    o.switch_phase = {0.5, 0.5};
+  }
+  // Episode 1 fell at 6 s (before the last change, after 10 s), episode 2 at 16 s (after it).
+  outs[1].outcome = outs[2].outcome = "fell";
+  outs[1].fall_time_s = 6.0;
+  outs[2].fall_time_s = 16.0;
+  EXPECT_FALSE(cg::reached(outs[1], eps[1].switch_t_s[1]));
+  EXPECT_TRUE(cg::reached(outs[2], eps[2].switch_t_s[1]));
+  cg::RunInfo info;
+  const json s = cg::summary(c, eps, outs, info);
+  EXPECT_EQ(s["failed_before_change"], json({0, 1}));
+  EXPECT_EQ(s["after_last_change"]["episodes"], 2);
+  EXPECT_EQ(s["after_last_change"]["survived"], 1);
+  long n = 0;
+  for (const json& b : s["by_factor"]["switch1_pair"]) n += b["episodes"].get<long>();
+  EXPECT_EQ(n, 2);
+}

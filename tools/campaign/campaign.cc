@@ -726,6 +726,10 @@ bool firmware_config_path(const Campaign& c, const std::string& scratch, std::st
 
 // ---- measuring ----
 
+bool reached(const Outcome& o, double t_s) {
+  return t_s <= o.t_end_s && (o.fall_time_s < 0.0 || t_s < o.fall_time_s);
+}
+
 Outcome measure(const Episode& ep, const ex::RunResult& r) {
   Outcome o;
   o.index = ep.index;
@@ -770,7 +774,9 @@ Outcome measure(const Episode& ep, const ex::RunResult& r) {
         break;
       }
   }
-  for (double t : ep.switch_t_s) o.switch_phase.push_back(gait_phase(lo, t));
+  // A change after the fall (or the end) never happened while walking: no phase.
+  for (double t : ep.switch_t_s)
+    o.switch_phase.push_back(reached(o, t) ? gait_phase(lo, t) : -1.0);
   return o;
 }
 
@@ -1001,19 +1007,39 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
   }
   // Measured phases (the place in the gait cycle, from the walk controller's left lift-offs).
   const int nch = max_changes(eps);
+  // Per change: only the episodes still up when it came (a failure before it says nothing of it).
+  json before = json::array();
   for (int i = 0; i < nch; ++i) {
     std::vector<Bin> b = equal_bins(0.0, 1.0, 8, "%.3g");
     std::vector<Bin> pair;
+    long fails_before = 0;
     for (std::size_t k = 0; k < eps.size(); ++k) {
       const bool s = outs[k].outcome == "survived";
       const auto ii = static_cast<std::size_t>(i);
+      if (ii >= eps[k].switch_t_s.size()) continue;
+      if (!reached(outs[k], eps[k].switch_t_s[ii])) {
+        ++fails_before;
+        continue;
+      }
       if (ii < outs[k].switch_phase.size() && outs[k].switch_phase[ii] >= 0.0) add_to(b, 0.0, 1.0, outs[k].switch_phase[ii], s);
-      if (ii < eps[k].switch_t_s.size())
-        add_cat(pair, fmt("%.2f", eps[k].v_des_mps[ii]) + "->" + fmt("%.2f", eps[k].v_des_mps[ii + 1]), s);
+      add_cat(pair, fmt("%.2f", eps[k].v_des_mps[ii]) + "->" + fmt("%.2f", eps[k].v_des_mps[ii + 1]), s);
     }
+    before.push_back(fails_before);
     std::sort(pair.begin(), pair.end(), [](const Bin& a, const Bin& b2) { return a.label < b2.label; });
     byf["switch" + std::to_string(i) + "_phase"] = bins_json(b);
     byf["switch" + std::to_string(i) + "_pair"] = bins_json(pair);
+  }
+  if (nch > 0) {
+    j["failed_before_change"] = before;
+    const long reached_last = n - before.back().get<long>();
+    long ok_last = 0;
+    for (std::size_t k = 0; k < eps.size(); ++k)
+      if (outs[k].outcome == "survived") ++ok_last;
+    const Interval wl = wilson(ok_last, reached_last);
+    j["after_last_change"] = {{"episodes", reached_last}, {"survived", ok_last},
+                              {"rate", reached_last > 0 ? static_cast<double>(ok_last) / static_cast<double>(reached_last) : 0.0},
+                              {"wilson95", {wl.lo, wl.hi}},
+                              {"what", "the episodes still walking at the last speed change, and how many of them survived"}};
   }
   if (has_pushes(c)) {
     std::vector<Bin> b = equal_bins(0.0, 1.0, 8, "%.3g"), sup;

@@ -136,6 +136,8 @@ struct Outcome {
 /// The trace decimation the campaign runs with (a row every N periods, for the CoM metric).
 inline constexpr int kTraceEvery = 4;
 
+/// Whether an instant came while the robot was up (before its fall and the run's end).
+bool reached(const Outcome& o, double t_s);
 /// Measures the outcome of a finished run of `ep`.
 Outcome measure(const Episode& ep, const experiments::RunResult& r);
 /// An outcome as one line of text and back (exact doubles: workers send them to the parent).

@@ -511,13 +511,13 @@ int main(int argc, char** argv) {
     while (ranks_done < ranks) {
       int flag = 0;
       MPI_Status st;
-      if (block) {
-        MPI_Probe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
-        flag = 1;
-      } else {
-        MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
+      // Polled, not MPI_Probe: OpenMPI's blocking probe spins a core while the other ranks work.
+      MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
+      if (!flag) {
+        if (!block) return;
+        ::usleep(20000);
+        continue;
       }
-      if (!flag) return;
       int len = 0;
       MPI_Get_count(&st, MPI_CHAR, &len);
       std::string buf(static_cast<std::size_t>(len), '\0');
