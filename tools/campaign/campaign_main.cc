@@ -350,7 +350,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0L, 100000000L));
   app.add_option("--plant", plant, "plant profile or file for every episode (replaces the campaign's)");
   app.add_option("-c,--config", fw_override, "firmware configuration (replaces the campaign's)");
-  app.add_flag("--check", check, "parse the campaign, print episode 0's scenario and exit");
+  app.add_flag("--check", check, "parse the campaign and every episode's scenario, print episode 0's and exit");
   app.add_flag("--no-plots", no_plots, "do not run the plot script");
   app.add_flag("--mpi", force_mpi, "initialise MPI even when no launcher is seen");
   app.add_flag("-q,--quiet", quiet, "no progress line");
@@ -399,15 +399,17 @@ int main(int argc, char** argv) {
   const long n = episodes > 0 ? episodes : c.episodes;
   if (out_dir.empty()) out_dir = std::string(STRIDE_BUILD_DIR) + "/campaigns/" + c.name + (episode >= 0 ? "/episode_" + std::to_string(episode) : "");
 
-  if (check) {
+  // Every episode's scenario must parse on this simulator (e.g. a plant section it does not know).
+  for (long k = 0; k < (episode >= 0 ? 1 : n); ++k) {
     cg::Episode ep;
-    if (!cg::generate(c, seed, 0, ep, &err)) {
-      std::fprintf(stderr, "stride-campaign: %s\n", err.c_str());
+    sh::Scenario sc;
+    if (!cg::generate(c, seed, episode >= 0 ? episode : k, ep, &err) || !cg::episode_scenario(c, ep, sc, &err)) {
+      std::fprintf(stderr, "stride-campaign: %s: %s\n", path.c_str(), err.c_str());
       return finish(2);
     }
-    if (rank == 0) std::printf("%s\n", ep.scenario.dump(2).c_str());
-    return finish(0);
+    if (check && k == 0 && rank == 0) std::printf("%s\n", ep.scenario.dump(2).c_str());
   }
+  if (check) return finish(0);
 
   std::error_code ec;
   if (rank == 0) {
