@@ -52,7 +52,8 @@ Interval wilson(long k, long n, double z) {
   const double den = 1.0 + z2 / nn;
   const double centre = (p + z2 / (2.0 * nn)) / den;
   const double half = z / den * std::sqrt(p * (1.0 - p) / nn + z2 / (4.0 * nn * nn));
-  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+  // At k = 0 and k = n the bound is exactly 0 / 1 (rounding would leave it a hair inside).
+  return {k == 0 ? 0.0 : std::max(0.0, centre - half), k == n ? 1.0 : std::min(1.0, centre + half)};
 }
 
 double gait_period_at(const Campaign& c, double v) {

@@ -20,8 +20,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 def rate_panel(ax, name, bins):
     labels = [b["bin"] for b in bins]
     rate = [100.0 * b["rate"] for b in bins]
-    lo = [100.0 * (b["rate"] - b["wilson95"][0]) for b in bins]
-    hi = [100.0 * (b["wilson95"][1] - b["rate"]) for b in bins]
+    lo = [max(0.0, 100.0 * (b["rate"] - b["wilson95"][0])) for b in bins]
+    hi = [max(0.0, 100.0 * (b["wilson95"][1] - b["rate"])) for b in bins]
     x = range(len(bins))
     ax.bar(x, rate, color="tab:green", alpha=0.6)
     ax.errorbar(x, rate, yerr=[lo, hi], fmt="none", ecolor="k", capsize=3, lw=1)
@@ -71,6 +71,8 @@ def main():
                    if x.get(p["impulse"]) and (x["outcome"] == "survived") == ok]
             if pts:
                 ax.scatter([a for a, _ in pts], [b for _, b in pts], marker=m, c=c, s=14, label=f"{lab} ({len(pts)})")
+        top = max([float(x[p["impulse"]]) for x in rows if x.get(p["impulse"])] or [1.0])
+        ax.set_ylim(0.0, 1.05 * top)
         ax.set_title("push impulse [N s] by direction (0 = forward, 90 = left)\n" + head, fontsize=7)
         ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.1, -0.12))
         fig.tight_layout()
