@@ -350,17 +350,19 @@ void NodeEmulator::sample_plant(const GroundTruth& g, Measured& m) {
 void NodeEmulator::drive_sample() {
   PlantState& p = *plant_;
   if (!p.drive_loop || ++p.step_count % p.drive_every_steps != 0) return;
-  const GroundTruth& g = world_.truth();
+  std::array<double, 15> gq;
+  std::array<double, 14> gu;
+  world_.generalized_state(&gq, &gu);  // not truth(): its force stage at 2 kHz would cost more than the physics
   for (int j = 0; j < cm::kNumLegJoints; ++j) {
-    const double q = p.encoder(j, g.q[cm::u_of_actuator(j) + 1]);
+    const double q = p.encoder(j, gq[cm::u_of_actuator(j) + 1]);
     const double raw = p.sp.joint_velocity.differentiated ? (p.drive_init ? (q - p.q_enc[j]) / p.drive_dt_s : 0.0)
-                                                          : g.u[cm::u_of_actuator(j)];
+                                                          : gu[cm::u_of_actuator(j)];
     p.q_enc[j] = q;
     p.qd_filt[j] = p.drive_init || !p.sp.joint_velocity.differentiated ? p.qd_filt[j] + p.lowpass_alpha * (raw - p.qd_filt[j])
                                                                        : 0.0;
   }
   p.drive_init = true;
-  p.last_drive_step = g.steps;
+  p.last_drive_step = world_.steps();
 }
 
 void NodeEmulator::update_servos() {

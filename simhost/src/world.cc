@@ -705,6 +705,14 @@ const GroundTruth& World::truth() {
   return impl_->truth;
 }
 
+void World::generalized_state(std::array<double, 15>* q, std::array<double, 14>* u) const {
+  const State& s = impl_->integ.getAdvancedState();
+  for (int i = 0; i < kNq; ++i) (*q)[i] = s.getQ()[i];
+  for (int i = 0; i < kNu; ++i) (*u)[i] = s.getU()[i];
+}
+
+std::int64_t World::steps() const { return impl_->steps; }
+
 double World::ground_height_m(double x_m, double y_m) const {
   return impl_->ground.surface_height(x_m, y_m);
 }

@@ -283,6 +283,12 @@ class World {
 
   /// Ground truth at the current time (recomputed lazily after each advance).
   [[nodiscard]] const GroundTruth& truth();
+  /// The generalised coordinates and speeds now (robot_indices.h order; rigid feet's
+  /// ankles not included), without the force and acceleration stages truth() computes:
+  /// for the drives' own fast sampling loop.
+  void generalized_state(std::array<double, 15>* q, std::array<double, 14>* u) const;
+  /// Integration steps since reset.
+  [[nodiscard]] std::int64_t steps() const;
   [[nodiscard]] double time_s() const;
   /// Height of the ground surface at (x, y) in Ground [m]: plane + rough patch, or the
   /// top of a box there.
