@@ -1,0 +1,337 @@
+// The DCM planner (core/dcm/dcm_planner.h), cycle by cycle: the nominal step at
+// the nominal DCM, the paper's response to a forward push (longer and sooner),
+// the step box and time bounds, left/right mirror symmetry, double support,
+// non-finite inputs, configuration errors and the no-heap contract.
+#include "stride/core/dcm/dcm_planner.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <random>
+
+#include "alloc_guard.h"
+
+namespace {
+using namespace stride::core;
+using namespace stride::core::dcm;
+using policy::CoordinatorOutputs;
+using policy::Phase;
+using policy::Side;
+
+constexpr double kV = 0.5;
+
+// A single-support input whose DCM (mirrored) is xi_m at time t_e after lift-off,
+// CoM velocity cdot (world-side), swing foot at its lift-off place.
+gait::StepPlanInputs single_input(const DcmPlanner& pl, Side stance, double xi_x, double xi_ym, double t_e,
+                                  double cdot_x = kV, double cdot_y = 0.0) {
+  const double s = stance == Side::kLeft ? -1.0 : 1.0;
+  const double w = pl.omega_1ps();
+  gait::StepPlanInputs in;
+  in.state.phase = Phase::kSingleSupport;
+  in.state.stance = stance;
+  in.state.cdot_mps[0] = cdot_x;
+  in.state.cdot_mps[1] = cdot_y;
+  in.state.c_m[0] = xi_x - cdot_x / w;
+  in.state.c_m[1] = s * xi_ym - cdot_y / w;
+  in.state.p_swing_m[0] = -0.3;
+  in.state.p_swing_m[1] = s * 0.2;
+  in.v_des_mps = kV;
+  in.time_in_phase_s = t_e;
+  return in;
+}
+
+// The nominal DCM (mirrored) at time t_e of single support.
+void nominal_xi(const DcmPlanner& pl, double t_e, double* xi) {
+  double u[2], b[2];
+  pl.nominal(kV, u, b);
+  const double T = pl.config().step_time_nominal_s;
+  for (int k = 0; k < 2; ++k) xi[k] = (u[k] + b[k]) * std::exp(-pl.omega_1ps() * (T - t_e));
+}
+
+TEST(DcmPlanner, NominalStepAtTheNominalDcm) {
+  DcmPlanner pl;
+  ASSERT_TRUE(pl.ready());
+  const DcmConfig& c = pl.config();
+  for (double t_e : {0.0, 0.1, 0.25}) {
+    double xi[2];
+    nominal_xi(pl, t_e, xi);
+    CoordinatorOutputs out;
+    ASSERT_EQ(pl.plan(single_input(pl, Side::kRight, xi[0], xi[1], t_e), out), Status::kOk);
+    const double L = kV * (c.step_time_nominal_s + c.double_support_s);
+    EXPECT_NEAR(out.x_td_m, L, 1e-9) << t_e;
+    EXPECT_NEAR(out.y_td_m, c.step_width_nominal_m, 1e-9) << t_e;  // right stance: +y world-side
+    EXPECT_NEAR(pl.diagnostics().step_time_s, c.step_time_nominal_s, 1e-9) << t_e;
+    EXPECT_NEAR(out.t_decision_s, c.step_time_nominal_s - t_e, 1e-9) << t_e;
+    EXPECT_FALSE(out.transition_due);
+    // The CoP stays at the stance foot: cddot = omega^2 c.
+    const double w2 = pl.omega_1ps() * pl.omega_1ps();
+    double in_c[2];
+    const auto in = single_input(pl, Side::kRight, xi[0], xi[1], t_e);
+    in_c[0] = in.state.c_m[0];
+    in_c[1] = in.state.c_m[1];
+    EXPECT_NEAR(out.cddot_des_mps2[0], w2 * in_c[0], 1e-9);
+    EXPECT_NEAR(out.cddot_des_mps2[1], w2 * in_c[1], 1e-9);
+    EXPECT_NEAR(out.tau_x_Nm, 0.0, 1e-6);
+    EXPECT_NEAR(out.tau_y_Nm, 0.0, 1e-6);
+  }
+}
+
+TEST(DcmPlanner, ForwardPushLengthensAndShortensTheStep) {
+  DcmPlanner pl;
+  double xi[2];
+  const double t_e = 0.1;
+  nominal_xi(pl, t_e, xi);
+  CoordinatorOutputs nom, pushed, big;
+  ASSERT_EQ(pl.plan(single_input(pl, Side::kLeft, xi[0], xi[1], t_e), nom), Status::kOk);
+  const double t_nom = pl.diagnostics().step_time_s;
+  // +0.3 m/s forward: the DCM moves 0.3/omega ahead.
+  const double dxi = 0.3 / pl.omega_1ps();
+  ASSERT_EQ(pl.plan(single_input(pl, Side::kLeft, xi[0] + dxi, xi[1], t_e, kV + 0.3), pushed), Status::kOk);
+  const double t_pushed = pl.diagnostics().step_time_s;
+  EXPECT_GT(pushed.x_td_m, nom.x_td_m + 0.05);
+  EXPECT_LT(t_pushed, t_nom - 1e-4);
+  EXPECT_NEAR(pushed.y_td_m, nom.y_td_m, 2e-3);  // coupled only through tau
+  // +1.2 m/s: the step length saturates at its bound and the step comes much sooner.
+  const double big_dxi = 1.2 / pl.omega_1ps();
+  ASSERT_EQ(pl.plan(single_input(pl, Side::kLeft, xi[0] + big_dxi, xi[1], t_e, kV + 1.2), big), Status::kOk);
+  EXPECT_NEAR(big.x_td_m, pl.config().step_length_max_m, 1e-9);
+  EXPECT_TRUE(pl.diagnostics().step_x_at_bound);
+  EXPECT_LT(pl.diagnostics().step_time_s, t_pushed - 0.02);
+  // A lateral push toward the swing side widens the step.
+  CoordinatorOutputs lat;
+  ASSERT_EQ(pl.plan(single_input(pl, Side::kLeft, xi[0], xi[1] + 0.1, t_e), lat), Status::kOk);
+  EXPECT_LT(lat.y_td_m, nom.y_td_m - 0.05);  // left stance: the swing side is -y
+}
+
+TEST(DcmPlanner, BoxAndTimeBoundsHold) {
+  DcmPlanner pl;
+  const DcmConfig& c = pl.config();
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> X(-0.5, 1.0), Y(-0.4, 0.6), T(0.0, 0.7), V(-1.5, 2.0);
+  int at_bound = 0;
+  for (int n = 0; n < 3000; ++n) {
+    const Side side = n % 2 ? Side::kLeft : Side::kRight;
+    const double s = side == Side::kLeft ? -1.0 : 1.0;
+    const double t_e = T(rng);
+    auto in = single_input(pl, side, X(rng), Y(rng), t_e, V(rng), V(rng));
+    CoordinatorOutputs out;
+    ASSERT_EQ(pl.plan(in, out), Status::kOk);
+    const DcmDiagnostics& d = pl.diagnostics();
+    ASSERT_EQ(d.qp_status, QpStatus::kOk);
+    EXPECT_GE(out.x_td_m, c.step_length_min_m - 1e-9);
+    EXPECT_LE(out.x_td_m, c.step_length_max_m + 1e-9);
+    EXPECT_GE(s * out.y_td_m, c.step_width_min_m - 1e-9);
+    EXPECT_LE(s * out.y_td_m, c.step_width_max_m + 1e-9);
+    EXPECT_GE(d.step_time_s, std::max(c.step_time_min_s, t_e) - 1e-9);
+    EXPECT_LE(d.step_time_s, std::max(c.step_time_max_s, t_e) + 1e-9);
+    EXPECT_GE(out.t_decision_s, 0.0);
+    EXPECT_EQ(out.transition_due, out.t_decision_s <= c.transition_threshold_s);
+    // The QP's constraint: u + b = xi(T) with the CoP at the stance foot.
+    for (int k = 0; k < 2; ++k) {
+      const double xi_T = d.xi_m[k] * std::exp(pl.omega_1ps() * (d.step_time_s - t_e));
+      EXPECT_NEAR(d.u_m[k] + d.b_m[k], xi_T, 1e-7 * (1.0 + std::abs(xi_T)));
+    }
+    // The CoP within the foot.
+    EXPECT_LE(std::abs(d.cop_m[0]), c.cop_half_length_m + 1e-12);
+    EXPECT_LE(std::abs(d.cop_m[1]), c.cop_half_width_m + 1e-12);
+    if (d.step_x_at_bound || d.step_y_at_bound || d.time_at_bound) ++at_bound;
+  }
+  EXPECT_GT(at_bound, 300);  // the random states reach the bounds often
+}
+
+TEST(DcmPlanner, LeftRightMirrorSymmetry) {
+  DcmPlanner left, right;
+  std::mt19937 rng(22);
+  std::uniform_real_distribution<double> U(-0.3, 0.3), T(0.0, 0.5);
+  for (int n = 0; n < 500; ++n) {
+    auto in_r = single_input(right, Side::kRight, 0.1 + U(rng), 0.05 + U(rng), T(rng), 0.5 + U(rng), U(rng));
+    in_r.state.p_swing_m[0] = U(rng);
+    in_r.state.p_swing_m[1] = 0.2 + U(rng);
+    in_r.state.p_swing_m[2] = 0.05 + 0.1 * U(rng);
+    in_r.state.pdot_swing_mps[0] = U(rng);
+    in_r.state.pdot_swing_mps[1] = U(rng);
+    in_r.state.pdot_swing_mps[2] = U(rng);
+    auto in_l = in_r;
+    in_l.state.stance = Side::kLeft;
+    in_l.state.c_m[1] = -in_r.state.c_m[1];
+    in_l.state.cdot_mps[1] = -in_r.state.cdot_mps[1];
+    in_l.state.p_swing_m[1] = -in_r.state.p_swing_m[1];
+    in_l.state.pdot_swing_mps[1] = -in_r.state.pdot_swing_mps[1];
+    CoordinatorOutputs o_r, o_l;
+    ASSERT_EQ(right.plan(in_r, o_r), Status::kOk);
+    ASSERT_EQ(left.plan(in_l, o_l), Status::kOk);
+    EXPECT_NEAR(o_l.x_td_m, o_r.x_td_m, 1e-12);
+    EXPECT_NEAR(o_l.y_td_m, -o_r.y_td_m, 1e-12);
+    EXPECT_NEAR(o_l.t_decision_s, o_r.t_decision_s, 1e-12);
+    EXPECT_NEAR(o_l.cddot_des_mps2[0], o_r.cddot_des_mps2[0], 1e-9);
+    EXPECT_NEAR(o_l.cddot_des_mps2[1], -o_r.cddot_des_mps2[1], 1e-9);
+    EXPECT_NEAR(o_l.pddot_swing_des_mps2[0], o_r.pddot_swing_des_mps2[0], 1e-9);
+    EXPECT_NEAR(o_l.pddot_swing_des_mps2[1], -o_r.pddot_swing_des_mps2[1], 1e-9);
+    EXPECT_NEAR(o_l.pddot_swing_des_mps2[2], o_r.pddot_swing_des_mps2[2], 1e-9);
+    EXPECT_NEAR(o_l.tau_x_Nm, -o_r.tau_x_Nm, 1e-6);
+    EXPECT_NEAR(o_l.tau_y_Nm, o_r.tau_y_Nm, 1e-6);
+  }
+}
+
+TEST(DcmPlanner, SwingFootHeadsForTheTargetAndLiftsFirst) {
+  DcmPlanner pl;
+  double xi[2];
+  nominal_xi(pl, 0.0, xi);
+  auto in = single_input(pl, Side::kRight, xi[0], xi[1], 0.0);
+  CoordinatorOutputs out;
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_GT(out.pddot_swing_des_mps2[0], 0.0);  // from behind the stance foot to ahead of it
+  EXPECT_GT(out.pddot_swing_des_mps2[2], 0.0);  // up toward the clearance first
+  // Late in the swing, above the ground: down.
+  nominal_xi(pl, 0.35, xi);
+  in = single_input(pl, Side::kRight, xi[0], xi[1], 0.35);
+  in.state.p_swing_m[2] = 0.03;
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_LT(out.pddot_swing_des_mps2[2], 0.0);
+}
+
+TEST(DcmPlanner, TransitionDueAtTheChosenTime) {
+  DcmPlanner pl;
+  const double T = pl.config().step_time_nominal_s;
+  double xi[2];
+  nominal_xi(pl, T - 0.01, xi);
+  CoordinatorOutputs out;
+  ASSERT_EQ(pl.plan(single_input(pl, Side::kRight, xi[0], xi[1], T - 0.01), out), Status::kOk);
+  EXPECT_FALSE(out.transition_due);
+  EXPECT_TRUE(out.terminal_swing);
+  nominal_xi(pl, T - 0.001, xi);
+  ASSERT_EQ(pl.plan(single_input(pl, Side::kRight, xi[0], xi[1], T - 0.001), out), Status::kOk);
+  EXPECT_TRUE(out.transition_due);
+  // Past T_max the step is due at once.
+  ASSERT_EQ(pl.plan(single_input(pl, Side::kRight, 0.0, 0.0, pl.config().step_time_max_s + 0.1), out), Status::kOk);
+  EXPECT_TRUE(out.transition_due);
+  EXPECT_NEAR(out.t_decision_s, 0.0, 1e-12);
+}
+
+gait::StepPlanInputs double_input(Side stance, double c_x, double c_y, double v_x, double v_y, double t_e) {
+  gait::StepPlanInputs in;
+  in.state.phase = Phase::kDoubleSupport;
+  in.state.stance = stance;
+  in.state.c_m[0] = c_x;
+  in.state.c_m[1] = c_y;
+  in.state.cdot_mps[0] = v_x;
+  in.state.cdot_mps[1] = v_y;
+  in.v_des_mps = kV;
+  in.time_in_phase_s = t_e;
+  return in;
+}
+
+TEST(DcmPlanner, DoubleSupportNominalAndExtended) {
+  DcmPlanner pl;
+  const DcmConfig& c = pl.config();
+  const double w = pl.omega_1ps();
+  double u[2], b[2];
+  pl.nominal(kV, u, b);
+  // At touchdown on the nominal DCM (xi = b_nom, mirrored; right stance: s = +1).
+  const double vx = kV;
+  // In the new stance foot's mirror the offset's lateral sign flips (toward the old stance foot).
+  auto in = double_input(Side::kRight, b[0] - vx / w, -b[1], vx, 0.0, 0.0);
+  pl.on_phase_change(Phase::kDoubleSupport, Side::kRight);
+  CoordinatorOutputs out;
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_NEAR(out.t_decision_s, c.double_support_s, 1e-12);
+  EXPECT_NEAR(pl.diagnostics().cop_m[0], 0.0, 1e-9);  // CoP at the next stance foot
+  EXPECT_NEAR(pl.diagnostics().cop_m[1], 0.0, 1e-9);
+  EXPECT_FALSE(out.transition_due);
+  EXPECT_DOUBLE_EQ(out.pddot_swing_des_mps2[2], 0.0);
+  // The DS law: cddot = tau / (m h).
+  EXPECT_NEAR(out.cddot_des_mps2[0], out.tau_y_Nm / (c.mass_kg * c.lipm_height_m), 1e-9);
+  in.time_in_phase_s = c.double_support_s;
+  in.state.c_m[0] = b[0] * std::exp(w * c.double_support_s) - vx / w;
+  in.state.c_m[1] = -b[1] * std::exp(w * c.double_support_s);
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_TRUE(out.transition_due);
+  // Far from its reference (a lateral push): extended to the maximum.
+  in = double_input(Side::kRight, 0.0, 0.2, vx, 0.6, 0.05);
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_NEAR(out.t_decision_s, c.double_support_max_s - 0.05, 1e-12);
+  EXPECT_TRUE(pl.diagnostics().cop_clamped);
+  // The CoP stays in the two feet's support (the other foot, unknown: beside it at +W mirrored).
+  const double* cop = pl.diagnostics().cop_m;
+  EXPECT_LE(cop[1], c.step_width_nominal_m + c.cop_half_width_m + 1e-12);
+  EXPECT_GE(cop[1], -c.cop_half_width_m - 1e-12);
+  EXPECT_LE(std::abs(cop[0]), c.cop_half_length_m + 1e-12);
+  // ... and at the maximum it lifts off whatever the DCM.
+  in.time_in_phase_s = c.double_support_max_s;
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_TRUE(out.transition_due);
+}
+
+TEST(DcmPlanner, NonFiniteInputGivesTheSafeCommand) {
+  DcmPlanner pl;
+  double xi[2];
+  nominal_xi(pl, 0.1, xi);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (int which = 0; which < 5; ++which) {
+    auto in = single_input(pl, Side::kLeft, xi[0], xi[1], 0.1);
+    if (which == 0) in.state.c_m[0] = nan;
+    if (which == 1) in.state.cdot_mps[1] = std::numeric_limits<double>::infinity();
+    if (which == 2) in.state.p_swing_m[2] = nan;
+    if (which == 3) in.v_des_mps = nan;
+    if (which == 4) in.time_in_phase_s = nan;
+    CoordinatorOutputs out;
+    out.transition_due = true;
+    out.cddot_des_mps2[0] = 1.0;
+    EXPECT_EQ(pl.plan(in, out), Status::kNonFinite) << which;
+    EXPECT_EQ(out.status, Status::kNonFinite);
+    EXPECT_EQ(out.cddot_des_mps2[0], 0.0);
+    EXPECT_EQ(out.cddot_des_mps2[1], 0.0);
+    for (double a : out.pddot_swing_des_mps2) EXPECT_EQ(a, 0.0);
+    EXPECT_EQ(out.tau_x_Nm, 0.0);
+    EXPECT_EQ(out.tau_y_Nm, 0.0);
+    EXPECT_FALSE(out.transition_due);
+  }
+  // Double support ignores the swing foot but not the CoM.
+  auto in = double_input(Side::kLeft, 0.0, 0.0, 0.0, 0.0, 0.0);
+  in.state.p_swing_m[0] = nan;
+  CoordinatorOutputs out;
+  EXPECT_EQ(pl.plan(in, out), Status::kOk);
+  in.state.cdot_mps[0] = nan;
+  EXPECT_EQ(pl.plan(in, out), Status::kNonFinite);
+}
+
+TEST(DcmPlanner, BadConfigurationIsRefused) {
+  DcmConfig c;
+  c.step_time_min_s = 0.5;  // above the nominal 0.4
+  DcmPlanner pl(c);
+  EXPECT_FALSE(pl.ready());
+  CoordinatorOutputs out;
+  EXPECT_EQ(pl.plan(single_input(pl, Side::kLeft, 0.1, 0.0, 0.0), out), Status::kNotReady);
+  EXPECT_EQ(out.cddot_des_mps2[0], 0.0);
+  c = DcmConfig{};
+  c.weight_tau = 0.0;
+  EXPECT_EQ(pl.configure(c), Status::kInvalidArgument);
+  c = DcmConfig{};
+  c.lipm_height_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(pl.configure(c), Status::kInvalidArgument);
+  EXPECT_EQ(pl.configure(DcmConfig{}), Status::kOk);
+  EXPECT_TRUE(pl.ready());
+}
+
+TEST(DcmPlanner, NoHeapInPlan) {
+  DcmPlanner pl;
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> U(-0.3, 0.3), T(0.0, 0.6);
+  std::vector<gait::StepPlanInputs> ins;
+  for (int n = 0; n < 2000; ++n) {
+    const Side side = n % 3 ? Side::kLeft : Side::kRight;
+    ins.push_back(n % 4 == 0 ? double_input(side, U(rng), U(rng), 0.5 + U(rng), U(rng), T(rng) * 0.5)
+                             : single_input(pl, side, 0.1 + U(rng), U(rng), T(rng), 0.5 + U(rng), U(rng)));
+  }
+  CoordinatorOutputs out;
+  stride::test::AllocGuard guard;
+  for (const auto& in : ins) {
+    (void)pl.plan(in, out);
+    if (in.state.phase == Phase::kDoubleSupport) pl.on_phase_change(Phase::kSingleSupport, in.state.stance);
+  }
+  EXPECT_EQ(guard.allocations(), 0u);
+}
+
+}  // namespace
