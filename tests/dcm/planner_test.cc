@@ -248,18 +248,23 @@ TEST(DcmPlanner, DoubleSupportNominalAndExtended) {
   in.state.c_m[1] = -b[1] * std::exp(w * c.double_support_s);
   ASSERT_EQ(pl.plan(in, out), Status::kOk);
   EXPECT_TRUE(out.transition_due);
-  // Far from its reference (a lateral push): extended to the maximum.
-  in = double_input(Side::kRight, 0.0, 0.2, vx, 0.6, 0.05);
+  // 6 cm from its reference, within reach of the CoP: extended to the maximum.
+  in = double_input(Side::kRight, b[0] - vx / w, -b[1] + 0.06, vx, 0.0, 0.0);
   ASSERT_EQ(pl.plan(in, out), Status::kOk);
-  EXPECT_NEAR(out.t_decision_s, c.double_support_max_s - 0.05, 1e-12);
+  EXPECT_FALSE(pl.diagnostics().cop_clamped);
+  EXPECT_NEAR(out.t_decision_s, c.double_support_max_s, 1e-12);
+  // Out of the CoP's reach (a lateral push): the shortest double support, a step recovers.
+  in = double_input(Side::kRight, 0.0, 0.2, vx, 0.6, 0.0);
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_NEAR(out.t_decision_s, c.double_support_min_s, 1e-12);
   EXPECT_TRUE(pl.diagnostics().cop_clamped);
   // The CoP stays in the two feet's support (the other foot, unknown: beside it at +W mirrored).
   const double* cop = pl.diagnostics().cop_m;
   EXPECT_LE(cop[1], c.step_width_nominal_m + c.cop_half_width_m + 1e-12);
   EXPECT_GE(cop[1], -c.cop_half_width_m - 1e-12);
   EXPECT_LE(std::abs(cop[0]), c.cop_half_length_m + 1e-12);
-  // ... and at the maximum it lifts off whatever the DCM.
-  in.time_in_phase_s = c.double_support_max_s;
+  // ... and it lifts off at the minimum.
+  in.time_in_phase_s = c.double_support_min_s;
   ASSERT_EQ(pl.plan(in, out), Status::kOk);
   EXPECT_TRUE(out.transition_due);
 }

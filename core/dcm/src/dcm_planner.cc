@@ -59,7 +59,7 @@ void clamp_to_two_feet_impl(const double* o, double lf, double wf, double* r) no
       best[1] = q[1];
     }
   }
-  if (f_best > 0.0) {
+  if (f_best > 1e-18) {  // farther than 1 nm: outside (inside, the search's round-off is left alone)
     r[0] = best[0];
     r[1] = best[1];
   }
@@ -316,23 +316,32 @@ Status DcmPlanner::plan_double(const gait::StepPlanInputs& in, double s, Coordin
   // The lift-off target: the nominal DCM at the start of single support.
   const double to_lo = std::exp(-w * cfg_.step_time_nominal_s);
   const double xi_lo[2] = {(u_nom[0] + b_nom[0]) * to_lo, (u_nom[1] + b_nom[1]) * to_lo};
-  // Nominal length, extended to the maximum while the DCM is far from its reference.
-  const double t_rem_nom = std::max(0.0, cfg_.double_support_s - t_e);
-  const double e_nom = std::exp(-w * t_rem_nom);
-  const double err = std::hypot(xi[0] - xi_lo[0] * e_nom, xi[1] - xi_lo[1] * e_nom);
-  double t_end = err <= cfg_.double_support_dcm_tolerance_m ? cfg_.double_support_s : cfg_.double_support_max_s;
-  t_end = std::max(t_end, cfg_.double_support_min_s);
-  const double t_rem = std::max(0.0, t_end - t_e);
-
-  // CoP: at the next stance foot plus the DCM tracking term, clamped to the support
-  // of both feet (the segment between them widened by the foot's extent).
-  const double to_end = std::exp(-w * t_rem);
-  const double gain = 1.0 + cfg_.dcm_gain_1ps / w;
-  double cop[2] = {gain * (xi[0] - xi_lo[0] * to_end), gain * (xi[1] - xi_lo[1] * to_end)};
-  const double cop_raw[2] = {cop[0], cop[1]};
+  // CoP: at the next stance foot plus the DCM tracking term toward the reference
+  // that reaches xi_lo at lift-off, clamped to the support of both feet.
   const double other[2] = {have_other_ ? other_foot_m_[0] : 0.0,
                            have_other_ ? s * other_foot_m_[1] : cfg_.step_width_nominal_m};
-  clamp_to_two_feet(other, cop);
+  const double gain = 1.0 + cfg_.dcm_gain_1ps / w;
+  double cop[2], cop_raw[2];
+  auto track = [&](double t_rem_s) {
+    const double to_end = std::exp(-w * t_rem_s);
+    for (int k = 0; k < 2; ++k) cop_raw[k] = cop[k] = gain * (xi[k] - xi_lo[k] * to_end);
+    clamp_to_two_feet(other, cop);
+    return std::hypot(xi[0] - xi_lo[0] * to_end, xi[1] - xi_lo[1] * to_end);
+  };
+  // Length: nominal; extended to the maximum while the DCM is far from its
+  // reference and the CoP can still bring it back; the shortest when it cannot
+  // (the CoP saturated at the support's edge): then only a step recovers.
+  const double err = track(std::max(0.0, cfg_.double_support_s - t_e));
+  const bool saturated = cop[0] != cop_raw[0] || cop[1] != cop_raw[1];
+  double t_end = cfg_.double_support_s;
+  if (saturated) {
+    t_end = cfg_.double_support_min_s;
+  } else if (err > cfg_.double_support_dcm_tolerance_m) {
+    t_end = cfg_.double_support_max_s;
+  }
+  t_end = std::max(t_end, cfg_.double_support_min_s);
+  const double t_rem = std::max(0.0, t_end - t_e);
+  (void)track(t_rem);
   const double w2 = w * w;
   out.cddot_des_mps2[0] = w2 * (st.c_m[0] - cop[0]);
   out.cddot_des_mps2[1] = w2 * (st.c_m[1] - s * cop[1]);

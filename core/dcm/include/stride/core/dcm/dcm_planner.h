@@ -44,7 +44,8 @@ struct DcmConfig {
   double double_support_s = stride::tables::kDoubleSupport_s;  ///< nominal double support [s]
   double double_support_min_s = 0.05;  ///< no lift-off sooner [s]
   /// Longest double support: it is extended from the nominal up to this while the
-  /// DCM is farther than double_support_dcm_tolerance_m from its lift-off target [s].
+  /// DCM is farther than double_support_dcm_tolerance_m from its reference and the
+  /// CoP is within the support; with the CoP saturated it ends at the minimum [s].
   double double_support_max_s = 0.30;
   double double_support_dcm_tolerance_m = 0.05;  ///< [m]
 
