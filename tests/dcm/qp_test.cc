@@ -7,6 +7,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <vector>
@@ -109,8 +110,12 @@ void expect_kkt(const QpProblem<N, ME, MI>& p, const QpResult<N, ME, MI>& r, dou
     const double cx = p.C.row(i).dot(r.x);
     const double li = r.lambda_in(i);
     if (p.lb(i) == p.ub(i)) continue;
-    if (li > tol) EXPECT_NEAR(cx, p.ub(i), 1e-7 * (1.0 + std::abs(p.ub(i)))) << "upper multiplier off its bound";
-    if (li < -tol) EXPECT_NEAR(cx, p.lb(i), 1e-7 * (1.0 + std::abs(p.lb(i)))) << "lower multiplier off its bound";
+    if (li > tol) {
+      EXPECT_NEAR(cx, p.ub(i), 1e-7 * (1.0 + std::abs(p.ub(i)))) << "upper multiplier off its bound";
+    }
+    if (li < -tol) {
+      EXPECT_NEAR(cx, p.lb(i), 1e-7 * (1.0 + std::abs(p.lb(i)))) << "lower multiplier off its bound";
+    }
   }
 }
 
@@ -175,6 +180,8 @@ Tally run_random(unsigned seed, int count, bool guaranteed_feasible) {
       EXPECT_EQ(st, QpStatus::kInfeasible) << "instance " << n;
     }
   }
+  std::printf("QP %dx%dx%d seed %u: %d feasible (%d with an active bound), %d infeasible\n", N, ME, MI, seed,
+              t.feasible, t.with_active, t.infeasible);
   return t;
 }
 
