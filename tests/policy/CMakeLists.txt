@@ -8,4 +8,8 @@ stride_add_gtest(policy_standing_test LABELS unit SOURCES standing_test.cc LIBS 
 if(TARGET stride_tables_blobs)
   stride_add_gtest(policy_walker_test LABELS integration SOURCES walker_test.cc
     LIBS stride_core_policy stride_tables_blobs TIMEOUT 900)
+  stride_add_gtest(policy_coordinator_golden_test LABELS unit SOURCES coordinator_golden_test.cc
+    LIBS stride_core_policy stride_tables_blobs)
+  target_compile_definitions(policy_coordinator_golden_test PRIVATE
+    STRIDE_POLICY_GOLDEN_PATH="${CMAKE_CURRENT_SOURCE_DIR}/golden/coordinator_outputs.txt")
 endif()
