@@ -7,7 +7,7 @@
 # link it anywhere.
 add_library(stride_drivers_proto STATIC src/protocol.cc)
 target_include_directories(stride_drivers_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(stride_drivers_proto PUBLIC stride_core_common PRIVATE stride_core_flags)
+target_link_libraries(stride_drivers_proto PUBLIC stride_core_common stride_core_model PRIVATE stride_core_flags)
 
 # stride_drivers: buses and node drivers (Linux system calls; no exceptions on
 # the RT paths, which are all noexcept).

@@ -2,7 +2,7 @@
 // The brute-force oracle of proof (a): the minimum over a dense (t_td, x_td,
 // y_td) grid of the summed full-table values (Coordinator::full_values: the
 // five tables, multilinear, with the analytic terminal swing values below
-// swing_terminal_s). x_td enters only V_s + V_x and y_td only V_r + V_y, so
+// TerminalSwing::start_s). x_td enters only V_s + V_x and y_td only V_r + V_y, so
 // the 3-D minimum is found exactly as min_t [min_x(...) + min_y(...) + V_z].
 #include <algorithm>
 #include <cmath>

@@ -104,7 +104,7 @@ std::vector<Variant> variants() {
                                              {{"fits", "fits+reach"}, {"fits+prefetch", "fits+prefetch+reach"}}};
         CoordinatorConfig c;
         c.search = search == 0 ? CoordinatorConfig::Search::kTableScan : CoordinatorConfig::Search::kFits;
-        c.prefetch = prefetch == 1;
+        c.scan.prefetch = prefetch == 1;
         v.push_back({names[search][prefetch][reach], c, reach == 1 ? 0.24 : 0.0});
       }
   // The other refinement paths: subsample refinement with the node scan (kFits
@@ -112,16 +112,16 @@ std::vector<Variant> variants() {
   // velocities and no terminal samples.
   CoordinatorConfig sub;
   sub.search = CoordinatorConfig::Search::kFits;
-  sub.refine = CoordinatorConfig::Refine::kSubsample;
-  sub.node_scan = true;
-  sub.num_td_samples = 40;
+  sub.refine.mode = CoordinatorConfig::Refinement::Mode::kSubsample;
+  sub.fits.node_scan = true;
+  sub.fits.num_td_samples = 40;
   v.push_back({"fits+subsample+nodescan", sub, 0.0});
   CoordinatorConfig raw;
-  raw.scan_refine = false;
-  raw.scan_terminal_step_s = 0.0;
-  raw.swing_free_touchdown_velocity = {true, true, false};
-  raw.swing_touchdown_velocity_mps = {0.0, 0.0, -0.1};
-  raw.num_dt_samples = 9;
+  raw.scan.refine = false;
+  raw.scan.terminal_step_s = 0.0;
+  raw.terminal_swing.free_touchdown_velocity = {true, true, false};
+  raw.terminal_swing.touchdown_velocity_mps = {0.0, 0.0, -0.1};
+  raw.double_support.num_samples = 9;
   v.push_back({"scan+norefine+free", raw, 0.24});
   return v;
 }

@@ -23,7 +23,7 @@ struct Fixture {
   Coordinator c;
   Fixture() {
     CoordinatorConfig cfg;
-    cfg.swing_effort_weight = {1e-3, 1e-3, 1e-3};
+    cfg.terminal_swing.effort_weight = {1e-3, 1e-3, 1e-3};
     EXPECT_EQ(Coordinator::build(b.tables, cfg, &c), Status::kOk);
   }
 };
@@ -71,13 +71,13 @@ TEST(Coordinator, DecisionWithinOnePercentOfBruteForceOnSyntheticTables) {
 
 // kTableScan without its refinement returns the minimum of the summed tables
 // over its samples, which contain every t_td node and the brute force's t
-// samples below swing_terminal_s; between nodes the per-t minimum is concave in
+// samples below TerminalSwing::start_s; between nodes the per-t minimum is concave in
 // t_td. So the brute force (a grid over the same function) can never beat it.
 TEST(Coordinator, TableScanIsNeverWorseThanTheBruteForce) {
   stride::test::Bundle b = stride::test::make_synthetic_bundle(7);
   CoordinatorConfig cfg;
-  cfg.swing_effort_weight = {1e-3, 1e-3, 1e-3};
-  cfg.scan_refine = false;
+  cfg.terminal_swing.effort_weight = {1e-3, 1e-3, 1e-3};
+  cfg.scan.refine = false;
   Coordinator c;
   ASSERT_EQ(Coordinator::build(b.tables, cfg, &c), Status::kOk);
   std::mt19937 rng(43);
@@ -106,7 +106,7 @@ TEST(Coordinator, TableScanIsNeverWorseThanTheBruteForce) {
 TEST(Coordinator, FitsSearchWithinOnePercentOfBruteForceOnSyntheticTables) {
   stride::test::Bundle b = stride::test::make_synthetic_bundle(7);
   CoordinatorConfig cfg;
-  cfg.swing_effort_weight = {1e-3, 1e-3, 1e-3};
+  cfg.terminal_swing.effort_weight = {1e-3, 1e-3, 1e-3};
   cfg.search = CoordinatorConfig::Search::kFits;
   Coordinator c;
   ASSERT_EQ(Coordinator::build(b.tables, cfg, &c), Status::kOk);
@@ -354,7 +354,7 @@ TEST(Coordinator, TerminalSwingControllerMeetsTheTarget) {
   Fixture f;
   for (int free = 0; free < 2; ++free) {
     CoordinatorConfig cfg = f.c.config();
-    cfg.swing_free_touchdown_velocity = {free == 1, free == 1, free == 1};
+    cfg.terminal_swing.free_touchdown_velocity = {free == 1, free == 1, free == 1};
     Coordinator c;
     ASSERT_EQ(Coordinator::build(f.b.tables, cfg, &c), Status::kOk);
     const double dt = 0.0025;

@@ -62,18 +62,18 @@ struct Real {
     }
     assembled = assemble_policy_tables(set, &walking, &standing, &report);
     CoordinatorConfig cfg;
-    if (const char* e = std::getenv("STRIDE_POLICY_POLISH")) cfg.polish_iterations = std::atoi(e);
-    if (const char* e = std::getenv("STRIDE_POLICY_CAND")) cfg.num_candidates = std::atoi(e);
-    if (const char* e = std::getenv("STRIDE_POLICY_ACCEPT")) cfg.refine_accept = std::atof(e);
-    if (const char* e = std::getenv("STRIDE_POLICY_NODESCAN")) cfg.node_scan = std::atoi(e) != 0;
-    if (const char* e = std::getenv("STRIDE_POLICY_H0")) cfg.polish_initial_step = std::atof(e);
-    if (const char* e = std::getenv("STRIDE_POLICY_SCAN")) cfg.true_scan_stride = std::atoi(e);
-    if (const char* e = std::getenv("STRIDE_POLICY_CAND_IT")) cfg.candidate_polish_iterations = std::atoi(e);
-    if (const char* e = std::getenv("STRIDE_POLICY_TD_SAMPLES")) cfg.num_td_samples = std::atoi(e);
-    if (const char* e = std::getenv("STRIDE_POLICY_REFINE")) cfg.refine = static_cast<CoordinatorConfig::Refine>(std::atoi(e));
+    if (const char* e = std::getenv("STRIDE_POLICY_POLISH")) cfg.fits.polish_iterations = std::atoi(e);
+    if (const char* e = std::getenv("STRIDE_POLICY_CAND")) cfg.fits.num_candidates = std::atoi(e);
+    if (const char* e = std::getenv("STRIDE_POLICY_ACCEPT")) cfg.refine.accept = std::atof(e);
+    if (const char* e = std::getenv("STRIDE_POLICY_NODESCAN")) cfg.fits.node_scan = std::atoi(e) != 0;
+    if (const char* e = std::getenv("STRIDE_POLICY_H0")) cfg.fits.polish_initial_step = std::atof(e);
+    if (const char* e = std::getenv("STRIDE_POLICY_SCAN")) cfg.fits.true_scan_stride = std::atoi(e);
+    if (const char* e = std::getenv("STRIDE_POLICY_CAND_IT")) cfg.fits.candidate_polish_iterations = std::atoi(e);
+    if (const char* e = std::getenv("STRIDE_POLICY_TD_SAMPLES")) cfg.fits.num_td_samples = std::atoi(e);
+    if (const char* e = std::getenv("STRIDE_POLICY_REFINE")) cfg.refine.mode = static_cast<CoordinatorConfig::Refinement::Mode>(std::atoi(e));
     if (const char* e = std::getenv("STRIDE_POLICY_SEARCH")) cfg.search = static_cast<CoordinatorConfig::Search>(std::atoi(e));
-    if (const char* e = std::getenv("STRIDE_POLICY_SCAN_REFINE")) cfg.scan_refine = std::atoi(e) != 0;
-    if (const char* e = std::getenv("STRIDE_POLICY_SCAN_TERM")) cfg.scan_terminal_step_s = std::atof(e);
+    if (const char* e = std::getenv("STRIDE_POLICY_SCAN_REFINE")) cfg.scan.refine = std::atoi(e) != 0;
+    if (const char* e = std::getenv("STRIDE_POLICY_SCAN_TERM")) cfg.scan.terminal_step_s = std::atof(e);
     if (assembled == Status::kOk) built = Coordinator::build(walking, cfg, &c);
   }
 };
@@ -389,14 +389,14 @@ TEST(Walker, WholeWalkAllocatesNothing) {
   EXPECT_FALSE(w.s.fallen);
 }
 
-// CoordinatorConfig::prefetch is a cache hint only: over a pushed walk (single
+// CoordinatorConfig::TableScan::prefetch is a cache hint only: over a pushed walk (single
 // and double support, both sides, every set's tables touched by the same
 // states) every output of a coordinator with it equals the one without, bit for bit.
 TEST(Walker, PrefetchChangesNoOutput) {
   REQUIRE_TABLES();
   CoordinatorConfig with, without;
-  with.prefetch = true;
-  without.prefetch = false;
+  with.scan.prefetch = true;
+  without.scan.prefetch = false;
   Coordinator a, b;
   ASSERT_EQ(Coordinator::build(real().walking, with, &a), Status::kOk);
   ASSERT_EQ(Coordinator::build(real().walking, without, &b), Status::kOk);

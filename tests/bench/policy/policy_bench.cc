@@ -96,9 +96,9 @@ void BM_CoordinatorCycle(benchmark::State& state) {
   Coordinator c;
   CoordinatorConfig cfg;
   // Overrides for cost/quality experiments (defaults otherwise).
-  if (const char* e = std::getenv("STRIDE_POLICY_SCAN")) cfg.true_scan_stride = std::atoi(e);
-  if (const char* e = std::getenv("STRIDE_POLICY_CAND")) cfg.num_candidates = std::atoi(e);
-  if (const char* e = std::getenv("STRIDE_POLICY_POLISH")) cfg.polish_iterations = std::atoi(e);
+  if (const char* e = std::getenv("STRIDE_POLICY_SCAN")) cfg.fits.true_scan_stride = std::atoi(e);
+  if (const char* e = std::getenv("STRIDE_POLICY_CAND")) cfg.fits.num_candidates = std::atoi(e);
+  if (const char* e = std::getenv("STRIDE_POLICY_POLISH")) cfg.fits.polish_iterations = std::atoi(e);
   if (const char* e = std::getenv("STRIDE_POLICY_SEARCH")) cfg.search = static_cast<CoordinatorConfig::Search>(std::atoi(e));
   if (Coordinator::build(bundle().tables, cfg, &c) != Status::kOk) {
     state.SkipWithError("build failed");

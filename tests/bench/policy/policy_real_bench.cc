@@ -69,12 +69,12 @@ double pct(const std::vector<double>& v, double p) {
 }
 
 // search: 0 kTableScan (default), 1 kFits, 2 kTableScan with terminal samples
-// every 0.01 s, 3 kTableScan with no terminal samples but swing_terminal_s.
+// every 0.01 s, 3 kTableScan with no terminal samples but TerminalSwing::start_s.
 CoordinatorConfig variant(int v) {
   CoordinatorConfig cfg;
   if (v == 1) cfg.search = CoordinatorConfig::Search::kFits;
-  if (v == 2) cfg.scan_terminal_step_s = 0.01;
-  if (v == 3) cfg.scan_terminal_step_s = 0.0;
+  if (v == 2) cfg.scan.terminal_step_s = 0.01;
+  if (v == 3) cfg.scan.terminal_step_s = 0.0;
   return cfg;
 }
 
@@ -271,7 +271,7 @@ BENCHMARK(BM_RealCycleVsFloor)->MinTime(4.0)->Unit(benchmark::kMicrosecond);
 // Cold caches, as in a phase-change cycle (the phase's tables untouched while the
 // other phase ran) or after a sleep on a shared CPU: before each call a 64 MiB
 // buffer is streamed through the caches. The coordinator with and without
-// CoordinatorConfig::prefetch, alternately on the same states (single support of
+// CoordinatorConfig::TableScan::prefetch, alternately on the same states (single support of
 // the walk, every 20th cycle), so both see the same machine. Wall time, ns.
 // cold:0 is the same without the flush (20 passes): what the prefetches cost warm.
 void BM_RealCycleColdPrefetch(benchmark::State& state) {
@@ -285,7 +285,7 @@ void BM_RealCycleColdPrefetch(benchmark::State& state) {
   Coordinator c[kVariants];
   for (int k = 0; k < kVariants; ++k) {
     CoordinatorConfig cfg;
-    cfg.prefetch = k == 1;
+    cfg.scan.prefetch = k == 1;
     if (Coordinator::build(real().walking, cfg, &c[k]) != Status::kOk) {
       state.SkipWithError("build failed");
       return;

@@ -13,7 +13,7 @@
 
 namespace stride::drivers {
 
-inline constexpr int kMaxBuses = 8;
+inline constexpr int kMaxBuses = core::model::kMaxCanBuses;
 
 /// One bus.
 struct BusSpec {

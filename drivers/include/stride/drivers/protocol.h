@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <optional>
 
+#include "stride/core/model/robot_indices.h"
 #include "stride/drivers/can_frame.h"
 
 namespace stride::drivers::proto {
@@ -29,7 +30,7 @@ namespace stride::drivers::proto {
 
 /// Number of joint drives. Joint node id = actuator index + 1 (robot_indices.h order:
 /// L hip x,y,z, L knee, R hip x,y,z, R knee, L foot roll, L foot pitch, R foot roll, R foot pitch).
-inline constexpr int kNumJoints = 12;
+inline constexpr int kNumJoints = core::model::kNumActuators;  ///< 12
 inline constexpr std::uint8_t kFirstJointNode = 1;   ///< joints are nodes 1..12
 inline constexpr std::uint8_t kImuNode = 0x20;       ///< 32
 inline constexpr std::uint8_t kFootLeftNode = 0x21;  ///< 33

@@ -51,6 +51,8 @@ inline constexpr int kNumBodies = 5;   ///< torso, 2 thighs, 2 shanks
 inline constexpr int kNumLegJoints = 8;   ///< actuated DoF in u (u[6..13])
 inline constexpr int kNumFootTorques = 4; ///< roll + pitch per foot
 inline constexpr int kNumActuators = kNumLegJoints + kNumFootTorques;  ///< 12
+/// CAN buses the robot's nodes may be spread over (the fixed bound of every bus list).
+inline constexpr int kMaxCanBuses = 8;
 
 // ---- bodies --------------------------------------------------------------
 inline constexpr int kBodyTorso = 0;

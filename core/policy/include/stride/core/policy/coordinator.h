@@ -30,7 +30,9 @@
 #include <cstdint>
 
 #include "stride/core/policy/fit.h"
+#include "stride/core/policy/detail/scan_workspace.h"
 #include "stride/core/policy/grid.h"
+#include "stride/core/policy/terminal_swing.h"
 #include "stride/core/status.h"
 #include "stride/core/tables/table.h"
 #include "stride/tables/constants.h"
@@ -66,101 +68,91 @@ struct CoordinatorConfig {
   double mass_kg = stride::tables::kMass_kg;
   double lipm_height_m = stride::tables::kLipmHeight_m;
   double omega_sq_1ps2 = stride::tables::kOmegaSq_1ps2;
-  /// Below this time to touchdown the swing axes use the analytic terminal
-  /// controller (minimum-effort cubic) instead of their tables (paper IV-A-1).
-  double swing_terminal_s = 0.03;
-  /// W6 diagonal (value units per (m/s^2)^2 s) for the analytic terminal value;
-  /// should equal the swing tables' effort weights.
-  std::array<double, 3> swing_effort_weight{2e-3, 2e-3, 1e-3};  // tables/specs/swing_*.json w_acc
-  /// Foot velocity at touchdown the analytic controller aims for (m/s, x y z).
-  std::array<double, 3> swing_touchdown_velocity_mps{0.0, 0.0, 0.0};
-  /// Per axis: leave the touchdown velocity free (minimum-effort with only
-  /// p = target, as the swing DP's terminal constraint) instead of aiming for
-  /// swing_touchdown_velocity_mps.
-  std::array<bool, 3> swing_free_touchdown_velocity{false, false, false};
-  /// The analytic terminal value is capped here (value units): the swing DP's
-  /// absorbing fall value (tables/specs/swing_*.json fall_value), which also
-  /// caps the tables' own values. <= 0: no cap.
-  double swing_terminal_value_cap = 20.0;
-  /// Shortest horizon the analytic controller divides by (s).
-  double swing_min_horizon_s = 0.5 * stride::tables::kControlPeriod_s;
-  /// (kFits) Number of t_td samples of the coarse search; 0 = the stance fit's t_td grid.
-  /// (kTableScan samples the tables' own t_td nodes, see `search`.)
-  int num_td_samples = 0;
-  /// Number of t_t samples in double support; 0 = 4 per grid step of the double tables.
-  int num_dt_samples = 0;
-  /// Refinement of the coarse t_td (kFits) / t_t (double support) minimum. kParabolic: vertex of the
-  /// parabola through the minimum and its neighbours (smooth in the state, so
-  /// t_td* counts down smoothly instead of sticking to grid layers);
-  /// kSubsample: refine_subdivisions sub-samples on each side, exact for the
-  /// fits (piecewise linear in t), so t* tends to stick to layers.
-  enum class Refine : std::uint8_t { kParabolic = 0, kSubsample = 1 };
-  Refine refine = Refine::kParabolic;
-  /// kParabolic: the refined t is kept only if the fitted sum there is at most
-  /// this much (value units) above the best sample's (kTableScan with
-  /// scan_refine: the exact summed tables' value; this bounds its excess).
-  double refine_accept = 0.005;
-  int refine_subdivisions = 8;
-  /// (kFits) Pattern-search iterations polishing x_td and y_td on the full 4-D tables
-  /// (0 = off). The parabolic fits are local (curvature at the minimum) while
-  /// the stance values are strongly asymmetric in x_td (a steep wall toward
-  /// short steps, a gentle slope toward long ones): without the polish the sum
-  /// with the swing value lands on too-short steps (point-mass walker: 0.42
-  /// instead of 0.47 m/s on the same tables). Each iteration is 4 lookups.
-  int polish_iterations = 6;
-  /// (kFits) Before the polish, evaluate every x_td and y_td grid node of the full
-  /// tables at t_td* (about 2 (n_x + n_y) lookups) and start from the best.
-  bool node_scan = false;
-  /// (kFits) First pattern-search step, in grid steps of the x_td / y_td axes.
-  double polish_initial_step = 3.0;
-  /// (kFits) The fitted sum's lowest local minima over t_td re-ranked on the full tables
-  /// (x_td, y_td polished with candidate_polish_iterations each); 1 = off.
-  int num_candidates = 3;
-  int candidate_polish_iterations = 2;
-  /// (kFits) Also evaluate the full tables at every n-th t_td sample (at the fits'
-  /// x_td*(t), y_td*(t)) when re-ranking; 0 = off.
-  int true_scan_stride = 2;
   /// transition_due when the chosen t_td / t_t is at or below this (s).
   double transition_threshold_s = 0.5 * stride::tables::kControlPeriod_s;
-  /// How the single-support decision is searched.
-  /// - kTableScan (default): the exact minimum of the interpolated sum of the
-  ///   five FULL tables over the t_td samples (see scan_* below). At each t_td
-  ///   sample, x_td enters only V_s + V_x and y_td only V_r + V_y, each a
-  ///   piecewise-linear function of its decision (multilinear tables), so its
-  ///   minimum is at a breakpoint: a node of the x_td (y_td) axis or a point
-  ///   where the swing shift p - x_td is a node of the swing table's e axis;
-  ///   every breakpoint is evaluated (below swing_terminal_s the swing value is
-  ///   the analytic parabola: minimised exactly per x_td cell). Between two
-  ///   t_td nodes of the tables every such minimum is concave in t_td, so on
-  ///   the tables' t_td nodes the scan is the global minimum of the summed
-  ///   tables (the brute force of proof (a) can only be equal or worse there).
-  ///   Fixed work per cycle: no iteration count depends on the state.
+
+  /// How the single-support decision is searched (both fill the per-t output
+  /// arrays: kTableScan the full tables' values at its x_td*(t), y_td*(t),
+  /// kFits the fits').
+  /// - kTableScan: the exact minimum of the interpolated sum of the five FULL
+  ///   tables. At each t_td sample x_td enters only V_s + V_x and y_td only
+  ///   V_r + V_y, each piecewise linear in its decision (multilinear tables),
+  ///   so the minimum is at a breakpoint: an x_td (y_td) node or a point where
+  ///   the swing shift p - x_td is a node of the swing e axis; every breakpoint
+  ///   is evaluated (below the terminal start the analytic swing parabola is
+  ///   minimised exactly per cell). Between two t_td nodes each such minimum is
+  ///   concave in t_td, so over the tables' t_td nodes the scan is the global
+  ///   minimum of the summed tables. Fixed work: no iteration count depends on
+  ///   the state.
   /// - kFits: the paper's method (IV-A-2): sums of the parabolic fits give
-  ///   x_td*(t), y_td*(t), then the candidate re-ranking, refinement and
-  ///   polish configured above (num_candidates, true_scan_stride,
-  ///   polish_iterations, node_scan). Kept for comparison and as a cheaper mode.
-  /// Both fill the per-t output arrays (kTableScan: the full-table values at
-  /// the scan's x_td*(t), y_td*(t); kFits: the fits').
+  ///   x_td*(t), y_td*(t), then the candidate re-ranking, refinement and polish
+  ///   of FitsSearch. Kept for comparison and as a cheaper mode.
   enum class Search : std::uint8_t { kTableScan = 0, kFits = 1 };
   Search search = Search::kTableScan;
-  /// kTableScan: extra t_td samples inside the analytic terminal region
-  /// [0, swing_terminal_s) at this spacing (s), plus swing_terminal_s itself
-  /// (where the swing values switch to the tables); <= 0: only the table nodes.
-  double scan_terminal_step_s = 0.005;
-  /// kTableScan: after the scan, the parabola through the best sample and its
-  /// neighbours gives a refined t_td (the scan's value there is evaluated
-  /// exactly and kept only if at most refine_accept above the best sample),
-  /// so that t_td* can count down between table layers. false: t_td* is
-  /// always a scan sample (the minimum of the summed tables).
-  bool scan_refine = true;
-  /// kTableScan: prefetch the table rows the scan will read before it starts
-  /// (a hint: results are identical either way). The tables of a phase go cold
-  /// while the other phase runs; the prefetches overlap the misses of the
-  /// phase-change cycles instead of taking them one after the other.
-  bool prefetch = true;
-  /// kTableScan: value units added to a touchdown place beyond the reach bound
-  /// (CoordinatorInputs::max_step_ahead_of_com_m).
-  double reach_penalty = 100.0;
+
+  /// Refinement of the sampled minimum in t (kFits: t_td; double support: t_t;
+  /// kTableScan: only `accept`, see TableScan::refine).
+  struct Refinement {
+    /// kParabolic: the vertex of the parabola through the minimum and its
+    /// neighbours (smooth in the state, so t* counts down instead of sticking
+    /// to grid layers); kSubsample: `subdivisions` sub-samples on each side,
+    /// exact for the fits (piecewise linear in t), so t* sticks to layers.
+    enum class Mode : std::uint8_t { kParabolic = 0, kSubsample = 1 };
+    Mode mode = Mode::kParabolic;
+    /// A refined t is kept only if its value is at most this much (value units)
+    /// above the best sample's.
+    double accept = 0.005;
+    int subdivisions = 8;
+  };
+  Refinement refine;
+
+  using TerminalSwing = TerminalSwingConfig;
+  TerminalSwing terminal_swing;
+
+  struct TableScan {
+    /// Extra t_td samples inside the analytic terminal region [0, start_s) at
+    /// this spacing (s), plus start_s itself; <= 0: only the table nodes.
+    double terminal_step_s = 0.005;
+    /// The vertex of the parabola through the best sample and its neighbours,
+    /// evaluated exactly and kept if within Refinement::accept, lets t_td*
+    /// count down between table layers. false: t_td* is always a scan sample.
+    bool refine = true;
+    /// Prefetch the rows the scan will read before it starts (a hint: results
+    /// are identical): the misses of a phase's cold tables then overlap.
+    bool prefetch = true;
+    /// Value units added to a touchdown place beyond the reach bound
+    /// (CoordinatorInputs::max_step_ahead_of_com_m).
+    double reach_penalty = 100.0;
+  };
+  TableScan scan;
+
+  struct FitsSearch {
+    /// t_td samples of the coarse search; 0 = the stance fit's t_td grid.
+    int num_td_samples = 0;
+    /// Pattern-search iterations polishing x_td and y_td on the full 4-D
+    /// tables (0 = off; 4 lookups each): the fits are local and misjudge the
+    /// strongly asymmetric stance values, so steps come out too short without.
+    int polish_iterations = 6;
+    /// Before the polish, evaluate every x_td and y_td node of the full tables
+    /// at t_td* and start from the best.
+    bool node_scan = false;
+    /// First pattern-search step, in grid steps of the x_td / y_td axes.
+    double polish_initial_step = 3.0;
+    /// The fitted sum's lowest local minima over t_td re-ranked on the full
+    /// tables (x_td, y_td polished with candidate_polish_iterations); 1 = off.
+    int num_candidates = 3;
+    int candidate_polish_iterations = 2;
+    /// Also evaluate the full tables at every n-th t_td sample (at the fits'
+    /// x_td*(t), y_td*(t)) when re-ranking; 0 = off.
+    int true_scan_stride = 2;
+  };
+  FitsSearch fits;
+
+  struct DoubleSupport {
+    /// t_t samples; 0 = 4 per grid step of the double tables.
+    int num_samples = 0;
+  };
+  DoubleSupport double_support;
 };
 
 enum class Phase : std::uint8_t { kSingleSupport = 0, kDoubleSupport = 1 };
@@ -177,20 +169,15 @@ struct CoordinatorInputs {
   double pdot_swing_mps[3]{};      ///< swing foot velocity (single support)
   /// Double support only: time since touchdown (s); < 0 = unknown (the t_t
   /// search then spans the whole t_t axis every cycle). The tables price a
-  /// double support that counts t_t down from at most the axis top (0.2 s);
-  /// a receding search that re-picks the top edge every cycle would wait
-  /// forever. Given the elapsed time, t_t* is searched over
-  /// [0, max(0, t_t_max - time_in_phase_s)], so double support ends within
-  /// t_t_max of touchdown whatever the tables prefer.
+  /// double support that counts t_t down from at most the axis top; given the
+  /// elapsed time, t_t* is searched over [0, max(0, t_t_max - time_in_phase_s)],
+  /// so that a receding search cannot keep re-picking the top edge.
   double time_in_phase_s = -1.0;
   /// Single support, kTableScan: x_td is searched only up to this far ahead of
   /// the CoM's predicted place at each t_td sample (LIPM to second order,
-  /// c + cdot t + omega^2 c t^2 / 2; m); places beyond it cost reach_penalty
-  /// more. <= 0: no bound. Why: the 0.0-0.63 m/s tables allow steps the leg
-  /// cannot reach (x_td to 0.65 m): after a 20 N s forward push at left
-  /// lift-off the search put the foot 0.26 m ahead of the CoM, the swing knee
-  /// straightened at 15 rad/s and the supervisor tripped. The caller schedules
-  /// it (the fast tables' grid already keeps the steps within reach).
+  /// c + cdot t + omega^2 c t^2 / 2; m); places beyond it cost
+  /// TableScan::reach_penalty more, so that the search picks a step the leg can
+  /// reach. <= 0: no bound. The caller schedules it (see DECISIONS.md).
   double max_step_ahead_of_com_m = 0.0;
 };
 
@@ -241,31 +228,11 @@ struct CoordinatorOutputs {
   std::array<float, kMaxTdSamples> y_td_star_m{};  ///< world-side
 };
 
-inline constexpr int kMaxScanNodes = 96;  ///< nodes of a decision (x_td, y_td) or swing shift axis (kTableScan)
-
 /// Per-cycle scratch (fixed size). One per thread that calls step().
 struct CoordinatorWorkspace {
-  std::array<Parabola, kMaxTdSamples> fit_s{}, fit_r{}, fit_x{}, fit_y{};
-  std::array<float, kMaxTdSamples> vz{};
-  /// kTableScan: per decision axis (0 = x_td, 1 = y_td), the breakpoints of one
-  /// cycle (they depend on the swing-foot position only) and one t sample's
-  /// value profiles. Internal to Coordinator::step.
-  struct ScanAxis {
-    int n_u = 0;                                   ///< decision-axis nodes
-    int e0 = 0, ne = 0;                            ///< swing e nodes used: e0 .. e0 + ne - 1
-    int nb = 0;                                    ///< e-node breakpoints inside the decision range
-    std::array<std::uint8_t, kMaxScanNodes> ie{};  ///< per decision node: swing e index - e0
-    std::array<float, kMaxScanNodes> fe{};         ///< and fraction
-    std::array<std::uint8_t, kMaxScanNodes> bi{};  ///< per breakpoint: swing e index - e0
-    std::array<std::uint8_t, kMaxScanNodes> bj{};  ///< decision-axis cell
-    std::array<float, kMaxScanNodes> bf{};         ///< and fraction
-    std::array<float, kMaxScanNodes> stance{};     ///< V_s (V_r) at the decision nodes, between t nodes
-    std::array<float, kMaxScanNodes> bounded{};    ///< the stance row with the reach penalty (x only)
-    std::array<float, kMaxScanNodes> swing{};      ///< V_x (V_y) at the swing e nodes e0..
-    std::array<int, 2> node_idx{-1, -1};           ///< t nodes of the two cached stance rows
-    std::array<std::array<float, kMaxScanNodes>, 2> node_row{};  ///< V_s (V_r) at a t node
-  };
-  std::array<ScanAxis, 2> scan{};
+  std::array<Parabola, kMaxTdSamples> fit_s{}, fit_r{}, fit_x{}, fit_y{};  ///< kFits: the fits per t_td sample
+  std::array<float, kMaxTdSamples> vz{};                                   ///< kFits: V_z per t_td sample
+  std::array<detail::ScanAxis, 2> scan{};                                  ///< kTableScan: x_td, y_td
 };
 
 /// The coordinator: immutable after build().
@@ -309,42 +276,51 @@ class Coordinator {
   [[nodiscard]] float ytd_min() const noexcept { return cor_single_.axis_min(3); }
   [[nodiscard]] float ytd_max() const noexcept { return cor_single_.axis_max(3); }
 
-  /// The analytic terminal swing controller (t_td < swing_terminal_s): the
-  /// minimum-effort cubic from shift e = p - target and velocity v0 to e = 0
-  /// (and the touchdown velocity, unless free) in T seconds. Its cost
-  /// W6 * integral of a^2 as a parabola in e, and the acceleration to apply now.
-  /// axis 0..2 = x, y (mirrored), z (target 0). RT-safe.
-  [[nodiscard]] Parabola terminal_parabola(int axis, float v0, float T) const noexcept;
-  [[nodiscard]] float terminal_accel(int axis, float e, float v0, float T) const noexcept;
+  /// The config's analytic terminal swing controller (terminal_swing.h). RT-safe.
+  [[nodiscard]] Parabola terminal_parabola(int axis, float v0, float T) const noexcept {
+    return policy::terminal_parabola(cfg_.terminal_swing, axis, v0, T);
+  }
+  [[nodiscard]] float terminal_accel(int axis, float e, float v0, float T) const noexcept {
+    return policy::terminal_accel(cfg_.terminal_swing, axis, e, v0, T);
+  }
 
  private:
   struct Sag {
     GridTable<4> single;
     GridTable<3> dbl;
     GridTable<3> fit;
-    std::array<AxisPos, kMaxTdSamples> fit_t{};  ///< fit t-axis position of each t_td sample
-    std::array<AxisPos, kMaxTdSamples> dbl_t{};  ///< double-table t-axis position of each t_t sample
+    std::array<AxisPos, kMaxTdSamples> fit_t{};   ///< fit t-axis position of each t_td sample
+    std::array<AxisPos, kMaxTdSamples> dbl_t{};   ///< double-table t-axis position of each t_t sample
     std::array<AxisPos, kMaxTdSamples> scan_t{};  ///< single-table t-axis position of each scan sample
   };
-
-  struct Tails {
-    float v[3];  ///< value offsets of the analytic terminal controller (continuity at swing_terminal_s)
+  /// A single-support decision, mirrored frame.
+  struct Decision {
+    float t = 0.0f, x = 0.0f, y = 0.0f;
   };
-  [[nodiscard]] float cap(float v) const noexcept;
-  [[nodiscard]] Tails tails(const MirroredState& m, bool* oor) const noexcept;
-  /// Swing value (full table, or analytic below swing_terminal_s) at shift e.
-  [[nodiscard]] float swing_value(int axis, float e, float v, float t, const Tails& tl,
-                                  bool* oor) const noexcept;
+  struct FitsPass;  ///< kFits' search state (search_fits.cc)
+  struct ScanPass;  ///< kTableScan's search state (search_scan.cc)
+
+  // build() in steps (coordinator.cc).
+  [[nodiscard]] Status make_tables(const PolicyTables& t) noexcept;
+  void make_td_samples() noexcept;
+  void make_dt_samples() noexcept;
+  [[nodiscard]] Status make_scan_samples() noexcept;
 
   Status step_single(const CoordinatorInputs& in, CoordinatorWorkspace& ws, CoordinatorOutputs& out) const noexcept;
-  /// kTableScan's search: the minimum (t_td, x_td, y_td mirrored) and the per-t outputs.
-  void scan_single(const MirroredState& m, const Sag& S, const Tails& tl, float s, CoordinatorWorkspace& ws,
-                   CoordinatorOutputs& out, float* t_best, float* x_best, float* y_best,
-                   float reach_m) const noexcept;
-  /// kFits' search (the paper's method with re-ranking and polish).
-  void fits_single(const MirroredState& m, const Sag& S, const Tails& tl, float s, CoordinatorWorkspace& ws,
-                   CoordinatorOutputs& out, bool* oor, float* t_best, float* x_best, float* y_best) const noexcept;
-  Status step_double(const CoordinatorInputs& in, CoordinatorWorkspace& ws, CoordinatorOutputs& out) const noexcept;
+  void swing_controls(const MirroredState& m, const TerminalTails& tl, const Decision& d, bool terminal,
+                      float (&acc)[3], float (&val)[3], bool (&oor)[5]) const noexcept;
+  Status step_double(const CoordinatorInputs& in, CoordinatorOutputs& out) const noexcept;
+  /// Double support's 1-D search over t_t (the per-t outputs); returns t_t*.
+  [[nodiscard]] float search_double(const Sag& S, const Stencil<3>& ss, const Stencil<3>& sr, double time_in_phase_s,
+                                    CoordinatorOutputs& out) const noexcept;
+  [[nodiscard]] float lift_off_cap(const Sag& S, double time_in_phase_s, float* t_top) const noexcept;
+  /// kTableScan's search: the minimum and the per-t outputs (search_scan.cc).
+  [[nodiscard]] Decision scan_single(const MirroredState& m, const Sag& S, const TerminalTails& tl, float s,
+                                     float reach_m, CoordinatorWorkspace& ws, CoordinatorOutputs& out) const noexcept;
+  /// kFits' search, the paper's method with re-ranking and polish (search_fits.cc);
+  /// ORs the out-of-range flags of its stencils into oor[5].
+  [[nodiscard]] Decision fits_single(const MirroredState& m, const Sag& S, const TerminalTails& tl, float s,
+                                     CoordinatorWorkspace& ws, CoordinatorOutputs& out, bool (&oor)[5]) const noexcept;
 
   CoordinatorConfig cfg_{};
   std::array<Sag, kMaxSagittalTables> sag_{};

@@ -15,13 +15,14 @@
 #include <array>
 #include <cstdint>
 
+#include "stride/core/model/robot_indices.h"
 #include "stride/core/status.h"
 
 namespace stride::core::supervisor {
 
-inline constexpr int kNumJoints = 12;  ///< joint drives: 8 joints + 4 foot roll/pitch actuators
+inline constexpr int kNumJoints = model::kNumActuators;  ///< joint drives: 8 joints + 4 foot roll/pitch actuators
 inline constexpr int kMaxNodes = 16;   ///< CAN nodes the supervisor can watch (12 drives + IMU + 2 feet + spare)
-inline constexpr int kMaxBuses = 8;    ///< CAN buses
+inline constexpr int kMaxBuses = model::kMaxCanBuses;  ///< CAN buses
 inline constexpr int kNumFeet = 2;     ///< foot force sensors (0 left, 1 right)
 
 /// Why the supervisor tripped. Values appear in logs: never renumber.
