@@ -14,12 +14,12 @@
 
 namespace ct = stride::core::tables;
 using stride::core::Status;
-using stride::dp::GridTable;
+using stride::dp::OwnedTable;
 
 namespace {
 
-GridTable small_table(std::uint32_t seed = 1) {
-  GridTable t;
+OwnedTable small_table(std::uint32_t seed = 1) {
+  OwnedTable t;
   t.name = "test_table";
   t.subsystem = ct::Subsystem::kSagittalDouble;
   t.v_des_mps = 0.56f;
@@ -65,7 +65,7 @@ TEST(BlobLoader, Crc32KnownAnswer) {
 }
 
 TEST(BlobLoader, RoundTripFloat32IsExact) {
-  const GridTable t = small_table();
+  const OwnedTable t = small_table();
   Aligned a(stride::dp::encode_blob(t, {ct::Quant::kFloat32}));
   ct::TableView v;
   ct::BlobInfo info;
@@ -83,7 +83,7 @@ TEST(BlobLoader, RoundTripFloat32IsExact) {
 
 TEST(BlobLoader, Int16QuantisationErrorIsBounded) {
   for (std::uint32_t seed = 1; seed <= 5; ++seed) {
-    const GridTable t = small_table(seed);
+    const OwnedTable t = small_table(seed);
     Aligned a(stride::dp::encode_blob(t));
     ct::TableView v;
     ASSERT_EQ(ct::load_any_table(a.data(), a.size, &v), Status::kOk);
@@ -103,7 +103,7 @@ TEST(BlobLoader, Int16QuantisationErrorIsBounded) {
 }
 
 TEST(BlobLoader, ConstantFieldRoundTrips) {
-  GridTable t = small_table();
+  OwnedTable t = small_table();
   std::fill(t.fields[1].begin(), t.fields[1].end(), 7.25f);
   Aligned a(stride::dp::encode_blob(t));
   ct::TableView v;
@@ -192,7 +192,7 @@ TEST(BlobLoader, RefusesBadBlobs) {
 }
 
 TEST(BlobLoader, RefusesNonFiniteFloat32Values) {
-  GridTable t = small_table();
+  OwnedTable t = small_table();
   Aligned a(stride::dp::encode_blob(t, {ct::Quant::kFloat32}));
   ct::BlobHeader* h = header(a);
   const float nan = NAN;
@@ -202,7 +202,7 @@ TEST(BlobLoader, RefusesNonFiniteFloat32Values) {
 }
 
 TEST(BlobLoader, ChecksWhatTheConsumerExpects) {
-  const GridTable t = small_table();
+  const OwnedTable t = small_table();
   Aligned a(stride::dp::encode_blob(t));
   ct::TableView v;
   ct::TableExpectation e;

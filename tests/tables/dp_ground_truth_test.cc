@@ -21,7 +21,7 @@ SolverOptions quiet_opts() {
   return o;
 }
 
-double value_at(const GridTable& t, std::initializer_list<double> x) {
+double value_at(const OwnedTable& t, std::initializer_list<double> x) {
   std::vector<double> v(x);
   return t.interp(0, v.data());
 }
@@ -57,7 +57,7 @@ SwingSpec swing_spec(SwingSpec::Axis axis, int n, bool residual) {
 
 Err swing_error(SwingSpec::Axis axis, int n, bool residual) {
   const SwingSpec s = swing_spec(axis, n, residual);
-  const GridTable t = solve_swing(s, quiet_opts());
+  const OwnedTable t = solve_swing(s, quiet_opts());
   const double gamma = s.model.discount(s.num.dt_s);
   double lo = 1e300, hi = -1e300, err = 0.0;
   for (int k : {10, 20}) {  // t_td = 0.1 s, 0.2 s
@@ -131,7 +131,7 @@ Err stand_error(int n) {
   const StandSpec s = stand_spec(n);
   SolverOptions o = quiet_opts();
   o.tol = 1e-6;
-  const GridTable t = solve_stand(s, o);
+  const OwnedTable t = solve_stand(s, o);
   double lo = 1e300, hi = -1e300, err = 0.0;
   for (double c = -0.06; c <= 0.0601; c += 0.02)
     for (double v = -0.3; v <= 0.301; v += 0.1) {

@@ -90,10 +90,10 @@ TEST(SolverAgreement, StandingFastAndRandomActionAgree) {
   o.threads = 2;
   o.tol = 1e-5;
   SolveReport ra_rep, fast_rep;
-  const GridTable fast = solve_stand(s, o, &fast_rep);
+  const OwnedTable fast = solve_stand(s, o, &fast_rep);
   o.method = Method::kRandomAction;
   o.ra_quiet_sweeps = 40;
-  const GridTable ra = solve_stand(s, o, &ra_rep);
+  const OwnedTable ra = solve_stand(s, o, &ra_rep);
   ASSERT_TRUE(fast_rep.converged);
   ASSERT_TRUE(ra_rep.converged);
   double lo = 1e300, hi = -1e300, d = 0.0;

@@ -4,7 +4,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 QUIET CONFIG)
 
 add_library(stride_dp STATIC
-  src/spec.cc src/grid_table.cc src/stance.cc src/swing_stand.cc src/lq.cc src/build.cc src/blob_writer.cc)
+  src/spec.cc src/owned_table.cc src/stance.cc src/swing_stand.cc src/lq.cc src/build.cc src/blob_writer.cc)
 target_include_directories(stride_dp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(stride_dp PUBLIC stride_core_tables stride_tables_constants Eigen3::Eigen Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json stride_warnings)

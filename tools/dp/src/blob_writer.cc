@@ -32,7 +32,7 @@ void affine(float lo, float hi, float* scale, float* offset) {
 }
 }  // namespace
 
-double int16_error_bound(const GridTable& t, int field) {
+double int16_error_bound(const OwnedTable& t, int field) {
   float lo, hi, scale, offset;
   minmax(t.fields.at(field), &lo, &hi);
   affine(lo, hi, &scale, &offset);
@@ -41,7 +41,7 @@ double int16_error_bound(const GridTable& t, int field) {
   return 0.5 * scale + 4.0 * std::numeric_limits<float>::epsilon() * (mag + std::fabs(offset));
 }
 
-std::vector<std::uint8_t> encode_blob(const GridTable& t, const EncodeOptions& opt) {
+std::vector<std::uint8_t> encode_blob(const OwnedTable& t, const EncodeOptions& opt) {
   if (t.axes.empty() || t.axes.size() > static_cast<std::size_t>(ct::kMaxRank)) throw std::runtime_error("encode_blob: rank");
   if (t.fields.empty() || t.fields.size() > static_cast<std::size_t>(ct::kMaxFields)) throw std::runtime_error("encode_blob: fields");
   if (t.name.size() >= ct::kBlobNameLen) throw std::runtime_error("encode_blob: name too long");

@@ -15,8 +15,8 @@ std::string SolveReport::summary() const {
   return buf;
 }
 
-std::vector<GridTable> build_spec(const Spec& spec, const SolverOptions& opt, std::vector<SolveReport>* reports) {
-  std::vector<GridTable> out;
+std::vector<OwnedTable> build_spec(const Spec& spec, const SolverOptions& opt, std::vector<SolveReport>* reports) {
+  std::vector<OwnedTable> out;
   auto add_report = [&](const SolveReport& r) {
     if (reports) reports->push_back(r);
   };
@@ -32,13 +32,13 @@ std::vector<GridTable> build_spec(const Spec& spec, const SolverOptions& opt, st
       add_report(r.report);
       char suffix[32] = "";
       if (sag && !s.v_des_mps.empty()) std::snprintf(suffix, sizeof suffix, "_v%.2f", v);
-      GridTable single = decimate(r.single, 2, s.store_every_t);
-      GridTable dbl = r.dbl;
+      OwnedTable single = decimate(r.single, 2, s.store_every_t);
+      OwnedTable dbl = r.dbl;
       single.name = s.name + "_single" + suffix;
       dbl.name = s.name + "_double" + suffix;
       single.spec_hash = dbl.spec_hash = spec.hash;
       if (s.fit.enabled) {
-        GridTable fit = fit_stance(single, s.fit);  // fitted on the full p_td grid
+        OwnedTable fit = fit_stance(single, s.fit);  // fitted on the full p_td grid
         fit.name = s.name + "_fit" + suffix;
         fit.spec_hash = spec.hash;
         out.push_back(std::move(decimate(single, 3, s.store_every_p)));
@@ -53,12 +53,12 @@ std::vector<GridTable> build_spec(const Spec& spec, const SolverOptions& opt, st
   } else if (spec.kind == Spec::Kind::kSwing) {
     const SwingSpec& s = spec.swing;
     SolveReport rep;
-    GridTable t = decimate(solve_swing(s, opt, &rep), 2, s.store_every_t);
+    OwnedTable t = decimate(solve_swing(s, opt, &rep), 2, s.store_every_t);
     add_report(rep);
     t.name = s.name;
     t.spec_hash = spec.hash;
     if (s.fit.enabled && s.axis != SwingSpec::Axis::kZ) {
-      GridTable f = fit_swing(t, s.fit);
+      OwnedTable f = fit_swing(t, s.fit);
       f.name = s.name + "_fit";
       f.spec_hash = spec.hash;
       out.push_back(std::move(t));
@@ -69,7 +69,7 @@ std::vector<GridTable> build_spec(const Spec& spec, const SolverOptions& opt, st
   } else {
     const StandSpec& s = spec.stand;
     SolveReport rep;
-    GridTable t = solve_stand(s, opt, &rep);
+    OwnedTable t = solve_stand(s, opt, &rep);
     add_report(rep);
     t.name = s.name;
     t.spec_hash = spec.hash;

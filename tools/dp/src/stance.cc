@@ -375,7 +375,7 @@ class StanceSolver {
 
   void export_tables(StanceResult* r) const {
     const bool sag = s_.plane == StanceSpec::Plane::kSagittal;
-    GridTable& a = r->single;
+    OwnedTable& a = r->single;
     a.subsystem = sag ? core::tables::Subsystem::kSagittalSingle : core::tables::Subsystem::kCoronalSingle;
     a.v_des_mps = sag ? static_cast<float>(vref_) : 0.0f;
     a.axes = {s_.c_m, s_.cdot_mps, s_.t_td_s, s_.p_td_m};
@@ -390,7 +390,7 @@ class StanceSolver {
             a.fields[0][dst] = vss_[src];
             a.fields[1][dst] = uss_[src];
           }
-    GridTable& d = r->dbl;
+    OwnedTable& d = r->dbl;
     d.subsystem = sag ? core::tables::Subsystem::kSagittalDouble : core::tables::Subsystem::kCoronalDouble;
     d.v_des_mps = a.v_des_mps;
     d.axes = {s_.c_m, s_.cdot_mps, s_.t_t_s};

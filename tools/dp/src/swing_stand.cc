@@ -71,7 +71,7 @@ void minimise(const Q& q, int n, double umax, int refine, double* u_best, double
 
 }  // namespace
 
-GridTable solve_swing(const SwingSpec& s, const SolverOptions& opt, SolveReport* report) {
+OwnedTable solve_swing(const SwingSpec& s, const SolverOptions& opt, SolveReport* report) {
   const auto t0 = std::chrono::steady_clock::now();
   const double dt = s.num.dt_s;
   if (std::fabs(s.t_td_s.min) > 1e-12 || std::fabs(s.t_td_s.step() - dt) > 1e-9) {
@@ -155,7 +155,7 @@ GridTable solve_swing(const SwingSpec& s, const SolverOptions& opt, SolveReport*
   rep.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (report) *report = rep;
 
-  GridTable g;
+  OwnedTable g;
   g.subsystem = s.axis == SwingSpec::Axis::kX   ? core::tables::Subsystem::kSwingX
                 : s.axis == SwingSpec::Axis::kY ? core::tables::Subsystem::kSwingY
                                                 : core::tables::Subsystem::kSwingZ;
@@ -172,7 +172,7 @@ GridTable solve_swing(const SwingSpec& s, const SolverOptions& opt, SolveReport*
   return g;
 }
 
-GridTable solve_stand(const StandSpec& s, const SolverOptions& opt, SolveReport* report) {
+OwnedTable solve_stand(const StandSpec& s, const SolverOptions& opt, SolveReport* report) {
   const auto t0 = std::chrono::steady_clock::now();
   const double dt = s.num.dt_s;
   const int nc = s.c_m.n, nv = s.cdot_mps.n;
@@ -257,7 +257,7 @@ GridTable solve_stand(const StandSpec& s, const SolverOptions& opt, SolveReport*
   }
   rep.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (report) *report = rep;
-  GridTable t;
+  OwnedTable t;
   t.subsystem = s.axis == StandSpec::Axis::kX ? core::tables::Subsystem::kStandX : core::tables::Subsystem::kStandY;
   t.axes = {s.c_m, s.cdot_mps};
   t.fields = {V, U};
@@ -295,10 +295,10 @@ void fit_row(const double* v, int n, const AxisSpec& ax, const FitSpec& fit, flo
 
 }  // namespace
 
-GridTable fit_stance(const GridTable& single, const FitSpec& fit) {
+OwnedTable fit_stance(const OwnedTable& single, const FitSpec& fit) {
   const auto& ax = single.axes;
   if (ax.size() != 4) throw std::runtime_error("fit_stance: needs a 4-D single-support table");
-  GridTable f;
+  OwnedTable f;
   f.subsystem = single.subsystem == core::tables::Subsystem::kSagittalSingle ? core::tables::Subsystem::kFitSagittal
                                                                               : core::tables::Subsystem::kFitCoronal;
   f.v_des_mps = single.v_des_mps;
@@ -316,10 +316,10 @@ GridTable fit_stance(const GridTable& single, const FitSpec& fit) {
   return f;
 }
 
-GridTable fit_swing(const GridTable& swing, const FitSpec& fit) {
+OwnedTable fit_swing(const OwnedTable& swing, const FitSpec& fit) {
   const auto& ax = swing.axes;
   if (ax.size() != 3) throw std::runtime_error("fit_swing: needs a 3-D swing table");
-  GridTable f;
+  OwnedTable f;
   f.subsystem = swing.subsystem == core::tables::Subsystem::kSwingX ? core::tables::Subsystem::kFitSwingX
                                                                      : core::tables::Subsystem::kFitSwingY;
   f.spec_hash = swing.spec_hash;
@@ -336,11 +336,11 @@ GridTable fit_swing(const GridTable& swing, const FitSpec& fit) {
   return f;
 }
 
-GridTable decimate(const GridTable& t, int axis, int every) {
+OwnedTable decimate(const OwnedTable& t, int axis, int every) {
   if (every <= 1) return t;
   const AxisSpec& a = t.axes.at(axis);
   if ((a.n - 1) % every != 0) throw std::runtime_error("decimate: (n - 1) must be a multiple of the stride");
-  GridTable o = t;
+  OwnedTable o = t;
   o.axes[axis].n = (a.n - 1) / every + 1;
   std::size_t outer = 1, inner = 1;
   for (int k = 0; k < axis; ++k) outer *= t.axes[k].n;

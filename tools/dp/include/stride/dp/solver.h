@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "stride/dp/grid_table.h"
+#include "stride/dp/owned_table.h"
 #include "stride/dp/spec.h"
 
 namespace stride::dp {
@@ -38,8 +38,8 @@ struct SolveReport {
 
 /// Output of one stance solve (one v_des): full-resolution tables.
 struct StanceResult {
-  GridTable single;  ///< {c, cdot, t_td, p_td} -> V, tau
-  GridTable dbl;     ///< {c, cdot, t_t} -> V, tau
+  OwnedTable single;  ///< {c, cdot, t_td, p_td} -> V, tau
+  OwnedTable dbl;     ///< {c, cdot, t_t} -> V, tau
   SolveReport report;
 };
 
@@ -54,28 +54,28 @@ struct StanceResult {
                                                          const SolverOptions& opt);
 
 /// Solve a swing problem (finite horizon: one backward pass, exact for the grid).
-[[nodiscard]] GridTable solve_swing(const SwingSpec& spec, const SolverOptions& opt,
+[[nodiscard]] OwnedTable solve_swing(const SwingSpec& spec, const SolverOptions& opt,
                                     SolveReport* report = nullptr);
 
 /// Solve a standing problem (infinite horizon, discounted).
-[[nodiscard]] GridTable solve_stand(const StandSpec& spec, const SolverOptions& opt,
+[[nodiscard]] OwnedTable solve_stand(const StandSpec& spec, const SolverOptions& opt,
                                     SolveReport* report = nullptr);
 
 /// Parabolic fits of a stance single-support table over its last axis (p_td):
 /// {c, cdot, t_td} -> {v0, u0, a}.
-[[nodiscard]] GridTable fit_stance(const GridTable& single, const FitSpec& fit);
+[[nodiscard]] OwnedTable fit_stance(const OwnedTable& single, const FitSpec& fit);
 
 /// Parabolic fits of a swing x/y table over its first axis (e): {edot, t_td} -> {v0, u0, a}.
-[[nodiscard]] GridTable fit_swing(const GridTable& swing, const FitSpec& fit);
+[[nodiscard]] OwnedTable fit_swing(const OwnedTable& swing, const FitSpec& fit);
 
 /// Decimate a table for storage: keep every k-th point of axis `axis` (and its last point
 /// when it falls on the stride). Used for the blob size budget.
-[[nodiscard]] GridTable decimate(const GridTable& t, int axis, int every);
+[[nodiscard]] OwnedTable decimate(const OwnedTable& t, int axis, int every);
 
 /// All tables a spec produces, in blob order, with names (e.g. "sagittal_single_v0.56",
 /// "sagittal_double_v0.56", "sagittal_fit_v0.56", "swing_x", "swing_x_fit", "stand_x"),
 /// already decimated for storage. Reports go to *reports if given.
-[[nodiscard]] std::vector<GridTable> build_spec(const Spec& spec, const SolverOptions& opt,
+[[nodiscard]] std::vector<OwnedTable> build_spec(const Spec& spec, const SolverOptions& opt,
                                                 std::vector<SolveReport>* reports = nullptr);
 
 /// Exact LIPM step over dt with constant control: cddot = omega_sq c + b u.

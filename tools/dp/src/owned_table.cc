@@ -1,4 +1,4 @@
-#include "stride/dp/grid_table.h"
+#include "stride/dp/owned_table.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,11 +6,11 @@
 
 namespace stride::dp {
 
-core::tables::TableView GridTable::view() const {
+core::tables::TableView OwnedTable::view() const {
   core::tables::TableView v;
   if (axes.empty() || axes.size() > static_cast<std::size_t>(core::tables::kMaxRank) || fields.empty() ||
       fields.size() > static_cast<std::size_t>(core::tables::kMaxFields)) {
-    throw std::runtime_error("GridTable::view: rank or field count out of range");
+    throw std::runtime_error("OwnedTable::view: rank or field count out of range");
   }
   v.subsystem = subsystem;
   v.v_des_mps = v_des_mps;
@@ -27,7 +27,7 @@ core::tables::TableView GridTable::view() const {
   return v;
 }
 
-double GridTable::interp(int f, const double* x) const {
+double OwnedTable::interp(int f, const double* x) const {
   const int r = static_cast<int>(axes.size());
   int i0[core::tables::kMaxRank];
   double fr[core::tables::kMaxRank];

@@ -16,7 +16,7 @@
 
 namespace stride::dp {
 
-struct GridTable {
+struct OwnedTable {
   std::string name;  ///< e.g. "sagittal_single_v0.56"; also the embedded blob name
   core::tables::Subsystem subsystem{};
   float v_des_mps = 0.0f;
