@@ -31,8 +31,9 @@ struct Err {
   double abs = 0.0, rel = 0.0;
 };
 
-SwingSpec swing_spec(SwingSpec::Axis axis, int n, bool residual) {
+SwingSpec swing_spec(SwingSpec::Axis axis, int n, bool residual, double w_td_vel = 0.0) {
   SwingSpec s;
+  s.w_touchdown_vel = w_td_vel;
   s.residual_lq = residual;
   s.axis = axis;
   s.name = "test_swing";
@@ -55,8 +56,8 @@ SwingSpec swing_spec(SwingSpec::Axis axis, int n, bool residual) {
   return s;
 }
 
-Err swing_error(SwingSpec::Axis axis, int n, bool residual) {
-  const SwingSpec s = swing_spec(axis, n, residual);
+Err swing_error(SwingSpec::Axis axis, int n, bool residual, double w_td_vel = 0.0) {
+  const SwingSpec s = swing_spec(axis, n, residual, w_td_vel);
   const GridTable t = solve_swing(s, quiet_opts());
   const double gamma = s.model.discount(s.num.dt_s);
   double lo = 1e300, hi = -1e300, err = 0.0;
@@ -64,7 +65,8 @@ Err swing_error(SwingSpec::Axis axis, int n, bool residual) {
     for (double e = -0.15; e <= 0.1501; e += 0.05) {
       for (double v = -0.5; v <= 0.501; v += 0.25) {  // grid points: compare grid values
         const double e0 = axis == SwingSpec::Axis::kZ ? e + 0.1 : e;
-        const double ref = lq::swing_cost_to_go(e0, v, k, s.num.dt_s, gamma, s.w_acc, s.w_pos, s.pos_ref_m);
+        const double ref =
+            lq::swing_cost_to_go(e0, v, k, s.num.dt_s, gamma, s.w_acc, s.w_pos, s.pos_ref_m, s.w_touchdown_vel);
         const double dp = value_at(t, {e0, v, k * s.num.dt_s});
         lo = std::min(lo, ref);
         hi = std::max(hi, ref);
@@ -90,6 +92,59 @@ TEST(Lq, SwingKktMatchesClosedForm) {
   }
 }
 
+// With the touchdown-velocity cost W v_k^2 (w_pos = 0) the optimum solves two
+// linear equations (Lagrange): with c_i = gamma^i dt w_acc, g_i = dt^2 (k - i - 1/2),
+// s = v_k and the position multiplier l, a_i = -(l g_i + 2 W dt s) / (2 c_i); the
+// constraints sum g_i a_i = -(e0 + v0 k dt) and s = v0 + dt sum a_i fix (l, s).
+double swing_td_vel_closed_form(double e0, double v0, int k, double dt, double gamma, double w_acc,
+                                double w_td_vel, double* v_td) {
+  const double W = std::pow(gamma, k) * w_td_vel, d = e0 + v0 * k * dt;
+  double Sgg = 0, Sg1 = 0, S11 = 0, ci = dt * w_acc;
+  for (int i = 0; i < k; ++i, ci *= gamma) {
+    const double g = dt * dt * (k - i - 0.5);
+    Sgg += g * g / (2 * ci);
+    Sg1 += g / (2 * ci);
+    S11 += 1.0 / (2 * ci);
+  }
+  // l Sgg + 2 W dt s Sg1 = d ;  dt l Sg1 + (1 + 2 W dt^2 S11) s = v0
+  const double a11 = Sgg, a12 = 2 * W * dt * Sg1, a21 = dt * Sg1, a22 = 1 + 2 * W * dt * dt * S11;
+  const double det = a11 * a22 - a12 * a21;
+  const double l = (d * a22 - a12 * v0) / det, s = (a11 * v0 - a21 * d) / det;
+  double cost = W * s * s;
+  ci = dt * w_acc;
+  for (int i = 0; i < k; ++i, ci *= gamma) {
+    const double a = -(l * dt * dt * (k - i - 0.5) + 2 * W * dt * s) / (2 * ci);
+    cost += ci * a * a;
+  }
+  if (v_td) *v_td = s;
+  return cost;
+}
+
+TEST(Lq, SwingKktWithTouchdownVelocityCostMatchesClosedForm) {
+  const double gamma = std::pow(0.5, 0.01 / 1.4);
+  for (double w : {0.0, 0.05, 1.0}) {
+    for (int k : {1, 3, 17, 40}) {
+      for (double e : {-0.4, 0.0, 0.3}) {
+        for (double v : {-1.0, 0.5, 2.5}) {
+          double a0 = 0.0, s = 0.0;
+          const double a = lq::swing_cost_to_go(e, v, k, 0.01, gamma, 2e-3, 0.0, 0.0, w, &a0);
+          const double b = swing_td_vel_closed_form(e, v, k, 0.01, gamma, 2e-3, w, &s);
+          EXPECT_NEAR(a, b, 1e-9 * (1.0 + b)) << w << " " << k << " " << e << " " << v;
+          if (w == 0.0) EXPECT_NEAR(a, lq::swing_min_energy(e, v, k, 0.01, gamma, 2e-3), 1e-9 * (1.0 + b));
+        }
+      }
+    }
+  }
+  // The cost bounds the touchdown velocity: from rest 0.5 m behind the target
+  // in 0.4 s the free end arrives at 1.5 d / T = 1.9 m/s; at w = 0.05 well under half.
+  double s0 = 0.0, s1 = 0.0;
+  (void)swing_td_vel_closed_form(-0.5, 0.0, 40, 0.01, gamma, 2e-3, 0.0, &s0);
+  (void)swing_td_vel_closed_form(-0.5, 0.0, 40, 0.01, gamma, 2e-3, 0.05, &s1);
+  EXPECT_GT(s0, 1.8);
+  EXPECT_LT(s1, 0.45 * s0);
+  EXPECT_GT(s1, 0.0);
+}
+
 // The production swing solver interpolates only the residual V - V_LQ: without an
 // acceleration bound it must reproduce the LQ value (to the control refinement).
 // Plain interpolation of V is also measured: its error shrinks with the grid step at
@@ -108,6 +163,18 @@ void swing_case(SwingSpec::Axis axis, const char* label) {
 
 TEST(GroundTruth, SwingXUnboundedMatchesClosedFormLq) { swing_case(SwingSpec::Axis::kX, "swing x"); }
 TEST(GroundTruth, SwingZUnboundedMatchesLq) { swing_case(SwingSpec::Axis::kZ, "swing z"); }
+
+// The touchdown-velocity cost enters the analytic terminal layers only; the grid
+// layers above inherit it through the residual-LQ interpolation, which must stay
+// exact (the LQ value per layer is still a quadratic in (e, edot)).
+TEST(GroundTruth, SwingWithTouchdownVelocityCostMatchesLq) {
+  for (SwingSpec::Axis axis : {SwingSpec::Axis::kX, SwingSpec::Axis::kZ}) {
+    const Err exact = swing_error(axis, 25, true, 0.05);
+    std::printf("touchdown-velocity cost 0.05, %s: residual-LQ DP max|dV| %.3g (%.4f%% of range)\n",
+                axis == SwingSpec::Axis::kX ? "x" : "z", exact.abs, 100 * exact.rel);
+    EXPECT_LT(exact.rel, 1e-3);
+  }
+}
 
 namespace {
 

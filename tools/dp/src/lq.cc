@@ -11,7 +11,7 @@
 namespace stride::dp::lq {
 
 double swing_cost_to_go(double e0, double v0, int k, double dt, double gamma, double w_acc, double w_pos,
-                        double ref, double* a0) {
+                        double ref, double w_td_vel, double* a0) {
   if (k < 1) throw std::invalid_argument("swing_cost_to_go: k >= 1");
   // e_j = alpha_j + G_j . a with G_j[i] = dt^2 (j - i - 1/2) for i < j.
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(k, k);
@@ -28,6 +28,13 @@ double swing_cost_to_go(double e0, double v0, int k, double dt, double gamma, do
       f += gj * dt * w_pos * alpha * G;
       c0 += gj * dt * w_pos * alpha * alpha;
     }
+  }
+  if (w_td_vel != 0.0) {
+    // Touchdown velocity v_k = v0 + dt sum a: gamma^k w_td_vel v_k^2 at t_td = 0.
+    const double wk = std::pow(gamma, k) * w_td_vel;
+    H += wk * dt * dt * Eigen::MatrixXd::Ones(k, k);
+    f += Eigen::VectorXd::Constant(k, wk * dt * v0);
+    c0 += wk * v0 * v0;
   }
   Eigen::VectorXd g(k);
   for (int i = 0; i < k; ++i) g[i] = dt * dt * (k - i - 0.5);

@@ -236,6 +236,8 @@ Spec parse_spec(const std::string& text) {
         t.w_acc = c.num("w_acc", t.w_acc);
         t.w_pos = c.num("w_pos", t.w_pos);
         t.pos_ref_m = c.num("pos_ref_m", t.pos_ref_m);
+        t.w_touchdown_vel = c.num("w_touchdown_vel", t.w_touchdown_vel);
+        if (t.w_touchdown_vel < 0.0) fail("spec.cost.w_touchdown_vel", ">= 0");
       }
       {
         Obj l = o.sub("limits");
@@ -252,7 +254,8 @@ Spec parse_spec(const std::string& text) {
       canon = json{{"kind", "swing"}, {"axis", ax}, {"name", name}, {"model", model_json(t.model)},
                    {"numerics", num_json(t.num)},
                    {"grid", {{"e_m", axis_json(t.e_m)}, {"edot_mps", axis_json(t.edot_mps)}, {"t_td_s", axis_json(t.t_td_s)}}},
-                   {"cost", {{"w_acc", t.w_acc}, {"w_pos", t.w_pos}, {"pos_ref_m", t.pos_ref_m}}},
+                   {"cost", {{"w_acc", t.w_acc}, {"w_pos", t.w_pos}, {"pos_ref_m", t.pos_ref_m},
+                             {"w_touchdown_vel", t.w_touchdown_vel}}},
                    {"limits", {{"acc_max_mps2", t.acc_max_mps2}, {"analytic_below_s", t.analytic_below_s}}},
                    {"residual_lq", t.residual_lq},
                    {"storage", {{"store_every_t", t.store_every_t}}},

@@ -94,7 +94,7 @@ GridTable solve_swing(const SwingSpec& s, const SolverOptions& opt, SolveReport*
     const int k = std::max(t, 1);
     const double sc = 0.1;
     auto f = [&](double e, double v) {
-      return lq::swing_cost_to_go(e, v, k, dt, gamma, s.w_acc, s.w_pos, s.pos_ref_m);
+      return lq::swing_cost_to_go(e, v, k, dt, gamma, s.w_acc, s.w_pos, s.pos_ref_m, s.w_touchdown_vel);
     };
     const double r = f(0, 0), ep = f(sc, 0), em = f(-sc, 0), vp = f(0, sc), vm = f(0, -sc), ev = f(sc, sc);
     auto& q = Q[t];
@@ -125,8 +125,10 @@ GridTable solve_swing(const SwingSpec& s, const SolverOptions& opt, SolveReport*
           const double xd = s.edot_mps.at(iv);
           double ub, qb;
           if (analytic) {
-            // Exact discrete LQ to meet e = 0 at touchdown (t = 0 uses the one-step value).
-            qb = lq::swing_cost_to_go(x, xd, std::max(t, 1), dt, gamma, s.w_acc, s.w_pos, s.pos_ref_m, &ub);
+            // Exact discrete LQ to meet e = 0 at touchdown, with the touchdown-velocity
+            // cost (t = 0 uses the one-step value).
+            qb = lq::swing_cost_to_go(x, xd, std::max(t, 1), dt, gamma, s.w_acc, s.w_pos, s.pos_ref_m,
+                                      s.w_touchdown_vel, &ub);
             qb = std::min(qb, fall);
           } else {
             const double c0 = dt * s.w_pos * (x - s.pos_ref_m) * (x - s.pos_ref_m);

@@ -10,10 +10,12 @@
 namespace stride::dp::lq {
 
 /// Minimum discounted cost of a zero-order-hold double integrator (step dt, k steps)
-/// from (e0, v0) to e_k = 0 with stage cost dt*gamma^j*(w_acc a_j^2 + w_pos (e_j - ref)^2).
+/// from (e0, v0) to e_k = 0 with stage cost dt*gamma^j*(w_acc a_j^2 + w_pos (e_j - ref)^2)
+/// and the touchdown cost gamma^k w_td_vel v_k^2 (v_k the velocity at e_k = 0).
 /// Solved exactly (KKT). *a0 receives the first control if non-null.
 [[nodiscard]] double swing_cost_to_go(double e0, double v0, int k, double dt, double gamma,
-                                      double w_acc, double w_pos, double ref, double* a0 = nullptr);
+                                      double w_acc, double w_pos, double ref, double w_td_vel = 0.0,
+                                      double* a0 = nullptr);
 
 /// Closed form of the w_pos = 0 case: w d^2 / (dt sum_j gamma^-j (T-(j+1/2)dt)^2), d = e0+v0 T.
 [[nodiscard]] double swing_min_energy(double e0, double v0, int k, double dt, double gamma,

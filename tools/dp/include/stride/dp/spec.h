@@ -94,8 +94,10 @@ struct StanceSpec {
 
 /// Swing subsystem x, y or z: {e, edot, t_td} with e = p_w - target (x, y) or
 /// e = p_wz (z). Control: foot acceleration. Cost per second:
-/// w_acc a^2 + w_pos (e - pos_ref)^2. Terminal constraint e = 0 at t_td = 0; for
-/// t_td <= analytic_below_s an analytic (exact discrete LQ, unbounded) controller.
+/// w_acc a^2 + w_pos (e - pos_ref)^2. Terminal constraint e = 0 at t_td = 0 and the
+/// terminal cost w_touchdown_vel edot^2 there (the foot's touchdown velocity, x and y;
+/// the impact velocity, z); for t_td <= analytic_below_s an analytic (exact discrete LQ,
+/// unbounded) controller.
 struct SwingSpec {
   enum class Axis : std::uint8_t { kX = 0, kY = 1, kZ = 2 } axis = Axis::kX;
   std::string name;
@@ -105,6 +107,7 @@ struct SwingSpec {
   double acc_max_mps2 = 50.0;
   double w_acc = 2e-3;       ///< per (m/s^2)^2 s
   double w_pos = 0.0, pos_ref_m = 0.0;
+  double w_touchdown_vel = 0.0;  ///< value units per (m/s)^2 of the velocity at touchdown
   double analytic_below_s = 0.03;
   /// Interpolate only the residual V - V_LQ between grid points, where V_LQ is the exact
   /// unbounded discrete LQ value (a quadratic per t_td layer). Near touchdown V grows
