@@ -348,13 +348,17 @@ TEST(Coordinator, OutOfRangeStateIsFlaggedAndClamped) {
 }
 
 TEST(Coordinator, TerminalSwingControllerMeetsTheTarget) {
-  // Below 0.03 s the swing axes follow the minimum-effort cubic: applying its
-  // acceleration at 400 Hz (re-planned every cycle) lands the foot on the target
-  // at t_td = 0 with the touchdown velocity; the value is W6 * int a^2.
+  // Below 0.03 s the swing axes follow the swing DP's terminal problem in
+  // continuous time: minimum W6 * int a^2 + W_v v_td^2 to the target. Applying
+  // its acceleration at 400 Hz (re-planned every cycle) lands the foot on the
+  // target at t_td = 0; the realised cost is the predicted parabola's. Modes:
+  // 0 the hard zero-velocity cubic (W_v < 0), 1 the free end (W_v = 0),
+  // 2 the default touchdown-velocity cost (between the two).
   Fixture f;
-  for (int free = 0; free < 2; ++free) {
+  for (int mode = 0; mode < 3; ++mode) {
     CoordinatorConfig cfg = f.c.config();
-    cfg.swing_free_touchdown_velocity = {free == 1, free == 1, free == 1};
+    const double wv = mode == 0 ? -1.0 : (mode == 1 ? 0.0 : 0.05);
+    cfg.swing_touchdown_velocity_weight = {wv, wv, wv};
     Coordinator c;
     ASSERT_EQ(Coordinator::build(f.b.tables, cfg, &c), Status::kOk);
     const double dt = 0.0025;
@@ -373,13 +377,27 @@ TEST(Coordinator, TerminalSwingControllerMeetsTheTarget) {
         v += static_cast<float>(dt * a);
       }
       EXPECT_NEAR(e, 0.0f, 1e-4f);
-      if (free == 0) {
+      if (mode == 0) {
         EXPECT_NEAR(v, 0.0f, 1e-3f);
       }
+      if (mode == 2) cost += wv * v * v;
       // The predicted cost of the plan (a cubic sampled at 400 Hz: within 20 %).
       const float predicted = c.terminal_parabola(0, v_start, 0.03f).eval(e_start);
       EXPECT_NEAR(cost, predicted, 0.2 * predicted + 1e-6);
     }
+  }
+  // The cost's touchdown velocity lies between the hard and the free end's, and
+  // the value stays bounded by W_v v0^2 as T -> 0 (the hard cubic's grows like W v0^2 / T).
+  CoordinatorConfig hard = f.c.config(), soft = f.c.config();
+  hard.swing_touchdown_velocity_weight = {-1.0, -1.0, -1.0};
+  Coordinator ch, cs;
+  ASSERT_EQ(Coordinator::build(f.b.tables, hard, &ch), Status::kOk);
+  ASSERT_EQ(Coordinator::build(f.b.tables, soft, &cs), Status::kOk);
+  const float v0 = 2.0f;
+  for (float T : {0.03f, 0.01f, 0.0025f}) {
+    const Parabola ph = ch.terminal_parabola(0, v0, T), ps = cs.terminal_parabola(0, v0, T);
+    EXPECT_LE(ps.eval(ps.u0), soft.swing_touchdown_velocity_weight[0] * v0 * v0 + 1e-6) << T;
+    EXPECT_NEAR(ph.eval(ph.u0), 1e-3 * v0 * v0 / T, 1e-4) << T;
   }
 }
 

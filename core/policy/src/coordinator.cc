@@ -282,6 +282,9 @@ Status Coordinator::build(const PolicyTables& t, const CoordinatorConfig& cfg, C
   if (!(cfg.mass_kg > 0) || !(cfg.lipm_height_m > 0) || !(cfg.omega_sq_1ps2 > 0) || !(cfg.swing_terminal_s >= 0) ||
       !(cfg.swing_min_horizon_s > 0) || cfg.refine_subdivisions < 0 || cfg.polish_iterations < 0)
     return Status::kInvalidArgument;
+  for (int a = 0; a < 3; ++a)
+    if (!(cfg.swing_effort_weight[a] > 0) || !std::isfinite(cfg.swing_touchdown_velocity_weight[a]))
+      return Status::kInvalidArgument;
   Coordinator c;
   c.cfg_ = cfg;
   c.num_sagittal_ = t.num_sagittal;
@@ -419,30 +422,53 @@ Coordinator::MirroredState Coordinator::mirror(const CoordinatorInputs& in) noex
   return m;
 }
 
-// Minimum-effort cubic from (e, v0) to (0, vf) in time T (e = p - target):
-// (with a free touchdown velocity: the quadratic a0 (1 - t/T), see below)
+// Minimum effort from (e, v0) to e = 0 in time T with the touchdown cost
+// Wv (vf - vr)^2. For a fixed touchdown velocity vf the optimum is the cubic
 //   a(t) = a0 + j t,  a0 = 6 D / T^2 - 2 E / T,  D = -e - v0 T,  E = vf - v0,
-//   cost W int a^2 = W (12 D^2 / T^3 - 12 D E / T^2 + 4 E^2 / T)
-//                  = W (E^2 / T + 12 / T^3 (e - e*)^2),  e* = -(v0 + vf) T / 2.
+//   cost W int a^2 = W (12 D^2 / T^3 - 12 D E / T^2 + 4 E^2 / T);
+// minimising that plus Wv (vf - vr)^2 over vf gives, with k = T Wv,
+//   vf* = (T k vr - 2 T W v0 - 6 W e) / (T (k + 4 W)),
+//   cost = c0 + A (e - e*)^2,  A = 12 W (k + W) / (T^3 (k + 4 W)),
+//   e* = -T (k (v0 + vr) + 2 W v0) / (2 (k + W)),  c0 = W Wv (v0 - vr)^2 / (k + W),
+// bounded by Wv (v0 - vr)^2 as T -> 0 (a late target change is not priced
+// like W v0^2 / T). Wv = 0: the free end (a0 = 3 D / T^2); Wv -> inf: the cubic to vr.
+namespace {
+struct TerminalLq {
+  float W, Wv, vr;
+  bool hard;
+};
+
+TerminalLq terminal_lq(const CoordinatorConfig& c, int axis) noexcept {
+  TerminalLq q{static_cast<float>(c.swing_effort_weight[axis]), static_cast<float>(c.swing_touchdown_velocity_weight[axis]),
+               static_cast<float>(c.swing_touchdown_velocity_mps[axis]), false};
+  if (c.swing_free_touchdown_velocity[axis]) q.Wv = 0.0f;
+  q.hard = q.Wv < 0.0f;
+  return q;
+}
+}  // namespace
+
 Parabola Coordinator::terminal_parabola(int axis, float v0, float T) const noexcept {
   const float Th = T > static_cast<float>(cfg_.swing_min_horizon_s) ? T : static_cast<float>(cfg_.swing_min_horizon_s);
-  const float vf = static_cast<float>(cfg_.swing_touchdown_velocity_mps[axis]);
-  const float W = static_cast<float>(cfg_.swing_effort_weight[axis]);
-  if (cfg_.swing_free_touchdown_velocity[axis]) {
-    // a(t) = a0 (1 - t/T), a0 = 3 D / T^2: cost W 3 D^2 / T^3, D = -(e + v0 T).
-    return Parabola{0.0f, -v0 * Th, 3.0f * W / (Th * Th * Th)};
+  const TerminalLq q = terminal_lq(cfg_, axis);
+  if (q.hard) {
+    const float E = q.vr - v0;
+    return Parabola{q.W * E * E / Th, -0.5f * (v0 + q.vr) * Th, 12.0f * q.W / (Th * Th * Th)};
   }
-  const float E = vf - v0;
-  return Parabola{W * E * E / Th, -0.5f * (v0 + vf) * Th, 12.0f * W / (Th * Th * Th)};
+  const float k = Th * q.Wv, dv = v0 - q.vr;
+  return Parabola{q.W * q.Wv * dv * dv / (k + q.W), -Th * (k * (v0 + q.vr) + 2.0f * q.W * v0) / (2.0f * (k + q.W)),
+                  12.0f * q.W * (k + q.W) / (Th * Th * Th * (k + 4.0f * q.W))};
 }
 
 float Coordinator::terminal_accel(int axis, float e, float v0, float T) const noexcept {
   const float Th = T > static_cast<float>(cfg_.swing_min_horizon_s) ? T : static_cast<float>(cfg_.swing_min_horizon_s);
-  const float vf = static_cast<float>(cfg_.swing_touchdown_velocity_mps[axis]);
+  const TerminalLq q = terminal_lq(cfg_, axis);
   const float D = -e - v0 * Th;
-  if (cfg_.swing_free_touchdown_velocity[axis]) return 3.0f * D / (Th * Th);
-  const float E = vf - v0;
-  return 6.0f * D / (Th * Th) - 2.0f * E / Th;
+  float vf = q.vr;
+  if (!q.hard) {
+    const float k = Th * q.Wv;
+    vf = (Th * k * q.vr - 2.0f * Th * q.W * v0 - 6.0f * q.W * e) / (Th * (k + 4.0f * q.W));
+  }
+  return 6.0f * D / (Th * Th) - 2.0f * (vf - v0) / Th;
 }
 
 float Coordinator::cap(float v) const noexcept {

@@ -67,16 +67,22 @@ struct CoordinatorConfig {
   double lipm_height_m = stride::tables::kLipmHeight_m;
   double omega_sq_1ps2 = stride::tables::kOmegaSq_1ps2;
   /// Below this time to touchdown the swing axes use the analytic terminal
-  /// controller (minimum-effort cubic) instead of their tables (paper IV-A-1).
+  /// controller instead of their tables (paper IV-A-1): the swing DP's own
+  /// terminal problem in continuous time, minimum effort to p = target at
+  /// t_td = 0 plus the touchdown-velocity cost (terminal_parabola).
   double swing_terminal_s = 0.03;
   /// W6 diagonal (value units per (m/s^2)^2 s) for the analytic terminal value;
   /// should equal the swing tables' effort weights.
   std::array<double, 3> swing_effort_weight{2e-3, 2e-3, 1e-3};  // tables/specs/swing_*.json w_acc
-  /// Foot velocity at touchdown the analytic controller aims for (m/s, x y z).
+  /// Touchdown-velocity cost W_v (v_td - swing_touchdown_velocity_mps)^2 of the
+  /// analytic controller (value units per (m/s)^2, x y z); should equal the swing
+  /// tables' w_touchdown_vel. < 0: the velocity is a hard constraint (the
+  /// minimum-effort cubic to v_td = swing_touchdown_velocity_mps).
+  std::array<double, 3> swing_touchdown_velocity_weight{0.05, 0.05, 0.05};  // swing_*.json w_touchdown_vel
+  /// Foot velocity at touchdown the analytic controller's cost is centred on (m/s, x y z).
   std::array<double, 3> swing_touchdown_velocity_mps{0.0, 0.0, 0.0};
-  /// Per axis: leave the touchdown velocity free (minimum-effort with only
-  /// p = target, as the swing DP's terminal constraint) instead of aiming for
-  /// swing_touchdown_velocity_mps.
+  /// Per axis: leave the touchdown velocity free (W_v = 0: only p = target, the
+  /// paper's eq. 35).
   std::array<bool, 3> swing_free_touchdown_velocity{false, false, false};
   /// The analytic terminal value is capped here (value units): the swing DP's
   /// absorbing fall value (tables/specs/swing_*.json fall_value), which also
@@ -309,10 +315,10 @@ class Coordinator {
   [[nodiscard]] float ytd_min() const noexcept { return cor_single_.axis_min(3); }
   [[nodiscard]] float ytd_max() const noexcept { return cor_single_.axis_max(3); }
 
-  /// The analytic terminal swing controller (t_td < swing_terminal_s): the
-  /// minimum-effort cubic from shift e = p - target and velocity v0 to e = 0
-  /// (and the touchdown velocity, unless free) in T seconds. Its cost
-  /// W6 * integral of a^2 as a parabola in e, and the acceleration to apply now.
+  /// The analytic terminal swing controller (t_td < swing_terminal_s): from
+  /// shift e = p - target and velocity v0 to e = 0 in T seconds at minimum
+  /// W6 * integral of a^2 + W_v (v_td - v_ref)^2 (the swing DP's terminal
+  /// problem). Its cost as a parabola in e, and the acceleration to apply now.
   /// axis 0..2 = x, y (mirrored), z (target 0). RT-safe.
   [[nodiscard]] Parabola terminal_parabola(int axis, float v0, float T) const noexcept;
   [[nodiscard]] float terminal_accel(int axis, float e, float v0, float T) const noexcept;
