@@ -176,11 +176,15 @@ Spec parse_spec(const std::string& text) {
         t.pos_ref_m = c.num("pos_ref_m", t.pos_ref_m);
         t.w_vel = c.num("w_vel", t.w_vel);
         t.vel_ref_mps = c.num("vel_ref_mps", t.vel_ref_mps);
+        t.w_reach = c.num("w_reach", t.w_reach);
+        t.w_reach_td = c.num("w_reach_td", t.w_reach_td);
+        if (t.w_reach < 0.0 || t.w_reach_td < 0.0) fail("spec.cost", "w_reach, w_reach_td >= 0");
       }
       {
         Obj l = o.sub("limits");
         t.cop_max_m = l.num("cop_max_m", t.cop_max_m);
         t.ds_cop_max_m = l.num("ds_cop_max_m", t.ds_cop_max_m);
+        t.reach_m = l.num("reach_m", t.reach_m);
       }
       {
         Obj tr = o.sub("transitions");
@@ -207,8 +211,8 @@ Spec parse_spec(const std::string& text) {
                              {"t_td_s", axis_json(t.t_td_s)}, {"p_td_m", axis_json(t.p_td_m)},
                              {"t_t_s", axis_json(t.t_t_s)}}},
                    {"cost", {{"w_tau", t.w_tau}, {"w_pos", t.w_pos}, {"pos_ref_m", t.pos_ref_m}, {"w_vel", t.w_vel},
-                             {"vel_ref_mps", t.vel_ref_mps}}},
-                   {"limits", {{"cop_max_m", t.cop_max_m}, {"ds_cop_max_m", t.ds_cop_max_m}}},
+                             {"vel_ref_mps", t.vel_ref_mps}, {"w_reach", t.w_reach}, {"w_reach_td", t.w_reach_td}}},
+                   {"limits", {{"cop_max_m", t.cop_max_m}, {"ds_cop_max_m", t.ds_cop_max_m}, {"reach_m", t.reach_m}}},
                    {"transitions", {{"nominal_ds_s", t.nominal_ds_s}, {"nominal_ss_s", t.nominal_ss_s},
                                     {"td_weight", t.td_weight}, {"td_min_m", t.td_min_m}}},
                    {"v_des_mps", t.v_des_mps},

@@ -151,9 +151,15 @@ class StanceSolver {
     }
   }
 
+  // Distance beyond the leg's reach (0 within it or without a reach limit).
+  double over_reach(double d) const {
+    const double x = std::fabs(d) - s_.reach_m;
+    return s_.reach_m > 0.0 && x > 0.0 ? x : 0.0;
+  }
+
   double stage(double c, double cd, double tau) const {
-    const double ep = c - s_.pos_ref_m, ev = cd - vref_;
-    return s_.num.dt_s * (s_.w_tau * tau * tau + s_.w_pos * ep * ep + s_.w_vel * ev * ev);
+    const double ep = c - s_.pos_ref_m, ev = cd - vref_, r = over_reach(c);
+    return s_.num.dt_s * (s_.w_tau * tau * tau + s_.w_pos * ep * ep + s_.w_vel * ev * ev + s_.w_reach * r * r);
   }
 
   double q_cont(const Phase& ph, const float* src, int ic, int iv, double u) const {
@@ -219,10 +225,13 @@ class StanceSolver {
       const double pen = ptd < s_.td_min_m ? s_.td_weight * (s_.td_min_m - ptd) * (s_.td_min_m - ptd) : 0.0;
       for (int ic = 0; ic < nc_; ++ic) {
         for (int iv = 0; iv < nv_; ++iv) {
-          const double c2 = mirror_ * (s_.c_m.at(ic) - ptd), cd2 = mirror_ * s_.cdot_mps.at(iv);
+          const double c = s_.c_m.at(ic), cd = s_.cdot_mps.at(iv);
+          const double c2 = mirror_ * (c - ptd), cd2 = mirror_ * cd;
           const Stencil st = make_stencil(s_.c_m, s_.cdot_mps, c2, cd2);
           const std::size_t i = static_cast<std::size_t>(p) * plane_ + static_cast<std::size_t>(ic) * nv_ + iv;
-          const double val = apply(st, vds_src, nv_, s_.num.fall_value) + pen;
+          // Reach: the new leg at touchdown, the old stance (trailing) leg at the nominal lift-off.
+          const double rl = over_reach(ptd - c), rt = over_reach(c + cd * s_.nominal_ds_s);
+          const double val = apply(st, vds_src, nv_, s_.num.fall_value) + pen + s_.w_reach_td * (rl * rl + rt * rt);
           res = std::max(res, std::fabs(val - v[i]));
           v[i] = static_cast<float>(val);
           u[i] = static_cast<float>(st.idx < 0 ? 0.0 : mirror_ * apply(st, uds_src, nv_, 0.0));

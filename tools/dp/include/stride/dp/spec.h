@@ -86,6 +86,15 @@ struct StanceSpec {
   /// One-sided touchdown cost td_weight * max(0, td_min_m - p_td)^2 (value units),
   /// the coronal minimum step width that keeps the legs apart. 0 disables.
   double td_weight = 0.0, td_min_m = 0.0;
+  /// Leg reach (the LIPM has no kinematics): a foot-to-CoM distance d beyond
+  /// reach_m costs w_reach (|d| - reach_m)^2 per second for the stance leg (c in
+  /// single support; c from the leading foot in double support) and, at
+  /// touchdown, w_reach_td (|d| - reach_m)^2 once for the leading leg (d = p_td - c)
+  /// and for the trailing leg at the nominal lift-off (d = c + cdot nominal_ds_s,
+  /// from the old stance foot). reach_m <= 0 disables.
+  double reach_m = 0.0;
+  double w_reach = 0.0;      ///< per m^2 s
+  double w_reach_td = 0.0;   ///< value units per m^2
   std::vector<double> v_des_mps; ///< sagittal: one table set per v_des (vel_ref); empty: one set
   int store_every_t = 1;     ///< store every k-th t_td layer in the blob (size budget)
   int store_every_p = 1;     ///< store every k-th p_td point in the blob
