@@ -155,9 +155,10 @@ TEST(Walker, WalksFromRestToVdesWithin3sAndHoldsWithin5Percent) {
 
 // The swing tables' touchdown-velocity cost: the velocity the tables' policy
 // brings the swing foot in with, where the analytic terminal region (the last
-// 0.03 s) takes over, and the velocity at touchdown. Free-end swing tables (the
-// paper's position-only terminal constraint) bring it in at about 1.5 x the
-// mean swing speed: 1.08 m/s (x) at v_des 0.56 on this walker.
+// 0.03 s) takes over, and the velocity at touchdown. With free-end swing tables
+// (the paper's position-only terminal constraint) this walker's feet came in at
+// up to 0.41 m/s and landed at 0.35 m/s at v_des 0.56 (0.23 / 0.34 at 0.25);
+// with the cost 0.10 / 0.18 (0.02 / 0.04).
 TEST(Walker, SwingFeetLandWithBoundedVelocity) {
   REQUIRE_TABLES();
   for (double v_des : {0.25, 0.56}) {
@@ -183,9 +184,9 @@ TEST(Walker, SwingFeetLandWithBoundedVelocity) {
     std::printf("v_des %.2f: %zu touchdowns; max horizontal foot speed entering the terminal region %.3f m/s, "
                 "at touchdown %.3f m/s; max vertical at touchdown %.3f m/s\n",
                 v_des, w.touchdown_swing_v.size(), max_in, max_h, max_z);
-    EXPECT_LT(max_in, 0.6) << v_des;
-    EXPECT_LT(max_h, 0.5) << v_des;
-    EXPECT_LT(max_z, 0.3) << v_des;
+    EXPECT_LT(max_in, 0.2) << v_des;
+    EXPECT_LT(max_h, 0.25) << v_des;
+    EXPECT_LT(max_z, 0.09) << v_des;
   }
 }
 
