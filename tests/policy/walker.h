@@ -10,7 +10,6 @@
 // switch: at touchdown the swing foot becomes the stance foot (origin shift,
 // the coordinator's mirror flips with `stance`), at lift-off the old stance
 // foot becomes the swing foot. Test code.
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -57,7 +56,6 @@ class PointMassWalker {
   std::vector<double> touchdown_times;   // world time of each touchdown
   std::vector<double> touchdown_cx;      // CoM world x at each touchdown
   std::vector<double> step_width;        // |y| of the new stance foot relative to the old one
-  std::vector<std::array<double, 3>> touchdown_swing_v;  // swing-foot velocity at each touchdown (x, y, z)
   std::vector<double> liftoff_times;
   int out_of_range_cycles = 0;
 
@@ -147,7 +145,6 @@ class PointMassWalker {
     touchdown_times.push_back(s.t_s);
     touchdown_cx.push_back(s.c_w[0]);
     step_width.push_back(std::fabs(s.swing_w[1] - s.stance_w[1]));
-    touchdown_swing_v.push_back({s.swing_v[0], s.swing_v[1], s.swing_v[2]});
     s.other_w[0] = s.stance_w[0];
     s.other_w[1] = s.stance_w[1];
     s.stance_w[0] = s.swing_w[0];

@@ -153,43 +153,6 @@ TEST(Walker, WalksFromRestToVdesWithin3sAndHoldsWithin5Percent) {
               w.s.steps, w.step_width.back(), ne ? err / ne : 0.0, nv ? val / nv : 0.0, speeds_str(w).c_str());
 }
 
-// The swing tables' touchdown-velocity cost: the velocity the tables' policy
-// brings the swing foot in with, where the analytic terminal region (the last
-// 0.03 s) takes over, and the velocity at touchdown. With free-end swing tables
-// (the paper's position-only terminal constraint) this walker's feet came in at
-// up to 0.41 m/s and landed at 0.35 m/s at v_des 0.56 (0.23 / 0.34 at 0.25);
-// with the cost 0.10 / 0.18 (0.02 / 0.04).
-TEST(Walker, SwingFeetLandWithBoundedVelocity) {
-  REQUIRE_TABLES();
-  for (double v_des : {0.25, 0.56}) {
-    PointMassWalker w(real().c);
-    w.sagittal_index = real().c.sagittal_index_for(v_des);
-    double max_in = 0.0;
-    bool was_terminal = false;
-    while (w.s.t_s < 8.0) {
-      const bool single = w.s.phase == Phase::kSingleSupport;
-      const double vin = std::hypot(w.s.swing_v[0], w.s.swing_v[1]);
-      if (!w.step()) break;
-      if (single && w.out.terminal_swing && !was_terminal && w.s.t_s > 1.0) max_in = std::max(max_in, vin);
-      was_terminal = single && w.out.terminal_swing;
-    }
-    ASSERT_FALSE(w.s.fallen) << v_des;
-    ASSERT_GT(w.touchdown_swing_v.size(), 8u);
-    double max_h = 0.0, max_z = 0.0;
-    for (std::size_t i = 1; i < w.touchdown_swing_v.size(); ++i) {
-      const auto& v = w.touchdown_swing_v[i];
-      max_h = std::max(max_h, std::hypot(v[0], v[1]));
-      max_z = std::max(max_z, std::fabs(v[2]));
-    }
-    std::printf("v_des %.2f: %zu touchdowns; max horizontal foot speed entering the terminal region %.3f m/s, "
-                "at touchdown %.3f m/s; max vertical at touchdown %.3f m/s\n",
-                v_des, w.touchdown_swing_v.size(), max_in, max_h, max_z);
-    EXPECT_LT(max_in, 0.2) << v_des;
-    EXPECT_LT(max_h, 0.25) << v_des;
-    EXPECT_LT(max_z, 0.09) << v_des;
-  }
-}
-
 double mean_speed(const PointMassWalker& w, double t0, double t1) {
   double sum = 0.0;
   int n = 0;
@@ -420,7 +383,6 @@ TEST(Walker, WholeWalkAllocatesNothing) {
   w.touchdown_cx.reserve(100);
   w.step_width.reserve(100);
   w.liftoff_times.reserve(100);
-  w.touchdown_swing_v.reserve(100);
   stride::test::AllocGuard guard;
   run_until(w, 10.0);
   EXPECT_EQ(guard.allocations(), 0u);

@@ -75,10 +75,11 @@ struct CoordinatorConfig {
   /// should equal the swing tables' effort weights.
   std::array<double, 3> swing_effort_weight{2e-3, 2e-3, 1e-3};  // tables/specs/swing_*.json w_acc
   /// Touchdown-velocity cost W_v (v_td - swing_touchdown_velocity_mps)^2 of the
-  /// analytic controller (value units per (m/s)^2, x y z); should equal the swing
-  /// tables' w_touchdown_vel. < 0: the velocity is a hard constraint (the
-  /// minimum-effort cubic to v_td = swing_touchdown_velocity_mps).
-  std::array<double, 3> swing_touchdown_velocity_weight{0.05, 0.05, 0.05};  // swing_*.json w_touchdown_vel
+  /// analytic controller (value units per (m/s)^2, x y z); set it to the swing
+  /// tables' w_touchdown_vel for one model. < 0 (default): the velocity is a hard
+  /// constraint (the minimum-effort cubic to v_td = swing_touchdown_velocity_mps),
+  /// the run-time model that goes with the default free-velocity tables.
+  std::array<double, 3> swing_touchdown_velocity_weight{-1.0, -1.0, -1.0};
   /// Foot velocity at touchdown the analytic controller's cost is centred on (m/s, x y z).
   std::array<double, 3> swing_touchdown_velocity_mps{0.0, 0.0, 0.0};
   /// Per axis: leave the touchdown velocity free (W_v = 0: only p = target, the
