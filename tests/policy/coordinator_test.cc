@@ -390,6 +390,7 @@ TEST(Coordinator, TerminalSwingControllerMeetsTheTarget) {
   // the value stays bounded by W_v v0^2 as T -> 0 (the hard cubic's grows like W v0^2 / T).
   CoordinatorConfig hard = f.c.config(), soft = f.c.config();
   hard.swing_touchdown_velocity_weight = {-1.0, -1.0, -1.0};
+  soft.swing_touchdown_velocity_weight = {0.05, 0.05, 0.05};
   Coordinator ch, cs;
   ASSERT_EQ(Coordinator::build(f.b.tables, hard, &ch), Status::kOk);
   ASSERT_EQ(Coordinator::build(f.b.tables, soft, &cs), Status::kOk);
