@@ -43,6 +43,9 @@ Status Coordinator::build(const PolicyTables& t, const CoordinatorConfig& cfg, C
       !(cfg.terminal_swing.start_s >= 0) || !(cfg.terminal_swing.min_horizon_s > 0) || cfg.refine.subdivisions < 0 ||
       cfg.fits.polish_iterations < 0)
     return Status::kInvalidArgument;
+  for (int a = 0; a < 3; ++a)
+    if (!(cfg.terminal_swing.effort_weight[a] > 0) || !std::isfinite(cfg.terminal_swing.touchdown_velocity_weight[a]))
+      return Status::kInvalidArgument;
   Coordinator c;
   c.cfg_ = cfg;
   c.num_sagittal_ = t.num_sagittal;

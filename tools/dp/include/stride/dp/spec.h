@@ -86,6 +86,15 @@ struct StanceSpec {
   /// One-sided touchdown cost td_weight * max(0, td_min_m - p_td)^2 (value units),
   /// the coronal minimum step width that keeps the legs apart. 0 disables.
   double td_weight = 0.0, td_min_m = 0.0;
+  /// Leg reach (the LIPM has no kinematics): a foot-to-CoM distance d beyond
+  /// reach_m costs w_reach (|d| - reach_m)^2 per second for the stance leg (c in
+  /// single support; c from the leading foot in double support) and, at
+  /// touchdown, w_reach_td (|d| - reach_m)^2 once for the leading leg (d = p_td - c)
+  /// and for the trailing leg at the nominal lift-off (d = c + cdot nominal_ds_s,
+  /// from the old stance foot). reach_m <= 0 disables.
+  double reach_m = 0.0;
+  double w_reach = 0.0;      ///< per m^2 s
+  double w_reach_td = 0.0;   ///< value units per m^2
   std::vector<double> v_des_mps; ///< sagittal: one table set per v_des (vel_ref); empty: one set
   int store_every_t = 1;     ///< store every k-th t_td layer in the blob (size budget)
   int store_every_p = 1;     ///< store every k-th p_td point in the blob
@@ -94,8 +103,10 @@ struct StanceSpec {
 
 /// Swing subsystem x, y or z: {e, edot, t_td} with e = p_w - target (x, y) or
 /// e = p_wz (z). Control: foot acceleration. Cost per second:
-/// w_acc a^2 + w_pos (e - pos_ref)^2. Terminal constraint e = 0 at t_td = 0; for
-/// t_td <= analytic_below_s an analytic (exact discrete LQ, unbounded) controller.
+/// w_acc a^2 + w_pos (e - pos_ref)^2. Terminal constraint e = 0 at t_td = 0 and the
+/// terminal cost w_touchdown_vel edot^2 there (the foot's touchdown velocity, x and y;
+/// the impact velocity, z); for t_td <= analytic_below_s an analytic (exact discrete LQ,
+/// unbounded) controller.
 struct SwingSpec {
   enum class Axis : std::uint8_t { kX = 0, kY = 1, kZ = 2 } axis = Axis::kX;
   std::string name;
@@ -105,6 +116,7 @@ struct SwingSpec {
   double acc_max_mps2 = 50.0;
   double w_acc = 2e-3;       ///< per (m/s^2)^2 s
   double w_pos = 0.0, pos_ref_m = 0.0;
+  double w_touchdown_vel = 0.0;  ///< value units per (m/s)^2 of the velocity at touchdown
   double analytic_below_s = 0.03;
   /// Interpolate only the residual V - V_LQ between grid points, where V_LQ is the exact
   /// unbounded discrete LQ value (a quadratic per t_td layer). Near touchdown V grows

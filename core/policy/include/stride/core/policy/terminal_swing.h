@@ -1,9 +1,10 @@
 #pragma once
 /// @file
 /// The analytic terminal swing controller (paper IV-A-1). Below `start_s` to
-/// touchdown the swing axes leave their tables for the minimum-effort cubic
-/// from shift e = p - target and velocity v0 to e = 0 (and the touchdown
-/// velocity, unless free) in T seconds. Its cost W6 * integral a^2 is a
+/// touchdown the swing axes leave their tables for the swing DP's terminal
+/// problem in continuous time: from shift e = p - target and velocity v0 to
+/// e = 0 in T seconds at minimum W6 * integral a^2 + W_v (v_td - v_ref)^2 (W_v < 0:
+/// the touchdown velocity a hard constraint; W_v = 0: free). Its cost is a
 /// parabola in e, offset per axis (the tails) to meet the table's value at
 /// start_s and capped at the swing DP's fall value. Axis 0..2 = x, y
 /// (mirrored), z (target 0). Free functions over the config; RT-safe: no heap,
@@ -23,10 +24,15 @@ struct TerminalSwingConfig {
   /// W6 diagonal (value units per (m/s^2)^2 s): the swing tables' effort
   /// weights (tables/specs/swing_*.json w_acc).
   std::array<double, 3> effort_weight{2e-3, 2e-3, 1e-3};
-  /// Foot velocity at touchdown the controller aims for (m/s, x y z).
+  /// Touchdown-velocity cost W_v (v_td - touchdown_velocity_mps)^2 (value units
+  /// per (m/s)^2, x y z); set it to the swing tables' w_touchdown_vel for one
+  /// model. < 0 (default): the velocity is a hard constraint (the minimum-effort
+  /// cubic to touchdown_velocity_mps), the run-time model of the free-velocity tables.
+  std::array<double, 3> touchdown_velocity_weight{-1.0, -1.0, -1.0};
+  /// Foot velocity at touchdown the controller aims for, or its cost is centred on (m/s, x y z).
   std::array<double, 3> touchdown_velocity_mps{0.0, 0.0, 0.0};
   /// Per axis: only p = target at touchdown (the swing DP's terminal
-  /// constraint), the touchdown velocity left free.
+  /// constraint, paper eq. 35), the touchdown velocity left free (W_v = 0).
   std::array<bool, 3> free_touchdown_velocity{false, false, false};
   /// Cap of the analytic value (value units): the swing DP's absorbing fall
   /// value (tables/specs/swing_*.json fall_value). <= 0: no cap.
