@@ -1,1 +1,1 @@
-stride_core_module(model SOURCES src/dynamics.cc)
+stride_core_module(model SOURCES src/dynamics.cc DEPS stride_core_common)

@@ -49,8 +49,8 @@ struct Measurements {
   std::array<std::array<double, 3>, model::kNumLegs> foot_force_W_N{};
 };
 
-/// Gait phase as the contact sensors see it.
-enum class Phase : int { kDoubleSupport = 0, kSingleSupport = 1, kFlight = 2 };
+/// Gait phase as the contact sensors see it (stride/core/legs.h).
+using ::stride::core::Phase;
 
 /// The estimate. Ground-frame quantities carry _W; ICS-frame ones carry _ics.
 struct Estimate {

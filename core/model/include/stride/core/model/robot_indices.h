@@ -43,6 +43,8 @@
 
 #include <cstddef>
 
+#include "stride/core/legs.h"
+
 namespace stride::core::model {
 
 inline constexpr int kNq = 15;         ///< generalized coordinates
@@ -66,7 +68,7 @@ inline constexpr int kBodyParent[kNumBodies] = {-1, kBodyTorso, kBodyLeftThigh, 
                                                 kBodyRightThigh};
 
 // ---- legs ------------------------------------------------------------------
-enum class Side : int { kLeft = 0, kRight = 1 };
+using ::stride::core::Side;  ///< stride/core/legs.h
 inline constexpr int kNumLegs = 2;
 constexpr int side_index(Side s) { return static_cast<int>(s); }
 constexpr Side other(Side s) { return s == Side::kLeft ? Side::kRight : Side::kLeft; }

@@ -29,6 +29,7 @@
 #include <array>
 #include <cstdint>
 
+#include "stride/core/legs.h"
 #include "stride/core/policy/fit.h"
 #include "stride/core/policy/grid.h"
 #include "stride/core/status.h"
@@ -163,8 +164,8 @@ struct CoordinatorConfig {
   double reach_penalty = 100.0;
 };
 
-enum class Phase : std::uint8_t { kSingleSupport = 0, kDoubleSupport = 1 };
-enum class Side : std::uint8_t { kLeft = 0, kRight = 1 };
+using ::stride::core::Phase;  ///< stride/core/legs.h (kFlight is not a coordinator phase)
+using ::stride::core::Side;
 
 /// One cycle's inputs, world-side (heading frame, origin at the stance foot).
 struct CoordinatorInputs {
