@@ -1,5 +1,6 @@
 #include "stride/core/policy/coordinator.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace stride::core::policy {
@@ -494,6 +495,8 @@ SubsystemValues Coordinator::full_values(int si, const MirroredState& m, float t
 
 Status Coordinator::step(const CoordinatorInputs& in, CoordinatorWorkspace& ws, CoordinatorOutputs& out) const noexcept {
   out.status = Status::kNotReady;
+  out.x_td_latched = false;
+  out.latched_t_td_s = 0.0;
   if (!ready_) return out.status;
   if (in.sagittal_index < 0 || in.sagittal_index >= num_sagittal_) {
     out.status = Status::kInvalidArgument;
@@ -1004,6 +1007,25 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
   out.transition_due = t_best <= static_cast<float>(cfg_.transition_threshold_s);
   out.terminal_swing = terminal;
   out.values = SubsystemValues{vs, vr, val[0], val[1], val[2]};
+  // The caller's sagittal touchdown-place latch: x_td* held, the swing x on the
+  // terminal controller to it (y and z stay the search's).
+  if (in.latch_x_td_below_s > 0.0) {
+    bool held = in.latched_x_td_valid;
+    double x_held = in.latched_x_td_m, t_held = in.latched_t_td_s;
+    if (!held && out.t_decision_s < in.latch_x_td_below_s) {
+      held = true;
+      x_held = out.x_td_m;
+      t_held = in.now_s + out.t_decision_s;
+    }
+    if (held) {
+      const double T = std::max(t_held - in.now_s, out.t_decision_s);
+      out.pddot_swing_des_mps2[0] = terminal_accel(0, static_cast<float>(in.p_swing_m[0] - x_held),
+                                                   static_cast<float>(in.pdot_swing_mps[0]), static_cast<float>(T));
+      out.x_td_m = x_held;
+      out.x_td_latched = true;
+      out.latched_t_td_s = t_held;
+    }
+  }
   std::uint8_t mask = 0;
   for (int i = 0; i < 5; ++i)
     if (o[i]) mask |= static_cast<std::uint8_t>(1u << i);

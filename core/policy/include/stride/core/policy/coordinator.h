@@ -193,6 +193,18 @@ struct CoordinatorInputs {
   /// straightened at 15 rad/s and the supervisor tripped. The caller schedules
   /// it (the fast tables' grid already keeps the steps within reach).
   double max_step_ahead_of_com_m = 0.0;
+  /// Single support: the sagittal touchdown-place latch; <= 0: off. Once t_td*
+  /// is below latch_x_td_below_s (s), x_td* is held and the swing foot's x
+  /// follows the analytic terminal controller to it over max(the held time
+  /// left, t_td*): t_td* can recede at a terminal scan sample while x_td* still
+  /// moves forward. The coordinator keeps no state: the caller passes the held
+  /// place back (from CoordinatorOutputs::x_td_latched, x_td_m and
+  /// latched_t_td_s) for the rest of the swing, with its clock's now_s.
+  double latch_x_td_below_s = 0.0;
+  bool latched_x_td_valid = false;  ///< a place is held (an earlier cycle of this swing)
+  double latched_x_td_m = 0.0;      ///< the held x_td (latched_x_td_valid)
+  double latched_t_td_s = 0.0;      ///< the held touchdown time, on the caller's clock (latched_x_td_valid)
+  double now_s = 0.0;               ///< this cycle's time, on the caller's clock (the latch only)
 };
 
 /// Values of the five subsystems (double support: sagittal, coronal only).
@@ -223,6 +235,10 @@ struct CoordinatorOutputs {
   double y_td_m = 0.0;               ///< y_td* world-side, relative to the stance foot
   bool transition_due = false;       ///< t_decision <= transition threshold: touch down / lift off now
   bool terminal_swing = false;       ///< the analytic terminal swing controller is active
+  /// x_td_m is the held place (CoordinatorInputs::latch_x_td_below_s), held
+  /// until the touchdown time latched_t_td_s (the inputs' clock).
+  bool x_td_latched = false;
+  double latched_t_td_s = 0.0;
   std::uint8_t out_of_range = 0;     ///< OutOfRangeBit mask
   SubsystemValues values;            ///< each subsystem's value at the decision (full tables)
   /// The 1-D search, for plots (paper Fig. 4): per t sample (ascending, not
