@@ -25,7 +25,7 @@ function(stride_core_module name)
 endfunction()
 
 # Modules, in dependency order. A module folder may be absent while its issue is open.
-foreach(module common model tables policy estimation lowlevel supervisor)
+foreach(module common model tables policy estimation lowlevel gait supervisor)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

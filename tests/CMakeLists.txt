@@ -12,7 +12,7 @@ target_link_libraries(stride_test_support PRIVATE stride_warnings)
 
 stride_add_gtest(alloc_guard_test LABELS unit SOURCES support/alloc_guard_test.cc)
 
-foreach(area foundation tables policy model estimation lowlevel supervisor drivers simhost firmware integration experiments bench fuzz)
+foreach(area foundation tables policy model estimation lowlevel gait supervisor drivers simhost firmware integration experiments bench fuzz)
   if(area STREQUAL "simhost" AND NOT STRIDE_WITH_SIMULATOR)
     continue()  # simhost/ is not built (e.g. the fuzz build): its tests have nothing to test
   endif()

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "stride/core/gait/gait_config.h"
 #include "stride/core/supervisor/supervisor.h"
 
 namespace stride::firmware {
@@ -81,53 +82,9 @@ struct RtConfig {
   std::uint32_t warm_lead_us = 0;
 };
 
-/// Tunables of walk mode's gait state machine (CoreWalkController, core_walk.h);
-/// the configuration's optional "walk" object. Units in the names.
-struct WalkConfig {
-  double min_double_support_s = 0.02;  ///< no lift-off sooner after touchdown
-  double min_swing_s = 0.12;           ///< no touchdown sooner after lift-off
-  /// A lift-off is not started while the coordinator's single-support search
-  /// (evaluated in that cycle) plans a touchdown sooner than this (s); 0 = off.
-  double min_planned_swing_s = 0.12;
-  /// A swing whose foot never cleared min_clearance_m and still carries load is
-  /// given up (back to double support, same stance foot) once the coordinator
-  /// plans its touchdown sooner than min_planned_swing_s.
-  bool abort_unclear_swing = true;
-  /// Once the planned touchdown is closer than this (s), x_td is held and the
-  /// swing foot's x follows the analytic terminal controller to it; 0 = off.
-  /// Above the coordinator's 0.04 s terminal scan sample, where t_td* can recede.
-  double latch_touchdown_x_s = 0.045;
-  /// Double support: lift the trailing foot off (whatever t_t* says) once its
-  /// knee is straighter than this (rad); 0 = off. Nominal walking keeps it
-  /// above 0.6 rad. Why: the double-support tables do not see the leg's reach.
-  double liftoff_knee_rad = 0.3;
-  /// The low level's attitude priority (LowLevelConfig::attitude_priority: the
-  /// horizontal force yields to the torso's moment when the CoP is at the foot's
-  /// edge) is applied while the commanded speed is at most this, and off above.
-  /// Measured: on the fast tables (v_des 0.8-1.1, 0.25 s single support) it made
-  /// 0.8 walk 11 % fast and 1.1 fall after a switch from 0.56; at 0.56 it raises
-  /// the push-sweep mean from 26.3 to 35.7 N s (min 13 -> 15, cells < 20 N s 25 -> 8).
-  double attitude_priority_max_v_des_mps = 0.7;
-  /// Single support: the coordinator searches x_td only up to this far ahead of
-  /// the CoM's predicted place at touchdown (CoordinatorInputs::
-  /// max_step_ahead_of_com_m; m; 0 = off), while the commanded speed is at most
-  /// reach_bound_max_v_des_mps. Why: the 0.0-0.63 tables allow steps the leg
-  /// cannot reach; a 20 N s forward push at left lift-off put the foot 0.26 m
-  /// ahead of the CoM and the straightening swing knee tripped the supervisor.
-  /// The fast tables keep their steps within reach by their grid (c_m <= 0.19
-  /// m), and walk 1.1 m/s landing 0.215 m ahead: there the bound (0.24-0.26)
-  /// made the switch from 0.56 unsteady.
-  double max_step_ahead_of_com_m = 0.24;
-  double reach_bound_max_v_des_mps = 0.7;
-  double min_clearance_m = 0.01;       ///< the swing foot must have risen this high before a touchdown counts
-  double max_swing_s = 1.0;            ///< a swing longer than this is a controller fault
-  double max_double_support_s = 1.0;   ///< so is a double support longer than this while walking
-  double seek_ground_mps2 = 3.0;       ///< extra downward swing acceleration once touchdown is overdue
-  double stop_speed_mps = 0.08;        ///< |CoM velocity| under which a stopping robot counts as stopped
-  /// Rate of the commanded speed ramp (start, set v_des, stop), m/s^2; 0 = the
-  /// operator's v_des at once (the paper switches the sagittal table instantly).
-  double v_des_ramp_mps2 = 0.0;
-};
+/// Tunables of walk mode's gait state machine (core/gait, gait_config.h); the
+/// configuration's optional "walk" object.
+using WalkConfig = stride::core::gait::GaitConfig;
 
 struct FirmwareConfig {
   std::string source;          ///< the file it came from

@@ -45,6 +45,15 @@ class StepPlanner {
     (void)new_phase;
     (void)new_stance;
   }
+  /// False until the planner can plan (e.g. its tables are built): the gait
+  /// does not start. RT-safe.
+  [[nodiscard]] virtual bool ready() const noexcept { return true; }
+  /// The table set (StepPlanInputs::state.sagittal_index) for a commanded speed;
+  /// 0 for a planner without speed-indexed tables. RT-safe.
+  [[nodiscard]] virtual int sagittal_index_for(double v_des_mps) const noexcept {
+    (void)v_des_mps;
+    return 0;
+  }
 };
 
 }  // namespace stride::core::gait
