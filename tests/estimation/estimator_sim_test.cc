@@ -1,7 +1,9 @@
 // The state estimator against the simulator's ground truth through a weight
 // shift, a lift-off of the right foot, a held single support on the left foot
 // and a touchdown, with the low-level controller in the loop (simhost's world,
-// in process). Asserts the phase/stance sequence and the ICS error bounds.
+// in process). Asserts the phase/stance sequence and the ICS error bounds;
+// and, on sensors with noise and bias (added here, seeded), the CoM velocity
+// error of the estimator with its refinements on against the one without.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -25,8 +27,13 @@ constexpr double kSwingIcsVelErr_mps = 0.04;
 constexpr double kTorsoPosErr_m = 0.01;
 
 // Sensor noise (seeded): encoder, joint velocity, IMU attitude and rate, 1 sigma.
+// Optionally an AHRS tilt bias (world frame: reported = bias * true) and
+// accelerometer noise and bias.
 struct Noise {
   double joint_rad = 0, joint_vel_radps = 0, imu_att_rad = 0, imu_rate_radps = 0;
+  Vec3 tilt_bias_W_rad = Vec3::Zero();
+  double acc_mps2 = 0;
+  Vec3 acc_bias_T_mps2 = Vec3::Zero();
 };
 
 estimation::Measurements measure(const stride::simhost::GroundTruth& t, const Noise& nz, std::mt19937_64& rng) {
@@ -40,10 +47,20 @@ estimation::Measurements measure(const stride::simhost::GroundTruth& t, const No
   }
   const Eigen::Quaterniond dq(Eigen::AngleAxisd(nz.imu_att_rad * n01(rng), Vec3::UnitX()) *
                               Eigen::AngleAxisd(nz.imu_att_rad * n01(rng), Vec3::UnitY()));
-  const Eigen::Quaterniond qt = Eigen::Quaterniond(t.quat_WT[0], t.quat_WT[1], t.quat_WT[2], t.quat_WT[3]) * dq;
+  const double tb = nz.tilt_bias_W_rad.norm();
+  const Eigen::Quaterniond B =
+      tb > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(tb, nz.tilt_bias_W_rad / tb)) : Eigen::Quaterniond::Identity();
+  const Eigen::Quaterniond qt = B * Eigen::Quaterniond(t.quat_WT[0], t.quat_WT[1], t.quat_WT[2], t.quat_WT[3]) * dq;
   m.quat_WT = {qt.w(), qt.x(), qt.y(), qt.z()};
   for (int i = 0; i < 3; ++i) m.omega_T_radps[static_cast<std::size_t>(i)] = t.omega_T_radps[static_cast<std::size_t>(i)] + nz.imu_rate_radps * n01(rng);
   for (int l = 0; l < 2; ++l) m.foot_force_W_N[static_cast<std::size_t>(l)] = t.foot[static_cast<std::size_t>(l)].f_W_N;
+  if (nz.acc_mps2 > 0 || nz.acc_bias_T_mps2.norm() > 0) {
+    for (int i = 0; i < 3; ++i)
+      m.acc_T_mps2[static_cast<std::size_t>(i)] =
+          t.f_T_imu_mps2[static_cast<std::size_t>(i)] + nz.acc_bias_T_mps2[i] + nz.acc_mps2 * n01(rng);
+  } else {
+    m.acc_T_mps2 = t.f_T_imu_mps2;
+  }
   return m;
 }
 
@@ -154,6 +171,89 @@ TEST(EstimatorSim, WeightShiftLiftHoldTouchdown) {
 // and 5e-3 rad/s, 1 sigma): the stated ICS bounds.
 TEST(EstimatorSim, WeightShiftLiftHoldTouchdownWithSensorNoise) {
   run(Noise{2e-4, 5e-3, 1e-3, 5e-3}, Bounds{kComIcsErr_m, kComIcsVelErr_mps, kSwingIcsErr_m, kSwingIcsVelErr_mps, kTorsoPosErr_m});
+}
+
+// The same scenario on sensors with noise and bias as a real robot's: joint
+// velocities as a differentiated 16-bit encoder at 400 Hz (0.04 rad/s),
+// encoders 5e-5 rad, AHRS tilt bias 1 degree and noise 1e-3 rad, gyro 3e-3
+// rad/s, accelerometer noise 0.02 m/s^2 and bias 2 mg. Two estimators see the
+// same measurements; the one with every refinement on drives the controller.
+// Judged on the RMS error of the Ground CoM velocity against the truth.
+constexpr double kFusedComVelRms_mps = 0.025;  ///< asserted for the refined estimator; the default exceeds it
+
+TEST(EstimatorSim, RefinedVsDefaultOnNoisyBiasedSensors) {
+  constexpr double kDeg = M_PI / 180.0;
+  Noise nz{5e-5, 0.04, 1e-3, 3e-3};
+  nz.tilt_bias_W_rad = Vec3(0.6 * kDeg, 0.8 * kDeg, 0.0);
+  nz.acc_mps2 = 0.02;
+  nz.acc_bias_T_mps2 = Vec3(0.0196, -0.0196, 0.0);
+  std::mt19937_64 rng(1001);
+  Model model;
+  stride::simhost::World world;
+  world.resetStanding(0.7);
+  estimation::EstimatorConfig on;
+  on.debounce_contact = true;
+  on.filter_joint_vel = true;
+  on.fuse_imu = true;
+  on.estimate_tilt_bias = true;
+  on.p_T_imu_m = world.config().p_T_imu_m;
+  estimation::StateEstimator est_new(model, on), est_old(model);
+  lowlevel::LowLevelController ctl(model);
+  const double dt = stride::tables::kControlPeriod_s;
+  const auto m0 = measure(world.truth(), nz, rng);
+  ASSERT_EQ(est_new.reset(m0), Status::kOk);
+  ASSERT_EQ(est_old.reset(m0), Status::kOk);
+  double se_new = 0, se_old = 0, sc_new = 0, sc_old = 0;
+  int n_samples = 0, tr_new = 0, tr_old = 0;
+  Vec3 swing_start = Vec3::Zero();
+  bool lifted = false, landed = false;
+  const int n = static_cast<int>(4.5 / dt + 0.5);
+  for (int k = 0; k < n; ++k) {
+    const auto& t = world.truth();
+    const auto m = measure(t, nz, rng);
+    ASSERT_EQ(est_new.update(m), Status::kOk);
+    ASSERT_EQ(est_old.update(m), Status::kOk);
+    const auto& e = est_new.estimate();
+    if (k > 40) {  // after the first 0.1 s
+      se_new += (e.comdot_W_mps - v3(t.v_W_com_mps)).squaredNorm();
+      se_old += (est_old.estimate().comdot_W_mps - v3(t.v_W_com_mps)).squaredNorm();
+      sc_new += (e.com_W_m - v3(t.p_W_com_m)).head<2>().squaredNorm();
+      sc_old += (est_old.estimate().com_W_m - v3(t.p_W_com_m)).head<2>().squaredNorm();
+      ++n_samples;
+    }
+    tr_new = e.transitions;
+    tr_old = est_old.estimate().transitions;
+    lowlevel::LowLevelCommand cmd;
+    const Vec3 cerr = e.p_W_foot_m[0] - e.com_W_m;
+    cmd.cddot_x_des_mps2 = 6.25 * cerr.x() - 5.0 * e.comdot_W_mps.x();
+    cmd.cddot_y_des_mps2 = 6.25 * cerr.y() - 5.0 * e.comdot_W_mps.y();
+    if (t.t_s >= 2.0 && !landed) {
+      if (!lifted) {
+        lifted = true;
+        swing_start = e.p_W_foot_m[1];
+      }
+      cmd.lift[1] = true;
+      const Vec3 goal = swing_start + Vec3(0, 0, t.t_s < 3.2 ? 0.05 : -0.02);
+      cmd.pddot_swing_des_W_mps2 = 100.0 * (goal - e.p_W_foot_m[1]) - 20.0 * e.v_W_foot_mps[1];
+      if (t.t_s > 3.2 && e.contact[1]) landed = true;
+    }
+    if (landed) cmd.lift[1] = false;
+    lowlevel::LowLevelOutput out;
+    ASSERT_NE(ctl.step(e, est_new.data(), cmd, dt, out), Status::kNonFinite);
+    world.setActuatorTorques(out.tau_Nm);
+    world.advance(dt);
+    ASSERT_LT(world.truth().tilt_rad, 0.2) << "fell at " << world.truth().t_s;
+  }
+  const double rms_new = std::sqrt(se_new / n_samples), rms_old = std::sqrt(se_old / n_samples);
+  const double bias_err_deg = (est_new.estimate().tilt_bias_W_rad - nz.tilt_bias_W_rad).norm() / kDeg;
+  std::printf("noisy, biased sensors, %d samples: CoM velocity RMS error refined %.4f m/s, default %.4f m/s; "
+              "CoM xy RMS error refined %.4f m, default %.4f m; tilt bias error %.3f deg; transitions %d vs %d\n",
+              n_samples, rms_new, rms_old, std::sqrt(sc_new / n_samples), std::sqrt(sc_old / n_samples), bias_err_deg,
+              tr_new, tr_old);
+  EXPECT_TRUE(landed);
+  EXPECT_LT(rms_new, kFusedComVelRms_mps);
+  EXPECT_GT(rms_old, kFusedComVelRms_mps);  // the default estimator fails the same bound
+  EXPECT_LT(bias_err_deg, 0.25);            // the accelerometer's own 2 mg bias limits it to about 0.16 deg
 }
 
 }  // namespace

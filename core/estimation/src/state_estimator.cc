@@ -1,5 +1,6 @@
 #include "stride/core/estimation/state_estimator.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace stride::core::estimation {
@@ -21,6 +22,19 @@ bool finite(const Measurements& m) {
   const double qn = m.quat_WT[0] * m.quat_WT[0] + m.quat_WT[1] * m.quat_WT[1] +
                     m.quat_WT[2] * m.quat_WT[2] + m.quat_WT[3] * m.quat_WT[3];
   return ok && qn > 0.25;
+}
+
+bool finite3(const std::array<double, 3>& a) {
+  return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]);
+}
+
+Vec3 v3(const std::array<double, 3>& a) { return Vec3(a[0], a[1], a[2]); }
+
+/// Rotation of a small world-frame rotation vector (exact, Eigen's angle-axis).
+Mat3 rot(const Vec3& theta) {
+  const double n = theta.norm();
+  if (n < 1e-15) return Mat3::Identity();
+  return Eigen::AngleAxisd(n, theta / n).toRotationMatrix();
 }
 
 }  // namespace
@@ -80,6 +94,24 @@ Status StateEstimator::reset(const Measurements& m, double x_W_torso_m, double y
   t_prev_s_ = m.t_s;
   est_.transitions = 0;
   est_.heading_rad = yaw_of(quat.toRotationMatrix());
+  // Filters start from this sample.
+  impulse_Ns_.fill(0.0);
+  below_s_.fill(0.0);
+  jq_rad_ = m.joint_pos_rad;
+  jv_radps_ = m.joint_vel_radps;
+  jP_.setZero();
+  jP_(0, 0) = config_.joint_pos_sigma_rad * config_.joint_pos_sigma_rad;
+  jP_(1, 1) = config_.joint_vel_sigma_radps * config_.joint_vel_sigma_radps;
+  x_.head<3>() = est_.p_W_torso_m;
+  x_.tail<3>().setZero();
+  P_.setZero();
+  P_.topLeftCorner<3, 3>().diagonal().setConstant(config_.foot_pos_sigma_m * config_.foot_pos_sigma_m);
+  P_.bottomRightCorner<3, 3>().diagonal().setConstant(0.01);  // (0.1 m/s)^2: at rest, roughly
+  up_W_avg_ = Vec3::UnitZ();
+  still_s_ = 0.0;
+  up_init_ = false;
+  up_n_ = 0.0;
+  est_.tilt_bias_W_rad.setZero();
   ready_ = true;
   const Status s = update(m);
   est_.transitions = 0;
@@ -91,15 +123,20 @@ Status StateEstimator::reset(const Measurements& m, double x_W_torso_m, double y
 Status StateEstimator::update(const Measurements& m) noexcept {
   if (!ready_) return Status::kNotReady;
   if (!finite(m)) return Status::kNonFinite;
+  if ((config_.fuse_imu || config_.estimate_tilt_bias) && !finite3(m.acc_T_mps2)) return Status::kNonFinite;
   const double dt = std::max(0.0, m.t_s - t_prev_s_);
   t_prev_s_ = m.t_s;
 
-  // 1. Contact with hysteresis.
+  // 1. Contact: hysteresis, or the debounced force integral.
   std::array<bool, kNumLegs> was = est_.contact;
-  for (int l = 0; l < kNumLegs; ++l) {
-    const auto li = static_cast<std::size_t>(l);
-    const double fz = m.foot_force_W_N[li][2];
-    est_.contact[li] = was[li] ? fz > config_.contact_off_N : fz > config_.contact_on_N;
+  if (config_.debounce_contact) {
+    update_contact(m, dt);
+  } else {
+    for (int l = 0; l < kNumLegs; ++l) {
+      const auto li = static_cast<std::size_t>(l);
+      const double fz = m.foot_force_W_N[li][2];
+      est_.contact[li] = was[li] ? fz > config_.contact_off_N : fz > config_.contact_on_N;
+    }
   }
 
   // 2. Kinematics with the torso at the origin and its linear velocity zero.
@@ -107,37 +144,49 @@ Status StateEstimator::update(const Measurements& m) noexcept {
   VecU u = VecU::Zero();
   Eigen::Quaterniond quat(m.quat_WT[0], m.quat_WT[1], m.quat_WT[2], m.quat_WT[3]);
   quat.normalize();
+  if (config_.estimate_tilt_bias) {
+    update_tilt_bias(m, dt);
+    quat = Eigen::Quaterniond(rot(-est_.tilt_bias_W_rad)) * quat;
+    quat.normalize();
+  }
   q[0] = quat.w(); q[1] = quat.x(); q[2] = quat.y(); q[3] = quat.z();
   const Mat3 R = quat.toRotationMatrix();
   const Vec3 omega_W = R * Vec3(m.omega_T_radps[0], m.omega_T_radps[1], m.omega_T_radps[2]);
   u.segment<3>(kUTorsoAngVel) = omega_W;
+  if (config_.filter_joint_vel) filter_joints(m, dt);
   for (int i = 0; i < kNumLegJoints; ++i) {
-    q[kQLeftHip + i] = m.joint_pos_rad[static_cast<std::size_t>(i)];
-    u[kULeftHip + i] = m.joint_vel_radps[static_cast<std::size_t>(i)];
+    const auto ii = static_cast<std::size_t>(i);
+    q[kQLeftHip + i] = m.joint_pos_rad[ii];
+    u[kULeftHip + i] = config_.filter_joint_vel ? jv_radps_[ii] : m.joint_vel_radps[ii];
   }
   feet_kinematics(model_, q, u, data_);  // only the feet are read before step 7's full pass
   const std::array<Vec3, kNumLegs> p_rel = data_.p_W_foot_m;
   const std::array<Vec3, kNumLegs> v_rel = data_.v_W_foot_mps;
 
-  // 3. Torso position from the feet held in contact since the last cycle
-  //    (the stance foot if it is one of them).
-  const auto st_old = static_cast<std::size_t>(side_index(est_.stance));
-  const auto sw_old = static_cast<std::size_t>(side_index(other(est_.stance)));
-  if (was[st_old] && est_.contact[st_old]) {
-    est_.p_W_torso_m = anchor_W_m_[st_old] - p_rel[st_old];
-  } else if (was[sw_old] && est_.contact[sw_old]) {
-    est_.p_W_torso_m = anchor_W_m_[sw_old] - p_rel[sw_old];
+  if (config_.fuse_imu) {
+    fuse(m, dt, was, R, p_rel, v_rel);
   } else {
-    // Nothing held: dead-reckon (ballistic).
-    est_.p_W_torso_m += dt * est_.v_W_torso_mps;
-    est_.v_W_torso_mps += dt * model_.gravity_W_mps2;
-  }
-  // 4. Pin feet that touch down now, on the flat ground.
-  for (int l = 0; l < kNumLegs; ++l) {
-    const auto li = static_cast<std::size_t>(l);
-    if (est_.contact[li] && !was[li]) {
-      anchor_W_m_[li] = est_.p_W_torso_m + p_rel[li];
-      anchor_W_m_[li].z() = 0.0;
+    // 3. Torso position from the feet held in contact since the last cycle
+    //    (the stance foot if it is one of them).
+    const auto st_old = static_cast<std::size_t>(side_index(est_.stance));
+    const auto sw_old = static_cast<std::size_t>(side_index(other(est_.stance)));
+    if (was[st_old] && est_.contact[st_old]) {
+      est_.p_W_torso_m = anchor_W_m_[st_old] - p_rel[st_old];
+    } else if (was[sw_old] && est_.contact[sw_old]) {
+      est_.p_W_torso_m = anchor_W_m_[sw_old] - p_rel[sw_old];
+    } else {
+      // Nothing held: dead-reckon (ballistic).
+      est_.p_W_torso_m += dt * est_.v_W_torso_mps;
+      est_.v_W_torso_mps += dt * model_.gravity_W_mps2;
+    }
+    // 4. Pin feet that touch down now, on the flat ground.
+    for (int l = 0; l < kNumLegs; ++l) {
+      const auto li = static_cast<std::size_t>(l);
+      if (est_.contact[li] && !was[li]) {
+        anchor_W_m_[li] = est_.p_W_torso_m + p_rel[li];
+        anchor_W_m_[li].z() = 0.0;
+      }
+      est_.contact_weight[li] = est_.contact[li] ? 1.0 : 0.0;
     }
   }
 
@@ -164,8 +213,8 @@ Status StateEstimator::update(const Measurements& m) noexcept {
   }
   est_.t_since_transition_s = m.t_s - t_transition_s_;
 
-  // 6. Torso velocity: feet in contact stand still.
-  if (n > 0) {
+  // 6. Torso velocity: feet in contact stand still (the fusion has its own).
+  if (n > 0 && !config_.fuse_imu) {
     Vec3 v = Vec3::Zero();
     for (int l = 0; l < kNumLegs; ++l) {
       if (est_.contact[static_cast<std::size_t>(l)]) v -= v_rel[static_cast<std::size_t>(l)];
@@ -187,6 +236,145 @@ Status StateEstimator::update(const Measurements& m) noexcept {
   est_.v_W_foot_mps = data_.v_W_foot_mps;
   fill_ics();
   return Status::kOk;
+}
+
+void StateEstimator::update_contact(const Measurements& m, double dt) noexcept {
+  constexpr double kEps_s = 1e-9;  // hold times are multiples of the period
+  for (int l = 0; l < kNumLegs; ++l) {
+    const auto li = static_cast<std::size_t>(l);
+    const double fz = m.foot_force_W_N[li][2];
+    if (est_.contact[li]) {
+      below_s_[li] = fz < config_.contact_off_N ? below_s_[li] + dt : 0.0;
+      if (below_s_[li] >= config_.contact_off_hold_s - kEps_s) {
+        est_.contact[li] = false;
+        below_s_[li] = 0.0;
+        impulse_Ns_[li] = 0.0;
+      }
+    } else {
+      // Accumulates while loaded above the threshold, drains below it.
+      impulse_Ns_[li] = std::max(0.0, impulse_Ns_[li] + dt * (fz - config_.contact_on_N));
+      if (impulse_Ns_[li] >= config_.contact_on_impulse_Ns) {
+        est_.contact[li] = true;
+        impulse_Ns_[li] = 0.0;
+        below_s_[li] = 0.0;
+      }
+    }
+  }
+}
+
+void StateEstimator::filter_joints(const Measurements& m, double dt) noexcept {
+  // Constant velocity, white acceleration; the same dt and noise for every
+  // joint, so one covariance and one gain serve all of them.
+  Eigen::Matrix2d F;
+  F << 1.0, dt, 0.0, 1.0;
+  const double sa2 = config_.joint_acc_sigma_radps2 * config_.joint_acc_sigma_radps2;
+  Eigen::Matrix2d Q;
+  Q << 0.25 * dt * dt * dt * dt, 0.5 * dt * dt * dt, 0.5 * dt * dt * dt, dt * dt;
+  jP_ = F * jP_ * F.transpose() + sa2 * Q;
+  Eigen::Matrix2d S = jP_;
+  S(0, 0) += config_.joint_pos_sigma_rad * config_.joint_pos_sigma_rad;
+  S(1, 1) += config_.joint_vel_sigma_radps * config_.joint_vel_sigma_radps;
+  const Eigen::Matrix2d K = jP_ * S.inverse();
+  jP_ = (Eigen::Matrix2d::Identity() - K) * jP_;
+  for (std::size_t i = 0; i < jq_rad_.size(); ++i) {
+    const double qp = jq_rad_[i] + dt * jv_radps_[i], vp = jv_radps_[i];
+    const double rq = m.joint_pos_rad[i] - qp, rv = m.joint_vel_radps[i] - vp;
+    jq_rad_[i] = qp + K(0, 0) * rq + K(0, 1) * rv;
+    jv_radps_[i] = vp + K(1, 0) * rq + K(1, 1) * rv;
+  }
+}
+
+void StateEstimator::update_tilt_bias(const Measurements& m, double dt) noexcept {
+  const Vec3 f_T = v3(m.acc_T_mps2), w_T = v3(m.omega_T_radps);
+  const double g = model_.gravity_W_mps2.norm();
+  const bool still = est_.contact[0] && est_.contact[1] && w_T.norm() < config_.still_rate_radps &&
+                     std::fabs(f_T.norm() - g) < config_.still_acc_tol_mps2;
+  still_s_ = still ? still_s_ + dt : 0.0;
+  if (!still || still_s_ < config_.still_min_s || dt <= 0.0) return;
+  Eigen::Quaterniond quat(m.quat_WT[0], m.quat_WT[1], m.quat_WT[2], m.quat_WT[3]);
+  quat.normalize();
+  // Still: the specific force is -gravity. Through the AHRS attitude it
+  // points along B e_z, B the AHRS's world-frame tilt error.
+  const Vec3 up_W = quat.toRotationMatrix() * (f_T / f_T.norm());
+  up_n_ += 1.0;
+  const double alpha = std::max(dt / std::max(config_.tilt_bias_tau_s, dt), 1.0 / up_n_);
+  up_W_avg_ = (1.0 - alpha) * up_W_avg_ + alpha * up_W;
+  up_init_ = true;
+  Vec3 theta(-up_W_avg_.y(), up_W_avg_.x(), 0.0);  // B e_z = e_z + theta x e_z
+  theta /= std::max(up_W_avg_.norm(), 1e-9);
+  const double tn = theta.norm();
+  if (tn > config_.tilt_bias_max_rad) theta *= config_.tilt_bias_max_rad / tn;
+  est_.tilt_bias_W_rad = theta;
+}
+
+void StateEstimator::fuse(const Measurements& m, double dt, const std::array<bool, kNumLegs>& was, const Mat3& R,
+                          const std::array<Vec3, kNumLegs>& p_rel, const std::array<Vec3, kNumLegs>& v_rel) noexcept {
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  using Mat63 = Eigen::Matrix<double, 6, 3>;
+  // Predict with the accelerometer: Ground acceleration of the IMU point,
+  // less the centripetal term of its lever arm (the angular-acceleration term
+  // is left to the process noise).
+  const Vec3 w_T = v3(m.omega_T_radps), r_T = v3(config_.p_T_imu_m);
+  const Vec3 a_W = R * (v3(m.acc_T_mps2) - w_T.cross(w_T.cross(r_T))) + model_.gravity_W_mps2;
+  x_.head<3>() += dt * x_.tail<3>() + 0.5 * dt * dt * a_W;
+  x_.tail<3>() += dt * a_W;
+  Mat6 F = Mat6::Identity();
+  F.topRightCorner<3, 3>().diagonal().setConstant(dt);
+  const double sa2 = config_.acc_sigma_mps2 * config_.acc_sigma_mps2;
+  Mat6 Q = Mat6::Zero();
+  Q.topLeftCorner<3, 3>().diagonal().setConstant(0.25 * dt * dt * dt * dt * sa2);
+  Q.topRightCorner<3, 3>().diagonal().setConstant(0.5 * dt * dt * dt * sa2);
+  Q.bottomLeftCorner<3, 3>().diagonal().setConstant(0.5 * dt * dt * dt * sa2);
+  Q.bottomRightCorner<3, 3>().diagonal().setConstant(dt * dt * sa2);
+  P_ = F * P_ * F.transpose() + Q;
+
+  // A 3-vector measurement of block b (0: position, 1: velocity) with isotropic noise var.
+  auto correct = [&](int b, const Vec3& z, double var) {
+    const Mat3 S = P_.block<3, 3>(3 * b, 3 * b) + var * Mat3::Identity();
+    const Mat63 K = P_.middleCols<3>(3 * b) * S.inverse();
+    x_ += K * (z - x_.segment<3>(3 * b));
+    const Mat6 P_old = P_;
+    P_ = P_old - K * P_old.middleRows<3>(3 * b);
+    P_ = 0.5 * (P_ + P_.transpose());
+  };
+
+  const double span_N = std::max(config_.contact_full_N - config_.contact_off_N, 1e-6);
+  const double sp2 = config_.foot_pos_sigma_m * config_.foot_pos_sigma_m;
+  const double sv2 = config_.foot_vel_sigma_mps * config_.foot_vel_sigma_mps;
+  constexpr double kMinWeight = 1e-3;
+  for (int l = 0; l < kNumLegs; ++l) {
+    const auto li = static_cast<std::size_t>(l);
+    double w = 0.0;
+    if (est_.contact[li]) {
+      const double wf = std::clamp((m.foot_force_W_N[li][2] - config_.contact_off_N) / span_N, 0.0, 1.0);
+      const Vec3 v_meas = -v_rel[li];
+      const double r = (v_meas - x_.tail<3>()).norm();
+      const double ratio = r > config_.slip_vel_mps ? config_.slip_vel_mps / r : 1.0;
+      const double ws = ratio * ratio * ratio * ratio;
+      w = wf * ws;
+      if (w >= kMinWeight) {
+        if (was[li]) correct(0, anchor_W_m_[li] - p_rel[li], sp2 / w);
+        correct(1, v_meas, sv2 / w);
+      }
+      // A foot that slides carries its pin along (on the ground it stands on).
+      if (ws < 0.5 && was[li]) {
+        const double z = anchor_W_m_[li].z();
+        anchor_W_m_[li] = x_.head<3>() + p_rel[li];
+        anchor_W_m_[li].z() = z;
+      }
+    }
+    est_.contact_weight[li] = w;
+  }
+  // Pin feet that touch down now, on the flat ground.
+  for (int l = 0; l < kNumLegs; ++l) {
+    const auto li = static_cast<std::size_t>(l);
+    if (est_.contact[li] && !was[li]) {
+      anchor_W_m_[li] = x_.head<3>() + p_rel[li];
+      anchor_W_m_[li].z() = 0.0;
+    }
+  }
+  est_.p_W_torso_m = x_.head<3>();
+  est_.v_W_torso_mps = x_.tail<3>();
 }
 
 void StateEstimator::fill_ics() noexcept {

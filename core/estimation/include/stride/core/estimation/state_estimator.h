@@ -22,6 +22,25 @@
 /// (-1 for a left stance foot, +1 for a right one), so that +y always points
 /// from the stance foot toward the swing side.
 ///
+/// Optional refinements (EstimatorConfig, each off by default; with all of them
+/// off the estimate is the one described above, bit for bit):
+/// - joint velocity filter: a per-joint Kalman filter on angle and velocity
+///   (constant-velocity model, white acceleration) fed by the reported angle
+///   and velocity; its velocity replaces the reported one everywhere;
+/// - IMU fusion: a linear Kalman filter on the torso position and velocity in
+///   Ground, driven by the accelerometer (rotated to Ground, gravity removed)
+///   and corrected by each contact foot's kinematic position (its pin) and
+///   velocity (zero), each weighted by a contact estimate that drops an
+///   unloaded foot or one whose velocity disagrees with the filter (slip);
+/// - debounced contact: a foot touches down when the force integral above
+///   contact_on_N reaches contact_on_impulse_Ns, and lifts off only after its
+///   force stays below contact_off_N for contact_off_hold_s (impact chatter
+///   at touchdown gives one transition);
+/// - tilt bias: while standing still (both feet loaded, low rates, specific
+///   force near g), the gravity direction from the accelerometer is compared
+///   with the AHRS attitude, averaged, and the (bounded) difference removed
+///   from the attitude used afterwards.
+///
 /// Real-time safe: update() does no heap allocation and no OS call.
 
 #include <array>
@@ -47,6 +66,9 @@ struct Measurements {
   std::array<double, 3> omega_T_radps{};                ///< IMU: torso angular rate, torso frame
   /// Foot force sensors: force of the ground on each foot, Ground frame, N ([0] left, [1] right).
   std::array<std::array<double, 3>, model::kNumLegs> foot_force_W_N{};
+  /// IMU accelerometer: specific force (acceleration minus gravity) at the IMU, torso frame.
+  /// Read only by the IMU fusion and the tilt-bias estimate.
+  std::array<double, 3> acc_T_mps2{0.0, 0.0, 9.81};
 };
 
 /// Gait phase as the contact sensors see it.
@@ -76,12 +98,51 @@ struct Estimate {
   Vec3 cdot_ics_mps;
   Vec3 p_ics_swing_m;  ///< swing foot (the non-stance foot) relative to the stance foot
   Vec3 v_ics_swing_mps;
+
+  /// Weight of each foot's kinematic measurement in the IMU fusion, 0..1
+  /// (1 = a loaded foot that stands still; 0 = swing, unloaded or slipping).
+  /// Without the fusion: 1 for a foot in contact, 0 otherwise.
+  std::array<double, model::kNumLegs> contact_weight{};
+  /// Estimated AHRS tilt bias (world-frame rotation vector, z = 0), rad; zero
+  /// unless the tilt-bias estimate is on. The attitude used is exp(-b) R_ahrs.
+  Vec3 tilt_bias_W_rad = Vec3::Zero();
 };
 
 /// Tunables (defaults for the 78 kg robot).
 struct EstimatorConfig {
   double contact_on_N = 60.0;   ///< contact when fz rises above (about 8 % of the weight)
   double contact_off_N = 25.0;  ///< no contact when fz falls below
+
+  /// Debounced contact (off: a foot is in contact from the first sample above
+  /// contact_on_N until the first below contact_off_N).
+  bool debounce_contact = false;
+  double contact_on_impulse_Ns = 0.3;  ///< touchdown once the integral of (fz - contact_on_N) >= this, N s
+  double contact_off_hold_s = 0.010;   ///< lift-off once fz < contact_off_N for this long, s
+
+  /// Per-joint Kalman filter on angle and velocity (off: the reported velocity is used).
+  /// With the defaults: lag about 2.6 ms (2 Hz sine), white velocity noise attenuated about 3.5 times (RMS).
+  bool filter_joint_vel = false;
+  double joint_pos_sigma_rad = 1e-4;       ///< reported angle noise, 1 sigma, rad
+  double joint_vel_sigma_radps = 0.04;     ///< reported velocity noise, 1 sigma, rad/s
+  double joint_acc_sigma_radps2 = 8.0;     ///< process: white joint acceleration, 1 sigma, rad/s^2 (lower: smoother, more lag)
+
+  /// IMU fusion: Kalman filter on the torso position and velocity (off: the
+  /// torso velocity is the one that makes the contact feet stand still).
+  bool fuse_imu = false;
+  double acc_sigma_mps2 = 0.5;        ///< process: accelerometer noise and unmodelled lever-arm terms, 1 sigma, m/s^2
+  double foot_pos_sigma_m = 0.005;    ///< a contact foot's kinematic torso position, 1 sigma, m
+  double foot_vel_sigma_mps = 0.04;   ///< a contact foot's kinematic torso velocity, 1 sigma, m/s
+  double contact_full_N = 150.0;      ///< the force weight ramps 0..1 over contact_off_N..this, N
+  double slip_vel_mps = 0.15;         ///< a foot whose velocity innovation exceeds this is down-weighted as (this/|r|)^4
+  std::array<double, 3> p_T_imu_m{0.0, 0.0, 0.20};  ///< IMU position on the torso, torso frame, m
+
+  /// AHRS tilt-bias estimate while standing still.
+  bool estimate_tilt_bias = false;
+  double still_rate_radps = 0.05;     ///< still: |omega| below this, rad/s
+  double still_acc_tol_mps2 = 0.3;    ///< still: | |f| - g | below this, m/s^2
+  double still_min_s = 0.5;           ///< still for this long before averaging, s
+  double tilt_bias_tau_s = 2.0;       ///< averaging time constant, s
+  double tilt_bias_max_rad = 0.06;    ///< bound on the estimated bias (about 3.4 deg), rad
 };
 
 /// The estimator. Construct once; reset() then update() each cycle.
@@ -108,6 +169,11 @@ class StateEstimator {
  private:
   void solve_pose(const Measurements& m) noexcept;
   void fill_ics() noexcept;
+  void update_contact(const Measurements& m, double dt) noexcept;
+  void filter_joints(const Measurements& m, double dt) noexcept;
+  void update_tilt_bias(const Measurements& m, double dt) noexcept;
+  void fuse(const Measurements& m, double dt, const std::array<bool, model::kNumLegs>& was, const Mat3& R,
+            const std::array<Vec3, model::kNumLegs>& p_rel, const std::array<Vec3, model::kNumLegs>& v_rel) noexcept;
 
   const model::Model& model_;
   EstimatorConfig config_;
@@ -117,6 +183,21 @@ class StateEstimator {
   double t_transition_s_ = 0.0;
   double t_prev_s_ = 0.0;
   bool ready_ = false;
+
+  // Debounced contact.
+  std::array<double, model::kNumLegs> impulse_Ns_{};
+  std::array<double, model::kNumLegs> below_s_{};
+  // Joint filter: per-joint angle and velocity; one shared 2x2 covariance (same noise for all joints).
+  std::array<double, model::kNumActuators> jq_rad_{}, jv_radps_{};
+  Eigen::Matrix2d jP_ = Eigen::Matrix2d::Zero();
+  // IMU fusion: x = [p_W_torso; v_W_torso], its covariance.
+  Eigen::Matrix<double, 6, 1> x_ = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Matrix<double, 6, 6> P_ = Eigen::Matrix<double, 6, 6>::Zero();
+  // Tilt bias: low-passed gravity direction in Ground (through the AHRS), time still.
+  Vec3 up_W_avg_ = Vec3::UnitZ();
+  double still_s_ = 0.0;
+  bool up_init_ = false;
+  double up_n_ = 0.0;  ///< samples averaged (the average is cumulative until tilt_bias_tau_s is reached)
 };
 
 /// Yaw of a rotation matrix (ZYX convention), rad.
