@@ -217,8 +217,12 @@ TEST(EstimatorSim, RefinedVsDefaultOnNoisyBiasedSensors) {
     if (k > 40) {  // after the first 0.1 s
       se_new += (e.comdot_W_mps - v3(t.v_W_com_mps)).squaredNorm();
       se_old += (est_old.estimate().comdot_W_mps - v3(t.v_W_com_mps)).squaredNorm();
-      sc_new += (e.com_W_m - v3(t.p_W_com_m)).head<2>().squaredNorm();
-      sc_old += (est_old.estimate().com_W_m - v3(t.p_W_com_m)).head<2>().squaredNorm();
+      // The CoM relative to the stance foot (ICS), what the balance acts on.
+      for (const estimation::Estimate* x : {&e, &est_old.estimate()}) {
+        const Vec3 p_st = v3(t.foot[static_cast<std::size_t>(side_index(x->stance))].p_W_m);
+        const double err2 = (x->c_ics_m - to_ics(*x, v3(t.p_W_com_m) - p_st)).head<2>().squaredNorm();
+        (x == &e ? sc_new : sc_old) += err2;
+      }
       ++n_samples;
     }
     tr_new = e.transitions;
@@ -247,11 +251,12 @@ TEST(EstimatorSim, RefinedVsDefaultOnNoisyBiasedSensors) {
   const double rms_new = std::sqrt(se_new / n_samples), rms_old = std::sqrt(se_old / n_samples);
   const double bias_err_deg = (est_new.estimate().tilt_bias_W_rad - nz.tilt_bias_W_rad).norm() / kDeg;
   std::printf("noisy, biased sensors, %d samples: CoM velocity RMS error refined %.4f m/s, default %.4f m/s; "
-              "CoM xy RMS error refined %.4f m, default %.4f m; tilt bias error %.3f deg; transitions %d vs %d\n",
+              "CoM (ICS, xy) RMS error refined %.4f m, default %.4f m; tilt bias error %.3f deg; transitions %d vs %d\n",
               n_samples, rms_new, rms_old, std::sqrt(sc_new / n_samples), std::sqrt(sc_old / n_samples), bias_err_deg,
               tr_new, tr_old);
   EXPECT_TRUE(landed);
   EXPECT_LT(rms_new, kFusedComVelRms_mps);
+  EXPECT_LT(std::sqrt(sc_new / n_samples), std::sqrt(sc_old / n_samples));  // the tilt bias removed
   EXPECT_GT(rms_old, kFusedComVelRms_mps);  // the default estimator fails the same bound
   EXPECT_LT(bias_err_deg, 0.25);            // the accelerometer's own 2 mg bias limits it to about 0.16 deg
 }
