@@ -309,6 +309,13 @@ TEST(Estimator, TiltBiasEstimatedWhileStandingStill) {
       EXPECT_LT(err, 0.1 * kDeg);
       const double att_err = Eigen::AngleAxisd(Mat3(e.R_WT * t.d.R_WB[kBodyTorso].transpose())).angle();
       EXPECT_LT(att_err, 0.1 * kDeg);
+      // reset() keeps it; set_tilt_bias() hands it to another instance.
+      ASSERT_EQ(est.reset(sample(time += 0.0025)), Status::kOk);
+      EXPECT_EQ(est.estimate().tilt_bias_W_rad, e.tilt_bias_W_rad);
+      StateEstimator other(model, all_on());
+      other.set_tilt_bias(e.tilt_bias_W_rad);
+      ASSERT_EQ(other.reset(sample(time += 0.0025)), Status::kOk);
+      EXPECT_LT(Eigen::AngleAxisd(Mat3(other.estimate().R_WT * t.d.R_WB[kBodyTorso].transpose())).angle(), 0.1 * kDeg);
     } else {
       EXPECT_EQ(e.tilt_bias_W_rad.norm(), 0.0);
     }

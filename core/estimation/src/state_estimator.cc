@@ -77,6 +77,10 @@ Status StateEstimator::reset(const Measurements& m, double x_W_torso_m, double y
   VecQ q = VecQ::Zero();
   Eigen::Quaterniond quat(m.quat_WT[0], m.quat_WT[1], m.quat_WT[2], m.quat_WT[3]);
   quat.normalize();
+  if (config_.estimate_tilt_bias) {
+    quat = Eigen::Quaterniond(rot(-est_.tilt_bias_W_rad)) * quat;
+    quat.normalize();
+  }
   q[0] = quat.w(); q[1] = quat.x(); q[2] = quat.y(); q[3] = quat.z();
   for (int i = 0; i < kNumLegJoints; ++i) q[kQLeftHip + i] = m.joint_pos_rad[static_cast<std::size_t>(i)];
   forward_kinematics(model_, q, VecU::Zero(), data_);
@@ -107,11 +111,7 @@ Status StateEstimator::reset(const Measurements& m, double x_W_torso_m, double y
   P_.setZero();
   P_.topLeftCorner<3, 3>().diagonal().setConstant(config_.foot_pos_sigma_m * config_.foot_pos_sigma_m);
   P_.bottomRightCorner<3, 3>().diagonal().setConstant(0.01);  // (0.1 m/s)^2: at rest, roughly
-  up_W_avg_ = Vec3::UnitZ();
-  still_s_ = 0.0;
-  up_init_ = false;
-  up_n_ = 0.0;
-  est_.tilt_bias_W_rad.setZero();
+  still_s_ = 0.0;  // the tilt-bias estimate (a property of the sensor) survives a reset
   ready_ = true;
   const Status s = update(m);
   est_.transitions = 0;
@@ -238,6 +238,16 @@ Status StateEstimator::update(const Measurements& m) noexcept {
   return Status::kOk;
 }
 
+void StateEstimator::set_tilt_bias(const Vec3& b_W_rad) noexcept {
+  if (!std::isfinite(b_W_rad.x()) || !std::isfinite(b_W_rad.y())) return;
+  Vec3 b(b_W_rad.x(), b_W_rad.y(), 0.0);
+  const double n = b.norm();
+  if (n > config_.tilt_bias_max_rad) b *= config_.tilt_bias_max_rad / n;
+  est_.tilt_bias_W_rad = b;
+  up_W_avg_ = Vec3(b.y(), -b.x(), 1.0).normalized();  // the average that gives b
+  up_n_ = std::max(up_n_, 1.0);
+}
+
 void StateEstimator::update_contact(const Measurements& m, double dt) noexcept {
   constexpr double kEps_s = 1e-9;  // hold times are multiples of the period
   for (int l = 0; l < kNumLegs; ++l) {
@@ -299,7 +309,6 @@ void StateEstimator::update_tilt_bias(const Measurements& m, double dt) noexcept
   up_n_ += 1.0;
   const double alpha = std::max(dt / std::max(config_.tilt_bias_tau_s, dt), 1.0 / up_n_);
   up_W_avg_ = (1.0 - alpha) * up_W_avg_ + alpha * up_W;
-  up_init_ = true;
   Vec3 theta(-up_W_avg_.y(), up_W_avg_.x(), 0.0);  // B e_z = e_z + theta x e_z
   theta /= std::max(up_W_avg_.norm(), 1e-9);
   const double tn = theta.norm();

@@ -160,6 +160,12 @@ class StateEstimator {
   /// estimate unchanged; before reset() returns kNotReady. Real-time safe.
   [[nodiscard]] Status update(const Measurements& m) noexcept;
 
+  /// Sets the tilt-bias estimate (z ignored, bounded by tilt_bias_max_rad;
+  /// non-finite input ignored), e.g. one estimated by another instance while
+  /// the robot stood. reset() keeps the estimate. Used only with
+  /// estimate_tilt_bias. Real-time safe.
+  void set_tilt_bias(const Vec3& b_W_rad) noexcept;
+
   [[nodiscard]] const Estimate& estimate() const noexcept { return est_; }
   /// The model kinematics at the estimated q, u (forward_kinematics done;
   /// M and h are not): the low level reuses it.
@@ -196,7 +202,6 @@ class StateEstimator {
   // Tilt bias: low-passed gravity direction in Ground (through the AHRS), time still.
   Vec3 up_W_avg_ = Vec3::UnitZ();
   double still_s_ = 0.0;
-  bool up_init_ = false;
   double up_n_ = 0.0;  ///< samples averaged (the average is cumulative until tilt_bias_tau_s is reached)
 };
 
