@@ -106,7 +106,7 @@ Status StateEstimator::reset(const Measurements& m, double x_W_torso_m, double y
   jP_.setZero();
   jP_(0, 0) = config_.joint_pos_sigma_rad * config_.joint_pos_sigma_rad;
   jP_(1, 1) = config_.joint_vel_sigma_radps * config_.joint_vel_sigma_radps;
-  x_.head<3>() = est_.p_W_torso_m;
+  x_.head<3>() = est_.p_W_torso_m + quat.toRotationMatrix() * v3(config_.p_T_imu_m);  // the IMU point
   x_.tail<3>().setZero();
   P_.setZero();
   P_.topLeftCorner<3, 3>().diagonal().setConstant(config_.foot_pos_sigma_m * config_.foot_pos_sigma_m);
@@ -164,7 +164,7 @@ Status StateEstimator::update(const Measurements& m) noexcept {
   const std::array<Vec3, kNumLegs> v_rel = data_.v_W_foot_mps;
 
   if (config_.fuse_imu) {
-    fuse(m, dt, was, R, p_rel, v_rel);
+    fuse(m, dt, was, R, omega_W, p_rel, v_rel);
   } else {
     // 3. Torso position from the feet held in contact since the last cycle
     //    (the stance foot if it is one of them).
@@ -317,14 +317,16 @@ void StateEstimator::update_tilt_bias(const Measurements& m, double dt) noexcept
 }
 
 void StateEstimator::fuse(const Measurements& m, double dt, const std::array<bool, kNumLegs>& was, const Mat3& R,
-                          const std::array<Vec3, kNumLegs>& p_rel, const std::array<Vec3, kNumLegs>& v_rel) noexcept {
+                          const Vec3& omega_W, const std::array<Vec3, kNumLegs>& p_rel,
+                          const std::array<Vec3, kNumLegs>& v_rel) noexcept {
   using Mat6 = Eigen::Matrix<double, 6, 6>;
   using Mat63 = Eigen::Matrix<double, 6, 3>;
-  // Predict with the accelerometer: Ground acceleration of the IMU point,
-  // less the centripetal term of its lever arm (the angular-acceleration term
-  // is left to the process noise).
-  const Vec3 w_T = v3(m.omega_T_radps), r_T = v3(config_.p_T_imu_m);
-  const Vec3 a_W = R * (v3(m.acc_T_mps2) - w_T.cross(w_T.cross(r_T))) + model_.gravity_W_mps2;
+  // The state is the IMU point's: the accelerometer measures its Ground
+  // acceleration exactly (no lever-arm terms); the feet's kinematics are
+  // carried to it through the lever arm r_W.
+  const Vec3 r_W = R * v3(config_.p_T_imu_m);
+  const Vec3 w_x_r = omega_W.cross(r_W);
+  const Vec3 a_W = R * v3(m.acc_T_mps2) + model_.gravity_W_mps2;
   x_.head<3>() += dt * x_.tail<3>() + 0.5 * dt * dt * a_W;
   x_.tail<3>() += dt * a_W;
   Mat6 F = Mat6::Identity();
@@ -356,19 +358,19 @@ void StateEstimator::fuse(const Measurements& m, double dt, const std::array<boo
     double w = 0.0;
     if (est_.contact[li]) {
       const double wf = std::clamp((m.foot_force_W_N[li][2] - config_.contact_off_N) / span_N, 0.0, 1.0);
-      const Vec3 v_meas = -v_rel[li];
+      const Vec3 v_meas = w_x_r - v_rel[li];
       const double r = (v_meas - x_.tail<3>()).norm();
       const double ratio = r > config_.slip_vel_mps ? config_.slip_vel_mps / r : 1.0;
       const double ws = ratio * ratio * ratio * ratio;
       w = wf * ws;
       if (w >= kMinWeight) {
-        if (was[li]) correct(0, anchor_W_m_[li] - p_rel[li], sp2 / w);
+        if (was[li]) correct(0, anchor_W_m_[li] - p_rel[li] + r_W, sp2 / w);
         correct(1, v_meas, sv2 / w);
       }
       // A foot that slides carries its pin along (on the ground it stands on).
       if (ws < 0.5 && was[li]) {
         const double z = anchor_W_m_[li].z();
-        anchor_W_m_[li] = x_.head<3>() + p_rel[li];
+        anchor_W_m_[li] = x_.head<3>() - r_W + p_rel[li];
         anchor_W_m_[li].z() = z;
       }
     }
@@ -378,12 +380,12 @@ void StateEstimator::fuse(const Measurements& m, double dt, const std::array<boo
   for (int l = 0; l < kNumLegs; ++l) {
     const auto li = static_cast<std::size_t>(l);
     if (est_.contact[li] && !was[li]) {
-      anchor_W_m_[li] = x_.head<3>() + p_rel[li];
+      anchor_W_m_[li] = x_.head<3>() - r_W + p_rel[li];
       anchor_W_m_[li].z() = 0.0;
     }
   }
-  est_.p_W_torso_m = x_.head<3>();
-  est_.v_W_torso_mps = x_.tail<3>();
+  est_.p_W_torso_m = x_.head<3>() - r_W;
+  est_.v_W_torso_mps = x_.tail<3>() - w_x_r;
 }
 
 void StateEstimator::fill_ics() noexcept {

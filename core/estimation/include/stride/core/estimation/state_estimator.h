@@ -27,8 +27,8 @@
 /// - joint velocity filter: a per-joint Kalman filter on angle and velocity
 ///   (constant-velocity model, white acceleration) fed by the reported angle
 ///   and velocity; its velocity replaces the reported one everywhere;
-/// - IMU fusion: a linear Kalman filter on the torso position and velocity in
-///   Ground, driven by the accelerometer (rotated to Ground, gravity removed)
+/// - IMU fusion: a linear Kalman filter on the IMU point's position and
+///   velocity in Ground, driven by the accelerometer (rotated to Ground, gravity removed)
 ///   and corrected by each contact foot's kinematic position (its pin) and
 ///   velocity (zero), each weighted by a contact estimate that drops an
 ///   unloaded foot or one whose velocity disagrees with the filter (slip);
@@ -129,7 +129,7 @@ struct EstimatorConfig {
   /// IMU fusion: Kalman filter on the torso position and velocity (off: the
   /// torso velocity is the one that makes the contact feet stand still).
   bool fuse_imu = false;
-  double acc_sigma_mps2 = 0.5;        ///< process: accelerometer noise and unmodelled lever-arm terms, 1 sigma, m/s^2
+  double acc_sigma_mps2 = 0.5;        ///< process: accelerometer noise and bias, model error, 1 sigma, m/s^2
   double foot_pos_sigma_m = 0.005;    ///< a contact foot's kinematic torso position, 1 sigma, m
   double foot_vel_sigma_mps = 0.04;   ///< a contact foot's kinematic torso velocity, 1 sigma, m/s
   double contact_full_N = 150.0;      ///< the force weight ramps 0..1 over contact_off_N..this, N
@@ -179,7 +179,8 @@ class StateEstimator {
   void filter_joints(const Measurements& m, double dt) noexcept;
   void update_tilt_bias(const Measurements& m, double dt) noexcept;
   void fuse(const Measurements& m, double dt, const std::array<bool, model::kNumLegs>& was, const Mat3& R,
-            const std::array<Vec3, model::kNumLegs>& p_rel, const std::array<Vec3, model::kNumLegs>& v_rel) noexcept;
+            const Vec3& omega_W, const std::array<Vec3, model::kNumLegs>& p_rel,
+            const std::array<Vec3, model::kNumLegs>& v_rel) noexcept;
 
   const model::Model& model_;
   EstimatorConfig config_;
@@ -196,8 +197,8 @@ class StateEstimator {
   // Joint filter: per-joint angle and velocity; one shared 2x2 covariance (same noise for all joints).
   std::array<double, model::kNumActuators> jq_rad_{}, jv_radps_{};
   Eigen::Matrix2d jP_ = Eigen::Matrix2d::Zero();
-  // IMU fusion: x = [p_W_torso; v_W_torso], its covariance.
-  Eigen::Matrix<double, 6, 1> x_ = Eigen::Matrix<double, 6, 1>::Zero();
+  // IMU fusion: x = [p_W_imu; v_W_imu], its covariance.
+  Eigen::Matrix<double, 6, 1> x_ = Eigen::Matrix<double, 6, 1>::Zero();  ///< of the IMU point
   Eigen::Matrix<double, 6, 6> P_ = Eigen::Matrix<double, 6, 6>::Zero();
   // Tilt bias: low-passed gravity direction in Ground (through the AHRS), time still.
   Vec3 up_W_avg_ = Vec3::UnitZ();
