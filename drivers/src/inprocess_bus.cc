@@ -110,4 +110,13 @@ bool InProcessBus::wait_readable(std::int64_t timeout_ns) noexcept {
   return hub_.cv_.wait_for(lk, std::chrono::nanoseconds(timeout_ns < 0 ? 0 : timeout_ns), pred);
 }
 
+void InProcessBusPairs::add(const std::string& bus_name, const std::string& master_name,
+                            const std::string& robot_name) {
+  hubs_.push_back(std::make_unique<InProcessHub>(bus_name, 4096, false));
+  master_.push_back(hubs_.back()->attach(master_name));
+  robot_.push_back(hubs_.back()->attach(robot_name));
+  master_ptrs_.push_back(master_.back().get());
+  robot_ptrs_.push_back(robot_.back().get());
+}
+
 }  // namespace stride::drivers

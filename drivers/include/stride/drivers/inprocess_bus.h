@@ -80,4 +80,31 @@ class InProcessBus final : public CanBus {
   BusCounters c_{};
 };
 
+/// One in-process hub per bus and two endpoints on each: the master's (the
+/// firmware's) and the robot's (the simulator's or a test double's), attached
+/// in that order. What an in-process run of the firmware against a robot needs
+/// instead of its CAN interfaces. Not RT-safe to build; the endpoints are as
+/// RT-safe as InProcessBus.
+class InProcessBusPairs {
+ public:
+  InProcessBusPairs() = default;
+  /// A hub named `bus_name` with endpoints `master_name` and `robot_name`, as
+  /// the next bus. Not RT-safe.
+  void add(const std::string& bus_name, const std::string& master_name = "firmware",
+           const std::string& robot_name = "sim");
+
+  [[nodiscard]] int size() const noexcept { return static_cast<int>(hubs_.size()); }
+  /// The master's endpoints, in bus order (non-owning, valid while this lives).
+  [[nodiscard]] const std::vector<CanBus*>& master() const noexcept { return master_ptrs_; }
+  /// The robot's endpoints, in bus order.
+  [[nodiscard]] const std::vector<CanBus*>& robot() const noexcept { return robot_ptrs_; }
+  [[nodiscard]] InProcessBus& master(int bus) noexcept { return *master_[static_cast<std::size_t>(bus)]; }
+  [[nodiscard]] InProcessBus& robot(int bus) noexcept { return *robot_[static_cast<std::size_t>(bus)]; }
+
+ private:
+  std::vector<std::unique_ptr<InProcessHub>> hubs_;
+  std::vector<std::unique_ptr<InProcessBus>> master_, robot_;
+  std::vector<CanBus*> master_ptrs_, robot_ptrs_;
+};
+
 }  // namespace stride::drivers
