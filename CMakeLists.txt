@@ -36,14 +36,15 @@ enable_testing()
 
 # Layers, left to right (DESIGN.md section 2). Each folder depends only on
 # those before it; the dependencies are the target links in each folder.
-add_subdirectory(tables)     # constants + specs (header-only), blobs added after tools/
+add_subdirectory(tables)     # constants + specs (header-only), blobs added by tools/dp
 add_subdirectory(core)       # pure computation, links Eigen (+ table constants) only
 add_subdirectory(drivers)    # CAN protocol and buses, links core
-add_subdirectory(tools)      # stride-dp and other host tools
+add_subdirectory(tools/dp)   # stride-dp: generates and embeds the policy tables (firmware links them)
 add_subdirectory(firmware)   # the deployed program, links core + drivers
 if(STRIDE_WITH_SIMULATOR)
   add_subdirectory(simhost)  # Simbody robot + emulated CAN nodes
 endif()
+add_subdirectory(tools)      # the host tools and apps over firmware/ and simhost/
 add_subdirectory(tests)
 
 # Say where NDEBUG is forced off (DESIGN.md section 1, Simbody issue #701).

@@ -24,9 +24,13 @@ function(stride_core_module name)
   target_link_libraries(stride_core INTERFACE ${tgt})
 endfunction()
 
-# Modules, in dependency order. A module folder may be absent while its issue is open.
-foreach(module common model tables policy estimation lowlevel supervisor)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
-    add_subdirectory(${module})
-  endif()
-endforeach()
+# Modules, in dependency order.
+add_subdirectory(common)
+add_subdirectory(model)
+add_subdirectory(tables)
+add_subdirectory(policy)
+add_subdirectory(gait)        # the gait state machine and its step-planner seam
+# add_subdirectory(dcm)       # the DCM step planner: after gait, whose seam it plugs into
+add_subdirectory(estimation)
+add_subdirectory(lowlevel)
+add_subdirectory(supervisor)

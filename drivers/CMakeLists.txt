@@ -35,9 +35,3 @@ find_package(nlohmann_json REQUIRED)
 add_library(stride_drivers_config STATIC src/bus_map_io.cc src/busload.cc src/dbc.cc)
 target_link_libraries(stride_drivers_config PUBLIC stride_drivers nlohmann_json::nlohmann_json PRIVATE stride_warnings)
 target_compile_definitions(stride_drivers_config PRIVATE STRIDE_DRIVERS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
-
-# The bus-load and DBC tools live in tools/busload; tools/CMakeLists.txt does not
-# list them (shared file), so they are added from here.
-if(EXISTS ${PROJECT_SOURCE_DIR}/tools/busload/CMakeLists.txt)
-  add_subdirectory(${PROJECT_SOURCE_DIR}/tools/busload ${CMAKE_BINARY_DIR}/tools/busload)
-endif()

@@ -2,7 +2,7 @@
 # integration, vcan, slow), Google Benchmark benchmarks (tests/bench/<area>/,
 # run by tools/bench), fuzz targets (tests/fuzz/, clang only).
 #
-# Each area has its own folder and CMakeLists; a missing folder is skipped.
+# Each area has its own folder and CMakeLists.
 
 # The allocation guard: an OBJECT library so that its malloc/operator new
 # definitions are always linked into the test executable itself.
@@ -12,11 +12,20 @@ target_link_libraries(stride_test_support PRIVATE stride_warnings)
 
 stride_add_gtest(alloc_guard_test LABELS unit SOURCES support/alloc_guard_test.cc)
 
-foreach(area foundation tables policy model estimation lowlevel supervisor drivers simhost firmware integration experiments bench fuzz)
-  if(area STREQUAL "simhost" AND NOT STRIDE_WITH_SIMULATOR)
-    continue()  # simhost/ is not built (e.g. the fuzz build): its tests have nothing to test
-  endif()
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
-    add_subdirectory(${area})
-  endif()
-endforeach()
+add_subdirectory(tables)
+add_subdirectory(policy)
+# add_subdirectory(gait)     # the gait state machine's transitions, on synthetic estimates
+add_subdirectory(model)
+add_subdirectory(estimation)
+add_subdirectory(lowlevel)
+add_subdirectory(supervisor)
+add_subdirectory(drivers)
+if(STRIDE_WITH_SIMULATOR)  # simhost/ and what runs on it are not built in e.g. the fuzz build
+  add_subdirectory(simhost)
+endif()
+add_subdirectory(firmware)
+if(STRIDE_WITH_SIMULATOR)
+  add_subdirectory(experiments)
+endif()
+add_subdirectory(bench)
+add_subdirectory(fuzz)

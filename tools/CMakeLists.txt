@@ -1,2 +1,13 @@
-# tools/: see README.md in this folder.
-add_subdirectory(dp)       # stride-dp, the DP generator (issue 3); also embeds the tables
+# tools/: the host tools and apps, one folder each (see README.md). Added after
+# firmware/ and simhost/, whose targets they link. tools/dp, the table generator,
+# is added early from the top-level CMakeLists.txt (the core embeds its tables).
+find_package(CLI11 CONFIG REQUIRED)
+
+add_subdirectory(ctl)          # stride-ctl: operator commands over the control socket
+add_subdirectory(busload)      # stride-busload, stride-dbc
+if(STRIDE_WITH_SIMULATOR)
+  add_subdirectory(jitter)       # stride-jitter: the firmware loop's timing beside cyclictest
+  add_subdirectory(experiments)  # stride-experiment, stride-demo, stride-pointmass
+  add_subdirectory(walk-timing)  # stride-walk-timing
+  # Campaign tooling goes here (after experiments, whose runner it drives).
+endif()

@@ -3,9 +3,7 @@
 # exceptions, no OS calls.
 set(_policy_sources src/fit.cc src/coordinator.cc src/standing.cc)
 # Assembling tables from blobs needs the embedded-blob list type (tables/, issue 3).
-if(EXISTS ${PROJECT_SOURCE_DIR}/tables/include/stride/tables/blobs.h)
-  list(APPEND _policy_sources src/policy_tables.cc)
-endif()
+list(APPEND _policy_sources src/policy_tables.cc)
 stride_core_module(policy SOURCES ${_policy_sources} DEPS stride_core_common stride_core_tables)
 # The coordinator's table scan (kTableScan) is a few short loops over table rows
 # per t_td sample; GCC's -O2 "very cheap" vectoriser skips loops whose trip count

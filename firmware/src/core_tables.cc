@@ -8,10 +8,9 @@ namespace stride::firmware {
 
 using stride::core::Status;
 
-void load_core_tables(CoreTables& out) {
+void load_core_tables(CoreTables& out, const stride::core::policy::CoordinatorConfig& coordinator) {
   const auto blobs = stride::tables::embedded_blobs();
   const Status s = stride::core::policy::assemble_policy_tables(blobs, &out.walking, &out.standing, &out.report);
-  out.check.real = true;
   const auto& r = out.report;
   std::string note = std::to_string(r.blobs_loaded) + " embedded tables validated (checksum, version, axes)";
   if (r.blobs_rejected > 0) {
@@ -32,7 +31,7 @@ void load_core_tables(CoreTables& out) {
     }
   }
   if (r.walking_complete) {
-    const Status b = stride::core::policy::Coordinator::build(out.walking, {}, &out.coordinator);
+    const Status b = stride::core::policy::Coordinator::build(out.walking, coordinator, &out.coordinator);
     out.walking_ready = b == Status::kOk;
     note += out.walking_ready ? "; walking set complete, coordinator built"
                               : std::string("; walking set complete but the coordinator refused it: ") +

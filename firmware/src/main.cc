@@ -8,22 +8,13 @@
 
 #include <CLI/CLI.hpp>
 
+#include "stride/firmware/assembly.h"
 #include "stride/firmware/bus_factory.h"
-#include "stride/firmware/can_robot_io.h"
 #include "stride/firmware/config.h"
 #include "stride/firmware/control_socket.h"
-#include "stride/firmware/controllers.h"
 #include "stride/firmware/cycle.h"
 #include "stride/firmware/log.h"
 #include "stride/firmware/rt.h"
-#ifdef STRIDE_FIRMWARE_HAVE_CORE
-#include "stride/firmware/core_stand.h"
-#include "stride/firmware/core_walk.h"
-#endif
-#ifdef STRIDE_FIRMWARE_HAVE_TABLES
-#include "stride/firmware/core_tables.h"
-#endif
-#include "stride/firmware/tables_check.h"
 
 namespace fw = stride::firmware;
 
@@ -69,7 +60,6 @@ int main(int argc, char** argv) {
   fw::RtSetupReport rt;
   if (!no_rt) fw::setup_rt_process(cfg.rt, rt);
 
-  // Buses and the node I/O.
   std::vector<std::unique_ptr<stride::drivers::CanBus>> owned;
   std::vector<stride::drivers::CanBus*> buses;
   for (const fw::BusConfig& b : cfg.buses) {
@@ -82,78 +72,32 @@ int main(int argc, char** argv) {
     buses.push_back(bus.get());
     owned.push_back(std::move(bus));
   }
-  fw::CanRobotIo io;
-  if (io.configure(cfg, buses) != stride::core::Status::kOk) {
-    std::fprintf(stderr, "stride-firmware: node map does not match the CAN protocol's node ids\n");
+
+  fw::Logger logger(cfg.log_ring_records);
+  fw::StackOptions opt;
+  opt.stand = stand_kind == "posture" ? fw::StandKind::kPosture : fw::StandKind::kPolicy;
+  opt.log = &logger;
+  fw::FirmwareStack stack;
+  if (stack.configure(cfg, buses, opt) != stride::core::Status::kOk) {
+    std::fprintf(stderr, "stride-firmware: %s\n", stack.error().c_str());
     return 3;
   }
-
-  // Tables, controllers.
-#ifdef STRIDE_FIRMWARE_HAVE_TABLES
-  auto core_tables = std::make_unique<fw::CoreTables>();
-  fw::load_core_tables(*core_tables);
-  const fw::TablesCheck tables = core_tables->check;
-  const stride::core::policy::StandingController* standing =
-      core_tables->standing_ready ? &core_tables->standing_ctrl : nullptr;
-#else
-  const fw::TablesCheck tables = fw::check_tables();
-#ifdef STRIDE_FIRMWARE_HAVE_CORE
-  const stride::core::policy::StandingController* standing = nullptr;
-#else
-  const void* standing = nullptr;
-#endif
-#endif
-  std::fprintf(stderr, "stride-firmware: %s%s\n", tables.real ? "" : "warning: ", tables.note.c_str());
-  fw::PostureHoldAdapter posture(cfg, "stand: posture-hold ADAPTER (joint PD; core chain not used)");
-  fw::ModeController* stand_ctrl = &posture;
-  fw::ModeController* walk_ctrl = nullptr;  // no walk mode without the coordinator (start is refused)
-#ifdef STRIDE_FIRMWARE_HAVE_CORE
-  auto core_stand = std::make_unique<fw::CoreStandController>(standing);
-  if (stand_kind == "core") stand_ctrl = core_stand.get();
-#ifdef STRIDE_FIRMWARE_HAVE_TABLES
-  std::unique_ptr<fw::CoreWalkController> core_walk;
-  if (core_tables->walking_ready) {
-    core_walk = std::make_unique<fw::CoreWalkController>(&core_tables->coordinator, cfg.walk);
-    walk_ctrl = core_walk.get();
-  }
-#endif
-#else
-  (void)standing;
-  if (stand_kind == "core") std::fprintf(stderr, "stride-firmware: warning: core stand chain not built in; using the posture adapter\n");
-#endif
-  std::fprintf(stderr, "stride-firmware: stand controller: %s\nstride-firmware: walk controller: %s\n", stand_ctrl->name(),
-               walk_ctrl != nullptr ? walk_ctrl->name() : "none (no coordinator: start walking is refused)");
+  std::fprintf(stderr, "stride-firmware: %s\nstride-firmware: stand controller: %s\nstride-firmware: walk controller: %s\n",
+               stack.tables().check.note.c_str(), stack.stand().name(), stack.walk().name());
 
   // Non-RT threads: logger, control socket.
-  fw::Logger logger(cfg.log_ring_records);
   std::string err;
   if (!logger.start(cfg.log_path, err)) {
     std::fprintf(stderr, "stride-firmware: log: %s\n", err.c_str());
     return 4;
   }
-  fw::SpscRing<fw::Command> commands(64);
-  std::atomic<bool> estop{false};
-  fw::SeqLock<fw::StatusSnapshot> status;
-  fw::ControlServer control(commands, estop, status);
+  fw::ControlServer control(stack.commands(), stack.estop(), stack.status());
   if (!control.start(cfg.control_socket, err)) {
     std::fprintf(stderr, "stride-firmware: control socket: %s\n", err.c_str());
     return 4;
   }
-
-  fw::FirmwareCycle cycle;
-  fw::CycleResources res;
-  res.io = &io;
-  res.stand = stand_ctrl;
-  res.walk = walk_ctrl;
-  res.commands = &commands;
-  res.estop = &estop;
-  res.status = &status;
-  res.log = &logger;
-  res.tables_status = tables.status;
-  if (cycle.configure(cfg, res) != stride::core::Status::kOk) {
-    std::fprintf(stderr, "stride-firmware: cycle configuration refused\n");
-    return 5;
-  }
+  fw::FirmwareCycle& cycle = stack.cycle();
+  fw::CanRobotIo& io = stack.io();
   if (io.activate() != stride::core::Status::kOk) std::fprintf(stderr, "stride-firmware: warning: NMT start not sent on every bus\n");
 
   const std::uint64_t max_cycles =

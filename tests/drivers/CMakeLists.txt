@@ -9,7 +9,7 @@ stride_add_gtest(drivers_buses_test LABELS unit SOURCES buses_test.cc LIBS strid
 # The lockstep scenario program (master + node processes) and its tests.
 add_executable(stride-can-lockstep can_lockstep.cc)
 target_link_libraries(stride-can-lockstep PRIVATE stride_test_echo_nodes stride_drivers stride_warnings)
-if(TARGET stride_simhost)
+if(STRIDE_WITH_SIMULATOR)
   # The simulator's node emulation (simhost/nodes.h) on a Simbody World serves the nodes.
   target_compile_definitions(stride-can-lockstep PRIVATE STRIDE_LOCKSTEP_SIMHOST=1)
   target_link_libraries(stride-can-lockstep PRIVATE stride_simhost)
@@ -28,7 +28,7 @@ target_link_libraries(drivers_socketcan_test PRIVATE stride_test_support GTest::
 # The vcan test: real SocketCAN inside UML vs the user-space virtual bus: the real
 # stride-firmware + stride-sim pair (the driver-level test master when they are not built).
 # Skipped (exit 77, reason printed) only where user-mode Linux cannot start.
-if(TARGET stride-firmware AND TARGET stride-sim)
+if(STRIDE_WITH_SIMULATOR)
   add_test(NAME drivers_vcan_lockstep
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_lockstep.sh firmware ${PROJECT_SOURCE_DIR}/tools/uml/stride-uml-run
             ${PROJECT_SOURCE_DIR}/tests/simhost/run_pair.sh $<TARGET_FILE:stride-sim> $<TARGET_FILE:stride-firmware>

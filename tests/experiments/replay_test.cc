@@ -9,7 +9,7 @@
 
 #include "alloc_guard.h"
 #include "runner.h"
-#include "stride/firmware/walk_replay.h"
+#include "stride/firmware/testing/walk_replay.h"
 
 namespace ex = stride::experiments;
 namespace sh = stride::simhost;

@@ -1,6 +1,6 @@
 #pragma once
-// The firmware tests' fake robot: the firmware library's FakeNodes adapter.
-#include "stride/firmware/fake_nodes.h"
+// The firmware tests' fake robot: the FakeNodes test double (stride_firmware_testing).
+#include "stride/firmware/testing/fake_nodes.h"
 
 namespace stride::test {
 using FakeRobot = stride::firmware::fake::FakeNodes;

@@ -1,12 +1,16 @@
 #pragma once
-// The firmware cycle wired to the fake robot over in-process CAN buses, run in
-// lockstep in the test thread. Used by the cycle, supervisor-cause and
-// allocation tests.
+// The firmware stack (assembly.h) over the fake robot on in-process CAN buses,
+// run in lockstep in the test thread: stand mode holds the posture (joint PD),
+// walk mode is a controller under the test's control. Used by the cycle,
+// supervisor-cause and lockstep tests.
 #include <atomic>
 #include <cmath>
+#include <cstdio>
+#include <memory>
 #include <string>
 
 #include "fake_robot.h"
+#include "stride/firmware/assembly.h"
 #include "stride/firmware/can_robot_io.h"
 #include "stride/firmware/config.h"
 #include "stride/firmware/controllers.h"
@@ -40,21 +44,7 @@ class ScriptedController final : public stride::firmware::ModeController {
 
 struct Rig {
   explicit Rig(stride::firmware::FirmwareConfig c = default_config(), stride::firmware::Logger* log = nullptr)
-      : cfg(std::move(c)), robot(cfg), stand(cfg, "stand posture-hold adapter"), commands(64) {
-    auto buses = robot.firmware_buses();
-    if (io.configure(cfg, buses) != stride::core::Status::kOk) std::abort();
-    if (io.activate() != stride::core::Status::kOk) std::abort();
-    stride::firmware::CycleResources res;
-    res.io = &io;
-    res.stand = &stand;
-    res.walk = &walk;
-    res.commands = &commands;
-    res.estop = &estop;
-    res.status = &status;
-    res.log = log;
-    res.tables_status = stride::core::Status::kOk;
-    if (cycle.configure(cfg, res) != stride::core::Status::kOk) std::abort();
-    if (cycle.activate(0) != stride::core::Status::kOk) std::abort();
+      : cfg(std::move(c)), robot(cfg), stack(make_stack(cfg, robot, walk, log)) {
     robot.step();  // NMT + configs
   }
   /// One lockstep cycle: the firmware reads what the robot answered, computes, writes; the robot answers.
@@ -73,24 +63,38 @@ struct Rig {
     }
     return cycle.mode() == m;
   }
-  void command(stride::firmware::CommandKind k, double v = 0.0) {
-    stride::firmware::Command c;
-    c.kind = k;
-    c.value = v;
-    (void)commands.push(c);
-  }
+  void command(stride::firmware::CommandKind k, double v = 0.0) { (void)stack->command(k, v); }
 
   stride::firmware::FirmwareConfig cfg;
   FakeRobot robot;
-  stride::firmware::CanRobotIo io;
-  stride::firmware::PostureHoldAdapter stand;
   ScriptedController walk;
-  stride::firmware::SpscRing<stride::firmware::Command> commands;
-  std::atomic<bool> estop{false};
-  stride::firmware::SeqLock<stride::firmware::StatusSnapshot> status;
-  stride::firmware::FirmwareCycle cycle;
+  std::unique_ptr<stride::firmware::FirmwareStack> stack;
+  stride::firmware::CanRobotIo& io = stack->io();
+  stride::firmware::ModeController& stand = stack->stand();
+  stride::firmware::SpscRing<stride::firmware::Command>& commands = stack->commands();
+  std::atomic<bool>& estop = stack->estop();
+  stride::firmware::SeqLock<stride::firmware::StatusSnapshot>& status = stack->status();
+  stride::firmware::FirmwareCycle& cycle = stack->cycle();
   stride::firmware::CycleTiming timing;
   std::int64_t t_ns = 0;
+
+ private:
+  static std::unique_ptr<stride::firmware::FirmwareStack> make_stack(const stride::firmware::FirmwareConfig& cfg,
+                                                                     FakeRobot& robot, ScriptedController& walk,
+                                                                     stride::firmware::Logger* log) {
+    auto s = std::make_unique<stride::firmware::FirmwareStack>();
+    stride::firmware::StackOptions opt;
+    opt.stand = stride::firmware::StandKind::kPosture;
+    opt.tables = &stride::firmware::FirmwareStack::shared_tables();
+    opt.wrap_walk = [&walk](stride::firmware::ModeController&) { return &walk; };
+    opt.log = log;
+    if (s->configure(cfg, robot.firmware_buses(), opt) != stride::core::Status::kOk ||
+        s->activate(0) != stride::core::Status::kOk) {
+      std::fprintf(stderr, "rig: %s\n", s->error().c_str());
+      std::abort();
+    }
+    return s;
+  }
 };
 
 }  // namespace stride::test

@@ -12,10 +12,8 @@
 #include <vector>
 
 #include "stride/drivers/inprocess_bus.h"
-#include "stride/firmware/can_robot_io.h"
+#include "stride/firmware/assembly.h"
 #include "stride/firmware/config.h"
-#include "stride/firmware/controllers.h"
-#include "stride/firmware/core_stand.h"
 #include "stride/firmware/cycle.h"
 #include "stride/simhost/fault_bus.h"
 #include "stride/simhost/scenario.h"
@@ -44,26 +42,20 @@ struct SimRig {
     }
     const drv::BusMap map = drv::default_bus_map();
     for (int b = 0; b < map.num_buses; ++b) {
-      hubs.push_back(std::make_unique<drv::InProcessHub>(cfg.buses[b].name, 4096, false));
-      fw_raw.push_back(hubs.back()->attach("firmware"));
+      buses.add(cfg.buses[b].name);
       // The firmware's own endpoint can be put bus-off (a fault of the firmware's controller).
-      fw_fault.push_back(std::make_unique<sh::FaultyBus>(*fw_raw.back(), [this] { return t_s(); }, 7 + b));
-      sim_raw.push_back(hubs.back()->attach("sim"));
+      fw_fault.push_back(std::make_unique<sh::FaultyBus>(buses.master(b), [this] { return t_s(); }, 7 + b));
       fw_buses.push_back(fw_fault.back().get());
-      sim_buses.push_back(sim_raw.back().get());
     }
-    session = std::make_unique<sh::SimSession>(sc, map, sim_buses);
-    if (io.configure(cfg, fw_buses) != stride::core::Status::kOk) std::abort();
-    if (io.activate() != stride::core::Status::kOk) std::abort();
-    fw::CycleResources res;
-    res.io = &io;
-    res.stand = &stand;
-    res.walk = &walk;
-    res.commands = &commands;
-    res.estop = &estop;
-    res.tables_status = stride::core::Status::kOk;
-    if (cycle.configure(cfg, res) != stride::core::Status::kOk) std::abort();
-    if (cycle.activate(0) != stride::core::Status::kOk) std::abort();
+    session = std::make_unique<sh::SimSession>(sc, map, buses.robot());
+    // Stand mode: the core chain with its CoM-PD in place of the standing policies.
+    fw::StackOptions opt;
+    opt.stand = fw::StandKind::kCorePd;
+    opt.tables = &fw::FirmwareStack::shared_tables();
+    if (stack.configure(cfg, fw_buses, opt) != stride::core::Status::kOk || stack.activate(0) != stride::core::Status::kOk) {
+      ADD_FAILURE() << stack.error();
+      std::abort();
+    }
   }
   double t_s() const { return static_cast<double>(t_ns) * 1e-9; }
   /// One lockstep period.
@@ -84,17 +76,12 @@ struct SimRig {
 
   fw::FirmwareConfig cfg;
   sh::Scenario sc;
-  std::vector<std::unique_ptr<drv::InProcessHub>> hubs;
-  std::vector<std::unique_ptr<drv::CanBus>> fw_raw, sim_raw;
+  drv::InProcessBusPairs buses;
   std::vector<std::unique_ptr<sh::FaultyBus>> fw_fault;
-  std::vector<drv::CanBus*> fw_buses, sim_buses;
+  std::vector<drv::CanBus*> fw_buses;
   std::unique_ptr<sh::SimSession> session;
-  fw::CanRobotIo io;
-  fw::CoreStandController stand;
-  fw::ZeroTorqueController walk;
-  fw::SpscRing<fw::Command> commands{64};
-  std::atomic<bool> estop{false};
-  fw::FirmwareCycle cycle;
+  fw::FirmwareStack stack;
+  fw::FirmwareCycle& cycle = stack.cycle();
   fw::CycleTiming timing;
   std::int64_t t_ns = 0;
 };
@@ -176,7 +163,7 @@ TEST(SimFaults, LossAndCorruptionAreStaleNotUndefined) {
 TEST(SimFaults, EStopDuringStand) {
   SimRig rig(scenario(""));
   ASSERT_EQ(rig.run_until_safe_stop(1.0), 0u);
-  rig.estop.store(true);
+  rig.stack.estop().store(true);
   rig.period();
   EXPECT_EQ(rig.cycle.mode(), fw::Mode::kSafeStop);
   EXPECT_EQ(rig.cycle.supervisor().last_trip().verdict.reason, sv::Reason::kEStop);

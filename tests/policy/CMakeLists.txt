@@ -5,7 +5,5 @@ stride_add_gtest(policy_coordinator_test LABELS unit SOURCES coordinator_test.cc
 stride_add_gtest(policy_ics_equivalence_test LABELS unit SOURCES ics_equivalence_test.cc LIBS stride_core_policy)
 stride_add_gtest(policy_standing_test LABELS unit SOURCES standing_test.cc LIBS stride_core_policy)
 # The point-mass walker and the proofs on the real default tables (embedded blobs).
-if(TARGET stride_tables_blobs)
-  stride_add_gtest(policy_walker_test LABELS integration SOURCES walker_test.cc
-    LIBS stride_core_policy stride_tables_blobs TIMEOUT 900)
-endif()
+stride_add_gtest(policy_walker_test LABELS integration SOURCES walker_test.cc
+  LIBS stride_core_policy stride_tables_blobs TIMEOUT 900)

@@ -17,18 +17,14 @@ add_test(NAME simhost_render_smoke
 set_tests_properties(simhost_render_smoke PROPERTIES LABELS integration TIMEOUT 300)
 # The firmware + simulator pair, two processes over the virtual bus, in lockstep: two runs of
 # the same scenario give bitwise identical logs (run_pair.sh is also used by the vcan test).
-if(TARGET stride-firmware)
-  add_test(NAME simhost_pair_determinism
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pair_determinism.sh $<TARGET_FILE:stride-sim> $<TARGET_FILE:stride-firmware>
-            ${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json
-            ${PROJECT_SOURCE_DIR}/simhost/scenarios/pair_determinism.json ${CMAKE_CURRENT_BINARY_DIR}/pair_determinism)
-  set_tests_properties(simhost_pair_determinism PROPERTIES LABELS integration TIMEOUT 300)
-endif()
+add_test(NAME simhost_pair_determinism
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pair_determinism.sh $<TARGET_FILE:stride-sim> $<TARGET_FILE:stride-firmware>
+          ${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json
+          ${PROJECT_SOURCE_DIR}/simhost/scenarios/pair_determinism.json ${CMAKE_CURRENT_BINARY_DIR}/pair_determinism)
+set_tests_properties(simhost_pair_determinism PROPERTIES LABELS integration TIMEOUT 300)
 # Real-time mode: stride-sim paced to the wall clock, stride-firmware's real-time loop the
 # time master; the robot stands (no wall-clock assertion).
-if(TARGET stride-firmware)
-  add_test(NAME simhost_realtime_stand
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/realtime_stand.sh $<TARGET_FILE:stride-sim> $<TARGET_FILE:stride-firmware>
-            ${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json ${CMAKE_CURRENT_BINARY_DIR}/realtime_stand)
-  set_tests_properties(simhost_realtime_stand PROPERTIES LABELS integration TIMEOUT 120)
-endif()
+add_test(NAME simhost_realtime_stand
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/realtime_stand.sh $<TARGET_FILE:stride-sim> $<TARGET_FILE:stride-firmware>
+          ${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json ${CMAKE_CURRENT_BINARY_DIR}/realtime_stand)
+set_tests_properties(simhost_realtime_stand PROPERTIES LABELS integration TIMEOUT 120)

@@ -1,7 +1,4 @@
 # tools/busload: stride-busload (worst-case bus load from the node-to-bus map)
-if(TARGET stride-busload)
-  return()  # already added (from drivers/CMakeLists.txt or tools/CMakeLists.txt)
-endif()
 # and stride-dbc (the protocol's DBC file). See README.md.
 add_executable(stride-busload stride_busload.cc)
 target_link_libraries(stride-busload PRIVATE stride_drivers_config stride_warnings)

@@ -1,7 +1,7 @@
 # tools/dp: the DP generator. `stride_dp` is the solver library (tests and other
 # tools build tables in-process with it); `stride-dp` is the command line.
 find_package(nlohmann_json REQUIRED)
-find_package(CLI11 QUIET CONFIG)
+find_package(CLI11 CONFIG REQUIRED)
 
 add_library(stride_dp STATIC
   src/spec.cc src/grid_table.cc src/stance.cc src/swing_stand.cc src/lq.cc src/build.cc src/blob_writer.cc)
@@ -14,9 +14,7 @@ target_compile_options(stride_dp PRIVATE -O2)
 
 add_executable(stride-dp src/main.cc)
 target_link_libraries(stride-dp PRIVATE stride_dp nlohmann_json::nlohmann_json stride_warnings)
-if(TARGET CLI11::CLI11)
-  target_link_libraries(stride-dp PRIVATE CLI11::CLI11)
-endif()
+target_link_libraries(stride-dp PRIVATE CLI11::CLI11)
 target_compile_definitions(stride-dp PRIVATE STRIDE_DP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 # Generate and embed the default table set (tables/blobs.cmake).

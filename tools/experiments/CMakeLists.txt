@@ -1,16 +1,9 @@
-# tools/experiments: the experiment runners (issue 9). Added from
-# tests/experiments/CMakeLists.txt, which CMake reaches after firmware/ and
-# simhost/ (tools/ comes before them), so the targets below can be checked for.
-# Needs: stride_firmware_core (firmware + core chain), stride_simhost (Simbody),
-# stride_tables_blobs (the embedded policy tables).
-if(NOT (TARGET stride_firmware_core AND TARGET stride_simhost AND TARGET stride_tables_blobs))
-  message(STATUS "Stride: tools/experiments skipped (needs stride_firmware_core, stride_simhost, stride_tables_blobs)")
-  return()
-endif()
+# tools/experiments: the experiment runners: the firmware (stride_firmware_core)
+# against the simulated robot (stride_simhost) on the embedded policy tables.
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
-set(_exp_dir ${PROJECT_SOURCE_DIR}/tools/experiments)
+set(_exp_dir ${CMAKE_CURRENT_SOURCE_DIR})
 add_library(stride_experiments STATIC ${_exp_dir}/runner.cc)
 target_include_directories(stride_experiments PUBLIC ${_exp_dir})
 target_link_libraries(stride_experiments PUBLIC stride_simhost stride_firmware_core stride_drivers stride_tables_blobs

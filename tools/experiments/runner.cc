@@ -9,18 +9,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "stride/core/policy/policy_tables.h"
-#include "stride/core/policy/standing.h"
 #include "stride/drivers/bus_map.h"
 #include "stride/drivers/inprocess_bus.h"
-#include "stride/firmware/can_robot_io.h"
+#include "stride/firmware/assembly.h"
 #include "stride/firmware/commands.h"
 #include "stride/firmware/config.h"
-#include "stride/firmware/controllers.h"
-#include "stride/firmware/core_stand.h"
-#include "stride/firmware/core_walk.h"
 #include "stride/firmware/cycle.h"
-#include "stride/tables/blobs.h"
 
 namespace stride::experiments {
 
@@ -29,15 +23,6 @@ namespace sh = stride::simhost;
 namespace dr = stride::drivers;
 namespace cp = stride::core::policy;
 using stride::core::Status;
-
-const char* to_string(StandKind k) {
-  switch (k) {
-    case StandKind::kPolicy: return "policy";
-    case StandKind::kCorePd: return "core-pd";
-    case StandKind::kPosture: return "posture";
-  }
-  return "?";
-}
 
 namespace {
 
@@ -64,76 +49,32 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
 
 
   // In-process CAN: one hub per bus, the firmware's end and the simulator's end.
-  std::vector<std::unique_ptr<dr::InProcessHub>> hubs;
-  std::vector<std::unique_ptr<dr::InProcessBus>> fw_ends, sim_ends;
-  std::vector<dr::CanBus*> fw_ptrs, sim_ptrs;
-  for (int b = 0; b < map.num_buses; ++b) {
-    hubs.push_back(std::make_unique<dr::InProcessHub>(map.buses[b].name.data(), 4096, false));
-    fw_ends.push_back(hubs.back()->attach("firmware"));
-    sim_ends.push_back(hubs.back()->attach("sim"));
-    fw_ptrs.push_back(fw_ends.back().get());
-    sim_ptrs.push_back(sim_ends.back().get());
-  }
+  dr::InProcessBusPairs buses;
+  for (int b = 0; b < map.num_buses; ++b) buses.add(map.buses[b].name.data());
+  sh::SessionOptions sim_opt;
+  sim_opt.log_path = opt.sim_log;
+  sim_opt.log_frames = false;
+  sh::SimSession session(scenario, map, buses.robot(), sim_opt);
 
-  // Controllers. The embedded tables: the standing policies and the walking set (coordinator).
-  cp::PolicyTables walking;
-  cp::StandingTables st;
-  cp::AssemblyReport rep;
-  (void)cp::assemble_policy_tables(stride::tables::embedded_blobs(), &walking, &st, &rep);
-  cp::StandingController standing;
-  bool have_standing = false;
-  if (opt.stand == StandKind::kPolicy) {
-    if (!rep.standing_complete) {
-      *error = "the embedded tables have no standing policies (stand_x, stand_y)";
-      return false;
-    }
-    if (cp::StandingController::build(st.stand_x, st.stand_y, cp::StandingConfig{}, &standing) != Status::kOk) {
-      *error = "the standing policies did not build";
-      return false;
-    }
-    have_standing = true;
-  }
-  auto coordinator = std::make_unique<cp::Coordinator>();
-  if (!rep.walking_complete || cp::Coordinator::build(walking, opt.coordinator, coordinator.get()) != Status::kOk) {
-    *error = "the embedded walking tables did not build a coordinator";
+  // The firmware: the embedded tables, the controllers, the robot I/O and the cycle.
+  if (opt.walk) cfg.walk = *opt.walk;
+  fw::StackOptions so;
+  so.stand = opt.stand;
+  so.coordinator = opt.coordinator;
+  so.wrap_walk = opt.wrap_walk;
+  fw::FirmwareStack stack;
+  if (stack.configure(cfg, buses.master(), so) != Status::kOk || stack.activate(0) != Status::kOk) {
+    *error = "firmware set-up refused: " + stack.error();
     return false;
   }
-  auto core_stand = std::make_unique<fw::CoreStandController>(have_standing ? &standing : nullptr);
-  fw::PostureHoldAdapter posture(cfg, "stand: posture-hold ADAPTER (joint PD, no balance)");
-  auto walk = std::make_unique<fw::CoreWalkController>(coordinator.get(), opt.walk ? *opt.walk : cfg.walk);
-  fw::ModeController* stand_ctrl = opt.stand == StandKind::kPosture ? static_cast<fw::ModeController*>(&posture)
-                                                                    : static_cast<fw::ModeController*>(core_stand.get());
-  r.stand_controller = stand_ctrl->name();
-  r.stand_is_adapter = stand_ctrl->is_adapter();
+  fw::FirmwareCycle& cycle = stack.cycle();
+  fw::SpscRing<fw::Command>& commands = stack.commands();
+  const fw::CoreWalkController* walk = &stack.walk();
+  const fw::CoreStandController* core_stand = stack.core_stand();
+  r.stand_controller = stack.stand().name();
+  r.stand_is_adapter = stack.stand().is_adapter();
   r.walk_controller = walk->name();
   r.walk_is_adapter = walk->is_adapter();
-
-  sh::SimSession session(scenario, map, sim_ptrs, sh::SessionOptions{});
-  fw::CanRobotIo io;
-  if (io.configure(cfg, fw_ptrs) != Status::kOk) {
-    *error = "firmware node map does not match the CAN protocol";
-    return false;
-  }
-  fw::SpscRing<fw::Command> commands(64);
-  std::atomic<bool> estop{false};
-  fw::FirmwareCycle cycle;
-  fw::CycleResources res;
-  res.io = &io;
-  res.stand = stand_ctrl;
-  res.walk = opt.wrap_walk ? opt.wrap_walk(*walk) : walk.get();
-  res.commands = &commands;
-  res.estop = &estop;
-  res.tables_status = Status::kOk;  // the tables were validated above (or are not used)
-  if (cycle.configure(cfg, res) != Status::kOk) {
-    *error = "firmware cycle configuration refused";
-    return false;
-  }
-
-  if (io.activate() != Status::kOk) {
-    *error = "NMT start not sent on every bus";
-    return false;
-  }
-  (void)cycle.activate(0);
 
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = sh::threadCpuSeconds();
@@ -277,7 +218,7 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
         row.f_des_N = {ll.f_des_W_N.x(), ll.f_des_W_N.y()};
         row.n_des_Nm = {ll.n_des_com_W_Nm.x(), ll.n_des_com_W_Nm.y()};
         row.ll_contact = (ll.contact[0] ? 1 : 0) | (ll.contact[1] ? 2 : 0) | (ll.held[0] ? 4 : 0) | (ll.held[1] ? 8 : 0);
-      } else if (stand_ctrl == core_stand.get()) {
+      } else if (core_stand != nullptr) {
         const auto& e = core_stand->estimate();
         row.est_com_m = {e.com_W_m.x(), e.com_W_m.y(), e.com_W_m.z()};
         row.est_vcom_mps = {e.comdot_W_mps.x(), e.comdot_W_mps.y(), e.comdot_W_mps.z()};
@@ -291,7 +232,7 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
   }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   session.setWallTime(r.wall_s, sh::threadCpuSeconds() - cpu0);
-  io.deactivate();
+  stack.io().deactivate();
   r.sim = session.summary();
   r.sim_json = session.summaryJson();
   r.final_mode = fw::to_string(cycle.mode());

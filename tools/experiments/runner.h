@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "stride/core/policy/coordinator.h"
+#include "stride/firmware/assembly.h"
 #include "stride/firmware/core_walk.h"
 #include "stride/simhost/scenario.h"
 #include "stride/simhost/session.h"
@@ -25,11 +26,8 @@
 namespace stride::experiments {
 
 /// Which controller the firmware's stand mode uses.
-enum class StandKind {
-  kPolicy,   ///< CoreStandController with the two 2-D standing policies (embedded tables)
-  kCorePd,   ///< CoreStandController with its CoM-PD adapter (no tables)
-  kPosture,  ///< the firmware's PostureHoldAdapter (joint PD, no balance)
-};
+using StandKind = stride::firmware::StandKind;
+using stride::firmware::to_string;
 
 /// Called around every firmware cycle (e.g. a test's allocation guard); the
 /// simulator's work is outside begin()..end().
@@ -59,6 +57,9 @@ struct RunOptions {
   /// every subsystem and their sum) of the first single-support walk cycle at
   /// least this long after the first push started (RunResult::fig4).
   double fig4_after_push_s = -1.0;
+  /// Non-empty: the simulator's log (ground truth, no bus frames) goes to this
+  /// file, for tools/simlog and tools/render.
+  std::string sim_log{};
 };
 
 /// One sample of the coordinator's 1-D search over t_td (CoordinatorOutputs arrays).
@@ -154,7 +155,5 @@ bool write_outputs(const std::string& dir, const simhost::Scenario& scenario, co
 
 /// The summary as JSON text (what summary.json holds).
 std::string summary_json(const simhost::Scenario& scenario, const RunOptions& opt, const RunResult& r);
-
-const char* to_string(StandKind k);
 
 }  // namespace stride::experiments

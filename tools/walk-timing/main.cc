@@ -16,9 +16,8 @@
 #include <CLI/CLI.hpp>
 
 #include "runner.h"
-#include "stride/firmware/walk_replay.h"
-
-#include "stride/firmware/compute_floor.h"
+#include "stride/firmware/testing/compute_floor.h"
+#include "stride/firmware/testing/walk_replay.h"
 
 namespace ex = stride::experiments;
 namespace sh = stride::simhost;
@@ -32,7 +31,7 @@ double now_s(clockid_t c) {
 }
 
 // Times each cycle; from cycle kCalibrateAt on, also runs the compute floor
-// (firmware/compute_floor.h: a fixed ALU kernel calibrated to the median of the
+// (compute_floor.h: a fixed ALU kernel calibrated to the median of the
 // cycles so far) right after each cycle, timed the same way: the machine's tail
 // for work of the firmware's median, in the same run and thread.
 class Timer final : public ex::CycleObserver {

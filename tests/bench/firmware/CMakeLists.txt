@@ -1,11 +1,5 @@
 stride_add_benchmark(bench_firmware_cycle SOURCES bench_firmware_cycle.cc
-  LIBS stride_firmware_lib stride_drivers stride_core_supervisor)
+  LIBS stride_firmware_testing stride_core_supervisor)
 target_include_directories(bench_firmware_cycle PRIVATE ${PROJECT_SOURCE_DIR}/tests/firmware)
 target_compile_definitions(bench_firmware_cycle PRIVATE
   STRIDE_FW_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json")
-
-# The walk cycle's compute time on the simulated robot (a measuring tool, not a
-# Google Benchmark: it needs the closed loop to reach walking states).
-if(TARGET stride_experiments)
-  include(${PROJECT_SOURCE_DIR}/tools/walk-timing/CMakeLists.txt)
-endif()

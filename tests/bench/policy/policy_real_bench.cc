@@ -21,7 +21,7 @@
 #include "../../policy/walker.h"
 #include "stride/core/policy/coordinator.h"
 #include "stride/core/policy/policy_tables.h"
-#include "stride/firmware/compute_floor.h"
+#include "stride/firmware/testing/compute_floor.h"
 #include "stride/tables/blobs.h"
 
 namespace {
@@ -204,7 +204,7 @@ void BM_RealCyclePerStateMin(benchmark::State& state) {
 }
 BENCHMARK(BM_RealCyclePerStateMin)->DenseRange(0, 3)->ArgName("search")->Iterations(1)->Unit(benchmark::kMillisecond);
 
-// The coordinator beside the machine's compute floor (firmware/compute_floor.h),
+// The coordinator beside the machine's compute floor (firmware/testing compute_floor.h),
 // interleaved call by call in one loop: a fixed ALU kernel calibrated to the
 // coordinator's median, so both see the same interrupts, hypervisor exits and
 // other-core load. floor_p999_ns is the smallest p99.9 that any code of this

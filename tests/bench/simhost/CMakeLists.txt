@@ -3,9 +3,7 @@
 stride_add_benchmark(bench_simhost SOURCES bench_simhost.cc LIBS stride_simhost stride_drivers)
 # Lockstep with the firmware cycle (FirmwareCycle + CanRobotIo + core stand chain on the
 # embedded tables) and the simulator in one thread.
-if(TARGET stride_firmware_core)
-  stride_add_benchmark(bench_simhost_firmware SOURCES bench_firmware_pair.cc
-    LIBS stride_firmware_core stride_simhost stride_drivers)
-  target_compile_definitions(bench_simhost_firmware PRIVATE
-    STRIDE_FW_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json")
-endif()
+stride_add_benchmark(bench_simhost_firmware SOURCES bench_firmware_pair.cc
+  LIBS stride_firmware_core stride_simhost stride_drivers)
+target_compile_definitions(bench_simhost_firmware PRIVATE
+  STRIDE_FW_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json")

@@ -1,6 +1,6 @@
-// Real-time factor of lockstep with the FIRMWARE CYCLE in the same process (issue 6):
-// stride-firmware's FirmwareCycle + CanRobotIo + the core stand chain on the embedded
-// tables (what stride-firmware runs), simhost's SimSession (emulated nodes + Simbody
+// Real-time factor of lockstep with the FIRMWARE CYCLE in the same process:
+// the firmware stack of assembly.h (FirmwareCycle + CanRobotIo + the core stand chain on the
+// embedded tables: what stride-firmware runs), simhost's SimSession (emulated nodes + Simbody
 // World), four in-process CAN buses, one thread (one core): per period the firmware
 // reads the answers, computes and writes commands + SYNC; the session answers and
 // integrates. Counters:
@@ -16,11 +16,8 @@
 #include <vector>
 
 #include "stride/drivers/inprocess_bus.h"
-#include "stride/firmware/can_robot_io.h"
+#include "stride/firmware/assembly.h"
 #include "stride/firmware/config.h"
-#include "stride/firmware/controllers.h"
-#include "stride/firmware/core_stand.h"
-#include "stride/firmware/core_tables.h"
 #include "stride/firmware/cycle.h"
 #include "stride/simhost/session.h"
 
@@ -32,15 +29,6 @@ namespace {
 
 double wall_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-const fw::CoreTables& tables() {
-  static const auto* t = [] {
-    auto* c = new fw::CoreTables();
-    fw::load_core_tables(*c);
-    return c;
-  }();
-  return *t;
 }
 
 void BM_LockstepFirmwareInProcess(benchmark::State& state) {
@@ -57,37 +45,19 @@ void BM_LockstepFirmwareInProcess(benchmark::State& state) {
   double sim = 0, wall = 0, cpu = 0, fw_cpu = 0;
   std::int64_t periods = 0;
   for (auto _ : state) {
-    std::vector<std::unique_ptr<drv::InProcessHub>> hubs;
-    std::vector<std::unique_ptr<drv::CanBus>> fw_raw, sim_raw;
-    std::vector<drv::CanBus*> fw_buses, sim_buses;
-    for (int b = 0; b < map.num_buses; ++b) {
-      hubs.push_back(std::make_unique<drv::InProcessHub>(cfg.buses[b].name, 4096, false));
-      fw_raw.push_back(hubs.back()->attach("firmware"));
-      sim_raw.push_back(hubs.back()->attach("sim"));
-      fw_buses.push_back(fw_raw.back().get());
-      sim_buses.push_back(sim_raw.back().get());
-    }
-    sh::SimSession session(sc, map, sim_buses);
-    fw::CanRobotIo io;
-    const auto& t = tables();
-    fw::CoreStandController stand(t.standing_ready ? &t.standing_ctrl : nullptr);
-    fw::ZeroTorqueController walk;
-    fw::SpscRing<fw::Command> commands{64};
-    std::atomic<bool> estop{false};
-    fw::FirmwareCycle cycle;
-    fw::CycleTiming timing;
-    fw::CycleResources res;
-    res.io = &io;
-    res.stand = &stand;
-    res.walk = &walk;
-    res.commands = &commands;
-    res.estop = &estop;
-    res.tables_status = t.check.status;
-    if (io.configure(cfg, fw_buses) != stride::core::Status::kOk || io.activate() != stride::core::Status::kOk ||
-        cycle.configure(cfg, res) != stride::core::Status::kOk || cycle.activate(0) != stride::core::Status::kOk) {
-      state.SkipWithError("firmware set-up refused");
+    drv::InProcessBusPairs buses;
+    for (const fw::BusConfig& b : cfg.buses) buses.add(b.name);
+    sh::SimSession session(sc, map, buses.robot());
+    fw::FirmwareStack stack;
+    fw::StackOptions opt;
+    opt.tables = &fw::FirmwareStack::shared_tables();
+    if (stack.configure(cfg, buses.master(), opt) != stride::core::Status::kOk ||
+        stack.activate(0) != stride::core::Status::kOk) {
+      state.SkipWithError(("firmware set-up refused: " + stack.error()).c_str());
       return;
     }
+    fw::FirmwareCycle& cycle = stack.cycle();
+    fw::CycleTiming timing;
     const double w0 = wall_s(), c0 = sh::threadCpuSeconds();
     std::int64_t t_ns = 0;
     while (!session.finished()) {

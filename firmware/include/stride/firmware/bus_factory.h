@@ -12,7 +12,7 @@
 namespace stride::firmware {
 
 /// Opens one bus as the firmware's endpoint. nullptr and `err` on failure
-/// (including: that bus kind is not built into this binary).
+/// (e.g. an in-process bus, which no other process can reach).
 std::unique_ptr<stride::drivers::CanBus> open_bus(const BusConfig& bus, std::string& err);
 
 }  // namespace stride::firmware

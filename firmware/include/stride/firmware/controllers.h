@@ -1,10 +1,10 @@
 #pragma once
 /// @file
 /// The mode controllers behind one small interface, so the cycle does not care
-/// which core module computes the torques. Real controllers wrap the core's
-/// coordinator + low level (walk) and the standing-balance policies + low level
-/// (stand); until those modules are linked, the *Adapter classes below stand in
-/// and say so in their name().
+/// which core module computes the torques. The real controllers wrap the core's
+/// coordinator + low level (walk, core_walk.h) and the standing-balance policies
+/// + low level (stand, core_stand.h); an adapter (PostureHoldAdapter) says so in
+/// its name() and is_adapter().
 ///
 /// All methods are RT-safe: no heap, no system calls.
 
@@ -30,9 +30,9 @@ struct ControlContext {
 class ModeController {
  public:
   virtual ~ModeController() = default;
-  /// What this controller is, for logs and the status ("...adapter" when temporary).
+  /// What this controller is, for logs and the status ("...adapter" for an adapter).
   [[nodiscard]] virtual const char* name() const noexcept = 0;
-  /// True when this is a temporary stand-in, not the real controller.
+  /// True when this is an adapter (a stand-in), not the real controller.
   [[nodiscard]] virtual bool is_adapter() const noexcept = 0;
   /// Called on the cycle that enters the mode. RT-safe.
   virtual void enter(const ControlContext& ctx, const Torques& tau_last) noexcept = 0;
@@ -78,11 +78,10 @@ class SafeStopController final : public ModeController {
   double scale_ = 1.0;
 };
 
-/// TEMPORARY ADAPTER for stand (and, until the coordinator is linked, walk):
-/// joint-space PD that holds the posture the robot had when the mode was
-/// entered (kp, kd per joint from the configuration). It does not balance.
-/// Replaced by the standing-balance policies + low level (core/policy,
-/// core/lowlevel) when those land.
+/// An adapter for stand mode (StandKind::kPosture, `--stand posture`): joint-space
+/// PD that holds the posture the robot had when the mode was entered (kp, kd per
+/// joint from the configuration). It does not balance: for bring-up and comparison
+/// with the real stand controller.
 class PostureHoldAdapter final : public ModeController {
  public:
   PostureHoldAdapter(const FirmwareConfig& cfg, const char* name) noexcept;

@@ -3,8 +3,8 @@
 /// CoreStandController: stand mode over the core's real chain -
 /// StateEstimator (core/estimation) -> standing balance (core/policy's
 /// StandingController from the two 2-D policies when their tables are given;
-/// otherwise a TEMPORARY ADAPTER: a PD of the CoM toward the midpoint of the
-/// feet, cddot = -kp c - kd cdot) -> LowLevelController (core/lowlevel: CoM
+/// otherwise an adapter: a PD of the CoM toward the midpoint of the feet,
+/// cddot = -kp c - kd cdot) -> LowLevelController (core/lowlevel: CoM
 /// height and torso PD, force distribution, DBFC, torque limits) -> 12 torques.
 /// name() says which standing policy is in use.
 ///

@@ -10,9 +10,17 @@
 #include "stride/core/policy/coordinator.h"
 #include "stride/core/policy/policy_tables.h"
 #include "stride/core/policy/standing.h"
-#include "stride/firmware/tables_check.h"
+#include <string>
+
+#include "stride/core/status.h"
 
 namespace stride::firmware {
+
+/// Preflight's view of the tables: kOk, or why torque enable is refused.
+struct TablesCheck {
+  stride::core::Status status = stride::core::Status::kNotReady;
+  std::string note;  ///< what was checked, and what was refused
+};
 
 struct CoreTables {
   TablesCheck check;
@@ -26,7 +34,7 @@ struct CoreTables {
 };
 
 /// Validates and assembles every embedded blob into `out` and builds the
-/// standing controller and the coordinator (default CoordinatorConfig). Not RT-safe.
-void load_core_tables(CoreTables& out);
+/// standing controller and the coordinator (with `coordinator`). Not RT-safe.
+void load_core_tables(CoreTables& out, const stride::core::policy::CoordinatorConfig& coordinator = {});
 
 }  // namespace stride::firmware

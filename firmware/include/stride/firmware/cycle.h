@@ -12,7 +12,7 @@
 ///   6. publishes the status (seqlock) and pushes a log record (SPSC ring).
 /// No heap, no lock shared with a non-RT thread, no system call besides what
 /// RobotIo does for bus I/O. The loop around it (real-time or lockstep) is in
-/// rt_loop.h.
+/// rt.h.
 ///
 /// Modes: boot -> preflight -> stand <-> walk; any -> safe stop (latched until
 /// "reset", which returns to preflight once the ramp is over).

@@ -1,13 +1,13 @@
 #pragma once
 /// @file
-/// TEMPORARY ADAPTER standing in for simhost's emulated CAN nodes (issue 6)
-/// until they land: a fake robot whose 12 drives, IMU and two foot sensors
-/// speak the Stride protocol over the drivers' InProcessBus (one hub per
-/// configured bus). No physics: joints report the positions/velocities set in
-/// the knobs, drives follow the torque-enable handshake and echo the commanded
-/// torque. step() answers whatever the firmware wrote (NMT, commands, SYNC).
-/// Fault knobs per node and bus (silence, EMCY, bad values, bus-off, malformed
-/// frames). Used by the firmware tests and by stride-jitter (--robot fake).
+/// FakeNodes: a test double of the robot's CAN nodes. Its 12 drives, IMU and
+/// two foot sensors speak the Stride protocol over the drivers' in-process bus
+/// pairs (one hub per configured bus). No physics: joints report the
+/// positions/velocities set in the knobs, drives follow the torque-enable
+/// handshake and echo the commanded torque. step() answers whatever the
+/// firmware wrote (NMT, commands, SYNC). Fault knobs per node and bus (silence,
+/// EMCY, bad values, bus-off, malformed frames). Used by the firmware tests and
+/// by stride-jitter (--robot fake); the simulated robot is simhost's.
 /// Not RT-safe to construct; step() does no heap work.
 
 #include <array>
@@ -28,7 +28,7 @@ namespace proto = stride::drivers::proto;
 /// A CanBus decorator that can pretend to be bus-off.
 class BusOffSwitch final : public drv::CanBus {
  public:
-  explicit BusOffSwitch(std::unique_ptr<drv::CanBus> inner) : inner_(std::move(inner)) {}
+  explicit BusOffSwitch(drv::CanBus& inner) : inner_(&inner) {}
   drv::IoResult read(std::span<drv::CanFrame> out) noexcept override {
     if (off) return {drv::Status::kFault, 0, drv::kEventNone};
     return inner_->read(out);
@@ -52,21 +52,20 @@ class BusOffSwitch final : public drv::CanBus {
   bool off = false;
 
  private:
-  std::unique_ptr<drv::CanBus> inner_;
+  drv::CanBus* inner_;
 };
 
 class FakeNodes {
  public:
   explicit FakeNodes(const stride::firmware::FirmwareConfig& cfg) : cfg_(cfg) {
     for (std::size_t b = 0; b < cfg.buses.size(); ++b) {
-      hubs_.push_back(std::make_unique<drv::InProcessHub>(cfg.buses[b].name, 4096, false));
-      firmware_side_.push_back(std::make_unique<BusOffSwitch>(hubs_.back()->attach("firmware")));
-      robot_side_.push_back(hubs_.back()->attach("robot"));
+      pairs_.add(cfg.buses[b].name, "firmware", "robot");
+      firmware_side_.push_back(std::make_unique<BusOffSwitch>(pairs_.master(static_cast<int>(b))));
     }
     for (int j = 0; j < 12; ++j) q_raw[j] = 0.05 * (j % 4);
   }
   /// The robot-side endpoint of bus b (e.g. to wait_readable() on it from a responder thread).
-  drv::CanBus& robot_bus(int b) { return *robot_side_[static_cast<std::size_t>(b)]; }
+  drv::CanBus& robot_bus(int b) { return pairs_.robot(b); }
   std::vector<drv::CanBus*> firmware_buses() {
     std::vector<drv::CanBus*> v;
     for (auto& b : firmware_side_) v.push_back(b.get());
@@ -77,10 +76,10 @@ class FakeNodes {
   /// Answers whatever the firmware wrote: NMT, configs, commands, SYNC.
   void step() noexcept {
     std::array<drv::CanFrame, 64> buf;
-    for (std::size_t b = 0; b < robot_side_.size(); ++b) {
+    for (int b = 0; b < pairs_.size(); ++b) {
       for (;;) {
-        const drv::IoResult r = robot_side_[b]->read(buf);
-        for (std::uint32_t i = 0; i < r.count; ++i) handle(static_cast<int>(b), buf[i]);
+        const drv::IoResult r = pairs_.robot(b).read(buf);
+        for (std::uint32_t i = 0; i < r.count; ++i) handle(b, buf[i]);
         if (r.count < buf.size()) break;
       }
     }
@@ -105,7 +104,7 @@ class FakeNodes {
 
  private:
   void send(int bus, const drv::CanFrame& f) noexcept {
-    (void)robot_side_[static_cast<std::size_t>(bus)]->write(std::span<const drv::CanFrame>(&f, 1));
+    (void)pairs_.robot(bus).write(std::span<const drv::CanFrame>(&f, 1));
   }
   int slot_of(std::uint8_t id) const noexcept {
     for (std::size_t k = 0; k < cfg_.nodes.size(); ++k)
@@ -195,9 +194,8 @@ class FakeNodes {
   }
 
   const stride::firmware::FirmwareConfig& cfg_;
-  std::vector<std::unique_ptr<drv::InProcessHub>> hubs_;
+  drv::InProcessBusPairs pairs_;
   std::vector<std::unique_ptr<BusOffSwitch>> firmware_side_;
-  std::vector<std::unique_ptr<drv::CanBus>> robot_side_;
 };
 
 }  // namespace stride::firmware::fake

@@ -6,7 +6,7 @@
 /// its time per step is the code's own cost with the CPU and caches to itself
 /// (no simulator between the cycles). Test-rig code (not RT: the recorder grows
 /// a vector unless reserved), used by stride-walk-timing, stride-jitter and the
-/// tests; needs the embedded tables (stride_firmware_core with tables).
+/// tests (stride_firmware_testing).
 #include <cstring>
 #include <functional>
 #include <memory>
