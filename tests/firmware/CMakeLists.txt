@@ -20,6 +20,10 @@ if(STRIDE_WITH_SIMULATOR)
   stride_add_gtest(firmware_sim_faults_test LABELS integration SOURCES sim_faults_test.cc
     LIBS stride_firmware_core stride_simhost stride_drivers TIMEOUT 600)
   target_compile_definitions(firmware_sim_faults_test PRIVATE ${_fw_cfg})
+  # The firmware stack walking the simulated robot: no heap in 10,000 cycles (also in the ASan stage).
+  stride_add_gtest(firmware_alloc_sim_test LABELS unit SOURCES alloc_sim_test.cc
+    LIBS stride_firmware_core stride_simhost stride_drivers TIMEOUT 600)
+  target_compile_definitions(firmware_alloc_sim_test PRIVATE ${_fw_cfg})
 
   # stride-firmware + stride-sim as two processes over the user-space virtual bus (lockstep).
   add_test(NAME firmware_two_process_test

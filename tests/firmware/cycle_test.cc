@@ -1,18 +1,18 @@
 // The firmware cycle over in-process CAN against the fake robot (lockstep in
 // the test thread): modes, preflight, operator commands, calibration, each
-// supervisor cause reaching safe stop within one cycle with its reason, the
-// safe-stop ramp, and the allocation guard over >= 10,000 real cycles.
+// supervisor cause reaching safe stop within one cycle with its reason, and the
+// safe-stop ramp. (No heap on the control path, with the real controllers on the
+// simulated robot: alloc_sim_test.cc.)
 //
 // The supervisor causes are injected through the fake robot / fake bus here;
 // the same causes through simhost's fault injection are in
-// tests/firmware/sim_faults_test.cc once simhost provides it.
+// tests/firmware/sim_faults_test.cc.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <functional>
 #include <limits>
 
-#include "alloc_guard.h"
 #include "rig.h"
 
 namespace fw = stride::firmware;
@@ -276,48 +276,4 @@ TEST(FirmwareCycle, SafeStopDampsMovingJoints) {
   EXPECT_GT(s, 0.5);
   // Damping opposes the motion (the trip torque itself is the stand adapter's damping, also negative).
   EXPECT_LT(rig.cycle.last_commands().tau_Nm[1], -0.5 * rig.cfg.joints[1].safe_kd_Nms_per_rad * 2.0 * s);
-}
-
-TEST(FirmwareCycle, NoHeapOverTenThousandCycles) {
-  fw::Logger logger(1024);
-  std::string err;
-  ASSERT_TRUE(logger.start("", err));
-  Rig rig(stride::test::default_config(), &logger);
-  rig.walk.out.fill(3.0);
-  std::uint64_t allocations = 0;
-  std::uint64_t cycles = 0;
-  auto one = [&] {
-    {
-      stride::test::AllocGuard guard;  // counts the firmware's cycle only (the fake robot is the test's)
-      rig.cycle.cycle(rig.t_ns, rig.timing);
-      allocations += guard.allocations();
-    }
-    ++cycles;
-    rig.robot.step();
-    rig.t_ns += rig.cfg.period_ns;
-  };
-  // Every mode and transition: preflight, stand, walk, v_des, stop, e-stop, safe stop ramp, reset.
-  for (int round = 0; round < 5; ++round) {
-    for (int i = 0; i < 200; ++i) one();
-    EXPECT_EQ(rig.cycle.mode(), Mode::kStand);
-    rig.command(fw::CommandKind::kStartWalking);
-    for (int i = 0; i < 800; ++i) {
-      if (i == 300) rig.command(fw::CommandKind::kSetVdes, 0.25 + 0.1 * round);
-      one();
-    }
-    EXPECT_EQ(rig.cycle.mode(), Mode::kWalk);
-    rig.command(fw::CommandKind::kStop);
-    for (int i = 0; i < 300; ++i) one();
-    rig.estop.store(true);
-    for (int i = 0; i < 300; ++i) one();
-    EXPECT_EQ(rig.cycle.mode(), Mode::kSafeStop);
-    rig.command(fw::CommandKind::kReset);
-    for (int i = 0; i < 400; ++i) one();
-  }
-  logger.stop();
-  EXPECT_GE(cycles, 10000u);
-  EXPECT_EQ(allocations, 0u);
-  // Records the writer could not keep up with were dropped and counted, never blocked on.
-  EXPECT_EQ(logger.written(), logger.ring().pushed());
-  EXPECT_GT(logger.written() + logger.dropped(), 10000u);
 }
