@@ -5,13 +5,23 @@
 # (ground truth + every frame) must be bitwise identical, and so must the firmware's
 # logs without their two wall-clock columns. The same UML boot then runs the
 # SocketCanBus unit tests. Exit 77 (ctest SKIP_RETURN_CODE) only when UML cannot
-# start, with the reason printed.
+# start, with the reason printed; under CI=true that is a failure instead (CI must
+# run this test, so a CI machine without UML is a broken CI machine).
 #   vcan_lockstep.sh firmware UML_RUN RUN_PAIR STRIDE_SIM STRIDE_FIRMWARE FW_CONFIG SCENARIO SOCKETCAN_TEST WORKDIR
 # Without the firmware or the simulator (a partial build) the driver-level test master
 # stands in (stride-can-lockstep: MasterNodeSet + the emulated nodes):
 #   vcan_lockstep.sh testmaster UML_RUN STRIDE_CAN_LOCKSTEP SOCKETCAN_TEST WORKDIR
 set -uo pipefail
 mode=$1; shift
+
+# stride-uml-run exited 77: user-mode Linux cannot start here (it printed why).
+uml_cannot_start() {
+  if [ "${CI:-}" = true ]; then
+    echo "FAIL: CI=true and user-mode Linux cannot start here (reason above): the vcan test must run in CI"
+    exit 1
+  fi
+  exit 77
+}
 fw_duration=1.25   # s of firmware cycles (500); inside UML one cycle costs ~50 ms
 
 if [ "$mode" = firmware ]; then
@@ -26,7 +36,7 @@ if [ "$mode" = firmware ]; then
   inner+=" \"$sctest\" --gtest_color=no; echo \$? > \"$work/rc-sctest\""
   "$uml" --buses 4 --timeout 240 -- bash -c "$inner"
   rc=$?
-  [ $rc -eq 77 ] && exit 77
+  [ $rc -eq 77 ] && uml_cannot_start
   [ -f "$work/rc-pair" ] || { echo "FAIL: user-mode Linux ended (exit $rc) before the pair finished"; exit 1; }
   [ "$(cat "$work/rc-pair")" = 0 ] || { echo "FAIL: the pair failed over vcan (exit $(cat "$work/rc-pair"))"; exit 1; }
   cat "$work/vcan/fw.txt" "$work/vcan/sim.txt"
@@ -55,7 +65,7 @@ echo "== virtual bus (host): $lockstep run --kind vbus"
 echo "== SocketCAN on vcan (inside user-mode Linux)"
 "$uml" --buses 4 --timeout 240 -- "$lockstep" run --kind socketcan --cycles $cycles --log "$work/lockstep-vcan.log"
 rc=$?
-[ $rc -eq 77 ] && exit 77
+[ $rc -eq 77 ] && uml_cannot_start
 [ $rc -eq 0 ] || { echo "FAIL: the scenario failed over vcan (exit $rc)"; exit 1; }
 if ! cmp "$work/lockstep-vbus.log" "$work/lockstep-vcan.log"; then
   echo "FAIL: the vcan log differs from the virtual-bus log:"
@@ -65,4 +75,6 @@ fi
 echo "logs bitwise identical: $(wc -l < "$work/lockstep-vcan.log") lines, $(wc -c < "$work/lockstep-vcan.log") bytes"
 echo "== SocketCanBus unit tests (inside user-mode Linux)"
 "$uml" --buses 1 --timeout 240 -- "$sctest" --gtest_color=no
-exit $?
+rc=$?
+[ $rc -eq 77 ] && uml_cannot_start
+exit $rc
