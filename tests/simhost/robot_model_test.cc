@@ -59,8 +59,7 @@ TEST(RobotModel, HipGimbalIsBodyFixedXYZ) {
   const Vec3 qhip(0.2, -0.3, 0.4);
   m.thigh[1].setQ(s, qhip);
   m.system.realize(s, Stage::Position);
-  Rotation expected;
-  expected.setRotationToBodyFixedXYZ(qhip);
+  const Rotation expected(BodyRotationSequence, qhip[0], XAxis, qhip[1], YAxis, qhip[2], ZAxis);
   const Rotation R = m.thigh[1].getBodyRotation(s);
   EXPECT_LT((R.asMat33() - expected.asMat33()).norm(), 1e-12);
   // Each hip generalised force equals the torque about its serial revolute axis:

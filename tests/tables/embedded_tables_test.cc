@@ -163,7 +163,9 @@ TEST(EmbeddedTables, SagittalPointMassWalkerReachesDesiredSpeed) {
                 fast ? " (from 0.56 at 4 s)" : "", w.steps, w.mean_speed_late, w.fell ? " (FELL)" : "");
     EXPECT_FALSE(w.fell);
     EXPECT_GT(w.steps, 10);
-    if (fast) EXPECT_LE(w.steps, 8.0 / 0.2);  // 8 s at the fast set
+    if (fast) {
+      EXPECT_LE(w.steps, 8.0 / 0.2);  // 8 s at the fast set
+    }
     EXPECT_NEAR(w.mean_speed_late, v_des, 0.15 * v_des);
   }
 }

@@ -4,10 +4,13 @@
 // CAN layer (in-process buses, lockstep). Default scenario
 // (scenarios/demo_walk.json): stand, start from rest at v_des 0.56, a 30 N s push
 // to the left 0.2 s after the 5th left lift-off, v_des 0.25 at 12 s. It prints
-// what ran and what happened. --stand runs the standing-balance demo instead.
+// what ran and what happened, and leaves the simulator's log (sim.bin) beside
+// its summary for tools/render (tools/demo draws the picture). --stand runs the
+// standing-balance demo instead.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <utility>
 #include <vector>
@@ -48,7 +51,7 @@ int main(int argc, char** argv) {
   bool stand = false;
   app.add_option("scenario", scenario_path, "scenario JSON (default: scenarios/demo_walk.json)");
   app.add_flag("--stand", stand, "run the standing-balance demo (scenarios/demo_stand.json) instead");
-  app.add_option("-o,--out", out_dir, "output folder (summary.json, trace.csv)");
+  app.add_option("-o,--out", out_dir, "output folder (summary.json, trace.csv, sim.bin: the simulator's log)");
   CLI11_PARSE(app, argc, argv);
   const std::string dir = std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/";
   if (scenario_path.empty()) scenario_path = dir + (stand ? "demo_stand.json" : "demo_walk.json");
@@ -63,6 +66,9 @@ int main(int argc, char** argv) {
   opt.firmware_config = STRIDE_FW_DEFAULT_CONFIG;
   opt.stand = ex::StandKind::kPolicy;
   opt.trace_every = 4;
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  opt.sim_log = out_dir + "/sim.bin";
   std::printf("stride-demo: scenario %s (%s)\n", sc.name.c_str(), scenario_path.c_str());
   std::printf("  chain: stride-firmware cycle (CanRobotIo + FirmwareCycle + supervisor) <-> 4 in-process CAN buses\n"
               "         <-> simhost's emulated drives/IMU/feet <-> Simbody robot, lockstep at 400 Hz\n");
@@ -135,6 +141,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "stride-demo: %s\n", err.c_str());
     return 4;
   }
-  std::printf("  wrote %s/summary.json and trace.csv (plots: tools/experiments/walking all)\n", out_dir.c_str());
+  std::printf("  wrote %s/summary.json, trace.csv and sim.bin (plots: tools/experiments/walking all)\n", out_dir.c_str());
   return ok ? 0 : 1;
 }
