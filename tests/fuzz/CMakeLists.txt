@@ -26,12 +26,8 @@ function(stride_add_fuzzer name)
   set_property(GLOBAL APPEND PROPERTY STRIDE_FUZZ_TARGETS "${name}|${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name}")
 endfunction()
 
-file(GLOB _fuzz_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
-foreach(d ${_fuzz_dirs})
-  if(IS_DIRECTORY ${d} AND EXISTS ${d}/CMakeLists.txt)
-    add_subdirectory(${d})
-  endif()
-endforeach()
+add_subdirectory(drivers)
+add_subdirectory(tables)
 
 # The list tools/fuzz-smoke reads: one "name|seed-corpus-dir" per line.
 get_property(_targets GLOBAL PROPERTY STRIDE_FUZZ_TARGETS)
