@@ -49,10 +49,7 @@ ex::StandKind stand_of(const std::string& s) {
 }
 
 /// The embedded tables, validated once per process (the workers inherit them on fork).
-const ex::AssembledTables& tables() {
-  static const ex::AssembledTables t = ex::assemble_embedded_tables();
-  return t;
-}
+const stride::firmware::CoreTables& tables() { return stride::firmware::FirmwareStack::shared_tables(); }
 
 /// Runs episode `index` in this process (trace every `trace_every` periods).
 cg::Outcome run_episode(const cg::Campaign& c, std::uint64_t seed, long index, const std::string& fw,

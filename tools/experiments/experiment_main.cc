@@ -44,7 +44,8 @@ int main(int argc, char** argv) {
                  "(<out>/fig4.csv)");
   app.add_option("--duration", duration, "override the scenario's duration [s]");
   app.add_option("--plant", plant_name, "plant profile NAME (simhost/plants) or FILE: replaces the scenario's plant");
-  app.add_option("--log", opt.sim_log_path, "the simulator's binary log (frames + ground truth; tools/simlog)");
+  app.add_option("--log", opt.sim_log, "the simulator's binary log (frames + ground truth; tools/simlog)")
+      ->each([&](const std::string&) { opt.sim_log_frames = true; });
   app.add_flag("-q,--quiet", quiet, "no summary on stdout");
   CLI11_PARSE(app, argc, argv);
   opt.stand = stand == "policy" ? ex::StandKind::kPolicy : stand == "core-pd" ? ex::StandKind::kCorePd

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "stride/core/policy/coordinator.h"
-#include "stride/core/policy/policy_tables.h"
+#include "stride/firmware/assembly.h"
 #include "stride/firmware/core_walk.h"
 #include "stride/simhost/scenario.h"
 #include "stride/simhost/session.h"
@@ -26,11 +26,8 @@
 namespace stride::experiments {
 
 /// Which controller the firmware's stand mode uses.
-enum class StandKind {
-  kPolicy,   ///< CoreStandController with the two 2-D standing policies (embedded tables)
-  kCorePd,   ///< CoreStandController with its CoM-PD adapter (no tables)
-  kPosture,  ///< the firmware's PostureHoldAdapter (joint PD, no balance)
-};
+using StandKind = stride::firmware::StandKind;
+using stride::firmware::to_string;
 
 /// Called around every firmware cycle (e.g. a test's allocation guard); the
 /// simulator's work is outside begin()..end().
@@ -40,15 +37,6 @@ class CycleObserver {
   virtual void begin() = 0;
   virtual void end() = 0;
 };
-
-/// The embedded policy tables, validated and classified (assemble_policy_tables): views
-/// into the embedded blobs, so one copy serves any number of runs.
-struct AssembledTables {
-  stride::core::policy::PolicyTables walking{};
-  stride::core::policy::StandingTables standing{};
-  stride::core::policy::AssemblyReport report{};
-};
-AssembledTables assemble_embedded_tables();
 
 struct RunOptions {
   std::string firmware_config;  ///< firmware JSON (bus kinds are replaced by in-process)
@@ -69,10 +57,15 @@ struct RunOptions {
   /// every subsystem and their sum) of the first single-support walk cycle at
   /// least this long after the first push started (RunResult::fig4).
   double fig4_after_push_s = -1.0;
-  std::string sim_log_path;  ///< non-empty: the simulator's binary log (session.h format)
-  /// Optional: the tables assembled once by the caller (many runs in one process skip
-  /// the per-run validation of the blobs); null: run() assembles them.
-  const AssembledTables* tables = nullptr;
+  /// Non-empty: the simulator's log (ground truth, no bus frames) goes to this
+  /// file, for tools/simlog and tools/render.
+  std::string sim_log{};
+  /// With sim_log: the bus frames too (tools/experiments/plant_signals decodes them).
+  bool sim_log_frames = false;
+  /// Optional: the embedded tables loaded once by the caller (FirmwareStack::shared_tables;
+  /// many runs in one process skip the per-run validation of the blobs); null: each run
+  /// loads them with `coordinator`.
+  const stride::firmware::CoreTables* tables = nullptr;
 };
 
 /// One sample of the coordinator's 1-D search over t_td (CoordinatorOutputs arrays).
@@ -168,7 +161,5 @@ bool write_outputs(const std::string& dir, const simhost::Scenario& scenario, co
 
 /// The summary as JSON text (what summary.json holds).
 std::string summary_json(const simhost::Scenario& scenario, const RunOptions& opt, const RunResult& r);
-
-const char* to_string(StandKind k);
 
 }  // namespace stride::experiments

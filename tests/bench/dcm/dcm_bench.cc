@@ -4,7 +4,7 @@
 // (tests/dcm/lipm_walk.h), Coordinator::step (default kTableScan, embedded tables)
 // on the states of the point-mass walker at v_des 0.56 with lateral pushes (as
 // tests/bench/policy/policy_real_bench.cc), and the compute floor
-// (firmware/compute_floor.h) calibrated to each planner's median. Wall time
+// (firmware/testing compute_floor.h) calibrated to each planner's median. Wall time
 // (steady_clock), ns: median, p99, p99.9 per planner and per floor.
 // Run under `chrt -f 50` on a loaded machine; quote `uptime` with the figures.
 #include <benchmark/benchmark.h>
@@ -18,7 +18,7 @@
 #include "stride/core/dcm/dcm_planner.h"
 #include "stride/core/policy/coordinator.h"
 #include "stride/core/policy/policy_tables.h"
-#include "stride/firmware/compute_floor.h"
+#include "stride/firmware/testing/compute_floor.h"
 #include "stride/tables/blobs.h"
 
 namespace {
