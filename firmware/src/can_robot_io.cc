@@ -8,6 +8,7 @@ namespace stride::firmware {
 using stride::core::Status;
 namespace drv = stride::drivers;
 namespace proto = stride::drivers::proto;
+namespace sv = stride::core::supervisor;
 
 namespace {
 // Elapsed-time bookkeeping of wait_step() (a wait that returns early must not be counted
@@ -43,6 +44,10 @@ Status CanRobotIo::configure(const FirmwareConfig& cfg, std::span<drv::CanBus* c
   }
   m_ = Measurements{};
   drive_state_.fill(proto::DriveState::kDisabled);
+  cycles_since_accept_.fill(0);
+  accepted_once_.fill(false);
+  pending_valid_.fill(false);
+  sensor_fault_.fill(false);
   return Status::kOk;
 }
 
@@ -56,7 +61,7 @@ Status CanRobotIo::activate() {
       proto::JointConfig jc;
       jc.tau_max_Nm = cfg_->joints[node.index].tau_cmd_max_Nm;
       jc.kd_safe_Nmspr = cfg_->joints[node.index].safe_kd_Nms_per_rad;
-      jc.cmd_timeout_syncs = 2;
+      jc.cmd_timeout_syncs = static_cast<std::uint8_t>(cfg_->drive_cmd_timeout_syncs);
       jc.config_id = 1;
       if (proto::encode(node.id, jc, false, frames[n]) == proto::EncodeError::kOk) ++n;
     }
@@ -92,43 +97,84 @@ void CanRobotIo::apply(const drv::CanFrame& f) noexcept {
       const NodeConfig& nc = cfg_->nodes[static_cast<std::size_t>(slot)];
       const JointConfig& jc = cfg_->joints[nc.index];
       const proto::JointState& s = msg.joint_state;
-      m_.q_rad[nc.index] = jc.sign * (s.q_rad - jc.offset_rad);
-      m_.qd_radps[nc.index] = jc.sign * s.qd_radps;
-      m_.tau_Nm[nc.index] = jc.sign * s.tau_Nm;
+      sv::JointSample js{jc.sign * (s.q_rad - jc.offset_rad), jc.sign * s.qd_radps, jc.sign * s.tau_Nm};
       drive_state_[nc.index] = s.state;
       if (s.state == proto::DriveState::kEstop) hw_estop_ = true;
-      got_data_[slot] = true;
+      // Lockstep completeness counts the frame whatever its content.
       if (s.sync_counter != node_sync_[slot]) step_mask_[slot] = 0;
       node_sync_[slot] = s.sync_counter;
       step_mask_[slot] |= 0x1;
+      if (accepted_once_[slot]) {
+        const sv::JointSample prev{m_.q_rad[nc.index], m_.qd_radps[nc.index], m_.tau_Nm[nc.index]};
+        const bool ok = sv::joint_sample_plausible(cfg_->limits, nc.index, prev, js, period_s(cycles_since_accept_[slot] + 1)) ||
+                        (pending_valid_[slot] && sv::joint_sample_confirms(cfg_->limits, nc.index, pending_joint_[slot], js, period_s(1)));
+        if (!ok) {
+          reject(slot);
+          pending_joint_[slot] = js;
+          break;
+        }
+      }
+      m_.q_rad[nc.index] = js.q_rad;
+      m_.qd_radps[nc.index] = js.qd_radps;
+      m_.tau_Nm[nc.index] = js.tau_Nm;
+      accept(slot);
       break;
     }
     case proto::MsgKind::kImuGyro:
       if (slot < 0) break;
-      m_.imu_gyro_radps = msg.imu_gyro.w_I_radps;
-      got_data_[slot] = true;
       if (msg.imu_gyro.sync_counter != node_sync_[slot]) step_mask_[slot] = 0;
       node_sync_[slot] = msg.imu_gyro.sync_counter;
       step_mask_[slot] |= 0x1;
+      // The gyro frame carries the IMU's freshness; a rejected or sensor-faulted one is held.
+      // A second out-of-range rate in a row is real and is passed to the checks.
+      if (sensor_fault_[slot] || (!sv::imu_sample_plausible(cfg_->limits, msg.imu_gyro.w_I_radps, m_.imu_acc_mps2) &&
+                                  !(pending_valid_[slot] && std::isfinite(msg.imu_gyro.w_I_radps[0]) &&
+                                    std::isfinite(msg.imu_gyro.w_I_radps[1]) && std::isfinite(msg.imu_gyro.w_I_radps[2])))) {
+        reject(slot);
+        break;
+      }
+      m_.imu_gyro_radps = msg.imu_gyro.w_I_radps;
+      accept(slot);
       break;
     case proto::MsgKind::kImuAccel:
       if (slot < 0) break;
-      m_.imu_acc_mps2 = msg.imu_accel.f_I_mps2;
       step_mask_[slot] |= 0x2;
+      if (sensor_fault_[slot] || !sv::imu_sample_plausible(cfg_->limits, m_.imu_gyro_radps, msg.imu_accel.f_I_mps2)) {
+        ++m_.nodes[slot].rejected;
+        ++rx_implausible_;
+        break;
+      }
+      m_.imu_acc_mps2 = msg.imu_accel.f_I_mps2;
       break;
     case proto::MsgKind::kImuQuat:
       if (slot < 0) break;
-      m_.imu_quat_wxyz = msg.imu_quat.q_WI;
       step_mask_[slot] |= 0x4;
+      if (sensor_fault_[slot] || !sv::quat_plausible(cfg_->limits, msg.imu_quat.q_WI)) {
+        ++m_.nodes[slot].rejected;
+        ++rx_implausible_;
+        break;
+      }
+      m_.imu_quat_wxyz = msg.imu_quat.q_WI;
       break;
     case proto::MsgKind::kFootForce: {
       if (slot < 0) break;
       const NodeConfig& nc = cfg_->nodes[static_cast<std::size_t>(slot)];
-      m_.foot_force_N[nc.index] = msg.foot_force.f_N;
-      got_data_[slot] = true;
       if (msg.foot_force.sync_counter != node_sync_[slot]) step_mask_[slot] = 0;
       node_sync_[slot] = msg.foot_force.sync_counter;
       step_mask_[slot] |= 0x1;
+      const double fz = msg.foot_force.f_N[2];
+      bool ok = std::isfinite(msg.foot_force.f_N[0]) && std::isfinite(msg.foot_force.f_N[1]) && !sensor_fault_[slot];
+      if (ok && accepted_once_[slot]) {
+        ok = sv::foot_sample_plausible(cfg_->limits, m_.foot_force_N[nc.index][2], fz) ||
+             (pending_valid_[slot] && sv::foot_sample_confirms(cfg_->limits, pending_fz_N_[slot], fz));
+      }
+      if (!ok) {
+        reject(slot);
+        pending_fz_N_[slot] = fz;
+        break;
+      }
+      m_.foot_force_N[nc.index] = msg.foot_force.f_N;
+      accept(slot);
       break;
     }
     case proto::MsgKind::kHeartbeat:
@@ -137,7 +183,15 @@ void CanRobotIo::apply(const drv::CanFrame& f) noexcept {
       break;
     case proto::MsgKind::kEmcy:
       if (slot < 0) break;
-      if (msg.emcy.code != proto::EmcyCode::kNoError) m_.nodes[slot].emcy = true;
+      // A sensor node's sensor fault is a data dropout: its samples are held (and count against
+      // its hold bound) until it reports the fault cleared. Every other emergency trips.
+      if (cfg_->nodes[static_cast<std::size_t>(slot)].kind != NodeKind::kJoint && msg.emcy.code == proto::EmcyCode::kSensorFault) {
+        sensor_fault_[slot] = true;
+      } else if (msg.emcy.code == proto::EmcyCode::kNoError) {
+        sensor_fault_[slot] = false;
+      } else {
+        m_.nodes[slot].emcy = true;
+      }
       break;
     case proto::MsgKind::kEstop:
       if (msg.estop.source != 0) hw_estop_ = true;  // an e-stop from a node (or a hardware button node)
@@ -145,6 +199,22 @@ void CanRobotIo::apply(const drv::CanFrame& f) noexcept {
     default:
       break;  // SYNC, commands and configs of other masters, moments: not used here
   }
+}
+
+double CanRobotIo::period_s(std::uint32_t cycles) const noexcept {
+  return static_cast<double>(cycles) * static_cast<double>(cfg_->period_ns) * 1e-9;
+}
+
+void CanRobotIo::accept(int slot) noexcept {
+  got_data_[slot] = true;
+  accepted_once_[slot] = true;
+  pending_valid_[slot] = false;
+}
+
+void CanRobotIo::reject(int slot) noexcept {
+  ++m_.nodes[slot].rejected;
+  ++rx_implausible_;
+  pending_valid_[slot] = true;
 }
 
 void CanRobotIo::drain() noexcept {
@@ -171,6 +241,12 @@ void CanRobotIo::read(std::int64_t now_ns, Measurements& m) noexcept {
       m_.nodes[k].last_rx_ns = now_ns;
       m_.nodes[k].seen = true;
       got_data_[k] = false;
+      cycles_since_accept_[k] = 0;
+    } else if (m_.nodes[k].seen) {
+      // Nothing new (lost, late or rejected): the last good value stands, its age is
+      // now_ns - last_rx_ns, and the supervisor's node deadline bounds the hold.
+      ++m_.nodes[k].held_cycles;
+      ++cycles_since_accept_[k];
     }
     if (got_heartbeat_[k]) {
       m_.nodes[k].last_heartbeat_ns = now_ns;
@@ -181,7 +257,8 @@ void CanRobotIo::read(std::int64_t now_ns, Measurements& m) noexcept {
   m_.hw_estop = hw_estop_;
   m_.rx_frames = rx_frames_;
   m_.rx_rejected = rx_rejected_;
-  rx_frames_ = rx_rejected_ = 0;
+  m_.rx_implausible = rx_implausible_;
+  rx_frames_ = rx_rejected_ = rx_implausible_ = 0;
   m_.t_ns = now_ns;
   m = m_;
 }

@@ -218,6 +218,7 @@ FirmwareConfig walk(const json& root) {
       c.buses.push_back(bc);
     }
   }
+  std::array<std::int64_t, 3> hold_deadline_ns{};  // per node kind (drive, imu, foot), 0: the default deadline
   {  // supervisor
     Obj s(o.at("supervisor"), "/supervisor");
     const double deadline_ms = s.num("node_deadline_ms", 0.1, 1000.0);
@@ -233,6 +234,20 @@ FirmwareConfig walk(const json& root) {
     c.preflight_s = s.num("preflight_s", 0.0, 10.0, 0.25);
     c.preflight_timeout_s = s.num("preflight_timeout_s", 0.1, 600.0, 5.0);
     c.limits.heartbeat_timeout_ns = static_cast<std::int64_t>(s.num("heartbeat_timeout_ms", 1.0, 10000.0, 250.0) * 1e6);
+    c.limits.foot_force_step_max_N = s.num("foot_force_step_max_N", 1.0, 1e5, 765.2);
+    c.limits.joint_jump_margin_rad = s.num("joint_jump_margin_rad", 0.0, 1.0, 0.01);
+    c.drive_cmd_timeout_syncs = static_cast<int>(s.integer("drive_cmd_timeout_syncs", 1, 40, 8));
+    // Per node kind, the cycles a lost, late or rejected sample is held before the node is stale:
+    // the kind's data deadline becomes (hold + 1.5) periods (a sample held h cycles is (h + 1) periods old).
+    if (s.has("hold_cycles")) {
+      Obj h(s.at("hold_cycles"), "/supervisor/hold_cycles");
+      for (int k = 0; k < 3; ++k) {
+        static constexpr const char* kKinds[3] = {"drive", "imu", "foot"};
+        const int cycles = static_cast<int>(h.integer(kKinds[k], 0, 400));
+        hold_deadline_ns[k] = static_cast<std::int64_t>((cycles + 1.5) * static_cast<double>(c.period_ns));
+      }
+      h.done();
+    }
     s.done();
     // Nodes below may override the deadline.
     for (auto& d : c.limits.node_deadline_ns) d = static_cast<std::int64_t>(deadline_ms * 1e6);
@@ -286,6 +301,8 @@ FirmwareConfig walk(const json& root) {
         throw Fail{p + "/kind", "unknown node kind \"" + kind + "\" (joint, imu, foot)"};
       }
       const std::size_t k = c.nodes.size();
+      const int kind_slot = nc.kind == NodeKind::kJoint ? 0 : (nc.kind == NodeKind::kImu ? 1 : 2);
+      if (hold_deadline_ns[kind_slot] > 0) c.limits.node_deadline_ns[k] = hold_deadline_ns[kind_slot];
       if (no.has("deadline_ms")) c.limits.node_deadline_ns[k] = static_cast<std::int64_t>(no.num("deadline_ms", 0.1, 1000.0) * 1e6);
       nc.deadline_ns = c.limits.node_deadline_ns[k];
       no.done();

@@ -42,7 +42,7 @@ Status FirmwareCycle::activate(std::int64_t now_ns) noexcept {
   stand_requested_ = false;
   saturations_ = 0;
   overruns_logged_ = 0;
-  rx_frames_ = rx_rejected_ = 0;
+  rx_frames_ = rx_rejected_ = rx_implausible_ = 0;
   preflight_ = {};
   mode_ = Mode::kBoot;
   ctrl_ = &zero_;
@@ -185,10 +185,12 @@ void FirmwareCycle::cycle(std::int64_t now_ns, const CycleTiming& timing) noexce
   // 1. read + decode
   m_.rx_frames = 0;
   m_.rx_rejected = 0;
+  m_.rx_implausible = 0;
   res_.io->read(now_ns, m_);
   m_.t_ns = now_ns;
   rx_frames_ += m_.rx_frames;
   rx_rejected_ += m_.rx_rejected;
+  rx_implausible_ += m_.rx_implausible;
 
   // 2. operator commands
   handle_commands(now_ns);
@@ -280,6 +282,7 @@ void FirmwareCycle::cycle(std::int64_t now_ns, const CycleTiming& timing) noexce
   snap_.log_dropped = res_.log != nullptr ? res_.log->dropped() : 0;
   snap_.rx_frames = rx_frames_;
   snap_.rx_rejected = rx_rejected_;
+  snap_.rx_implausible = rx_implausible_;
   snap_.torque_enabled = enable;
   snap_.degraded_rt = timing.degraded_rt;
   snap_.preflight_reason = static_cast<std::uint8_t>(preflight_.reason);

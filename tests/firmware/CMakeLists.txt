@@ -32,3 +32,10 @@ if(TARGET stride-sim AND TARGET stride-firmware)
             ${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json)
   set_tests_properties(firmware_two_process_test PROPERTIES LABELS integration TIMEOUT 120)
 endif()
+
+# The graded fault responses (firmware/README.md, "Fault responses"), one test per row.
+if(TARGET stride_firmware_core AND TARGET stride_simhost)
+  stride_add_gtest(firmware_graded_faults_test LABELS integration SOURCES graded_faults_test.cc
+    LIBS stride_firmware_core stride_simhost stride_drivers TIMEOUT 600)
+  target_compile_definitions(firmware_graded_faults_test PRIVATE ${_fw_cfg})
+endif()

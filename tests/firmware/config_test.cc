@@ -51,7 +51,10 @@ TEST(FirmwareConfig, DefaultLoads) {
   EXPECT_EQ(c.buses.size(), 4u);
   EXPECT_DOUBLE_EQ(c.v_des_mps, 0.56);
   EXPECT_EQ(c.limits.num_nodes, 15);
-  EXPECT_EQ(c.limits.node_deadline_ns[0], 7'500'000);
+  // Per node kind, lost samples are held hold_cycles (8) periods: deadline (8 + 1.5) periods.
+  EXPECT_EQ(c.limits.node_deadline_ns[0], 23'750'000);
+  EXPECT_EQ(c.drive_cmd_timeout_syncs, 8);
+  EXPECT_DOUBLE_EQ(c.limits.foot_force_step_max_N, 765.2);
   EXPECT_EQ(c.rt.priority, 80);
 }
 
@@ -201,7 +204,7 @@ TEST(FirmwareConfig, PerNodeDeadline) {
   auto r = fw::parse_config(j.dump(2), "f.json");
   ASSERT_TRUE(r.config) << r.error.message();
   EXPECT_EQ(r.config->limits.node_deadline_ns[12], 12'500'000);
-  EXPECT_EQ(r.config->limits.node_deadline_ns[11], 7'500'000);
+  EXPECT_EQ(r.config->limits.node_deadline_ns[11], 23'750'000);  // hold_cycles.drive = 8: (8 + 1.5) periods
   j["nodes"][12]["deadline_ms"] = 1.0;  // below one period
   r = fw::parse_config(j.dump(2), "f.json");
   ASSERT_FALSE(r.config);

@@ -149,6 +149,8 @@ struct Cause {
   std::function<void(Rig&)> inject;  // applied before the robot's answer to the last SYNC is read
   sv::Reason reason;
   int index;
+  // An impossible sample is rejected (held) once; the next one that confirms it is real and trips.
+  int confirm_cycles = 0;
 };
 
 class SupervisorCause : public ::testing::TestWithParam<Cause> {};
@@ -169,13 +171,19 @@ TEST_P(SupervisorCause, SafeStopInTheSameCycle) {
   rig.robot.step();
   const std::uint64_t before = rig.cycle.cycles();
   rig.cycle.cycle(rig.t_ns, rig.timing);
+  for (int k = 0; k < c.confirm_cycles; ++k) {
+    EXPECT_EQ(rig.cycle.mode(), Mode::kWalk) << c.name << ": a single impossible sample is rejected, not acted on";
+    rig.t_ns += rig.cfg.period_ns;
+    rig.robot.step();
+    rig.cycle.cycle(rig.t_ns, rig.timing);
+  }
   EXPECT_EQ(rig.cycle.mode(), Mode::kSafeStop) << c.name;
   const auto& trip = rig.cycle.supervisor().last_trip();
   EXPECT_EQ(trip.verdict.reason, c.reason) << c.name << ": " << sv::to_string(trip.verdict.reason);
   if (c.index >= 0) {
     EXPECT_EQ(trip.verdict.index, c.index) << c.name;
   }
-  EXPECT_EQ(trip.cycle, before + 1) << c.name;
+  EXPECT_EQ(trip.cycle, before + 1 + static_cast<std::uint64_t>(c.confirm_cycles)) << c.name;
   // The torque written in that same cycle is already the safe-stop torque (ramp starts at
   // the last command sent; never more than it).
   for (int j = 0; j < 12; ++j) EXPECT_LE(std::fabs(rig.cycle.last_commands().tau_Nm[j]), 5.0 + 1e-9) << c.name;
@@ -189,17 +197,17 @@ INSTANTIATE_TEST_SUITE_P(
         Cause{"estop_flag", [](Rig& r) { r.estop.store(true); }, sv::Reason::kEStop, -1},
         Cause{"bus_off", [](Rig& r) { r.robot.bus(2).off = true; }, sv::Reason::kBusOff, 2},
         Cause{"node_emcy", [](Rig& r) { r.robot.emcy_node = 7; }, sv::Reason::kNodeFault, 6},
-        Cause{"joint_limit", [](Rig& r) { r.robot.q_raw[1] = 1.2; }, sv::Reason::kJointLimit, 1},
+        Cause{"joint_limit", [](Rig& r) { r.robot.q_raw[1] = 1.2; }, sv::Reason::kJointLimit, 1, 1},
         Cause{"torque_limit_measured",
               [](Rig& r) { r.robot.tau_override[5] = true; r.robot.tau_meas[5] = 320.0; },
-              sv::Reason::kTorqueLimit, 5},
+              sv::Reason::kTorqueLimit, 5, 1},
         Cause{"torque_limit_commanded", [](Rig& r) { r.walk.out[2] = 400.0; }, sv::Reason::kTorqueLimit, 2},
         Cause{"non_finite_command",
               [](Rig& r) { r.walk.out[4] = std::numeric_limits<double>::quiet_NaN(); }, sv::Reason::kNonFinite,
               sv::kChTauCmd + 4},
-        Cause{"out_of_range_gyro", [](Rig& r) { r.robot.gyro[1] = 25.0; }, sv::Reason::kOutOfRange, sv::kChImuGyro},
+        Cause{"out_of_range_gyro", [](Rig& r) { r.robot.gyro[1] = 25.0; }, sv::Reason::kOutOfRange, sv::kChImuGyro, 1},
         Cause{"out_of_range_velocity", [](Rig& r) { r.robot.qd_raw[9] = 16.0; }, sv::Reason::kOutOfRange,
-              sv::kChJointQd + 9},
+              sv::kChJointQd + 9, 1},
         Cause{"tilt", [](Rig& r) { r.robot.quat = {std::cos(0.45), std::sin(0.45), 0.0, 0.0}; }, sv::Reason::kTilt, -1},
         Cause{"overruns", [](Rig& r) { r.timing.consecutive_overruns = 3; }, sv::Reason::kOverruns, -1},
         Cause{"controller_fault", [](Rig& r) { r.walk.status = stride::core::Status::kInfeasible; },
@@ -210,14 +218,14 @@ TEST(FirmwareCycle, StaleNodeTripsAtItsDeadlineExactly) {
   Rig rig;
   ASSERT_TRUE(rig.run_until(Mode::kStand));
   rig.run(5);
-  // The IMU (slot 12) stops answering. It was last read in the cycle at t_last; the
-  // deadline is 7.5 ms = 3 periods, so the cycle at t_last + 10 ms is the first past it.
+  // The IMU (slot 12) stops answering. It was last read in the cycle at t_last; its samples
+  // are held 8 cycles (hold_cycles.imu, deadline 23.75 ms), so t_last + 25 ms is the first past it.
   rig.cycle.cycle(rig.t_ns, rig.timing);  // reads the IMU's last answer
   rig.t_ns += rig.cfg.period_ns;
   const std::uint64_t last_fresh = rig.cycle.cycles();
   rig.robot.silent[12] = true;
   rig.robot.step();
-  for (int k = 1; k <= 3; ++k) {
+  for (int k = 1; k <= 9; ++k) {
     rig.run();
     EXPECT_EQ(rig.cycle.mode(), Mode::kStand) << "cycle " << k;
   }
@@ -226,8 +234,8 @@ TEST(FirmwareCycle, StaleNodeTripsAtItsDeadlineExactly) {
   const auto& trip = rig.cycle.supervisor().last_trip();
   EXPECT_EQ(trip.verdict.reason, sv::Reason::kNodeStale);
   EXPECT_EQ(trip.verdict.index, 12);
-  EXPECT_EQ(trip.cycle, last_fresh + 4);
-  EXPECT_NEAR(trip.verdict.value, 10e-3, 1e-9);
+  EXPECT_EQ(trip.cycle, last_fresh + 10);
+  EXPECT_NEAR(trip.verdict.value, 25e-3, 1e-9);
 }
 
 TEST(FirmwareCycle, SafeStopRampsDownThenDamps) {

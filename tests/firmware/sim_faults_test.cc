@@ -124,8 +124,9 @@ TEST(SimFaults, SilentNodeIsStale) {
   const auto& v = rig.cycle.supervisor().last_trip().verdict;
   EXPECT_EQ(v.reason, sv::Reason::kNodeStale);
   EXPECT_EQ(v.index, 3);  // L_KNEE is node 4, slot 3 of the configuration
-  EXPECT_GT(v.value, 7.5e-3);  // past its deadline
-  EXPECT_LE(v.value, 10.0e-3 + 1e-9);  // ... by at most one period: tripped in the first cycle past it
+  const double deadline_s = static_cast<double>(rig.cfg.limits.node_deadline_ns[3]) * 1e-9;  // hold_cycles.drive
+  EXPECT_GT(v.value, deadline_s);  // past its deadline
+  EXPECT_LE(v.value, deadline_s + 2.5e-3 + 1e-9);  // ... by at most one period: tripped in the first cycle past it
 }
 
 TEST(SimFaults, DriveFaultEmergency) {
@@ -136,11 +137,12 @@ TEST(SimFaults, DriveFaultEmergency) {
   EXPECT_EQ(v.index, 6);
 }
 
-TEST(SimFaults, SensorFaultEmergency) {
+TEST(SimFaults, SensorFaultPastTheHoldBoundIsStale) {
+  // A sensor's fault is a dropout: its data is held up to the hold bound, then stale.
   SimRig rig(scenario(R"({"t_s": 1.0, "duration_s": 0.2, "type": "sensor_fault", "node": "IMU"})"));
   ASSERT_GT(rig.run_until_safe_stop(2.0), 0u);
   const auto& v = rig.cycle.supervisor().last_trip().verdict;
-  EXPECT_EQ(v.reason, sv::Reason::kNodeFault);
+  EXPECT_EQ(v.reason, sv::Reason::kNodeStale);
   EXPECT_EQ(v.index, 12);
 }
 
@@ -167,8 +169,8 @@ TEST(SimFaults, FirmwareSideBusOff) {
 }
 
 TEST(SimFaults, LossAndCorruptionAreStaleNotUndefined) {
-  // 30 % loss on bus 0: some node misses its deadline; corrupted frames are rejected and counted.
-  SimRig rig(scenario(R"({"t_s": 1.0, "duration_s": 1.0, "type": "bus", "bus": 0, "loss_rate": 0.3, "corrupt_rate": 0.1})"));
+  // 80 % loss on bus 0: some node misses its hold bound; corrupted frames are rejected and counted.
+  SimRig rig(scenario(R"({"t_s": 1.0, "duration_s": 1.0, "type": "bus", "bus": 0, "loss_rate": 0.8, "corrupt_rate": 0.1})"));
   ASSERT_GT(rig.run_until_safe_stop(2.5), 0u);
   EXPECT_EQ(rig.cycle.supervisor().last_trip().verdict.reason, sv::Reason::kNodeStale);
 }

@@ -288,3 +288,56 @@ TEST(Supervisor, NoHeap) {
   EXPECT_EQ(guard.allocations(), 0u);
   EXPECT_FALSE(s.tripped());
 }
+
+namespace {
+
+// Sample plausibility: what is rejected (held, counted) instead of being acted on.
+TEST(SamplePlausibility, JointJumpBeyondItsVelocityLimit) {
+  const sv::SupervisorLimits l = limits();
+  const double dt = 2.5e-3;
+  const double step_max = l.joints[0].qd_max_radps * dt + l.joint_jump_margin_rad;
+  const sv::JointSample prev{0.3, 0.0, 0.0};
+  EXPECT_TRUE(sv::joint_sample_plausible(l, 0, prev, {0.3 + 0.9 * step_max, 1.0, 10.0}, dt));
+  EXPECT_FALSE(sv::joint_sample_plausible(l, 0, prev, {0.3 + 1.1 * step_max, 1.0, 10.0}, dt));
+  // Two periods since the last accepted sample allow twice the motion.
+  EXPECT_TRUE(sv::joint_sample_plausible(l, 0, prev, {0.3 + 1.1 * step_max, 1.0, 10.0}, 2 * dt));
+  // Velocity or torque beyond the limits, or non-finite: rejected.
+  EXPECT_FALSE(sv::joint_sample_plausible(l, 0, prev, {0.3, l.joints[0].qd_max_radps * 1.01, 0.0}, dt));
+  EXPECT_FALSE(sv::joint_sample_plausible(l, 0, prev, {0.3, 0.0, l.joints[0].tau_max_Nm * 1.01}, dt));
+  EXPECT_FALSE(sv::joint_sample_plausible(l, 0, prev, {std::nan(""), 0.0, 0.0}, dt));
+  EXPECT_FALSE(sv::joint_sample_plausible(l, sv::kNumJoints, prev, prev, dt));
+  // A second sample consistent with the rejected one confirms it (a real fast motion).
+  const sv::JointSample far{0.3 + 2 * step_max, 0.0, 0.0};
+  EXPECT_TRUE(sv::joint_sample_confirms(l, 0, far, {far.q_rad + 0.5 * step_max, 0.0, 0.0}, dt));
+  EXPECT_FALSE(sv::joint_sample_confirms(l, 0, far, prev, dt));
+}
+
+TEST(SamplePlausibility, NonUnitQuaternion) {
+  const sv::SupervisorLimits l = limits();
+  EXPECT_TRUE(sv::quat_plausible(l, {1.0, 0.0, 0.0, 0.0}));
+  EXPECT_TRUE(sv::quat_plausible(l, {std::sqrt(0.5), 0.0, std::sqrt(0.5), 0.0}));
+  EXPECT_FALSE(sv::quat_plausible(l, {1.0 + 2 * l.quat_norm_tol, 0.0, 0.0, 0.0}));
+  EXPECT_FALSE(sv::quat_plausible(l, {0.0, 0.0, 0.0, 0.0}));
+  EXPECT_FALSE(sv::quat_plausible(l, {std::numeric_limits<double>::infinity(), 0.0, 0.0, 0.0}));
+}
+
+TEST(SamplePlausibility, FootForceStepBeyondTheRobotsWeight) {
+  const sv::SupervisorLimits l = limits();
+  EXPECT_NEAR(l.foot_force_step_max_N, 78.0 * 9.81, 0.1);
+  EXPECT_TRUE(sv::foot_sample_plausible(l, 0.0, 700.0));
+  EXPECT_FALSE(sv::foot_sample_plausible(l, 0.0, 800.0));
+  EXPECT_FALSE(sv::foot_sample_plausible(l, 400.0, l.foot_force_max_N + 1.0));
+  EXPECT_FALSE(sv::foot_sample_plausible(l, 0.0, std::nan("")));
+  EXPECT_TRUE(sv::foot_sample_confirms(l, 1200.0, 1250.0));
+  EXPECT_FALSE(sv::foot_sample_confirms(l, 1200.0, 300.0));
+}
+
+TEST(SamplePlausibility, ImuRanges) {
+  const sv::SupervisorLimits l = limits();
+  EXPECT_TRUE(sv::imu_sample_plausible(l, {0.1, 0.2, 0.3}, {0.0, 0.0, 9.81}));
+  EXPECT_FALSE(sv::imu_sample_plausible(l, {l.gyro_max_radps * 1.01, 0.0, 0.0}, {0.0, 0.0, 9.81}));
+  EXPECT_FALSE(sv::imu_sample_plausible(l, {0.0, 0.0, 0.0}, {0.0, 0.0, l.acc_max_mps2 * 1.01}));
+  EXPECT_FALSE(sv::validate([] { auto x = limits(); x.foot_force_step_max_N = 0.0; return x; }()) == stride::core::Status::kOk);
+}
+
+}  // namespace

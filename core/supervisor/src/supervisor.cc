@@ -162,9 +162,51 @@ Status validate(const SupervisorLimits& lim) noexcept {
   }
   if (!(lim.tau_cmd_trip_factor >= 1.0) || !(lim.gyro_max_radps > 0.0) || !(lim.acc_max_mps2 > 0.0) ||
       !(lim.quat_norm_tol > 0.0) || !(lim.foot_force_min_N < lim.foot_force_max_N) || !(lim.tilt_max_rad > 0.0) ||
-      lim.max_consecutive_overruns == 0 || lim.heartbeat_timeout_ns <= 0)
+      lim.max_consecutive_overruns == 0 || lim.heartbeat_timeout_ns <= 0 || !(lim.foot_force_step_max_N > 0.0) ||
+      !(lim.joint_jump_margin_rad >= 0.0))
     return Status::kInvalidArgument;
   return Status::kOk;
+}
+
+bool joint_sample_plausible(const SupervisorLimits& lim, int joint, const JointSample& prev, const JointSample& s,
+                            double dt_s) noexcept {
+  if (joint < 0 || joint >= kNumJoints) return false;
+  const JointLimits& jl = lim.joints[joint];
+  if (!std::isfinite(s.q_rad) || !std::isfinite(s.qd_radps) || !std::isfinite(s.tau_Nm)) return false;
+  if (std::fabs(s.qd_radps) > jl.qd_max_radps || std::fabs(s.tau_Nm) > jl.tau_max_Nm) return false;
+  return std::fabs(s.q_rad - prev.q_rad) <= jl.qd_max_radps * dt_s + lim.joint_jump_margin_rad;
+}
+
+bool joint_sample_confirms(const SupervisorLimits& lim, int joint, const JointSample& pending, const JointSample& s,
+                           double dt_s) noexcept {
+  if (joint < 0 || joint >= kNumJoints) return false;
+  if (!std::isfinite(s.q_rad) || !std::isfinite(s.qd_radps) || !std::isfinite(s.tau_Nm)) return false;
+  return std::fabs(s.q_rad - pending.q_rad) <= lim.joints[joint].qd_max_radps * dt_s + lim.joint_jump_margin_rad;
+}
+
+bool quat_plausible(const SupervisorLimits& lim, const std::array<double, 4>& q) noexcept {
+  for (double v : q)
+    if (!std::isfinite(v)) return false;
+  const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  return std::fabs(norm - 1.0) <= lim.quat_norm_tol;
+}
+
+bool foot_sample_plausible(const SupervisorLimits& lim, double fz_prev_N, double fz_N) noexcept {
+  if (!std::isfinite(fz_N) || fz_N < lim.foot_force_min_N || fz_N > lim.foot_force_max_N) return false;
+  return std::fabs(fz_N - fz_prev_N) <= lim.foot_force_step_max_N;
+}
+
+bool foot_sample_confirms(const SupervisorLimits& lim, double fz_pending_N, double fz_N) noexcept {
+  return std::isfinite(fz_N) && std::fabs(fz_N - fz_pending_N) <= lim.foot_force_step_max_N;
+}
+
+bool imu_sample_plausible(const SupervisorLimits& lim, const std::array<double, 3>& gyro_radps,
+                          const std::array<double, 3>& acc_mps2) noexcept {
+  for (double v : gyro_radps)
+    if (!std::isfinite(v) || std::fabs(v) > lim.gyro_max_radps) return false;
+  for (double v : acc_mps2)
+    if (!std::isfinite(v) || std::fabs(v) > lim.acc_max_mps2) return false;
+  return true;
 }
 
 Verdict Supervisor::update(const SupervisorInputs& in, std::uint64_t cycle) noexcept {

@@ -51,6 +51,9 @@ class CanRobotIo final : public RobotIo {
   void drain() noexcept;
   void apply(const stride::drivers::CanFrame& f) noexcept;
   [[nodiscard]] bool step_complete() const noexcept;
+  [[nodiscard]] double period_s(std::uint32_t cycles) const noexcept;
+  void accept(int slot) noexcept;  ///< a sample taken: the node is fresh this cycle
+  void reject(int slot) noexcept;  ///< an implausible sample: counted, held, kept to be confirmed
 
   const FirmwareConfig* cfg_ = nullptr;
   std::array<stride::drivers::CanBus*, kMaxBuses> buses_{};
@@ -63,6 +66,15 @@ class CanRobotIo final : public RobotIo {
   std::array<std::uint8_t, kMaxNodes> node_sync_{};  ///< sync counter of each node's last data
   std::array<std::uint8_t, kMaxNodes> step_mask_{};  ///< frames seen for node_sync_ (lockstep completeness)
   std::array<stride::drivers::proto::DriveState, kNumJoints> drive_state_{};
+  // Sample plausibility: the last accepted sample's age, and a rejected sample kept to be
+  // confirmed by the next one (two consistent samples in a row are real).
+  std::array<std::uint32_t, kMaxNodes> cycles_since_accept_{};
+  std::array<bool, kMaxNodes> accepted_once_{};
+  std::array<bool, kMaxNodes> pending_valid_{};
+  std::array<stride::core::supervisor::JointSample, kMaxNodes> pending_joint_{};
+  std::array<double, kMaxNodes> pending_fz_N_{};
+  std::array<bool, kMaxNodes> sensor_fault_{};   ///< an IMU / foot node reported a sensor fault: data held
+  std::uint32_t rx_implausible_ = 0;
   stride::drivers::proto::CodecCounters codec_{};
   std::uint32_t rx_frames_ = 0;
   std::uint32_t rx_rejected_ = 0;

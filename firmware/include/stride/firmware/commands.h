@@ -54,6 +54,7 @@ struct StatusSnapshot {
   std::uint64_t log_dropped = 0;
   std::uint64_t rx_frames = 0;
   std::uint64_t rx_rejected = 0;
+  std::uint64_t rx_implausible = 0;  ///< samples rejected as physically impossible (held), since activation
   bool torque_enabled = false;
   bool degraded_rt = false;       ///< RT setup was not fully permitted
   std::uint8_t preflight_reason = 0;  ///< last preflight failure (supervisor::Reason)

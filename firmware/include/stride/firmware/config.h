@@ -142,6 +142,9 @@ struct FirmwareConfig {
   double safe_stop_ramp_s = 0.5;      ///< torque ramp-down time in safe stop
   double preflight_s = 0.25;          ///< preflight must pass continuously this long
   double preflight_timeout_s = 5.0;   ///< preflight failing this long: stays refused, logs why
+  /// A drive holds its last command for this many SYNCs without a fresh one, then damps and
+  /// sends EMCY: a dead master is safe after this many periods ("supervisor", 1..40).
+  int drive_cmd_timeout_syncs = 8;
   stride::core::supervisor::SupervisorLimits limits{};  ///< built from the file
   std::string control_socket = "/run/stride/ctl.sock";
   std::string log_path = "stride-firmware.log";

@@ -121,6 +121,7 @@ class FirmwareCycle {
   std::uint64_t overruns_logged_ = 0;
   std::uint64_t rx_frames_ = 0;
   std::uint64_t rx_rejected_ = 0;
+  std::uint64_t rx_implausible_ = 0;
   CycleTiming timing_{};
 };
 

@@ -35,6 +35,7 @@ struct Measurements {
   bool hw_estop = false;                              ///< a hardware e-stop seen on a bus
   std::uint32_t rx_frames = 0;                        ///< frames read this cycle
   std::uint32_t rx_rejected = 0;                      ///< malformed / unknown frames this cycle
+  std::uint32_t rx_implausible = 0;                   ///< decoded samples rejected as implausible this cycle (held)
 };
 
 /// What the cycle sends.

@@ -64,6 +64,8 @@ struct NodeHealth {
   bool emcy = false;            ///< the node reported an emergency since activation
   std::int64_t last_heartbeat_ns = 0;  ///< monotonic time of the node's last heartbeat
   bool heartbeat_seen = false;         ///< a heartbeat arrived since activation (preflight needs it)
+  std::uint32_t held_cycles = 0;       ///< cycles without new data since activation (a held value was used)
+  std::uint32_t rejected = 0;          ///< implausible samples rejected since activation (treated as lost)
 };
 
 /// Per-joint-drive limits. Angles in the joint's calibrated frame.
@@ -91,6 +93,11 @@ struct SupervisorLimits {
   std::uint32_t max_consecutive_overruns = 3;  ///< this many overruns in a row trip
   int num_buses = 1;                   ///< buses watched for bus-off, <= kMaxBuses
   std::int64_t heartbeat_timeout_ns = 500'000'000;  ///< preflight: every node's heartbeat younger than this
+  /// Sample plausibility (reject, do not act): a foot force stepping by more than this between
+  /// samples (the robot's weight, 78 kg * g) is not physical.
+  double foot_force_step_max_N = 765.2;
+  /// A joint may move at most qd_max_radps * dt + this between samples (quantisation, jitter).
+  double joint_jump_margin_rad = 0.01;
 };
 
 /// Everything the checks look at, gathered by the firmware each cycle.
@@ -135,6 +142,33 @@ struct Verdict {
 
 /// Validates a limits set (counts in range, deadlines positive, min < max).
 [[nodiscard]] Status validate(const SupervisorLimits& limits) noexcept;
+
+/// One joint drive sample, calibrated.
+struct JointSample {
+  double q_rad = 0.0;
+  double qd_radps = 0.0;
+  double tau_Nm = 0.0;
+};
+
+/// Whether a joint sample is physically possible `dt_s` after the last accepted one: finite,
+/// |qd| and |tau| within the joint's limits, and q within qd_max * dt (+ margin) of `prev`.
+/// A sample that fails is rejected (held, counted) instead of being acted on. Pure; RT-safe.
+[[nodiscard]] bool joint_sample_plausible(const SupervisorLimits& limits, int joint, const JointSample& prev,
+                                          const JointSample& s, double dt_s) noexcept;
+/// Whether a joint sample continues a rejected one (finite, q within one period's motion of it):
+/// two consistent samples in a row are real, however implausible, and are passed to the checks.
+[[nodiscard]] bool joint_sample_confirms(const SupervisorLimits& limits, int joint, const JointSample& pending,
+                                         const JointSample& s, double dt_s) noexcept;
+/// Whether an orientation quaternion is a rotation (finite, | |q| - 1 | <= quat_norm_tol).
+[[nodiscard]] bool quat_plausible(const SupervisorLimits& limits, const std::array<double, 4>& q_wxyz) noexcept;
+/// Whether a foot normal force is possible after `fz_prev_N`: finite, in range, and stepping
+/// by at most foot_force_step_max_N.
+[[nodiscard]] bool foot_sample_plausible(const SupervisorLimits& limits, double fz_prev_N, double fz_N) noexcept;
+/// Whether a foot force continues a rejected one (finite, within a step of it).
+[[nodiscard]] bool foot_sample_confirms(const SupervisorLimits& limits, double fz_pending_N, double fz_N) noexcept;
+/// Whether an IMU rate / specific-force sample is finite and within the plausible ranges.
+[[nodiscard]] bool imu_sample_plausible(const SupervisorLimits& limits, const std::array<double, 3>& gyro_radps,
+                                        const std::array<double, 3>& acc_mps2) noexcept;
 
 /// The latched trip: the first verdict that tripped, with when it happened.
 struct Trip {
