@@ -301,9 +301,8 @@ TEST(SamplePlausibility, JointJumpBeyondItsVelocityLimit) {
   EXPECT_FALSE(sv::joint_sample_plausible(l, 0, prev, {0.3 + 1.1 * step_max, 1.0, 10.0}, dt));
   // Two periods since the last accepted sample allow twice the motion.
   EXPECT_TRUE(sv::joint_sample_plausible(l, 0, prev, {0.3 + 1.1 * step_max, 1.0, 10.0}, 2 * dt));
-  // Velocity or torque beyond the limits, or non-finite: rejected.
-  EXPECT_FALSE(sv::joint_sample_plausible(l, 0, prev, {0.3, l.joints[0].qd_max_radps * 1.01, 0.0}, dt));
-  EXPECT_FALSE(sv::joint_sample_plausible(l, 0, prev, {0.3, 0.0, l.joints[0].tau_max_Nm * 1.01}, dt));
+  // Velocity or torque beyond the limits are the supervisor's (a trip), not a rejection; non-finite is rejected.
+  EXPECT_TRUE(sv::joint_sample_plausible(l, 0, prev, {0.3, l.joints[0].qd_max_radps * 1.01, 0.0}, dt));
   EXPECT_FALSE(sv::joint_sample_plausible(l, 0, prev, {std::nan(""), 0.0, 0.0}, dt));
   EXPECT_FALSE(sv::joint_sample_plausible(l, sv::kNumJoints, prev, prev, dt));
   // A second sample consistent with the rejected one confirms it (a real fast motion).

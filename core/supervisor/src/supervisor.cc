@@ -173,7 +173,6 @@ bool joint_sample_plausible(const SupervisorLimits& lim, int joint, const JointS
   if (joint < 0 || joint >= kNumJoints) return false;
   const JointLimits& jl = lim.joints[joint];
   if (!std::isfinite(s.q_rad) || !std::isfinite(s.qd_radps) || !std::isfinite(s.tau_Nm)) return false;
-  if (std::fabs(s.qd_radps) > jl.qd_max_radps || std::fabs(s.tau_Nm) > jl.tau_max_Nm) return false;
   return std::fabs(s.q_rad - prev.q_rad) <= jl.qd_max_radps * dt_s + lim.joint_jump_margin_rad;
 }
 

@@ -151,7 +151,8 @@ struct JointSample {
 };
 
 /// Whether a joint sample is physically possible `dt_s` after the last accepted one: finite,
-/// |qd| and |tau| within the joint's limits, and q within qd_max * dt (+ margin) of `prev`.
+/// and q within qd_max * dt (+ margin) of `prev`. (|qd| and |tau| beyond their limits are
+/// the supervisor's checks: a trip, as a real fall shows them first.)
 /// A sample that fails is rejected (held, counted) instead of being acted on. Pure; RT-safe.
 [[nodiscard]] bool joint_sample_plausible(const SupervisorLimits& limits, int joint, const JointSample& prev,
                                           const JointSample& s, double dt_s) noexcept;
