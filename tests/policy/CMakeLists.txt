@@ -7,7 +7,7 @@ stride_add_gtest(policy_standing_test LABELS unit SOURCES standing_test.cc LIBS 
 # The point-mass walker and the proofs on the real default tables (embedded blobs).
 if(TARGET stride_tables_blobs)
   stride_add_gtest(policy_walker_test LABELS integration SOURCES walker_test.cc
-    LIBS stride_core_policy stride_tables_blobs TIMEOUT 900)
+    LIBS stride_pointmass stride_core_policy stride_tables_blobs TIMEOUT 900)
   stride_add_gtest(policy_coordinator_golden_test LABELS unit SOURCES coordinator_golden_test.cc
     LIBS stride_core_policy stride_tables_blobs)
   target_compile_definitions(policy_coordinator_golden_test PRIVATE

@@ -25,12 +25,12 @@
 #include "stride/core/policy/policy_tables.h"
 #include "stride/core/policy/standing.h"
 #include "stride/tables/blobs.h"
-#include "walker.h"
+#include "stride/pointmass/walker.h"
 
 namespace {
 using namespace stride::core;
 using namespace stride::core::policy;
-using stride::test::PointMassWalker;
+using stride::pointmass::PointMassWalker;
 
 // The default tables: the embedded blobs, or (for tuning experiments) every
 // *.stbl in $STRIDE_POLICY_TABLE_DIR, e.g. written by `stride-dp solve`.
@@ -108,7 +108,7 @@ void run_until(PointMassWalker& w, double t_end) {
 std::string speeds_str(const PointMassWalker& w) {
   std::string r;
   char b[64];
-  for (auto [t, v] : stride::test::step_speeds(w)) {
+  for (auto [t, v] : stride::pointmass::step_speeds(w)) {
     std::snprintf(b, sizeof b, "%.2f:%.3f ", t, v);
     r += b;
   }
@@ -119,12 +119,12 @@ TEST(Walker, WalksFromRestToVdesWithin3sAndHoldsWithin5Percent) {
   REQUIRE_TABLES();
   const double v_des = 0.56;
   PointMassWalker w(real().c);
-  w.sagittal_index = real().c.sagittal_index_for(v_des);
-  ASSERT_NEAR(real().c.sagittal_v_des(w.sagittal_index), v_des, 1e-3);
+  w.v_des_mps = v_des;
   run_until(w, 10.0);
+  ASSERT_NEAR(real().c.sagittal_v_des(w.gait().sagittal_index), v_des, 1e-3);
   maybe_dump(w, "walk_from_rest");
   ASSERT_FALSE(w.s.fallen) << "fell at t = " << w.s.t_s << "; steps " << w.s.steps << "; " << speeds_str(w);
-  const auto sp = stride::test::step_speeds(w);
+  const auto sp = stride::pointmass::step_speeds(w);
   ASSERT_GT(sp.size(), 10u);
   int checked = 0;
   for (auto [t, v] : sp) {
@@ -169,9 +169,9 @@ TEST(Walker, ChangesSpeedWhenTheSagittalTableIsSwitched) {
   PointMassWalker w(real().c);
   const double v[3] = {0.63, 0.25, 0.5};
   const double t_switch[3] = {0.0, 5.0, 10.0};
-  w.sagittal_index = real().c.sagittal_index_for(v[0]);
+  w.v_des_mps = v[0];
   for (int k = 0; k < 3; ++k) {
-    w.sagittal_index = real().c.sagittal_index_for(v[k]);  // mid-step, no transition logic
+    w.v_des_mps = v[k];  // mid-step, no transition logic
     run_until(w, t_switch[k] + 5.0);
     if (w.s.fallen) maybe_dump(w, "speed_switch");
     ASSERT_FALSE(w.s.fallen) << (w.s.stalled ? "stalled in double support at " : "fell at ") << w.s.t_s
@@ -200,7 +200,7 @@ TEST_P(WalkerPush, RecoversA038mpsLateralVelocityChange) {
   const double dir = std::get<1>(GetParam()) == 0 ? 1.0 : -1.0;  // +1 = to the left
   const double v_des = 0.56;
   PointMassWalker w(real().c);
-  w.sagittal_index = real().c.sagittal_index_for(v_des);
+  w.v_des_mps = v_des;
   run_until(w, 4.0);
   ASSERT_FALSE(w.s.fallen);
   // Wait for the phase of the step.
@@ -222,7 +222,8 @@ TEST_P(WalkerPush, RecoversA038mpsLateralVelocityChange) {
   w.push(0.0, dir * 0.38);  // 30 N s on 78 kg
   run_until(w, t_push + 5.0);
   maybe_dump(w, "push_p" + std::to_string(phase) + (dir > 0 ? "_left" : "_right"));
-  ASSERT_FALSE(w.s.fallen) << "fell at " << w.s.t_s << " after a push at " << t_push;
+  ASSERT_FALSE(w.s.fallen) << "fell at " << w.s.t_s << " after a push at " << t_push << " (gait status "
+                           << to_string(w.s.fault) << (w.s.stalled ? ", stalled in double support)" : ")");
   // Recovered: still walking 5 s later, at about the gait it had before the push
   // (the walk may settle on a neighbouring limit cycle: speed within 15 %, step
   // width within 6 cm).
@@ -245,7 +246,7 @@ TEST(Walker, LateralPushMakesCoronalPreferEarlierTouchdownAndCoordinatedWiderEar
   REQUIRE_TABLES();
   const Coordinator& c = real().c;
   PointMassWalker w(c);
-  w.sagittal_index = c.sagittal_index_for(0.56);
+  w.v_des_mps = 0.56;
   run_until(w, 4.0);
   const std::size_t n_lo = w.liftoff_times.size();
   while (w.liftoff_times.size() == n_lo && w.step()) {
@@ -313,9 +314,17 @@ TEST(Walker, DecisionsOnRealTablesWithinOnePercentOfBruteForce) {
   std::vector<CoordinatorInputs> pool;
   {
     PointMassWalker w(c);
-    w.sagittal_index = c.sagittal_index_for(0.56);
+    w.v_des_mps = 0.56;
     while (static_cast<int>(pool.size()) < kWalkStates && w.step())
-      if (w.s.phase == Phase::kSingleSupport && (w.log.size() % 3) == 0) pool.push_back(w.inputs());
+      if (w.s.phase == Phase::kSingleSupport && (w.log.size() % 3) == 0) {
+        // The gait's walking states without its search bounds (the x_td latch, the
+        // reach bound): the brute force minimises over the free grid.
+        CoordinatorInputs in = w.inputs();
+        in.latch_x_td_below_s = 0.0;
+        in.latched_x_td_valid = false;
+        in.max_step_ahead_of_com_m = 0.0;
+        pool.push_back(in);
+      }
     ASSERT_FALSE(w.s.fallen);
     ASSERT_EQ(static_cast<int>(pool.size()), kWalkStates);
   }
@@ -377,7 +386,7 @@ TEST(Walker, DecisionsOnRealTablesWithinOnePercentOfBruteForce) {
 TEST(Walker, WholeWalkAllocatesNothing) {
   REQUIRE_TABLES();
   PointMassWalker w(real().c);
-  w.sagittal_index = real().c.sagittal_index_for(0.56);
+  w.v_des_mps = 0.56;
   w.log.reserve(5000);
   w.touchdown_times.reserve(100);
   w.touchdown_cx.reserve(100);
@@ -401,7 +410,7 @@ TEST(Walker, PrefetchChangesNoOutput) {
   ASSERT_EQ(Coordinator::build(real().walking, with, &a), Status::kOk);
   ASSERT_EQ(Coordinator::build(real().walking, without, &b), Status::kOk);
   PointMassWalker w(a);
-  w.sagittal_index = a.sagittal_index_for(0.56);
+  w.v_des_mps = 0.56;
   CoordinatorWorkspace wsa, wsb;
   CoordinatorOutputs oa, ob;
   int compared = 0, single = 0;

@@ -30,9 +30,8 @@ foreach(_exe stride-experiment stride-demo)
 
 endforeach()
 
-# stride-pointmass: the DEVELOPMENT STAND-IN (point-mass walker + the real
-# coordinator), no Simbody, no firmware. Uses tests/policy/walker.h read-only.
+# stride-pointmass: the DEVELOPMENT STAND-IN (the point-mass walker of
+# tools/pointmass on the core gait + the real coordinator), no Simbody, no firmware.
 add_executable(stride-pointmass ${_exp_dir}/pointmass_main.cc)
-target_include_directories(stride-pointmass PRIVATE ${PROJECT_SOURCE_DIR}/tests/policy)
-target_link_libraries(stride-pointmass PRIVATE stride_core_policy stride_tables_blobs CLI11::CLI11
+target_link_libraries(stride-pointmass PRIVATE stride_pointmass stride_core_policy stride_tables_blobs CLI11::CLI11
   nlohmann_json::nlohmann_json stride_warnings)

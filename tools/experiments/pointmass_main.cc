@@ -1,6 +1,6 @@
 // stride-pointmass: DEVELOPMENT STAND-IN, NOT THE ROBOT. The point-mass walker of
-// tests/policy/walker.h (LIPM CoM + ideal point swing foot, 400 Hz) driven by the
-// real ICS coordinator (core/policy) on the embedded tables. It gives the walking
+// tools/pointmass (LIPM CoM + ideal point feet, 400 Hz) stepped by the core gait
+// (core/gait) with the real ICS coordinator (core/policy) on the embedded tables. It gives the walking
 // experiments' plots (Figs 2, 4, 5, 7 style) and the push sweep their shape while the
 // firmware has no walking controller; every output says "point-mass stand-in".
 // Pushes are velocity changes J / m applied at once (not 0.1 s forces on a body).
@@ -18,7 +18,7 @@
 #include "stride/core/policy/coordinator.h"
 #include "stride/core/policy/policy_tables.h"
 #include "stride/tables/blobs.h"
-#include "walker.h"  // tests/policy/walker.h (the policy helper's test support, used read-only)
+#include "stride/pointmass/walker.h"
 
 namespace cp = stride::core::policy;
 using stride::core::Status;
@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "stride-pointmass: coordinator did not build\n");
     return 3;
   }
-  auto walker = std::make_unique<stride::test::PointMassWalker>(coord);
+  auto walker = std::make_unique<stride::pointmass::PointMassWalker>(coord);
   auto& w = *walker;
   const double m = coord.config().mass_kg;
   int left_liftoffs = 0;
@@ -84,7 +84,7 @@ int main(int argc, char** argv) {
   long cyc = 0;
   while (w.s.t_s < duration && !w.s.fallen) {
     while (si < sched.size() && sched[si].first <= w.s.t_s + 1e-9) v_des = sched[si++].second;
-    w.sagittal_index = coord.sagittal_index_for(v_des);
+    w.v_des_mps = v_des;
     if (!w.step()) break;
     ++cyc;
     // Left lift-off: the left foot leaves the ground (the stance is then the right foot).
@@ -102,13 +102,13 @@ int main(int argc, char** argv) {
       pushed_t = w.s.t_s;
     }
     if (pushed && !fig4_done && w.s.t_s >= pushed_t + fig4_after && w.s.phase == cp::Phase::kSingleSupport &&
-        w.out.num_samples > 0) {
+        w.out().num_samples > 0) {
       fig4 = "t_td_s,total,sagittal,coronal,swing_x,swing_y,swing_z,x_td_m,y_td_m\n";
       char b[256];
-      for (int k = 0; k < w.out.num_samples; ++k) {
-        std::snprintf(b, sizeof b, "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4f,%.4f\n", w.out.t_s[k], w.out.total_value[k],
-                      w.out.v_sagittal[k], w.out.v_coronal[k], w.out.v_swing_x[k], w.out.v_swing_y[k],
-                      w.out.v_swing_z[k], w.out.x_td_star_m[k], w.out.y_td_star_m[k]);
+      for (int k = 0; k < w.out().num_samples; ++k) {
+        std::snprintf(b, sizeof b, "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4f,%.4f\n", w.out().t_s[k], w.out().total_value[k],
+                      w.out().v_sagittal[k], w.out().v_coronal[k], w.out().v_swing_x[k], w.out().v_swing_y[k],
+                      w.out().v_swing_z[k], w.out().x_td_star_m[k], w.out().y_td_star_m[k]);
         fig4 += b;
       }
       fig4_done = true;
@@ -117,14 +117,14 @@ int main(int argc, char** argv) {
       char b[512];
       std::snprintf(b, sizeof b, "%.4f,%d,%d,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.4f,%.4f,%.4f,%.3f,%.5g,%.5g,%.5g,%.5g,%.5g\n",
                     w.s.t_s, static_cast<int>(w.s.phase), static_cast<int>(w.s.stance), w.s.c_w[0], w.s.c_w[1],
-                    w.s.cdot_w[0], w.s.cdot_w[1], w.s.stance_w[0], w.s.stance_w[1], w.s.swing_w[0], w.s.swing_w[1],
-                    w.s.swing_w[2], w.out.t_decision_s, w.out.x_td_m, w.out.y_td_m, v_des, w.out.values.sagittal,
-                    w.out.values.coronal, w.out.values.swing_x, w.out.values.swing_y, w.out.values.swing_z);
+                    w.s.cdot_w[0], w.s.cdot_w[1], w.s.stance_w()[0], w.s.stance_w()[1], w.s.swing_w()[0], w.s.swing_w()[1],
+                    w.s.swing_w()[2], w.out().t_decision_s, w.out().x_td_m, w.out().y_td_m, v_des, w.out().values.sagittal,
+                    w.out().values.coronal, w.out().values.swing_x, w.out().values.swing_y, w.out().values.swing_z);
       trace += b;
     }
   }
   nlohmann::json j;
-  j["backend"] = "point-mass stand-in (tests/policy/walker.h + core/policy coordinator), NOT the robot";
+  j["backend"] = "point-mass stand-in (tools/pointmass walker + core/gait + core/policy coordinator), NOT the robot";
   j["fell"] = w.s.fallen;
   j["t_end_s"] = w.s.t_s;
   j["steps"] = w.s.steps;

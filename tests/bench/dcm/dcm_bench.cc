@@ -13,7 +13,7 @@
 #include <chrono>
 #include <vector>
 
-#include "../../policy/walker.h"
+#include "stride/pointmass/walker.h"
 #include "lipm_walk.h"
 #include "stride/core/dcm/dcm_planner.h"
 #include "stride/core/policy/coordinator.h"
@@ -43,8 +43,8 @@ const std::vector<CoordinatorInputs>& ics_states() {
     std::vector<CoordinatorInputs> r;
     Coordinator c;
     if (Coordinator::build(real().walking, CoordinatorConfig{}, &c) != Status::kOk) return r;
-    stride::test::PointMassWalker w(c);
-    w.sagittal_index = c.sagittal_index_for(0.56);
+    stride::pointmass::PointMassWalker w(c);
+    w.v_des_mps = 0.56;
     double next_push = 3.0, dir = 1.0;
     while (w.s.t_s < 20.0 && w.step()) {
       r.push_back(w.inputs());

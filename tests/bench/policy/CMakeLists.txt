@@ -2,7 +2,7 @@ stride_add_benchmark(policy_bench SOURCES policy_bench.cc LIBS stride_core_polic
 target_include_directories(policy_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 # The whole cycle on the real embedded tables, kTableScan and kFits side by side.
 if(TARGET stride_tables_blobs)
-  stride_add_benchmark(policy_real_bench SOURCES policy_real_bench.cc LIBS stride_core_policy stride_tables_blobs)
+  stride_add_benchmark(policy_real_bench SOURCES policy_real_bench.cc LIBS stride_pointmass stride_core_policy stride_tables_blobs)
   # compute_floor.h only (header-only, no link): the machine's floor beside the coordinator
   target_include_directories(policy_real_bench PRIVATE ${PROJECT_SOURCE_DIR}/firmware/include)
 endif()
