@@ -71,7 +71,7 @@ class PointMassWalker {
   explicit PointMassWalker(const cp::Coordinator& c, const cg::GaitConfig& config = walker_gait_config());
 
   WalkerState s;
-  double v_des_mps = 0.0;  ///< the operator's commanded speed (the gait picks the table set)
+  double v_des_mps = 0.0;               ///< the operator's commanded speed (the gait picks the table set)
   std::vector<double> touchdown_times;  // world time of each touchdown
   std::vector<double> touchdown_cx;     // CoM world x at each touchdown
   std::vector<double> step_width;       // |y| of the new stance foot relative to the old one
