@@ -3,6 +3,7 @@
 # is added early from the top-level CMakeLists.txt (the core embeds its tables).
 find_package(CLI11 CONFIG REQUIRED)
 
+add_subdirectory(pointmass)    # stride_pointmass: the point-mass walker on the core gait
 add_subdirectory(ctl)          # stride-ctl: operator commands over the control socket
 add_subdirectory(busload)      # stride-busload, stride-dbc
 if(STRIDE_WITH_SIMULATOR)

@@ -11,6 +11,8 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -78,29 +80,38 @@ void BM_LockstepInProcess(benchmark::State& state) {
 }
 BENCHMARK(BM_LockstepInProcess)->Unit(benchmark::kMillisecond)->Iterations(3);
 
-// The world of a `realistic`-like plant: rigid feet, body errors and a torso payload,
-// joint friction and hard stops, mu 0.6, the damped contact law (the bouncy law off).
-WorldConfig realistic_world() {
-  Plant p;
-  p.name = "realistic-like";
-  p.feet.model = "rigid";
-  p.body.mass_error_max_frac = 0.05;
-  p.body.com_error_max_m = 0.01;
-  p.body.payload_kg = 3.0;
-  p.body.payload_p_T_m = {0.05, 0.0, 0.0};
-  p.actuators.coulomb_Nm = 2.0;
-  p.actuators.viscous_Nms_per_rad = 1.0;
-  p.actuators.hard_stops = true;
-  p.ground.mu = 0.6;
-  WorldConfig c;
-  apply_plant_to_world(p, 1, &c);
-  return c;
+// The shipped `realistic` profile (simhost/plants/realistic.json): rigid feet, body
+// errors, a torso payload, friction, hard stops, the drive servo, sensor noise and bias.
+const Plant& realistic_plant() {
+  static const Plant p = [] {
+    Plant q;
+    std::string err;
+    if (!load_plant("realistic", q, &err)) {
+      std::fprintf(stderr, "bench_simhost: %s\n", err.c_str());
+      std::abort();
+    }
+    return q;
+  }();
+  return p;
 }
 
-WorldConfig bench_world(int which) { return which == 0 ? WorldConfig{} : realistic_world(); }
+WorldConfig bench_world(int which) {
+  WorldConfig c;
+  if (which != 0) apply_plant_to_world(realistic_plant(), 1, &c);
+  return c;
+}
+NodeOptions bench_nodes(int which) {
+  NodeOptions no;
+  if (which != 0) {
+    no.sensors = realistic_plant().sensors;
+    no.actuators = realistic_plant().actuators;
+    no.seed = 1;
+  }
+  return no;
+}
 const char* bench_world_name(int which) { return which == 0 ? "ideal" : "realistic"; }
 
-// Physics alone for the ideal (0) and the realistic-like (1) world, side by side.
+// Physics alone for the ideal (0) and the realistic (1) world, side by side.
 void BM_WorldPeriodPlant(benchmark::State& state) {
   World w(bench_world(int(state.range(0))));
   const auto q_ref = World::standingQ(0.3);
@@ -124,9 +135,9 @@ void BM_WorldPeriodPlant(benchmark::State& state) {
 }
 BENCHMARK(BM_WorldPeriodPlant)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
-// Lockstep in one process on a given world: master (MasterNodeSet + stand PD) + four
-// in-process buses + the emulated nodes + physics, standing 5 s; ideal (0) and
-// realistic-like (1) world side by side, several repetitions each (interleaved by
+// Lockstep in one process on a given plant: master (MasterNodeSet + stand PD) + four
+// in-process buses + the emulated nodes (sensors, drive servos) + physics, standing 5 s;
+// the ideal (0) and the realistic (1) plant side by side, several repetitions each (interleaved by
 // --benchmark_enable_random_interleaving, medians by --benchmark_repetitions).
 void BM_LockstepPlant(benchmark::State& state) {
   const drivers::BusMap map = drivers::default_bus_map();
@@ -149,7 +160,7 @@ void BM_LockstepPlant(benchmark::State& state) {
     nso.joint_config.cmd_timeout_syncs = 3;
     drivers::MasterNodeSet master(map, master_ptrs, nso);
     World world(bench_world(int(state.range(0))));
-    NodeEmulator nodes(world, map, sim_ptrs);
+    NodeEmulator nodes(world, map, sim_ptrs, bench_nodes(int(state.range(0))));
     nodes.boot();
     master.configure();
     const double w0 = now_s(), c0 = threadCpuSeconds();
