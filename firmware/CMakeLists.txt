@@ -17,7 +17,7 @@ add_library(stride_firmware_lib STATIC
   src/tables_check.cc)
 target_include_directories(stride_firmware_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(stride_firmware_lib
-  PUBLIC stride_core_supervisor stride_core_common stride_core_gait stride_drivers_proto Threads::Threads
+  PUBLIC stride_core_supervisor stride_core_common stride_core_gait stride_core_dcm stride_drivers_proto Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json stride_json_position stride_warnings)
 target_compile_options(stride_firmware_lib PRIVATE -Werror)
 

@@ -31,6 +31,8 @@ void line_column(const std::string& text, std::size_t byte_offset, int& line, in
   stride::json_position::lineColumn(text, byte_offset, line, column);
 }
 
+const char* walk_planner_name(WalkPlanner p) noexcept { return p == WalkPlanner::kDcm ? "dcm" : "ics"; }
+
 namespace {
 
 // ---- the schema walk ---------------------------------------------------------
@@ -139,6 +141,66 @@ void read_joint(const json& j, const std::string& path, JointConfig& jc, const s
   o.done();
 }
 
+// ---- walk mode's step planner ("walk.planner", "walk.dcm") -------------------
+void read_dcm(const json& j, stride::core::dcm::DcmConfig& d) {
+  Obj o(j, "/walk/dcm");
+  const auto rd = [&o](const char* key, double lo, double hi, double& field) { field = o.num(key, lo, hi, field); };
+  rd("gravity_mps2", 1.0, 20.0, d.gravity_mps2);
+  rd("lipm_height_m", 0.3, 2.0, d.lipm_height_m);
+  rd("mass_kg", 1.0, 500.0, d.mass_kg);
+  rd("step_time_nominal_s", 0.05, 2.0, d.step_time_nominal_s);
+  rd("step_time_min_s", 0.05, 2.0, d.step_time_min_s);
+  rd("step_time_max_s", 0.05, 2.0, d.step_time_max_s);
+  rd("double_support_s", 0.0, 2.0, d.double_support_s);
+  rd("double_support_min_s", 0.0, 2.0, d.double_support_min_s);
+  rd("double_support_max_s", 0.0, 2.0, d.double_support_max_s);
+  rd("double_support_dcm_tolerance_m", 0.0, 1.0, d.double_support_dcm_tolerance_m);
+  rd("step_width_nominal_m", 0.0, 1.0, d.step_width_nominal_m);
+  rd("step_length_min_m", -1.5, 1.5, d.step_length_min_m);
+  rd("step_length_max_m", -1.5, 1.5, d.step_length_max_m);
+  rd("step_width_min_m", -0.5, 1.0, d.step_width_min_m);
+  rd("step_width_max_m", -0.5, 1.0, d.step_width_max_m);
+  rd("weight_step_x", 1e-9, 1e9, d.weight_step_x);
+  rd("weight_step_y", 1e-9, 1e9, d.weight_step_y);
+  rd("weight_tau", 1e-9, 1e9, d.weight_tau);
+  rd("weight_offset_x", 1e-9, 1e9, d.weight_offset_x);
+  rd("weight_offset_y", 1e-9, 1e9, d.weight_offset_y);
+  rd("dcm_gain_1ps", 0.0, 100.0, d.dcm_gain_1ps);
+  rd("cop_half_length_m", 0.0, 0.5, d.cop_half_length_m);
+  rd("cop_half_width_m", 0.0, 0.5, d.cop_half_width_m);
+  rd("swing_height_m", 0.001, 0.5, d.swing_height_m);
+  rd("swing_apex_fraction", 0.05, 0.95, d.swing_apex_fraction);
+  rd("swing_min_horizon_s", 0.001, 0.5, d.swing_min_horizon_s);
+  rd("swing_max_accel_mps2", 0.1, 1000.0, d.swing_max_accel_mps2);
+  rd("swing_terminal_s", 0.0, 0.5, d.swing_terminal_s);
+  rd("transition_threshold_s", 0.0, 0.1, d.transition_threshold_s);
+  rd("control_period_s", 0.0001, 0.1, d.control_period_s);
+  d.qp_max_iterations = static_cast<int>(o.integer("qp_max_iterations", 1, 1000, d.qp_max_iterations));
+  o.done();
+  if (!(d.step_time_min_s <= d.step_time_nominal_s && d.step_time_nominal_s <= d.step_time_max_s))
+    throw Fail{"/walk/dcm/step_time_nominal_s", "must lie in [step_time_min_s, step_time_max_s]"};
+  if (!(d.double_support_min_s <= d.double_support_s && d.double_support_s <= d.double_support_max_s))
+    throw Fail{"/walk/dcm/double_support_s", "must lie in [double_support_min_s, double_support_max_s]"};
+  if (!(d.step_length_min_m <= d.step_length_max_m))
+    throw Fail{"/walk/dcm/step_length_max_m", "must not be less than step_length_min_m"};
+  if (!(d.step_width_min_m <= d.step_width_max_m))
+    throw Fail{"/walk/dcm/step_width_max_m", "must not be less than step_width_min_m"};
+  stride::core::dcm::DcmPlanner check;
+  if (check.configure(d) != stride::core::Status::kOk) throw Fail{"/walk/dcm", "refused by the DCM planner"};
+}
+
+void read_walk_planner(Obj& w, WalkConfig& k) {
+  const std::string p = w.str("planner", walk_planner_name(k.planner));
+  if (p == "ics") {
+    k.planner = WalkPlanner::kIcs;
+  } else if (p == "dcm") {
+    k.planner = WalkPlanner::kDcm;
+  } else {
+    throw Fail{"/walk/planner", "unknown planner \"" + p + "\" (one of: ics, dcm)"};
+  }
+  if (w.has("dcm")) read_dcm(w.at("dcm"), k.dcm);
+}
+
 FirmwareConfig walk(const json& root) {
   FirmwareConfig c;
   Obj o(root, "");
@@ -173,6 +235,7 @@ FirmwareConfig walk(const json& root) {
     k.stop_speed_mps = w.num("stop_speed_mps", 0.0, 1.0, k.stop_speed_mps);
     k.v_des_ramp_mps2 = w.num("v_des_ramp_mps2", 0.0, 100.0, k.v_des_ramp_mps2);
     if (!(k.min_swing_s < k.max_swing_s)) throw Fail{"/walk/max_swing_s", "must be greater than min_swing_s"};
+    read_walk_planner(w, k);
     w.done();
   }
 

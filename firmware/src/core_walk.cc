@@ -11,7 +11,7 @@ namespace cp = stride::core::policy;
 namespace cg = stride::core::gait;
 
 CoreWalkController::CoreWalkController(const cp::Coordinator* coordinator, const WalkConfig& config)
-    : cfg_(config), planner_(coordinator), est_(model_), ll_(model_) {
+    : cfg_(config), ics_(coordinator), dcm_(config.dcm), est_(model_), ll_(model_) {
   dry_.storage = ::operator new(sizeof(CoreWalkController), std::align_val_t{alignof(CoreWalkController)});
 }
 
@@ -30,11 +30,18 @@ void CoreWalkController::warm(const ControlContext& next) noexcept {
   (void)dry_.live->step(next, scratch);
 }
 
+cg::StepPlanner& CoreWalkController::planner() noexcept {
+  if (cfg_.planner == WalkPlanner::kDcm) return dcm_;
+  return ics_;
+}
+
 void CoreWalkController::convert(const ControlContext& ctx) noexcept { to_core_measurements(ctx, em_); }
 
 void CoreWalkController::enter(const ControlContext& ctx, const Torques&) noexcept {
   convert(ctx);
-  ready_ = planner_.ready() && est_.reset(em_) == Status::kOk;
+  // The DCM planner's per-step memory starts afresh with each walk.
+  if (cfg_.planner == WalkPlanner::kDcm) (void)dcm_.configure(cfg_.dcm);
+  ready_ = planner().ready() && est_.reset(em_) == Status::kOk;
   ll_.reset();
   if (ready_) {
     cg::gait_reset(est_.estimate(), em_.t_s, gait_);
@@ -49,7 +56,7 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
   if (const Status s = est_.update(em_); s != Status::kOk) return s;
   const cg::GaitInputs in{em_.t_s, ctx.dt_s, ctx.v_des_mps};
   stride::core::lowlevel::LowLevelCommand cmd;
-  if (const Status s = cg::gait_step(cfg_, est_.estimate(), in, planner_, gait_, gait_ws_, cmd); s != Status::kOk)
+  if (const Status s = cg::gait_step(cfg_, est_.estimate(), in, planner(), gait_, gait_ws_, cmd); s != Status::kOk)
     return s;
   const Status s = ll_.step(est_.estimate(), est_.data(), cmd, ctx.dt_s, ll_out_);
   if (s == Status::kNonFinite) return s;

@@ -262,7 +262,7 @@ TEST(CampaignOutput, CsvAndSummary) {
   const std::string csv = cg::episodes_csv(c, eps, outs);
   EXPECT_EQ(csv, cg::episodes_csv(c, eps, outs));
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
-            "episode,scenario_seed,plant,speed.v_des_mps,pushes.0.delay_s,pushes.0.direction_deg,pushes.0.impulse_Ns,"
+            "episode,scenario_seed,plant,planner,speed.v_des_mps,pushes.0.delay_s,pushes.0.direction_deg,pushes.0.impulse_Ns,"
             "v_des_start_mps,push_t_s,push_phase,push_support,outcome,cause,fall_time_s,t_end_s,steps,mean_speed_mps,"
             "speed_error_mps,max_com_dev_y_m");
   EXPECT_NE(csv.find(",fell,torso CoM below 0.6 m,7.2500,12.0000,0,,,0.0000\n"), std::string::npos) << csv;

@@ -256,6 +256,23 @@ TEST(ExperimentRunner, WalkingCyclesDoNotTouchTheHeap) {
   EXPECT_EQ(counter.allocations, 0u);
 }
 
+// The same with the DCM planner behind the gait (walk.planner "dcm"): the walk
+// controller's cycle allocates nothing with either planner.
+TEST(ExperimentRunner, WalkingCyclesWithTheDcmPlannerDoNotTouchTheHeap) {
+  AllocCounter counter;
+  ex::RunOptions o = options(ex::StandKind::kPolicy);
+  o.observer = &counter;
+  o.trace_every = 0;
+  o.planner = stride::firmware::WalkPlanner::kDcm;
+  ex::RunResult r;
+  std::string err;
+  ASSERT_TRUE(ex::run(walking(0.56, 12.0), o, &r, &err)) << err;
+  EXPECT_EQ(r.walk_planner, "dcm");
+  EXPECT_NE(r.walk_controller.find("DCM"), std::string::npos) << r.walk_controller;
+  EXPECT_GT(counter.cycles, 4000);
+  EXPECT_EQ(counter.allocations, 0u);
+}
+
 // What the experiments read besides the trace: the walk controller's lift-offs
 // and touchdowns (alternating, one touchdown per step the controller counts), the
 // run ended a set time after the push, and the coordinator's t_td search of one

@@ -229,3 +229,74 @@ TEST(FirmwareConfig, WalkSection) {
   ASSERT_FALSE(typo.config);
   EXPECT_EQ(typo.error.path, "/walk/min_swing_sec");
 }
+
+// walk.planner and walk.dcm: the default file's values are DcmConfig's defaults; the
+// planner is chosen by name; a DCM value out of range, an inconsistent pair or an
+// unknown key is refused with its path.
+TEST(FirmwareConfig, WalkPlannerAndDcmSection) {
+  const fw::ConfigResult def = fw::parse_config(default_text(), "walk.json");
+  ASSERT_TRUE(def.config) << def.error.message();
+  EXPECT_EQ(def.config->walk.planner, fw::WalkPlanner::kIcs);
+  const stride::core::dcm::DcmConfig d{};
+  const stride::core::dcm::DcmConfig& got = def.config->walk.dcm;
+  EXPECT_DOUBLE_EQ(got.step_time_nominal_s, d.step_time_nominal_s);
+  EXPECT_DOUBLE_EQ(got.step_time_min_s, d.step_time_min_s);
+  EXPECT_DOUBLE_EQ(got.step_time_max_s, d.step_time_max_s);
+  EXPECT_DOUBLE_EQ(got.double_support_s, d.double_support_s);
+  EXPECT_DOUBLE_EQ(got.double_support_min_s, d.double_support_min_s);
+  EXPECT_DOUBLE_EQ(got.double_support_max_s, d.double_support_max_s);
+  EXPECT_DOUBLE_EQ(got.double_support_dcm_tolerance_m, d.double_support_dcm_tolerance_m);
+  EXPECT_DOUBLE_EQ(got.step_width_nominal_m, d.step_width_nominal_m);
+  EXPECT_DOUBLE_EQ(got.step_length_min_m, d.step_length_min_m);
+  EXPECT_DOUBLE_EQ(got.step_length_max_m, d.step_length_max_m);
+  EXPECT_DOUBLE_EQ(got.step_width_min_m, d.step_width_min_m);
+  EXPECT_DOUBLE_EQ(got.step_width_max_m, d.step_width_max_m);
+  EXPECT_DOUBLE_EQ(got.weight_step_x, d.weight_step_x);
+  EXPECT_DOUBLE_EQ(got.weight_step_y, d.weight_step_y);
+  EXPECT_DOUBLE_EQ(got.weight_tau, d.weight_tau);
+  EXPECT_DOUBLE_EQ(got.weight_offset_x, d.weight_offset_x);
+  EXPECT_DOUBLE_EQ(got.weight_offset_y, d.weight_offset_y);
+  EXPECT_DOUBLE_EQ(got.dcm_gain_1ps, d.dcm_gain_1ps);
+  EXPECT_DOUBLE_EQ(got.cop_half_length_m, d.cop_half_length_m);
+  EXPECT_DOUBLE_EQ(got.cop_half_width_m, d.cop_half_width_m);
+  EXPECT_DOUBLE_EQ(got.swing_height_m, d.swing_height_m);
+  EXPECT_DOUBLE_EQ(got.swing_apex_fraction, d.swing_apex_fraction);
+  EXPECT_DOUBLE_EQ(got.swing_min_horizon_s, d.swing_min_horizon_s);
+  EXPECT_DOUBLE_EQ(got.swing_max_accel_mps2, d.swing_max_accel_mps2);
+  EXPECT_DOUBLE_EQ(got.swing_terminal_s, d.swing_terminal_s);
+  EXPECT_DOUBLE_EQ(got.transition_threshold_s, d.transition_threshold_s);
+  EXPECT_DOUBLE_EQ(got.control_period_s, d.control_period_s);
+  EXPECT_DOUBLE_EQ(got.gravity_mps2, d.gravity_mps2);
+  EXPECT_DOUBLE_EQ(got.mass_kg, d.mass_kg);
+  EXPECT_DOUBLE_EQ(got.lipm_height_m, d.lipm_height_m);
+  EXPECT_EQ(got.qp_max_iterations, d.qp_max_iterations);
+
+  const fw::ConfigResult dcm =
+      fw::parse_config(edited("\"planner\": \"ics\"", "\"planner\": \"dcm\""), "walk.json");
+  ASSERT_TRUE(dcm.config) << dcm.error.message();
+  EXPECT_EQ(dcm.config->walk.planner, fw::WalkPlanner::kDcm);
+  EXPECT_STREQ(fw::walk_planner_name(dcm.config->walk.planner), "dcm");
+  const fw::ConfigResult tuned = fw::parse_config(edited("\"dcm_gain_1ps\": 3.0", "\"dcm_gain_1ps\": 4.5"), "walk.json");
+  ASSERT_TRUE(tuned.config) << tuned.error.message();
+  EXPECT_DOUBLE_EQ(tuned.config->walk.dcm.dcm_gain_1ps, 4.5);
+
+  const std::string unknown_planner = edited("\"planner\": \"ics\"", "\"planner\": \"lqr\"");
+  const fw::ConfigResult up = fw::parse_config(unknown_planner, "walk.json");
+  ASSERT_FALSE(up.config);
+  EXPECT_EQ(up.error.path, "/walk/planner");
+  EXPECT_EQ(up.error.line, line_of(unknown_planner, "\"planner\""));
+  const fw::ConfigResult range = fw::parse_config(edited("\"weight_tau\": 5.0", "\"weight_tau\": 0"), "walk.json");
+  ASSERT_FALSE(range.config);
+  EXPECT_EQ(range.error.path, "/walk/dcm/weight_tau");
+  const fw::ConfigResult order =
+      fw::parse_config(edited("\"step_time_min_s\": 0.25", "\"step_time_min_s\": 0.5"), "walk.json");
+  ASSERT_FALSE(order.config);
+  EXPECT_EQ(order.error.path, "/walk/dcm/step_time_nominal_s");
+  const fw::ConfigResult typo = fw::parse_config(edited("\"dcm_gain_1ps\"", "\"dcm_gain\""), "walk.json");
+  ASSERT_FALSE(typo.config);
+  EXPECT_EQ(typo.error.path, "/walk/dcm/dcm_gain");
+  const fw::ConfigResult iters =
+      fw::parse_config(edited("\"qp_max_iterations\": 20", "\"qp_max_iterations\": 2.5"), "walk.json");
+  ASSERT_FALSE(iters.config);
+  EXPECT_EQ(iters.error.path, "/walk/dcm/qp_max_iterations");
+}

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "alloc_guard.h"
+#include "stride/core/dcm/dcm_planner.h"
 #include "stride/core/gait/gait.h"
 #include "stride/core/gait/ics_planner.h"
 #include "synthetic.h"
@@ -543,6 +544,88 @@ TEST(GaitIcsPlanner, TheCoordinatorsOutputsAreFinal) {
   }
   EXPECT_TRUE(saw_latch) << "the swing ended before the latch";
   EXPECT_GT(unlatched, 10) << "latched from the first cycle";
+  EXPECT_EQ(st.telemetry.phase, Phase::kDoubleSupport) << "no touchdown";
+  EXPECT_EQ(st.telemetry.steps, 1);
+}
+
+// The DCM planner behind the seam: the gait sends it the latch and the reach bound
+// (requests), it ignores them (its plan is the same as a twin's that never saw them)
+// and never reports a held place, so the gait holds none.
+class DcmTwin final : public StepPlanner {
+ public:
+  Status plan(const StepPlanInputs& in, CoordinatorOutputs& out) noexcept override {
+    last = in;
+    StepPlanInputs bare = in;
+    bare.state.max_step_ahead_of_com_m = 0.0;
+    bare.state.latch_x_td_below_s = 0.0;
+    bare.state.latched_x_td_valid = false;
+    bare.state.latched_x_td_m = 0.0;
+    bare.state.latched_t_td_s = 0.0;
+    bare.state.now_s = 0.0;
+    const Status s = planner.plan(in, out);
+    const Status st = twin.plan(bare, twin_out);
+    same = same && s == st && std::memcmp(&out.cddot_des_mps2, &twin_out.cddot_des_mps2, sizeof out.cddot_des_mps2) == 0 &&
+           std::memcmp(&out.pddot_swing_des_mps2, &twin_out.pddot_swing_des_mps2,
+                       sizeof out.pddot_swing_des_mps2) == 0 &&
+           out.x_td_m == twin_out.x_td_m && out.y_td_m == twin_out.y_td_m && out.t_decision_s == twin_out.t_decision_s &&
+           out.transition_due == twin_out.transition_due;
+    return s;
+  }
+  void on_phase_change(Phase p, Side side) noexcept override {
+    planner.on_phase_change(p, side);
+    twin.on_phase_change(p, side);
+  }
+  stride::core::dcm::DcmPlanner planner, twin;
+  StepPlanInputs last{};
+  CoordinatorOutputs twin_out{};
+  bool same = true;
+};
+
+TEST(GaitDcmPlanner, IgnoresTheLatchAndReachBound) {
+  DcmTwin dcm;
+  ASSERT_TRUE(dcm.planner.ready());
+  GaitConfig cfg;
+  cfg.latch_touchdown_x_s = 0.2;
+  cfg.max_step_ahead_of_com_m = 0.01;
+  GaitState st;
+  auto ws = std::make_unique<GaitWorkspace>();
+  Estimate e = standing();
+  e.comdot_W_mps = mdl::Vec3(0.4, 0.0, 0.0);
+  gait_reset(e, 0.0, st);
+  st.telemetry.phase = Phase::kSingleSupport;
+  st.phase_start_s = 0.0;
+  st.max_swing_height_m = 0.05;
+  e.contact = {true, false};
+  e.p_W_foot_m[1] = mdl::Vec3(-0.05, -0.1, 0.05);
+  e.v_W_foot_mps[1] = mdl::Vec3(1.0, 0.0, 0.0);
+  int single_cycles = 0, latch_requests = 0;
+  double t = 0.05;
+  for (int i = 0; i < 400 && st.telemetry.phase == Phase::kSingleSupport; ++i, t += kDt) {
+    LowLevelCommand cmd;
+    ASSERT_EQ(gait_step(cfg, e, GaitInputs{t, kDt, 0.5}, dcm, st, *ws, cmd), Status::kOk);
+    if (dcm.last.state.phase == Phase::kSingleSupport) {
+      ++single_cycles;
+      EXPECT_DOUBLE_EQ(dcm.last.state.max_step_ahead_of_com_m, cfg.max_step_ahead_of_com_m);
+      if (dcm.last.state.latch_x_td_below_s == cfg.latch_touchdown_x_s) ++latch_requests;
+    }
+    EXPECT_FALSE(st.telemetry.out.x_td_latched);
+    EXPECT_FALSE(st.x_td_latched);
+    EXPECT_FALSE(dcm.last.state.latched_x_td_valid);
+    for (int a = 0; a < 3; ++a) {
+      const double acc = a == 0 ? cmd.pddot_swing_des_W_mps2.x()
+                                : (a == 1 ? cmd.pddot_swing_des_W_mps2.y() : cmd.pddot_swing_des_W_mps2.z());
+      e.p_W_foot_m[1][a] += kDt * e.v_W_foot_mps[1][a] + 0.5 * kDt * kDt * acc;
+      e.v_W_foot_mps[1][a] += kDt * acc;
+    }
+    if (e.p_W_foot_m[1].z() <= 0.0) {
+      e.p_W_foot_m[1].z() = 0.0;
+      e.contact[1] = true;
+    }
+    e.com_W_m.x() += kDt * e.comdot_W_mps.x();
+  }
+  EXPECT_TRUE(dcm.same) << "the latch or the reach bound changed the DCM plan";
+  EXPECT_GT(single_cycles, 40);
+  EXPECT_EQ(latch_requests, single_cycles);
   EXPECT_EQ(st.telemetry.phase, Phase::kDoubleSupport) << "no touchdown";
   EXPECT_EQ(st.telemetry.steps, 1);
 }

@@ -850,7 +850,7 @@ std::string episodes_csv(const Campaign& c, const std::vector<Episode>& eps, con
   std::ostringstream os;
   const int nch = max_changes(eps);
   const bool push = has_pushes(c);
-  os << "episode,scenario_seed,plant";
+  os << "episode,scenario_seed,plant,planner";
   for (const Factor& f : c.factors) os << "," << f.column;
   os << ",v_des_start_mps";
   for (int i = 0; i < nch; ++i) os << ",switch" << i << "_t_s,switch" << i << "_to_mps,switch" << i << "_phase";
@@ -859,7 +859,7 @@ std::string episodes_csv(const Campaign& c, const std::vector<Episode>& eps, con
   for (std::size_t k = 0; k < eps.size(); ++k) {
     const Episode& e = eps[k];
     const Outcome& o = outs[k];
-    os << e.index << "," << e.scenario_seed << "," << csv_field(e.plant);
+    os << e.index << "," << e.scenario_seed << "," << csv_field(e.plant) << "," << csv_field(c.planner);
     for (const Factor& f : c.factors) {
       const auto it = e.values.find(f.column);
       os << "," << (it == e.values.end() ? std::string() : csv_field(it->second));
@@ -951,6 +951,7 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
   j["firmware_config"] = c.firmware_config;
   j["firmware_patched"] = !c.firmware_patch.is_null();
   j["stand"] = c.stand;
+  j["planner"] = c.planner;
   std::set<std::string> plants;
   for (const Episode& e : eps) plants.insert(e.plant);
   j["plant"] = plants.size() == 1 ? json(*plants.begin()) : json(std::vector<std::string>(plants.begin(), plants.end()));

@@ -73,6 +73,9 @@ struct Campaign {
   std::string firmware_config;   ///< resolved path
   nlohmann::json firmware_patch; ///< RFC 7386 merge patch onto that configuration (null: none)
   std::string stand = "policy";  ///< runner StandKind: policy, core-pd, posture
+  /// Walk mode's step planner, "ics" or "dcm" (stride-campaign --planner; "" = the
+  /// firmware configuration's walk.planner, which the tool fills in before a run).
+  std::string planner;
   nlohmann::json spec;           ///< the campaign document itself (generation walks it)
   std::vector<Factor> factors;   ///< every distribution, in file order
   std::map<std::string, std::size_t> factor_index;  ///< pointer -> index in factors

@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -55,6 +56,12 @@ const ex::AssembledTables& tables() {
 }
 
 /// Runs episode `index` in this process (trace every `trace_every` periods).
+std::optional<stride::firmware::WalkPlanner> planner_of(const std::string& name) {
+  if (name == "dcm") return stride::firmware::WalkPlanner::kDcm;
+  if (name == "ics") return stride::firmware::WalkPlanner::kIcs;
+  return std::nullopt;
+}
+
 cg::Outcome run_episode(const cg::Campaign& c, std::uint64_t seed, long index, const std::string& fw,
                         int trace_every = cg::kTraceEvery, ex::RunResult* keep = nullptr,
                         sh::Scenario* keep_sc = nullptr) {
@@ -71,6 +78,7 @@ cg::Outcome run_episode(const cg::Campaign& c, std::uint64_t seed, long index, c
   ex::RunOptions opt;
   opt.firmware_config = fw;
   opt.stand = stand_of(c.stand);
+  opt.planner = planner_of(c.planner);
   opt.trace_every = trace_every;
   opt.tables = &tables();
   ex::RunResult r;
@@ -331,6 +339,7 @@ int main(int argc, char** argv) {
   CLI::App app{"stride-campaign: success rates over many randomised, seeded episodes (firmware <-> CAN <-> "
                "simulated robot, lockstep); tools/campaign/README.md"};
   std::string path, out_dir, seeds = "tune", plant, fw_override;
+  std::string planner;
   long episodes = -1, episode = -1;
   std::uint64_t seed = 0;
   int jobs = 0;
@@ -350,6 +359,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0L, 100000000L));
   app.add_option("--plant", plant, "plant profile or file for every episode (replaces the campaign's)");
   app.add_option("-c,--config", fw_override, "firmware configuration (replaces the campaign's)");
+  app.add_option("--planner", planner, "walk mode's step planner for every episode (replaces the configuration's "
+                 "walk.planner)")
+      ->check(CLI::IsMember({"ics", "dcm"}));
   app.add_flag("--check", check, "parse the campaign and every episode's scenario, print episode 0's and exit");
   app.add_flag("--no-plots", no_plots, "do not run the plot script");
   app.add_flag("--mpi", force_mpi, "initialise MPI even when no launcher is seen");
@@ -390,6 +402,7 @@ int main(int argc, char** argv) {
     return finish(2);
   }
   if (!fw_override.empty()) c.firmware_config = fw_override;
+  c.planner = planner;
   c.plant_override = plant;
   std::string seed_kind = seeds;
   if (seed_opt->count() > 0) seed_kind = "explicit";
@@ -427,6 +440,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "stride-campaign: %s\n", err.c_str());
     return finish(4);
   }
+  if (c.planner.empty()) {  // the configuration's, named in the outputs
+    const stride::firmware::ConfigResult fc = stride::firmware::load_config(fw);
+    if (!fc.config) {
+      std::fprintf(stderr, "stride-campaign: %s\n", fc.error.message().c_str());
+      return finish(4);
+    }
+    c.planner = stride::firmware::walk_planner_name(fc.config->walk.planner);
+  }
   struct Scratch {
     std::string p;
     ~Scratch() {
@@ -453,6 +474,7 @@ int main(int argc, char** argv) {
     ex::RunOptions opt;
     opt.firmware_config = fw;
     opt.stand = stand_of(c.stand);
+    opt.planner = planner_of(c.planner);
     opt.trace_every = 1;
     if (!write_text(out_dir + "/scenario.json", ep.scenario.dump(2) + "\n", &err) ||
         !ex::write_outputs(out_dir, sc, opt, r, &err)) {
@@ -581,7 +603,8 @@ int main(int argc, char** argv) {
 #endif
   info.reproduce_prefix = shell_quote(argv[0]) + " " + shell_quote(path) +
                           (plant.empty() ? std::string() : " --plant " + shell_quote(plant)) +
-                          (fw_override.empty() ? std::string() : " -c " + shell_quote(fw_override));
+                          (fw_override.empty() ? std::string() : " -c " + shell_quote(fw_override)) +
+                          (planner.empty() ? std::string() : " --planner " + planner);
   json summ = cg::summary(c, eps, outs, info);
   summ["run"]["cwd"] = std::filesystem::current_path().string();
   if (!write_text(out_dir + "/episodes.csv", cg::episodes_csv(c, eps, outs), &err) ||

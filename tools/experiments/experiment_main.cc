@@ -45,8 +45,13 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration, "override the scenario's duration [s]");
   app.add_option("--plant", plant_name, "plant profile NAME (simhost/plants) or FILE: replaces the scenario's plant");
   app.add_option("--log", opt.sim_log_path, "the simulator's binary log (frames + ground truth; tools/simlog)");
+  std::string planner;
+  app.add_option("--planner", planner, "walk mode's step planner, replaces the configuration's walk.planner")
+      ->check(CLI::IsMember({"ics", "dcm"}));
   app.add_flag("-q,--quiet", quiet, "no summary on stdout");
   CLI11_PARSE(app, argc, argv);
+  if (!planner.empty())
+    opt.planner = planner == "dcm" ? stride::firmware::WalkPlanner::kDcm : stride::firmware::WalkPlanner::kIcs;
   opt.stand = stand == "policy" ? ex::StandKind::kPolicy : stand == "core-pd" ? ex::StandKind::kCorePd
                                                                               : ex::StandKind::kPosture;
   sh::Scenario sc;

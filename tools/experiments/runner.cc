@@ -107,7 +107,10 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
   }
   auto core_stand = std::make_unique<fw::CoreStandController>(have_standing ? &standing : nullptr);
   fw::PostureHoldAdapter posture(cfg, "stand: posture-hold ADAPTER (joint PD, no balance)");
-  auto walk = std::make_unique<fw::CoreWalkController>(coordinator.get(), opt.walk ? *opt.walk : cfg.walk);
+  fw::WalkConfig walk_cfg = opt.walk ? *opt.walk : cfg.walk;
+  if (opt.planner) walk_cfg.planner = *opt.planner;
+  r.walk_planner = fw::walk_planner_name(walk_cfg.planner);
+  auto walk = std::make_unique<fw::CoreWalkController>(coordinator.get(), walk_cfg);
   fw::ModeController* stand_ctrl = opt.stand == StandKind::kPosture ? static_cast<fw::ModeController*>(&posture)
                                                                     : static_cast<fw::ModeController*>(core_stand.get());
   r.stand_controller = stand_ctrl->name();
@@ -327,6 +330,7 @@ std::string summary_json(const sh::Scenario& scenario, const RunOptions& opt, co
   j["stand_is_adapter"] = r.stand_is_adapter;
   j["walk_controller"] = r.walk_controller;
   j["walk_is_adapter"] = r.walk_is_adapter;
+  j["walk_planner"] = r.walk_planner;
   j["final_mode"] = r.final_mode;
   j["tripped"] = r.tripped;
   j["trip_reason"] = r.trip_reason;

@@ -59,6 +59,8 @@ struct RunOptions {
   /// Walk mode's gait state machine. Unset: the firmware configuration's "walk"
   /// section (what stride-firmware runs with the same file).
   std::optional<stride::firmware::WalkConfig> walk{};
+  /// Walk mode's step planner; unset: the walk configuration's ("walk.planner").
+  std::optional<stride::firmware::WalkPlanner> planner{};
   CycleObserver* observer = nullptr;                      ///< optional, around each firmware cycle
   /// Optional: given walk mode's controller, returns the one the cycle uses
   /// (a decorator around it, e.g. to record what it is fed; it must outlive the run).
@@ -138,6 +140,7 @@ struct RunResult {
   std::string sim_json;                 ///< SimSession::summaryJson()
   std::string stand_controller;         ///< name() of the stand controller
   std::string walk_controller;
+  std::string walk_planner;  ///< "ics" or "dcm": the planner that ran
   bool stand_is_adapter = true;
   bool walk_is_adapter = true;
   std::string final_mode;

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "stride/core/dcm/dcm_planner.h"
 #include "stride/core/gait/gait_config.h"
 #include "stride/core/supervisor/supervisor.h"
 
@@ -82,9 +83,19 @@ struct RtConfig {
   std::uint32_t warm_lead_us = 0;
 };
 
-/// Tunables of walk mode's gait state machine (core/gait, gait_config.h); the
-/// configuration's optional "walk" object.
-using WalkConfig = stride::core::gait::GaitConfig;
+/// Walk mode's step planner (the configuration's "walk.planner").
+enum class WalkPlanner { kIcs, kDcm };
+
+/// "ics" or "dcm".
+[[nodiscard]] const char* walk_planner_name(WalkPlanner p) noexcept;
+
+/// Walk mode: the gait state machine's tunables (core/gait, gait_config.h), the
+/// step planner behind the gait's seam and the DCM planner's parameters; the
+/// configuration's optional "walk" object (firmware/README.md).
+struct WalkConfig : stride::core::gait::GaitConfig {
+  WalkPlanner planner = WalkPlanner::kIcs;  ///< "walk.planner"
+  stride::core::dcm::DcmConfig dcm{};       ///< "walk.dcm" (used with planner kDcm)
+};
 
 struct FirmwareConfig {
   std::string source;          ///< the file it came from

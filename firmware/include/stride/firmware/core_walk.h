@@ -2,8 +2,9 @@
 /// @file
 /// CoreWalkController: walk mode over the core's real chain (paper IV, DESIGN.md 2-5):
 ///   StateEstimator -> gait (core/gait: phase, stance foot, heading frame, the
-///   transitions, the speed ramp, the stop) with the ICS coordinator as its step
-///   planner (IcsPlanner) -> LowLevelController (CoM height / torso PD, force
+///   transitions, the speed ramp, the stop) with its step planner, the ICS
+///   coordinator (IcsPlanner) or the DCM planner (core/dcm), chosen by
+///   WalkConfig::planner -> LowLevelController (CoM height / torso PD, force
 ///   distribution, DBFC, lift) -> 12 torques.
 /// This class is the adapter: firmware measurements in, torques out, plus warm().
 /// Every gait decision is core/gait's (gait.h).
@@ -17,6 +18,7 @@
 
 #include <cstdint>
 
+#include "stride/core/dcm/dcm_planner.h"
 #include "stride/core/estimation/state_estimator.h"
 #include "stride/core/gait/gait.h"
 #include "stride/core/gait/ics_planner.h"
@@ -32,9 +34,13 @@ using WalkTelemetry = stride::core::gait::GaitTelemetry;
 
 class CoreWalkController final : public ModeController {
  public:
-  /// coordinator: built, must outlive this object. Not RT-safe.
+  /// coordinator: built, must outlive this object (needed only with the ICS
+  /// planner; may be nullptr with the DCM one). Not RT-safe.
   explicit CoreWalkController(const stride::core::policy::Coordinator* coordinator, const WalkConfig& config = {});
-  const char* name() const noexcept override { return "walk: estimator + ICS coordinator + low level (core)"; }
+  const char* name() const noexcept override {
+    return cfg_.planner == WalkPlanner::kDcm ? "walk: estimator + DCM planner + low level (core)"
+                                             : "walk: estimator + ICS coordinator + low level (core)";
+  }
   bool is_adapter() const noexcept override { return false; }
   void enter(const ControlContext& ctx, const Torques& tau_last) noexcept override;
   stride::core::Status step(const ControlContext& ctx, Torques& tau_out) noexcept override;
@@ -62,9 +68,12 @@ class CoreWalkController final : public ModeController {
   };
 
   void convert(const ControlContext& ctx) noexcept;
+  /// The configured planner (chosen per call, so that warm()'s copy uses its own).
+  stride::core::gait::StepPlanner& planner() noexcept;
 
   WalkConfig cfg_;
-  stride::core::gait::IcsPlanner planner_;
+  stride::core::gait::IcsPlanner ics_;
+  stride::core::dcm::DcmPlanner dcm_;
   stride::core::model::Model model_{};
   stride::core::estimation::StateEstimator est_;
   stride::core::lowlevel::LowLevelController ll_;

@@ -19,6 +19,7 @@ struct GaitConfig {
   bool abort_unclear_swing = true;
   /// Once the planned touchdown is closer than this (s), the planner holds x_td
   /// and drives the swing foot's x to it (CoordinatorInputs::latch_x_td_below_s); 0 = off.
+  /// A request to the planner: only the ICS coordinator honours it (step_planner.h).
   double latch_touchdown_x_s = 0.045;
   /// Double support: lift the trailing foot off (whatever the planner says) once
   /// its knee is straighter than this (rad); 0 = off. The double-support plan does
@@ -30,6 +31,7 @@ struct GaitConfig {
   /// Single support: touchdown places are searched only up to this far ahead of
   /// the CoM's predicted place (CoordinatorInputs::max_step_ahead_of_com_m; m;
   /// 0 = off), while the commanded speed is at most reach_bound_max_v_des_mps.
+  /// Honoured by the ICS coordinator only (step_planner.h).
   double max_step_ahead_of_com_m = 0.24;
   double reach_bound_max_v_des_mps = 0.7;
   double min_clearance_m = 0.01;       ///< the swing foot must have risen this high before a touchdown counts

@@ -6,6 +6,15 @@
 /// the coordinator's output form, so the gait, the estimator and the low level are
 /// the same whichever planner runs.
 ///
+/// The ICS-only inputs. The gait fills state.max_step_ahead_of_com_m (the reach
+/// bound) and the x_td latch inputs (state.latch_x_td_below_s and the held place,
+/// GaitConfig::latch_touchdown_x_s) for every planner; they are requests a planner
+/// may honour, not constraints the gait enforces. The gait holds a touchdown place
+/// only while the planner reports one held (out.x_td_latched) and never changes the
+/// planner's swing. A planner that re-plans its own swing to its own place every
+/// cycle (the DCM planner) ignores both and never sets x_td_latched, so with it
+/// the latch is off whatever latch_touchdown_x_s says.
+///
 /// Frames (as core/policy/coordinator.h): heading frame, origin at the stance foot
 /// (double support: the next stance foot), y world-side.
 /// RT contract: plan() is called once per control cycle on the RT thread: no heap, no
