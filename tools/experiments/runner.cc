@@ -58,6 +58,8 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
 
   // The firmware: the embedded tables, the controllers, the robot I/O and the cycle.
   if (opt.walk) cfg.walk = *opt.walk;
+  if (opt.planner) cfg.walk.planner = *opt.planner;
+  r.walk_planner = fw::walk_planner_name(cfg.walk.planner);
   fw::StackOptions so;
   so.stand = opt.stand;
   so.coordinator = opt.coordinator;
@@ -260,6 +262,7 @@ std::string summary_json(const sh::Scenario& scenario, const RunOptions& opt, co
   j["stand_is_adapter"] = r.stand_is_adapter;
   j["walk_controller"] = r.walk_controller;
   j["walk_is_adapter"] = r.walk_is_adapter;
+  j["walk_planner"] = r.walk_planner;
   j["final_mode"] = r.final_mode;
   j["tripped"] = r.tripped;
   j["trip_reason"] = r.trip_reason;
