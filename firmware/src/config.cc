@@ -176,6 +176,54 @@ FirmwareConfig walk(const json& root) {
     w.done();
   }
 
+  if (o.has("estimator")) {  // optional: the state estimator's options (core/estimation)
+    Obj e(o.at("estimator"), "/estimator");
+    EstimatorConfig& k = c.estimator;
+    k.contact_on_N = e.num("contact_on_N", 1.0, 2000.0, k.contact_on_N);
+    k.contact_off_N = e.num("contact_off_N", 0.0, 2000.0, k.contact_off_N);
+    if (!(k.contact_off_N < k.contact_on_N)) throw Fail{"/estimator/contact_off_N", "must be less than contact_on_N"};
+    k.debounce_contact = e.boolean("debounce_contact", k.debounce_contact);
+    k.contact_on_impulse_Ns = e.num("contact_on_impulse_Ns", 0.0, 100.0, k.contact_on_impulse_Ns);
+    k.contact_off_hold_s = e.num("contact_off_hold_s", 0.0, 0.5, k.contact_off_hold_s);
+    k.filter_joint_vel = e.boolean("filter_joint_vel", k.filter_joint_vel);
+    k.joint_pos_sigma_rad = e.num("joint_pos_sigma_rad", 1e-9, 0.1, k.joint_pos_sigma_rad);
+    k.joint_vel_sigma_radps = e.num("joint_vel_sigma_radps", 1e-6, 10.0, k.joint_vel_sigma_radps);
+    k.joint_acc_sigma_radps2 = e.num("joint_acc_sigma_radps2", 1e-3, 1e4, k.joint_acc_sigma_radps2);
+    k.fuse_imu = e.boolean("fuse_imu", k.fuse_imu);
+    k.acc_sigma_mps2 = e.num("acc_sigma_mps2", 1e-4, 100.0, k.acc_sigma_mps2);
+    k.foot_pos_sigma_m = e.num("foot_pos_sigma_m", 1e-6, 1.0, k.foot_pos_sigma_m);
+    k.foot_vel_sigma_mps = e.num("foot_vel_sigma_mps", 1e-6, 10.0, k.foot_vel_sigma_mps);
+    k.contact_full_N = e.num("contact_full_N", 0.0, 5000.0, k.contact_full_N);
+    if (!(k.contact_full_N > k.contact_off_N)) throw Fail{"/estimator/contact_full_N", "must be greater than contact_off_N"};
+    k.slip_vel_mps = e.num("slip_vel_mps", 1e-3, 10.0, k.slip_vel_mps);
+    if (e.has("p_T_imu_m")) {
+      const json& v = e.at("p_T_imu_m");
+      if (!v.is_array() || v.size() != 3) throw Fail{"/estimator/p_T_imu_m", "expected an array of 3 numbers (m)"};
+      for (std::size_t i = 0; i < 3; ++i) {
+        if (!v[i].is_number() || !std::isfinite(v[i].get<double>()) || std::abs(v[i].get<double>()) > 1.0)
+          throw Fail{"/estimator/p_T_imu_m/" + std::to_string(i), "expected a number in [-1, 1]"};
+        k.p_T_imu_m[i] = v[i].get<double>();
+      }
+    }
+    k.estimate_tilt_bias = e.boolean("estimate_tilt_bias", k.estimate_tilt_bias);
+    k.still_rate_radps = e.num("still_rate_radps", 1e-4, 10.0, k.still_rate_radps);
+    k.still_acc_tol_mps2 = e.num("still_acc_tol_mps2", 1e-3, 10.0, k.still_acc_tol_mps2);
+    k.still_min_s = e.num("still_min_s", 0.0, 60.0, k.still_min_s);
+    k.tilt_bias_tau_s = e.num("tilt_bias_tau_s", 0.01, 600.0, k.tilt_bias_tau_s);
+    k.tilt_bias_max_rad = e.num("tilt_bias_max_rad", 0.0, 0.5, k.tilt_bias_max_rad);
+    e.done();
+  }
+  if (o.has("lowlevel")) {  // optional: the low level's swing-ankle hold (core/lowlevel)
+    Obj l(o.at("lowlevel"), "/lowlevel");
+    LowLevelConfig& k = c.lowlevel;
+    k.swing_ankle_hold = l.boolean("swing_ankle_hold", k.swing_ankle_hold);
+    k.swing_ankle_kp_Nm_per_rad = l.num("swing_ankle_kp_Nm_per_rad", 0.0, 1.0e4, k.swing_ankle_kp_Nm_per_rad);
+    k.swing_ankle_kd_Nms_per_rad = l.num("swing_ankle_kd_Nms_per_rad", 0.0, 1.0e3, k.swing_ankle_kd_Nms_per_rad);
+    k.swing_ankle_tau_max_Nm = l.num("swing_ankle_tau_max_Nm", 0.0, stride::core::model::kFootTorqueLimit_Nm,
+                                     k.swing_ankle_tau_max_Nm);
+    l.done();
+  }
+
   {  // rt
     Obj r(o.at("rt"), "/rt");
     c.rt.priority = static_cast<int>(r.integer("priority", 1, 99));

@@ -8,8 +8,9 @@ namespace stride::firmware {
 
 using stride::core::Status;
 
-CoreStandController::CoreStandController(const stride::core::policy::StandingController* standing)
-    : est_(model_), ll_(model_), standing_(standing) {}
+CoreStandController::CoreStandController(const stride::core::policy::StandingController* standing,
+                                         const EstimatorConfig& estimator, const LowLevelConfig& lowlevel)
+    : est_(model_, estimator), ll_(model_, lowlevel), standing_(standing) {}
 
 void CoreStandController::convert(const ControlContext& ctx) noexcept { to_core_measurements(ctx, em_); }
 
@@ -48,6 +49,7 @@ Status CoreStandController::step(const ControlContext& ctx, Torques& tau_out) no
     cmd.cddot_y_des_mps2 = -kp_com_1ps2 * c[1] - kd_com_1ps * cd[1];
   }
   cmd.torso_yaw_des_rad = yaw_des_rad_;
+  for (std::size_t a = 0; a < 4; ++a) cmd.ankle_q_rad[a] = em_.joint_pos_rad[8 + a], cmd.ankle_qd_radps[a] = em_.joint_vel_radps[8 + a];
   const Status s = ll_.step(e, est_.data(), cmd, ctx.dt_s, ll_out_);
   if (s == Status::kNonFinite) return s;
   // kInfeasible / kOutOfRange: the nearest feasible torques are used (and clamped again by the cycle).

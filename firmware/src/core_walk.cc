@@ -10,8 +10,9 @@ using stride::core::Status;
 namespace cp = stride::core::policy;
 namespace cg = stride::core::gait;
 
-CoreWalkController::CoreWalkController(const cp::Coordinator* coordinator, const WalkConfig& config)
-    : cfg_(config), planner_(coordinator), est_(model_), ll_(model_) {
+CoreWalkController::CoreWalkController(const cp::Coordinator* coordinator, const WalkConfig& config,
+                                       const EstimatorConfig& estimator, const LowLevelConfig& lowlevel)
+    : cfg_(config), planner_(coordinator), est_(model_, estimator), ll_(model_, lowlevel) {
   dry_.storage = ::operator new(sizeof(CoreWalkController), std::align_val_t{alignof(CoreWalkController)});
 }
 
@@ -51,6 +52,7 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
   stride::core::lowlevel::LowLevelCommand cmd;
   if (const Status s = cg::gait_step(cfg_, est_.estimate(), in, planner_, gait_, gait_ws_, cmd); s != Status::kOk)
     return s;
+  for (std::size_t a = 0; a < 4; ++a) cmd.ankle_q_rad[a] = em_.joint_pos_rad[8 + a], cmd.ankle_qd_radps[a] = em_.joint_vel_radps[8 + a];
   const Status s = ll_.step(est_.estimate(), est_.data(), cmd, ctx.dt_s, ll_out_);
   if (s == Status::kNonFinite) return s;
   tau_out = ll_out_.tau_Nm;

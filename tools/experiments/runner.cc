@@ -105,9 +105,10 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
     *error = "the embedded walking tables did not build a coordinator";
     return false;
   }
-  auto core_stand = std::make_unique<fw::CoreStandController>(have_standing ? &standing : nullptr);
+  auto core_stand = std::make_unique<fw::CoreStandController>(have_standing ? &standing : nullptr, cfg.estimator, cfg.lowlevel);
   fw::PostureHoldAdapter posture(cfg, "stand: posture-hold ADAPTER (joint PD, no balance)");
-  auto walk = std::make_unique<fw::CoreWalkController>(coordinator.get(), opt.walk ? *opt.walk : cfg.walk);
+  auto walk = std::make_unique<fw::CoreWalkController>(coordinator.get(), opt.walk ? *opt.walk : cfg.walk, cfg.estimator,
+                                                       cfg.lowlevel);
   fw::ModeController* stand_ctrl = opt.stand == StandKind::kPosture ? static_cast<fw::ModeController*>(&posture)
                                                                     : static_cast<fw::ModeController*>(core_stand.get());
   r.stand_controller = stand_ctrl->name();

@@ -141,6 +141,7 @@ void LowLevelController::reset() noexcept {
   have_prev_ = false;
   last_transitions_ = -1;
   lifted_ = {false, false};
+  ankle_des_valid_ = {false, false};
 }
 
 Status LowLevelController::step(const estimation::Estimate& est, Data& data, const LowLevelCommand& cmd,
@@ -269,6 +270,25 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
                                                                     ty != out.wrench[li].tau_y_Nm));
     out.tau_Nm[static_cast<std::size_t>(act_foot_roll(s))] = tx;
     out.tau_Nm[static_cast<std::size_t>(act_foot_pitch(s))] = ty;
+    if (!config_.swing_ankle_hold || contact[li]) {
+      ankle_des_valid_[li] = false;
+      continue;
+    }
+    // Level sole: R_W_foot = R_W_shank Rx(-q_roll) Ry(-q_pitch) (the ankle's
+    // universal joint, mounted turned half a turn about z) must keep z up, so
+    // with n = R_W_shank^T z: q_roll = atan2(n_y, n_z), q_pitch = -asin(n_x).
+    const Vec3 n = data.R_WB[static_cast<std::size_t>(body_shank(s))].transpose() * Vec3::UnitZ();
+    const std::array<double, 2> q_des = {std::atan2(n.y(), n.z()), -std::asin(std::clamp(n.x(), -1.0, 1.0))};
+    for (std::size_t k = 0; k < 2; ++k) {
+      const std::size_t a = 2 * li + k;
+      const double qd_des = ankle_des_valid_[li] && dt_s > 0.0 ? (q_des[k] - ankle_des_prev_rad_[a]) / dt_s : 0.0;
+      ankle_des_prev_rad_[a] = q_des[k];
+      const double t = config_.swing_ankle_kp_Nm_per_rad * (q_des[k] - cmd.ankle_q_rad[a]) +
+                       config_.swing_ankle_kd_Nms_per_rad * (qd_des - cmd.ankle_qd_radps[a]);
+      const double lim = std::min(config_.swing_ankle_tau_max_Nm, kFootTorqueLimit_Nm);
+      out.tau_Nm[static_cast<std::size_t>(k == 0 ? act_foot_roll(s) : act_foot_pitch(s))] = clamp(t, lim);
+    }
+    ankle_des_valid_[li] = true;
   }
   for (double t : out.tau_Nm) {
     if (!std::isfinite(t)) {

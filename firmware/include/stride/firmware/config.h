@@ -20,7 +20,9 @@
 #include <string>
 #include <vector>
 
+#include "stride/core/estimation/state_estimator.h"
 #include "stride/core/gait/gait_config.h"
+#include "stride/core/lowlevel/controller.h"
 #include "stride/core/supervisor/supervisor.h"
 
 namespace stride::firmware {
@@ -85,6 +87,11 @@ struct RtConfig {
 /// Tunables of walk mode's gait state machine (core/gait, gait_config.h); the
 /// configuration's optional "walk" object.
 using WalkConfig = stride::core::gait::GaitConfig;
+/// The state estimator's options (core/estimation); the optional "estimator" object.
+using EstimatorConfig = stride::core::estimation::EstimatorConfig;
+/// The low level's options (core/lowlevel); the optional "lowlevel" object
+/// sets only its swing-ankle hold, the rest keeps the core's defaults.
+using LowLevelConfig = stride::core::lowlevel::LowLevelConfig;
 
 struct FirmwareConfig {
   std::string source;          ///< the file it came from
@@ -105,6 +112,8 @@ struct FirmwareConfig {
   std::uint32_t log_ring_records = 4096;  ///< power of two
   bool auto_stand = true;      ///< enable torque and stand when preflight passes (else wait for "stand")
   WalkConfig walk{};           ///< walk mode's gait state machine ("walk", optional)
+  EstimatorConfig estimator{}; ///< walk and stand modes' estimator ("estimator", optional)
+  LowLevelConfig lowlevel{};   ///< walk and stand modes' low level ("lowlevel", optional)
 };
 
 /// Why a file was refused.

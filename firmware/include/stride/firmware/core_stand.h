@@ -24,7 +24,8 @@ namespace stride::firmware {
 class CoreStandController final : public ModeController {
  public:
   /// standing: a built StandingController, or nullptr for the PD adapter. Not RT-safe.
-  explicit CoreStandController(const stride::core::policy::StandingController* standing = nullptr);
+  explicit CoreStandController(const stride::core::policy::StandingController* standing = nullptr,
+                               const EstimatorConfig& estimator = {}, const LowLevelConfig& lowlevel = {});
   const char* name() const noexcept override {
     return standing_ != nullptr ? "stand: estimator + standing policies + low level (core)"
                                 : "stand: estimator + low level (core) with a CoM-PD ADAPTER for the standing policies";

@@ -33,7 +33,8 @@ using WalkTelemetry = stride::core::gait::GaitTelemetry;
 class CoreWalkController final : public ModeController {
  public:
   /// coordinator: built, must outlive this object. Not RT-safe.
-  explicit CoreWalkController(const stride::core::policy::Coordinator* coordinator, const WalkConfig& config = {});
+  explicit CoreWalkController(const stride::core::policy::Coordinator* coordinator, const WalkConfig& config = {},
+                              const EstimatorConfig& estimator = {}, const LowLevelConfig& lowlevel = {});
   const char* name() const noexcept override { return "walk: estimator + ICS coordinator + low level (core)"; }
   bool is_adapter() const noexcept override { return false; }
   void enter(const ControlContext& ctx, const Torques& tau_last) noexcept override;

@@ -114,6 +114,14 @@ struct LowLevelConfig {
   /// in 0.45 s with tau_x at the limit, and the robot fell). 0.5 survived the
   /// most cells of the push sweep at 20 N s (61/80; 0: 52, 1: 56).
   double attitude_priority = 0.5;
+  /// Real ankles (a rigid foot on roll and pitch drives): a foot off contact
+  /// has its ankle drives PD-held so the sole stays level in Ground, the
+  /// targets following from the shank's orientation; off: those drives get 0
+  /// (a point foot's ground moment, which is none off contact).
+  bool swing_ankle_hold = false;
+  double swing_ankle_kp_Nm_per_rad = 20.0;
+  double swing_ankle_kd_Nms_per_rad = 0.4;
+  double swing_ankle_tau_max_Nm = 20.0;  ///< |tau| of a held swing ankle, <= kFootTorqueLimit_Nm
   DbfcWeights weights{};
   ForceDistributionConfig distribution{};
 };
@@ -134,6 +142,11 @@ struct LowLevelCommand {
   /// schedules it with the gait (the walk controller turns it off on the fast
   /// tables, whose quicker cadence it destabilised).
   double attitude_priority_scale = 1.0;
+  /// Reported ankle drive angles and rates (roll, pitch of the left, then the
+  /// right foot: Measurements::joint_pos_rad / joint_vel_radps [8..11]); used
+  /// by LowLevelConfig::swing_ankle_hold only.
+  std::array<double, 4> ankle_q_rad{};
+  std::array<double, 4> ankle_qd_radps{};
 };
 
 /// The result of one step, with diagnostics.
@@ -176,6 +189,8 @@ class LowLevelController {
   model::Vec3 prev_swing_des_ = model::Vec3::Zero();
   int last_transitions_ = -1;
   bool have_prev_ = false;
+  std::array<double, 4> ankle_des_prev_rad_{};  ///< last cycle's level-sole ankle targets
+  std::array<bool, 2> ankle_des_valid_{false, false};
   std::array<bool, 2> lifted_{false, false};  ///< lifted by the high level, not yet loaded again
 };
 
