@@ -229,3 +229,45 @@ TEST(FirmwareConfig, WalkSection) {
   ASSERT_FALSE(typo.config);
   EXPECT_EQ(typo.error.path, "/walk/min_swing_sec");
 }
+
+// The estimator and lowlevel sections: absent = the core's defaults; read into
+// FirmwareConfig::estimator / lowlevel; a bad value or an unknown key names its path.
+TEST(FirmwareConfig, EstimatorAndLowLevelSections) {
+  const fw::ConfigResult def = fw::parse_config(default_text(), "default.json");
+  ASSERT_TRUE(def.config) << def.error.message();
+  const stride::core::estimation::EstimatorConfig core_est{};
+  EXPECT_EQ(def.config->estimator.debounce_contact, core_est.debounce_contact);
+  EXPECT_EQ(def.config->estimator.filter_joint_vel, core_est.filter_joint_vel);
+  EXPECT_EQ(def.config->estimator.fuse_imu, core_est.fuse_imu);
+  EXPECT_EQ(def.config->estimator.estimate_tilt_bias, core_est.estimate_tilt_bias);
+  EXPECT_DOUBLE_EQ(def.config->estimator.contact_on_N, core_est.contact_on_N);
+  EXPECT_FALSE(def.config->lowlevel.swing_ankle_hold);
+
+  const std::string sections =
+      "\"estimator\": {\"debounce_contact\": true, \"filter_joint_vel\": true, \"fuse_imu\": true, "
+      "\"joint_vel_sigma_radps\": 0.08, \"p_T_imu_m\": [0.01, 0.0, 0.25]},\n"
+      "  \"lowlevel\": {\"swing_ankle_hold\": true, \"swing_ankle_kp_Nm_per_rad\": 30},\n  \"walk\": {";
+  const fw::ConfigResult ok = fw::parse_config(edited("\"walk\": {", sections), "est.json");
+  ASSERT_TRUE(ok.config) << ok.error.message();
+  EXPECT_TRUE(ok.config->estimator.debounce_contact);
+  EXPECT_TRUE(ok.config->estimator.filter_joint_vel);
+  EXPECT_TRUE(ok.config->estimator.fuse_imu);
+  EXPECT_FALSE(ok.config->estimator.estimate_tilt_bias);
+  EXPECT_DOUBLE_EQ(ok.config->estimator.joint_vel_sigma_radps, 0.08);
+  EXPECT_DOUBLE_EQ(ok.config->estimator.p_T_imu_m[2], 0.25);
+  EXPECT_TRUE(ok.config->lowlevel.swing_ankle_hold);
+  EXPECT_DOUBLE_EQ(ok.config->lowlevel.swing_ankle_kp_Nm_per_rad, 30.0);
+
+  const fw::ConfigResult typo =
+      fw::parse_config(edited("\"walk\": {", "\"estimator\": {\"fuse_imu_\": true},\n  \"walk\": {"), "est.json");
+  ASSERT_FALSE(typo.config);
+  EXPECT_EQ(typo.error.path, "/estimator/fuse_imu_");
+  const fw::ConfigResult off =
+      fw::parse_config(edited("\"walk\": {", "\"estimator\": {\"contact_off_N\": 70},\n  \"walk\": {"), "est.json");
+  ASSERT_FALSE(off.config);
+  EXPECT_EQ(off.error.path, "/estimator/contact_off_N");
+  const fw::ConfigResult tau = fw::parse_config(
+      edited("\"walk\": {", "\"lowlevel\": {\"swing_ankle_tau_max_Nm\": 500},\n  \"walk\": {"), "est.json");
+  ASSERT_FALSE(tau.config);
+  EXPECT_EQ(tau.error.path, "/lowlevel/swing_ankle_tau_max_Nm");
+}
