@@ -221,6 +221,7 @@ FirmwareConfig walk(const json& root) {
     k.swing_ankle_kd_Nms_per_rad = l.num("swing_ankle_kd_Nms_per_rad", 0.0, 1.0e3, k.swing_ankle_kd_Nms_per_rad);
     k.swing_ankle_tau_max_Nm = l.num("swing_ankle_tau_max_Nm", 0.0, stride::core::model::kFootTorqueLimit_Nm,
                                      k.swing_ankle_tau_max_Nm);
+    k.distribution.cop_margin = l.num("cop_margin", 0.05, 1.0, k.distribution.cop_margin);
     l.done();
   }
 

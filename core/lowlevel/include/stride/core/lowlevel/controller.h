@@ -119,8 +119,8 @@ struct LowLevelConfig {
   /// targets following from the shank's orientation; off: those drives get 0
   /// (a point foot's ground moment, which is none off contact).
   bool swing_ankle_hold = false;
-  double swing_ankle_kp_Nm_per_rad = 20.0;
-  double swing_ankle_kd_Nms_per_rad = 0.4;
+  double swing_ankle_kp_Nm_per_rad = 5.0;   ///< a 2 kg foot at 400 Hz with a period of delay: 20 and more oscillate
+  double swing_ankle_kd_Nms_per_rad = 0.1;
   double swing_ankle_tau_max_Nm = 20.0;  ///< |tau| of a held swing ankle, <= kFootTorqueLimit_Nm
   DbfcWeights weights{};
   ForceDistributionConfig distribution{};
