@@ -241,17 +241,13 @@ TEST(FirmwareConfig, EstimatorAndLowLevelSections) {
   EXPECT_EQ(def.config->estimator.fuse_imu, core_est.fuse_imu);
   EXPECT_EQ(def.config->estimator.estimate_tilt_bias, core_est.estimate_tilt_bias);
   EXPECT_DOUBLE_EQ(def.config->estimator.contact_on_N, core_est.contact_on_N);
-  EXPECT_TRUE(def.config->lowlevel.swing_ankle_hold);
-  EXPECT_DOUBLE_EQ(def.config->lowlevel.distribution.cop_margin, 0.6);
+  EXPECT_FALSE(def.config->lowlevel.swing_ankle_hold);
 
   const std::string sections =
       "\"estimator\": {\"debounce_contact\": true, \"filter_joint_vel\": true, \"fuse_imu\": true, "
       "\"joint_vel_sigma_radps\": 0.08, \"p_T_imu_m\": [0.01, 0.0, 0.25]},\n"
-      "  \"walk\": {";
-  std::string text = edited("\"walk\": {", sections);
-  const std::string hold = "\"swing_ankle_hold\": true";
-  text.replace(text.find(hold), hold.size(), hold + ", \"swing_ankle_kp_Nm_per_rad\": 30");
-  const fw::ConfigResult ok = fw::parse_config(text, "est.json");
+      "  \"lowlevel\": {\"swing_ankle_hold\": true, \"swing_ankle_kp_Nm_per_rad\": 30},\n  \"walk\": {";
+  const fw::ConfigResult ok = fw::parse_config(edited("\"walk\": {", sections), "est.json");
   ASSERT_TRUE(ok.config) << ok.error.message();
   EXPECT_TRUE(ok.config->estimator.debounce_contact);
   EXPECT_TRUE(ok.config->estimator.filter_joint_vel);
@@ -270,8 +266,8 @@ TEST(FirmwareConfig, EstimatorAndLowLevelSections) {
       fw::parse_config(edited("\"walk\": {", "\"estimator\": {\"contact_off_N\": 70},\n  \"walk\": {"), "est.json");
   ASSERT_FALSE(off.config);
   EXPECT_EQ(off.error.path, "/estimator/contact_off_N");
-  const fw::ConfigResult tau =
-      fw::parse_config(edited("\"swing_ankle_hold\": true", "\"swing_ankle_tau_max_Nm\": 500"), "est.json");
+  const fw::ConfigResult tau = fw::parse_config(
+      edited("\"walk\": {", "\"lowlevel\": {\"swing_ankle_tau_max_Nm\": 500},\n  \"walk\": {"), "est.json");
   ASSERT_FALSE(tau.config);
   EXPECT_EQ(tau.error.path, "/lowlevel/swing_ankle_tau_max_Nm");
 }
