@@ -59,11 +59,11 @@ Status FirmwareStack::configure(const FirmwareConfig& cfg, std::span<stride::dri
 
   // The mode controllers (the walk decorator may use the robot I/O decorator).
   core_stand_ = std::make_unique<CoreStandController>(
-      options_.stand == StandKind::kPolicy ? &tables_->standing_ctrl : nullptr);
+      options_.stand == StandKind::kPolicy ? &tables_->standing_ctrl : nullptr, cfg_.estimator, cfg_.lowlevel);
   posture_ = std::make_unique<PostureHoldAdapter>(cfg_, "stand: posture-hold ADAPTER (joint PD, no balance)");
   stand_ = options_.stand == StandKind::kPosture ? static_cast<ModeController*>(posture_.get())
                                                  : static_cast<ModeController*>(core_stand_.get());
-  walk_ = std::make_unique<CoreWalkController>(&tables_->coordinator, cfg_.walk);
+  walk_ = std::make_unique<CoreWalkController>(&tables_->coordinator, cfg_.walk, cfg_.estimator, cfg_.lowlevel);
   walk_in_cycle_ = options_.wrap_walk ? options_.wrap_walk(*walk_) : walk_.get();
   if (walk_in_cycle_ == nullptr) return refuse(Status::kInvalidArgument, "the walk decorator returned no controller");
 

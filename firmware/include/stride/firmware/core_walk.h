@@ -36,7 +36,8 @@ class CoreWalkController final : public ModeController {
  public:
   /// coordinator: built, must outlive this object (needed only with the ICS
   /// planner; may be nullptr with the DCM one). Not RT-safe.
-  explicit CoreWalkController(const stride::core::policy::Coordinator* coordinator, const WalkConfig& config = {});
+  explicit CoreWalkController(const stride::core::policy::Coordinator* coordinator, const WalkConfig& config = {},
+                              const EstimatorConfig& estimator = {}, const LowLevelConfig& lowlevel = {});
   const char* name() const noexcept override {
     return cfg_.planner == WalkPlanner::kDcm ? "walk: estimator + DCM planner + low level (core)"
                                              : "walk: estimator + ICS coordinator + low level (core)";

@@ -83,10 +83,12 @@ using AroundStep = std::function<void(int pass, std::size_t step, const std::fun
                                       const std::function<void()>& run_step)>;
 
 /// Replays `rec` through a fresh CoreWalkController on the embedded tables with
-/// gait settings `walk_cfg`, `passes` times. `around_step(pass, i, fn)` runs
+/// gait settings `walk_cfg` (and the estimator and low-level options the run had),
+/// `passes` times. `around_step(pass, i, fn)` runs
 /// the step (see AroundStep) and may time it; empty: just run the step.
 inline ReplayResult replay_walk(const WalkRecorder& rec, const WalkConfig& walk_cfg, int passes,
-                                const AroundStep& around_step = {}) {
+                                const AroundStep& around_step = {}, const EstimatorConfig& estimator = {},
+                                const LowLevelConfig& lowlevel = {}) {
   ReplayResult r;
   auto tables = std::make_unique<CoreTables>();
   load_core_tables(*tables);
@@ -96,7 +98,7 @@ inline ReplayResult replay_walk(const WalkRecorder& rec, const WalkConfig& walk_
   }
   r.ok = true;
   for (int pass = 0; pass < passes; ++pass) {
-    CoreWalkController walk(&tables->coordinator, walk_cfg);
+    CoreWalkController walk(&tables->coordinator, walk_cfg, estimator, lowlevel);
     ControlContext ctx = rec.enter_ctx;
     ctx.m = &rec.enter_m;
     walk.enter(ctx, rec.enter_tau);
@@ -134,7 +136,7 @@ inline ReplayResult replay_walk(const WalkRecorder& rec, const std::string& conf
     r.error = loaded.error.message();
     return r;
   }
-  return replay_walk(rec, loaded.config->walk, passes, around_step);
+  return replay_walk(rec, loaded.config->walk, passes, around_step, loaded.config->estimator, loaded.config->lowlevel);
 }
 
 }  // namespace stride::firmware
