@@ -83,7 +83,7 @@ TEST(Plant, ToJsonRoundTripsEveryField) {
   Plant q;
   ASSERT_TRUE(load_plant(f, q, &err)) << err;
   EXPECT_EQ(plant_to_json(q), js);
-  // Every field is written: 52 fields (arrays are one field) and the name.
+  // Every field is written: 54 fields (arrays are one field) and the name.
   const nlohmann::json j = nlohmann::json::parse(js);
   std::function<int(const nlohmann::json&)> leaves = [&](const nlohmann::json& v) {
     if (!v.is_object()) return 1;
@@ -91,7 +91,7 @@ TEST(Plant, ToJsonRoundTripsEveryField) {
     for (const auto& e : v) n += leaves(e);
     return n;
   };
-  EXPECT_EQ(leaves(j), 53);
+  EXPECT_EQ(leaves(j), 55);
   EXPECT_EQ(j["sensors"]["latency_periods"], 2);
   EXPECT_EQ(j["ground"]["boxes"][0]["height_m"], 0.02);
 }
