@@ -12,7 +12,12 @@ target_compile_options(stride_core_flags INTERFACE -fno-exceptions -fno-rtti -We
 
 if(STRIDE_SANITIZE)
   message(STATUS "Stride: sanitizers enabled for all targets: ${STRIDE_SANITIZE}")
+  # No vptr check: the core builds with -fno-rtti, so its polymorphic classes (the step
+  # planners) have no typeinfo for UBSan's dynamic-type check to refer to.
   add_compile_options(-fsanitize=${STRIDE_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  if(STRIDE_SANITIZE MATCHES "undefined")
+    add_compile_options(-fno-sanitize=vptr)
+  endif()
   add_link_options(-fsanitize=${STRIDE_SANITIZE})
 endif()
 
