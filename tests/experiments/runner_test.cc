@@ -190,24 +190,23 @@ TEST(ExperimentRunner, WalkingRecoversA30NsSidePush) {
   EXPECT_EQ(r.final_mode, "walk");
 }
 
-// The push sweep's old minimum cell (issue 9): a left-back (112.5 deg) push at
+// A push sweep minimum cell: a left-back (112.5 deg) push at
 // the start of the left swing (0.0 s after the 5th left lift-off). The push
 // makes the left foot land early; the double-support tables then lifted the
 // right foot at once although the single-support search put it straight back
 // (t_td* ~ 0.01 s, x_td* = -0.25 m): the loaded foot was dragged and the
-// supervisor tripped (8 N s survived; 9, 12 and 20 N s fell, before). With
+// supervisor tripped. With
 // the walk controller's min_planned_swing_s / abort_unclear_swing /
 // latch_touchdown_x_s and the low level's attitude_priority, 18 N s is
-// survived (the push sweep's cell: 44 N s).
+// survived.
 TEST(ExperimentRunner, WalkingSurvivesAnEarlyLeftBackPush) { expect_walks_on_after_early_push(18.0, 112.5); }
 
-// A sweep minimum cell of session 3 (issue 9): a right-forward (292.5 deg)
+// A push sweep minimum cell: a right-forward (292.5 deg)
 // push at the start of the left swing (0.0 s after the 5th left lift-off,
 // toward the stance foot). The left foot lands narrow and far ahead, the
 // double support that follows lasts ~0.17 s (its tables do not see the legs'
 // reach) and the trailing right knee was driven from 0.5 to 0.05 rad: torques
-// saturated and a joint-velocity trip followed the lift-off (15 N s survived;
-// 16, 18 and 20 N s tripped). With the walk controller's liftoff_knee_rad
+// saturated and a joint-velocity trip followed the lift-off. With the walk controller's liftoff_knee_rad
 // (the trailing foot lifts once its knee is straighter than 0.3 rad) 20 N s is
 // survived (checked to trip with liftoff_knee_rad = 0).
 TEST(ExperimentRunner, WalkingSurvivesAnEarlyRightForwardPush) {
@@ -217,7 +216,7 @@ TEST(ExperimentRunner, WalkingSurvivesAnEarlyRightForwardPush) {
 // The sweep's 0 deg, 0.0 s cell: a forward push at the start of the left
 // swing. The single-support search put the left foot 0.26 m ahead of the CoM
 // (the 0.0-0.63 tables allow x_td to 0.65 m); the swing knee straightened at
-// 15 rad/s and the supervisor tripped (19 N s survived, 20 tripped). With the
+// 15 rad/s and the supervisor tripped. With the
 // walk controller's max_step_ahead_of_com_m (0.24 m) 20 N s is survived
 // (checked to trip with the key at 0).
 TEST(ExperimentRunner, WalkingSurvivesAnEarlyForwardPush) { expect_walks_on_after_early_push(20.0, 0.0); }

@@ -1,4 +1,4 @@
-// Top speed (issue 9): the firmware's walk mode against the Simbody robot over
+// Top speed: the firmware's walk mode against the Simbody robot over
 // in-process CAN walks steadily at the fast sagittal table v_des 1.1 m/s
 // (tables/specs/sagittal_fast.json), reached as tools/experiments/top_speed
 // does: from rest at 0.56, then the tables 0.8, 1.0 and 1.1 in turn.

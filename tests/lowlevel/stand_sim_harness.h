@@ -55,7 +55,7 @@ inline double knee_for_height(const Model& model, double h) {
 // process, pushed at the torso CoM for 0.1 s at t = 1 s (as the experiments'
 // stand_push scenarios), in every direction.
 //
-// Regression (issue 5, session 2): a 10 N s push toward -y unloaded the left
+// Regression: a 10 N s push toward -y unloaded the left
 // foot below the estimator's contact_off (25 N); the low level then planned
 // single support on the right foot with the (zero) commanded swing
 // acceleration, the left foot hovered off the ground with the CoM 10 cm

@@ -305,8 +305,8 @@ TEST(Walker, LateralPushMakesCoronalPreferEarlierTouchdownAndCoordinatedWiderEar
 // both axes), half uniformly random over a box around the walking states. The
 // coordinator's decision must come within 1 % of the value range of the
 // brute-force minimum over a dense (t_td, x_td, y_td) grid of the interpolated
-// sum of the five values. (Session 1's fit-based search failed this at 4 of
-// 1000 states, up to 1.58 %; the default search is now the exact table scan.)
+// sum of the five values. (The fits search can miss this bound; the default
+// search is the exact table scan.)
 TEST(Walker, DecisionsOnRealTablesWithinOnePercentOfBruteForce) {
   REQUIRE_TABLES();
   const Coordinator& c = real().c;

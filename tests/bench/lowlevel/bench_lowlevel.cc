@@ -1,6 +1,6 @@
 // One control cycle's core computation: state estimation (two forward
 // kinematics passes), the mass matrix (CRBA) and bias (RNEA), the force
-// distribution and DBFC of the low-level controller. Target (issue 5): the
+// distribution and DBFC of the low-level controller. Target: the
 // whole cycle median <= 15 us; every benchmark fails if it touches the heap.
 #include <benchmark/benchmark.h>
 

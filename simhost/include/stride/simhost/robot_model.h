@@ -4,7 +4,7 @@
 /// on a Free mobilizer, two legs of thigh (Gimbal hip) and shank (Pin knee) with
 /// point feet (the nominal robot; RobotModel(BodyConfig, FeetConfig) builds a perturbed
 /// one, optionally with rigid feet on ankle joints). No contact and no actuators here: this is the bare rigid-body
-/// system that the core's own dynamics (core/model, issue 5) are cross-checked
+/// system that the core's own dynamics (core/model) are cross-checked
 /// against with calcM / calcResidualForceIgnoringConstraints / calcStationJacobian.
 /// The contact, actuators and stepping live in world.h.
 ///
@@ -12,7 +12,7 @@
 /// stride_simbody_target() (NDEBUG undefined, Simbody issue #701). Linking
 /// stride_simhost_model also propagates -UNDEBUG as an INTERFACE option.
 ///
-/// Coordinate convention (agreed with issue 5; the core's dynamics follow it exactly):
+/// Coordinate convention (the core's dynamics follow it exactly):
 /// - Mobilized bodies in tree order: torso (Free to Ground), left thigh (Gimbal),
 ///   left shank (Pin), right thigh (Gimbal), right shank (Pin).
 /// - Free: q = [quaternion w x y z of the torso frame in Ground, position of the torso

@@ -3,7 +3,7 @@
 /// Index constants of the 5-body, 14-DoF robot model: generalized coordinates
 /// q (nq = 15), generalized speeds u (nu = 14), bodies, actuators.
 ///
-/// This layout is shared 1:1 with the Simbody model in simhost/ (issue 6), so a
+/// This layout is shared 1:1 with the Simbody model in simhost/, so a
 /// q or u vector from the simulator is a q or u vector of the core's dynamics.
 /// Simbody's own conventions are followed exactly:
 ///

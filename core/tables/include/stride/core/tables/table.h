@@ -1,8 +1,8 @@
 #pragma once
 /// @file
 /// The in-memory data model of one policy/value table: the contract between the
-/// blob loader (core/tables, issue 3), the DP generator (tools/dp) and the table
-/// views / coordinator (core/policy, issue 4).
+/// blob loader (core/tables), the DP generator (tools/dp) and the table
+/// views / coordinator (core/policy).
 ///
 /// Layout: each field is a separate contiguous array (field-major), row-major
 /// over the axes with the LAST axis varying fastest. Axis k has n_k points
@@ -37,7 +37,7 @@ enum class Subsystem : std::uint16_t {
 };
 
 /// Layout of the parabolic-fit tables (kFit*), as read by core/policy
-/// (added by the policy helper, issue 4; core/policy can also build them from
+/// (core/policy can also build them from
 /// the full tables at start-up with stride::core::policy::build_parabolic_fit):
 /// - the fit axis is removed, the other axes keep their order and grids:
 ///   kFitSagittal {c_x, cdot_x, t_td}, kFitCoronal {c_y, cdot_y, t_td} (fit over
