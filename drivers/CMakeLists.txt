@@ -5,7 +5,7 @@
 # stride_drivers_proto: the pure codec (no OS calls). Built like the core:
 # no exceptions, no RTTI, warnings are errors, so that firmware and fuzzers can
 # link it anywhere.
-add_library(stride_drivers_proto STATIC src/protocol.cc)
+add_library(stride_drivers_proto STATIC src/protocol.cc src/drive_node.cc)
 target_include_directories(stride_drivers_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(stride_drivers_proto PUBLIC stride_core_common stride_core_model PRIVATE stride_core_flags)
 
@@ -21,7 +21,6 @@ target_include_directories(stride_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(stride_drivers PUBLIC stride_drivers_proto stride_core_common Threads::Threads
   PRIVATE stride_warnings)
 target_compile_options(stride_drivers PRIVATE -Werror)
-target_sources(stride_drivers PRIVATE src/node_set.cc)
 
 # stride_json_position: JSON pointer -> line/column for error messages, shared by every
 # JSON reader (firmware configuration, simhost scenarios); std only.

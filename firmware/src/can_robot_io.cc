@@ -20,6 +20,34 @@ std::int64_t monotonic_ns_for_wait() noexcept {
 }
 }  // namespace
 
+FirmwareConfig master_config_for(const drv::BusMap& map, double tau_cmd_max_Nm, double safe_kd_Nms_per_rad,
+                                 int drive_cmd_timeout_syncs) {
+  FirmwareConfig cfg;
+  for (int b = 0; b < map.num_buses; ++b) {
+    BusConfig bc;
+    bc.name = map.buses[static_cast<std::size_t>(b)].name.data();
+    bc.kind = BusKind::kInProcess;
+    cfg.buses.push_back(bc);
+  }
+  for (std::uint8_t node : proto::kAllNodes) {
+    NodeConfig nc;
+    nc.id = node;
+    nc.bus = static_cast<std::uint8_t>(map.bus_of(node));
+    const int j = proto::joint_of_node(node);
+    nc.kind = j >= 0 ? NodeKind::kJoint : node == proto::kImuNode ? NodeKind::kImu : NodeKind::kFoot;
+    nc.index = static_cast<std::uint8_t>(j >= 0 ? j : node == proto::kFootRightNode ? 1 : 0);
+    cfg.nodes.push_back(nc);
+  }
+  for (JointConfig& jc : cfg.joints) {
+    jc.tau_cmd_max_Nm = tau_cmd_max_Nm;
+    jc.safe_kd_Nms_per_rad = safe_kd_Nms_per_rad;
+  }
+  cfg.drive_cmd_timeout_syncs = drive_cmd_timeout_syncs;
+  cfg.limits.num_nodes = static_cast<int>(cfg.nodes.size());
+  cfg.limits.num_buses = map.num_buses;
+  return cfg;
+}
+
 Status CanRobotIo::configure(const FirmwareConfig& cfg, std::span<drv::CanBus* const> buses) {
   if (buses.size() != cfg.buses.size() || buses.size() > static_cast<std::size_t>(kMaxBuses)) return Status::kInvalidArgument;
   cfg_ = &cfg;
@@ -279,7 +307,7 @@ void CanRobotIo::write(std::int64_t, const ActuatorCommands& c) noexcept {
       if (node.bus != b || node.kind != NodeKind::kJoint) continue;
       const int j = node.index;
       proto::JointCommand jc;
-      jc.sync_counter = next;  // the SYNC at which it takes effect (PROTOCOL.md, drivers MasterNodeSet)
+      jc.sync_counter = next;  // the SYNC at which it takes effect (PROTOCOL.md section 4)
       jc.q_des_rad = 0.0;
       jc.qd_des_radps = 0.0;
       if (c.torque_enable) {

@@ -150,7 +150,13 @@ struct NodeEmulator::PlantState {
 };
 
 namespace {
-
+// A drive's configuration before the master sends one: its rating, the safe damping.
+JointConfig drive_defaults(double tau_rating_Nm) {
+  JointConfig c;
+  c.tau_max_Nm = tau_rating_Nm;
+  c.kd_safe_Nmspr = 20.0;
+  return c;
+}
 }  // namespace
 
 NodeEmulator::NodeEmulator(World& world, const BusMap& map, std::span<CanBus* const> buses,
@@ -170,8 +176,7 @@ NodeEmulator::NodeEmulator(World& world, const BusMap& map, std::span<CanBus* co
                               : yaw                  ? cm::kHipYawTorqueLimit_Nm
                                                      : cm::kHipTorqueLimit_Nm;
     }
-    drives_[j].config.tau_max_Nm = opt_.tau_rating_Nm[j];
-    drives_[j].config.kd_safe_Nmspr = 20.0;
+    drives_[j] = Drive{DriveNode(drive_defaults(opt_.tau_rating_Nm[j]))};
   }
   for (auto& v : tx_) v.reserve(64);
   faults_.reserve(16);
@@ -424,13 +429,8 @@ void NodeEmulator::updateFaults() {
     }
   }
   for (int j = 0; j < kNumJoints; ++j) {
-    Drive& d = drives_[j];
-    const int ni = node_index(joint_node(j));
-    if (drive_fault[j] && !d.fault_active && d.state != DriveState::kEstop) {
-      d.state = DriveState::kFault;
-      emcy(ni, EmcyCode::kValveFault, static_cast<std::uint32_t>(j));
-    }
-    d.fault_active = drive_fault[j];
+    const DriveEmcy e = drives_[j].node.set_fault(drive_fault[j], static_cast<std::uint32_t>(j));
+    if (e.send) emcy(node_index(joint_node(j)), e.code, e.detail);
   }
   for (int i = 0; i < kNumNodes; ++i) {
     if (nodes_[i].sensor_fault && !was_sensor_fault[i]) emcy(i, EmcyCode::kSensorFault);
@@ -449,7 +449,7 @@ void NodeEmulator::emcy(int ni, EmcyCode code, std::uint32_t detail) {
   e.code = code;
   e.error_register = code == EmcyCode::kNoError ? 0 : 0x01;  // 1001h bit 0: generic error
   const int j = joint_of_node(nodes_[ni].id);
-  e.state = j >= 0 ? static_cast<std::uint8_t>(drives_[j].state) : static_cast<std::uint8_t>(nodes_[ni].nmt);
+  e.state = j >= 0 ? static_cast<std::uint8_t>(drives_[j].node.state()) : static_cast<std::uint8_t>(nodes_[ni].nmt);
   e.detail = detail;
   CanFrame f;
   if (encode(nodes_[ni].id, e, f) == EncodeError::kOk) {
@@ -468,29 +468,18 @@ void NodeEmulator::heartbeat(int ni) {
 void NodeEmulator::nmtCommand(int ni, NmtCommand c) {
   Node& n = nodes_[ni];
   const int j = joint_of_node(n.id);
-  switch (c) {
-    case NmtCommand::kStart: n.nmt = NmtState::kOperational; break;
-    case NmtCommand::kStop: n.nmt = NmtState::kStopped; break;
-    case NmtCommand::kEnterPreOperational: n.nmt = NmtState::kPreOperational; break;
-    case NmtCommand::kResetNode:
-    case NmtCommand::kResetCommunication:
-      n.nmt = NmtState::kBootUp;
-      heartbeat(ni);
-      n.nmt = NmtState::kPreOperational;
-      if (j >= 0) {
-        Drive& d = drives_[j];
-        if (c == NmtCommand::kResetNode) {
-          d = Drive{};
-          d.config.tau_max_Nm = opt_.tau_rating_Nm[j];
-          d.config.kd_safe_Nmspr = 20.0;
-        }
-      }
-      break;
+  if (nmt_is_reset(c)) {
+    n.nmt = NmtState::kBootUp;
+    heartbeat(ni);
   }
-  if (j >= 0 && n.nmt != NmtState::kOperational) {
+  n.nmt = nmt_after(c);
+  if (j >= 0) {
     Drive& d = drives_[j];
-    if (d.state != DriveState::kEstop && d.state != DriveState::kFault) d.state = DriveState::kDisabled;
-    d.have_pending = false;
+    if (c == NmtCommand::kResetNode) {
+      d.saturated = false;
+      d.tau_target_Nm = 0.0;
+    }
+    d.node.on_nmt(c, n.nmt);
   }
 }
 
@@ -509,29 +498,28 @@ void NodeEmulator::handle(int bus, const CanFrame& f) {
       for (int i = 0; i < kNumNodes; ++i) {
         if (!on_this_bus(i)) continue;
         const int j = joint_of_node(nodes_[i].id);
-        if (j < 0 || drives_[j].state == DriveState::kEstop) continue;
-        drives_[j].state = DriveState::kEstop;
+        if (j < 0) continue;
+        const DriveEmcy e = drives_[j].node.on_estop(m.estop.reason);
+        if (!e.send) continue;
         drives_[j].tau_target_Nm = 0.0;
-        emcy(i, EmcyCode::kEstopReceived, m.estop.reason);
+        emcy(i, e.code, e.detail);
       }
       break;
     case MsgKind::kJointConfig: {
       const int ni = node_index(m.id.node);
       const int j = joint_of_node(m.id.node);
       if (ni < 0 || j < 0 || !on_this_bus(ni)) break;
-      Drive& d = drives_[j];
-      d.config = m.joint_config;
-      d.configured = true;
+      DriveNode& d = drives_[j].node;
+      d.on_config(m.joint_config);
       CanFrame ack;
-      if (encode(m.id.node, d.config, true, ack) == EncodeError::kOk) send(ni, ack);
+      if (encode(m.id.node, d.config(), true, ack) == EncodeError::kOk) send(ni, ack);
       break;
     }
     case MsgKind::kJointCommand: {
       const int ni = node_index(m.id.node);
       const int j = joint_of_node(m.id.node);
       if (ni < 0 || j < 0 || !on_this_bus(ni)) break;
-      drives_[j].pending = m.joint_command;
-      drives_[j].have_pending = true;
+      drives_[j].node.on_command(m.joint_command);
       break;
     }
     case MsgKind::kSync: onSync(bus, m.sync.counter); break;
@@ -582,55 +570,14 @@ void NodeEmulator::onSync(int bus, std::uint8_t counter) {
     if (j >= 0) {
       Drive& d = drives_[j];
       // 1. Latch the command meant for this SYNC.
-      const bool fresh = n.nmt == NmtState::kOperational && d.have_pending && d.pending.sync_counter == counter;
-      d.cmd_stale = !fresh;
-      if (fresh) {
-        d.stale = 0;
-        d.latched = d.pending;
-        const JointControl c = d.pending.control;
-        if (d.state == DriveState::kEstop) {
-        } else if (d.state == DriveState::kFault) {
-          if (c == JointControl::kDisable && !d.fault_active) {
-            d.state = DriveState::kDisabled;
-            emcy(ni, EmcyCode::kNoError);  // error reset
-          }
-        } else if (c == JointControl::kDisable) {
-          d.state = DriveState::kDisabled;
-        } else if (c == JointControl::kEnableRequest) {
-          if (d.state == DriveState::kDisabled) {
-            if (d.configured) {
-              d.state = DriveState::kEnabled;
-            } else {
-              emcy(ni, EmcyCode::kEnableRefused);
-            }
-          }
-        } else if (c == JointControl::kTorque) {
-          if (d.state == DriveState::kEnabled || d.state == DriveState::kTorque || d.state == DriveState::kDamping) {
-            d.state = DriveState::kTorque;
-            d.rejected_reported = false;
-          } else if (!d.rejected_reported) {
-            emcy(ni, EmcyCode::kCommandRejected);
-            d.rejected_reported = true;
-          }
-        } else if (c == JointControl::kDamping) {
-          if (d.state != DriveState::kDisabled) d.state = DriveState::kDamping;
-        }
-      } else if (d.state == DriveState::kTorque) {
-        const int limit = d.configured ? std::max<int>(1, d.config.cmd_timeout_syncs) : 2;
-        if (++d.stale >= limit) {
-          d.state = DriveState::kDamping;
-          emcy(ni, EmcyCode::kRpdoTimeout, static_cast<std::uint32_t>(d.stale));
-        }
-      }
-      d.have_pending = false;
+      const DriveEmcy e = d.node.on_sync(counter, n.nmt == NmtState::kOperational);
+      if (e.send) emcy(ni, e.code, e.detail);
       // 2. The torque it will produce from now on.
       const bool leg = j < cm::kNumLegJoints;
       const double qd = drive_rate_radps(g, j);
-      const double tau_max = std::min(d.config.tau_max_Nm > 0 ? d.config.tau_max_Nm : opt_.tau_rating_Nm[j],
+      const double tau_max = std::min(d.node.config().tau_max_Nm > 0 ? d.node.config().tau_max_Nm : opt_.tau_rating_Nm[j],
                                       opt_.tau_rating_Nm[j]);
-      double tau = 0.0;
-      if (d.state == DriveState::kTorque) tau = d.latched.tau_Nm;  // held while stale
-      else if (d.state == DriveState::kDamping) tau = -d.config.kd_safe_Nmspr * qd;
+      const double tau = d.node.torque_demand_Nm(qd);  // kTorque: the latched command, held while stale
       d.saturated = std::fabs(tau) > tau_max;
       d.tau_target_Nm = std::clamp(tau, -tau_max, tau_max);
       // 3. Sample and report (the values at this SYNC).
@@ -646,8 +593,8 @@ void NodeEmulator::onSync(int bus, std::uint8_t counter) {
         s.qd_radps = sat(qd, kScaleJointVel_radps, clipped);
         s.tau_Nm = sat(leg ? tau_actual_[j] : g.tau_applied[j], kScaleTorque_Nm, clipped);
       }
-      s.state = d.state;
-      s.flags = kJsPressureOk | (d.saturated ? kJsSaturated : 0) | (d.cmd_stale ? kJsCmdStale : 0);
+      s.state = d.node.state();
+      s.flags = kJsPressureOk | (d.saturated ? kJsSaturated : 0) | (d.node.cmd_stale() ? kJsCmdStale : 0);
       s.sync_counter = counter;
       if (encode(n.id, s, f) == EncodeError::kOk) send(ni, f);
     } else if (n.nmt == NmtState::kOperational && n.id == kImuNode) {
@@ -743,12 +690,12 @@ void NodeEmulator::advanceSteps(std::int64_t n) {
   for (std::int64_t i = 0; i < n; ++i) {
     // Damping drives follow the velocity within the period (the drive's own loop).
     bool damping = false;
-    for (int j = 0; j < cm::kNumLegJoints; ++j) damping |= drives_[j].state == DriveState::kDamping;
+    for (int j = 0; j < cm::kNumLegJoints; ++j) damping |= drives_[j].node.state() == DriveState::kDamping;
     if (damping) {
       g = &world_.truth();
       for (int j = 0; j < cm::kNumLegJoints; ++j)
-        if (drives_[j].state == DriveState::kDamping)
-          drives_[j].tau_target_Nm = std::clamp(-drives_[j].config.kd_safe_Nmspr * g->u[cm::u_of_actuator(j)],
+        if (drives_[j].node.state() == DriveState::kDamping)
+          drives_[j].tau_target_Nm = std::clamp(-drives_[j].node.config().kd_safe_Nmspr * g->u[cm::u_of_actuator(j)],
                                                 -opt_.tau_rating_Nm[j], opt_.tau_rating_Nm[j]);
     }
     updateTargets();
@@ -772,11 +719,11 @@ void NodeEmulator::syncLossCheck() {
   if (last_sync_t_s_ < 0.0 || world_.time_s() - last_sync_t_s_ <= kHeartbeatTimeout_ms * 1e-3 + 1e-9) return;
   bool any = false;
   for (int j = 0; j < kNumJoints; ++j) {
-    Drive& d = drives_[j];
     const int ni = node_index(joint_node(j));
-    if (d.state != DriveState::kTorque || nodes_[ni].silent) continue;
-    d.state = DriveState::kDamping;
-    emcy(ni, EmcyCode::kHeartbeatLost, static_cast<std::uint32_t>(j));
+    if (nodes_[ni].silent) continue;
+    const DriveEmcy e = drives_[j].node.on_sync_lost(static_cast<std::uint32_t>(j));
+    if (!e.send) continue;
+    emcy(ni, e.code, e.detail);
     any = true;
   }
   if (any) flush();

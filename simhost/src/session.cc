@@ -9,7 +9,7 @@
 
 #include "stride/core/model/robot_indices.h"
 #include "stride/drivers/inprocess_bus.h"
-#include "stride/drivers/node_set.h"
+#include "stride/firmware/can_robot_io.h"
 #include "stride/simhost/plant_world.h"
 #include "stride/simhost/stand_pd.h"
 #include "stride/tables/constants.h"
@@ -436,7 +436,7 @@ std::string SimSession::summaryJson() const {
 
 Summary runLockstepInProcess(const Scenario& scenario, const SessionOptions& options, Controller controller,
                              const BusMap& map, std::string* summary_json) {
-  if (!controller) controller = [](const NodeSample& s, double) { return standPd(s); };
+  if (!controller) controller = [](const firmware::Measurements& m, double) { return standPd(m); };
   std::vector<std::unique_ptr<InProcessHub>> hubs;
   std::vector<std::unique_ptr<InProcessBus>> master_ends, sim_ends;
   std::vector<CanBus*> master_ptrs, sim_ptrs;
@@ -447,32 +447,34 @@ Summary runLockstepInProcess(const Scenario& scenario, const SessionOptions& opt
     master_ptrs.push_back(master_ends.back().get());
     sim_ptrs.push_back(sim_ends.back().get());
   }
-  NodeSetOptions nso;
-  nso.joint_config.tau_max_Nm = 300.0;
-  nso.joint_config.kd_safe_Nmspr = 20.0;
-  nso.joint_config.cmd_timeout_syncs = 3;
-  MasterNodeSet master(map, master_ptrs, nso);
+  // Identity calibration, the drives' clip and safe damping, a 3-SYNC command timeout.
+  const firmware::FirmwareConfig cfg = firmware::master_config_for(map, 300.0, 20.0, 3);
+  firmware::CanRobotIo master;
+  if (master.configure(cfg, master_ptrs) != core::Status::kOk) return Summary{};
   SimSession session(scenario, map, sim_ptrs, options);
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = threadCpuSeconds();
-  bool torque_on = false;
-  master.configure();
+  firmware::Measurements meas;
+  firmware::ActuatorCommands cmd;
   bool started = false;
-  std::array<double, 12> tau{};
   std::int64_t cycle = 0;
   while (!session.finished()) {
     for (const CommandSpec& c : session.takeDueCommands()) {
       if (c.kind == CommandSpec::Kind::kStart) {
+        // Drive configuration and NMT start, then the torque-enable handshake.
+        if (!started && master.activate() != core::Status::kOk) break;
         started = true;
-        torque_on = true;
+        cmd.torque_enable = true;
+        cmd.damping = false;
       } else if (c.kind == CommandSpec::Kind::kStop) {
-        torque_on = false;
+        cmd.torque_enable = false;
+        cmd.damping = true;  // the drives damp on their own
       }
     }
-    if (started && master.phase() == SetPhase::kInactive) master.activate();
-    master.read(static_cast<std::int64_t>(cycle) * 2500000);
-    tau = controller(master.sample(), session.world().time_s());
-    master.write(tau, torque_on);
+    const std::int64_t now_ns = cycle * cfg.period_ns;
+    master.read(now_ns, meas);
+    cmd.tau_Nm = controller(meas, session.world().time_s());
+    master.write(now_ns, cmd);
     session.poll();
     session.advancePeriod();
     ++cycle;

@@ -15,24 +15,24 @@ namespace {
 constexpr double zc_torso() { return cm::kTorso.com_z_m; }
 }  // namespace
 
-std::array<double, 12> standPd(const drivers::NodeSample& s, const StandPdGains& g) {
+std::array<double, 12> standPd(const firmware::Measurements& m, const StandPdGains& g) {
   std::array<double, 12> tau{};
   for (int side = 0; side < 2; ++side) {
     const int base = side == 0 ? cm::kActLeftHipX : cm::kActRightHipX;
     const double q_ref[4] = {0.0, -g.knee_rad / 2.0, 0.0, g.knee_rad};
     for (int a = 0; a < 4; ++a) {
-      const auto& js = s.joints[base + a];
+      const int j = base + a;
       const bool yaw = a == 2;
       const double kp = yaw ? g.kp_yaw_Nmprad : g.kp_Nmprad, kd = yaw ? g.kd_yaw_Nmsprad : g.kd_Nmsprad;
-      tau[base + a] = kp * (q_ref[a] - js.q_rad) - kd * js.qd_radps;
+      tau[j] = kp * (q_ref[a] - m.q_rad[j]) - kd * m.qd_radps[j];
     }
   }
   // Torso tilt from the IMU quaternion (w, x, y, z): torso z axis in the world,
   // z_W = (2(xz + wy), 2(yz - wx), ...): pitch ~ asin(z_W.x), roll ~ asin(-z_W.y).
-  const auto& q = s.imu_quat.q_WI;
+  const auto& q = m.imu_quat_wxyz;
   const double pitch = std::asin(std::clamp(2.0 * (q[1] * q[3] + q[0] * q[2]), -1.0, 1.0));
   const double roll = std::asin(std::clamp(-2.0 * (q[2] * q[3] - q[0] * q[1]), -1.0, 1.0));
-  const auto& w = s.imu_gyro.w_I_radps;  // torso frame ~ world for small tilts
+  const auto& w = m.imu_gyro_radps;  // torso frame ~ world for small tilts
   // Sagittal CoM offset over the feet from planar kinematics (average of both legs):
   // absolute thigh pitch a_t = pitch + hip_y, shank a_s = a_t + knee; a segment of
   // length L at absolute pitch a spans (L sin a) forward going up from its lower end.
@@ -41,10 +41,10 @@ std::array<double, 12> standPd(const drivers::NodeSample& s, const StandPdGains&
   const double L = cm::kThighLength_m;  // = shank length
   for (int side = 0; side < 2; ++side) {
     const int base = side == 0 ? cm::kActLeftHipX : cm::kActRightHipX;
-    const double a_t = pitch + s.joints[base + 1].q_rad;
-    const double a_s = a_t + s.joints[base + 3].q_rad;
-    const double ad_t = w[1] + s.joints[base + 1].qd_radps;
-    const double ad_s = ad_t + s.joints[base + 3].qd_radps;
+    const double a_t = pitch + m.q_rad[base + 1];
+    const double a_s = a_t + m.q_rad[base + 3];
+    const double ad_t = w[1] + m.qd_radps[base + 1];
+    const double ad_s = ad_t + m.qd_radps[base + 3];
     // Each leg carries half the torso in this average.
     const double x_knee = L * std::sin(a_s), x_hip = x_knee + L * std::sin(a_t);
     const double xd_knee = L * std::cos(a_s) * ad_s, xd_hip = xd_knee + L * std::cos(a_t) * ad_t;
@@ -64,8 +64,8 @@ std::array<double, 12> standPd(const drivers::NodeSample& s, const StandPdGains&
   double a = 0.0, ad = 0.0;
   for (int side = 0; side < 2; ++side) {
     const int base = side == 0 ? cm::kActLeftHipX : cm::kActRightHipX;
-    a += 0.5 * (roll + s.joints[base].q_rad);
-    ad += 0.5 * (w[0] + s.joints[base].qd_radps);
+    a += 0.5 * (roll + m.q_rad[base]);
+    ad += 0.5 * (w[0] + m.qd_radps[base]);
   }
   const double lever_m = 0.9 * std::cos(0.5 * g.knee_rad);
   const double cy = -lever_m * std::sin(a) - (mT / cm::kTotalMass_kg) * zc_torso() * std::sin(roll);

@@ -1,4 +1,4 @@
-# tests/drivers: codec, buses, node set, bus load, DBC, and the vcan lockstep test.
+# tests/drivers: codec, buses, the node-side state machine, bus load, DBC, and the vcan lockstep test.
 add_library(stride_test_echo_nodes STATIC support/echo_nodes.cc)
 target_include_directories(stride_test_echo_nodes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(stride_test_echo_nodes PUBLIC stride_drivers PRIVATE stride_warnings)
@@ -8,7 +8,7 @@ stride_add_gtest(drivers_buses_test LABELS unit SOURCES buses_test.cc LIBS strid
 
 # The lockstep scenario program (master + node processes) and its tests.
 add_executable(stride-can-lockstep can_lockstep.cc)
-target_link_libraries(stride-can-lockstep PRIVATE stride_test_echo_nodes stride_drivers stride_warnings)
+target_link_libraries(stride-can-lockstep PRIVATE stride_test_echo_nodes stride_drivers stride_firmware_lib stride_warnings)
 if(STRIDE_WITH_SIMULATOR)
   # The simulator's node emulation (simhost/nodes.h) on a Simbody World serves the nodes.
   target_compile_definitions(stride-can-lockstep PRIVATE STRIDE_LOCKSTEP_SIMHOST=1)
@@ -50,7 +50,8 @@ target_compile_definitions(drivers_config_test PRIVATE STRIDE_DBC_PATH="${PROJEC
 add_test(NAME drivers_busload_default_map COMMAND stride-busload --limit 50)
 set_tests_properties(drivers_busload_default_map PROPERTIES LABELS unit)
 
-stride_add_gtest(drivers_node_set_test LABELS unit SOURCES node_set_test.cc LIBS stride_test_echo_nodes)
+stride_add_gtest(drivers_drive_node_test LABELS unit SOURCES drive_node_test.cc LIBS stride_drivers_proto)
+stride_add_gtest(drivers_can_master_test LABELS unit SOURCES can_master_test.cc LIBS stride_test_echo_nodes stride_firmware_lib)
 # The ASan stage builds only `stride_unit_tests`: the tool this unit test runs must be in it.
 add_dependencies(stride_unit_tests stride-busload)
 

@@ -1,7 +1,7 @@
-// stride-can-lockstep: a driver-level test master (MasterNodeSet) and the
-// emulated nodes (EchoNodes, one process per bus) as separate processes, in
-// lockstep: the master sends commands + SYNC, waits until every node answered
-// that SYNC, logs the answers, and only then starts the next cycle. The log
+// stride-can-lockstep: a test master (the firmware's CAN master, CanRobotIo, driven by
+// a scripted torque) and the emulated nodes (EchoNodes, one process per bus) as
+// separate processes, in lockstep: the master sends commands + SYNC, waits until every
+// node answered that SYNC, logs the answers, and only then starts the next cycle. The log
 // holds the raw bytes of every received frame per cycle, sorted by COB-ID, and
 // no timestamps, so the same scenario over vcan (SocketCAN inside UML) and over
 // the user-space VirtualBus must give bitwise identical logs.
@@ -36,9 +36,10 @@
 #include "stride/simhost/nodes.h"
 #include "stride/simhost/world.h"
 #endif
-#include "stride/drivers/node_set.h"
+#include "stride/drivers/bus_map.h"
 #include "stride/drivers/socketcan_bus.h"
 #include "stride/drivers/virtual_bus.h"
+#include "stride/firmware/can_robot_io.h"
 
 using namespace stride::drivers;
 
@@ -136,12 +137,39 @@ int run_sim(const Args& a) {
 }
 #endif
 
+// A CanBus decorator that keeps a copy of every frame read (the log's source).
+class TapBus final : public CanBus {
+ public:
+  explicit TapBus(CanBus& inner) : inner_(&inner) {}
+  IoResult read(std::span<CanFrame> out) noexcept override {
+    const IoResult r = inner_->read(out);
+    for (std::uint32_t i = 0; i < r.count; ++i) seen.push_back(out[i]);
+    return r;
+  }
+  IoResult write(std::span<const CanFrame> f) noexcept override { return inner_->write(f); }
+  BusStatus status() const noexcept override { return inner_->status(); }
+  BusCounters counters() const noexcept override { return inner_->counters(); }
+  Status set_filters(std::span<const CanFilter> f) noexcept override { return inner_->set_filters(f); }
+  void set_restart_policy(const RestartPolicy& p) noexcept override { inner_->set_restart_policy(p); }
+  void poll_restart() noexcept override { inner_->poll_restart(); }
+  Status restart() noexcept override { return inner_->restart(); }
+  bool wait_readable(std::int64_t t) noexcept override { return inner_->wait_readable(t); }
+  const char* name() const noexcept override { return inner_->name(); }
+  std::vector<CanFrame> seen;
+
+ private:
+  CanBus* inner_;
+};
+
 int run_master(const Args& a, const char* self) {
+  namespace proto = stride::drivers::proto;
   const BusMap map = default_bus_map();
   std::vector<std::unique_ptr<CanBus>> buses;
+  std::vector<std::unique_ptr<TapBus>> taps;
   for (int b = 0; b < map.num_buses; ++b) {
     buses.push_back(open_bus(a, b, true, "master"));
     if (!buses.back()) return 2;
+    taps.push_back(std::make_unique<TapBus>(*buses.back()));
   }
   std::vector<pid_t> kids;
   const int nkids = a.nodes == "sim" ? 1 : map.num_buses;
@@ -159,61 +187,70 @@ int run_master(const Args& a, const char* self) {
     kids.push_back(pid);
   }
   std::array<CanBus*, kMaxBuses> ptrs{};
-  for (int b = 0; b < map.num_buses; ++b) ptrs[static_cast<std::size_t>(b)] = buses[static_cast<std::size_t>(b)].get();
-  NodeSetOptions opt;
-  opt.joint_config.tau_max_Nm = 200.0;
-  opt.joint_config.kd_safe_Nmspr = 20.0;
-  opt.joint_config.cmd_timeout_syncs = 2;
-  MasterNodeSet set(map, std::span<CanBus* const>(ptrs.data(), static_cast<std::size_t>(map.num_buses)), opt);
+  for (int b = 0; b < map.num_buses; ++b) ptrs[static_cast<std::size_t>(b)] = taps[static_cast<std::size_t>(b)].get();
+  const stride::firmware::FirmwareConfig cfg = stride::firmware::master_config_for(map, 200.0, 20.0, 2);
+  stride::firmware::CanRobotIo io;
+  if (io.configure(cfg, std::span<CanBus* const>(ptrs.data(), static_cast<std::size_t>(map.num_buses))) !=
+      stride::core::Status::kOk)
+    return 2;
+  stride::firmware::Measurements m;
+  const auto take = [&taps]() {
+    std::vector<CanFrame> v;
+    for (auto& t : taps) {
+      v.insert(v.end(), t->seen.begin(), t->seen.end());
+      t->seen.clear();
+    }
+    return v;
+  };
 
   // Wait for every node's boot-up heartbeat (the node processes are up).
   int booted = 0;
-  for (int tries = 0; tries < 400 && booted < stride::drivers::proto::kNumNodes; ++tries) {
+  for (int tries = 0; tries < 400 && booted < proto::kNumNodes; ++tries) {
     for (auto& bus : buses) bus->wait_readable(5000000);
-    set.read(0);
+    io.read(0, m);
     booted = 0;
-    for (int i = 0; i < stride::drivers::proto::kNumNodes; ++i) booted += set.health(i).rx_ok > 0 ? 1 : 0;
+    for (int i = 0; i < proto::kNumNodes; ++i) booted += m.nodes[static_cast<std::size_t>(i)].heartbeat_seen ? 1 : 0;
   }
+  (void)take();
   std::FILE* log = std::fopen(a.log.c_str(), "w");
   if (log == nullptr) return 2;
   int rc = 0;
-  if (booted < stride::drivers::proto::kNumNodes) {
-    std::fprintf(stderr, "stride-can-lockstep: only %d of %d nodes booted\n", booted, stride::drivers::proto::kNumNodes);
+  if (booted < proto::kNumNodes) {
+    std::fprintf(stderr, "stride-can-lockstep: only %d of %d nodes booted\n", booted, proto::kNumNodes);
     rc = 1;
   }
+  if (rc == 0 && io.activate() != stride::core::Status::kOk) rc = 2;  // JOINT_CONFIG + NMT start
   bool reached_active = false;
   std::vector<CanFrame> heartbeats;  // time-triggered: logged as a sorted set at the end
-  std::array<double, stride::drivers::proto::kNumJoints> tau{};
-  set.configure();
+  std::array<proto::DriveState, proto::kNumJoints> drive{};
+  stride::firmware::ActuatorCommands cmd;
+  cmd.torque_enable = true;
   const int estop_at = a.cycles - 20;
   for (int c = 0; c < a.cycles && rc == 0; ++c) {
-    if (set.phase() == SetPhase::kInactive && !reached_active) set.activate();
-    if (c == estop_at) set.estop(stride::drivers::proto::kEstopTest);
-    for (int j = 0; j < stride::drivers::proto::kNumJoints; ++j)
-      tau[static_cast<std::size_t>(j)] = 20.0 * std::sin(0.05 * c + j);
-    set.write(tau, true);
-    // Lockstep: wait for all answers to this SYNC (cyclic phases), or for
-    // quiet (configure / e-stop phases, where not every node answers).
+    for (int j = 0; j < proto::kNumJoints; ++j) cmd.tau_Nm[static_cast<std::size_t>(j)] = 20.0 * std::sin(0.05 * c + j);
+    cmd.estop = c == estop_at;
+    io.write(c, cmd);
+    // Lockstep: wait for all answers to this SYNC (the e-stop cycle's answers come late:
+    // the drives latch it at once, then answer the SYNC).
+    (void)io.wait_step(500'000'000);
+    io.read(c, m);
     std::vector<CanFrame> got;
-    int quiet = 0;
-    while (quiet < 4) {
-      bool any = false;
-      for (auto& bus : buses) any = bus->wait_readable(any ? 0 : 5000000) || any;
-      set.read(c);
-      for (const CanFrame& f : set.last_rx()) {
-        if (stride::drivers::proto::classify(f.id).kind == stride::drivers::proto::MsgKind::kHeartbeat)
-          heartbeats.push_back(f);
-        else
-          got.push_back(f);
+    for (const CanFrame& f : take()) {
+      proto::Message msg;
+      if (proto::classify(f.id).kind == proto::MsgKind::kHeartbeat) {
+        heartbeats.push_back(f);
+        continue;
       }
-      if (set.cycle_complete()) break;
-      quiet = set.last_rx().empty() ? quiet + 1 : 0;
+      if (proto::decode(f, msg) == proto::DecodeError::kOk && msg.id.kind == proto::MsgKind::kJointState)
+        drive[static_cast<std::size_t>(proto::joint_of_node(msg.id.node))] = msg.joint_state.state;
+      got.push_back(f);
     }
-    if (set.phase() == SetPhase::kActive) reached_active = true;
+    const int torque = static_cast<int>(std::count(drive.begin(), drive.end(), proto::DriveState::kTorque));
+    if (torque == proto::kNumJoints) reached_active = true;
     std::sort(got.begin(), got.end(), [](const CanFrame& x, const CanFrame& y) {
       return x.id != y.id ? x.id < y.id : std::memcmp(x.data.data(), y.data.data(), 8) < 0;
     });
-    std::fprintf(log, "cycle %d phase %s sync %u:", c, to_string(set.phase()), set.sample().sync_counter);
+    std::fprintf(log, "cycle %d torque %d sync %u:", c, torque, io.sync_counter());
     for (const CanFrame& f : got) {
       std::fprintf(log, " %03X#", f.id);
       for (int i = 0; i < f.len; ++i) std::fprintf(log, "%02X", f.data[static_cast<std::size_t>(i)]);
@@ -224,11 +261,11 @@ int run_master(const Args& a, const char* self) {
   for (int quiet = 0; quiet < 10;) {
     bool any = false;
     for (auto& bus : buses) any = bus->wait_readable(any ? 0 : 20000000) || any;
-    set.read(a.cycles);
-    for (const CanFrame& f : set.last_rx())
-      if (stride::drivers::proto::classify(f.id).kind == stride::drivers::proto::MsgKind::kHeartbeat)
-        heartbeats.push_back(f);
-    quiet = set.last_rx().empty() ? quiet + 1 : 0;
+    io.read(a.cycles, m);
+    const std::vector<CanFrame> late = take();
+    for (const CanFrame& f : late)
+      if (proto::classify(f.id).kind == proto::MsgKind::kHeartbeat) heartbeats.push_back(f);
+    quiet = late.empty() ? quiet + 1 : 0;
   }
   std::sort(heartbeats.begin(), heartbeats.end(), [](const CanFrame& x, const CanFrame& y) {
     return x.id != y.id ? x.id < y.id : x.data[0] < y.data[0];
@@ -243,21 +280,19 @@ int run_master(const Args& a, const char* self) {
     waitpid(k, &st, 0);
     if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) ++kids_failed;
   }
-  const auto& js = set.sample().joints;
-  const bool all_estop = std::all_of(js.begin(), js.end(), [](const auto& s) {
-    return s.state == stride::drivers::proto::DriveState::kEstop;
+  const bool all_estop = std::all_of(drive.begin(), drive.end(), [](proto::DriveState s) {
+    return s == proto::DriveState::kEstop;
   });
-  std::fprintf(log, "result reached_active %d final_phase %s all_estop %d rejected %llu\n", reached_active ? 1 : 0,
-               to_string(set.phase()), all_estop ? 1 : 0,
-               static_cast<unsigned long long>(set.codec_counters().rejected()));
+  const unsigned long long rejected = io.codec_counters().rejected();
+  std::fprintf(log, "result reached_active %d all_estop %d rejected %llu\n", reached_active ? 1 : 0,
+               all_estop ? 1 : 0, rejected);
   std::fclose(log);
   if (a.kind == "vbus")
     for (int b = 0; b < map.num_buses; ++b) VirtualBus::unlink(bus_name(a, b));
   if (rc != 0) return rc;
-  if (!reached_active || !all_estop || set.codec_counters().rejected() != 0 || kids_failed != 0) {
+  if (!reached_active || !all_estop || rejected != 0 || kids_failed != 0) {
     std::fprintf(stderr, "stride-can-lockstep: scenario failed (active %d, estop %d, rejected %llu, nodes failed %d)\n",
-                 reached_active, all_estop, static_cast<unsigned long long>(set.codec_counters().rejected()),
-                 kids_failed);
+                 reached_active, all_estop, rejected, kids_failed);
     return 1;
   }
   return 0;

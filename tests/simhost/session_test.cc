@@ -1,4 +1,4 @@
-// Lockstep in one process: the drivers' MasterNodeSet + the emulated nodes + World.
+// Lockstep in one process: the firmware's CAN master (CanRobotIo) + the emulated nodes + World.
 #include "stride/simhost/session.h"
 
 #include "stride/core/model/robot_indices.h"
@@ -98,7 +98,7 @@ TEST(Session, PushAtAGaitPhase) {
   Scenario sc = standing(1.2);
   sc.stop_after_fall_s = 10.0;
   sc.pushes.push_back(PushSpec{true, 0.0, GaitEvent::kLeftLiftoff, 1, 0.1, 0.05, {20.0, 0.0, 0.0}});
-  const Controller lift = [](const drivers::NodeSample& ns, double t_s) {
+  const Controller lift = [](const firmware::Measurements& ns, double t_s) {
     auto tau = standPd(ns);
     if (t_s > 0.5) tau[stride::core::model::kActLeftKnee] = -150.0;  // flex hard: foot leaves the ground
     if (t_s > 0.5) tau[stride::core::model::kActLeftFootPitch] = tau[stride::core::model::kActLeftFootRoll] = 0.0;

@@ -4,8 +4,9 @@
 //   BM_BusCycle/*    pure bus cost of one 400 Hz cycle on the default 4-bus map:
 //                    the master writes 12 commands + 4 SYNC, the node side writes
 //                    the 27 cyclic answers, both sides read everything
-//   BM_NodeSetCycle/* one full cycle of MasterNodeSet (decode, freshness,
-//                    lifecycle, encode) against the echo nodes (node side included)
+//   BM_MasterCycle/* one full cycle of the protocol's master (firmware::CanRobotIo:
+//                    decode, calibration, plausibility, freshness, encode) against the
+//                    echo nodes (node side included)
 // SocketCAN variants need AF_CAN: run this binary inside user-mode Linux
 // (tools/uml/stride-uml-run -- bench_drivers); elsewhere they are skipped
 // with a message. UML's syscalls are slower than a native kernel's.
@@ -19,10 +20,10 @@
 #include "echo_nodes.h"
 #include "stride/drivers/bus_map.h"
 #include "stride/drivers/inprocess_bus.h"
-#include "stride/drivers/node_set.h"
 #include "stride/drivers/protocol.h"
 #include "stride/drivers/socketcan_bus.h"
 #include "stride/drivers/virtual_bus.h"
+#include "stride/firmware/can_robot_io.h"
 #include <unistd.h>
 
 using namespace stride::drivers;
@@ -192,7 +193,7 @@ static void BM_BusCycle(benchmark::State& st) {
 }
 BENCHMARK(BM_BusCycle)->Arg(kInProcess)->Arg(kVirtualLogical)->Arg(kSocketCan);
 
-static void BM_NodeSetCycle(benchmark::State& st) {
+static void BM_MasterCycle(benchmark::State& st) {
   const Kind k = static_cast<Kind>(st.range(0));
   const BusMap map = default_bus_map();
   Buses b;
@@ -201,32 +202,37 @@ static void BM_NodeSetCycle(benchmark::State& st) {
     st.SkipWithError(("cannot open buses: " + why).c_str());
     return;
   }
-  std::array<CanBus*, kMaxBuses> ptrs{};
+  std::vector<CanBus*> ptrs;
   std::vector<std::unique_ptr<stride::drivers::test::EchoNodes>> nodes;
   for (int i = 0; i < map.num_buses; ++i) {
-    ptrs[static_cast<std::size_t>(i)] = b.master[static_cast<std::size_t>(i)].get();
+    ptrs.push_back(b.master[static_cast<std::size_t>(i)].get());
     nodes.push_back(std::make_unique<stride::drivers::test::EchoNodes>(map, i, *b.nodes[static_cast<std::size_t>(i)]));
   }
-  NodeSetOptions opt;
-  opt.joint_config.tau_max_Nm = 200.0;
-  MasterNodeSet set(map, std::span<CanBus* const>(ptrs.data(), static_cast<std::size_t>(map.num_buses)), opt);
-  std::array<double, kNumJoints> tau{};
-  auto cycle = [&] {
-    set.write(tau, true);
-    for (auto& n : nodes) n->poll();
-    set.read(0);
-  };
-  set.configure();
-  for (int i = 0; i < 40 && set.phase() != SetPhase::kActive; ++i) {
-    if (set.phase() == SetPhase::kInactive) set.activate();
-    cycle();
+  const stride::firmware::FirmwareConfig cfg = stride::firmware::master_config_for(map, 200.0, 20.0, 3);
+  stride::firmware::CanRobotIo io;
+  if (io.configure(cfg, ptrs) != stride::core::Status::kOk || io.activate() != stride::core::Status::kOk) {
+    st.SkipWithError("master configuration failed");
+    return;
   }
-  if (set.phase() != SetPhase::kActive) {
-    st.SkipWithError("node set did not reach kActive");
+  stride::firmware::Measurements m;
+  stride::firmware::ActuatorCommands cmd;
+  cmd.torque_enable = true;
+  auto cycle = [&] {
+    io.write(0, cmd);
+    for (auto& n : nodes) n->poll();
+    io.read(0, m);
+  };
+  for (auto& n : nodes) n->poll();  // configs + NMT start
+  for (int i = 0; i < 10; ++i) cycle();
+  bool torque = true;
+  for (auto& n : nodes)
+    for (auto& j : n->joints) torque = torque && j.drive.state() == DriveState::kTorque;
+  if (!torque) {
+    st.SkipWithError("the drives did not reach kTorque");
     return;
   }
   for (auto _ : st) cycle();
-  st.counters["fresh"] = set.all_fresh() ? 1 : 0;
+  st.counters["frames"] = m.rx_frames;
   st.SetLabel(kind_name(k));
 }
-BENCHMARK(BM_NodeSetCycle)->Arg(kInProcess)->Arg(kVirtualLogical)->Arg(kSocketCan);
+BENCHMARK(BM_MasterCycle)->Arg(kInProcess)->Arg(kVirtualLogical)->Arg(kSocketCan);

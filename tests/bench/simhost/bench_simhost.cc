@@ -2,8 +2,8 @@
 //   sim_s      simulated seconds per iteration
 //   rtf_wall   simulated / wall time     (noisy on this shared 2-core machine)
 //   rtf_cpu    simulated / CPU time of the simulator thread
-// The master is the drivers' MasterNodeSet driven by simhost's simple PD standing
-// controller (stand_pd.h), a stand-in until the firmware cycle is linked here.
+// The master is the firmware's CAN master (CanRobotIo) driven by simhost's simple PD
+// standing controller (stand_pd.h), a stand-in for the firmware cycle.
 #include <benchmark/benchmark.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -18,8 +18,8 @@
 
 #include "stride/core/model/robot_indices.h"
 #include "stride/drivers/inprocess_bus.h"
-#include "stride/drivers/node_set.h"
 #include "stride/drivers/virtual_bus.h"
+#include "stride/firmware/can_robot_io.h"
 #include "stride/simhost/nodes.h"
 #include "stride/simhost/plant.h"
 #include "stride/simhost/plant_world.h"
@@ -135,7 +135,7 @@ void BM_WorldPeriodPlant(benchmark::State& state) {
 }
 BENCHMARK(BM_WorldPeriodPlant)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
-// Lockstep in one process on a given plant: master (MasterNodeSet + stand PD) + four
+// Lockstep in one process on a given plant: master (CanRobotIo + stand PD) + four
 // in-process buses + the emulated nodes (sensors, drive servos) + physics, standing 5 s;
 // the ideal (0) and the realistic (1) plant side by side, several repetitions each (interleaved by
 // --benchmark_enable_random_interleaving, medians by --benchmark_repetitions).
@@ -154,23 +154,26 @@ void BM_LockstepPlant(benchmark::State& state) {
       master_ptrs.push_back(master_ends.back().get());
       sim_ptrs.push_back(sim_ends.back().get());
     }
-    drivers::NodeSetOptions nso;
-    nso.joint_config.tau_max_Nm = 300.0;
-    nso.joint_config.kd_safe_Nmspr = 20.0;
-    nso.joint_config.cmd_timeout_syncs = 3;
-    drivers::MasterNodeSet master(map, master_ptrs, nso);
+    const firmware::FirmwareConfig cfg = firmware::master_config_for(map, 300.0, 20.0, 3);
+    firmware::CanRobotIo master;
     World world(bench_world(int(state.range(0))));
     NodeEmulator nodes(world, map, sim_ptrs, bench_nodes(int(state.range(0))));
     nodes.boot();
-    master.configure();
+    if (master.configure(cfg, master_ptrs) != core::Status::kOk || master.activate() != core::Status::kOk) {
+      state.SkipWithError("master configuration failed");
+      return;
+    }
+    firmware::Measurements meas;
+    firmware::ActuatorCommands cmd;
+    cmd.torque_enable = true;
     const double w0 = now_s(), c0 = threadCpuSeconds();
     const std::int64_t periods = std::llround(duration_s / stride::tables::kControlPeriod_s);
     bool torque_phase = false;
     std::int64_t k = 0, advanced = 0;
     for (; advanced < periods && k < periods + 4000; ++k) {
-      if (master.phase() == drivers::SetPhase::kInactive) master.activate();
-      master.read(k * 2500000);
-      master.write(standPd(master.sample()), true);
+      master.read(k * 2500000, meas);
+      cmd.tau_Nm = standPd(meas);
+      master.write(k * 2500000, cmd);
       nodes.poll();
       if (!torque_phase) {  // on the hoist until every leg drive is in torque mode
         torque_phase = true;
@@ -194,7 +197,7 @@ void BM_LockstepPlant(benchmark::State& state) {
 BENCHMARK(BM_LockstepPlant)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 // Lockstep over the user-space virtual bus between two processes: the child is the
-// master (MasterNodeSet + PD), the parent the simulator (SimSession), 4 buses.
+// master (CanRobotIo + PD), the parent the simulator (SimSession), 4 buses.
 int runMaster(const std::string& prefix, const drivers::BusMap& map, double duration_s) {
   std::vector<std::unique_ptr<drivers::VirtualBus>> buses;
   std::vector<drivers::CanBus*> ptrs;
@@ -205,24 +208,19 @@ int runMaster(const std::string& prefix, const drivers::BusMap& map, double dura
     ptrs.push_back(bus.get());
     buses.push_back(std::move(bus));
   }
-  drivers::NodeSetOptions o;
-  o.joint_config.tau_max_Nm = 300.0;
-  o.joint_config.kd_safe_Nmspr = 20.0;
-  o.joint_config.cmd_timeout_syncs = 3;
-  drivers::MasterNodeSet m(map, ptrs, o);
-  m.configure();
+  const firmware::FirmwareConfig cfg = firmware::master_config_for(map, 300.0, 20.0, 3);
+  firmware::CanRobotIo m;
+  if (m.configure(cfg, ptrs) != core::Status::kOk || m.activate() != core::Status::kOk) return 11;
+  firmware::Measurements meas;
+  firmware::ActuatorCommands cmd;
+  cmd.torque_enable = true;
   const long cycles = static_cast<long>(duration_s / stride::tables::kControlPeriod_s) + 400;
   for (long k = 0; k < cycles; ++k) {
-    if (m.phase() == drivers::SetPhase::kInactive) m.activate();
     // Wait (bounded) until every node answered the last SYNC: the lockstep handshake.
-    const double t_wait = now_s();
-    m.read(k * 2500000);
-    while (k > 0 && !m.cycle_complete() && now_s() - t_wait < 0.05) {
-      (void)ptrs[0]->wait_readable(200000);
-      m.read(k * 2500000);
-    }
-    const auto tau = standPd(m.sample());
-    m.write(tau, true);
+    (void)m.wait_step(50'000'000);
+    m.read(k * 2500000, meas);
+    cmd.tau_Nm = standPd(meas);
+    m.write(k * 2500000, cmd);
   }
   return 0;
 }

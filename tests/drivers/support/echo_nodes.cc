@@ -12,6 +12,9 @@ EchoNodes::EchoNodes(const BusMap& map, int bus_index, CanBus& bus) : bus_(bus) 
     if (joint_of_node(node) >= 0) {
       Joint j;
       j.node = node;
+      JointConfig defaults;  // before a JOINT_CONFIG: no clip, a soft safe damping
+      defaults.kd_safe_Nmspr = 10.0;
+      j.drive = DriveNode(defaults);
       j.q_rad = 0.01 * joint_of_node(node);
       joints.push_back(j);
     } else if (node == kImuNode) {
@@ -50,39 +53,27 @@ int EchoNodes::poll() {
       switch (m.id.kind) {
         case MsgKind::kNmt: {
           const NmtCommand c = m.nmt.command;
-          if (c == NmtCommand::kStart) nmt = NmtState::kOperational;
-          else if (c == NmtCommand::kStop) nmt = NmtState::kStopped;
-          else if (c == NmtCommand::kEnterPreOperational) nmt = NmtState::kPreOperational;
-          else {
-            nmt = NmtState::kPreOperational;
-            for (Joint& j : joints) j.state = DriveState::kDisabled;
-          }
-          if (nmt != NmtState::kOperational)
-            for (Joint& j : joints)
-              if (j.state != DriveState::kEstop) j.state = DriveState::kDisabled;
+          nmt = nmt_after(c);
+          for (Joint& j : joints) j.drive.on_nmt(c, nmt);
           break;
         }
         case MsgKind::kEstop:
           for (Joint& j : joints) {
-            j.state = DriveState::kEstop;
+            emcy(j.node, j.drive.on_estop(m.estop.reason), DriveState::kEstop);
             j.tau_Nm = 0.0;
           }
           break;
         case MsgKind::kJointConfig:
           for (Joint& j : joints) {
             if (j.node != m.id.node) continue;
-            j.config = m.joint_config;
-            j.configured = true;
+            j.drive.on_config(m.joint_config);
             CanFrame f;
-            if (encode(j.node, j.config, true, f) == EncodeError::kOk) out(f);
+            if (encode(j.node, j.drive.config(), true, f) == EncodeError::kOk) out(f);
           }
           break;
         case MsgKind::kJointCommand:
           for (Joint& j : joints)
-            if (j.node == m.id.node) {
-              j.pending = m.joint_command;
-              j.have_pending = true;
-            }
+            if (j.node == m.id.node) j.drive.on_command(m.joint_command);
           break;
         case MsgKind::kSync: on_sync(m.sync.counter); break;
         default: break;
@@ -97,38 +88,28 @@ int EchoNodes::poll() {
   return handled;
 }
 
+void EchoNodes::emcy(std::uint8_t node, const DriveEmcy& e, DriveState state) {
+  if (!e.send) return;
+  Emcy m;
+  m.code = e.code;
+  m.error_register = e.code == EmcyCode::kNoError ? 0 : 0x01;
+  m.state = static_cast<std::uint8_t>(state);
+  m.detail = e.detail;
+  CanFrame f;
+  if (encode(node, m, f) == EncodeError::kOk) out(f);
+}
+
 void EchoNodes::on_sync(std::uint8_t counter) {
   ++syncs;
   if (nmt != NmtState::kOperational) return;
   constexpr double dt = 0.0025;
   CanFrame f;
   for (Joint& j : joints) {
-    const bool fresh = j.have_pending && j.pending.sync_counter == counter;
-    if (fresh) {
-      j.stale = 0;
-      const JointControl c = j.pending.control;
-      if (j.state == DriveState::kEstop) {
-      } else if (c == JointControl::kDisable) {
-        j.state = DriveState::kDisabled;
-      } else if (c == JointControl::kEnableRequest) {
-        if (j.state == DriveState::kDisabled && j.configured) j.state = DriveState::kEnabled;
-      } else if (c == JointControl::kTorque) {
-        if (j.state == DriveState::kEnabled || j.state == DriveState::kTorque || j.state == DriveState::kDamping)
-          j.state = DriveState::kTorque;
-      } else if (c == JointControl::kDamping) {
-        if (j.state != DriveState::kDisabled && j.state != DriveState::kFault) j.state = DriveState::kDamping;
-      }
-    } else if (j.state == DriveState::kTorque && ++j.stale >= (j.configured ? j.config.cmd_timeout_syncs : 2)) {
-      j.state = DriveState::kDamping;
-    }
-    j.have_pending = false;
-    double tau = 0.0;
-    if (j.state == DriveState::kTorque) {
-      tau = j.pending.tau_Nm;
-      if (j.configured && std::fabs(tau) > j.config.tau_max_Nm) tau = std::copysign(j.config.tau_max_Nm, tau);
-    } else if (j.state == DriveState::kDamping) {
-      tau = -(j.configured ? j.config.kd_safe_Nmspr : 10.0) * j.qd_radps;
-    }
+    const DriveEmcy e = j.drive.on_sync(counter, true);
+    emcy(j.node, e, j.drive.state());
+    double tau = j.drive.torque_demand_Nm(j.qd_radps);
+    const JointConfig& cfg = j.drive.config();
+    if (j.drive.configured() && std::fabs(tau) > cfg.tau_max_Nm) tau = std::copysign(cfg.tau_max_Nm, tau);
     // Toy joint: unit inertia with viscous friction; deterministic doubles.
     j.tau_Nm = tau;
     j.qd_radps += dt * (tau - 2.0 * j.qd_radps);
@@ -137,8 +118,8 @@ void EchoNodes::on_sync(std::uint8_t counter) {
     s.q_rad = j.q_rad;
     s.qd_radps = j.qd_radps;
     s.tau_Nm = j.tau_Nm;
-    s.state = j.state;
-    s.flags = kJsPressureOk;
+    s.state = j.drive.state();
+    s.flags = kJsPressureOk | (j.drive.cmd_stale() ? kJsCmdStale : 0);
     s.sync_counter = counter;
     if (encode(j.node, s, f) == EncodeError::kOk) out(f);
   }

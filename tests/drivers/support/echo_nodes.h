@@ -1,8 +1,10 @@
 #pragma once
 // A minimal node-side emulation of every Stride node on one bus, for driver
-// tests until simhost's node emulation is used: NMT, configure ack, the
-// torque-enable handshake, synchronous commands, e-stop, cyclic TPDOs with a
-// deterministic toy joint model (no physics). Not RT code.
+// tests and benchmarks without the simulator: the drives' protocol state is the
+// shared DriveNode (drivers/drive_node.h: NMT, configure ack, the torque-enable
+// handshake, synchronous commands, command timeout, e-stop), their EMCYs are sent,
+// and the cyclic TPDOs come from a deterministic toy joint model (no physics).
+// Not RT code.
 
 #include <array>
 #include <cstdint>
@@ -10,6 +12,7 @@
 
 #include "stride/drivers/bus_map.h"
 #include "stride/drivers/can_bus.h"
+#include "stride/drivers/drive_node.h"
 #include "stride/drivers/protocol.h"
 
 namespace stride::drivers::test {
@@ -26,12 +29,7 @@ class EchoNodes {
   struct Joint {
     std::uint8_t node = 0;
     double q_rad = 0.0, qd_radps = 0.0, tau_Nm = 0.0;
-    proto::DriveState state = proto::DriveState::kDisabled;
-    proto::JointCommand pending{};
-    bool have_pending = false;
-    bool configured = false;
-    proto::JointConfig config{};
-    int stale = 0;
+    DriveNode drive;
   };
   std::vector<Joint> joints;
   bool has_imu = false;
@@ -42,6 +40,7 @@ class EchoNodes {
 
  private:
   void on_sync(std::uint8_t counter);
+  void emcy(std::uint8_t node, const DriveEmcy& e, proto::DriveState state);
   void out(const CanFrame& f) { tx_.push_back(f); }
   CanBus& bus_;
   std::vector<CanFrame> tx_;

@@ -20,12 +20,20 @@
 #include <cstdint>
 #include <span>
 
+#include "stride/drivers/bus_map.h"
 #include "stride/drivers/can_bus.h"
 #include "stride/drivers/protocol.h"
 #include "stride/firmware/config.h"
 #include "stride/firmware/robot_io.h"
 
 namespace stride::firmware {
+
+/// A configuration for CanRobotIo alone over the buses and nodes of `map`: identity
+/// calibration, every drive given the same command clip and safe damping, the default
+/// limits. For masters without the firmware's config file (test masters, simhost's
+/// in-process runner). Not RT-safe.
+[[nodiscard]] FirmwareConfig master_config_for(const stride::drivers::BusMap& map, double tau_cmd_max_Nm,
+                                               double safe_kd_Nms_per_rad, int drive_cmd_timeout_syncs);
 
 class CanRobotIo final : public RobotIo {
  public:

@@ -52,6 +52,7 @@
 
 #include "stride/drivers/bus_map.h"
 #include "stride/drivers/can_bus.h"
+#include "stride/drivers/drive_node.h"
 #include "stride/drivers/protocol.h"
 #include "stride/simhost/plant.h"
 #include "stride/simhost/world.h"
@@ -132,7 +133,7 @@ class NodeEmulator {
     return tau_actual_;
   }
   /// Drive state of joint j (0..11).
-  [[nodiscard]] drivers::proto::DriveState driveState(int j) const { return drives_[j].state; }
+  [[nodiscard]] drivers::proto::DriveState driveState(int j) const { return drives_[j].node.state(); }
   /// NMT state of a node (by proto::node_index()).
   [[nodiscard]] drivers::proto::NmtState nmtState(int node_index) const { return nodes_[node_index].nmt; }
   /// Number of SYNC periods handled.
@@ -161,17 +162,8 @@ class NodeEmulator {
     bool sensor_fault = false;
   };
   struct Drive {
-    drivers::proto::DriveState state = drivers::proto::DriveState::kDisabled;
-    drivers::proto::JointConfig config{};
-    bool configured = false;
-    drivers::proto::JointCommand pending{};
-    drivers::proto::JointCommand latched{};  ///< the command in force
-    bool have_pending = false;
-    int stale = 0;
+    drivers::DriveNode node;     ///< the protocol state (drivers/drive_node.h)
     bool saturated = false;
-    bool cmd_stale = false;
-    bool fault_active = false;   ///< an injected drive fault window is open
-    bool rejected_reported = false;
     double tau_target_Nm = 0.0;  ///< after the clip, before the lag
   };
 

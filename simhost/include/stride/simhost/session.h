@@ -27,7 +27,7 @@
 #include <vector>
 
 #include "stride/drivers/bus_map.h"
-#include "stride/drivers/node_set.h"
+#include "stride/firmware/robot_io.h"
 #include "stride/simhost/fault_bus.h"
 #include "stride/simhost/nodes.h"
 #include "stride/simhost/scenario.h"
@@ -162,13 +162,16 @@ class SimSession {
 /// CPU time of the calling thread [s] (CLOCK_THREAD_CPUTIME_ID).
 double threadCpuSeconds();
 
-/// A per-cycle controller for the in-process lockstep runner: sample -> 12 torques.
-using Controller = std::function<std::array<double, 12>(const drivers::NodeSample&, double t_s)>;
+/// A per-cycle controller for the in-process lockstep runner: measurements -> 12 torques
+/// (actuator order).
+using Controller = std::function<std::array<double, 12>(const firmware::Measurements&, double t_s)>;
 
-/// Lockstep, in one process: an InProcessHub per bus, a MasterNodeSet (the drivers'
-/// master) driven by `controller` (default: standPd), the session; runs the scenario
-/// and returns the summary. Operator commands: start -> activate, stop -> deactivate
-/// (torque off, drives damping); v_des is logged (the PD stand-in does not walk).
+/// Lockstep, in one process: an InProcessHub per bus, the firmware's CAN master
+/// (firmware::CanRobotIo, the one the robot runs; identity calibration) driven by
+/// `controller` (default: standPd), the session; runs the scenario and returns the
+/// summary. No supervisor: drive faults and timeouts are the drives' own. Operator
+/// commands: start -> drive configuration, NMT start and torque enable; stop -> torque
+/// off, drives damping; v_des is logged (the PD stand-in does not walk).
 /// `summary_json`, if given, receives SimSession::summaryJson().
 Summary runLockstepInProcess(const Scenario& scenario, const SessionOptions& options, Controller controller = {},
                              const drivers::BusMap& map = drivers::default_bus_map(),

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// A simple standing controller that talks only through the CAN node samples: joint
+/// A simple standing controller that sees only what the CAN master measured: joint
 /// PD about a bent-knee standing pose, plus foot roll/pitch torques from the IMU tilt
 /// (the robot has no ankles: the feet's CoP shift is what keeps it up). It is the
 /// stand-in for the firmware's cycle in simhost's own tests and benchmarks, not the
@@ -9,7 +9,7 @@
 #include <array>
 #include <span>
 
-#include "stride/drivers/node_set.h"
+#include "stride/firmware/robot_io.h"
 
 namespace stride::simhost {
 
@@ -25,6 +25,6 @@ struct StandPdGains {
 };
 
 /// Returns the 12 actuator torques (robot_indices.h order) for one cycle.
-std::array<double, 12> standPd(const drivers::NodeSample& s, const StandPdGains& g = {});
+std::array<double, 12> standPd(const firmware::Measurements& m, const StandPdGains& g = {});
 
 }  // namespace stride::simhost

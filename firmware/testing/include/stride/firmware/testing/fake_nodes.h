@@ -3,9 +3,11 @@
 /// FakeNodes: a test double of the robot's CAN nodes. Its 12 drives, IMU and
 /// two foot sensors speak the Stride protocol over the drivers' in-process bus
 /// pairs (one hub per configured bus). No physics: joints report the
-/// positions/velocities set in the knobs, drives follow the torque-enable
-/// handshake and echo the commanded torque. step() answers whatever the
-/// firmware wrote (NMT, commands, SYNC). Fault knobs per node and bus (silence,
+/// positions/velocities set in the knobs; the drives' protocol state is the shared
+/// DriveNode (drivers/drive_node.h: NMT, configuration, the torque-enable handshake,
+/// commands latched at their SYNC, command timeout, e-stop; its EMCYs are sent) and
+/// they echo the torque in force. step() answers whatever the firmware wrote (NMT,
+/// configs, commands, SYNC). Fault knobs per node and bus (silence,
 /// EMCY, bad values, bus-off, malformed frames). Used by the firmware tests and
 /// by stride-jitter (--robot fake); the simulated robot is simhost's.
 /// Not RT-safe to construct; step() does no heap work.
@@ -16,6 +18,7 @@
 #include <vector>
 
 #include "stride/drivers/can_bus.h"
+#include "stride/drivers/drive_node.h"
 #include "stride/drivers/inprocess_bus.h"
 #include "stride/drivers/protocol.h"
 #include "stride/firmware/config.h"
@@ -63,6 +66,7 @@ class FakeNodes {
       firmware_side_.push_back(std::make_unique<BusOffSwitch>(pairs_.master(static_cast<int>(b))));
     }
     for (int j = 0; j < 12; ++j) q_raw[j] = 0.05 * (j % 4);
+    nmt_.fill(proto::NmtState::kPreOperational);
   }
   /// The robot-side endpoint of bus b (e.g. to wait_readable() on it from a responder thread).
   drv::CanBus& robot_bus(int b) { return pairs_.robot(b); }
@@ -97,9 +101,10 @@ class FakeNodes {
   std::array<bool, 16> no_heartbeat{};
   int emcy_node = -1;              ///< node id that sends one EMCY next step
   bool send_corrupt = false;       ///< add one malformed frame per SYNC
-  std::array<proto::DriveState, 12> drive{};
-  std::array<double, 12> tau_cmd{};
-  std::array<proto::JointControl, 12> control{};
+  // ---- what the drives do (read-only for tests) ----
+  std::array<proto::DriveState, 12> drive{};      ///< each drive's state after the last SYNC
+  std::array<double, 12> tau_cmd{};               ///< the torque in force (0 unless kTorque)
+  std::array<proto::JointControl, 12> control{};  ///< the last command's control
   std::uint64_t syncs = 0;
 
  private:
@@ -114,31 +119,64 @@ class FakeNodes {
   void handle(int bus, const drv::CanFrame& f) noexcept {
     proto::Message m;
     if (proto::decode(f, m) != proto::DecodeError::kOk) return;
-    if (m.id.kind == proto::MsgKind::kJointCommand) {
-      const int j = proto::joint_of_node(m.id.node);
-      const auto& c = m.joint_command;
-      control[j] = c.control;
-      switch (c.control) {
-        case proto::JointControl::kEnableRequest:
-          if (drive[j] == proto::DriveState::kDisabled) drive[j] = proto::DriveState::kEnabled;
-          break;
-        case proto::JointControl::kTorque:
-          if (drive[j] == proto::DriveState::kEnabled || drive[j] == proto::DriveState::kTorque) drive[j] = proto::DriveState::kTorque;
-          tau_cmd[j] = c.tau_Nm;
-          break;
-        case proto::JointControl::kDamping: drive[j] = proto::DriveState::kDamping; tau_cmd[j] = 0; break;
-        case proto::JointControl::kDisable: drive[j] = proto::DriveState::kDisabled; tau_cmd[j] = 0; break;
+    switch (m.id.kind) {
+      case proto::MsgKind::kNmt:
+        for (std::size_t k = 0; k < cfg_.nodes.size(); ++k) {
+          const auto& n = cfg_.nodes[k];
+          if (n.bus != bus || (m.nmt.node != 0 && m.nmt.node != n.id)) continue;
+          nmt_[k] = drv::nmt_after(m.nmt.command);
+          if (n.kind == stride::firmware::NodeKind::kJoint) drives_[n.index].on_nmt(m.nmt.command, nmt_[k]);
+        }
+        break;
+      case proto::MsgKind::kEstop:
+        for (const auto& n : cfg_.nodes)
+          if (n.bus == bus && n.kind == stride::firmware::NodeKind::kJoint)
+            emcy(bus, n.id, drives_[n.index].on_estop(m.estop.reason), proto::DriveState::kEstop);
+        break;
+      case proto::MsgKind::kJointConfig: {
+        const int j = proto::joint_of_node(m.id.node);
+        if (j < 0) break;
+        drives_[j].on_config(m.joint_config);
+        drv::CanFrame ack;
+        if (proto::encode(m.id.node, drives_[j].config(), true, ack) == proto::EncodeError::kOk) send(bus, ack);
+        break;
       }
-    } else if (m.id.kind == proto::MsgKind::kSync) {
-      answer_sync(bus, m.sync.counter);
+      case proto::MsgKind::kJointCommand: {
+        const int j = proto::joint_of_node(m.id.node);
+        if (j < 0) break;
+        control[j] = m.joint_command.control;
+        drives_[j].on_command(m.joint_command);
+        break;
+      }
+      case proto::MsgKind::kSync: answer_sync(bus, m.sync.counter); break;
+      default: break;
     }
+  }
+  void emcy(int bus, std::uint8_t node, const drv::DriveEmcy& e, proto::DriveState state) noexcept {
+    if (!e.send) return;
+    proto::Emcy m;
+    m.code = e.code;
+    m.error_register = e.code == proto::EmcyCode::kNoError ? 0 : 0x01;
+    m.state = static_cast<std::uint8_t>(state);
+    m.detail = e.detail;
+    drv::CanFrame f;
+    if (proto::encode(node, m, f) == proto::EncodeError::kOk) send(bus, f);
   }
   void answer_sync(int bus, std::uint8_t counter) noexcept {
     if (bus == 0) ++syncs;
     drv::CanFrame f;
     for (std::size_t k = 0; k < cfg_.nodes.size(); ++k) {
       const auto& n = cfg_.nodes[k];
-      if (n.bus != bus || silent[k]) continue;
+      if (n.bus != bus) continue;
+      const bool operational = nmt_[k] == proto::NmtState::kOperational;
+      if (n.kind == stride::firmware::NodeKind::kJoint) {
+        drv::DriveNode& d = drives_[n.index];
+        const drv::DriveEmcy e = d.on_sync(counter, operational);
+        drive[n.index] = d.state();
+        tau_cmd[n.index] = d.state() == proto::DriveState::kTorque ? d.latched().tau_Nm : 0.0;
+        if (!silent[k]) emcy(bus, n.id, e, d.state());
+      }
+      if (silent[k] || !operational) continue;
       if (n.kind == stride::firmware::NodeKind::kJoint) {
         proto::JointState s;
         s.q_rad = q_raw[n.index];
@@ -175,7 +213,7 @@ class FakeNodes {
       }
       if (!no_heartbeat[k] && syncs % 40 == 1) {
         proto::Heartbeat hb;
-        hb.state = proto::NmtState::kOperational;
+        hb.state = nmt_[k];
         if (proto::encode(n.id, hb, f) == proto::EncodeError::kOk) send(bus, f);
       }
       if (emcy_node == n.id) {
@@ -194,6 +232,8 @@ class FakeNodes {
   }
 
   const stride::firmware::FirmwareConfig& cfg_;
+  std::array<proto::NmtState, 16> nmt_{};   ///< by node slot in cfg.nodes
+  std::array<drv::DriveNode, 12> drives_{};
   drv::InProcessBusPairs pairs_;
   std::vector<std::unique_ptr<BusOffSwitch>> firmware_side_;
 };
