@@ -8,8 +8,8 @@
 # start, with the reason printed; under CI=true that is a failure instead (CI must
 # run this test, so a CI machine without UML is a broken CI machine).
 #   vcan_lockstep.sh firmware UML_RUN RUN_PAIR STRIDE_SIM STRIDE_FIRMWARE FW_CONFIG SCENARIO SOCKETCAN_TEST WORKDIR
-# Without the firmware or the simulator (a partial build) the driver-level test master
-# stands in (stride-can-lockstep: MasterNodeSet + the emulated nodes):
+# Without the firmware or the simulator (a partial build) a test master stands in
+# (stride-can-lockstep: the firmware's CanRobotIo under a scripted torque + the emulated nodes):
 #   vcan_lockstep.sh testmaster UML_RUN STRIDE_CAN_LOCKSTEP SOCKETCAN_TEST WORKDIR
 set -uo pipefail
 mode=$1; shift

@@ -1,5 +1,5 @@
 // Benchmarks of drivers/: codec ns per frame; per-cycle cost of reading and
-// writing the whole node set on each bus implementation.
+// writing every node on each bus implementation.
 //   BM_Codec*        encode / decode of one frame
 //   BM_BusCycle/*    pure bus cost of one 400 Hz cycle on the default 4-bus map:
 //                    the master writes 12 commands + 4 SYNC, the node side writes
