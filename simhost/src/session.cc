@@ -462,9 +462,8 @@ Summary runLockstepInProcess(const Scenario& scenario, const SessionOptions& opt
     for (const CommandSpec& c : session.takeDueCommands()) {
       if (c.kind == CommandSpec::Kind::kStart) {
         // Drive configuration and NMT start, then the torque-enable handshake.
-        if (!started && master.activate() != core::Status::kOk) break;
-        started = true;
-        cmd.torque_enable = true;
+        if (!started) started = master.activate() == core::Status::kOk;
+        cmd.torque_enable = started;
         cmd.damping = false;
       } else if (c.kind == CommandSpec::Kind::kStop) {
         cmd.torque_enable = false;

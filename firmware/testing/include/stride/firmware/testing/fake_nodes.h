@@ -183,7 +183,7 @@ class FakeNodes {
         s.qd_radps = qd_raw[n.index];
         s.tau_Nm = tau_override[n.index] ? tau_meas[n.index] : tau_cmd[n.index];
         s.state = drive[n.index];
-        s.flags = proto::kJsPressureOk;
+        s.flags = proto::kJsPressureOk | (drives_[n.index].cmd_stale() ? proto::kJsCmdStale : 0);
         s.sync_counter = counter;
         if (proto::encode(n.id, s, f) == proto::EncodeError::kOk) send(bus, f);
       } else if (n.kind == stride::firmware::NodeKind::kImu) {
