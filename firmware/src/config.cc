@@ -331,6 +331,7 @@ FirmwareConfig walk(const json& root) {
     }
   }
   std::array<std::int64_t, 3> hold_deadline_ns{};  // per node kind (drive, imu, foot), 0: the default deadline
+  std::array<std::int64_t, 3> stop_deadline_ns{};  // per node kind: the controlled-stop bound, 0: none
   {  // supervisor
     Obj s(o.at("supervisor"), "/supervisor");
     const double deadline_ms = s.num("node_deadline_ms", 0.1, 1000.0);
@@ -360,6 +361,18 @@ FirmwareConfig walk(const json& root) {
       }
       h.done();
     }
+    // Per node kind, the cycles (counted like hold_cycles) up to which a node past its hold
+    // bound asks for a controlled stop into stand instead of a safe stop.
+    if (s.has("stop_hold_cycles")) {
+      Obj h(s.at("stop_hold_cycles"), "/supervisor/stop_hold_cycles");
+      for (int k = 0; k < 3; ++k) {
+        static constexpr const char* kKinds[3] = {"drive", "imu", "foot"};
+        const int cycles = static_cast<int>(h.integer(kKinds[k], 0, 400));
+        stop_deadline_ns[k] = static_cast<std::int64_t>((cycles + 1.5) * static_cast<double>(c.period_ns));
+      }
+      h.done();
+    }
+    c.limits.held_fraction_stop = s.num("held_fraction_stop", 0.0, 1.0, 0.0);
     s.done();
     // Nodes below may override the deadline.
     for (auto& d : c.limits.node_deadline_ns) d = static_cast<std::int64_t>(deadline_ms * 1e6);
@@ -417,6 +430,7 @@ FirmwareConfig walk(const json& root) {
       if (hold_deadline_ns[kind_slot] > 0) c.limits.node_deadline_ns[k] = hold_deadline_ns[kind_slot];
       if (no.has("deadline_ms")) c.limits.node_deadline_ns[k] = static_cast<std::int64_t>(no.num("deadline_ms", 0.1, 1000.0) * 1e6);
       nc.deadline_ns = c.limits.node_deadline_ns[k];
+      c.limits.node_stop_deadline_ns[k] = stop_deadline_ns[kind_slot];
       no.done();
       c.nodes.push_back(nc);
     }
@@ -427,7 +441,8 @@ FirmwareConfig walk(const json& root) {
       if (!foot_seen[f]) throw Fail{"/nodes", std::string("no ") + (f == 0 ? "left" : "right") + " foot sensor node"};
     c.limits.num_nodes = static_cast<int>(c.nodes.size());
     c.limits.num_buses = static_cast<int>(c.buses.size());
-    for (std::size_t k = c.nodes.size(); k < static_cast<std::size_t>(kMaxNodes); ++k) c.limits.node_deadline_ns[k] = 0;
+    for (std::size_t k = c.nodes.size(); k < static_cast<std::size_t>(kMaxNodes); ++k)
+      c.limits.node_deadline_ns[k] = c.limits.node_stop_deadline_ns[k] = 0;
   }
   o.done();
   if (sv::validate(c.limits) != stride::core::Status::kOk) throw Fail{"/supervisor", "the supervisor limits are inconsistent"};

@@ -124,7 +124,11 @@ void FirmwareCycle::handle(const Command& c, std::int64_t now_ns) noexcept {
       break;
     }
     case CommandKind::kStartWalking:
-      if (mode_ == Mode::kStand && res_.walk != nullptr) enter(Mode::kWalk, now_ns);
+      // Resuming clears a controlled stop's latch; a fault still there latches it again.
+      if (mode_ == Mode::kStand && res_.walk != nullptr) {
+        sup_.clear_stop();
+        enter(Mode::kWalk, now_ns);
+      }
       break;
     case CommandKind::kStop:
       // The walk controller slows down and ends in double support first (cycle() switches once stopped()).
@@ -234,6 +238,12 @@ void FirmwareCycle::cycle(std::int64_t now_ns, const CycleTiming& timing) noexce
     }
     if (v.tripped()) {
       trip(v, now_ns);  // enters safe stop now: this cycle's torques are safe-stop torques
+    } else if (mode_ == Mode::kWalk && sup_.stop_requested() && !stop_requested_) {
+      // A fault that allows standing: the walk finishes its step and stops, then stand.
+      const sv::Verdict& d = sup_.stop_cause().verdict;
+      event(LogKind::kControlledStop, static_cast<std::uint8_t>(d.reason), d.index, static_cast<float>(d.value), now_ns);
+      ctrl_->request_stop();
+      stop_requested_ = true;
     } else if (mode_ == Mode::kWalk && stop_requested_ && ctrl_->stopped()) {
       stop_requested_ = false;
       enter(Mode::kStand, now_ns);  // stand takes over from the next cycle; this cycle's walk torques are sent

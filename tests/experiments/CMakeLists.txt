@@ -37,3 +37,9 @@ if(STRIDE_SYSTEM_PYTHON)
     LABELS "slow" TIMEOUT 900
     ENVIRONMENT "STRIDE_BUILD=${CMAKE_BINARY_DIR};STRIDE_EXPERIMENTS_OUT=${CMAKE_BINARY_DIR}/experiments-smoke")
 endif()
+# The controlled stop into stand: a fault past its hold bound that allows standing, while walking.
+stride_add_gtest(experiments_controlled_stop_test LABELS integration SOURCES controlled_stop_test.cc
+  LIBS stride_experiments TIMEOUT 600)
+target_compile_definitions(experiments_controlled_stop_test PRIVATE
+  STRIDE_FW_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json"
+  STRIDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

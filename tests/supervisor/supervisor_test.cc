@@ -276,6 +276,110 @@ TEST(Supervisor, LatchesFirstTrip) {
   EXPECT_EQ(s.update(in, 4).reason, Reason::kEStop);
 }
 
+// Graded staleness: past the hold deadline but within the stop bound is a controlled stop
+// (degraded(), no trip); past the stop bound it is a trip, as without a stop bound.
+TEST(ControlledStop, StaleWithinTheStopBoundAllowsStanding) {
+  auto l = limits();
+  l.node_stop_deadline_ns[12] = 100 * kMs;  // the IMU slot: graded
+  auto in = healthy();
+  in.nodes[12].last_rx_ns = in.now_ns - 40 * kMs;  // past its 10 ms deadline, within 100 ms
+  EXPECT_FALSE(sv::check(l, in).tripped());
+  const sv::Verdict d = sv::degraded(l, in);
+  EXPECT_EQ(d.reason, Reason::kNodeStale);
+  EXPECT_EQ(d.index, 12);
+  EXPECT_NEAR(d.value, 0.040, 1e-9);
+  // The same age on an ungraded node (a drive here) is a trip, and no controlled stop.
+  auto in2 = healthy();
+  in2.nodes[3].last_rx_ns = in2.now_ns - 40 * kMs;
+  EXPECT_EQ(sv::check(l, in2).reason, Reason::kNodeStale);
+  EXPECT_FALSE(sv::degraded(l, in2).tripped());
+  // Past the stop bound: a trip, not a controlled stop.
+  in.nodes[12].last_rx_ns = in.now_ns - 101 * kMs;
+  EXPECT_EQ(sv::check(l, in).reason, Reason::kNodeStale);
+  EXPECT_FALSE(sv::degraded(l, in).tripped());
+  // Fresh: neither.
+  EXPECT_FALSE(sv::degraded(l, healthy()).tripped());
+}
+
+// What makes standing impossible stays a trip whatever the stop bounds say.
+TEST(ControlledStop, SafeStopStaysForWhatMakesStandingImpossible) {
+  auto l = limits();
+  for (int n = 0; n < l.num_nodes; ++n) l.node_stop_deadline_ns[n] = 100 * kMs;
+  auto in = healthy();
+  in.nodes[12].last_rx_ns = in.now_ns - 40 * kMs;  // a controlled stop is due...
+  in.estop = true;                                  // ...but the e-stop trips
+  sv::Supervisor s(l);
+  EXPECT_EQ(s.update(in, 1).reason, Reason::kEStop);
+  EXPECT_FALSE(s.stop_requested());
+  in = healthy();
+  in.nodes[5].emcy = true;
+  EXPECT_EQ(sv::check(l, in).reason, Reason::kNodeFault);
+  in = healthy();
+  in.nodes[5].seen = false;  // never seen: no sample to hold
+  EXPECT_EQ(sv::check(l, in).reason, Reason::kNodeStale);
+  EXPECT_FALSE(sv::degraded(l, in).tripped());
+}
+
+// The Supervisor latches the first controlled-stop cause (a node that recovers leaves it
+// latched: the stop goes on into stand) until clear_stop().
+TEST(ControlledStop, LatchedUntilCleared) {
+  auto l = limits();
+  l.node_stop_deadline_ns[13] = 100 * kMs;
+  sv::Supervisor s(l);
+  auto in = healthy();
+  EXPECT_FALSE(s.update(in, 1).tripped());
+  EXPECT_FALSE(s.stop_requested());
+  in.now_ns += 30 * kMs;  // the foot node (slot 13) silent 32.5 ms, the others fresh
+  for (int n = 0; n < 15; ++n)
+    if (n != 13) in.nodes[n].last_rx_ns = in.now_ns - 2'500'000;
+  EXPECT_FALSE(s.update(in, 2).tripped());
+  ASSERT_TRUE(s.stop_requested());
+  EXPECT_EQ(s.stop_cause().verdict.reason, Reason::kNodeStale);
+  EXPECT_EQ(s.stop_cause().verdict.index, 13);
+  EXPECT_EQ(s.stop_cause().cycle, 2u);
+  in.now_ns += 2'500'000;
+  for (int n = 0; n < 15; ++n) in.nodes[n].last_rx_ns = in.now_ns;  // recovered
+  EXPECT_FALSE(s.update(in, 3).tripped());
+  EXPECT_TRUE(s.stop_requested());
+  s.clear_stop();
+  EXPECT_FALSE(s.update(in, 4).tripped());
+  EXPECT_FALSE(s.stop_requested());
+}
+
+// A node whose samples are held in a large share of the cycles, each within the hold bound
+// (a persistently lossy bus), asks for a controlled stop; a 2 % loss does not.
+TEST(ControlledStop, PersistentlyLossyNode) {
+  auto run = [](int held_every) {
+    auto l = limits();
+    l.held_fraction_stop = 0.25;
+    l.held_fraction_tau_s = 0.5;
+    sv::Supervisor s(l);
+    auto in = healthy();
+    std::uint32_t held = 0;
+    for (int k = 0; k < 800; ++k) {  // 2 s at 400 Hz
+      in.now_ns += 2'500'000;
+      const bool lost = k % held_every == 0;
+      for (int n = 0; n < 15; ++n) {
+        if (n == 7 && lost) continue;  // node 7 holds its last sample this cycle
+        in.nodes[n].last_rx_ns = in.now_ns;
+      }
+      if (lost) in.nodes[7].held_cycles = ++held;
+      EXPECT_FALSE(s.update(in, static_cast<std::uint64_t>(k)).tripped());
+      // A second update in the same cycle does not advance the average.
+      EXPECT_FALSE(s.update(in, static_cast<std::uint64_t>(k)).tripped());
+    }
+    return s;
+  };
+  const sv::Supervisor lossy = run(2);  // every second sample lost
+  ASSERT_TRUE(lossy.stop_requested());
+  EXPECT_EQ(lossy.stop_cause().verdict.reason, Reason::kNodeLossy);
+  EXPECT_EQ(lossy.stop_cause().verdict.index, 7);
+  EXPECT_GT(lossy.held_fraction(7), 0.4);
+  const sv::Supervisor light = run(50);  // 2 %
+  EXPECT_FALSE(light.stop_requested());
+  EXPECT_LT(light.held_fraction(7), 0.1);
+}
+
 TEST(Supervisor, NoHeap) {
   sv::Supervisor s(limits());
   auto in = healthy();

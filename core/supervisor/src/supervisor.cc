@@ -19,6 +19,7 @@ const char* to_string(Reason r) noexcept {
     case Reason::kTilt: return "torso tilt (fall)";
     case Reason::kControllerFault: return "controller fault";
     case Reason::kPreflight: return "preflight failed";
+    case Reason::kNodeLossy: return "node data held too often";
   }
   return "unknown";
 }
@@ -37,7 +38,7 @@ Verdict check_nodes(const SupervisorLimits& lim, const SupervisorInputs& in) noe
     const NodeHealth& h = in.nodes[n];
     if (!h.seen) return make(Reason::kNodeStale, n, INFINITY);
     const std::int64_t age_ns = in.now_ns - h.last_rx_ns;
-    if (age_ns > lim.node_deadline_ns[n]) return make(Reason::kNodeStale, n, static_cast<double>(age_ns) * 1e-9);
+    if (age_ns > stale_bound_ns(lim, n)) return make(Reason::kNodeStale, n, static_cast<double>(age_ns) * 1e-9);
   }
   return {};
 }
@@ -138,6 +139,23 @@ Verdict check(const SupervisorLimits& lim, const SupervisorInputs& in) noexcept 
   return {};
 }
 
+std::int64_t stale_bound_ns(const SupervisorLimits& lim, int n) noexcept {
+  if (n < 0 || n >= kMaxNodes) return 0;
+  const std::int64_t d = lim.node_deadline_ns[n], s = lim.node_stop_deadline_ns[n];
+  return s > d ? s : d;
+}
+
+Verdict degraded(const SupervisorLimits& lim, const SupervisorInputs& in) noexcept {
+  for (int n = 0; n < lim.num_nodes; ++n) {
+    const NodeHealth& h = in.nodes[n];
+    if (!h.seen) continue;  // never seen is a trip (check_nodes)
+    const std::int64_t age_ns = in.now_ns - h.last_rx_ns;
+    if (age_ns > lim.node_deadline_ns[n] && age_ns <= stale_bound_ns(lim, n))
+      return make(Reason::kNodeStale, n, static_cast<double>(age_ns) * 1e-9);
+  }
+  return {};
+}
+
 Verdict preflight(const SupervisorLimits& lim, const SupervisorInputs& in, Status tables_status) noexcept {
   if (!ok(tables_status)) return make(Reason::kPreflight, static_cast<int>(tables_status), 0.0);
   for (int n = 0; n < lim.num_nodes; ++n) {
@@ -163,7 +181,8 @@ Status validate(const SupervisorLimits& lim) noexcept {
   if (!(lim.tau_cmd_trip_factor >= 1.0) || !(lim.gyro_max_radps > 0.0) || !(lim.acc_max_mps2 > 0.0) ||
       !(lim.quat_norm_tol > 0.0) || !(lim.foot_force_min_N < lim.foot_force_max_N) || !(lim.tilt_max_rad > 0.0) ||
       lim.max_consecutive_overruns == 0 || lim.heartbeat_timeout_ns <= 0 || !(lim.foot_force_step_max_N > 0.0) ||
-      !(lim.joint_jump_margin_rad >= 0.0))
+      !(lim.joint_jump_margin_rad >= 0.0) || !(lim.held_fraction_stop >= 0.0) || !(lim.held_fraction_stop <= 1.0) ||
+      !(lim.held_fraction_tau_s > 0.0))
     return Status::kInvalidArgument;
   return Status::kOk;
 }
@@ -208,10 +227,59 @@ bool imu_sample_plausible(const SupervisorLimits& lim, const std::array<double, 
   return true;
 }
 
+void Supervisor::reset() noexcept {
+  latched_ = false;
+  trip_ = Trip{};
+  clear_stop();
+  held_fraction_.fill(0.0);
+  held_prev_.fill(0);
+  held_t_ns_ = 0;
+  held_started_ = false;
+}
+
+void Supervisor::track_held(const SupervisorInputs& in) noexcept {
+  if (!held_started_) {
+    held_started_ = true;
+    held_t_ns_ = in.now_ns;
+    for (int n = 0; n < kMaxNodes; ++n) held_prev_[n] = in.nodes[n].held_cycles;
+    return;
+  }
+  const double dt_s = static_cast<double>(in.now_ns - held_t_ns_) * 1e-9;
+  if (!(dt_s > 0.0)) return;  // a second call in the same cycle
+  held_t_ns_ = in.now_ns;
+  double a = limits_.held_fraction_tau_s > 0.0 ? dt_s / limits_.held_fraction_tau_s : 1.0;
+  if (a > 1.0) a = 1.0;
+  for (int n = 0; n < limits_.num_nodes; ++n) {
+    const std::uint32_t h = in.nodes[n].held_cycles;
+    const double held = h != held_prev_[n] ? 1.0 : 0.0;
+    held_prev_[n] = h;
+    held_fraction_[n] += a * (held - held_fraction_[n]);
+  }
+}
+
 Verdict Supervisor::update(const SupervisorInputs& in, std::uint64_t cycle) noexcept {
   if (latched_) return trip_.verdict;
   const Verdict v = check(limits_, in);
-  if (v.tripped()) trip(v, cycle, in.now_ns);
+  if (v.tripped()) {
+    trip(v, cycle, in.now_ns);
+    return v;
+  }
+  track_held(in);
+  if (!stop_latched_) {
+    Verdict d = degraded(limits_, in);
+    if (!d.tripped() && limits_.held_fraction_stop > 0.0) {
+      for (int n = 0; n < limits_.num_nodes; ++n) {
+        if (held_fraction_[n] > limits_.held_fraction_stop) {
+          d = make(Reason::kNodeLossy, n, held_fraction_[n]);
+          break;
+        }
+      }
+    }
+    if (d.tripped()) {
+      stop_latched_ = true;
+      stop_ = Trip{d, cycle, in.now_ns};
+    }
+  }
   return v;
 }
 

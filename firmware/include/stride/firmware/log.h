@@ -20,7 +20,8 @@
 
 namespace stride::firmware {
 
-enum class LogKind : std::uint8_t { kCycle = 0, kMode = 1, kTrip = 2, kCommand = 3, kPreflight = 4, kOverrun = 5 };
+enum class LogKind : std::uint8_t { kCycle = 0, kMode = 1, kTrip = 2, kCommand = 3, kPreflight = 4, kOverrun = 5,
+                                    kControlledStop = 6 };
 
 struct LogRecord {
   LogKind kind = LogKind::kCycle;

@@ -9,6 +9,16 @@
 /// other than kNone sends the firmware to safe stop in the same cycle; the
 /// Supervisor class latches the first trip with its cycle, time and detail.
 ///
+/// Two grades of response. A fault that makes standing impossible (e-stop,
+/// bus-off, a node's emergency, an insane or limit-breaking value, a fall, a
+/// node silent past its stop bound) is a trip: safe stop. A fault that persists
+/// but still allows standing is a controlled stop (degraded()): the walk
+/// finishes its step, slows to a stop and hands over to stand. Those are a
+/// node's data older than its hold deadline but within its stop bound
+/// (node_stop_deadline_ns: the held sample is still used), and a node whose
+/// samples are held in more than held_fraction_stop of the cycles (a lossy bus
+/// that stays within the hold bound). The Supervisor class latches the first.
+///
 /// Everything here is real-time safe: plain data, no heap, no system calls,
 /// bounded loops over fixed-size arrays.
 
@@ -40,6 +50,7 @@ enum class Reason : std::uint8_t {
   kTilt = 10,          ///< torso tilt beyond the fall threshold
   kControllerFault = 11,  ///< the mode's controller returned an error status
   kPreflight = 12,     ///< preflight failed (the firmware never enabled torque)
+  kNodeLossy = 13,     ///< a node's samples are held too often (index = node; value = held fraction)
 };
 
 /// Short name of a reason, static storage (for logs off the RT thread).
@@ -81,6 +92,14 @@ struct JointLimits {
 struct SupervisorLimits {
   int num_nodes = 0;                                   ///< nodes watched, <= kMaxNodes
   std::array<std::int64_t, kMaxNodes> node_deadline_ns{};  ///< per node: max data age
+  /// Per node: data older than node_deadline_ns but not older than this asks for a
+  /// controlled stop into stand (degraded()), not a trip; older trips kNodeStale.
+  /// <= node_deadline_ns (0): no grade, stale is a trip at node_deadline_ns.
+  std::array<std::int64_t, kMaxNodes> node_stop_deadline_ns{};
+  /// A node held in more than this fraction of the cycles (exponential average over
+  /// held_fraction_tau_s) asks for a controlled stop; 0 = off.
+  double held_fraction_stop = 0.0;
+  double held_fraction_tau_s = 0.5;
   std::array<JointLimits, kNumJoints> joints{};
   /// A command |tau_cmd| > tau_cmd_trip_factor * tau_max_Nm trips kTorqueLimit
   /// (commands up to tau_max are normal, the firmware clamps between the two).
@@ -134,6 +153,14 @@ struct Verdict {
 /// Runs every check once. Pure; RT-safe; O(nodes + joints).
 [[nodiscard]] Verdict check(const SupervisorLimits& limits, const SupervisorInputs& in) noexcept;
 
+/// The first node whose data is past its hold deadline but within its stop bound
+/// (kNodeStale, index = node, value = age in s): a fault that allows standing, answered
+/// by a controlled stop. kNone when there is none. Pure; RT-safe; O(nodes).
+[[nodiscard]] Verdict degraded(const SupervisorLimits& limits, const SupervisorInputs& in) noexcept;
+
+/// The node's effective stale bound: the stop bound when it is graded, else its deadline.
+[[nodiscard]] std::int64_t stale_bound_ns(const SupervisorLimits& limits, int node) noexcept;
+
 /// Preflight (before torque enable): every node present with a heartbeat and fresh data, every
 /// measurement finite and in range, the IMU quaternion normalised, and the
 /// tables valid. Returns the first failure (kPreflight never appears: the
@@ -180,7 +207,10 @@ struct Trip {
 };
 
 /// Stateful wrapper: runs check() each cycle and latches the first trip until
-/// reset(). RT-safe (no heap, no system calls).
+/// reset(); runs degraded() and the held-fraction average and latches the first
+/// controlled-stop cause until clear_stop() or reset(). RT-safe (no heap, no
+/// system calls). update() may run more than once per cycle: the average
+/// advances with now_ns only.
 class Supervisor {
  public:
   Supervisor() = default;
@@ -190,17 +220,34 @@ class Supervisor {
   Verdict update(const SupervisorInputs& in, std::uint64_t cycle) noexcept;
   /// Latches a trip for a cause found outside check() (e.g. preflight). RT-safe.
   void trip(const Verdict& v, std::uint64_t cycle, std::int64_t t_ns) noexcept;
-  /// Clears the latch (operator reset, off the fault path). RT-safe.
-  void reset() noexcept { latched_ = false; trip_ = Trip{}; }
+  /// Clears the latches and the averages (operator reset, off the fault path). RT-safe.
+  void reset() noexcept;
+  /// Clears the controlled-stop latch (walking resumed; a fault still there latches again). RT-safe.
+  void clear_stop() noexcept { stop_latched_ = false; stop_ = Trip{}; }
 
   [[nodiscard]] bool tripped() const noexcept { return latched_; }
   [[nodiscard]] const Trip& last_trip() const noexcept { return trip_; }
+  /// A controlled stop into stand is asked for (a fault that allows standing).
+  [[nodiscard]] bool stop_requested() const noexcept { return stop_latched_; }
+  [[nodiscard]] const Trip& stop_cause() const noexcept { return stop_; }
+  /// A node's held fraction (exponential average), for logs and tests.
+  [[nodiscard]] double held_fraction(int node) const noexcept {
+    return node >= 0 && node < kMaxNodes ? held_fraction_[node] : 0.0;
+  }
   [[nodiscard]] const SupervisorLimits& limits() const noexcept { return limits_; }
 
  private:
+  void track_held(const SupervisorInputs& in) noexcept;
+
   SupervisorLimits limits_{};
   bool latched_ = false;
   Trip trip_{};
+  bool stop_latched_ = false;
+  Trip stop_{};
+  std::array<double, kMaxNodes> held_fraction_{};
+  std::array<std::uint32_t, kMaxNodes> held_prev_{};
+  std::int64_t held_t_ns_ = 0;
+  bool held_started_ = false;
 };
 
 }  // namespace stride::core::supervisor
