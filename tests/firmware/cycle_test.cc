@@ -219,7 +219,9 @@ TEST(FirmwareCycle, StaleNodeTripsAtItsDeadlineExactly) {
   ASSERT_TRUE(rig.run_until(Mode::kStand));
   rig.run(5);
   // The IMU (slot 12) stops answering. It was last read in the cycle at t_last; its samples
-  // are held 8 cycles (hold_cycles.imu, deadline 23.75 ms), so t_last + 25 ms is the first past it.
+  // are held 8 cycles (hold_cycles.imu, deadline 23.75 ms), so t_last + 25 ms is the first
+  // past it: a controlled stop is asked for (standing already: the robot stands on). Past
+  // stop_hold_cycles.imu (60 cycles, 153.75 ms), t_last + 155 ms trips.
   rig.cycle.cycle(rig.t_ns, rig.timing);  // reads the IMU's last answer
   rig.t_ns += rig.cfg.period_ns;
   const std::uint64_t last_fresh = rig.cycle.cycles();
@@ -228,14 +230,56 @@ TEST(FirmwareCycle, StaleNodeTripsAtItsDeadlineExactly) {
   for (int k = 1; k <= 9; ++k) {
     rig.run();
     EXPECT_EQ(rig.cycle.mode(), Mode::kStand) << "cycle " << k;
+    EXPECT_FALSE(rig.cycle.supervisor().stop_requested()) << "cycle " << k;
   }
+  for (int k = 10; k <= 61; ++k) {
+    rig.run();
+    EXPECT_EQ(rig.cycle.mode(), Mode::kStand) << "cycle " << k;
+  }
+  const auto& stop = rig.cycle.supervisor().stop_cause();
+  EXPECT_TRUE(rig.cycle.supervisor().stop_requested());
+  EXPECT_EQ(stop.verdict.reason, sv::Reason::kNodeStale);
+  EXPECT_EQ(stop.verdict.index, 12);
+  EXPECT_EQ(stop.cycle, last_fresh + 10);
+  EXPECT_NEAR(stop.verdict.value, 25e-3, 1e-9);
   rig.run();
   EXPECT_EQ(rig.cycle.mode(), Mode::kSafeStop);
   const auto& trip = rig.cycle.supervisor().last_trip();
   EXPECT_EQ(trip.verdict.reason, sv::Reason::kNodeStale);
   EXPECT_EQ(trip.verdict.index, 12);
-  EXPECT_EQ(trip.cycle, last_fresh + 10);
-  EXPECT_NEAR(trip.verdict.value, 25e-3, 1e-9);
+  EXPECT_EQ(trip.cycle, last_fresh + 62);
+  EXPECT_NEAR(trip.verdict.value, 155e-3, 1e-9);
+}
+
+// A node past its hold bound while walking: the walk controller is asked to stop (it
+// finishes its step and slows down), the mode goes to stand once it has stopped; the
+// node's return does not undo it, and walking can be started again.
+TEST(FirmwareCycle, StaleNodeWhileWalkingIsAControlledStopIntoStand) {
+  Rig rig;
+  ASSERT_TRUE(rig.run_until(Mode::kStand));
+  rig.command(fw::CommandKind::kStartWalking);
+  rig.run();
+  ASSERT_EQ(rig.cycle.mode(), Mode::kWalk);
+  rig.walk.stop_done = false;
+  rig.robot.silent[13] = true;  // the left foot sensor
+  rig.run(12);                  // 25 ms past its last answer: past its hold bound
+  EXPECT_EQ(rig.cycle.mode(), Mode::kWalk);
+  EXPECT_TRUE(rig.walk.stop_requested);
+  ASSERT_TRUE(rig.cycle.supervisor().stop_requested());
+  EXPECT_EQ(rig.cycle.supervisor().stop_cause().verdict.index, 13);
+  rig.robot.silent[13] = false;  // back within its stop bound
+  rig.run(20);
+  EXPECT_EQ(rig.cycle.mode(), Mode::kWalk);  // still finishing the step
+  rig.walk.stop_done = true;
+  rig.run();
+  EXPECT_EQ(rig.cycle.mode(), Mode::kStand);
+  EXPECT_FALSE(rig.cycle.supervisor().tripped());
+  rig.walk.stop_requested = false;
+  rig.command(fw::CommandKind::kStartWalking);
+  rig.run(5);
+  EXPECT_EQ(rig.cycle.mode(), Mode::kWalk);
+  EXPECT_FALSE(rig.cycle.supervisor().stop_requested());
+  EXPECT_FALSE(rig.walk.stop_requested);
 }
 
 TEST(FirmwareCycle, SafeStopRampsDownThenDamps) {

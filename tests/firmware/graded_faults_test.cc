@@ -125,7 +125,9 @@ TEST(GradedFaults, DriveSilentWithinHoldBoundIsHeld) {
   EXPECT_GE(held_cycles(rig, kLKneeSlot), 2u);
 }
 
-// Row "frame lost past the hold bound": stale, safe stop, in the first cycle past the bound.
+// Rows "frame lost past the hold bound" and "past the stop bound": a controlled stop is
+// asked for past the hold bound (standing already: the robot stands on), and the node is
+// stale, safe stop, in the first cycle past the stop bound.
 TEST(GradedFaults, DriveSilentPastHoldBoundIsStale) {
   SimRig rig(scenario(R"({"t_s": 1.0, "duration_s": 0.5, "type": "silent", "node": "L_KNEE"})"));
   ASSERT_GT(rig.run_until_safe_stop(1.5), 0u);
@@ -134,8 +136,15 @@ TEST(GradedFaults, DriveSilentPastHoldBoundIsStale) {
   EXPECT_EQ(v.index, kLKneeSlot);
   const double deadline_s = static_cast<double>(rig.cfg.limits.node_deadline_ns[kLKneeSlot]) * 1e-9;
   EXPECT_NEAR(deadline_s, (8 + 1.5) * 2.5e-3, 1e-9);  // hold_cycles.drive = 8
-  EXPECT_GT(v.value, deadline_s);
-  EXPECT_LE(v.value, deadline_s + 2.5e-3 + 1e-9);
+  const double stop_s = static_cast<double>(rig.cfg.limits.node_stop_deadline_ns[kLKneeSlot]) * 1e-9;
+  EXPECT_NEAR(stop_s, (40 + 1.5) * 2.5e-3, 1e-9);  // stop_hold_cycles.drive = 40
+  ASSERT_TRUE(rig.cycle.supervisor().stop_requested());
+  EXPECT_EQ(rig.cycle.supervisor().stop_cause().verdict.reason, sv::Reason::kNodeStale);
+  EXPECT_EQ(rig.cycle.supervisor().stop_cause().verdict.index, kLKneeSlot);
+  EXPECT_GT(rig.cycle.supervisor().stop_cause().verdict.value, deadline_s);
+  EXPECT_LE(rig.cycle.supervisor().stop_cause().verdict.value, deadline_s + 2.5e-3 + 1e-9);
+  EXPECT_GT(v.value, stop_s);
+  EXPECT_LE(v.value, stop_s + 2.5e-3 + 1e-9);
 }
 
 // Rows "frame lost" and "drive command lost": 2 % loss on every bus (both directions at the

@@ -111,7 +111,9 @@ TEST(SimFaults, SilentNodeIsStale) {
   const auto& v = rig.cycle.supervisor().last_trip().verdict;
   EXPECT_EQ(v.reason, sv::Reason::kNodeStale);
   EXPECT_EQ(v.index, 3);  // L_KNEE is node 4, slot 3 of the configuration
-  const double deadline_s = static_cast<double>(rig.cfg.limits.node_deadline_ns[3]) * 1e-9;  // hold_cycles.drive
+  // Past hold_cycles.drive it is held on while the robot stops into stand, up to stop_hold_cycles.drive.
+  const double deadline_s = static_cast<double>(sv::stale_bound_ns(rig.cfg.limits, 3)) * 1e-9;
+  EXPECT_GT(deadline_s, static_cast<double>(rig.cfg.limits.node_deadline_ns[3]) * 1e-9);
   EXPECT_GT(v.value, deadline_s);  // past its deadline
   EXPECT_LE(v.value, deadline_s + 2.5e-3 + 1e-9);  // ... by at most one period: tripped in the first cycle past it
 }
@@ -134,11 +136,23 @@ TEST(SimFaults, SensorFaultPastTheHoldBoundIsStale) {
 }
 
 TEST(SimFaults, SimulatorSideBusOffMakesItsNodesStale) {
-  SimRig rig(scenario(R"({"t_s": 1.0, "duration_s": 0.05, "type": "bus_off", "bus": 2})"));
+  SimRig rig(scenario(R"({"t_s": 1.0, "duration_s": 0.3, "type": "bus_off", "bus": 2})"));
   ASSERT_GT(rig.run_until_safe_stop(2.0), 0u);
   const auto& v = rig.cycle.supervisor().last_trip().verdict;
   EXPECT_EQ(v.reason, sv::Reason::kNodeStale);
   EXPECT_EQ(rig.cfg.nodes[v.index].bus, 2);
+}
+
+// A 50 ms bus-off on the simulator's side: its nodes are past their hold bound, within
+// their stop bound: a controlled stop (standing already), no safe stop.
+TEST(SimFaults, ShortSimulatorSideBusOffIsAControlledStop) {
+  SimRig rig(scenario(R"({"t_s": 1.0, "duration_s": 0.05, "type": "bus_off", "bus": 2})"));
+  EXPECT_EQ(rig.run_until_safe_stop(2.0), 0u) << sv::to_string(rig.cycle.supervisor().last_trip().verdict.reason);
+  EXPECT_EQ(rig.cycle.mode(), fw::Mode::kStand);
+  ASSERT_TRUE(rig.cycle.supervisor().stop_requested());
+  const auto& d = rig.cycle.supervisor().stop_cause().verdict;
+  EXPECT_EQ(d.reason, sv::Reason::kNodeStale);
+  EXPECT_EQ(rig.cfg.nodes[d.index].bus, 2);
 }
 
 TEST(SimFaults, FirmwareSideBusOff) {
