@@ -281,6 +281,7 @@ TEST(Walker, LateralPushMakesCoronalPreferEarlierTouchdownAndCoordinatedWiderEar
               "y_td* %.3f -> %.3f m (|y| from the stance foot)\n",
               tr_nominal, tr_pushed, a.t_decision_s, b.t_decision_s, std::fabs(a.y_td_m), std::fabs(b.y_td_m));
   EXPECT_LT(tr_pushed, tr_nominal);
+  EXPECT_LT(tr_pushed, b.t_decision_s);  // the paper's ordering: coronal alone earlier than the compromise
   EXPECT_LT(b.t_decision_s, a.t_decision_s);
   EXPECT_GT(s * b.y_td_m, s * a.y_td_m);  // wider: further toward the swing side
   // The Fig. 4 curves are in the outputs: the coronal value's minimum over t moves earlier.
