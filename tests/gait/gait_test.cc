@@ -432,6 +432,38 @@ TEST(GaitStop, RampsToZeroAndStopsInSlowDoubleSupport) {
   EXPECT_FALSE(s.st.stopped);
 }
 
+// The controlled stop (a fault that allows standing, or the operator's stop) asked for during
+// a swing: the swing goes on to its touchdown at the zero-speed table, however slow the
+// robot already is, and the robot stops in the double support after it.
+TEST(GaitStop, AStopDuringASwingFinishesTheStep) {
+  Rig r;
+  r.lift_off();
+  const int steps0 = r.tel().steps;
+  r.st.stop_requested = true;
+  r.e.comdot_W_mps = mdl::Vec3::Zero();  // slow: a stop would be complete in double support
+  r.e.p_W_foot_m[1].z() = r.cfg.min_clearance_m + 0.02;
+  for (int k = 0; k < 20; ++k) {
+    ASSERT_EQ(r.step(), Status::kOk);
+    EXPECT_EQ(r.tel().phase, Phase::kSingleSupport) << "cycle " << k;
+    EXPECT_TRUE(r.cmd.lift[1]) << "the swing foot is carried on";
+    EXPECT_FALSE(r.st.stopped);
+  }
+  EXPECT_DOUBLE_EQ(r.tel().v_cmd_mps, 0.0);
+  EXPECT_DOUBLE_EQ(r.planner.index_queries.back(), 0.0);  // the table for speed 0
+  r.t_s += r.cfg.min_swing_s;
+  r.e.p_W_foot_m[1].z() = 0.0;
+  r.e.contact[1] = true;
+  ASSERT_EQ(r.step(), Status::kOk);  // touchdown: the step is finished
+  EXPECT_EQ(r.tel().phase, Phase::kDoubleSupport);
+  EXPECT_EQ(r.tel().steps, steps0 + 1);
+  ASSERT_EQ(r.step(), Status::kOk);
+  EXPECT_TRUE(r.st.stopped);
+  r.t_s += 0.2;
+  r.planner.dbl.transition_due = true;  // no further lift-off
+  ASSERT_EQ(r.step(), Status::kOk);
+  EXPECT_EQ(r.tel().phase, Phase::kDoubleSupport);
+}
+
 TEST(Gait, AStepAllocatesNothing) {
   Rig r;
   r.reset();
