@@ -19,7 +19,7 @@ std::string format_record(const LogRecord& r) {
     for (float v : r.qd_radps) s << ' ' << v;
     for (float v : r.tau_cmd_Nm) s << ' ' << v;
   } else {
-    static const char* const kNames[] = {"cycle", "mode", "trip", "command", "preflight", "overrun"};
+    static const char* const kNames[] = {"cycle", "mode", "trip", "command", "preflight", "overrun", "controlled-stop"};
     s << "E " << r.cycle << ' ' << t_s << ' ' << kNames[static_cast<int>(r.kind)] << ' ' << static_cast<int>(r.a)
       << ' ' << static_cast<int>(r.b) << ' ' << r.value;
   }
