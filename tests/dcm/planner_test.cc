@@ -59,7 +59,7 @@ TEST(DcmPlanner, NominalStepAtTheNominalDcm) {
     nominal_xi(pl, t_e, xi);
     CoordinatorOutputs out;
     ASSERT_EQ(pl.plan(single_input(pl, Side::kRight, xi[0], xi[1], t_e), out), Status::kOk);
-    const double L = kV * (c.step_time_nominal_s + c.double_support_s);
+    const double L = c.nominal_speed_gain * kV * (c.step_time_nominal_s + c.double_support_s);
     EXPECT_NEAR(out.x_td_m, L, 1e-9) << t_e;
     EXPECT_NEAR(out.y_td_m, c.step_width_nominal_m, 1e-9) << t_e;  // right stance: +y world-side
     EXPECT_NEAR(pl.diagnostics().step_time_s, c.step_time_nominal_s, 1e-9) << t_e;
@@ -302,6 +302,28 @@ TEST(DcmPlanner, NonFiniteInputGivesTheSafeCommand) {
   EXPECT_EQ(pl.plan(in, out), Status::kNonFinite);
 }
 
+// nominal_speed_gain g scales the nominal gait: the nominal step and offset at v_des
+// are those of g v_des without it; the width is left alone.
+TEST(DcmPlanner, NominalSpeedGainScalesTheNominalGait) {
+  DcmConfig c;
+  c.nominal_speed_gain = 1.0;
+  const DcmPlanner one(c);
+  c.nominal_speed_gain = 1.3;
+  const DcmPlanner gained(c);
+  for (double v : {0.0, 0.25, 0.8}) {
+    double u1[2], b1[2], u2[2], b2[2];
+    one.nominal(1.3 * v, u1, b1);
+    gained.nominal(v, u2, b2);
+    EXPECT_NEAR(u2[0], u1[0], 1e-12) << v;
+    EXPECT_NEAR(b2[0], b1[0], 1e-12) << v;
+    EXPECT_EQ(u2[1], c.step_width_nominal_m) << v;
+    EXPECT_EQ(b2[1], b1[1]) << v;
+  }
+  double u[2], b[2];
+  gained.nominal(0.5, u, b);
+  EXPECT_NEAR(u[0], 1.3 * 0.5 * (c.step_time_nominal_s + c.double_support_s), 1e-12);
+}
+
 TEST(DcmPlanner, BadConfigurationIsRefused) {
   DcmConfig c;
   c.step_time_min_s = 0.5;  // above the nominal 0.4
@@ -312,6 +334,9 @@ TEST(DcmPlanner, BadConfigurationIsRefused) {
   EXPECT_EQ(out.cddot_des_mps2[0], 0.0);
   c = DcmConfig{};
   c.weight_tau = 0.0;
+  EXPECT_EQ(pl.configure(c), Status::kInvalidArgument);
+  c = DcmConfig{};
+  c.nominal_speed_gain = 0.0;
   EXPECT_EQ(pl.configure(c), Status::kInvalidArgument);
   c = DcmConfig{};
   c.lipm_height_m = std::numeric_limits<double>::quiet_NaN();

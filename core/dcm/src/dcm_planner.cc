@@ -18,18 +18,33 @@ bool finite_all(const double* v, int n) noexcept {
 
 double clamp(double v, double lo, double hi) noexcept { return v < lo ? lo : (v > hi ? hi : v); }
 
-// The two-foot support, the foot box swept from the next stance foot (origin) to
-// the other foot o (the convex hull of both), holds r unchanged; otherwise r goes
-// to its nearest point: min over lambda in [0, 1] of the distance from r - lambda o
-// to the box, convex in lambda, found by a golden-section search (fixed 40 steps).
-void clamp_to_two_feet_impl(const double* o, double lf, double wf, double* r) noexcept {
-  auto nearest = [&](double lambda, double* q) {
-    q[0] = lambda * o[0] + clamp(r[0] - lambda * o[0], -lf, lf);
-    q[1] = lambda * o[1] + clamp(r[1] - lambda * o[1], -wf, wf);
-    return (q[0] - r[0]) * (q[0] - r[0]) + (q[1] - r[1]) * (q[1] - r[1]);
-  };
+// The foot box (half sizes lf, wf) centred at c: q, the point of it nearest r;
+// returns the squared distance from r to q.
+double nearest_in_foot(const double* c, double lf, double wf, const double* r, double* q) noexcept {
+  q[0] = c[0] + clamp(r[0] - c[0], -lf, lf);
+  q[1] = c[1] + clamp(r[1] - c[1], -wf, wf);
+  return (q[0] - r[0]) * (q[0] - r[0]) + (q[1] - r[1]) * (q[1] - r[1]);
+}
+
+// The CoP r held to the support: the foot box at the origin (other == nullptr: one
+// foot), or the box swept from the origin to the other foot (the convex hull of
+// both). Outside, r goes to the support's nearest point: for two feet the minimum
+// over lambda in [0, 1] of the distance from r to the box at lambda o, convex in
+// lambda, found by a golden-section search (fixed 40 steps). Returns whether r moved.
+bool clamp_cop(const double* other, double lf, double wf, double* r) noexcept {
+  const double origin[2] = {0.0, 0.0};
   double q[2];
-  if (nearest(0.0, q) == 0.0 || nearest(1.0, q) == 0.0) return;
+  if (other == nullptr) {
+    if (nearest_in_foot(origin, lf, wf, r, q) == 0.0) return false;
+    r[0] = q[0];
+    r[1] = q[1];
+    return true;
+  }
+  auto nearest = [&](double lambda, double* p) {
+    const double c[2] = {lambda * other[0], lambda * other[1]};
+    return nearest_in_foot(c, lf, wf, r, p);
+  };
+  if (nearest(0.0, q) == 0.0 || nearest(1.0, q) == 0.0) return false;
   constexpr double kGolden = 0.6180339887498949;
   double a = 0.0, b = 1.0;
   double x1 = b - kGolden * (b - a), x2 = a + kGolden * (b - a);
@@ -59,10 +74,10 @@ void clamp_to_two_feet_impl(const double* o, double lf, double wf, double* r) no
       best[1] = q[1];
     }
   }
-  if (f_best > 1e-18) {  // farther than 1 nm: outside (inside, the search's round-off is left alone)
-    r[0] = best[0];
-    r[1] = best[1];
-  }
+  if (f_best <= 1e-18) return false;  // within 1 nm: inside (the search's round-off is left alone)
+  r[0] = best[0];
+  r[1] = best[1];
+  return true;
 }
 
 // The acceleration to hold over the next hold_s of the minimum-effort cubic from
@@ -89,7 +104,7 @@ Status DcmPlanner::configure(const DcmConfig& c) noexcept {
   diag_ = DcmDiagnostics{};
   const double all[] = {c.gravity_mps2, c.lipm_height_m, c.mass_kg, c.step_time_nominal_s, c.step_time_min_s,
                         c.step_time_max_s, c.double_support_s, c.double_support_min_s, c.double_support_max_s,
-                        c.double_support_dcm_tolerance_m, c.step_width_nominal_m, c.step_length_min_m,
+                        c.double_support_dcm_tolerance_m, c.step_width_nominal_m, c.nominal_speed_gain, c.step_length_min_m,
                         c.step_length_max_m, c.step_width_min_m, c.step_width_max_m, c.weight_step_x,
                         c.weight_step_y, c.weight_tau, c.weight_offset_x, c.weight_offset_y, c.dcm_gain_1ps,
                         c.cop_half_length_m, c.cop_half_width_m, c.swing_height_m, c.swing_apex_fraction,
@@ -100,7 +115,7 @@ Status DcmPlanner::configure(const DcmConfig& c) noexcept {
       c.step_time_min_s <= c.step_time_nominal_s && c.step_time_nominal_s <= c.step_time_max_s &&
       c.double_support_min_s >= 0.0 && c.double_support_min_s <= c.double_support_s &&
       c.double_support_s <= c.double_support_max_s && c.double_support_dcm_tolerance_m >= 0.0 &&
-      c.step_length_min_m <= c.step_length_max_m && c.step_width_min_m <= c.step_width_max_m &&
+      c.nominal_speed_gain > 0.0 && c.step_length_min_m <= c.step_length_max_m && c.step_width_min_m <= c.step_width_max_m &&
       c.weight_step_x > 0.0 && c.weight_step_y > 0.0 && c.weight_tau > 0.0 && c.weight_offset_x > 0.0 &&
       c.weight_offset_y > 0.0 && c.dcm_gain_1ps >= 0.0 && c.cop_half_length_m >= 0.0 && c.cop_half_width_m >= 0.0 &&
       c.swing_height_m > 0.0 && c.swing_apex_fraction > 0.0 && c.swing_apex_fraction < 1.0 &&
@@ -116,15 +131,11 @@ Status DcmPlanner::configure(const DcmConfig& c) noexcept {
 void DcmPlanner::nominal(double v_des_mps, double* u_nom_m, double* b_nom_m) const noexcept {
   const double t_period = cfg_.step_time_nominal_s + cfg_.double_support_s;
   const double e = std::exp(omega_ * t_period);
-  const double length = v_des_mps * t_period;
+  const double length = cfg_.nominal_speed_gain * v_des_mps * t_period;
   u_nom_m[0] = length;
   u_nom_m[1] = cfg_.step_width_nominal_m;
   b_nom_m[0] = length / (e - 1.0);
   b_nom_m[1] = -cfg_.step_width_nominal_m / (e + 1.0);
-}
-
-void DcmPlanner::clamp_to_two_feet(const double* other_m, double* cop_m) const noexcept {
-  clamp_to_two_feet_impl(other_m, cfg_.cop_half_length_m, cfg_.cop_half_width_m, cop_m);
 }
 
 void DcmPlanner::note_phase(Phase phase, Side stance) noexcept {
@@ -248,9 +259,7 @@ Status DcmPlanner::plan_single(const gait::StepPlanInputs& in, double s, Coordin
   const double to_end = std::exp(-w * t_rem);
   const double gain = 1.0 + cfg_.dcm_gain_1ps / w;
   double cop[2] = {gain * (xi[0] - (u[0] + b_nom[0]) * to_end), gain * (xi[1] - (u[1] + b_nom[1]) * to_end)};
-  const double cop_raw[2] = {cop[0], cop[1]};
-  cop[0] = clamp(cop[0], -cfg_.cop_half_length_m, cfg_.cop_half_length_m);
-  cop[1] = clamp(cop[1], -cfg_.cop_half_width_m, cfg_.cop_half_width_m);
+  const bool cop_clamped = clamp_cop(nullptr, cfg_.cop_half_length_m, cfg_.cop_half_width_m, cop);
   const double w2 = w * w;
   out.cddot_des_mps2[0] = w2 * (st.c_m[0] - cop[0]);
   out.cddot_des_mps2[1] = w2 * (st.c_m[1] - s * cop[1]);
@@ -297,7 +306,7 @@ Status DcmPlanner::plan_single(const gait::StepPlanInputs& in, double s, Coordin
     d.xi_m[k] = xi[k];
     d.cop_m[k] = cop[k];
   }
-  d.cop_clamped = cop[0] != cop_raw[0] || cop[1] != cop_raw[1];
+  d.cop_clamped = cop_clamped;
   const double eps = 1e-9;
   d.step_x_at_bound = u[0] <= cfg_.step_length_min_m + eps || u[0] >= cfg_.step_length_max_m - eps;
   d.step_y_at_bound = u[1] <= cfg_.step_width_min_m + eps || u[1] >= cfg_.step_width_max_m - eps;
@@ -321,18 +330,19 @@ Status DcmPlanner::plan_double(const gait::StepPlanInputs& in, double s, Coordin
   const double other[2] = {have_other_ ? other_foot_m_[0] : 0.0,
                            have_other_ ? s * other_foot_m_[1] : cfg_.step_width_nominal_m};
   const double gain = 1.0 + cfg_.dcm_gain_1ps / w;
-  double cop[2], cop_raw[2];
+  double cop[2];
+  bool cop_clamped = false;
   auto track = [&](double t_rem_s) {
     const double to_end = std::exp(-w * t_rem_s);
-    for (int k = 0; k < 2; ++k) cop_raw[k] = cop[k] = gain * (xi[k] - xi_lo[k] * to_end);
-    clamp_to_two_feet(other, cop);
+    for (int k = 0; k < 2; ++k) cop[k] = gain * (xi[k] - xi_lo[k] * to_end);
+    cop_clamped = clamp_cop(other, cfg_.cop_half_length_m, cfg_.cop_half_width_m, cop);
     return std::hypot(xi[0] - xi_lo[0] * to_end, xi[1] - xi_lo[1] * to_end);
   };
   // Length: nominal; extended to the maximum while the DCM is far from its
   // reference and the CoP can still bring it back; the shortest when it cannot
   // (the CoP saturated at the support's edge): then only a step recovers.
   const double err = track(std::max(0.0, cfg_.double_support_s - t_e));
-  const bool saturated = cop[0] != cop_raw[0] || cop[1] != cop_raw[1];
+  const bool saturated = cop_clamped;
   double t_end = cfg_.double_support_s;
   if (saturated) {
     t_end = cfg_.double_support_min_s;
@@ -368,7 +378,7 @@ Status DcmPlanner::plan_double(const gait::StepPlanInputs& in, double s, Coordin
     d.xi_m[k] = xi[k];
     d.cop_m[k] = cop[k];
   }
-  d.cop_clamped = cop[0] != cop_raw[0] || cop[1] != cop_raw[1];
+  d.cop_clamped = cop_clamped;
   d.step_x_at_bound = d.step_y_at_bound = d.time_at_bound = false;
   return Status::kOk;
 }

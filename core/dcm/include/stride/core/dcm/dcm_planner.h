@@ -50,6 +50,10 @@ struct DcmConfig {
   double double_support_dcm_tolerance_m = 0.05;  ///< [m]
 
   double step_width_nominal_m = 2.0 * stride::tables::kHipHalfWidth_m;  ///< W (mirrored y of the next foot) [m]
+  /// The nominal gait's speed per unit of v_des: L = gain v_des (T_nom + T_ds). Above 1
+  /// it calibrates for a robot whose steps end sooner than planned (the swing foot meets
+  /// the ground before T*), which takes DCM offset from every step [1].
+  double nominal_speed_gain = 1.0;
   double step_length_min_m = -0.25;  ///< box on u_x [m]
   double step_length_max_m = 0.60;
   double step_width_min_m = 0.12;  ///< box on u_y, mirrored (toward the swing side) [m]
@@ -113,14 +117,13 @@ class DcmPlanner final : public gait::StepPlanner {
   [[nodiscard]] const DcmDiagnostics& diagnostics() const noexcept { return diag_; }
   [[nodiscard]] double omega_1ps() const noexcept { return omega_; }
   /// Nominal DCM offset b_nom (mirrored) for a forward speed: b_x = L/(E - 1),
-  /// b_y = -W/(E + 1) with E = exp(omega (T_nom + T_ds)), L = v (T_nom + T_ds).
+  /// b_y = -W/(E + 1) with E = exp(omega (T_nom + T_ds)), L = gain v (T_nom + T_ds).
   void nominal(double v_des_mps, double* u_nom_m, double* b_nom_m) const noexcept;
 
  private:
   Status plan_single(const gait::StepPlanInputs& in, double s, policy::CoordinatorOutputs& out) noexcept;
   Status plan_double(const gait::StepPlanInputs& in, double s, policy::CoordinatorOutputs& out) noexcept;
   void note_phase(policy::Phase phase, policy::Side stance) noexcept;
-  void clamp_to_two_feet(const double* other_m, double* cop_m) const noexcept;
 
   DcmConfig cfg_{};
   double omega_ = 0.0;
