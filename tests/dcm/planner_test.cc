@@ -324,6 +324,41 @@ TEST(DcmPlanner, NominalSpeedGainScalesTheNominalGait) {
   EXPECT_NEAR(u[0], 1.3 * 0.5 * (c.step_time_nominal_s + c.double_support_s), 1e-12);
 }
 
+// nominal_speed_rate_mps2: the nominal speed starts at 0 and follows v_des at that
+// rate per plan() call (control_period_s each), down as well as up; configure()
+// starts it again at 0; 0 follows v_des at once.
+TEST(DcmPlanner, NominalSpeedFollowsVdesAtItsRate) {
+  DcmConfig c;
+  c.nominal_speed_rate_mps2 = 0.8;
+  DcmPlanner pl(c);
+  ASSERT_TRUE(pl.ready());
+  const double dv = c.nominal_speed_rate_mps2 * c.control_period_s;
+  CoordinatorOutputs out;
+  auto in = single_input(pl, Side::kLeft, 0.05, 0.05, 0.1);
+  in.v_des_mps = 0.6;
+  for (int n = 1; n <= 400; ++n) {
+    ASSERT_EQ(pl.plan(in, out), Status::kOk);
+    ASSERT_NEAR(pl.diagnostics().v_nominal_mps, std::min(0.6, n * dv), 1e-12) << n;
+  }
+  // The nominal step follows the nominal speed, not v_des.
+  double u[2], b[2];
+  in.v_des_mps = 0.2;
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_NEAR(pl.diagnostics().v_nominal_mps, 0.6 - dv, 1e-12);
+  pl.nominal(0.6 - dv, u, b);
+  EXPECT_NEAR(pl.diagnostics().u_nominal_m[0], u[0], 1e-12);
+  EXPECT_NEAR(pl.diagnostics().b_nominal_m[0], b[0], 1e-12);
+  ASSERT_EQ(pl.configure(c), Status::kOk);
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_NEAR(pl.diagnostics().v_nominal_mps, dv, 1e-12);
+  c.nominal_speed_rate_mps2 = 0.0;
+  ASSERT_EQ(pl.configure(c), Status::kOk);
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_EQ(pl.diagnostics().v_nominal_mps, 0.2);
+  c.nominal_speed_rate_mps2 = -1.0;
+  EXPECT_EQ(pl.configure(c), Status::kInvalidArgument);
+}
+
 TEST(DcmPlanner, BadConfigurationIsRefused) {
   DcmConfig c;
   c.step_time_min_s = 0.5;  // above the nominal 0.4

@@ -251,6 +251,7 @@ TEST(FirmwareConfig, WalkPlannerAndDcmSection) {
   EXPECT_DOUBLE_EQ(got.double_support_dcm_tolerance_m, d.double_support_dcm_tolerance_m);
   EXPECT_DOUBLE_EQ(got.step_width_nominal_m, d.step_width_nominal_m);
   EXPECT_DOUBLE_EQ(got.nominal_speed_gain, d.nominal_speed_gain);
+  EXPECT_DOUBLE_EQ(got.nominal_speed_rate_mps2, d.nominal_speed_rate_mps2);
   EXPECT_DOUBLE_EQ(got.step_length_min_m, d.step_length_min_m);
   EXPECT_DOUBLE_EQ(got.step_length_max_m, d.step_length_max_m);
   EXPECT_DOUBLE_EQ(got.step_width_min_m, d.step_width_min_m);

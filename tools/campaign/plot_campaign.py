@@ -4,6 +4,11 @@ DIR/rates.png (success rate with its 95 % Wilson interval per bin of every facto
 switch phase in the gait cycle, push phase and support, plant perturbations, faults, ...)
 and, when the campaign pushes, DIR/push_polar.png (each episode at its push direction and
 impulse, survived or not). Usage: plot_campaign.py DIR   (Debian's python3-matplotlib)
+
+plot_campaign.py --compare OUT.png DIR [DIR ...]: the same push campaign run by several
+planners (or plants) side by side in one figure: one polar scatter per folder (labelled by
+its summary's planner and plant), and their survival rates by push direction (eight 45 deg
+sectors centred on 0, 45, ... deg) with 95 % Wilson intervals on one polar axis.
 """
 import csv
 import json
@@ -36,7 +41,83 @@ def rate_panel(ax, name, bins):
     ax.tick_params(labelsize=6)
 
 
+def wilson(k, n, z=1.96):
+    if n == 0:
+        return 0.0, 1.0
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return max(0.0, c - h), min(1.0, c + h)
+
+
+def push_points(s, rows):
+    p = s.get("plots", {})
+    if "impulse" not in p or "direction" not in p:
+        return None
+    return [(float(x[p["direction"]]) % 360.0, float(x[p["impulse"]]), x["outcome"] == "survived") for x in rows
+            if x.get(p["impulse"])]
+
+
+def compare(out_png, dirs):
+    runs = []
+    for d in dirs:
+        s = json.load(open(os.path.join(d, "summary.json")))
+        pts = push_points(s, list(csv.DictReader(open(os.path.join(d, "episodes.csv")))))
+        if pts is None:
+            sys.exit(f"plot_campaign.py: {d}: not a push campaign")
+        runs.append((s, pts))
+    n = len(runs)
+    fig = plt.figure(figsize=(4.6 * (n + 1), 5.2))
+    top = max([b for _, pts in runs for _, b, _ in pts] or [1.0])
+    colours = ["tab:blue", "tab:orange", "tab:purple", "tab:brown"]
+    sectors = 8
+    rax = fig.add_subplot(1, n + 1, n + 1, projection="polar")
+    for i, (s, pts) in enumerate(runs):
+        ax = fig.add_subplot(1, n + 1, i + 1, projection="polar")
+        for ok, m, c, lab in ((True, "o", "tab:green", "survived"), (False, "x", "tab:red", "failed")):
+            sel = [(math.radians(a), b) for a, b, o in pts if o == ok]
+            if sel:
+                ax.scatter([a for a, _ in sel], [b for _, b in sel], marker=m, c=c, s=12, label=f"{lab} ({len(sel)})")
+        ax.set_ylim(0.0, 1.05 * top)
+        lo, hi = s["wilson95"]
+        ax.set_title(f"{s.get('planner', '?')} ({s['plant']}): {s['survived']}/{s['episodes']} = "
+                     f"{100 * s['success_rate']:.0f} % [{100 * lo:.0f}, {100 * hi:.0f}]\n"
+                     f"seed {s['seed']} ({s['seed_kind']}); radius: impulse [N s]", fontsize=8)
+        ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.15, -0.15))
+        ax.tick_params(labelsize=6)
+        # Rate by direction sector, closed around the circle.
+        centres, rate, los, his = [], [], [], []
+        for k in range(sectors):
+            c0 = 360.0 * k / sectors
+            inside = [o for a, _, o in pts if abs((a - c0 + 180.0) % 360.0 - 180.0) < 180.0 / sectors]
+            w = wilson(sum(inside), len(inside))
+            centres.append(math.radians(c0))
+            rate.append(sum(inside) / len(inside) if inside else float("nan"))
+            los.append(w[0])
+            his.append(w[1])
+        col = colours[i % len(colours)]
+        close = lambda v: v + v[:1]  # noqa: E731
+        rax.plot(close(centres), close(rate), "-o", color=col, ms=3, lw=1.2,
+                 label=f"{s.get('planner', '?')} ({s['plant']})")
+        rax.fill_between(close(centres), close(los), close(his), color=col, alpha=0.15, lw=0)
+    rax.set_ylim(0.0, 1.0)
+    rax.set_title(f"survival rate by push direction ({sectors} sectors),\nshaded: 95 % Wilson interval", fontsize=8)
+    rax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.15, -0.15))
+    rax.tick_params(labelsize=6)
+    seeds = sorted({(s["seed"], s["episodes"]) for s, _ in runs})
+    same = (f"the same {seeds[0][1]} episodes (seed {seeds[0][0]})" if len(seeds) == 1
+            else "NOT the same episodes: " + ", ".join(f"seed {a} x {b}" for a, b in seeds))
+    fig.suptitle(f"{runs[0][0]['campaign']}: push direction (0 = forward, 90 = left); {same}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out_png, dpi=110)
+    plt.close(fig)
+
+
 def main():
+    if len(sys.argv) >= 4 and sys.argv[1] == "--compare":
+        compare(sys.argv[2], sys.argv[3:])
+        return
     if len(sys.argv) != 2:
         sys.exit(__doc__)
     d = sys.argv[1]

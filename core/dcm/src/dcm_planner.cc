@@ -102,9 +102,10 @@ Status DcmPlanner::configure(const DcmConfig& c) noexcept {
   ready_ = false;
   seen_ = have_swing_ = have_other_ = false;
   diag_ = DcmDiagnostics{};
+  v_nom_mps_ = 0.0;
   const double all[] = {c.gravity_mps2, c.lipm_height_m, c.mass_kg, c.step_time_nominal_s, c.step_time_min_s,
                         c.step_time_max_s, c.double_support_s, c.double_support_min_s, c.double_support_max_s,
-                        c.double_support_dcm_tolerance_m, c.step_width_nominal_m, c.nominal_speed_gain, c.step_length_min_m,
+                        c.double_support_dcm_tolerance_m, c.step_width_nominal_m, c.nominal_speed_gain, c.nominal_speed_rate_mps2, c.step_length_min_m,
                         c.step_length_max_m, c.step_width_min_m, c.step_width_max_m, c.weight_step_x,
                         c.weight_step_y, c.weight_tau, c.weight_offset_x, c.weight_offset_y, c.dcm_gain_1ps,
                         c.cop_half_length_m, c.cop_half_width_m, c.swing_height_m, c.swing_apex_fraction,
@@ -115,7 +116,7 @@ Status DcmPlanner::configure(const DcmConfig& c) noexcept {
       c.step_time_min_s <= c.step_time_nominal_s && c.step_time_nominal_s <= c.step_time_max_s &&
       c.double_support_min_s >= 0.0 && c.double_support_min_s <= c.double_support_s &&
       c.double_support_s <= c.double_support_max_s && c.double_support_dcm_tolerance_m >= 0.0 &&
-      c.nominal_speed_gain > 0.0 && c.step_length_min_m <= c.step_length_max_m && c.step_width_min_m <= c.step_width_max_m &&
+      c.nominal_speed_gain > 0.0 && c.nominal_speed_rate_mps2 >= 0.0 && c.step_length_min_m <= c.step_length_max_m && c.step_width_min_m <= c.step_width_max_m &&
       c.weight_step_x > 0.0 && c.weight_step_y > 0.0 && c.weight_tau > 0.0 && c.weight_offset_x > 0.0 &&
       c.weight_offset_y > 0.0 && c.dcm_gain_1ps >= 0.0 && c.cop_half_length_m >= 0.0 && c.cop_half_width_m >= 0.0 &&
       c.swing_height_m > 0.0 && c.swing_apex_fraction > 0.0 && c.swing_apex_fraction < 1.0 &&
@@ -181,7 +182,14 @@ Status DcmPlanner::plan(const gait::StepPlanInputs& in, CoordinatorOutputs& out)
   if (finite_in) {
     if (!seen_ || st.phase != last_phase_ || st.stance != last_stance_) note_phase(st.phase, st.stance);
     const double s = st.stance == Side::kLeft ? -1.0 : 1.0;
-    status = single ? plan_single(in, s, out) : plan_double(in, s, out);
+    if (cfg_.nominal_speed_rate_mps2 > 0.0) {
+      const double dv = cfg_.nominal_speed_rate_mps2 * cfg_.control_period_s;
+      v_nom_mps_ += clamp(in.v_des_mps - v_nom_mps_, -dv, dv);
+    } else {
+      v_nom_mps_ = in.v_des_mps;
+    }
+    diag_.v_nominal_mps = v_nom_mps_;
+    status = single ? plan_single(in, v_nom_mps_, s, out) : plan_double(in, v_nom_mps_, s, out);
   }
   const bool finite_out = std::isfinite(out.cddot_des_mps2[0]) && std::isfinite(out.cddot_des_mps2[1]) &&
                           finite_all(out.pddot_swing_des_mps2, 3) && std::isfinite(out.t_decision_s) &&
@@ -195,13 +203,14 @@ Status DcmPlanner::plan(const gait::StepPlanInputs& in, CoordinatorOutputs& out)
   return status;
 }
 
-Status DcmPlanner::plan_single(const gait::StepPlanInputs& in, double s, CoordinatorOutputs& out) noexcept {
+Status DcmPlanner::plan_single(const gait::StepPlanInputs& in, double v_nom, double s,
+                               CoordinatorOutputs& out) noexcept {
   const policy::CoordinatorInputs& st = in.state;
   const double w = omega_;
   const double xi[2] = {st.c_m[0] + st.cdot_mps[0] / w, s * (st.c_m[1] + st.cdot_mps[1] / w)};
   const double t_e = std::max(0.0, in.time_in_phase_s);
   double u_nom[2], b_nom[2];
-  nominal(in.v_des_mps, u_nom, b_nom);
+  nominal(v_nom, u_nom, b_nom);
   const double tau_nom = std::exp(w * cfg_.step_time_nominal_s);
 
   // Step time bounds: not in the past; past T_max the step is due now.
@@ -314,13 +323,14 @@ Status DcmPlanner::plan_single(const gait::StepPlanInputs& in, double s, Coordin
   return status;
 }
 
-Status DcmPlanner::plan_double(const gait::StepPlanInputs& in, double s, CoordinatorOutputs& out) noexcept {
+Status DcmPlanner::plan_double(const gait::StepPlanInputs& in, double v_nom, double s,
+                               CoordinatorOutputs& out) noexcept {
   const policy::CoordinatorInputs& st = in.state;
   const double w = omega_;
   const double xi[2] = {st.c_m[0] + st.cdot_mps[0] / w, s * (st.c_m[1] + st.cdot_mps[1] / w)};
   const double t_e = std::max(0.0, in.time_in_phase_s);
   double u_nom[2], b_nom[2];
-  nominal(in.v_des_mps, u_nom, b_nom);
+  nominal(v_nom, u_nom, b_nom);
 
   // The lift-off target: the nominal DCM at the start of single support.
   const double to_lo = std::exp(-w * cfg_.step_time_nominal_s);

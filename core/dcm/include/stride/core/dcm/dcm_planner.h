@@ -54,6 +54,11 @@ struct DcmConfig {
   /// it calibrates for a robot whose steps end sooner than planned (the swing foot meets
   /// the ground before T*), which takes DCM offset from every step [1].
   double nominal_speed_gain = 1.0;
+  /// The nominal gait follows v_des at most this fast (0: at once). The nominal
+  /// speed starts at 0 (configure()) and moves toward v_des by at most this times
+  /// control_period_s per plan() call, so the first steps from rest and the steps
+  /// after a speed change grow over several steps [m/s^2].
+  double nominal_speed_rate_mps2 = 0.0;
   double step_length_min_m = -0.25;  ///< box on u_x [m]
   double step_length_max_m = 0.60;
   double step_width_min_m = 0.12;  ///< box on u_y, mirrored (toward the swing side) [m]
@@ -90,6 +95,7 @@ struct DcmDiagnostics {
   QpStatus qp_status = QpStatus::kInvalid;
   int qp_iterations = 0;
   double step_time_s = 0.0;       ///< T* (single support, since lift-off)
+  double v_nominal_mps = 0.0;     ///< the nominal gait's speed (v_des, rate-limited)
   double u_m[2]{};                ///< u* mirrored (x, y_m), relative to the stance foot
   double b_m[2]{};                ///< b* mirrored
   double b_nominal_m[2]{};        ///< b_nom mirrored
@@ -121,14 +127,15 @@ class DcmPlanner final : public gait::StepPlanner {
   void nominal(double v_des_mps, double* u_nom_m, double* b_nom_m) const noexcept;
 
  private:
-  Status plan_single(const gait::StepPlanInputs& in, double s, policy::CoordinatorOutputs& out) noexcept;
-  Status plan_double(const gait::StepPlanInputs& in, double s, policy::CoordinatorOutputs& out) noexcept;
+  Status plan_single(const gait::StepPlanInputs& in, double v_nom, double s, policy::CoordinatorOutputs& out) noexcept;
+  Status plan_double(const gait::StepPlanInputs& in, double v_nom, double s, policy::CoordinatorOutputs& out) noexcept;
   void note_phase(policy::Phase phase, policy::Side stance) noexcept;
 
   DcmConfig cfg_{};
   double omega_ = 0.0;
   bool ready_ = false;
   DcmDiagnostics diag_{};
+  double v_nom_mps_ = 0.0;  // the nominal speed, v_des rate-limited
   // Per-step state: the phase last seen, the swing foot last seen in single
   // support (world-side, relative to the stance foot) and the other foot in double
   // support (world-side, relative to the next stance foot).
