@@ -158,6 +158,8 @@ void read_dcm(const json& j, stride::core::dcm::DcmConfig& d) {
   rd("step_width_nominal_m", 0.0, 1.0, d.step_width_nominal_m);
   rd("nominal_speed_gain", 0.1, 10.0, d.nominal_speed_gain);
   rd("nominal_speed_rate_mps2", 0.0, 100.0, d.nominal_speed_rate_mps2);
+  rd("speed_integral_gain_1ps", 0.0, 100.0, d.speed_integral_gain_1ps);
+  rd("speed_correction_max_mps", 0.0, 2.0, d.speed_correction_max_mps);
   rd("step_length_min_m", -1.5, 1.5, d.step_length_min_m);
   rd("step_length_max_m", -1.5, 1.5, d.step_length_max_m);
   rd("step_width_min_m", -0.5, 1.0, d.step_width_min_m);

@@ -252,6 +252,8 @@ TEST(FirmwareConfig, WalkPlannerAndDcmSection) {
   EXPECT_DOUBLE_EQ(got.step_width_nominal_m, d.step_width_nominal_m);
   EXPECT_DOUBLE_EQ(got.nominal_speed_gain, d.nominal_speed_gain);
   EXPECT_DOUBLE_EQ(got.nominal_speed_rate_mps2, d.nominal_speed_rate_mps2);
+  EXPECT_DOUBLE_EQ(got.speed_integral_gain_1ps, d.speed_integral_gain_1ps);
+  EXPECT_DOUBLE_EQ(got.speed_correction_max_mps, d.speed_correction_max_mps);
   EXPECT_DOUBLE_EQ(got.step_length_min_m, d.step_length_min_m);
   EXPECT_DOUBLE_EQ(got.step_length_max_m, d.step_length_max_m);
   EXPECT_DOUBLE_EQ(got.step_width_min_m, d.step_width_min_m);

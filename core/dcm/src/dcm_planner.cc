@@ -102,10 +102,11 @@ Status DcmPlanner::configure(const DcmConfig& c) noexcept {
   ready_ = false;
   seen_ = have_swing_ = have_other_ = false;
   diag_ = DcmDiagnostics{};
-  v_nom_mps_ = 0.0;
+  v_nom_mps_ = v_corr_mps_ = 0.0;
   const double all[] = {c.gravity_mps2, c.lipm_height_m, c.mass_kg, c.step_time_nominal_s, c.step_time_min_s,
                         c.step_time_max_s, c.double_support_s, c.double_support_min_s, c.double_support_max_s,
-                        c.double_support_dcm_tolerance_m, c.step_width_nominal_m, c.nominal_speed_gain, c.nominal_speed_rate_mps2, c.step_length_min_m,
+                        c.double_support_dcm_tolerance_m, c.step_width_nominal_m, c.nominal_speed_gain, c.nominal_speed_rate_mps2, c.speed_integral_gain_1ps, c.speed_correction_max_mps,
+                        c.step_length_min_m,
                         c.step_length_max_m, c.step_width_min_m, c.step_width_max_m, c.weight_step_x,
                         c.weight_step_y, c.weight_tau, c.weight_offset_x, c.weight_offset_y, c.dcm_gain_1ps,
                         c.cop_half_length_m, c.cop_half_width_m, c.swing_height_m, c.swing_apex_fraction,
@@ -116,7 +117,8 @@ Status DcmPlanner::configure(const DcmConfig& c) noexcept {
       c.step_time_min_s <= c.step_time_nominal_s && c.step_time_nominal_s <= c.step_time_max_s &&
       c.double_support_min_s >= 0.0 && c.double_support_min_s <= c.double_support_s &&
       c.double_support_s <= c.double_support_max_s && c.double_support_dcm_tolerance_m >= 0.0 &&
-      c.nominal_speed_gain > 0.0 && c.nominal_speed_rate_mps2 >= 0.0 && c.step_length_min_m <= c.step_length_max_m && c.step_width_min_m <= c.step_width_max_m &&
+      c.nominal_speed_gain > 0.0 && c.nominal_speed_rate_mps2 >= 0.0 &&
+      c.speed_integral_gain_1ps >= 0.0 && c.speed_correction_max_mps >= 0.0 && c.step_length_min_m <= c.step_length_max_m && c.step_width_min_m <= c.step_width_max_m &&
       c.weight_step_x > 0.0 && c.weight_step_y > 0.0 && c.weight_tau > 0.0 && c.weight_offset_x > 0.0 &&
       c.weight_offset_y > 0.0 && c.dcm_gain_1ps >= 0.0 && c.cop_half_length_m >= 0.0 && c.cop_half_width_m >= 0.0 &&
       c.swing_height_m > 0.0 && c.swing_apex_fraction > 0.0 && c.swing_apex_fraction < 1.0 &&
@@ -188,8 +190,15 @@ Status DcmPlanner::plan(const gait::StepPlanInputs& in, CoordinatorOutputs& out)
     } else {
       v_nom_mps_ = in.v_des_mps;
     }
-    diag_.v_nominal_mps = v_nom_mps_;
-    status = single ? plan_single(in, v_nom_mps_, s, out) : plan_double(in, v_nom_mps_, s, out);
+    if (cfg_.speed_integral_gain_1ps > 0.0) {
+      const double lim = cfg_.speed_correction_max_mps;
+      v_corr_mps_ = clamp(v_corr_mps_ + cfg_.speed_integral_gain_1ps * (v_nom_mps_ - st.cdot_mps[0]) * cfg_.control_period_s,
+                          -lim, lim);
+    }
+    const double v_plan = v_nom_mps_ + v_corr_mps_;
+    diag_.v_nominal_mps = v_plan;
+    diag_.v_correction_mps = v_corr_mps_;
+    status = single ? plan_single(in, v_plan, s, out) : plan_double(in, v_plan, s, out);
   }
   const bool finite_out = std::isfinite(out.cddot_des_mps2[0]) && std::isfinite(out.cddot_des_mps2[1]) &&
                           finite_all(out.pddot_swing_des_mps2, 3) && std::isfinite(out.t_decision_s) &&

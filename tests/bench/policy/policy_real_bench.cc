@@ -18,55 +18,23 @@
 #include <string>
 #include <vector>
 
+#include "planner_bench.h"
 #include "stride/core/policy/coordinator.h"
 #include "stride/core/policy/policy_tables.h"
 #include "stride/firmware/testing/compute_floor.h"
-#include "stride/pointmass/walker.h"
-#include "stride/tables/blobs.h"
 
 namespace {
 using namespace stride::core;
 using namespace stride::core::policy;
 
-struct RealTables {
-  PolicyTables walking;
-  StandingTables standing;
-  AssemblyReport report;
-  Status st = Status::kNotReady;
-  RealTables() { st = assemble_policy_tables(stride::tables::embedded_blobs(), &walking, &standing, &report); }
-};
-const RealTables& real() {
-  static const RealTables r;
-  return r;
-}
-
-// Inputs of a walk: every cycle (single and double support) of 20 s of walking,
-// pushed laterally (0.38 m/s) every 3 s, alternating sides.
-const std::vector<CoordinatorInputs>& walk_states() {
-  static const std::vector<CoordinatorInputs> v = [] {
-    std::vector<CoordinatorInputs> r;
-    Coordinator c;
-    if (Coordinator::build(real().walking, CoordinatorConfig{}, &c) != Status::kOk) return r;
-    stride::pointmass::PointMassWalker w(c);
-    w.v_des_mps = 0.56;
-    double next_push = 3.0, dir = 1.0;
-    while (w.s.t_s < 20.0 && w.step()) {
-      r.push_back(w.inputs());
-      if (w.s.t_s >= next_push) {
-        w.push(0.0, dir * 0.38);
-        dir = -dir;
-        next_push += 3.0;
-      }
-    }
-    return r;
-  }();
-  return v;
-}
-
-// Percentile p (0..1) of sorted samples.
-double pct(const std::vector<double>& v, double p) {
-  return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
-}
+using stride::bench::Clock;
+using stride::bench::elapsed_ns;
+using stride::bench::pct;
+using stride::bench::put_percentiles;
+using stride::bench::Samples;
+const stride::bench::RealTables& real() { return stride::bench::real_tables(); }
+// Every cycle of the point-mass walk (tests/bench/support/planner_bench.h).
+const std::vector<CoordinatorInputs>& walk_states() { return stride::bench::pointmass_walk_states(); }
 
 // search: 0 kTableScan (default), 1 kFits, 2 kTableScan with terminal samples
 // every 0.01 s, 3 kTableScan with no terminal samples but TerminalSwing::start_s.
@@ -113,13 +81,7 @@ void BM_RealCycle(benchmark::State& state) {
   // Warm-up: the first touch of each table page is a page fault (the firmware
   // prefaults / locks its tables at start-up; the cycle is measured without).
   for (const auto& in : ins) benchmark::DoNotOptimize(c.step(in, ws, out));
-  std::vector<double> ns, cpu;
-  // Pre-faulted sample buffers: first-touch page faults while the loop runs
-  // would pollute the caches between calls (it made the first benchmark of a
-  // run ~1.6x slower than its repetitions).
-  ns.assign(1 << 20, 0.0);
-  cpu.assign(1 << 20, 0.0);
-  std::size_t n_s = 0;
+  Samples ns, cpu;
   auto thread_ns = [] {
     timespec ts{};
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
@@ -130,29 +92,22 @@ void BM_RealCycle(benchmark::State& state) {
   for (auto _ : state) {
     const CoordinatorInputs& in = ins[i % n];
     const double c0 = thread_ns();
-    const auto t0 = std::chrono::steady_clock::now();
+    const auto t0 = Clock::now();
     benchmark::DoNotOptimize(c.step(in, ws, out));
-    const auto t1 = std::chrono::steady_clock::now();
+    const auto t1 = Clock::now();
     const double c1 = thread_ns();
     benchmark::ClobberMemory();
-    if (n_s < ns.size()) {
-      ns[n_s] = std::chrono::duration<double, std::nano>(t1 - t0).count();
-      cpu[n_s] = c1 - c0;
-      ++n_s;
-    }
+    ns.add(elapsed_ns(t0, t1));
+    cpu.add(c1 - c0);
     ++i;
   }
-  ns.resize(n_s);
-  cpu.resize(n_s);
-  std::sort(ns.begin(), ns.end());
-  std::sort(cpu.begin(), cpu.end());
-  state.counters["median_ns"] = pct(ns, 0.5);
-  state.counters["p99_ns"] = pct(ns, 0.99);
-  state.counters["p999_ns"] = pct(ns, 0.999);
-  state.counters["max_ns"] = ns.empty() ? 0.0 : ns.back();
-  state.counters["cpu_median_ns"] = pct(cpu, 0.5);
-  state.counters["cpu_p999_ns"] = pct(cpu, 0.999);
-  state.counters["samples"] = static_cast<double>(ns.size());
+  const std::vector<double>& w = ns.sorted();
+  const std::vector<double>& u = cpu.sorted();
+  put_percentiles(state, "", w);
+  state.counters["max_ns"] = w.empty() ? 0.0 : w.back();
+  state.counters["cpu_median_ns"] = pct(u, 0.5);
+  state.counters["cpu_p999_ns"] = pct(u, 0.999);
+  state.counters["samples"] = static_cast<double>(w.size());
 }
 BENCHMARK(BM_RealCycle)
     ->ArgsProduct({{0, 1, 2, 3}, {0, 1, 2, 3}})
@@ -229,42 +184,26 @@ void BM_RealCycleVsFloor(benchmark::State& state) {
   }
   CoordinatorWorkspace ws;
   CoordinatorOutputs out;
-  std::vector<double> warm;
-  for (const auto& in : ins) {
-    const auto t0 = std::chrono::steady_clock::now();
-    benchmark::DoNotOptimize(c.step(in, ws, out));
-    warm.push_back(std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count());
-  }
-  std::nth_element(warm.begin(), warm.begin() + static_cast<std::ptrdiff_t>(warm.size() / 2), warm.end());
+  auto step = [&](std::size_t i) { benchmark::DoNotOptimize(c.step(ins[i % ins.size()], ws, out)); };
   stride::firmware::ComputeFloor floor;
-  floor.calibrate(static_cast<std::int64_t>(warm[warm.size() / 2]));
-  std::vector<double> ns(1 << 20, 0.0), fl(1 << 20, 0.0);
-  std::size_t n_s = 0, i = 0;
+  floor.calibrate(static_cast<std::int64_t>(stride::bench::median_ns(step, ins.size())));
+  Samples ns, fl;
+  std::size_t i = 0;
   for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    benchmark::DoNotOptimize(c.step(ins[i % ins.size()], ws, out));
-    const auto t1 = std::chrono::steady_clock::now();
+    const auto t0 = Clock::now();
+    step(i);
+    const auto t1 = Clock::now();
     benchmark::ClobberMemory();
-    const double f = static_cast<double>(floor.timed_run_ns(static_cast<double>(i)));
-    if (n_s < ns.size()) {
-      ns[n_s] = std::chrono::duration<double, std::nano>(t1 - t0).count();
-      fl[n_s] = f;
-      ++n_s;
-    }
+    fl.add(static_cast<double>(floor.timed_run_ns(static_cast<double>(i))));
+    ns.add(elapsed_ns(t0, t1));
     ++i;
   }
-  ns.resize(n_s);
-  fl.resize(n_s);
-  std::sort(ns.begin(), ns.end());
-  std::sort(fl.begin(), fl.end());
-  state.counters["median_ns"] = pct(ns, 0.5);
-  state.counters["p99_ns"] = pct(ns, 0.99);
-  state.counters["p999_ns"] = pct(ns, 0.999);
-  state.counters["floor_median_ns"] = pct(fl, 0.5);
-  state.counters["floor_p99_ns"] = pct(fl, 0.99);
-  state.counters["floor_p999_ns"] = pct(fl, 0.999);
-  state.counters["p999_over_floor"] = pct(fl, 0.999) > 0 ? pct(ns, 0.999) / pct(fl, 0.999) : 0.0;
-  state.counters["samples"] = static_cast<double>(n_s);
+  const std::vector<double>& w = ns.sorted();
+  const std::vector<double>& f = fl.sorted();
+  put_percentiles(state, "", w);
+  put_percentiles(state, "floor_", f);
+  state.counters["p999_over_floor"] = pct(f, 0.999) > 0 ? pct(w, 0.999) / pct(f, 0.999) : 0.0;
+  state.counters["samples"] = static_cast<double>(w.size());
 }
 BENCHMARK(BM_RealCycleVsFloor)->MinTime(4.0)->Unit(benchmark::kMicrosecond);
 

@@ -59,6 +59,12 @@ struct DcmConfig {
   /// control_period_s per plan() call, so the first steps from rest and the steps
   /// after a speed change grow over several steps [m/s^2].
   double nominal_speed_rate_mps2 = 0.0;
+  /// Integral speed correction: each plan() call adds gain (v_nom - cdot_x)
+  /// control_period_s to a correction (bounded by speed_correction_max_mps either
+  /// way) that is added to the nominal speed, so a steady speed error (a robot whose
+  /// DCM gains less per step than the model's) is walked off (0: off) [1/s].
+  double speed_integral_gain_1ps = 0.0;
+  double speed_correction_max_mps = 0.3;  ///< bound on |correction| [m/s]
   double step_length_min_m = -0.25;  ///< box on u_x [m]
   double step_length_max_m = 0.60;
   double step_width_min_m = 0.12;  ///< box on u_y, mirrored (toward the swing side) [m]
@@ -95,7 +101,8 @@ struct DcmDiagnostics {
   QpStatus qp_status = QpStatus::kInvalid;
   int qp_iterations = 0;
   double step_time_s = 0.0;       ///< T* (single support, since lift-off)
-  double v_nominal_mps = 0.0;     ///< the nominal gait's speed (v_des, rate-limited)
+  double v_nominal_mps = 0.0;     ///< the nominal gait's speed (v_des, rate-limited, + correction)
+  double v_correction_mps = 0.0;  ///< the integral speed correction in it
   double u_m[2]{};                ///< u* mirrored (x, y_m), relative to the stance foot
   double b_m[2]{};                ///< b* mirrored
   double b_nominal_m[2]{};        ///< b_nom mirrored
@@ -135,7 +142,8 @@ class DcmPlanner final : public gait::StepPlanner {
   double omega_ = 0.0;
   bool ready_ = false;
   DcmDiagnostics diag_{};
-  double v_nom_mps_ = 0.0;  // the nominal speed, v_des rate-limited
+  double v_nom_mps_ = 0.0;   // the nominal speed, v_des rate-limited
+  double v_corr_mps_ = 0.0;  // the integral speed correction
   // Per-step state: the phase last seen, the swing foot last seen in single
   // support (world-side, relative to the stance foot) and the other foot in double
   // support (world-side, relative to the next stance foot).
