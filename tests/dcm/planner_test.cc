@@ -22,6 +22,14 @@ using policy::Side;
 
 constexpr double kV = 0.5;
 
+// Cycle-by-cycle checks: the defaults with the nominal at v_des from the first call
+// (no rate limit; NominalSpeedFollowsVdesAtItsRate tests it).
+DcmConfig cycle_config() {
+  DcmConfig c;
+  c.nominal_speed_rate_mps2 = 0.0;
+  return c;
+}
+
 // A single-support input whose DCM (mirrored) is xi_m at time t_e after lift-off,
 // CoM velocity cdot (world-side), swing foot at its lift-off place.
 gait::StepPlanInputs single_input(const DcmPlanner& pl, Side stance, double xi_x, double xi_ym, double t_e,
@@ -51,7 +59,7 @@ void nominal_xi(const DcmPlanner& pl, double t_e, double* xi) {
 }
 
 TEST(DcmPlanner, NominalStepAtTheNominalDcm) {
-  DcmPlanner pl;
+  DcmPlanner pl(cycle_config());
   ASSERT_TRUE(pl.ready());
   const DcmConfig& c = pl.config();
   for (double t_e : {0.0, 0.1, 0.25}) {
@@ -79,7 +87,7 @@ TEST(DcmPlanner, NominalStepAtTheNominalDcm) {
 }
 
 TEST(DcmPlanner, ForwardPushLengthensAndShortensTheStep) {
-  DcmPlanner pl;
+  DcmPlanner pl(cycle_config());
   double xi[2];
   const double t_e = 0.1;
   nominal_xi(pl, t_e, xi);
@@ -106,7 +114,7 @@ TEST(DcmPlanner, ForwardPushLengthensAndShortensTheStep) {
 }
 
 TEST(DcmPlanner, BoxAndTimeBoundsHold) {
-  DcmPlanner pl;
+  DcmPlanner pl(cycle_config());
   const DcmConfig& c = pl.config();
   std::mt19937 rng(21);
   std::uniform_real_distribution<double> X(-0.5, 1.0), Y(-0.4, 0.6), T(0.0, 0.7), V(-1.5, 2.0);
@@ -176,7 +184,7 @@ TEST(DcmPlanner, LeftRightMirrorSymmetry) {
 }
 
 TEST(DcmPlanner, SwingFootHeadsForTheTargetAndLiftsFirst) {
-  DcmPlanner pl;
+  DcmPlanner pl(cycle_config());
   double xi[2];
   nominal_xi(pl, 0.0, xi);
   auto in = single_input(pl, Side::kRight, xi[0], xi[1], 0.0);
@@ -193,7 +201,7 @@ TEST(DcmPlanner, SwingFootHeadsForTheTargetAndLiftsFirst) {
 }
 
 TEST(DcmPlanner, TransitionDueAtTheChosenTime) {
-  DcmPlanner pl;
+  DcmPlanner pl(cycle_config());
   const double T = pl.config().step_time_nominal_s;
   double xi[2];
   nominal_xi(pl, T - 0.01, xi);
@@ -224,7 +232,11 @@ gait::StepPlanInputs double_input(Side stance, double c_x, double c_y, double v_
 }
 
 TEST(DcmPlanner, DoubleSupportNominalAndExtended) {
-  DcmPlanner pl;
+  // The extension at a tolerance the 6 cm error below exceeds (the shipped one is
+  // larger: on the robot the longer double support cost speed and falls).
+  DcmConfig cfg = cycle_config();
+  cfg.double_support_dcm_tolerance_m = 0.05;
+  DcmPlanner pl(cfg);
   const DcmConfig& c = pl.config();
   const double w = pl.omega_1ps();
   double u[2], b[2];
@@ -270,7 +282,7 @@ TEST(DcmPlanner, DoubleSupportNominalAndExtended) {
 }
 
 TEST(DcmPlanner, NonFiniteInputGivesTheSafeCommand) {
-  DcmPlanner pl;
+  DcmPlanner pl(cycle_config());
   double xi[2];
   nominal_xi(pl, 0.1, xi);
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -381,7 +393,7 @@ TEST(DcmPlanner, BadConfigurationIsRefused) {
 }
 
 TEST(DcmPlanner, NoHeapInPlan) {
-  DcmPlanner pl;
+  DcmPlanner pl(cycle_config());
   std::mt19937 rng(23);
   std::uniform_real_distribution<double> U(-0.3, 0.3), T(0.0, 0.6);
   std::vector<gait::StepPlanInputs> ins;

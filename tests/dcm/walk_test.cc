@@ -49,8 +49,18 @@ void report(const char* name, const WalkResult& r) {
               r.cop_violations);
 }
 
+// On its exact model the nominal gait needs no calibration: the shipped
+// nominal_speed_gain (for the robot's early touchdowns) and the nominal speed's
+// rate limit off, the rest at the defaults.
+DcmConfig model_config() {
+  DcmConfig c;
+  c.nominal_speed_gain = 1.0;
+  c.nominal_speed_rate_mps2 = 0.0;
+  return c;
+}
+
 TEST(DcmWalk, WalksTwentySecondsAtHalfAMetrePerSecond) {
-  DcmPlanner pl;
+  DcmPlanner pl(model_config());
   const WalkResult r = walk(pl, 20.0, 0.5, {});
   report("nominal", r);
   ASSERT_FALSE(r.fell);
@@ -74,7 +84,7 @@ TEST(DcmWalk, WalksTwentySecondsAtHalfAMetrePerSecond) {
 // A lateral push at 8 s + phase and a forward push at 14 s + phase; it must keep
 // walking, the CoP within the support, and be back near its speed by 17-20 s.
 bool recovers(const std::vector<Push>& pushes, const char* name, bool print) {
-  DcmPlanner pl;
+  DcmPlanner pl(model_config());
   const WalkResult r = walk(pl, 20.0, 0.5, pushes);
   if (print) report(name, r);
   EXPECT_FALSE(r.fell) << name;
@@ -104,9 +114,23 @@ TEST(DcmWalk, RecoversFromALateralAndAForwardPush) {
   EXPECT_EQ(episodes, 32);
 }
 
+// The shipped defaults on the model: the walk settles at nominal_speed_gain v_des
+// (on the robot, whose steps end early, that gain brings the speed back to v_des).
+TEST(DcmWalk, ShippedDefaultsWalkAtTheGainedSpeed) {
+  DcmPlanner pl;
+  const DcmConfig& c = pl.config();
+  ASSERT_GT(c.nominal_speed_rate_mps2, 0.0);
+  const WalkResult r = walk(pl, 20.0, 0.5, {});
+  report("defaults", r);
+  ASSERT_FALSE(r.fell);
+  EXPECT_EQ(r.cop_violations, 0);
+  EXPECT_NEAR(speed(r, 10.0, 20.0), c.nominal_speed_gain * 0.5, 0.03);
+  EXPECT_NEAR(pl.diagnostics().v_nominal_mps, 0.5, 1e-12);
+}
+
 TEST(DcmWalk, ATooLargePushIsAFall) {
   // The test can fail: the same walk with a push far beyond the step box falls.
-  DcmPlanner pl;
+  DcmPlanner pl(model_config());
   const WalkResult r = walk(pl, 20.0, 0.5, {{8.2, {0.0, 2.0}}});
   report("push +y 2.0", r);
   EXPECT_TRUE(r.fell);

@@ -47,18 +47,18 @@ struct DcmConfig {
   /// DCM is farther than double_support_dcm_tolerance_m from its reference and the
   /// CoP is within the support; with the CoP saturated it ends at the minimum [s].
   double double_support_max_s = 0.30;
-  double double_support_dcm_tolerance_m = 0.05;  ///< [m]
+  double double_support_dcm_tolerance_m = 0.15;  ///< [m]
 
   double step_width_nominal_m = 2.0 * stride::tables::kHipHalfWidth_m;  ///< W (mirrored y of the next foot) [m]
   /// The nominal gait's speed per unit of v_des: L = gain v_des (T_nom + T_ds). Above 1
   /// it calibrates for a robot whose steps end sooner than planned (the swing foot meets
   /// the ground before T*), which takes DCM offset from every step [1].
-  double nominal_speed_gain = 1.0;
+  double nominal_speed_gain = 1.1;
   /// The nominal gait follows v_des at most this fast (0: at once). The nominal
   /// speed starts at 0 (configure()) and moves toward v_des by at most this times
   /// control_period_s per plan() call, so the first steps from rest and the steps
   /// after a speed change grow over several steps [m/s^2].
-  double nominal_speed_rate_mps2 = 0.0;
+  double nominal_speed_rate_mps2 = 0.5;
   /// Integral speed correction: each plan() call adds gain (v_nom - cdot_x)
   /// control_period_s to a correction (bounded by speed_correction_max_mps either
   /// way) that is added to the nominal speed, so a steady speed error (a robot whose
