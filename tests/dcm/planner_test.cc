@@ -371,6 +371,38 @@ TEST(DcmPlanner, NominalSpeedFollowsVdesAtItsRate) {
   EXPECT_EQ(pl.configure(c), Status::kInvalidArgument);
 }
 
+// speed_integral_gain_1ps: the correction integrates gain (v_nom - cdot_x) per
+// control period, is bounded by speed_correction_max_mps, and is added to the
+// nominal speed; configure() starts it again at 0.
+TEST(DcmPlanner, IntegralSpeedCorrectionIsBoundedAndAdded) {
+  DcmConfig c = cycle_config();
+  c.speed_integral_gain_1ps = 0.5;
+  c.speed_correction_max_mps = 0.1;
+  DcmPlanner pl(c);
+  ASSERT_TRUE(pl.ready());
+  CoordinatorOutputs out;
+  auto in = single_input(pl, Side::kLeft, 0.05, 0.05, 0.1, 0.4);  // walking at 0.4, v_des 0.5
+  const double step = c.speed_integral_gain_1ps * (kV - 0.4) * c.control_period_s;
+  for (int n = 1; n <= 10; ++n) {
+    ASSERT_EQ(pl.plan(in, out), Status::kOk);
+    ASSERT_NEAR(pl.diagnostics().v_correction_mps, n * step, 1e-12) << n;
+    ASSERT_NEAR(pl.diagnostics().v_nominal_mps, kV + n * step, 1e-12) << n;
+  }
+  for (int n = 0; n < 20000; ++n) ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_NEAR(pl.diagnostics().v_correction_mps, c.speed_correction_max_mps, 1e-12);
+  double u[2], b[2];
+  pl.nominal(kV + c.speed_correction_max_mps, u, b);
+  EXPECT_NEAR(pl.diagnostics().u_nominal_m[0], u[0], 1e-12);
+  ASSERT_EQ(pl.configure(c), Status::kOk);
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_NEAR(pl.diagnostics().v_correction_mps, step, 1e-12);
+  c.speed_integral_gain_1ps = 0.0;
+  ASSERT_EQ(pl.configure(c), Status::kOk);
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_EQ(pl.diagnostics().v_correction_mps, 0.0);
+  EXPECT_EQ(pl.diagnostics().v_nominal_mps, kV);
+}
+
 TEST(DcmPlanner, BadConfigurationIsRefused) {
   DcmConfig c;
   c.step_time_min_s = 0.5;  // above the nominal 0.4
