@@ -22,6 +22,14 @@ using policy::Side;
 
 constexpr double kV = 0.5;
 
+// Cycle-by-cycle checks: the defaults with the nominal at v_des from the first call
+// (no rate limit; NominalSpeedFollowsVdesAtItsRate tests it).
+DcmConfig cycle_config() {
+  DcmConfig c;
+  c.nominal_speed_rate_mps2 = 0.0;
+  return c;
+}
+
 // A single-support input whose DCM (mirrored) is xi_m at time t_e after lift-off,
 // CoM velocity cdot (world-side), swing foot at its lift-off place.
 gait::StepPlanInputs single_input(const DcmPlanner& pl, Side stance, double xi_x, double xi_ym, double t_e,
@@ -51,7 +59,7 @@ void nominal_xi(const DcmPlanner& pl, double t_e, double* xi) {
 }
 
 TEST(DcmPlanner, NominalStepAtTheNominalDcm) {
-  DcmPlanner pl;
+  DcmPlanner pl(cycle_config());
   ASSERT_TRUE(pl.ready());
   const DcmConfig& c = pl.config();
   for (double t_e : {0.0, 0.1, 0.25}) {
@@ -59,7 +67,7 @@ TEST(DcmPlanner, NominalStepAtTheNominalDcm) {
     nominal_xi(pl, t_e, xi);
     CoordinatorOutputs out;
     ASSERT_EQ(pl.plan(single_input(pl, Side::kRight, xi[0], xi[1], t_e), out), Status::kOk);
-    const double L = kV * (c.step_time_nominal_s + c.double_support_s);
+    const double L = c.nominal_speed_gain * kV * (c.step_time_nominal_s + c.double_support_s);
     EXPECT_NEAR(out.x_td_m, L, 1e-9) << t_e;
     EXPECT_NEAR(out.y_td_m, c.step_width_nominal_m, 1e-9) << t_e;  // right stance: +y world-side
     EXPECT_NEAR(pl.diagnostics().step_time_s, c.step_time_nominal_s, 1e-9) << t_e;
@@ -79,7 +87,7 @@ TEST(DcmPlanner, NominalStepAtTheNominalDcm) {
 }
 
 TEST(DcmPlanner, ForwardPushLengthensAndShortensTheStep) {
-  DcmPlanner pl;
+  DcmPlanner pl(cycle_config());
   double xi[2];
   const double t_e = 0.1;
   nominal_xi(pl, t_e, xi);
@@ -106,7 +114,7 @@ TEST(DcmPlanner, ForwardPushLengthensAndShortensTheStep) {
 }
 
 TEST(DcmPlanner, BoxAndTimeBoundsHold) {
-  DcmPlanner pl;
+  DcmPlanner pl(cycle_config());
   const DcmConfig& c = pl.config();
   std::mt19937 rng(21);
   std::uniform_real_distribution<double> X(-0.5, 1.0), Y(-0.4, 0.6), T(0.0, 0.7), V(-1.5, 2.0);
@@ -176,7 +184,7 @@ TEST(DcmPlanner, LeftRightMirrorSymmetry) {
 }
 
 TEST(DcmPlanner, SwingFootHeadsForTheTargetAndLiftsFirst) {
-  DcmPlanner pl;
+  DcmPlanner pl(cycle_config());
   double xi[2];
   nominal_xi(pl, 0.0, xi);
   auto in = single_input(pl, Side::kRight, xi[0], xi[1], 0.0);
@@ -193,7 +201,7 @@ TEST(DcmPlanner, SwingFootHeadsForTheTargetAndLiftsFirst) {
 }
 
 TEST(DcmPlanner, TransitionDueAtTheChosenTime) {
-  DcmPlanner pl;
+  DcmPlanner pl(cycle_config());
   const double T = pl.config().step_time_nominal_s;
   double xi[2];
   nominal_xi(pl, T - 0.01, xi);
@@ -224,7 +232,11 @@ gait::StepPlanInputs double_input(Side stance, double c_x, double c_y, double v_
 }
 
 TEST(DcmPlanner, DoubleSupportNominalAndExtended) {
-  DcmPlanner pl;
+  // The extension at a tolerance the 6 cm error below exceeds (the shipped one is
+  // larger: on the robot the longer double support cost speed and falls).
+  DcmConfig cfg = cycle_config();
+  cfg.double_support_dcm_tolerance_m = 0.05;
+  DcmPlanner pl(cfg);
   const DcmConfig& c = pl.config();
   const double w = pl.omega_1ps();
   double u[2], b[2];
@@ -270,7 +282,7 @@ TEST(DcmPlanner, DoubleSupportNominalAndExtended) {
 }
 
 TEST(DcmPlanner, NonFiniteInputGivesTheSafeCommand) {
-  DcmPlanner pl;
+  DcmPlanner pl(cycle_config());
   double xi[2];
   nominal_xi(pl, 0.1, xi);
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -302,6 +314,95 @@ TEST(DcmPlanner, NonFiniteInputGivesTheSafeCommand) {
   EXPECT_EQ(pl.plan(in, out), Status::kNonFinite);
 }
 
+// nominal_speed_gain g scales the nominal gait: the nominal step and offset at v_des
+// are those of g v_des without it; the width is left alone.
+TEST(DcmPlanner, NominalSpeedGainScalesTheNominalGait) {
+  DcmConfig c;
+  c.nominal_speed_gain = 1.0;
+  const DcmPlanner one(c);
+  c.nominal_speed_gain = 1.3;
+  const DcmPlanner gained(c);
+  for (double v : {0.0, 0.25, 0.8}) {
+    double u1[2], b1[2], u2[2], b2[2];
+    one.nominal(1.3 * v, u1, b1);
+    gained.nominal(v, u2, b2);
+    EXPECT_NEAR(u2[0], u1[0], 1e-12) << v;
+    EXPECT_NEAR(b2[0], b1[0], 1e-12) << v;
+    EXPECT_EQ(u2[1], c.step_width_nominal_m) << v;
+    EXPECT_EQ(b2[1], b1[1]) << v;
+  }
+  double u[2], b[2];
+  gained.nominal(0.5, u, b);
+  EXPECT_NEAR(u[0], 1.3 * 0.5 * (c.step_time_nominal_s + c.double_support_s), 1e-12);
+}
+
+// nominal_speed_rate_mps2: the nominal speed starts at 0 and follows v_des at that
+// rate per plan() call (control_period_s each), down as well as up; configure()
+// starts it again at 0; 0 follows v_des at once.
+TEST(DcmPlanner, NominalSpeedFollowsVdesAtItsRate) {
+  DcmConfig c;
+  c.nominal_speed_rate_mps2 = 0.8;
+  DcmPlanner pl(c);
+  ASSERT_TRUE(pl.ready());
+  const double dv = c.nominal_speed_rate_mps2 * c.control_period_s;
+  CoordinatorOutputs out;
+  auto in = single_input(pl, Side::kLeft, 0.05, 0.05, 0.1);
+  in.v_des_mps = 0.6;
+  for (int n = 1; n <= 400; ++n) {
+    ASSERT_EQ(pl.plan(in, out), Status::kOk);
+    ASSERT_NEAR(pl.diagnostics().v_nominal_mps, std::min(0.6, n * dv), 1e-12) << n;
+  }
+  // The nominal step follows the nominal speed, not v_des.
+  double u[2], b[2];
+  in.v_des_mps = 0.2;
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_NEAR(pl.diagnostics().v_nominal_mps, 0.6 - dv, 1e-12);
+  pl.nominal(0.6 - dv, u, b);
+  EXPECT_NEAR(pl.diagnostics().u_nominal_m[0], u[0], 1e-12);
+  EXPECT_NEAR(pl.diagnostics().b_nominal_m[0], b[0], 1e-12);
+  ASSERT_EQ(pl.configure(c), Status::kOk);
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_NEAR(pl.diagnostics().v_nominal_mps, dv, 1e-12);
+  c.nominal_speed_rate_mps2 = 0.0;
+  ASSERT_EQ(pl.configure(c), Status::kOk);
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_EQ(pl.diagnostics().v_nominal_mps, 0.2);
+  c.nominal_speed_rate_mps2 = -1.0;
+  EXPECT_EQ(pl.configure(c), Status::kInvalidArgument);
+}
+
+// speed_integral_gain_1ps: the correction integrates gain (v_nom - cdot_x) per
+// control period, is bounded by speed_correction_max_mps, and is added to the
+// nominal speed; configure() starts it again at 0.
+TEST(DcmPlanner, IntegralSpeedCorrectionIsBoundedAndAdded) {
+  DcmConfig c = cycle_config();
+  c.speed_integral_gain_1ps = 0.5;
+  c.speed_correction_max_mps = 0.1;
+  DcmPlanner pl(c);
+  ASSERT_TRUE(pl.ready());
+  CoordinatorOutputs out;
+  auto in = single_input(pl, Side::kLeft, 0.05, 0.05, 0.1, 0.4);  // walking at 0.4, v_des 0.5
+  const double step = c.speed_integral_gain_1ps * (kV - 0.4) * c.control_period_s;
+  for (int n = 1; n <= 10; ++n) {
+    ASSERT_EQ(pl.plan(in, out), Status::kOk);
+    ASSERT_NEAR(pl.diagnostics().v_correction_mps, n * step, 1e-12) << n;
+    ASSERT_NEAR(pl.diagnostics().v_nominal_mps, kV + n * step, 1e-12) << n;
+  }
+  for (int n = 0; n < 20000; ++n) ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_NEAR(pl.diagnostics().v_correction_mps, c.speed_correction_max_mps, 1e-12);
+  double u[2], b[2];
+  pl.nominal(kV + c.speed_correction_max_mps, u, b);
+  EXPECT_NEAR(pl.diagnostics().u_nominal_m[0], u[0], 1e-12);
+  ASSERT_EQ(pl.configure(c), Status::kOk);
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_NEAR(pl.diagnostics().v_correction_mps, step, 1e-12);
+  c.speed_integral_gain_1ps = 0.0;
+  ASSERT_EQ(pl.configure(c), Status::kOk);
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_EQ(pl.diagnostics().v_correction_mps, 0.0);
+  EXPECT_EQ(pl.diagnostics().v_nominal_mps, kV);
+}
+
 TEST(DcmPlanner, BadConfigurationIsRefused) {
   DcmConfig c;
   c.step_time_min_s = 0.5;  // above the nominal 0.4
@@ -314,6 +415,9 @@ TEST(DcmPlanner, BadConfigurationIsRefused) {
   c.weight_tau = 0.0;
   EXPECT_EQ(pl.configure(c), Status::kInvalidArgument);
   c = DcmConfig{};
+  c.nominal_speed_gain = 0.0;
+  EXPECT_EQ(pl.configure(c), Status::kInvalidArgument);
+  c = DcmConfig{};
   c.lipm_height_m = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(pl.configure(c), Status::kInvalidArgument);
   EXPECT_EQ(pl.configure(DcmConfig{}), Status::kOk);
@@ -321,7 +425,7 @@ TEST(DcmPlanner, BadConfigurationIsRefused) {
 }
 
 TEST(DcmPlanner, NoHeapInPlan) {
-  DcmPlanner pl;
+  DcmPlanner pl(cycle_config());
   std::mt19937 rng(23);
   std::uniform_real_distribution<double> U(-0.3, 0.3), T(0.0, 0.6);
   std::vector<gait::StepPlanInputs> ins;

@@ -47,9 +47,24 @@ struct DcmConfig {
   /// DCM is farther than double_support_dcm_tolerance_m from its reference and the
   /// CoP is within the support; with the CoP saturated it ends at the minimum [s].
   double double_support_max_s = 0.30;
-  double double_support_dcm_tolerance_m = 0.05;  ///< [m]
+  double double_support_dcm_tolerance_m = 0.15;  ///< [m]
 
   double step_width_nominal_m = 2.0 * stride::tables::kHipHalfWidth_m;  ///< W (mirrored y of the next foot) [m]
+  /// The nominal gait's speed per unit of v_des: L = gain v_des (T_nom + T_ds). Above 1
+  /// it calibrates for a robot whose steps end sooner than planned (the swing foot meets
+  /// the ground before T*), which takes DCM offset from every step [1].
+  double nominal_speed_gain = 1.1;
+  /// The nominal gait follows v_des at most this fast (0: at once). The nominal
+  /// speed starts at 0 (configure()) and moves toward v_des by at most this times
+  /// control_period_s per plan() call, so the first steps from rest and the steps
+  /// after a speed change grow over several steps [m/s^2].
+  double nominal_speed_rate_mps2 = 0.5;
+  /// Integral speed correction: each plan() call adds gain (v_nom - cdot_x)
+  /// control_period_s to a correction (bounded by speed_correction_max_mps either
+  /// way) that is added to the nominal speed, so a steady speed error (a robot whose
+  /// DCM gains less per step than the model's) is walked off (0: off) [1/s].
+  double speed_integral_gain_1ps = 0.0;
+  double speed_correction_max_mps = 0.3;  ///< bound on |correction| [m/s]
   double step_length_min_m = -0.25;  ///< box on u_x [m]
   double step_length_max_m = 0.60;
   double step_width_min_m = 0.12;  ///< box on u_y, mirrored (toward the swing side) [m]
@@ -86,6 +101,8 @@ struct DcmDiagnostics {
   QpStatus qp_status = QpStatus::kInvalid;
   int qp_iterations = 0;
   double step_time_s = 0.0;       ///< T* (single support, since lift-off)
+  double v_nominal_mps = 0.0;     ///< the nominal gait's speed (v_des, rate-limited, + correction)
+  double v_correction_mps = 0.0;  ///< the integral speed correction in it
   double u_m[2]{};                ///< u* mirrored (x, y_m), relative to the stance foot
   double b_m[2]{};                ///< b* mirrored
   double b_nominal_m[2]{};        ///< b_nom mirrored
@@ -113,19 +130,20 @@ class DcmPlanner final : public gait::StepPlanner {
   [[nodiscard]] const DcmDiagnostics& diagnostics() const noexcept { return diag_; }
   [[nodiscard]] double omega_1ps() const noexcept { return omega_; }
   /// Nominal DCM offset b_nom (mirrored) for a forward speed: b_x = L/(E - 1),
-  /// b_y = -W/(E + 1) with E = exp(omega (T_nom + T_ds)), L = v (T_nom + T_ds).
+  /// b_y = -W/(E + 1) with E = exp(omega (T_nom + T_ds)), L = gain v (T_nom + T_ds).
   void nominal(double v_des_mps, double* u_nom_m, double* b_nom_m) const noexcept;
 
  private:
-  Status plan_single(const gait::StepPlanInputs& in, double s, policy::CoordinatorOutputs& out) noexcept;
-  Status plan_double(const gait::StepPlanInputs& in, double s, policy::CoordinatorOutputs& out) noexcept;
+  Status plan_single(const gait::StepPlanInputs& in, double v_nom, double s, policy::CoordinatorOutputs& out) noexcept;
+  Status plan_double(const gait::StepPlanInputs& in, double v_nom, double s, policy::CoordinatorOutputs& out) noexcept;
   void note_phase(policy::Phase phase, policy::Side stance) noexcept;
-  void clamp_to_two_feet(const double* other_m, double* cop_m) const noexcept;
 
   DcmConfig cfg_{};
   double omega_ = 0.0;
   bool ready_ = false;
   DcmDiagnostics diag_{};
+  double v_nom_mps_ = 0.0;   // the nominal speed, v_des rate-limited
+  double v_corr_mps_ = 0.0;  // the integral speed correction
   // Per-step state: the phase last seen, the swing foot last seen in single
   // support (world-side, relative to the stance foot) and the other foot in double
   // support (world-side, relative to the next stance foot).
