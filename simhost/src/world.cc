@@ -540,41 +540,96 @@ void World::Impl::initialize(const State& s) {
     for (auto& m : side) m = PointMemory{};
   steps = 0;
   integ.initialize(st);
-  last_good = integ.getState();
+  state = integ.getState();
+  // The options of the integrator's own per-step projection (IntegratorRep's
+  // localProjectQAndQErrEstNoThrow / localProjectUAndUErrEstNoThrow, defaults).
+  project_options = ProjectOptions();
+  project_options.setRequiredAccuracy(integ.getConstraintToleranceInUse());
+  project_options.setProjectionLimit(Infinity);
+  project_options.setOption(ProjectOptions::LocalOnly);
+  project_options.setOption(ProjectOptions::DontThrow);
+  last_good_t = state.getTime();
+  last_good_q = state.getQ();
+  last_good_u = state.getU();
   diverged = false;
-  State& adv = integ.updAdvancedState();
-  applyJointTorques(adv);
-  computeContact(adv, false);
+  applyJointTorques(state);
+  computeContact(state, false);
   truth_valid = false;
 }
 
+void World::Impl::semi_explicit_euler_step(double t1) {
+  const MultibodySystem& system = model.system;
+  State& s = state;
+  // The derivatives at the start of the step, with this step's forces.
+  system.realize(s, Stage::Acceleration);
+  s.autoUpdateDiscreteVariables();
+  const double t0 = s.getTime(), h = t1 - t0;
+  const int nq = s.getNQ(), nu = s.getNU();
+  q0_buf = s.getQ();
+  // u1 = u0 + h udot0; the state stays realized to Position at q0, which is what N needs.
+  {
+    const Vector& udot0 = s.getUDot();
+    Vector& u = s.updU();
+    for (int i = 0; i < nu; ++i) u[i] = u[i] + h * udot0[i];
+  }
+  if (qdot_buf.size() != nq) qdot_buf.resize(nq);
+  system.multiplyByN(s, s.getU(), qdot_buf);  // qdot(q0, u1)
+  s.updTime() = t1;
+  {
+    Vector& q = s.updQ();
+    for (int i = 0; i < nq; ++i) q[i] = q0_buf[i] + h * qdot_buf[i];
+  }
+  system.realize(s, Stage::Time);
+  system.prescribeQ(s);
+  system.realize(s, Stage::Position);
+  system.prescribeU(s);
+  ProjectResults results;
+  system.projectQ(s, no_err_est, project_options, results);
+  if (results.getExitStatus() != ProjectResults::Succeeded) return;  // accepted as is (fixed step, no error control)
+  system.prescribeU(s);
+  system.realize(s, Stage::Velocity);
+  ProjectResults u_results;
+  system.projectU(s, no_err_est, project_options, u_results);
+}
+
+void World::Impl::restore_last_good() {
+  State st = state;
+  st.setTime(last_good_t);
+  st.updQ() = last_good_q;
+  st.updU() = last_good_u;
+  integ.initialize(st);
+  state = integ.getState();
+}
+
 void World::Impl::stepOnce() {
-  // Forces for this step live in the advanced State (DESIGN.md section 1: Simbody's
-  // integrator keeps its own State copy; DiscreteForces written elsewhere are lost).
-  State& adv = integ.updAdvancedState();
+  // Forces for this step live in the integrated State's DiscreteForces (DESIGN.md section 1).
+  State& adv = state;
   applyJointTorques(adv);
   computeContact(adv, true);
   ++steps;
   const double t_target = double(steps) * config.step_s;
-  // The first stepTo() after initialize() returns without advancing: loop until there.
   if (diverged) {  // frozen after a numerical failure (e.g. a Gimbal singularity in a fall)
     truth_valid = false;
     return;
   }
   try {
-    for (int guard = 0; integ.getTime() < t_target - 1e-12 && guard < 4; ++guard) integ.stepTo(t_target);
+    if (state.getTime() < t_target - 1e-12) semi_explicit_euler_step(t_target);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "simhost::World: integration failed at t = %.4f s, state frozen: %s\n", t_target,
                  e.what());
     diverged = true;
-    integ.initialize(last_good);
+    restore_last_good();
   }
-  if (!diverged && steps % 64 == 0) last_good = integ.getState();
+  if (!diverged && steps % 64 == 0) {
+    last_good_t = state.getTime();
+    last_good_q = state.getQ();
+    last_good_u = state.getU();
+  }
   truth_valid = false;
 }
 
 void World::Impl::fillTruth() {
-  State& s = integ.updAdvancedState();
+  State& s = state;
   applyJointTorques(s);
   computeContact(s, false);
   model.system.realize(s, Stage::Acceleration);
@@ -706,7 +761,7 @@ const GroundTruth& World::truth() {
 }
 
 void World::generalized_state(std::array<double, 15>* q, std::array<double, 14>* u) const {
-  const State& s = impl_->integ.getAdvancedState();
+  const State& s = impl_->state;
   for (int i = 0; i < kNq; ++i) (*q)[i] = s.getQ()[i];
   for (int i = 0; i < kNu; ++i) (*u)[i] = s.getU()[i];
 }

@@ -60,6 +60,13 @@ struct World::Impl {
   void applyJointTorques(SimTK::State& s);
   void initialize(const SimTK::State& s);
   void stepOnce();
+  // One semi-explicit Euler step of `state` to t1: the arithmetic, realizations and
+  // projections of Simbody's SemiExplicitEulerIntegrator step, without its second
+  // Position realization at the old q (nothing here depends on time) and its copies of
+  // the previous state. Throws what a realization throws.
+  void semi_explicit_euler_step(double t1);
+  // Restarts the integration from the last saved (t, q, u) (after a failed step).
+  void restore_last_good();
   void fillTruth();
 
   // Contact of one point (a point foot on shaped ground, a sole corner): the force of
@@ -81,7 +88,9 @@ struct World::Impl {
   RobotModel model;
   GroundShape ground;
   SimTK::Force::DiscreteForces discrete;
-  SimTK::SemiExplicitEulerIntegrator integ;
+  SimTK::SemiExplicitEulerIntegrator integ;  ///< initialize() only: realizes and projects a new state
+  SimTK::State state;                          ///< the integrated state (forces in its DiscreteForces)
+  SimTK::ProjectOptions project_options;       ///< the integrator's local projection options
   bool passive_on = false;
   double hc_alpha = 0.0;  ///< bouncy law: c = hc_alpha k / v_in
   std::array<ContactMemory, 2> memory{};
@@ -100,9 +109,11 @@ struct World::Impl {
   GroundTruth truth{};
   bool truth_valid = false;
   bool diverged = false;       ///< integration failed; state frozen
-  SimTK::State last_good;
+  double last_good_t = 0.0;               ///< restart point: time, q, u
+  SimTK::Vector last_good_q, last_good_u;
   SimTK::Vector_<SimTK::SpatialVec> body_forces_buf;
   SimTK::Vector mobility_buf;
+  SimTK::Vector q0_buf, qdot_buf, no_err_est;
 };
 
 }  // namespace stride::simhost
