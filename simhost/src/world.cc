@@ -548,7 +548,8 @@ void World::Impl::initialize(const State& s) {
   project_options.setProjectionLimit(Infinity);
   project_options.setOption(ProjectOptions::LocalOnly);
   project_options.setOption(ProjectOptions::DontThrow);
-  last_good_t = state.getTime();
+  clock_s = state.getTime();
+  last_good_t = clock_s;
   last_good_q = state.getQ();
   last_good_u = state.getU();
   diverged = false;
@@ -563,7 +564,8 @@ void World::Impl::semi_explicit_euler_step(double t1) {
   // The derivatives at the start of the step, with this step's forces.
   system.realize(s, Stage::Acceleration);
   s.autoUpdateDiscreteVariables();
-  const double t0 = s.getTime(), h = t1 - t0;
+  const double t0 = clock_s, h = t1 - t0;
+  clock_s = t1;
   const int nq = s.getNQ(), nu = s.getNU();
   q0_buf = s.getQ();
   // u1 = u0 + h udot0; the state stays realized to Position at q0, which is what N needs.
@@ -574,19 +576,15 @@ void World::Impl::semi_explicit_euler_step(double t1) {
   }
   if (qdot_buf.size() != nq) qdot_buf.resize(nq);
   system.multiplyByN(s, s.getU(), qdot_buf);  // qdot(q0, u1)
-  s.updTime() = t1;
   {
     Vector& q = s.updQ();
     for (int i = 0; i < nq; ++i) q[i] = q0_buf[i] + h * qdot_buf[i];
   }
-  system.realize(s, Stage::Time);
-  system.prescribeQ(s);
+  // The model has no prescribed motion (the integrator's prescribeQ/prescribeU are no-ops).
   system.realize(s, Stage::Position);
-  system.prescribeU(s);
   ProjectResults results;
   system.projectQ(s, no_err_est, project_options, results);
   if (results.getExitStatus() != ProjectResults::Succeeded) return;  // accepted as is (fixed step, no error control)
-  system.prescribeU(s);
   system.realize(s, Stage::Velocity);
   ProjectResults u_results;
   system.projectU(s, no_err_est, project_options, u_results);
@@ -594,11 +592,11 @@ void World::Impl::semi_explicit_euler_step(double t1) {
 
 void World::Impl::restore_last_good() {
   State st = state;
-  st.setTime(last_good_t);
   st.updQ() = last_good_q;
   st.updU() = last_good_u;
   integ.initialize(st);
   state = integ.getState();
+  clock_s = last_good_t;
 }
 
 void World::Impl::stepOnce() {
@@ -613,7 +611,7 @@ void World::Impl::stepOnce() {
     return;
   }
   try {
-    if (state.getTime() < t_target - 1e-12) semi_explicit_euler_step(t_target);
+    if (clock_s < t_target - 1e-12) semi_explicit_euler_step(t_target);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "simhost::World: integration failed at t = %.4f s, state frozen: %s\n", t_target,
                  e.what());
@@ -621,7 +619,7 @@ void World::Impl::stepOnce() {
     restore_last_good();
   }
   if (!diverged && steps % 64 == 0) {
-    last_good_t = state.getTime();
+    last_good_t = clock_s;
     last_good_q = state.getQ();
     last_good_u = state.getU();
   }

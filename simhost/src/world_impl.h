@@ -62,8 +62,10 @@ struct World::Impl {
   void stepOnce();
   // One semi-explicit Euler step of `state` to t1: the arithmetic, realizations and
   // projections of Simbody's SemiExplicitEulerIntegrator step, without its second
-  // Position realization at the old q (nothing here depends on time) and its copies of
-  // the previous state. Throws what a realization throws.
+  // Position realization at the old q and its copies of the previous state. Nothing in
+  // the model depends on time (gravity and discrete forces; no motion, no event), so the
+  // State's time stays at the reset's and clock_s is the integration's clock: the Time
+  // stage then stays realized across steps. Throws what a realization throws.
   void semi_explicit_euler_step(double t1);
   // Restarts the integration from the last saved (t, q, u) (after a failed step).
   void restore_last_good();
@@ -90,6 +92,7 @@ struct World::Impl {
   SimTK::Force::DiscreteForces discrete;
   SimTK::SemiExplicitEulerIntegrator integ;  ///< initialize() only: realizes and projects a new state
   SimTK::State state;                          ///< the integrated state (forces in its DiscreteForces)
+  double clock_s = 0.0;                        ///< time of `state` (its own time stays the reset's)
   SimTK::ProjectOptions project_options;       ///< the integrator's local projection options
   bool passive_on = false;
   double hc_alpha = 0.0;  ///< bouncy law: c = hc_alpha k / v_in
