@@ -30,8 +30,18 @@ target_include_directories(stride_json_position PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(stride_json_position PRIVATE stride_warnings)
 target_compile_options(stride_json_position PRIVATE -Werror)
 
-# stride_drivers_config: JSON bus map, worst-case bus load, DBC generation (not RT).
 find_package(nlohmann_json REQUIRED)
+
+# stride_json_reader: the strict JSON reader of every host-side input file (typed,
+# range-checked fields, unknown keys refused, declaration tables, errors with
+# file:line:column and JSON pointer). Not RT code; the core does not see it.
+add_library(stride_json_reader STATIC src/json_reader.cc)
+target_include_directories(stride_json_reader PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(stride_json_reader PUBLIC nlohmann_json::nlohmann_json PRIVATE stride_json_position stride_warnings)
+target_compile_options(stride_json_reader PRIVATE -Werror)
+
+# stride_drivers_config: JSON bus map, worst-case bus load, DBC generation (not RT).
 add_library(stride_drivers_config STATIC src/bus_map_io.cc src/busload.cc src/dbc.cc)
-target_link_libraries(stride_drivers_config PUBLIC stride_drivers nlohmann_json::nlohmann_json PRIVATE stride_warnings)
+target_link_libraries(stride_drivers_config PUBLIC stride_drivers nlohmann_json::nlohmann_json
+  PRIVATE stride_json_reader stride_warnings)
 target_compile_definitions(stride_drivers_config PRIVATE STRIDE_DRIVERS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")

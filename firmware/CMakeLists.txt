@@ -16,8 +16,8 @@ add_library(stride_firmware_lib STATIC
   src/can_robot_io.cc)
 target_include_directories(stride_firmware_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(stride_firmware_lib
-  PUBLIC stride_core_supervisor stride_core_common stride_core_gait stride_core_dcm stride_drivers_proto Threads::Threads
-  PRIVATE nlohmann_json::nlohmann_json stride_json_position stride_warnings)
+  PUBLIC stride_core_supervisor stride_core_common stride_core_gait stride_core_dcm stride_core_policy stride_drivers_proto Threads::Threads
+  PRIVATE nlohmann_json::nlohmann_json stride_json_reader stride_json_position stride_warnings)
 target_compile_options(stride_firmware_lib PRIVATE -Werror)
 
 # The mode controllers over the core (estimator, policies, low level), the
@@ -39,6 +39,10 @@ target_link_libraries(stride_firmware_testing INTERFACE stride_firmware_core str
 
 add_executable(stride-firmware src/main.cc)
 target_link_libraries(stride-firmware PRIVATE stride_firmware_core stride_firmware_buses CLI11::CLI11 stride_warnings)
+
+# The configuration reference of firmware/README.md, from the loader's declaration tables.
+add_executable(stride-config-reference src/config_reference_main.cc)
+target_link_libraries(stride-config-reference PRIVATE stride_firmware_lib stride_warnings)
 
 # Install: the program, its default configuration and the systemd unit.
 install(TARGETS stride-firmware RUNTIME DESTINATION bin)

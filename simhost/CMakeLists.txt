@@ -23,7 +23,7 @@ add_library(stride_simhost STATIC src/nodes.cc src/fault_bus.cc src/lockstep_gat
   src/plant.cc)
 target_include_directories(stride_simhost PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(stride_simhost PUBLIC stride_simhost_world stride_drivers stride_core_model
-  PRIVATE nlohmann_json::nlohmann_json stride_json_position stride_warnings Eigen3::Eigen)
+  PRIVATE nlohmann_json::nlohmann_json stride_json_reader stride_json_position stride_warnings Eigen3::Eigen)
 # Plant profiles (plant.h): the source tree's simhost/plants unless $STRIDE_PLANTS_DIR says otherwise.
 target_compile_definitions(stride_simhost PRIVATE STRIDE_PLANTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plants")
 

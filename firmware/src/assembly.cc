@@ -44,7 +44,7 @@ Status FirmwareStack::configure(const FirmwareConfig& cfg, std::span<stride::dri
     tables_ = options_.tables;
   } else {
     owned_tables_ = std::make_unique<CoreTables>();
-    load_core_tables(*owned_tables_, options_.coordinator);
+    load_core_tables(*owned_tables_, options_.coordinator.value_or(cfg_.coordinator), cfg_.standing);
     tables_ = owned_tables_.get();
   }
   if (tables_->check.status != Status::kOk)

@@ -1,16 +1,16 @@
-// Configuration file loader: nlohmann-json parse, a position index for error
-// lines, then a strict schema walk (unknown keys are refused: a typo in a gain
+// Configuration file loader: the strict JSON reader (drivers/json_reader.h) over
+// declaration tables, one per section (unknown keys are refused: a typo in a gain
 // name must not silently fall back to a default).
 #include "stride/firmware/config.h"
 
 #include <cmath>
 #include <fstream>
-#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "stride/drivers/json_position.h"
+#include "stride/drivers/json_reader.h"
 
 namespace stride::firmware {
 
@@ -35,434 +35,647 @@ const char* walk_planner_name(WalkPlanner p) noexcept { return p == WalkPlanner:
 
 namespace {
 
-// ---- the schema walk ---------------------------------------------------------
-struct Fail {
-  std::string path;
-  std::string reason;
-};
+namespace jr = stride::jsonr;
+using jr::fail;
+using jr::Object;
+using jr::Params;
+namespace gait = stride::core::gait;
+namespace dcm = stride::core::dcm;
+namespace est = stride::core::estimation;
+namespace ll = stride::core::lowlevel;
+namespace pol = stride::core::policy;
 
-std::string type_name(const json& j) { return j.type_name(); }
+// Keys any object of the file may carry as commentary.
+const jr::CommentKeys kComments = {"_comment*", "$comment"};
 
-/// One JSON object being read: remembers which keys were used, refuses the rest.
-class Obj {
- public:
-  Obj(const json& j, std::string path) : j_(j), path_(std::move(path)) {
-    if (!j_.is_object()) throw Fail{path_, "expected an object, got " + type_name(j_)};
-  }
-  ~Obj() = default;
-  Obj(const Obj&) = delete;
-  Obj& operator=(const Obj&) = delete;
+// ---- the declaration tables: every scalar key of the file once ----------------
+// (key, type, range, unit, meaning); the default is the struct's initial value
+// (FirmwareConfig and the core's config structs) unless a table says otherwise.
 
-  bool has(const std::string& k) const { return j_.contains(k); }
-  std::string path(const std::string& k) const { return path_ + "/" + k; }
-  const json& at(const std::string& k) {
-    used_.insert(k);
-    if (!j_.contains(k)) throw Fail{path(k), "missing required key"};
-    return j_.at(k);
-  }
-  double num(const std::string& k, double lo, double hi) {
-    const json& v = at(k);
-    if (!v.is_number()) throw Fail{path(k), "expected a number, got " + type_name(v)};
-    const double x = v.get<double>();
-    if (!std::isfinite(x) || x < lo || x > hi) {
-      std::ostringstream s;
-      s << "value " << x << " is outside [" << lo << ", " << hi << "]";
-      throw Fail{path(k), s.str()};
-    }
-    return x;
-  }
-  double num(const std::string& k, double lo, double hi, double dflt) {
-    if (!has(k)) return dflt;
-    return num(k, lo, hi);
-  }
-  long integer(const std::string& k, long lo, long hi) {
-    const json& v = at(k);
-    if (!v.is_number_integer()) throw Fail{path(k), "expected an integer, got " + type_name(v)};
-    const long x = v.get<long>();
-    if (x < lo || x > hi) throw Fail{path(k), "value " + std::to_string(x) + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]"};
-    return x;
-  }
-  long integer(const std::string& k, long lo, long hi, long dflt) {
-    if (!has(k)) return dflt;
-    return integer(k, lo, hi);
-  }
-  bool boolean(const std::string& k, bool dflt) {
-    if (!has(k)) return dflt;
-    const json& v = at(k);
-    if (!v.is_boolean()) throw Fail{path(k), "expected true or false, got " + type_name(v)};
-    return v.get<bool>();
-  }
-  std::string str(const std::string& k) {
-    const json& v = at(k);
-    if (!v.is_string()) throw Fail{path(k), "expected a string, got " + type_name(v)};
-    return v.get<std::string>();
-  }
-  std::string str(const std::string& k, const std::string& dflt) {
-    if (!has(k)) return dflt;
-    return str(k);
-  }
-  /// Refuses keys that were never read.
-  void done() const {
-    for (auto it = j_.begin(); it != j_.end(); ++it) {
-      if (!used_.count(it.key()) && it.key().rfind("_comment", 0) != 0 && it.key() != "$comment")
-        throw Fail{path(it.key()), "unknown key"};
-    }
-  }
+using FC = FirmwareConfig;
 
- private:
-  const json& j_;
-  std::string path_;
-  std::set<std::string> used_;
-};
+const Params<FC>& top_params() {
+  static const Params<FC> t = {
+      jr::scaled<FC>("format_version", [](const FC&) { return 1.0; }, [](FC&, double) {}, 1, 1, true, "",
+                     "the file format's version").required(),
+      jr::scaled<FC>("period_ms", [](const FC& c) { return static_cast<double>(c.period_ns) / 1e6; },
+                     [](FC& c, double ms) { c.period_ns = static_cast<std::int64_t>(std::llround(ms * 1e6)); }, 0.25,
+                     20.0, false, "ms", "control period (2.5 = 400 Hz)")
+          .required(),
+      jr::number<FC>("v_des_mps", [](FC& c) -> auto& { return c.v_des_mps; }, -0.5, 1.5, "m/s",
+                     "default walking speed; within [v_des_min_mps, v_des_max_mps]")
+          .required(),
+      jr::number<FC>("v_des_min_mps", [](FC& c) -> auto& { return c.v_des_min_mps; }, -0.5, 1.5, "m/s",
+                     "operator set-points are clamped to [v_des_min_mps, v_des_max_mps]"),
+      jr::number<FC>("v_des_max_mps", [](FC& c) -> auto& { return c.v_des_max_mps; }, -0.5, 1.5, "m/s", ""),
+      jr::text<FC>("control_socket", [](FC& c) -> auto& { return c.control_socket; },
+                   "Unix datagram socket path (`@name` = abstract namespace)"),
+      jr::boolean<FC>("auto_stand", [](FC& c) -> auto& { return c.auto_stand; },
+                      "enable torque and stand as soon as preflight passes (false: wait for `stand`)"),
+  };
+  return t;
+}
+
+const Params<WalkConfig>& walk_params() {
+  using W = WalkConfig;
+  static const Params<W> t = {
+      jr::number<W>("min_double_support_s", [](W& k) -> auto& { return k.min_double_support_s; }, 0.0, 1.0, "s",
+                    "no lift-off sooner after touchdown"),
+      jr::number<W>("min_swing_s", [](W& k) -> auto& { return k.min_swing_s; }, 0.0, 1.0, "s",
+                    "no touchdown sooner after lift-off; below `max_swing_s`"),
+      jr::number<W>("min_planned_swing_s", [](W& k) -> auto& { return k.min_planned_swing_s; }, 0.0, 1.0, "s",
+                    "no lift-off while the single-support search of that cycle plans a shorter swing"),
+      jr::boolean<W>("abort_unclear_swing", [](W& k) -> auto& { return k.abort_unclear_swing; },
+                     "a lifted foot that never cleared `min_clearance_m`, still loaded, with its touchdown planned "
+                     "sooner than `min_planned_swing_s`: back to double support"),
+      jr::number<W>("latch_touchdown_x_s", [](W& k) -> auto& { return k.latch_touchdown_x_s; }, 0.0, 0.2, "s",
+                    "x_td held over the last this long of a swing (the foot's x on the analytic terminal controller)"),
+      jr::number<W>("liftoff_knee_rad", [](W& k) -> auto& { return k.liftoff_knee_rad; }, 0.0, 1.5, "rad",
+                    "double support: the trailing foot lifts off once its knee is straighter than this, whatever "
+                    "t_t* says; 0 = off"),
+      jr::number<W>("max_step_ahead_of_com_m", [](W& k) -> auto& { return k.max_step_ahead_of_com_m; }, 0.0, 2.0,
+                    "m",
+                    "the coordinator searches x_td only up to this far ahead of the CoM's predicted place at "
+                    "touchdown; 0 = off"),
+      jr::number<W>("reach_bound_max_v_des_mps", [](W& k) -> auto& { return k.reach_bound_max_v_des_mps; }, 0.0,
+                    5.0, "m/s", "`max_step_ahead_of_com_m` applies up to this commanded speed"),
+      jr::number<W>("attitude_priority_max_v_des_mps",
+                    [](W& k) -> auto& { return k.attitude_priority_max_v_des_mps; }, 0.0, 5.0, "m/s",
+                    "the low level's attitude priority applies up to this commanded speed"),
+      jr::number<W>("min_clearance_m", [](W& k) -> auto& { return k.min_clearance_m; }, 0.0, 0.2, "m",
+                    "the swing foot must have risen this high before a touchdown counts"),
+      jr::number<W>("max_swing_s", [](W& k) -> auto& { return k.max_swing_s; }, 0.1, 10.0, "s",
+                    "a longer swing is a controller fault"),
+      jr::number<W>("max_double_support_s", [](W& k) -> auto& { return k.max_double_support_s; }, 0.1, 10.0, "s",
+                    "a longer double support while walking is a controller fault"),
+      jr::number<W>("seek_ground_mps2", [](W& k) -> auto& { return k.seek_ground_mps2; }, 0.0, 50.0, "m/s^2",
+                    "extra downward swing acceleration once touchdown is overdue"),
+      jr::number<W>("stop_speed_mps", [](W& k) -> auto& { return k.stop_speed_mps; }, 0.0, 1.0, "m/s",
+                    "|CoM velocity| under which a stopping robot counts as stopped"),
+      jr::number<W>("v_des_ramp_mps2", [](W& k) -> auto& { return k.v_des_ramp_mps2; }, 0.0, 100.0, "m/s^2",
+                    "ramp of the commanded speed; 0 = switch the sagittal table at once"),
+      jr::choice<W>("planner", [](W& k) -> auto& { return k.planner; },
+                    {{"ics", WalkPlanner::kIcs}, {"dcm", WalkPlanner::kDcm}},
+                    "the step planner behind the gait's seam: the ICS coordinator on the walking tables, or the DCM "
+                    "planner (core/dcm)"),
+  };
+  return t;
+}
+
+const Params<dcm::DcmConfig>& dcm_params() {
+  using D = dcm::DcmConfig;
+#define STRIDE_DCM(key, lo, hi, unit, doc) \
+  jr::number<D>(#key, [](D& d) -> auto& { return d.key; }, lo, hi, unit, doc)
+  static const Params<D> t = {
+      STRIDE_DCM(gravity_mps2, 1.0, 20.0, "m/s^2", "g (default tables/constants.h)"),
+      STRIDE_DCM(lipm_height_m, 0.3, 2.0, "m", "LIPM height h (default tables/constants.h)"),
+      STRIDE_DCM(mass_kg, 1.0, 500.0, "kg", "mass (default tables/constants.h)"),
+      STRIDE_DCM(step_time_nominal_s, 0.05, 2.0, "s", "nominal single support; min <= nominal <= max"),
+      STRIDE_DCM(step_time_min_s, 0.05, 2.0, "s", "shortest single support the QP may choose"),
+      STRIDE_DCM(step_time_max_s, 0.05, 2.0, "s", "longest single support"),
+      STRIDE_DCM(double_support_s, 0.0, 2.0, "s", "nominal double support; min <= nominal <= max"),
+      STRIDE_DCM(double_support_min_s, 0.0, 2.0, "s", "no lift-off sooner"),
+      STRIDE_DCM(double_support_max_s, 0.0, 2.0, "s", "longest double support"),
+      STRIDE_DCM(double_support_dcm_tolerance_m, 0.0, 1.0, "m", "double support extended while the DCM is farther than this from its reference"),
+      STRIDE_DCM(step_width_nominal_m, 0.0, 1.0, "m", "nominal step width (mirrored y of the next foot)"),
+      STRIDE_DCM(step_length_min_m, -1.5, 1.5, "m", "box on the step's x"),
+      STRIDE_DCM(step_length_max_m, -1.5, 1.5, "m", "not less than `step_length_min_m`"),
+      STRIDE_DCM(step_width_min_m, -0.5, 1.0, "m", "box on the step's mirrored y (toward the swing side)"),
+      STRIDE_DCM(step_width_max_m, -0.5, 1.0, "m", "not less than `step_width_min_m`"),
+      STRIDE_DCM(weight_step_x, 1e-9, 1e9, "", "QP weight"),
+      STRIDE_DCM(weight_step_y, 1e-9, 1e9, "", "QP weight"),
+      STRIDE_DCM(weight_tau, 1e-9, 1e9, "", "QP weight"),
+      STRIDE_DCM(weight_offset_x, 1e-9, 1e9, "", "QP weight"),
+      STRIDE_DCM(weight_offset_y, 1e-9, 1e9, "", "QP weight"),
+      STRIDE_DCM(dcm_gain_1ps, 0.0, 100.0, "1/s", "DCM feedback gain"),
+      STRIDE_DCM(cop_half_length_m, 0.0, 0.5, "m", "CoP limit, x"),
+      STRIDE_DCM(cop_half_width_m, 0.0, 0.5, "m", "CoP limit, y"),
+      STRIDE_DCM(swing_height_m, 0.001, 0.5, "m", "swing apex clearance"),
+      STRIDE_DCM(swing_apex_fraction, 0.05, 0.95, "", "apex at this fraction of the chosen step time"),
+      STRIDE_DCM(swing_min_horizon_s, 0.001, 0.5, "s", "shortest horizon the swing cubics divide by"),
+      STRIDE_DCM(swing_max_accel_mps2, 0.1, 1000.0, "m/s^2", "per-axis bound on the swing acceleration"),
+      STRIDE_DCM(swing_terminal_s, 0.0, 0.5, "s", "terminal swing below this time to touchdown"),
+      STRIDE_DCM(transition_threshold_s, 0.0, 0.1, "s", "transition due at or below this time"),
+      STRIDE_DCM(control_period_s, 0.0001, 0.1, "s", "the control period"),
+      jr::integer<D>("qp_max_iterations", [](D& d) -> auto& { return d.qp_max_iterations; }, 1, 1000, "",
+                     "active-set iterations of the QP"),
+  };
+#undef STRIDE_DCM
+  return t;
+}
+
+const Params<EstimatorConfig>& estimator_params() {
+  using E = EstimatorConfig;
+#define STRIDE_EST(key, lo, hi, unit, doc) \
+  jr::number<E>(#key, [](E& e) -> auto& { return e.key; }, lo, hi, unit, doc)
+#define STRIDE_ESTB(key, doc) jr::boolean<E>(#key, [](E& e) -> auto& { return e.key; }, doc)
+  static const Params<E> t = {
+      STRIDE_EST(contact_on_N, 1.0, 2000.0, "N", "contact when fz rises above this"),
+      STRIDE_EST(contact_off_N, 0.0, 2000.0, "N", "no contact when fz falls below this; below `contact_on_N`"),
+      STRIDE_ESTB(debounce_contact, "touchdown once the integral of (fz - contact_on_N) reaches `contact_on_impulse_Ns`, lift-off once fz < contact_off_N for `contact_off_hold_s`"),
+      STRIDE_EST(contact_on_impulse_Ns, 0.0, 100.0, "N s", ""),
+      STRIDE_EST(contact_off_hold_s, 0.0, 0.5, "s", ""),
+      STRIDE_ESTB(filter_joint_vel, "per-joint Kalman filter on angle and velocity"),
+      STRIDE_EST(joint_pos_sigma_rad, 1e-9, 0.1, "rad", "reported angle noise, 1 sigma"),
+      STRIDE_EST(joint_vel_sigma_radps, 1e-6, 10.0, "rad/s", "reported velocity noise, 1 sigma"),
+      STRIDE_EST(joint_acc_sigma_radps2, 1e-3, 1e4, "rad/s^2", "process: white joint acceleration, 1 sigma"),
+      STRIDE_ESTB(fuse_imu, "IMU/leg-kinematics Kalman filter"),
+      STRIDE_EST(acc_sigma_mps2, 1e-4, 100.0, "m/s^2", "process: accelerometer noise and bias, 1 sigma"),
+      STRIDE_EST(foot_pos_sigma_m, 1e-6, 1.0, "m", "a contact foot's kinematic torso position, 1 sigma"),
+      STRIDE_EST(foot_vel_sigma_mps, 1e-6, 10.0, "m/s", "a contact foot's kinematic torso velocity, 1 sigma"),
+      STRIDE_EST(contact_full_N, 0.0, 5000.0, "N", "the force weight ramps 0..1 over contact_off_N..this; above `contact_off_N`"),
+      STRIDE_EST(slip_vel_mps, 1e-3, 10.0, "m/s", "a foot whose velocity innovation exceeds this is down-weighted"),
+      jr::vector<E>("p_T_imu_m", [](E& e) -> auto& { return e.p_T_imu_m; }, -1.0, 1.0, "m",
+                    "IMU position on the torso, torso frame"),
+      STRIDE_ESTB(estimate_tilt_bias, "AHRS tilt bias averaged while still"),
+      STRIDE_EST(still_rate_radps, 1e-4, 10.0, "rad/s", "still: |omega| below this"),
+      STRIDE_EST(still_acc_tol_mps2, 1e-3, 10.0, "m/s^2", "still: | |f| - g | below this"),
+      STRIDE_EST(still_min_s, 0.0, 60.0, "s", "still this long before the bias is averaged"),
+      STRIDE_EST(tilt_bias_tau_s, 0.01, 600.0, "s", "time constant of the bias average"),
+      STRIDE_EST(tilt_bias_max_rad, 0.0, 0.5, "rad", "bound of the estimated bias"),
+  };
+#undef STRIDE_EST
+#undef STRIDE_ESTB
+  return t;
+}
+
+const Params<LowLevelConfig>& lowlevel_params() {
+  using L = LowLevelConfig;
+#define STRIDE_LL(key, lo, hi, unit, doc) jr::number<L>(#key, [](L& l) -> auto& { return l.key; }, lo, hi, unit, doc)
+#define STRIDE_LLW(key, lo, hi, unit, doc) \
+  jr::number<L>("weights_" #key, [](L& l) -> auto& { return l.weights.key; }, lo, hi, unit, doc)
+#define STRIDE_LLD(key, lo, hi, unit, doc) \
+  jr::number<L>(#key, [](L& l) -> auto& { return l.distribution.key; }, lo, hi, unit, doc)
+  static const Params<L> t = {
+      jr::boolean<L>("swing_ankle_hold", [](L& l) -> auto& { return l.swing_ankle_hold; },
+                     "real ankles: a foot off contact has its roll and pitch drives PD-held to keep the sole level "
+                     "in Ground (off: those drives get 0 off contact)"),
+      STRIDE_LL(swing_ankle_kp_Nm_per_rad, 0.0, 1.0e4, "N m/rad", "held swing ankle's stiffness"),
+      STRIDE_LL(swing_ankle_kd_Nms_per_rad, 0.0, 1.0e3, "N m s/rad", "held swing ankle's damping"),
+      STRIDE_LL(swing_ankle_tau_max_Nm, 0.0, stride::core::model::kFootTorqueLimit_Nm, "N m",
+                "|tau| of a held swing ankle"),
+      STRIDE_LLD(cop_margin, 0.05, 1.0, "", "the fraction of the sole's CoP limits the force distribution and the stance-foot clamp use"),
+      STRIDE_LL(height_m, 0.3, 2.0, "m", "CoM height above the stance foot"),
+      STRIDE_LL(kp_height_1ps2, 0.0, 1e4, "1/s^2", "CoM height PD"),
+      STRIDE_LL(kd_height_1ps, 0.0, 1e3, "1/s", "CoM height PD"),
+      STRIDE_LL(kp_torso_Nmprad, 0.0, 1e5, "N m/rad", "desired moment per rad of torso attitude error"),
+      STRIDE_LL(kd_torso_Nmsprad, 0.0, 1e4, "N m s/rad", "desired moment per rad/s of torso rate error"),
+      STRIDE_LL(yaw_moment_limit_Nm, 0.0, 1e3, "N m", "clamp of the yaw part of the attitude PD's moment"),
+      STRIDE_LL(kp_torso_accel_1ps2, 0.0, 1e4, "1/s^2", "torso angular-acceleration target of the DBFC row"),
+      STRIDE_LL(kd_torso_accel_1ps, 0.0, 1e3, "1/s", "torso angular-acceleration target of the DBFC row"),
+      STRIDE_LL(ki_swing_1ps, 0.0, 1e3, "1/s", "swing integrator gain (eq. 41)"),
+      STRIDE_LL(swing_int_limit_mps2, 0.0, 1e3, "m/s^2", "clamp of the swing integrator state"),
+      jr::boolean<L>("hold_unlifted_feet", [](L& l) -> auto& { return l.hold_unlifted_feet; },
+                     "a foot becomes a swing foot only when the high level lifts it (false: the estimator's contact "
+                     "alone decides)"),
+      STRIDE_LL(held_limit_scale, 0.0, 1.0, "", "friction and CoP limits of a held foot, as a fraction of the normal ones"),
+      STRIDE_LL(attitude_priority, 0.0, 1.0, "", "single support, stance wrench on the CoP limits: 0 = keep the demanded force, 1 = attitude first"),
+      STRIDE_LLW(base, 0.0, 1e12, "", "DBFC weight: unactuated base rows"),
+      STRIDE_LLW(stance, 0.0, 1e12, "", "DBFC weight: stance foot acceleration"),
+      STRIDE_LLW(swing, 0.0, 1e12, "", "DBFC weight: swing foot acceleration"),
+      STRIDE_LLW(torso, 0.0, 1e12, "", "DBFC weight: torso angular acceleration"),
+      STRIDE_LLW(eps_udot, 0.0, 1e12, "", "DBFC weight: joint accelerations"),
+      STRIDE_LLW(eps_tau, 0.0, 1e12, "", "DBFC weight: joint torques"),
+      STRIDE_LLW(d_null_1ps, 0.0, 1e4, "1/s", "joint damping the udot regulariser pulls toward"),
+      STRIDE_LLW(yaw_posture, 0.0, 1e12, "", "DBFC weight: hip-yaw posture row"),
+      STRIDE_LLW(kp_yaw_posture_1ps2, 0.0, 1e4, "1/s^2", "hip-yaw posture row"),
+      STRIDE_LLW(kd_yaw_posture_1ps, 0.0, 1e3, "1/s", "hip-yaw posture row"),
+      STRIDE_LLW(eps_tau_z, 0.0, 1e12, "", "regulariser of the stance feet's ground yaw torques"),
+      STRIDE_LLD(mu, 0.0, 5.0, "", "Coulomb friction of the force distribution"),
+      STRIDE_LLD(foot_half_width_m, 0.0, 0.5, "m", "sole half width w_f"),
+      STRIDE_LLD(foot_half_length_m, 0.0, 0.5, "m", "sole half length l_f"),
+      STRIDE_LLD(fz_min_N, 0.0, 2000.0, "N", "least normal force per foot"),
+      STRIDE_LLD(a_torque_1pm2, 0.0, 1e6, "1/m^2", "weight on the foot torques (eq. 39)"),
+      STRIDE_LLD(eps_split_1pN, 0.0, 1e3, "1/N", "regularisation of the vertical split"),
+      STRIDE_LLD(k_eq_force_1pN, 0.0, 1e12, "1/N", "equality penalty on the force rows"),
+      STRIDE_LLD(k_eq_moment_1pNm2, 0.0, 1e12, "1/(N m^2)", "equality penalty on the moment rows"),
+      STRIDE_LLD(infeasible_tol_N, 0.0, 1e3, "N", "equality residual above which the distribution is infeasible"),
+  };
+#undef STRIDE_LL
+#undef STRIDE_LLW
+#undef STRIDE_LLD
+  return t;
+}
+
+using CC = pol::CoordinatorConfig;
+
+const Params<CC>& coordinator_params() {
+#define STRIDE_CO(key, field, lo, hi, unit, doc) \
+  jr::number<CC>(key, [](CC& c) -> auto& { return c.field; }, lo, hi, unit, doc)
+#define STRIDE_COI(key, field, lo, hi, doc) jr::integer<CC>(key, [](CC& c) -> auto& { return c.field; }, lo, hi, "", doc)
+#define STRIDE_COB(key, field, doc) jr::boolean<CC>(key, [](CC& c) -> auto& { return c.field; }, doc)
+  static const Params<CC> t = {
+      STRIDE_CO("mass_kg", mass_kg, 1.0, 500.0, "kg", "model mass (default tables/constants.h)"),
+      STRIDE_CO("lipm_height_m", lipm_height_m, 0.3, 2.0, "m", "LIPM height (default tables/constants.h)"),
+      STRIDE_CO("omega_sq_1ps2", omega_sq_1ps2, 0.1, 1000.0, "1/s^2", "g / h (default tables/constants.h)"),
+      STRIDE_CO("transition_threshold_s", transition_threshold_s, 0.0, 0.1, "s",
+                "transition due when the chosen t_td / t_t is at or below this"),
+      jr::choice<CC>("search", [](CC& c) -> auto& { return c.search; },
+                     {{"table_scan", CC::Search::kTableScan}, {"fits", CC::Search::kFits}},
+                     "single-support search: the exact scan of the summed full tables, or the paper's fits"),
+      jr::choice<CC>("refine_mode", [](CC& c) -> auto& { return c.refine.mode; },
+                     {{"parabolic", CC::Refinement::Mode::kParabolic}, {"subsample", CC::Refinement::Mode::kSubsample}},
+                     "refinement of the sampled minimum in t"),
+      STRIDE_CO("refine_accept", refine.accept, 0.0, 1e3, "value", "a refined t is kept only this much above the best sample"),
+      STRIDE_COI("refine_subdivisions", refine.subdivisions, 1, 1000, "subsample refinement: sub-samples on each side"),
+      STRIDE_CO("terminal_start_s", terminal_swing.start_s, 0.0, 1.0, "s", "below this time to touchdown the swing axes use the analytic controller"),
+      jr::vector<CC>("terminal_effort_weight", [](CC& c) -> auto& { return c.terminal_swing.effort_weight; }, 0.0, 1e6, "value/(m/s^2)^2 s",
+                     "analytic swing: effort weights (x y z), the swing tables' w_acc"),
+      jr::vector<CC>("terminal_touchdown_velocity_weight", [](CC& c) -> auto& { return c.terminal_swing.touchdown_velocity_weight; },
+                     -1.0, 1e9, "value/(m/s)^2", "analytic swing: touchdown-velocity cost (x y z); < 0: a hard constraint"),
+      jr::vector<CC>("terminal_touchdown_velocity_mps", [](CC& c) -> auto& { return c.terminal_swing.touchdown_velocity_mps; },
+                     -10.0, 10.0, "m/s", "analytic swing: foot velocity aimed for at touchdown (x y z)"),
+      STRIDE_COB("terminal_free_touchdown_velocity_x", terminal_swing.free_touchdown_velocity[0], "analytic swing, x: touchdown velocity left free"),
+      STRIDE_COB("terminal_free_touchdown_velocity_y", terminal_swing.free_touchdown_velocity[1], "analytic swing, y: touchdown velocity left free"),
+      STRIDE_COB("terminal_free_touchdown_velocity_z", terminal_swing.free_touchdown_velocity[2], "analytic swing, z: touchdown velocity left free"),
+      STRIDE_CO("terminal_value_cap", terminal_swing.value_cap, -1e9, 1e9, "value", "cap of the analytic value (the swing tables' fall value); <= 0: none"),
+      STRIDE_CO("terminal_min_horizon_s", terminal_swing.min_horizon_s, 1e-6, 1.0, "s", "shortest horizon the analytic controller divides by"),
+      STRIDE_CO("scan_terminal_step_s", scan.terminal_step_s, -1.0, 1.0, "s", "table scan: extra t_td samples in the terminal region at this spacing; <= 0: only the table nodes"),
+      STRIDE_COB("scan_refine", scan.refine, "table scan: refine t_td* between table layers"),
+      STRIDE_COB("scan_prefetch", scan.prefetch, "table scan: prefetch the rows it will read (results identical)"),
+      STRIDE_CO("scan_reach_penalty", scan.reach_penalty, 0.0, 1e9, "value", "table scan: added to a touchdown place beyond the reach bound"),
+      STRIDE_COI("fits_num_td_samples", fits.num_td_samples, 0, 10000, "fits: t_td samples of the coarse search; 0 = the stance fit's grid"),
+      STRIDE_COI("fits_polish_iterations", fits.polish_iterations, 0, 1000, "fits: pattern-search iterations on the full tables; 0 = off"),
+      STRIDE_COB("fits_node_scan", fits.node_scan, "fits: evaluate every x_td and y_td node before the polish"),
+      STRIDE_CO("fits_polish_initial_step", fits.polish_initial_step, 0.0, 1000.0, "grid steps", "fits: first pattern-search step"),
+      STRIDE_COI("fits_num_candidates", fits.num_candidates, 1, 100, "fits: local minima re-ranked on the full tables; 1 = off"),
+      STRIDE_COI("fits_candidate_polish_iterations", fits.candidate_polish_iterations, 0, 1000, "fits: polish iterations per candidate"),
+      STRIDE_COI("fits_true_scan_stride", fits.true_scan_stride, 0, 10000, "fits: full tables at every n-th t_td sample when re-ranking; 0 = off"),
+      STRIDE_COI("double_support_num_samples", double_support.num_samples, 0, 10000, "double support: t_t samples; 0 = 4 per grid step"),
+  };
+#undef STRIDE_CO
+#undef STRIDE_COI
+#undef STRIDE_COB
+  return t;
+}
+
+const Params<StandingConfig>& standing_params() {
+  using S = StandingConfig;
+  static const Params<S> t = {
+      jr::number<S>("mass_kg", [](S& s) -> auto& { return s.mass_kg; }, 1.0, 500.0, "kg", "model mass (default tables/constants.h)"),
+      jr::number<S>("lipm_height_m", [](S& s) -> auto& { return s.lipm_height_m; }, 0.3, 2.0, "m", "LIPM height (default tables/constants.h)"),
+      jr::number<S>("omega_sq_1ps2", [](S& s) -> auto& { return s.omega_sq_1ps2; }, 0.1, 1000.0, "1/s^2", "g / h (default tables/constants.h)"),
+  };
+  return t;
+}
+
+const Params<FC>& rt_params() {
+  static const Params<FC> t = {
+      jr::integer<FC>("priority", [](FC& c) -> auto& { return c.rt.priority; }, 1, 99, "", "SCHED_FIFO priority").required(),
+      jr::integer<FC>("cpu", [](FC& c) -> auto& { return c.rt.cpu; }, -1, 1023, "", "CPU to pin the RT thread to; -1 = no affinity"),
+      jr::boolean<FC>("lock_memory", [](FC& c) -> auto& { return c.rt.lock_memory; }, "mlockall(MCL_CURRENT | MCL_FUTURE)"),
+      jr::scaled<FC>("stack_prefault_kib", [](const FC& c) { return c.rt.stack_prefault_bytes / 1024.0; },
+                     [](FC& c, double k) { c.rt.stack_prefault_bytes = static_cast<std::uint32_t>(k * 1024); }, 0, 65536,
+                     true, "KiB", "stack prefaulted before the loop"),
+      jr::boolean<FC>("require_rt", [](FC& c) -> auto& { return c.rt.require_rt; },
+                      "true: refuse to run when RT setup fails; false: a warning, the firmware runs degraded"),
+      jr::integer<FC>("warm_lead_us", [](FC& c) -> auto& { return c.rt.warm_lead_us; }, 0, 2000, "us",
+                      "the loop wakes this long before each period and the active controller warms its caches "
+                      "(`ModeController::warm`), then it spins to the period; under half the period; 0 = off"),
+  };
+  return t;
+}
+
+const Params<FC>& log_params() {
+  static const Params<FC> t = {
+      jr::text<FC>("path", [](FC& c) -> auto& { return c.log_path; }, "log file").required(),
+      jr::integer<FC>("ring_records", [](FC& c) -> auto& { return c.log_ring_records; }, 64, 1 << 20, "",
+                      "log ring size (a power of two)"),
+  };
+  return t;
+}
+
+const Params<FC>& supervisor_params() {
+#define STRIDE_SV(key, lo, hi, unit, doc) \
+  jr::number<FC>(#key, [](FC& c) -> auto& { return c.limits.key; }, lo, hi, unit, doc)
+  static const Params<FC> t = {
+      jr::scaled<FC>("node_deadline_ms", [](const FC& c) { return static_cast<double>(c.limits.node_deadline_ns[0]) / 1e6; },
+                     [](FC& c, double ms) {
+                       for (auto& d : c.limits.node_deadline_ns) d = static_cast<std::int64_t>(ms * 1e6);
+                     },
+                     0.1, 1000.0, false, "ms", "default data deadline of every node (`hold_cycles` and `nodes[].deadline_ms` override it)")
+          .required(),
+      jr::integer<FC>("max_consecutive_overruns", [](FC& c) -> auto& { return c.limits.max_consecutive_overruns; }, 1,
+                      1000, "", "this many overruns in a row trip")
+          .required(),
+      STRIDE_SV(tau_cmd_trip_factor, 1.0, 10.0, "", "a command beyond this times the joint's tau_max trips"),
+      STRIDE_SV(gyro_max_radps, 0.1, 1000.0, "rad/s", "IMU rate range, per axis"),
+      STRIDE_SV(acc_max_mps2, 1.0, 2000.0, "m/s^2", "IMU specific force range, per axis"),
+      STRIDE_SV(quat_norm_tol, 1e-6, 0.5, "", "| |q| - 1 | above this is implausible"),
+      STRIDE_SV(foot_force_min_N, -1e4, 0.0, "N", "below this the foot sensor is implausible"),
+      STRIDE_SV(foot_force_max_N, 1.0, 1e5, "N", "above this the foot sensor is implausible"),
+      STRIDE_SV(tilt_max_rad, 0.01, M_PI, "rad", "torso tilt from upright that means a fall"),
+      jr::number<FC>("safe_stop_ramp_s", [](FC& c) -> auto& { return c.safe_stop_ramp_s; }, 0.0, 10.0, "s",
+                     "torque ramp-down time in safe stop"),
+      jr::number<FC>("preflight_s", [](FC& c) -> auto& { return c.preflight_s; }, 0.0, 10.0, "s",
+                     "preflight must pass continuously this long"),
+      jr::number<FC>("preflight_timeout_s", [](FC& c) -> auto& { return c.preflight_timeout_s; }, 0.1, 600.0, "s",
+                     "preflight failing this long: stays refused, logs why"),
+      jr::scaled<FC>("heartbeat_timeout_ms", [](const FC& c) { return static_cast<double>(c.limits.heartbeat_timeout_ns) / 1e6; },
+                     [](FC& c, double ms) { c.limits.heartbeat_timeout_ns = static_cast<std::int64_t>(ms * 1e6); }, 1.0,
+                     10000.0, false, "ms", "preflight: every node's heartbeat younger than this", 250.0),
+      STRIDE_SV(foot_force_step_max_N, 1.0, 1e5, "N", "a foot force stepping by more is rejected until confirmed"),
+      STRIDE_SV(joint_jump_margin_rad, 0.0, 1.0, "rad", "added to qd_max_radps x dt before a joint sample is a jump"),
+      jr::integer<FC>("drive_cmd_timeout_syncs", [](FC& c) -> auto& { return c.drive_cmd_timeout_syncs; }, 1, 40, "SYNCs",
+                      "a drive holds its last command this many SYNCs without a fresh one, then damps and sends EMCY"),
+  };
+#undef STRIDE_SV
+  return t;
+}
+
+const Params<JointConfig>& joint_params() {
+  using J = JointConfig;
+  static const Params<J> t = {
+      jr::number<J>("offset_rad", [](J& j) -> auto& { return j.offset_rad; }, -M_PI, M_PI, "rad", "calibration: q = sign * (raw - offset)"),
+      jr::number<J>("sign", [](J& j) -> auto& { return j.sign; }, -1.0, 1.0, "", "+1 or -1; the command sent is sign * tau"),
+      jr::number<J>("q_min_rad", [](J& j) -> auto& { return j.limits.q_min_rad; }, -2 * M_PI, 2 * M_PI, "rad", "joint limit").required(),
+      jr::number<J>("q_max_rad", [](J& j) -> auto& { return j.limits.q_max_rad; }, -2 * M_PI, 2 * M_PI, "rad", "joint limit, above `q_min_rad`").required(),
+      jr::number<J>("qd_max_radps", [](J& j) -> auto& { return j.limits.qd_max_radps; }, 0.01, 1000.0, "rad/s", "|qd| above this is implausible").required(),
+      jr::number<J>("tau_max_Nm", [](J& j) -> auto& { return j.limits.tau_max_Nm; }, 0.01, 1.0e4, "N m", "|measured torque| above this trips").required(),
+      jr::number<J>("tau_cmd_max_Nm", [](J& j) -> auto& { return j.tau_cmd_max_Nm; }, 0.0, 1.0e4, "N m", "commands are clamped to this; at most `tau_max_Nm`")
+          .default_is("`tau_max_Nm`"),
+      jr::number<J>("stand_kp_Nm_per_rad", [](J& j) -> auto& { return j.stand_kp_Nm_per_rad; }, 0.0, 1.0e5, "N m/rad", "posture-hold stiffness (the stand adapter)"),
+      jr::number<J>("stand_kd_Nms_per_rad", [](J& j) -> auto& { return j.stand_kd_Nms_per_rad; }, 0.0, 1.0e4, "N m s/rad", "posture-hold damping"),
+      jr::number<J>("safe_kd_Nms_per_rad", [](J& j) -> auto& { return j.safe_kd_Nms_per_rad; }, 0.0, 1.0e4, "N m s/rad", "damping in safe stop"),
+  };
+  return t;
+}
+
+// ---- the walk of the file ------------------------------------------------------
 
 int joint_index(const std::string& name, const std::string& path) {
   for (int j = 0; j < kNumJoints; ++j)
     if (name == kJointNames[j]) return j;
   std::string all;
   for (const char* n : kJointNames) all += std::string(all.empty() ? "" : ", ") + n;
-  throw Fail{path, "unknown joint \"" + name + "\" (one of: " + all + ")"};
+  fail(path, "unknown joint \"" + name + "\" (one of: " + all + ")");
 }
 
-void read_joint(const json& j, const std::string& path, JointConfig& jc, const std::string& name) {
-  Obj o(j, path);
-  jc.offset_rad = o.num("offset_rad", -M_PI, M_PI, 0.0);
-  jc.sign = o.num("sign", -1.0, 1.0, 1.0);
-  if (jc.sign != 1.0 && jc.sign != -1.0) throw Fail{o.path("sign"), "must be +1 or -1"};
-  jc.limits.q_min_rad = o.num("q_min_rad", -2 * M_PI, 2 * M_PI);
-  jc.limits.q_max_rad = o.num("q_max_rad", -2 * M_PI, 2 * M_PI);
+void read_joint(Object o, JointConfig& jc, const std::string& name) {
+  jc = JointConfig{};
+  jr::read_params(o, joint_params(), jc);
+  if (jc.sign != 1.0 && jc.sign != -1.0) fail(o.ptr("sign"), "must be +1 or -1");
   if (!(jc.limits.q_min_rad < jc.limits.q_max_rad))
-    throw Fail{o.path("q_max_rad"), "q_max_rad must be greater than q_min_rad for " + name};
-  jc.limits.qd_max_radps = o.num("qd_max_radps", 0.01, 1000.0);
-  jc.limits.tau_max_Nm = o.num("tau_max_Nm", 0.01, 1.0e4);
-  jc.tau_cmd_max_Nm = o.num("tau_cmd_max_Nm", 0.0, jc.limits.tau_max_Nm, jc.limits.tau_max_Nm);
-  jc.stand_kp_Nm_per_rad = o.num("stand_kp_Nm_per_rad", 0.0, 1.0e5, 0.0);
-  jc.stand_kd_Nms_per_rad = o.num("stand_kd_Nms_per_rad", 0.0, 1.0e4, 0.0);
-  jc.safe_kd_Nms_per_rad = o.num("safe_kd_Nms_per_rad", 0.0, 1.0e4, 0.0);
+    fail(o.ptr("q_max_rad"), "q_max_rad must be greater than q_min_rad for " + name);
+  if (!o.has("tau_cmd_max_Nm")) jc.tau_cmd_max_Nm = jc.limits.tau_max_Nm;
+  if (jc.tau_cmd_max_Nm > jc.limits.tau_max_Nm)
+    fail(o.ptr("tau_cmd_max_Nm"), "value " + jr::number_text(jc.tau_cmd_max_Nm) + " out of range [0, " +
+                                      jr::number_text(jc.limits.tau_max_Nm) + "] (at most tau_max_Nm)");
   o.done();
 }
 
-// ---- walk mode's step planner ("walk.planner", "walk.dcm") -------------------
-void read_dcm(const json& j, stride::core::dcm::DcmConfig& d) {
-  Obj o(j, "/walk/dcm");
-  const auto rd = [&o](const char* key, double lo, double hi, double& field) { field = o.num(key, lo, hi, field); };
-  rd("gravity_mps2", 1.0, 20.0, d.gravity_mps2);
-  rd("lipm_height_m", 0.3, 2.0, d.lipm_height_m);
-  rd("mass_kg", 1.0, 500.0, d.mass_kg);
-  rd("step_time_nominal_s", 0.05, 2.0, d.step_time_nominal_s);
-  rd("step_time_min_s", 0.05, 2.0, d.step_time_min_s);
-  rd("step_time_max_s", 0.05, 2.0, d.step_time_max_s);
-  rd("double_support_s", 0.0, 2.0, d.double_support_s);
-  rd("double_support_min_s", 0.0, 2.0, d.double_support_min_s);
-  rd("double_support_max_s", 0.0, 2.0, d.double_support_max_s);
-  rd("double_support_dcm_tolerance_m", 0.0, 1.0, d.double_support_dcm_tolerance_m);
-  rd("step_width_nominal_m", 0.0, 1.0, d.step_width_nominal_m);
-  rd("step_length_min_m", -1.5, 1.5, d.step_length_min_m);
-  rd("step_length_max_m", -1.5, 1.5, d.step_length_max_m);
-  rd("step_width_min_m", -0.5, 1.0, d.step_width_min_m);
-  rd("step_width_max_m", -0.5, 1.0, d.step_width_max_m);
-  rd("weight_step_x", 1e-9, 1e9, d.weight_step_x);
-  rd("weight_step_y", 1e-9, 1e9, d.weight_step_y);
-  rd("weight_tau", 1e-9, 1e9, d.weight_tau);
-  rd("weight_offset_x", 1e-9, 1e9, d.weight_offset_x);
-  rd("weight_offset_y", 1e-9, 1e9, d.weight_offset_y);
-  rd("dcm_gain_1ps", 0.0, 100.0, d.dcm_gain_1ps);
-  rd("cop_half_length_m", 0.0, 0.5, d.cop_half_length_m);
-  rd("cop_half_width_m", 0.0, 0.5, d.cop_half_width_m);
-  rd("swing_height_m", 0.001, 0.5, d.swing_height_m);
-  rd("swing_apex_fraction", 0.05, 0.95, d.swing_apex_fraction);
-  rd("swing_min_horizon_s", 0.001, 0.5, d.swing_min_horizon_s);
-  rd("swing_max_accel_mps2", 0.1, 1000.0, d.swing_max_accel_mps2);
-  rd("swing_terminal_s", 0.0, 0.5, d.swing_terminal_s);
-  rd("transition_threshold_s", 0.0, 0.1, d.transition_threshold_s);
-  rd("control_period_s", 0.0001, 0.1, d.control_period_s);
-  d.qp_max_iterations = static_cast<int>(o.integer("qp_max_iterations", 1, 1000, d.qp_max_iterations));
+void read_dcm(Object o, dcm::DcmConfig& d) {
+  jr::read_params(o, dcm_params(), d);
   o.done();
   if (!(d.step_time_min_s <= d.step_time_nominal_s && d.step_time_nominal_s <= d.step_time_max_s))
-    throw Fail{"/walk/dcm/step_time_nominal_s", "must lie in [step_time_min_s, step_time_max_s]"};
+    fail("/walk/dcm/step_time_nominal_s", "must lie in [step_time_min_s, step_time_max_s]");
   if (!(d.double_support_min_s <= d.double_support_s && d.double_support_s <= d.double_support_max_s))
-    throw Fail{"/walk/dcm/double_support_s", "must lie in [double_support_min_s, double_support_max_s]"};
+    fail("/walk/dcm/double_support_s", "must lie in [double_support_min_s, double_support_max_s]");
   if (!(d.step_length_min_m <= d.step_length_max_m))
-    throw Fail{"/walk/dcm/step_length_max_m", "must not be less than step_length_min_m"};
+    fail("/walk/dcm/step_length_max_m", "must not be less than step_length_min_m");
   if (!(d.step_width_min_m <= d.step_width_max_m))
-    throw Fail{"/walk/dcm/step_width_max_m", "must not be less than step_width_min_m"};
-  stride::core::dcm::DcmPlanner check;
-  if (check.configure(d) != stride::core::Status::kOk) throw Fail{"/walk/dcm", "refused by the DCM planner"};
+    fail("/walk/dcm/step_width_max_m", "must not be less than step_width_min_m");
+  dcm::DcmPlanner check;
+  if (check.configure(d) != stride::core::Status::kOk) fail("/walk/dcm", "refused by the DCM planner");
 }
 
-void read_walk_planner(Obj& w, WalkConfig& k) {
-  const std::string p = w.str("planner", walk_planner_name(k.planner));
-  if (p == "ics") {
-    k.planner = WalkPlanner::kIcs;
-  } else if (p == "dcm") {
-    k.planner = WalkPlanner::kDcm;
-  } else {
-    throw Fail{"/walk/planner", "unknown planner \"" + p + "\" (one of: ics, dcm)"};
+void read_walk(Object w, WalkConfig& k) {
+  jr::read_params(w, walk_params(), k);
+  if (!(k.min_swing_s < k.max_swing_s)) fail("/walk/max_swing_s", "must be greater than min_swing_s");
+  if (w.has("dcm")) read_dcm(w.child("dcm"), k.dcm);
+  w.done();
+}
+
+void read_estimator(Object e, EstimatorConfig& k) {
+  jr::read_params(e, estimator_params(), k);
+  if (!(k.contact_off_N < k.contact_on_N)) fail("/estimator/contact_off_N", "must be less than contact_on_N");
+  if (!(k.contact_full_N > k.contact_off_N)) fail("/estimator/contact_full_N", "must be greater than contact_off_N");
+  e.done();
+}
+
+void read_buses(Object& o, FirmwareConfig& c) {
+  const json& b = o.at("buses");
+  if (!b.is_array() || b.empty()) fail("/buses", "expected a non-empty array of buses");
+  if (b.size() > static_cast<std::size_t>(kMaxBuses)) fail("/buses", "at most " + std::to_string(kMaxBuses) + " buses");
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const std::string p = "/buses/" + std::to_string(i);
+    Object bo(b[i], p, kComments);
+    BusConfig bc;
+    bc.name = bo.text("name");
+    if (bc.name.empty() || bc.name.size() > 15) fail(p + "/name", "must be 1..15 characters (an interface name)");
+    for (const auto& other : c.buses)
+      if (other.name == bc.name) fail(p + "/name", "duplicate bus name \"" + bc.name + "\"");
+    const std::string kind = bo.text("kind", "socketcan");
+    if (kind == "socketcan") bc.kind = BusKind::kSocketCan;
+    else if (kind == "virtual") bc.kind = BusKind::kVirtual;
+    else if (kind == "inprocess") bc.kind = BusKind::kInProcess;
+    else fail(p + "/kind", "unknown bus kind \"" + kind + "\" (socketcan, virtual, inprocess)");
+    bc.bitrate_bps = static_cast<std::uint32_t>(bo.integer("bitrate_bps", 10'000, 8'000'000, 1'000'000));
+    bc.fd = bo.boolean("fd", false);
+    bo.done();
+    c.buses.push_back(bc);
   }
-  if (w.has("dcm")) read_dcm(w.at("dcm"), k.dcm);
+}
+
+// Per node kind (drive, imu, foot), the deadline set by supervisor.hold_cycles; 0: the default.
+using HoldDeadlines = std::array<std::int64_t, 3>;
+
+HoldDeadlines read_supervisor(Object s, FirmwareConfig& c) {
+  HoldDeadlines hold{};
+  jr::read_params(s, supervisor_params(), c);
+  // Per node kind, the cycles a lost, late or rejected sample is held before the node is stale:
+  // the kind's data deadline becomes (hold + 1.5) periods (a sample held h cycles is (h + 1) periods old).
+  if (s.has("hold_cycles")) {
+    Object h = s.child("hold_cycles");
+    static constexpr const char* kKinds[3] = {"drive", "imu", "foot"};
+    for (int k = 0; k < 3; ++k) {
+      const auto cycles = h.integer(kKinds[k], 0, 400);
+      hold[k] = static_cast<std::int64_t>((static_cast<double>(cycles) + 1.5) * static_cast<double>(c.period_ns));
+    }
+    h.done();
+  }
+  s.done();
+  return hold;
+}
+
+void read_nodes(Object& o, FirmwareConfig& c, const HoldDeadlines& hold) {
+  const json& n = o.at("nodes");
+  if (!n.is_array() || n.empty()) fail("/nodes", "expected a non-empty array of nodes");
+  if (n.size() > static_cast<std::size_t>(kMaxNodes)) fail("/nodes", "at most " + std::to_string(kMaxNodes) + " nodes");
+  std::array<bool, kNumJoints> joint_seen{};
+  std::array<bool, kNumFeet> foot_seen{};
+  bool imu_seen = false;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const std::string p = "/nodes/" + std::to_string(i);
+    Object no(n[i], p, kComments);
+    NodeConfig nc;
+    nc.name = no.text("name");
+    const std::string kind = no.text("kind");
+    nc.id = static_cast<std::uint8_t>(no.integer("id", 1, 127));
+    const std::string bus = no.text("bus");
+    bool found = false;
+    for (std::size_t b = 0; b < c.buses.size(); ++b)
+      if (c.buses[b].name == bus) {
+        nc.bus = static_cast<std::uint8_t>(b);
+        found = true;
+      }
+    if (!found) fail(p + "/bus", "no bus named \"" + bus + "\" in /buses");
+    for (const auto& other : c.nodes)
+      if (other.bus == nc.bus && other.id == nc.id)
+        fail(p + "/id", "node id " + std::to_string(nc.id) + " is already used on bus " + bus + " by \"" + other.name + "\"");
+    if (kind == "joint") {
+      nc.kind = NodeKind::kJoint;
+      const int j = joint_index(no.text("joint"), p + "/joint");
+      if (joint_seen[j]) fail(p + "/joint", std::string("joint ") + kJointNames[j] + " has two nodes");
+      joint_seen[j] = true;
+      nc.index = static_cast<std::uint8_t>(j);
+    } else if (kind == "imu") {
+      nc.kind = NodeKind::kImu;
+      if (imu_seen) fail(p + "/kind", "a second IMU node");
+      imu_seen = true;
+    } else if (kind == "foot") {
+      nc.kind = NodeKind::kFoot;
+      const std::string side = no.text("side");
+      if (side != "left" && side != "right") fail(p + "/side", "must be \"left\" or \"right\"");
+      nc.index = side == "left" ? 0 : 1;
+      if (foot_seen[nc.index]) fail(p + "/side", "a second " + side + " foot sensor");
+      foot_seen[nc.index] = true;
+    } else {
+      fail(p + "/kind", "unknown node kind \"" + kind + "\" (joint, imu, foot)");
+    }
+    const std::size_t k = c.nodes.size();
+    const int kind_slot = nc.kind == NodeKind::kJoint ? 0 : (nc.kind == NodeKind::kImu ? 1 : 2);
+    if (hold[kind_slot] > 0) c.limits.node_deadline_ns[k] = hold[kind_slot];
+    if (no.has("deadline_ms"))
+      c.limits.node_deadline_ns[k] = static_cast<std::int64_t>(no.number("deadline_ms", 0.1, 1000.0) * 1e6);
+    nc.deadline_ns = c.limits.node_deadline_ns[k];
+    no.done();
+    c.nodes.push_back(nc);
+  }
+  for (int j = 0; j < kNumJoints; ++j)
+    if (!joint_seen[j]) fail("/nodes", std::string("no node serves joint ") + kJointNames[j]);
+  if (!imu_seen) fail("/nodes", "no IMU node");
+  for (int f = 0; f < kNumFeet; ++f)
+    if (!foot_seen[f]) fail("/nodes", std::string("no ") + (f == 0 ? "left" : "right") + " foot sensor node");
+  c.limits.num_nodes = static_cast<int>(c.nodes.size());
+  c.limits.num_buses = static_cast<int>(c.buses.size());
+  for (std::size_t k = c.nodes.size(); k < static_cast<std::size_t>(kMaxNodes); ++k) c.limits.node_deadline_ns[k] = 0;
 }
 
 FirmwareConfig walk(const json& root) {
   FirmwareConfig c;
-  Obj o(root, "");
-  const long version = o.integer("format_version", 1, 1);
-  (void)version;
-  c.period_ns = static_cast<std::int64_t>(std::llround(o.num("period_ms", 0.25, 20.0) * 1e6));
-  c.v_des_mps = o.num("v_des_mps", -0.5, 1.5);
-  c.v_des_min_mps = o.num("v_des_min_mps", -0.5, 1.5, 0.0);
-  c.v_des_max_mps = o.num("v_des_max_mps", -0.5, 1.5, 1.2);
+  Object o(root, "", kComments);
+  jr::read_params(o, top_params(), c);
   if (!(c.v_des_min_mps <= c.v_des_mps && c.v_des_mps <= c.v_des_max_mps))
-    throw Fail{"/v_des_mps", "must lie in [v_des_min_mps, v_des_max_mps]"};
-  c.control_socket = o.str("control_socket", c.control_socket);
-  c.auto_stand = o.boolean("auto_stand", true);
-
-  if (o.has("walk")) {  // optional: the gait state machine's tunables
-    Obj w(o.at("walk"), "/walk");
-    WalkConfig& k = c.walk;
-    k.min_double_support_s = w.num("min_double_support_s", 0.0, 1.0, k.min_double_support_s);
-    k.min_swing_s = w.num("min_swing_s", 0.0, 1.0, k.min_swing_s);
-    k.min_planned_swing_s = w.num("min_planned_swing_s", 0.0, 1.0, k.min_planned_swing_s);
-    k.abort_unclear_swing = w.boolean("abort_unclear_swing", k.abort_unclear_swing);
-    k.latch_touchdown_x_s = w.num("latch_touchdown_x_s", 0.0, 0.2, k.latch_touchdown_x_s);
-    k.liftoff_knee_rad = w.num("liftoff_knee_rad", 0.0, 1.5, k.liftoff_knee_rad);
-    k.max_step_ahead_of_com_m = w.num("max_step_ahead_of_com_m", 0.0, 2.0, k.max_step_ahead_of_com_m);
-    k.reach_bound_max_v_des_mps = w.num("reach_bound_max_v_des_mps", 0.0, 5.0, k.reach_bound_max_v_des_mps);
-    k.attitude_priority_max_v_des_mps =
-        w.num("attitude_priority_max_v_des_mps", 0.0, 5.0, k.attitude_priority_max_v_des_mps);
-    k.min_clearance_m = w.num("min_clearance_m", 0.0, 0.2, k.min_clearance_m);
-    k.max_swing_s = w.num("max_swing_s", 0.1, 10.0, k.max_swing_s);
-    k.max_double_support_s = w.num("max_double_support_s", 0.1, 10.0, k.max_double_support_s);
-    k.seek_ground_mps2 = w.num("seek_ground_mps2", 0.0, 50.0, k.seek_ground_mps2);
-    k.stop_speed_mps = w.num("stop_speed_mps", 0.0, 1.0, k.stop_speed_mps);
-    k.v_des_ramp_mps2 = w.num("v_des_ramp_mps2", 0.0, 100.0, k.v_des_ramp_mps2);
-    if (!(k.min_swing_s < k.max_swing_s)) throw Fail{"/walk/max_swing_s", "must be greater than min_swing_s"};
-    read_walk_planner(w, k);
-    w.done();
-  }
-
-  if (o.has("estimator")) {  // optional: the state estimator's options (core/estimation)
-    Obj e(o.at("estimator"), "/estimator");
-    EstimatorConfig& k = c.estimator;
-    k.contact_on_N = e.num("contact_on_N", 1.0, 2000.0, k.contact_on_N);
-    k.contact_off_N = e.num("contact_off_N", 0.0, 2000.0, k.contact_off_N);
-    if (!(k.contact_off_N < k.contact_on_N)) throw Fail{"/estimator/contact_off_N", "must be less than contact_on_N"};
-    k.debounce_contact = e.boolean("debounce_contact", k.debounce_contact);
-    k.contact_on_impulse_Ns = e.num("contact_on_impulse_Ns", 0.0, 100.0, k.contact_on_impulse_Ns);
-    k.contact_off_hold_s = e.num("contact_off_hold_s", 0.0, 0.5, k.contact_off_hold_s);
-    k.filter_joint_vel = e.boolean("filter_joint_vel", k.filter_joint_vel);
-    k.joint_pos_sigma_rad = e.num("joint_pos_sigma_rad", 1e-9, 0.1, k.joint_pos_sigma_rad);
-    k.joint_vel_sigma_radps = e.num("joint_vel_sigma_radps", 1e-6, 10.0, k.joint_vel_sigma_radps);
-    k.joint_acc_sigma_radps2 = e.num("joint_acc_sigma_radps2", 1e-3, 1e4, k.joint_acc_sigma_radps2);
-    k.fuse_imu = e.boolean("fuse_imu", k.fuse_imu);
-    k.acc_sigma_mps2 = e.num("acc_sigma_mps2", 1e-4, 100.0, k.acc_sigma_mps2);
-    k.foot_pos_sigma_m = e.num("foot_pos_sigma_m", 1e-6, 1.0, k.foot_pos_sigma_m);
-    k.foot_vel_sigma_mps = e.num("foot_vel_sigma_mps", 1e-6, 10.0, k.foot_vel_sigma_mps);
-    k.contact_full_N = e.num("contact_full_N", 0.0, 5000.0, k.contact_full_N);
-    if (!(k.contact_full_N > k.contact_off_N)) throw Fail{"/estimator/contact_full_N", "must be greater than contact_off_N"};
-    k.slip_vel_mps = e.num("slip_vel_mps", 1e-3, 10.0, k.slip_vel_mps);
-    if (e.has("p_T_imu_m")) {
-      const json& v = e.at("p_T_imu_m");
-      if (!v.is_array() || v.size() != 3) throw Fail{"/estimator/p_T_imu_m", "expected an array of 3 numbers (m)"};
-      for (std::size_t i = 0; i < 3; ++i) {
-        if (!v[i].is_number() || !std::isfinite(v[i].get<double>()) || std::abs(v[i].get<double>()) > 1.0)
-          throw Fail{"/estimator/p_T_imu_m/" + std::to_string(i), "expected a number in [-1, 1]"};
-        k.p_T_imu_m[i] = v[i].get<double>();
-      }
-    }
-    k.estimate_tilt_bias = e.boolean("estimate_tilt_bias", k.estimate_tilt_bias);
-    k.still_rate_radps = e.num("still_rate_radps", 1e-4, 10.0, k.still_rate_radps);
-    k.still_acc_tol_mps2 = e.num("still_acc_tol_mps2", 1e-3, 10.0, k.still_acc_tol_mps2);
-    k.still_min_s = e.num("still_min_s", 0.0, 60.0, k.still_min_s);
-    k.tilt_bias_tau_s = e.num("tilt_bias_tau_s", 0.01, 600.0, k.tilt_bias_tau_s);
-    k.tilt_bias_max_rad = e.num("tilt_bias_max_rad", 0.0, 0.5, k.tilt_bias_max_rad);
-    e.done();
-  }
-  if (o.has("lowlevel")) {  // optional: the low level's swing-ankle hold (core/lowlevel)
-    Obj l(o.at("lowlevel"), "/lowlevel");
-    LowLevelConfig& k = c.lowlevel;
-    k.swing_ankle_hold = l.boolean("swing_ankle_hold", k.swing_ankle_hold);
-    k.swing_ankle_kp_Nm_per_rad = l.num("swing_ankle_kp_Nm_per_rad", 0.0, 1.0e4, k.swing_ankle_kp_Nm_per_rad);
-    k.swing_ankle_kd_Nms_per_rad = l.num("swing_ankle_kd_Nms_per_rad", 0.0, 1.0e3, k.swing_ankle_kd_Nms_per_rad);
-    k.swing_ankle_tau_max_Nm = l.num("swing_ankle_tau_max_Nm", 0.0, stride::core::model::kFootTorqueLimit_Nm,
-                                     k.swing_ankle_tau_max_Nm);
-    k.distribution.cop_margin = l.num("cop_margin", 0.05, 1.0, k.distribution.cop_margin);
+    fail("/v_des_mps", "must lie in [v_des_min_mps, v_des_max_mps]");
+  // Optional sections: the core's tunables; absent keys keep the core's defaults.
+  if (o.has("walk")) read_walk(o.child("walk"), c.walk);
+  if (o.has("estimator")) read_estimator(o.child("estimator"), c.estimator);
+  if (o.has("lowlevel")) {
+    Object l = o.child("lowlevel");
+    jr::read_params(l, lowlevel_params(), c.lowlevel);
     l.done();
   }
-
-  {  // rt
-    Obj r(o.at("rt"), "/rt");
-    c.rt.priority = static_cast<int>(r.integer("priority", 1, 99));
-    c.rt.cpu = static_cast<int>(r.integer("cpu", -1, 1023, -1));
-    c.rt.lock_memory = r.boolean("lock_memory", true);
-    c.rt.stack_prefault_bytes = static_cast<std::uint32_t>(r.integer("stack_prefault_kib", 0, 65536, 256) * 1024);
-    c.rt.require_rt = r.boolean("require_rt", false);
-    c.rt.warm_lead_us = static_cast<std::uint32_t>(r.integer("warm_lead_us", 0, 2000, 0));
+  if (o.has("coordinator")) {
+    Object k = o.child("coordinator");
+    jr::read_params(k, coordinator_params(), c.coordinator);
+    k.done();
+  }
+  if (o.has("standing")) {
+    Object k = o.child("standing");
+    jr::read_params(k, standing_params(), c.standing);
+    k.done();
+  }
+  {
+    Object r = o.child("rt");
+    jr::read_params(r, rt_params(), c);
     if (static_cast<std::int64_t>(c.rt.warm_lead_us) * 1000 >= c.period_ns / 2)
-      throw Fail{"/rt/warm_lead_us", "must be shorter than half the period"};
+      fail("/rt/warm_lead_us", "must be shorter than half the period");
     r.done();
   }
-  {  // log
-    Obj l(o.at("log"), "/log");
-    c.log_path = l.str("path");
-    c.log_ring_records = static_cast<std::uint32_t>(l.integer("ring_records", 64, 1 << 20, 4096));
-    if (c.log_ring_records & (c.log_ring_records - 1)) throw Fail{"/log/ring_records", "must be a power of two"};
+  {
+    Object l = o.child("log");
+    jr::read_params(l, log_params(), c);
+    if (c.log_ring_records & (c.log_ring_records - 1)) fail("/log/ring_records", "must be a power of two");
     l.done();
   }
-  {  // buses
-    const json& b = o.at("buses");
-    if (!b.is_array() || b.empty()) throw Fail{"/buses", "expected a non-empty array of buses"};
-    if (b.size() > static_cast<std::size_t>(kMaxBuses)) throw Fail{"/buses", "at most " + std::to_string(kMaxBuses) + " buses"};
-    for (std::size_t i = 0; i < b.size(); ++i) {
-      const std::string p = "/buses/" + std::to_string(i);
-      Obj bo(b[i], p);
-      BusConfig bc;
-      bc.name = bo.str("name");
-      if (bc.name.empty() || bc.name.size() > 15) throw Fail{p + "/name", "must be 1..15 characters (an interface name)"};
-      for (const auto& other : c.buses)
-        if (other.name == bc.name) throw Fail{p + "/name", "duplicate bus name \"" + bc.name + "\""};
-      const std::string kind = bo.str("kind", "socketcan");
-      if (kind == "socketcan") bc.kind = BusKind::kSocketCan;
-      else if (kind == "virtual") bc.kind = BusKind::kVirtual;
-      else if (kind == "inprocess") bc.kind = BusKind::kInProcess;
-      else throw Fail{p + "/kind", "unknown bus kind \"" + kind + "\" (socketcan, virtual, inprocess)"};
-      bc.bitrate_bps = static_cast<std::uint32_t>(bo.integer("bitrate_bps", 10'000, 8'000'000, 1'000'000));
-      bc.fd = bo.boolean("fd", false);
-      bo.done();
-      c.buses.push_back(bc);
-    }
-  }
-  std::array<std::int64_t, 3> hold_deadline_ns{};  // per node kind (drive, imu, foot), 0: the default deadline
-  {  // supervisor
-    Obj s(o.at("supervisor"), "/supervisor");
-    const double deadline_ms = s.num("node_deadline_ms", 0.1, 1000.0);
-    c.limits.max_consecutive_overruns = static_cast<std::uint32_t>(s.integer("max_consecutive_overruns", 1, 1000));
-    c.limits.tau_cmd_trip_factor = s.num("tau_cmd_trip_factor", 1.0, 10.0, 1.5);
-    c.limits.gyro_max_radps = s.num("gyro_max_radps", 0.1, 1000.0, 20.0);
-    c.limits.acc_max_mps2 = s.num("acc_max_mps2", 1.0, 2000.0, 160.0);
-    c.limits.quat_norm_tol = s.num("quat_norm_tol", 1e-6, 0.5, 0.05);
-    c.limits.foot_force_min_N = s.num("foot_force_min_N", -1e4, 0.0, -100.0);
-    c.limits.foot_force_max_N = s.num("foot_force_max_N", 1.0, 1e5, 3000.0);
-    c.limits.tilt_max_rad = s.num("tilt_max_rad", 0.01, M_PI, 0.785);
-    c.safe_stop_ramp_s = s.num("safe_stop_ramp_s", 0.0, 10.0, 0.5);
-    c.preflight_s = s.num("preflight_s", 0.0, 10.0, 0.25);
-    c.preflight_timeout_s = s.num("preflight_timeout_s", 0.1, 600.0, 5.0);
-    c.limits.heartbeat_timeout_ns = static_cast<std::int64_t>(s.num("heartbeat_timeout_ms", 1.0, 10000.0, 250.0) * 1e6);
-    c.limits.foot_force_step_max_N = s.num("foot_force_step_max_N", 1.0, 1e5, 765.2);
-    c.limits.joint_jump_margin_rad = s.num("joint_jump_margin_rad", 0.0, 1.0, 0.01);
-    c.drive_cmd_timeout_syncs = static_cast<int>(s.integer("drive_cmd_timeout_syncs", 1, 40, 8));
-    // Per node kind, the cycles a lost, late or rejected sample is held before the node is stale:
-    // the kind's data deadline becomes (hold + 1.5) periods (a sample held h cycles is (h + 1) periods old).
-    if (s.has("hold_cycles")) {
-      Obj h(s.at("hold_cycles"), "/supervisor/hold_cycles");
-      for (int k = 0; k < 3; ++k) {
-        static constexpr const char* kKinds[3] = {"drive", "imu", "foot"};
-        const int cycles = static_cast<int>(h.integer(kKinds[k], 0, 400));
-        hold_deadline_ns[k] = static_cast<std::int64_t>((cycles + 1.5) * static_cast<double>(c.period_ns));
-      }
-      h.done();
-    }
-    s.done();
-    // Nodes below may override the deadline.
-    for (auto& d : c.limits.node_deadline_ns) d = static_cast<std::int64_t>(deadline_ms * 1e6);
-  }
+  read_buses(o, c);
+  const HoldDeadlines hold = read_supervisor(o.child("supervisor"), c);
   {  // joints: an object keyed by joint name, every joint required
-    Obj jo(o.at("joints"), "/joints");
-    for (int j = 0; j < kNumJoints; ++j) read_joint(jo.at(kJointNames[j]), jo.path(kJointNames[j]), c.joints[j], kJointNames[j]);
+    Object jo = o.child("joints");
+    for (int j = 0; j < kNumJoints; ++j) read_joint(jo.child(kJointNames[j]), c.joints[j], kJointNames[j]);
     jo.done();
     for (int j = 0; j < kNumJoints; ++j) c.limits.joints[j] = c.joints[j].limits;
   }
-  {  // nodes
-    const json& n = o.at("nodes");
-    if (!n.is_array() || n.empty()) throw Fail{"/nodes", "expected a non-empty array of nodes"};
-    if (n.size() > static_cast<std::size_t>(kMaxNodes)) throw Fail{"/nodes", "at most " + std::to_string(kMaxNodes) + " nodes"};
-    std::array<bool, kNumJoints> joint_seen{};
-    std::array<bool, kNumFeet> foot_seen{};
-    bool imu_seen = false;
-    for (std::size_t i = 0; i < n.size(); ++i) {
-      const std::string p = "/nodes/" + std::to_string(i);
-      Obj no(n[i], p);
-      NodeConfig nc;
-      nc.name = no.str("name");
-      const std::string kind = no.str("kind");
-      nc.id = static_cast<std::uint8_t>(no.integer("id", 1, 127));
-      const std::string bus = no.str("bus");
-      bool found = false;
-      for (std::size_t b = 0; b < c.buses.size(); ++b)
-        if (c.buses[b].name == bus) { nc.bus = static_cast<std::uint8_t>(b); found = true; }
-      if (!found) throw Fail{p + "/bus", "no bus named \"" + bus + "\" in /buses"};
-      for (const auto& other : c.nodes)
-        if (other.bus == nc.bus && other.id == nc.id)
-          throw Fail{p + "/id", "node id " + std::to_string(nc.id) + " is already used on bus " + bus + " by \"" + other.name + "\""};
-      if (kind == "joint") {
-        nc.kind = NodeKind::kJoint;
-        const int j = joint_index(no.str("joint"), p + "/joint");
-        if (joint_seen[j]) throw Fail{p + "/joint", std::string("joint ") + kJointNames[j] + " has two nodes"};
-        joint_seen[j] = true;
-        nc.index = static_cast<std::uint8_t>(j);
-      } else if (kind == "imu") {
-        nc.kind = NodeKind::kImu;
-        if (imu_seen) throw Fail{p + "/kind", "a second IMU node"};
-        imu_seen = true;
-      } else if (kind == "foot") {
-        nc.kind = NodeKind::kFoot;
-        const std::string side = no.str("side");
-        if (side != "left" && side != "right") throw Fail{p + "/side", "must be \"left\" or \"right\""};
-        nc.index = side == "left" ? 0 : 1;
-        if (foot_seen[nc.index]) throw Fail{p + "/side", "a second " + side + " foot sensor"};
-        foot_seen[nc.index] = true;
-      } else {
-        throw Fail{p + "/kind", "unknown node kind \"" + kind + "\" (joint, imu, foot)"};
-      }
-      const std::size_t k = c.nodes.size();
-      const int kind_slot = nc.kind == NodeKind::kJoint ? 0 : (nc.kind == NodeKind::kImu ? 1 : 2);
-      if (hold_deadline_ns[kind_slot] > 0) c.limits.node_deadline_ns[k] = hold_deadline_ns[kind_slot];
-      if (no.has("deadline_ms")) c.limits.node_deadline_ns[k] = static_cast<std::int64_t>(no.num("deadline_ms", 0.1, 1000.0) * 1e6);
-      nc.deadline_ns = c.limits.node_deadline_ns[k];
-      no.done();
-      c.nodes.push_back(nc);
-    }
-    for (int j = 0; j < kNumJoints; ++j)
-      if (!joint_seen[j]) throw Fail{"/nodes", std::string("no node serves joint ") + kJointNames[j]};
-    if (!imu_seen) throw Fail{"/nodes", "no IMU node"};
-    for (int f = 0; f < kNumFeet; ++f)
-      if (!foot_seen[f]) throw Fail{"/nodes", std::string("no ") + (f == 0 ? "left" : "right") + " foot sensor node"};
-    c.limits.num_nodes = static_cast<int>(c.nodes.size());
-    c.limits.num_buses = static_cast<int>(c.buses.size());
-    for (std::size_t k = c.nodes.size(); k < static_cast<std::size_t>(kMaxNodes); ++k) c.limits.node_deadline_ns[k] = 0;
-  }
+  read_nodes(o, c, hold);
   o.done();
-  if (sv::validate(c.limits) != stride::core::Status::kOk) throw Fail{"/supervisor", "the supervisor limits are inconsistent"};
+  if (sv::validate(c.limits) != stride::core::Status::kOk) fail("/supervisor", "the supervisor limits are inconsistent");
   for (std::size_t k = 0; k < c.nodes.size(); ++k) {
     if (c.nodes[k].deadline_ns < c.period_ns)
-      throw Fail{"/nodes/" + std::to_string(k) + "/deadline_ms", "deadline shorter than one control period"};
+      fail("/nodes/" + std::to_string(k) + "/deadline_ms", "deadline shorter than one control period");
   }
   return c;
 }
 
 }  // namespace
 
+std::string config_reference_markdown() {
+  std::string md;
+  const auto section = [&md](const std::string& title, const std::string& table) {
+    md += "### " + title + "\n\n" + table + "\n";
+  };
+  section("top level", jr::reference_markdown(top_params(), ""));
+  section("`walk` (optional): the gait state machine (`core::gait::GaitConfig`) and its step planner",
+          jr::reference_markdown(walk_params(), "walk."));
+  section("`walk.dcm` (optional): the DCM planner (`core::dcm::DcmConfig`, core/dcm/README.md)",
+          jr::reference_markdown(dcm_params(), "walk.dcm."));
+  section("`estimator` (optional): the state estimator (`core::estimation::EstimatorConfig`)",
+          jr::reference_markdown(estimator_params(), "estimator."));
+  section("`lowlevel` (optional): the low level (`core::lowlevel::LowLevelConfig`; `weights_*` are its DBFC "
+          "weights, `mu` .. `infeasible_tol_N` and `cop_margin` its force distribution)",
+          jr::reference_markdown(lowlevel_params(), "lowlevel."));
+  section("`coordinator` (optional): the ICS coordinator (`core::policy::CoordinatorConfig`; `refine_*`, "
+          "`terminal_*`, `scan_*`, `fits_*` and `double_support_*` its nested structs)",
+          jr::reference_markdown(coordinator_params(), "coordinator."));
+  section("`standing` (optional): the standing controller (`core::policy::StandingConfig`)",
+          jr::reference_markdown(standing_params(), "standing."));
+  section("`rt`: the RT thread", jr::reference_markdown(rt_params(), "rt."));
+  section("`log`", jr::reference_markdown(log_params(), "log."));
+  section("`supervisor`; also `hold_cycles.{drive,imu,foot}` (optional, integers [0, 400]: per node kind, the "
+          "cycles a lost or rejected sample is held; sets that kind's deadline to (hold + 1.5) periods)",
+          jr::reference_markdown(supervisor_params(), "supervisor."));
+  section("`joints.<name>`: every joint of `kJointNames` (l_hip_x .. r_foot_pitch), each required",
+          jr::reference_markdown(joint_params(), "joints.<name>."));
+  md += "### `buses[]` and `nodes[]`\n\n"
+        "`buses[]`: `name` (1..15 characters, unique), `kind` (`socketcan`, `virtual`, `inprocess`; default "
+        "`socketcan`), `bitrate_bps` (integer [10000, 8000000], default 1000000), `fd` (default false); at most " +
+        std::to_string(kMaxBuses) +
+        ".\n\n"
+        "`nodes[]`: `name`, `kind` (`joint` with `joint` a joint name, `imu`, or `foot` with `side` `left` or "
+        "`right`), `id` (1..127, unique per bus), `bus` (a name in `buses[]`), optional `deadline_ms` [0.1, 1000] "
+        "(not under one period); every joint, the IMU and both foot sensors exactly once.\n";
+  return md;
+}
+
 ConfigResult parse_config(const std::string& text, const std::string& name) {
   ConfigResult r;
   r.error.file = name;
   json root;
-  try {
-    root = json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/false);
-  } catch (const json::parse_error& e) {
-    // e.byte is the 1-based offset of the character where parsing failed.
-    line_column(text, e.byte > 0 ? e.byte - 1 : 0, r.error.line, r.error.column);
-    std::string what = e.what();
-    // nlohmann: "[json.exception.parse_error.101] parse error at line 3, column 5: syntax error while parsing ..."
-    const auto colon = what.find(": ");
-    r.error.reason = colon != std::string::npos ? what.substr(colon + 2) : what;
+  jr::Position at;
+  if (!jr::parse(text, root, &at, &r.error.reason)) {
+    r.error.line = at.line;
+    r.error.column = at.column;
     return r;
   }
   try {
     r.config = walk(root);
     r.config->source = name;
-  } catch (const Fail& f) {
-    const stride::json_position::PositionIndex index(text);
-    line_column(text, index.offset(f.path), r.error.line, r.error.column);
-    r.error.path = f.path.empty() ? "/" : f.path;
-    r.error.reason = f.reason;
+  } catch (const jr::FieldError& f) {
+    const jr::Position p = jr::position_of(text, f.ptr);
+    r.error.line = p.line;
+    r.error.column = p.column;
+    r.error.path = f.ptr.empty() ? "/" : f.ptr;
+    r.error.reason = f.what;
   } catch (const json::exception& e) {
     r.error.reason = e.what();
   }

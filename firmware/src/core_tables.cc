@@ -8,7 +8,8 @@ namespace stride::firmware {
 
 using stride::core::Status;
 
-void load_core_tables(CoreTables& out, const stride::core::policy::CoordinatorConfig& coordinator) {
+void load_core_tables(CoreTables& out, const stride::core::policy::CoordinatorConfig& coordinator,
+                      const stride::core::policy::StandingConfig& standing) {
   const auto blobs = stride::tables::embedded_blobs();
   const Status s = stride::core::policy::assemble_policy_tables(blobs, &out.walking, &out.standing, &out.report);
   const auto& r = out.report;
@@ -22,7 +23,7 @@ void load_core_tables(CoreTables& out, const stride::core::policy::CoordinatorCo
     note += "; the two standing tables are MISSING";
   } else {
     out.check.status = Status::kOk;
-    const Status b = stride::core::policy::StandingController::build(out.standing.stand_x, out.standing.stand_y, {},
+    const Status b = stride::core::policy::StandingController::build(out.standing.stand_x, out.standing.stand_y, standing,
                                                                      &out.standing_ctrl);
     out.standing_ready = b == Status::kOk;
     if (!out.standing_ready) {

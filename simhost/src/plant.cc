@@ -6,7 +6,7 @@
 #include <set>
 #include <sstream>
 
-#include "json_reader.h"
+#include "stride/drivers/json_reader.h"
 #include "plant_json.h"
 
 #ifndef STRIDE_PLANTS_DIR

@@ -5,7 +5,7 @@
 
 #include <string>
 
-#include "json_reader.h"
+#include "stride/drivers/json_reader.h"
 #include "stride/simhost/plant.h"
 
 namespace stride::simhost {

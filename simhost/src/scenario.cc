@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "json_reader.h"
+#include "stride/drivers/json_reader.h"
 #include "stride/drivers/json_position.h"
 #include "stride/drivers/protocol.h"
 #include "stride/simhost/plant.h"

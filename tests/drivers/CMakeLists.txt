@@ -55,3 +55,4 @@ stride_add_gtest(drivers_node_set_test LABELS unit SOURCES node_set_test.cc LIBS
 add_dependencies(stride_unit_tests stride-busload)
 
 stride_add_gtest(drivers_json_position_test LABELS unit SOURCES json_position_test.cc LIBS stride_json_position)
+stride_add_gtest(drivers_json_reader_test LABELS unit SOURCES json_reader_test.cc LIBS stride_json_reader)

@@ -2,7 +2,8 @@ set(_fw_cfg STRIDE_FW_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/firmware/config/stri
 
 stride_add_gtest(firmware_config_test LABELS unit SOURCES config_test.cc
   LIBS stride_firmware_lib stride_drivers_proto)
-target_compile_definitions(firmware_config_test PRIVATE ${_fw_cfg})
+target_compile_definitions(firmware_config_test PRIVATE ${_fw_cfg}
+  STRIDE_FW_README="${PROJECT_SOURCE_DIR}/firmware/README.md")
 
 stride_add_gtest(firmware_infra_test LABELS unit SOURCES infra_test.cc LIBS stride_firmware_lib)
 

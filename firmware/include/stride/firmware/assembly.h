@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 
@@ -51,7 +52,8 @@ const char* to_string(StandKind k) noexcept;
 
 struct StackOptions {
   StandKind stand = StandKind::kPolicy;
-  stride::core::policy::CoordinatorConfig coordinator{};  ///< walk mode's coordinator
+  /// Walk mode's coordinator; unset: the configuration's ("coordinator").
+  std::optional<stride::core::policy::CoordinatorConfig> coordinator{};
   /// Optional: tables loaded already (load_core_tables), shared by several stacks
   /// (tests); they must outlive the stack, and `coordinator` is then not used.
   const CoreTables* tables = nullptr;

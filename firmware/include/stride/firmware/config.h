@@ -24,6 +24,8 @@
 #include "stride/core/estimation/state_estimator.h"
 #include "stride/core/gait/gait_config.h"
 #include "stride/core/lowlevel/controller.h"
+#include "stride/core/policy/coordinator.h"
+#include "stride/core/policy/standing.h"
 #include "stride/core/supervisor/supervisor.h"
 
 namespace stride::firmware {
@@ -100,9 +102,12 @@ struct WalkConfig : stride::core::gait::GaitConfig {
 };
 /// The state estimator's options (core/estimation); the optional "estimator" object.
 using EstimatorConfig = stride::core::estimation::EstimatorConfig;
-/// The low level's options (core/lowlevel); the optional "lowlevel" object
-/// sets only its swing-ankle hold and CoP margin, the rest keeps the core's defaults.
+/// The low level's options (core/lowlevel); the optional "lowlevel" object.
 using LowLevelConfig = stride::core::lowlevel::LowLevelConfig;
+/// The ICS coordinator's tunables (core/policy); the optional "coordinator" object.
+using CoordinatorConfig = stride::core::policy::CoordinatorConfig;
+/// The standing controller's model (core/policy); the optional "standing" object.
+using StandingConfig = stride::core::policy::StandingConfig;
 
 struct FirmwareConfig {
   std::string source;          ///< the file it came from
@@ -128,6 +133,8 @@ struct FirmwareConfig {
   WalkConfig walk{};           ///< walk mode's gait state machine ("walk", optional)
   EstimatorConfig estimator{}; ///< walk and stand modes' estimator ("estimator", optional)
   LowLevelConfig lowlevel{};   ///< walk and stand modes' low level ("lowlevel", optional)
+  CoordinatorConfig coordinator{};  ///< walk mode's ICS coordinator ("coordinator", optional)
+  StandingConfig standing{};   ///< stand mode's standing controller ("standing", optional)
 };
 
 /// Why a file was refused.
@@ -150,6 +157,12 @@ struct ConfigResult {
 [[nodiscard]] ConfigResult load_config(const std::string& path);
 /// Same, from text in memory (`name` is used in error messages). Not RT-safe.
 [[nodiscard]] ConfigResult parse_config(const std::string& text, const std::string& name);
+
+/// The configuration reference (markdown, one table per section: key, type,
+/// default, range, unit, meaning), printed from the declaration tables the loader
+/// reads with; firmware/README.md carries it between markers (a test compares).
+/// Not RT-safe.
+[[nodiscard]] std::string config_reference_markdown();
 
 /// 1-based line and column of a byte offset in text. Not RT-safe (cheap, but off the RT path).
 void line_column(const std::string& text, std::size_t byte_offset, int& line, int& column);

@@ -34,7 +34,8 @@ struct CoreTables {
 };
 
 /// Validates and assembles every embedded blob into `out` and builds the
-/// standing controller and the coordinator (with `coordinator`). Not RT-safe.
-void load_core_tables(CoreTables& out, const stride::core::policy::CoordinatorConfig& coordinator = {});
+/// standing controller (with `standing`) and the coordinator (with `coordinator`). Not RT-safe.
+void load_core_tables(CoreTables& out, const stride::core::policy::CoordinatorConfig& coordinator = {},
+                      const stride::core::policy::StandingConfig& standing = {});
 
 }  // namespace stride::firmware
