@@ -5,6 +5,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "stride/drivers/json_reader.h"
+
 namespace stride::drivers {
 
 #ifndef STRIDE_DRIVERS_CONFIG_DIR
@@ -29,75 +31,66 @@ int node_from(const nlohmann::json& v) {
 }  // namespace
 
 namespace {
-template <typename U>
-bool read_u32(const nlohmann::json& j, const char* key, std::uint32_t def, U& out) {
-  if (!j.contains(key)) {
-    out = static_cast<U>(def);
-    return true;
-  }
-  const auto& v = j[key];
-  if (!v.is_number_unsigned() || v.get<std::uint64_t>() > 0xFFFFFFFFull) return false;
-  out = static_cast<U>(v.get<std::uint64_t>());
-  return true;
-}
 
-bool parse_bus_map_checked(const std::string& text, BusMap& out, std::string* error) {
-  auto fail = [&](const std::string& e) {
-    if (error) *error = e;
-    return false;
-  };
-  nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
-  if (j.is_discarded() || !j.is_object()) return fail("bus map: not a JSON object");
+namespace jr = stride::jsonr;
+
+void read_bus_map(const jr::json& root, BusMap& out) {
+  jr::Object o(root, "", {"comment", "_comment*"});
   BusMap m{};
-  m.cycle_rate_Hz = j.value("cycle_rate_Hz", 400.0);
-  if (!(m.cycle_rate_Hz > 0.0)) return fail("bus map: cycle_rate_Hz must be > 0");
-  if (!j.contains("buses") || !j["buses"].is_array()) return fail("bus map: 'buses' array missing");
-  const auto& buses = j["buses"];
-  if (buses.empty() || buses.size() > static_cast<std::size_t>(kMaxBuses))
-    return fail("bus map: 1.." + std::to_string(kMaxBuses) + " buses");
+  m.cycle_rate_Hz = o.number("cycle_rate_Hz", 1e-3, 1e6, 400.0);
+  const jr::json& buses = o.at("buses");
+  if (!buses.is_array() || buses.empty() || buses.size() > static_cast<std::size_t>(kMaxBuses))
+    jr::fail("/buses", "expected an array of 1.." + std::to_string(kMaxBuses) + " buses");
   m.bus_of_node.fill(-1);
   m.num_buses = static_cast<int>(buses.size());
   for (std::size_t b = 0; b < buses.size(); ++b) {
-    const auto& jb = buses[b];
-    if (!jb.is_object()) return fail("bus map: bus " + std::to_string(b) + " is not an object");
+    const std::string p = "/buses/" + std::to_string(b);
+    jr::Object jb(buses[b], p, o.comments());
     BusSpec& s = m.buses[b];
-    const std::string name = jb.value("name", "can" + std::to_string(b));
-    if (name.empty() || name.size() >= s.name.size()) return fail("bus map: bad bus name '" + name + "'");
+    const std::string name = jb.text("name", "can" + std::to_string(b));
+    if (name.empty() || name.size() >= s.name.size())
+      jr::fail(p + "/name", "bad bus name \"" + name + "\" (1.." + std::to_string(s.name.size() - 1) + " characters)");
     std::copy(name.begin(), name.end(), s.name.begin());
-    // Integers are read through read_u32: json::get<unsigned>() of a large float is UB
-    // (found by fuzz_drivers_bus_map).
-    if (!read_u32(jb, "bitrate_bps", 1000000u, s.bitrate_bps) ||
-        !read_u32(jb, "data_bitrate_bps", 0u, s.data_bitrate_bps))
-      return fail("bus map: " + name + ": bitrate_bps / data_bitrate_bps must be non-negative integers");
-    s.fd = jb.value("fd", false);
-    if (s.bitrate_bps == 0 || s.bitrate_bps > 1000000) return fail("bus map: " + name + ": bitrate_bps in 1..1000000");
-    if (!jb.contains("nodes") || !jb["nodes"].is_array()) return fail("bus map: " + name + ": 'nodes' array missing");
-    for (const auto& jn : jb["nodes"]) {
-      const int n = node_from(jn);
-      if (n < 0) return fail("bus map: " + name + ": unknown node " + jn.dump());
+    s.bitrate_bps = static_cast<std::uint32_t>(jb.integer("bitrate_bps", 1, 1000000, 1000000));
+    s.data_bitrate_bps = static_cast<std::uint32_t>(jb.integer("data_bitrate_bps", 0, 0xFFFFFFFFll, 0));
+    s.fd = jb.boolean("fd", false);
+    const jr::json& nodes = jb.at("nodes");
+    if (!nodes.is_array()) jr::fail(p + "/nodes", "expected an array of node names or ids");
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      const int n = node_from(nodes[k]);
+      if (n < 0) jr::fail(p + "/nodes/" + std::to_string(k), "unknown node " + nodes[k].dump());
       auto& slot = m.bus_of_node[static_cast<std::size_t>(proto::node_index(static_cast<std::uint8_t>(n)))];
-      if (slot >= 0) return fail(std::string("bus map: node ") + proto::node_name(static_cast<std::uint8_t>(n)) +
-                                 " is on two buses");
+      if (slot >= 0)
+        jr::fail(p + "/nodes/" + std::to_string(k),
+                 std::string("node ") + proto::node_name(static_cast<std::uint8_t>(n)) + " is on two buses");
       slot = static_cast<std::int8_t>(b);
     }
+    jb.done();
   }
+  o.done();
   for (std::size_t i = 0; i < m.bus_of_node.size(); ++i)
-    if (m.bus_of_node[i] < 0)
-      return fail(std::string("bus map: node ") + proto::node_name(proto::kAllNodes[i]) + " is on no bus");
+    if (m.bus_of_node[i] < 0) jr::fail("/buses", std::string("node ") + proto::node_name(proto::kAllNodes[i]) + " is on no bus");
   out = m;
+}
+
+bool parse_bus_map_from(const std::string& text, const std::string& origin, BusMap& out, std::string* error) {
+  jr::json root;
+  if (!jr::parse_text(text, origin, root, error)) return false;
+  try {
+    read_bus_map(root, out);
+  } catch (const jr::FieldError& fe) {
+    if (error) *error = jr::format(text, origin, fe);
+    return false;
+  } catch (const jr::json::exception& e) {
+    if (error) *error = origin + ": " + e.what();
+    return false;
+  }
   return true;
 }
 }  // namespace
 
 bool parse_bus_map(const std::string& text, BusMap& out, std::string* error) {
-  // json::value() throws type_error when a field has the wrong type (e.g. "name": 5);
-  // report it as a bad file instead (found by fuzz_drivers_bus_map).
-  try {
-    return parse_bus_map_checked(text, out, error);
-  } catch (const nlohmann::json::exception& e) {
-    if (error) *error = std::string("bus map: wrong type of a field: ") + e.what();
-    return false;
-  }
+  return parse_bus_map_from(text, "bus map", out, error);
 }
 
 bool load_bus_map(const std::string& path, BusMap& out, std::string* error) {
@@ -108,7 +101,7 @@ bool load_bus_map(const std::string& path, BusMap& out, std::string* error) {
   }
   std::stringstream ss;
   ss << in.rdbuf();
-  return parse_bus_map(ss.str(), out, error);
+  return parse_bus_map_from(ss.str(), path, out, error);
 }
 
 std::string bus_map_to_json(const BusMap& m) {

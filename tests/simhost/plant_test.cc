@@ -169,18 +169,18 @@ struct Bad {
 TEST(Plant, ProfileErrorsNameFileLineAndPointer) {
   const Bad cases[] = {
       {"{\n  \"sensors\": {\n    \"gyro\": {\"bias_dps\": 0.1,\n      \"bias_dsp\": 1}}\n}",
-       ":4: /sensors/gyro/bias_dsp: unknown field \"bias_dsp\""},
-      {"{\n  \"actuators\": {\n    \"servo_order\": \"first\"\n  }\n}", ":3: /actuators/servo_order: expected an integer"},
-      {"{\n  \"sensors\": {\"encoder\": {\n    \"noise_rad\": true}}\n}", ":3: /sensors/encoder/noise_rad: expected a number"},
-      {"{\n\n  \"ground\": {\"mu\": 3.5}\n}", ":3: /ground/mu: value 3.5 out of range [0, 2]"},
-      {"{\"feet\": {\n \"model\": \"soft\"}}", ":2: /feet/model: unknown value \"soft\" (one of: point,rigid)"},
+       ":4:19: /sensors/gyro/bias_dsp: unknown field \"bias_dsp\""},
+      {"{\n  \"actuators\": {\n    \"servo_order\": \"first\"\n  }\n}", ":3:20: /actuators/servo_order: expected an integer"},
+      {"{\n  \"sensors\": {\"encoder\": {\n    \"noise_rad\": true}}\n}", ":3:18: /sensors/encoder/noise_rad: expected a number"},
+      {"{\n\n  \"ground\": {\"mu\": 3.5}\n}", ":3:20: /ground/mu: value 3.5 out of range [0, 2]"},
+      {"{\"feet\": {\n \"model\": \"soft\"}}", ":2:11: /feet/model: unknown value \"soft\" (one of: point,rigid)"},
       {"{\"actuators\": {\"servo_order\": 1}}", "/actuators/bandwidth_hz: a servo of order 1 needs bandwidth_hz > 0"},
       {"{\"sensors\": {\"latency_periods\": 1.5}}", "/sensors/latency_periods: expected an integer"},
-      {"{\"profile\": \"no_such_profile\"}", ":1: /profile: no plant profile"},
+      {"{\"profile\": \"no_such_profile\"}", ":1:13: /profile: no plant profile"},
       {"{\"ground\": {\"boxes\": [{\"center_xy_m\": [0, 0], \"size_xy_m\": [1]}]}}",
        "/ground/boxes/0/size_xy_m: expected an array of 2 numbers"},
       {"{\"sensors\": [1, 2]}", "/sensors: expected an object"},
-      {"{\"sensors\": {\"gyro\": {\"bias_dps\": 0.1}}\n\"x\": 1}", ":2: JSON"},
+      {"{\"sensors\": {\"gyro\": {\"bias_dps\": 0.1}}\n\"x\": 1}", ":2:3: JSON"},
   };
   int i = 0;
   for (const Bad& c : cases) {
@@ -198,13 +198,13 @@ TEST(Plant, ScenarioPlantErrorsNameTheScenarioLine) {
   std::string err;
   EXPECT_FALSE(parseScenario("{\"duration_s\": 1,\n \"plant\": {\"profile\": \"ideal\",\n  \"sensors\": {\"gyro\": 3}}}",
                              "s.json", sc, &err));
-  EXPECT_NE(err.find("s.json:3: /plant/sensors/gyro: expected an object"), std::string::npos) << err;
+  EXPECT_NE(err.find("s.json:3:23: /plant/sensors/gyro: expected an object"), std::string::npos) << err;
   EXPECT_FALSE(parseScenario("{\"duration_s\": 1,\n \"plant\": \"no_such_profile\"}", "s.json", sc, &err));
-  EXPECT_NE(err.find("s.json:2: /plant: no plant profile"), std::string::npos) << err;
+  EXPECT_NE(err.find("s.json:2:11: /plant: no plant profile"), std::string::npos) << err;
   // An error inside a named profile file names that file.
   const std::string f = write_tmp("bad_in_scenario.json", "{\n \"ground\": {\"mu\": -1}}");
   EXPECT_FALSE(parseScenario("{\"duration_s\": 1, \"plant\": \"" + f + "\"}", "s.json", sc, &err));
-  EXPECT_NE(err.find(f + ":2: /ground/mu: value -1 out of range"), std::string::npos) << err;
+  EXPECT_NE(err.find(f + ":2:19: /ground/mu: value -1 out of range"), std::string::npos) << err;
 }
 
 TEST(Plant, PlantsDirFromTheEnvironment) {

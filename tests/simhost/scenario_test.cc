@@ -60,13 +60,13 @@ struct BadCase {
 TEST(Scenario, ErrorsNameLineAndField) {
   const BadCase cases[] = {
       {"{\n  \"duration_s\": 5,\n  \"pushes\": [\n    {\"t_s\": 1, \"force_N\": [1, 2]}\n  ]\n}",
-       "x.json:4: /pushes/0/force_N: expected an array of 3 numbers"},
-      {"{\n  \"duration_s\": 5,\n  \"pushes\": [ {\"t_s\": 1 \"force_N\": [1,2,3]} ]\n}", "x.json:3: JSON"},
-      {"{\n\n  \"duraton_s\": 5\n}", "x.json:3: /duraton_s: unknown field"},
+       "x.json:4:27: /pushes/0/force_N: expected an array of 3 numbers"},
+      {"{\n  \"duration_s\": 5,\n  \"pushes\": [ {\"t_s\": 1 \"force_N\": [1,2,3]} ]\n}", "x.json:3:33: JSON"},
+      {"{\n\n  \"duraton_s\": 5\n}", "x.json:3:16: /duraton_s: unknown field"},
       {"{\n  \"name\": \"a\"\n}", "missing required field \"duration_s\""},
-      {"{\"duration_s\": 5,\n \"step_s\": 0.0007}", "x.json:2: /step_s: must divide"},
+      {"{\"duration_s\": 5,\n \"step_s\": 0.0007}", "x.json:2:12: /step_s: must divide"},
       {"{\"duration_s\": 5,\n \"faults\": [\n {\"t_s\": 1,\n  \"type\": \"silent\",\n  \"node\": \"L_ANKLE\"}]}",
-       "x.json:5: /faults/0/node: unknown node \"L_ANKLE\""},
+       "x.json:5:11: /faults/0/node: unknown node \"L_ANKLE\""},
       {"{\"duration_s\": 5, \"commands\": [{\"t_s\": 1, \"cmd\": \"jump\"}]}", "/commands/0/cmd: unknown command"},
       {"{\"duration_s\": 5, \"pushes\": [{\"after\": \"left_liftof\", \"force_N\": [0,0,0]}]}",
        "/pushes/0/after: unknown gait event"},

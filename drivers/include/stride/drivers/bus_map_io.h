@@ -11,7 +11,8 @@
 namespace stride::drivers {
 
 /// Parses a bus map from JSON text. Every Stride node must appear exactly once.
-/// Returns false and sets *error on any problem.
+/// Returns false and sets *error on any problem ("<origin>:<line>:<column>: <json pointer>: what",
+/// the origin "bus map" here, the path for load_bus_map; unknown keys are refused).
 bool parse_bus_map(const std::string& json_text, BusMap& out, std::string* error);
 /// Reads and parses a file.
 bool load_bus_map(const std::string& path, BusMap& out, std::string* error);
