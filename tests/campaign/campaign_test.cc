@@ -183,7 +183,7 @@ TEST(CampaignParse, StrictErrorsNameLineAndPointer) {
   EXPECT_NE(refusal("{\"name\": \"t\", \"tune_seed\": 3, \"report_seed\": 3, \"scenario\": \"x\"}")
                 .find("/report_seed: must differ from tune_seed"),
             std::string::npos);
-  EXPECT_NE(refusal(minimal("\"duration_s\": \"long\"")).find("c.json:7: /duration_s: expected a number"),
+  EXPECT_NE(refusal(minimal("\"duration_s\": \"long\"")).find("c.json:7:15: /duration_s: expected a number"),
             std::string::npos);
   EXPECT_NE(refusal(minimal("\"duration_s\": {\"uniform\": [12, 3]}")).find("/duration_s/uniform: expected low < high"),
             std::string::npos);
@@ -203,9 +203,9 @@ TEST(CampaignParse, StrictErrorsNameLineAndPointer) {
       "\"faults\": [{\"choice\": [{\"type\": \"silent\", \"t_s\": 1, \"node\": \"NOPE\"}, "
       "{\"type\": \"silent\", \"t_s\": 1, \"node\": \"NOPE\"}]}]");
   const std::string e = refusal(f);
-  EXPECT_NE(e.find("c.json:7: /faults/0/choice/"), std::string::npos) << e;
+  EXPECT_NE(e.find("c.json:7:61: /faults/0/choice/"), std::string::npos) << e;
   EXPECT_NE(e.find("unknown node \"NOPE\""), std::string::npos) << e;
-  EXPECT_NE(refusal("{\"name\": \"t\",\n \"tune_seed\": 1,, }").find("c.json:2: JSON parse error"), std::string::npos);
+  EXPECT_NE(refusal("{\"name\": \"t\",\n \"tune_seed\": 1,, }").find("c.json:2:17: JSON parse error"), std::string::npos);
   EXPECT_NE(refusal(minimal("\"pushes\": [{\"t_s\": 1, \"impulse_Ns\": 10, \"direction_deg\": 0, \"delay_s\": "
                             "{\"gait_cycle\": [0, 1.5]}}]"))
                 .find("expected fractions of a gait period in [0, 1]"),

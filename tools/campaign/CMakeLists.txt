@@ -14,7 +14,7 @@ set(_cg_dir ${PROJECT_SOURCE_DIR}/tools/campaign)
 add_library(stride_campaign STATIC ${_cg_dir}/campaign.cc)
 target_include_directories(stride_campaign PUBLIC ${_cg_dir})
 target_link_libraries(stride_campaign PUBLIC stride_experiments stride_simhost nlohmann_json::nlohmann_json
-  PRIVATE stride_json_position stride_warnings)
+  PRIVATE stride_json_reader stride_json_position stride_warnings)
 
 add_executable(stride-campaign ${_cg_dir}/campaign_main.cc)
 target_link_libraries(stride-campaign PRIVATE stride_campaign CLI11::CLI11 nlohmann_json::nlohmann_json stride_warnings)

@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "runner.h"
-#include "stride/drivers/json_position.h"
+#include "stride/drivers/json_reader.h"
 
 namespace stride::campaign {
 
@@ -85,10 +85,9 @@ double gait_phase(const std::vector<double>& lo, double t) {
 
 namespace {
 
-struct FieldError {
-  std::string ptr, what;
-};
-[[noreturn]] void fail(const std::string& ptr, const std::string& what) { throw FieldError{ptr, what}; }
+using stride::jsonr::check_keys;
+using stride::jsonr::FieldError;
+using stride::jsonr::fail;
 
 const char* const kDistKinds[] = {"uniform", "int_uniform", "choice", "gait_cycle"};
 const char* const kDistKeys[] = {"uniform", "int_uniform", "choice", "gait_cycle", "bins", "distinct", "periodic_deg",
@@ -111,28 +110,8 @@ std::string column_of(const std::string& ptr) {
   return s;
 }
 
-void check_keys(const json& obj, const std::string& ptr, std::initializer_list<const char*> keys) {
-  if (!obj.is_object()) fail(ptr, "expected an object");
-  for (auto it = obj.begin(); it != obj.end(); ++it) {
-    bool known = false;
-    for (const char* k : keys) known = known || it.key() == k;
-    if (!known) {
-      std::string list;
-      for (const char* k : keys) list += std::string(list.empty() ? "" : ", ") + k;
-      fail(ptr + "/" + it.key(), "unknown field \"" + it.key() + "\" (known: " + list + ")");
-    }
-  }
-}
-
 double num(const json& v, const std::string& ptr, double lo = -1e300, double hi = 1e300) {
-  if (!v.is_number()) fail(ptr, "expected a number");
-  const double d = v.get<double>();
-  if (!std::isfinite(d) || d < lo || d > hi) {
-    std::ostringstream os;
-    os << "value " << d << " out of range [" << lo << ", " << hi << "]";
-    fail(ptr, os.str());
-  }
-  return d;
+  return stride::jsonr::number_at(v, ptr, lo, hi);
 }
 
 std::uint64_t seed_of(const json& v, const std::string& ptr) {
@@ -615,25 +594,14 @@ class Gen {
 bool parse_campaign(const std::string& text, const std::string& origin, const std::string& dir,
                     const std::string& default_firmware, Campaign& out, std::string* error) {
   json root;
-  try {
-    root = json::parse(text);
-  } catch (const json::parse_error& e) {
-    const std::size_t at = e.byte > 0 ? e.byte - 1 : 0;
-    std::string what = e.what();
-    const auto pos = what.find("parse error");
-    if (pos != std::string::npos) what = what.substr(pos);
-    *error = origin + ":" + std::to_string(json_position::lineOf(text, at)) + ": JSON " + what;
-    return false;
-  }
+  if (!stride::jsonr::parse_text(text, origin, root, error)) return false;
   Campaign c;
   c.path = origin;
   c.dir = dir;
   try {
     parse_root(root, dir, default_firmware, c);
   } catch (const FieldError& fe) {
-    const json_position::PositionIndex idx(text);
-    *error = origin + ":" + std::to_string(json_position::lineOf(text, idx.offset(fe.ptr))) + ": " +
-             (fe.ptr.empty() ? "/" : fe.ptr) + ": " + fe.what;
+    *error = stride::jsonr::format(text, origin, fe);
     return false;
   }
   // Every episode's scenario must parse: try the first ones (every alternative of a
@@ -661,9 +629,8 @@ bool parse_campaign(const std::string& text, const std::string& origin, const st
           mapped = src + ptr.substr(gen.size());
         }
       ptr = mapped;
-      const json_position::PositionIndex idx(text);
-      *error = origin + ":" + std::to_string(json_position::lineOf(text, idx.offset(ptr))) + ": " +
-               (ptr.empty() ? "/" : ptr) + ": the scenario of episode " + std::to_string(k) + " is refused: " + err;
+      *error = stride::jsonr::format(text, origin,
+                                     FieldError{ptr, "the scenario of episode " + std::to_string(k) + " is refused: " + err});
       return false;
     }
   }
