@@ -10,7 +10,9 @@
 #include <nlohmann/json.hpp>
 
 #include "stride/drivers/json_position.h"
+#include "stride/drivers/bus_map.h"
 #include "stride/drivers/json_reader.h"
+#include "stride/drivers/protocol.h"
 
 namespace stride::firmware {
 
@@ -498,7 +500,57 @@ HoldDeadlines read_supervisor(Object s, FirmwareConfig& c) {
   return hold;
 }
 
+// The node's data deadline: the default, its kind's hold bound, or its own.
+void set_deadline(FirmwareConfig& c, NodeConfig& nc, const HoldDeadlines& hold) {
+  const std::size_t k = c.nodes.size();
+  const int kind_slot = nc.kind == NodeKind::kJoint ? 0 : (nc.kind == NodeKind::kImu ? 1 : 2);
+  if (hold[kind_slot] > 0) c.limits.node_deadline_ns[k] = hold[kind_slot];
+  nc.deadline_ns = c.limits.node_deadline_ns[k];
+}
+
+void finish_nodes(FirmwareConfig& c) {
+  c.limits.num_nodes = static_cast<int>(c.nodes.size());
+  c.limits.num_buses = static_cast<int>(c.buses.size());
+  for (std::size_t k = c.nodes.size(); k < static_cast<std::size_t>(kMaxNodes); ++k) c.limits.node_deadline_ns[k] = 0;
+}
+
+// No "nodes": every node of the protocol (drivers/protocol.h: ids, kAllNodes order) on
+// the bus the drivers' default_bus_map() puts it on, /buses/<that index>.
+void derive_nodes(FirmwareConfig& c, const HoldDeadlines& hold) {
+  namespace proto = stride::drivers::proto;
+  const stride::drivers::BusMap map = stride::drivers::default_bus_map();
+  if (static_cast<int>(c.buses.size()) != map.num_buses)
+    fail("/buses", "without \"nodes\", the buses are the default bus map's " + std::to_string(map.num_buses) +
+                       " (drivers/include/stride/drivers/bus_map.h), in its order; got " +
+                       std::to_string(c.buses.size()));
+  for (int i = 0; i < proto::kNumNodes; ++i) {
+    const std::uint8_t id = proto::kAllNodes[static_cast<std::size_t>(i)];
+    NodeConfig nc;
+    nc.id = id;
+    nc.bus = static_cast<std::uint8_t>(map.bus_of(id));
+    if (i < kNumJoints) {
+      nc.kind = NodeKind::kJoint;
+      nc.index = static_cast<std::uint8_t>(i);
+      nc.name = kJointNames[static_cast<std::size_t>(i)];
+    } else if (id == proto::kImuNode) {
+      nc.kind = NodeKind::kImu;
+      nc.name = "imu";
+    } else {
+      nc.kind = NodeKind::kFoot;
+      nc.index = id == proto::kFootLeftNode ? 0 : 1;
+      nc.name = nc.index == 0 ? "foot_left" : "foot_right";
+    }
+    set_deadline(c, nc, hold);
+    c.nodes.push_back(nc);
+  }
+  finish_nodes(c);
+}
+
 void read_nodes(Object& o, FirmwareConfig& c, const HoldDeadlines& hold) {
+  if (!o.has("nodes")) {
+    derive_nodes(c, hold);
+    return;
+  }
   const json& n = o.at("nodes");
   if (!n.is_array() || n.empty()) fail("/nodes", "expected a non-empty array of nodes");
   if (n.size() > static_cast<std::size_t>(kMaxNodes)) fail("/nodes", "at most " + std::to_string(kMaxNodes) + " nodes");
@@ -543,12 +595,11 @@ void read_nodes(Object& o, FirmwareConfig& c, const HoldDeadlines& hold) {
     } else {
       fail(p + "/kind", "unknown node kind \"" + kind + "\" (joint, imu, foot)");
     }
-    const std::size_t k = c.nodes.size();
-    const int kind_slot = nc.kind == NodeKind::kJoint ? 0 : (nc.kind == NodeKind::kImu ? 1 : 2);
-    if (hold[kind_slot] > 0) c.limits.node_deadline_ns[k] = hold[kind_slot];
-    if (no.has("deadline_ms"))
-      c.limits.node_deadline_ns[k] = static_cast<std::int64_t>(no.number("deadline_ms", 0.1, 1000.0) * 1e6);
-    nc.deadline_ns = c.limits.node_deadline_ns[k];
+    set_deadline(c, nc, hold);
+    if (no.has("deadline_ms")) {
+      nc.deadline_ns = static_cast<std::int64_t>(no.number("deadline_ms", 0.1, 1000.0) * 1e6);
+      c.limits.node_deadline_ns[c.nodes.size()] = nc.deadline_ns;
+    }
     no.done();
     c.nodes.push_back(nc);
   }
@@ -557,9 +608,7 @@ void read_nodes(Object& o, FirmwareConfig& c, const HoldDeadlines& hold) {
   if (!imu_seen) fail("/nodes", "no IMU node");
   for (int f = 0; f < kNumFeet; ++f)
     if (!foot_seen[f]) fail("/nodes", std::string("no ") + (f == 0 ? "left" : "right") + " foot sensor node");
-  c.limits.num_nodes = static_cast<int>(c.nodes.size());
-  c.limits.num_buses = static_cast<int>(c.buses.size());
-  for (std::size_t k = c.nodes.size(); k < static_cast<std::size_t>(kMaxNodes); ++k) c.limits.node_deadline_ns[k] = 0;
+  finish_nodes(c);
 }
 
 FirmwareConfig walk(const json& root) {
@@ -651,7 +700,10 @@ std::string config_reference_markdown() {
         "`socketcan`), `bitrate_bps` (integer [10000, 8000000], default 1000000), `fd` (default false); at most " +
         std::to_string(kMaxBuses) +
         ".\n\n"
-        "`nodes[]`: `name`, `kind` (`joint` with `joint` a joint name, `imu`, or `foot` with `side` `left` or "
+        "`nodes[]` (optional): absent, every node of the CAN protocol (drivers/PROTOCOL.md: joints 1..12 in "
+        "actuator order named as `joints`, `imu` 32, `foot_left` 33, `foot_right` 34) on the bus the drivers' "
+        "`default_bus_map()` puts it on, `buses[]` then being that map's buses in its order (their names and kinds "
+        "are the file's). Given, it replaces that (a robot wired otherwise): `name`, `kind` (`joint` with `joint` a joint name, `imu`, or `foot` with `side` `left` or "
         "`right`), `id` (1..127, unique per bus), `bus` (a name in `buses[]`), optional `deadline_ms` [0.1, 1000] "
         "(not under one period); every joint, the IMU and both foot sensors exactly once.\n";
   return md;

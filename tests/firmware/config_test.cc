@@ -33,6 +33,30 @@ std::string edited(const std::string& from, const std::string& to) {
   return t;
 }
 
+// The default file with its nodes written out (as a robot wired otherwise would):
+// each derived node as the explicit "nodes" entry that states the same.
+nlohmann::json with_explicit_nodes() {
+  auto j = nlohmann::json::parse(default_text());
+  const auto r = fw::parse_config(default_text(), "default");
+  EXPECT_TRUE(r.config) << r.error.message();
+  if (!r.config) return j;
+  j["nodes"] = nlohmann::json::array();
+  for (const fw::NodeConfig& n : r.config->nodes) {
+    nlohmann::json e = {{"name", n.name}, {"id", n.id}, {"bus", r.config->buses[n.bus].name}};
+    if (n.kind == fw::NodeKind::kJoint) {
+      e["kind"] = "joint";
+      e["joint"] = fw::kJointNames[n.index];
+    } else if (n.kind == fw::NodeKind::kImu) {
+      e["kind"] = "imu";
+    } else {
+      e["kind"] = "foot";
+      e["side"] = n.index == 0 ? "left" : "right";
+    }
+    j["nodes"].push_back(e);
+  }
+  return j;
+}
+
 int line_of(const std::string& text, const std::string& needle) {
   const auto at = text.find(needle);
   int line = 1, col = 1;
@@ -149,7 +173,7 @@ TEST(FirmwareConfig, MissingKey) {
 }
 
 TEST(FirmwareConfig, DuplicateNodeIdOnABus) {
-  auto j = nlohmann::json::parse(default_text());
+  auto j = with_explicit_nodes();
   j["nodes"][1]["id"] = 1;  // l_hip_y takes l_hip_x's id on can1
   const auto r = fw::parse_config(j.dump(2), "f.json");
   ASSERT_FALSE(r.config);
@@ -158,12 +182,12 @@ TEST(FirmwareConfig, DuplicateNodeIdOnABus) {
 }
 
 TEST(FirmwareConfig, UnknownBusAndJoint) {
-  auto j = nlohmann::json::parse(default_text());
+  auto j = with_explicit_nodes();
   j["nodes"][3]["bus"] = "can9";
   auto r = fw::parse_config(j.dump(2), "f.json");
   ASSERT_FALSE(r.config);
   EXPECT_EQ(r.error.path, "/nodes/3/bus");
-  j = nlohmann::json::parse(default_text());
+  j = with_explicit_nodes();
   j["nodes"][3]["joint"] = "l_ankle";
   r = fw::parse_config(j.dump(2), "f.json");
   ASSERT_FALSE(r.config);
@@ -171,7 +195,7 @@ TEST(FirmwareConfig, UnknownBusAndJoint) {
 }
 
 TEST(FirmwareConfig, MissingJointNode) {
-  auto j = nlohmann::json::parse(default_text());
+  auto j = with_explicit_nodes();
   j["nodes"].erase(5);
   const auto r = fw::parse_config(j.dump(2), "f.json");
   ASSERT_FALSE(r.config);
@@ -200,7 +224,7 @@ TEST(FirmwareConfig, LimitsAndSigns) {
 }
 
 TEST(FirmwareConfig, PerNodeDeadline) {
-  auto j = nlohmann::json::parse(default_text());
+  auto j = with_explicit_nodes();
   j["nodes"][12]["deadline_ms"] = 12.5;
   auto r = fw::parse_config(j.dump(2), "f.json");
   ASSERT_TRUE(r.config) << r.error.message();
@@ -405,4 +429,37 @@ TEST(FirmwareConfig, CoreTunablesDefaultToTheCoresAndAreSettable) {
                                      0),
             0u)
       << rb.error.message();
+}
+
+// The bus topology has one source: without "nodes" the file's nodes are the protocol's
+// on default_bus_map(); written out explicitly they read back the same.
+TEST(FirmwareConfig, NodesDeriveFromTheDefaultBusMap) {
+  const auto d = fw::parse_config(default_text(), "default");
+  ASSERT_TRUE(d.config) << d.error.message();
+  const auto map = stride::drivers::default_bus_map();
+  ASSERT_EQ(d.config->nodes.size(), static_cast<std::size_t>(stride::drivers::proto::kNumNodes));
+  for (std::size_t k = 0; k < d.config->nodes.size(); ++k) {
+    const fw::NodeConfig& n = d.config->nodes[k];
+    EXPECT_EQ(n.id, stride::drivers::proto::kAllNodes[k]) << n.name;
+    EXPECT_EQ(static_cast<int>(n.bus), map.bus_of(n.id)) << n.name;
+  }
+  EXPECT_EQ(d.config->nodes[12].name, "imu");
+  EXPECT_EQ(d.config->nodes[13].name, "foot_left");
+  const auto e = fw::parse_config(with_explicit_nodes().dump(2), "explicit");
+  ASSERT_TRUE(e.config) << e.error.message();
+  ASSERT_EQ(e.config->nodes.size(), d.config->nodes.size());
+  for (std::size_t k = 0; k < d.config->nodes.size(); ++k) {
+    EXPECT_EQ(e.config->nodes[k].name, d.config->nodes[k].name);
+    EXPECT_EQ(e.config->nodes[k].id, d.config->nodes[k].id);
+    EXPECT_EQ(e.config->nodes[k].bus, d.config->nodes[k].bus);
+    EXPECT_EQ(e.config->nodes[k].index, d.config->nodes[k].index);
+    EXPECT_EQ(e.config->nodes[k].deadline_ns, d.config->nodes[k].deadline_ns);
+  }
+  EXPECT_EQ(e.config->limits.node_deadline_ns, d.config->limits.node_deadline_ns);
+  // Without nodes, the buses must be the map's.
+  auto three = nlohmann::json::parse(default_text());
+  three["buses"].erase(3);
+  const auto r = fw::parse_config(three.dump(2), "three");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.path, "/buses");
 }
