@@ -49,7 +49,8 @@ void read_bus_map(const jr::json& root, BusMap& out) {
     BusSpec& s = m.buses[b];
     const std::string name = jb.text("name", "can" + std::to_string(b));
     if (name.empty() || name.size() >= s.name.size())
-      jr::fail(p + "/name", "bad bus name \"" + name + "\" (1.." + std::to_string(s.name.size() - 1) + " characters)");
+      jr::fail(p + "/name",
+               "bad bus name \"" + name + "\" (1.." + std::to_string(s.name.size() - 1) + " characters)");
     std::copy(name.begin(), name.end(), s.name.begin());
     s.bitrate_bps = static_cast<std::uint32_t>(jb.integer("bitrate_bps", 1, 1000000, 1000000));
     s.data_bitrate_bps = static_cast<std::uint32_t>(jb.integer("data_bitrate_bps", 0, 0xFFFFFFFFll, 0));
@@ -69,7 +70,8 @@ void read_bus_map(const jr::json& root, BusMap& out) {
   }
   o.done();
   for (std::size_t i = 0; i < m.bus_of_node.size(); ++i)
-    if (m.bus_of_node[i] < 0) jr::fail("/buses", std::string("node ") + proto::node_name(proto::kAllNodes[i]) + " is on no bus");
+    if (m.bus_of_node[i] < 0)
+      jr::fail("/buses", std::string("node ") + proto::node_name(proto::kAllNodes[i]) + " is on no bus");
   out = m;
 }
 

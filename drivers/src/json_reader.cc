@@ -70,7 +70,8 @@ long long integer_at(const json& v, const std::string& ptr, long long lo, long l
     fail(ptr, "value " + v.dump() + " out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   const long long n = v.get<long long>();
   if (n < lo || n > hi)
-    fail(ptr, "value " + std::to_string(n) + " out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    fail(ptr, "value " + std::to_string(n) + " out of range [" + std::to_string(lo) + ", " +
+                  std::to_string(hi) + "]");
   return n;
 }
 
@@ -94,8 +95,8 @@ const json* Reader::get(const json& obj, const std::string& ptr, const char* key
   return &*it;
 }
 
-double Reader::number(const json& obj, const std::string& ptr, const char* key, double def, bool required, double lo,
-                      double hi) const {
+double Reader::number(const json& obj, const std::string& ptr, const char* key, double def, bool required,
+                      double lo, double hi) const {
   const json* v = get(obj, ptr, key, required);
   if (v == nullptr) return def;
   return jsonr::number_at(*v, ptr + "/" + key, lo, hi);
@@ -135,9 +136,12 @@ Object::Object(const json& j, std::string ptr, CommentKeys comments)
 std::string Object::escape(const std::string& key) {
   std::string e;
   for (char c : key) {
-    if (c == '~') e += "~0";
-    else if (c == '/') e += "~1";
-    else e += c;
+    if (c == '~')
+      e += "~0";
+    else if (c == '/')
+      e += "~1";
+    else
+      e += c;
   }
   return e;
 }
@@ -174,7 +178,8 @@ void Object::done() const {
     if (used_.count(it.key()) || is_comment(it.key())) continue;
     std::string known;
     for (const std::string& k : known_) known += (known.empty() ? "" : ", ") + k;
-    fail(ptr(it.key()), "unknown field \"" + it.key() + "\"" + (known.empty() ? "" : " (known: " + known + ")"));
+    fail(ptr(it.key()),
+         "unknown field \"" + it.key() + "\"" + (known.empty() ? "" : " (known: " + known + ")"));
   }
 }
 

@@ -9,8 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "stride/drivers/json_position.h"
 #include "stride/drivers/bus_map.h"
+#include "stride/drivers/json_position.h"
 #include "stride/drivers/json_reader.h"
 #include "stride/drivers/protocol.h"
 
@@ -58,22 +58,30 @@ using FC = FirmwareConfig;
 
 const Params<FC>& top_params() {
   static const Params<FC> t = {
-      jr::scaled<FC>("format_version", [](const FC&) { return 1.0; }, [](FC&, double) {}, 1, 1, true, "",
-                     "the file format's version").required(),
-      jr::scaled<FC>("period_ms", [](const FC& c) { return static_cast<double>(c.period_ns) / 1e6; },
-                     [](FC& c, double ms) { c.period_ns = static_cast<std::int64_t>(std::llround(ms * 1e6)); }, 0.25,
-                     20.0, false, "ms", "control period (2.5 = 400 Hz)")
+      jr::scaled<FC>(
+          "format_version", [](const FC&) { return 1.0; }, [](FC&, double) {}, 1, 1, true, "",
+          "the file format's version")
           .required(),
-      jr::number<FC>("v_des_mps", [](FC& c) -> auto& { return c.v_des_mps; }, -0.5, 1.5, "m/s",
-                     "default walking speed; within [v_des_min_mps, v_des_max_mps]")
+      jr::scaled<FC>(
+          "period_ms", [](const FC& c) { return static_cast<double>(c.period_ns) / 1e6; },
+          [](FC& c, double ms) { c.period_ns = static_cast<std::int64_t>(std::llround(ms * 1e6)); }, 0.25,
+          20.0, false, "ms", "control period (2.5 = 400 Hz)")
           .required(),
-      jr::number<FC>("v_des_min_mps", [](FC& c) -> auto& { return c.v_des_min_mps; }, -0.5, 1.5, "m/s",
-                     "operator set-points are clamped to [v_des_min_mps, v_des_max_mps]"),
-      jr::number<FC>("v_des_max_mps", [](FC& c) -> auto& { return c.v_des_max_mps; }, -0.5, 1.5, "m/s", ""),
-      jr::text<FC>("control_socket", [](FC& c) -> auto& { return c.control_socket; },
-                   "Unix datagram socket path (`@name` = abstract namespace)"),
-      jr::boolean<FC>("auto_stand", [](FC& c) -> auto& { return c.auto_stand; },
-                      "enable torque and stand as soon as preflight passes (false: wait for `stand`)"),
+      jr::number<FC>(
+          "v_des_mps", [](FC & c) -> auto& { return c.v_des_mps; }, -0.5, 1.5, "m/s",
+          "default walking speed; within [v_des_min_mps, v_des_max_mps]")
+          .required(),
+      jr::number<FC>(
+          "v_des_min_mps", [](FC & c) -> auto& { return c.v_des_min_mps; }, -0.5, 1.5, "m/s",
+          "operator set-points are clamped to [v_des_min_mps, v_des_max_mps]"),
+      jr::number<FC>(
+          "v_des_max_mps", [](FC & c) -> auto& { return c.v_des_max_mps; }, -0.5, 1.5, "m/s", ""),
+      jr::text<FC>(
+          "control_socket", [](FC & c) -> auto& { return c.control_socket; },
+          "Unix datagram socket path (`@name` = abstract namespace)"),
+      jr::boolean<FC>(
+          "auto_stand", [](FC & c) -> auto& { return c.auto_stand; },
+          "enable torque and stand as soon as preflight passes (false: wait for `stand`)"),
   };
   return t;
 }
@@ -81,45 +89,59 @@ const Params<FC>& top_params() {
 const Params<WalkConfig>& walk_params() {
   using W = WalkConfig;
   static const Params<W> t = {
-      jr::number<W>("min_double_support_s", [](W& k) -> auto& { return k.min_double_support_s; }, 0.0, 1.0, "s",
-                    "no lift-off sooner after touchdown"),
-      jr::number<W>("min_swing_s", [](W& k) -> auto& { return k.min_swing_s; }, 0.0, 1.0, "s",
-                    "no touchdown sooner after lift-off; below `max_swing_s`"),
-      jr::number<W>("min_planned_swing_s", [](W& k) -> auto& { return k.min_planned_swing_s; }, 0.0, 1.0, "s",
-                    "no lift-off while the single-support search of that cycle plans a shorter swing"),
-      jr::boolean<W>("abort_unclear_swing", [](W& k) -> auto& { return k.abort_unclear_swing; },
-                     "a lifted foot that never cleared `min_clearance_m`, still loaded, with its touchdown planned "
-                     "sooner than `min_planned_swing_s`: back to double support"),
-      jr::number<W>("latch_touchdown_x_s", [](W& k) -> auto& { return k.latch_touchdown_x_s; }, 0.0, 0.2, "s",
-                    "x_td held over the last this long of a swing (the foot's x on the analytic terminal controller)"),
-      jr::number<W>("liftoff_knee_rad", [](W& k) -> auto& { return k.liftoff_knee_rad; }, 0.0, 1.5, "rad",
-                    "double support: the trailing foot lifts off once its knee is straighter than this, whatever "
-                    "t_t* says; 0 = off"),
-      jr::number<W>("max_step_ahead_of_com_m", [](W& k) -> auto& { return k.max_step_ahead_of_com_m; }, 0.0, 2.0,
-                    "m",
-                    "the coordinator searches x_td only up to this far ahead of the CoM's predicted place at "
-                    "touchdown; 0 = off"),
-      jr::number<W>("reach_bound_max_v_des_mps", [](W& k) -> auto& { return k.reach_bound_max_v_des_mps; }, 0.0,
-                    5.0, "m/s", "`max_step_ahead_of_com_m` applies up to this commanded speed"),
-      jr::number<W>("attitude_priority_max_v_des_mps",
-                    [](W& k) -> auto& { return k.attitude_priority_max_v_des_mps; }, 0.0, 5.0, "m/s",
-                    "the low level's attitude priority applies up to this commanded speed"),
-      jr::number<W>("min_clearance_m", [](W& k) -> auto& { return k.min_clearance_m; }, 0.0, 0.2, "m",
-                    "the swing foot must have risen this high before a touchdown counts"),
-      jr::number<W>("max_swing_s", [](W& k) -> auto& { return k.max_swing_s; }, 0.1, 10.0, "s",
-                    "a longer swing is a controller fault"),
-      jr::number<W>("max_double_support_s", [](W& k) -> auto& { return k.max_double_support_s; }, 0.1, 10.0, "s",
-                    "a longer double support while walking is a controller fault"),
-      jr::number<W>("seek_ground_mps2", [](W& k) -> auto& { return k.seek_ground_mps2; }, 0.0, 50.0, "m/s^2",
-                    "extra downward swing acceleration once touchdown is overdue"),
-      jr::number<W>("stop_speed_mps", [](W& k) -> auto& { return k.stop_speed_mps; }, 0.0, 1.0, "m/s",
-                    "|CoM velocity| under which a stopping robot counts as stopped"),
-      jr::number<W>("v_des_ramp_mps2", [](W& k) -> auto& { return k.v_des_ramp_mps2; }, 0.0, 100.0, "m/s^2",
-                    "ramp of the commanded speed; 0 = switch the sagittal table at once"),
-      jr::choice<W>("planner", [](W& k) -> auto& { return k.planner; },
-                    {{"ics", WalkPlanner::kIcs}, {"dcm", WalkPlanner::kDcm}},
-                    "the step planner behind the gait's seam: the ICS coordinator on the walking tables, or the DCM "
-                    "planner (core/dcm)"),
+      jr::number<W>(
+          "min_double_support_s", [](W & k) -> auto& { return k.min_double_support_s; }, 0.0, 1.0, "s",
+          "no lift-off sooner after touchdown"),
+      jr::number<W>(
+          "min_swing_s", [](W & k) -> auto& { return k.min_swing_s; }, 0.0, 1.0, "s",
+          "no touchdown sooner after lift-off; below `max_swing_s`"),
+      jr::number<W>(
+          "min_planned_swing_s", [](W & k) -> auto& { return k.min_planned_swing_s; }, 0.0, 1.0, "s",
+          "no lift-off while the single-support search of that cycle plans a shorter swing"),
+      jr::boolean<W>(
+          "abort_unclear_swing", [](W & k) -> auto& { return k.abort_unclear_swing; },
+          "a lifted foot that never cleared `min_clearance_m`, still loaded, with its touchdown planned "
+          "sooner than `min_planned_swing_s`: back to double support"),
+      jr::number<W>(
+          "latch_touchdown_x_s", [](W & k) -> auto& { return k.latch_touchdown_x_s; }, 0.0, 0.2, "s",
+          "x_td held over the last this long of a swing (the foot's x on the analytic terminal controller)"),
+      jr::number<W>(
+          "liftoff_knee_rad", [](W & k) -> auto& { return k.liftoff_knee_rad; }, 0.0, 1.5, "rad",
+          "double support: the trailing foot lifts off once its knee is straighter than this, whatever "
+          "t_t* says; 0 = off"),
+      jr::number<W>(
+          "max_step_ahead_of_com_m", [](W & k) -> auto& { return k.max_step_ahead_of_com_m; }, 0.0, 2.0, "m",
+          "the coordinator searches x_td only up to this far ahead of the CoM's predicted place at "
+          "touchdown; 0 = off"),
+      jr::number<W>(
+          "reach_bound_max_v_des_mps", [](W & k) -> auto& { return k.reach_bound_max_v_des_mps; }, 0.0, 5.0,
+          "m/s", "`max_step_ahead_of_com_m` applies up to this commanded speed"),
+      jr::number<W>(
+          "attitude_priority_max_v_des_mps", [](W & k) -> auto& { return k.attitude_priority_max_v_des_mps; },
+          0.0, 5.0, "m/s", "the low level's attitude priority applies up to this commanded speed"),
+      jr::number<W>(
+          "min_clearance_m", [](W & k) -> auto& { return k.min_clearance_m; }, 0.0, 0.2, "m",
+          "the swing foot must have risen this high before a touchdown counts"),
+      jr::number<W>(
+          "max_swing_s", [](W & k) -> auto& { return k.max_swing_s; }, 0.1, 10.0, "s",
+          "a longer swing is a controller fault"),
+      jr::number<W>(
+          "max_double_support_s", [](W & k) -> auto& { return k.max_double_support_s; }, 0.1, 10.0, "s",
+          "a longer double support while walking is a controller fault"),
+      jr::number<W>(
+          "seek_ground_mps2", [](W & k) -> auto& { return k.seek_ground_mps2; }, 0.0, 50.0, "m/s^2",
+          "extra downward swing acceleration once touchdown is overdue"),
+      jr::number<W>(
+          "stop_speed_mps", [](W & k) -> auto& { return k.stop_speed_mps; }, 0.0, 1.0, "m/s",
+          "|CoM velocity| under which a stopping robot counts as stopped"),
+      jr::number<W>(
+          "v_des_ramp_mps2", [](W & k) -> auto& { return k.v_des_ramp_mps2; }, 0.0, 100.0, "m/s^2",
+          "ramp of the commanded speed; 0 = switch the sagittal table at once"),
+      jr::choice<W>(
+          "planner", [](W & k) -> auto& { return k.planner; },
+          {{"ics", WalkPlanner::kIcs}, {"dcm", WalkPlanner::kDcm}},
+          "the step planner behind the gait's seam: the ICS coordinator on the walking tables, or the DCM "
+          "planner (core/dcm)"),
   };
   return t;
 }
@@ -127,7 +149,8 @@ const Params<WalkConfig>& walk_params() {
 const Params<dcm::DcmConfig>& dcm_params() {
   using D = dcm::DcmConfig;
 #define STRIDE_DCM(key, lo, hi, unit, doc) \
-  jr::number<D>(#key, [](D& d) -> auto& { return d.key; }, lo, hi, unit, doc)
+  jr::number<D>(                           \
+      #key, [](D & d) -> auto& { return d.key; }, lo, hi, unit, doc)
   static const Params<D> t = {
       STRIDE_DCM(gravity_mps2, 1.0, 20.0, "m/s^2", "g (default tables/constants.h)"),
       STRIDE_DCM(lipm_height_m, 0.3, 2.0, "m", "LIPM height h (default tables/constants.h)"),
@@ -138,7 +161,8 @@ const Params<dcm::DcmConfig>& dcm_params() {
       STRIDE_DCM(double_support_s, 0.0, 2.0, "s", "nominal double support; min <= nominal <= max"),
       STRIDE_DCM(double_support_min_s, 0.0, 2.0, "s", "no lift-off sooner"),
       STRIDE_DCM(double_support_max_s, 0.0, 2.0, "s", "longest double support"),
-      STRIDE_DCM(double_support_dcm_tolerance_m, 0.0, 1.0, "m", "double support extended while the DCM is farther than this from its reference"),
+      STRIDE_DCM(double_support_dcm_tolerance_m, 0.0, 1.0, "m",
+                 "double support extended while the DCM is farther than this from its reference"),
       STRIDE_DCM(step_width_nominal_m, 0.0, 1.0, "m", "nominal step width (mirrored y of the next foot)"),
       STRIDE_DCM(step_length_min_m, -1.5, 1.5, "m", "box on the step's x"),
       STRIDE_DCM(step_length_max_m, -1.5, 1.5, "m", "not less than `step_length_min_m`"),
@@ -159,8 +183,9 @@ const Params<dcm::DcmConfig>& dcm_params() {
       STRIDE_DCM(swing_terminal_s, 0.0, 0.5, "s", "terminal swing below this time to touchdown"),
       STRIDE_DCM(transition_threshold_s, 0.0, 0.1, "s", "transition due at or below this time"),
       STRIDE_DCM(control_period_s, 0.0001, 0.1, "s", "the control period"),
-      jr::integer<D>("qp_max_iterations", [](D& d) -> auto& { return d.qp_max_iterations; }, 1, 1000, "",
-                     "active-set iterations of the QP"),
+      jr::integer<D>(
+          "qp_max_iterations", [](D & d) -> auto& { return d.qp_max_iterations; }, 1, 1000, "",
+          "active-set iterations of the QP"),
   };
 #undef STRIDE_DCM
   return t;
@@ -169,12 +194,18 @@ const Params<dcm::DcmConfig>& dcm_params() {
 const Params<EstimatorConfig>& estimator_params() {
   using E = EstimatorConfig;
 #define STRIDE_EST(key, lo, hi, unit, doc) \
-  jr::number<E>(#key, [](E& e) -> auto& { return e.key; }, lo, hi, unit, doc)
-#define STRIDE_ESTB(key, doc) jr::boolean<E>(#key, [](E& e) -> auto& { return e.key; }, doc)
+  jr::number<E>(                           \
+      #key, [](E & e) -> auto& { return e.key; }, lo, hi, unit, doc)
+#define STRIDE_ESTB(key, doc) \
+  jr::boolean<E>(             \
+      #key, [](E & e) -> auto& { return e.key; }, doc)
   static const Params<E> t = {
       STRIDE_EST(contact_on_N, 1.0, 2000.0, "N", "contact when fz rises above this"),
-      STRIDE_EST(contact_off_N, 0.0, 2000.0, "N", "no contact when fz falls below this; below `contact_on_N`"),
-      STRIDE_ESTB(debounce_contact, "touchdown once the integral of (fz - contact_on_N) reaches `contact_on_impulse_Ns`, lift-off once fz < contact_off_N for `contact_off_hold_s`"),
+      STRIDE_EST(contact_off_N, 0.0, 2000.0, "N",
+                 "no contact when fz falls below this; below `contact_on_N`"),
+      STRIDE_ESTB(debounce_contact,
+                  "touchdown once the integral of (fz - contact_on_N) reaches `contact_on_impulse_Ns`, "
+                  "lift-off once fz < contact_off_N for `contact_off_hold_s`"),
       STRIDE_EST(contact_on_impulse_Ns, 0.0, 100.0, "N s", ""),
       STRIDE_EST(contact_off_hold_s, 0.0, 0.5, "s", ""),
       STRIDE_ESTB(filter_joint_vel, "per-joint Kalman filter on angle and velocity"),
@@ -185,10 +216,13 @@ const Params<EstimatorConfig>& estimator_params() {
       STRIDE_EST(acc_sigma_mps2, 1e-4, 100.0, "m/s^2", "process: accelerometer noise and bias, 1 sigma"),
       STRIDE_EST(foot_pos_sigma_m, 1e-6, 1.0, "m", "a contact foot's kinematic torso position, 1 sigma"),
       STRIDE_EST(foot_vel_sigma_mps, 1e-6, 10.0, "m/s", "a contact foot's kinematic torso velocity, 1 sigma"),
-      STRIDE_EST(contact_full_N, 0.0, 5000.0, "N", "the force weight ramps 0..1 over contact_off_N..this; above `contact_off_N`"),
-      STRIDE_EST(slip_vel_mps, 1e-3, 10.0, "m/s", "a foot whose velocity innovation exceeds this is down-weighted"),
-      jr::vector<E>("p_T_imu_m", [](E& e) -> auto& { return e.p_T_imu_m; }, -1.0, 1.0, "m",
-                    "IMU position on the torso, torso frame"),
+      STRIDE_EST(contact_full_N, 0.0, 5000.0, "N",
+                 "the force weight ramps 0..1 over contact_off_N..this; above `contact_off_N`"),
+      STRIDE_EST(slip_vel_mps, 1e-3, 10.0, "m/s",
+                 "a foot whose velocity innovation exceeds this is down-weighted"),
+      jr::vector<E>(
+          "p_T_imu_m", [](E & e) -> auto& { return e.p_T_imu_m; }, -1.0, 1.0, "m",
+          "IMU position on the torso, torso frame"),
       STRIDE_ESTB(estimate_tilt_bias, "AHRS tilt bias averaged while still"),
       STRIDE_EST(still_rate_radps, 1e-4, 10.0, "rad/s", "still: |omega| below this"),
       STRIDE_EST(still_acc_tol_mps2, 1e-3, 10.0, "m/s^2", "still: | |f| - g | below this"),
@@ -203,20 +237,27 @@ const Params<EstimatorConfig>& estimator_params() {
 
 const Params<LowLevelConfig>& lowlevel_params() {
   using L = LowLevelConfig;
-#define STRIDE_LL(key, lo, hi, unit, doc) jr::number<L>(#key, [](L& l) -> auto& { return l.key; }, lo, hi, unit, doc)
+#define STRIDE_LL(key, lo, hi, unit, doc) \
+  jr::number<L>(                          \
+      #key, [](L & l) -> auto& { return l.key; }, lo, hi, unit, doc)
 #define STRIDE_LLW(key, lo, hi, unit, doc) \
-  jr::number<L>("weights_" #key, [](L& l) -> auto& { return l.weights.key; }, lo, hi, unit, doc)
+  jr::number<L>(                           \
+      "weights_" #key, [](L & l) -> auto& { return l.weights.key; }, lo, hi, unit, doc)
 #define STRIDE_LLD(key, lo, hi, unit, doc) \
-  jr::number<L>(#key, [](L& l) -> auto& { return l.distribution.key; }, lo, hi, unit, doc)
+  jr::number<L>(                           \
+      #key, [](L & l) -> auto& { return l.distribution.key; }, lo, hi, unit, doc)
   static const Params<L> t = {
-      jr::boolean<L>("swing_ankle_hold", [](L& l) -> auto& { return l.swing_ankle_hold; },
-                     "real ankles: a foot off contact has its roll and pitch drives PD-held to keep the sole level "
-                     "in Ground (off: those drives get 0 off contact)"),
+      jr::boolean<L>(
+          "swing_ankle_hold", [](L & l) -> auto& { return l.swing_ankle_hold; },
+          "real ankles: a foot off contact has its roll and pitch drives PD-held to keep the sole level "
+          "in Ground (off: those drives get 0 off contact)"),
       STRIDE_LL(swing_ankle_kp_Nm_per_rad, 0.0, 1.0e4, "N m/rad", "held swing ankle's stiffness"),
       STRIDE_LL(swing_ankle_kd_Nms_per_rad, 0.0, 1.0e3, "N m s/rad", "held swing ankle's damping"),
       STRIDE_LL(swing_ankle_tau_max_Nm, 0.0, stride::core::model::kFootTorqueLimit_Nm, "N m",
                 "|tau| of a held swing ankle"),
-      STRIDE_LLD(cop_margin, 0.05, 1.0, "", "the fraction of the sole's CoP limits the force distribution and the stance-foot clamp use"),
+      STRIDE_LLD(
+          cop_margin, 0.05, 1.0, "",
+          "the fraction of the sole's CoP limits the force distribution and the stance-foot clamp use"),
       STRIDE_LL(height_m, 0.3, 2.0, "m", "CoM height above the stance foot"),
       STRIDE_LL(kp_height_1ps2, 0.0, 1e4, "1/s^2", "CoM height PD"),
       STRIDE_LL(kd_height_1ps, 0.0, 1e3, "1/s", "CoM height PD"),
@@ -227,11 +268,15 @@ const Params<LowLevelConfig>& lowlevel_params() {
       STRIDE_LL(kd_torso_accel_1ps, 0.0, 1e3, "1/s", "torso angular-acceleration target of the DBFC row"),
       STRIDE_LL(ki_swing_1ps, 0.0, 1e3, "1/s", "swing integrator gain (eq. 41)"),
       STRIDE_LL(swing_int_limit_mps2, 0.0, 1e3, "m/s^2", "clamp of the swing integrator state"),
-      jr::boolean<L>("hold_unlifted_feet", [](L& l) -> auto& { return l.hold_unlifted_feet; },
-                     "a foot becomes a swing foot only when the high level lifts it (false: the estimator's contact "
-                     "alone decides)"),
-      STRIDE_LL(held_limit_scale, 0.0, 1.0, "", "friction and CoP limits of a held foot, as a fraction of the normal ones"),
-      STRIDE_LL(attitude_priority, 0.0, 1.0, "", "single support, stance wrench on the CoP limits: 0 = keep the demanded force, 1 = attitude first"),
+      jr::boolean<L>(
+          "hold_unlifted_feet", [](L & l) -> auto& { return l.hold_unlifted_feet; },
+          "a foot becomes a swing foot only when the high level lifts it (false: the estimator's contact "
+          "alone decides)"),
+      STRIDE_LL(held_limit_scale, 0.0, 1.0, "",
+                "friction and CoP limits of a held foot, as a fraction of the normal ones"),
+      STRIDE_LL(
+          attitude_priority, 0.0, 1.0, "",
+          "single support, stance wrench on the CoP limits: 0 = keep the demanded force, 1 = attitude first"),
       STRIDE_LLW(base, 0.0, 1e12, "", "DBFC weight: unactuated base rows"),
       STRIDE_LLW(stance, 0.0, 1e12, "", "DBFC weight: stance foot acceleration"),
       STRIDE_LLW(swing, 0.0, 1e12, "", "DBFC weight: swing foot acceleration"),
@@ -251,7 +296,8 @@ const Params<LowLevelConfig>& lowlevel_params() {
       STRIDE_LLD(eps_split_1pN, 0.0, 1e3, "1/N", "regularisation of the vertical split"),
       STRIDE_LLD(k_eq_force_1pN, 0.0, 1e12, "1/N", "equality penalty on the force rows"),
       STRIDE_LLD(k_eq_moment_1pNm2, 0.0, 1e12, "1/(N m^2)", "equality penalty on the moment rows"),
-      STRIDE_LLD(infeasible_tol_N, 0.0, 1e3, "N", "equality residual above which the distribution is infeasible"),
+      STRIDE_LLD(infeasible_tol_N, 0.0, 1e3, "N",
+                 "equality residual above which the distribution is infeasible"),
   };
 #undef STRIDE_LL
 #undef STRIDE_LLW
@@ -263,47 +309,79 @@ using CC = pol::CoordinatorConfig;
 
 const Params<CC>& coordinator_params() {
 #define STRIDE_CO(key, field, lo, hi, unit, doc) \
-  jr::number<CC>(key, [](CC& c) -> auto& { return c.field; }, lo, hi, unit, doc)
-#define STRIDE_COI(key, field, lo, hi, doc) jr::integer<CC>(key, [](CC& c) -> auto& { return c.field; }, lo, hi, "", doc)
-#define STRIDE_COB(key, field, doc) jr::boolean<CC>(key, [](CC& c) -> auto& { return c.field; }, doc)
+  jr::number<CC>(                                \
+      key, [](CC & c) -> auto& { return c.field; }, lo, hi, unit, doc)
+#define STRIDE_COI(key, field, lo, hi, doc) \
+  jr::integer<CC>(                          \
+      key, [](CC & c) -> auto& { return c.field; }, lo, hi, "", doc)
+#define STRIDE_COB(key, field, doc) \
+  jr::boolean<CC>(                  \
+      key, [](CC & c) -> auto& { return c.field; }, doc)
   static const Params<CC> t = {
       STRIDE_CO("mass_kg", mass_kg, 1.0, 500.0, "kg", "model mass (default tables/constants.h)"),
       STRIDE_CO("lipm_height_m", lipm_height_m, 0.3, 2.0, "m", "LIPM height (default tables/constants.h)"),
       STRIDE_CO("omega_sq_1ps2", omega_sq_1ps2, 0.1, 1000.0, "1/s^2", "g / h (default tables/constants.h)"),
       STRIDE_CO("transition_threshold_s", transition_threshold_s, 0.0, 0.1, "s",
                 "transition due when the chosen t_td / t_t is at or below this"),
-      jr::choice<CC>("search", [](CC& c) -> auto& { return c.search; },
-                     {{"table_scan", CC::Search::kTableScan}, {"fits", CC::Search::kFits}},
-                     "single-support search: the exact scan of the summed full tables, or the paper's fits"),
-      jr::choice<CC>("refine_mode", [](CC& c) -> auto& { return c.refine.mode; },
-                     {{"parabolic", CC::Refinement::Mode::kParabolic}, {"subsample", CC::Refinement::Mode::kSubsample}},
-                     "refinement of the sampled minimum in t"),
-      STRIDE_CO("refine_accept", refine.accept, 0.0, 1e3, "value", "a refined t is kept only this much above the best sample"),
-      STRIDE_COI("refine_subdivisions", refine.subdivisions, 1, 1000, "subsample refinement: sub-samples on each side"),
-      STRIDE_CO("terminal_start_s", terminal_swing.start_s, 0.0, 1.0, "s", "below this time to touchdown the swing axes use the analytic controller"),
-      jr::vector<CC>("terminal_effort_weight", [](CC& c) -> auto& { return c.terminal_swing.effort_weight; }, 0.0, 1e6, "value/(m/s^2)^2 s",
-                     "analytic swing: effort weights (x y z), the swing tables' w_acc"),
-      jr::vector<CC>("terminal_touchdown_velocity_weight", [](CC& c) -> auto& { return c.terminal_swing.touchdown_velocity_weight; },
-                     -1.0, 1e9, "value/(m/s)^2", "analytic swing: touchdown-velocity cost (x y z); < 0: a hard constraint"),
-      jr::vector<CC>("terminal_touchdown_velocity_mps", [](CC& c) -> auto& { return c.terminal_swing.touchdown_velocity_mps; },
-                     -10.0, 10.0, "m/s", "analytic swing: foot velocity aimed for at touchdown (x y z)"),
-      STRIDE_COB("terminal_free_touchdown_velocity_x", terminal_swing.free_touchdown_velocity[0], "analytic swing, x: touchdown velocity left free"),
-      STRIDE_COB("terminal_free_touchdown_velocity_y", terminal_swing.free_touchdown_velocity[1], "analytic swing, y: touchdown velocity left free"),
-      STRIDE_COB("terminal_free_touchdown_velocity_z", terminal_swing.free_touchdown_velocity[2], "analytic swing, z: touchdown velocity left free"),
-      STRIDE_CO("terminal_value_cap", terminal_swing.value_cap, -1e9, 1e9, "value", "cap of the analytic value (the swing tables' fall value); <= 0: none"),
-      STRIDE_CO("terminal_min_horizon_s", terminal_swing.min_horizon_s, 1e-6, 1.0, "s", "shortest horizon the analytic controller divides by"),
-      STRIDE_CO("scan_terminal_step_s", scan.terminal_step_s, -1.0, 1.0, "s", "table scan: extra t_td samples in the terminal region at this spacing; <= 0: only the table nodes"),
+      jr::choice<CC>(
+          "search", [](CC & c) -> auto& { return c.search; },
+          {{"table_scan", CC::Search::kTableScan}, {"fits", CC::Search::kFits}},
+          "single-support search: the exact scan of the summed full tables, or the paper's fits"),
+      jr::choice<CC>(
+          "refine_mode", [](CC & c) -> auto& { return c.refine.mode; },
+          {{"parabolic", CC::Refinement::Mode::kParabolic}, {"subsample", CC::Refinement::Mode::kSubsample}},
+          "refinement of the sampled minimum in t"),
+      STRIDE_CO("refine_accept", refine.accept, 0.0, 1e3, "value",
+                "a refined t is kept only this much above the best sample"),
+      STRIDE_COI("refine_subdivisions", refine.subdivisions, 1, 1000,
+                 "subsample refinement: sub-samples on each side"),
+      STRIDE_CO("terminal_start_s", terminal_swing.start_s, 0.0, 1.0, "s",
+                "below this time to touchdown the swing axes use the analytic controller"),
+      jr::vector<CC>(
+          "terminal_effort_weight", [](CC & c) -> auto& { return c.terminal_swing.effort_weight; }, 0.0, 1e6,
+          "value/(m/s^2)^2 s", "analytic swing: effort weights (x y z), the swing tables' w_acc"),
+      jr::vector<CC>(
+          "terminal_touchdown_velocity_weight",
+          [](CC & c) -> auto& { return c.terminal_swing.touchdown_velocity_weight; }, -1.0, 1e9,
+          "value/(m/s)^2", "analytic swing: touchdown-velocity cost (x y z); < 0: a hard constraint"),
+      jr::vector<CC>(
+          "terminal_touchdown_velocity_mps",
+          [](CC & c) -> auto& { return c.terminal_swing.touchdown_velocity_mps; }, -10.0, 10.0, "m/s",
+          "analytic swing: foot velocity aimed for at touchdown (x y z)"),
+      STRIDE_COB("terminal_free_touchdown_velocity_x", terminal_swing.free_touchdown_velocity[0],
+                 "analytic swing, x: touchdown velocity left free"),
+      STRIDE_COB("terminal_free_touchdown_velocity_y", terminal_swing.free_touchdown_velocity[1],
+                 "analytic swing, y: touchdown velocity left free"),
+      STRIDE_COB("terminal_free_touchdown_velocity_z", terminal_swing.free_touchdown_velocity[2],
+                 "analytic swing, z: touchdown velocity left free"),
+      STRIDE_CO("terminal_value_cap", terminal_swing.value_cap, -1e9, 1e9, "value",
+                "cap of the analytic value (the swing tables' fall value); <= 0: none"),
+      STRIDE_CO("terminal_min_horizon_s", terminal_swing.min_horizon_s, 1e-6, 1.0, "s",
+                "shortest horizon the analytic controller divides by"),
+      STRIDE_CO("scan_terminal_step_s", scan.terminal_step_s, -1.0, 1.0, "s",
+                "table scan: extra t_td samples in the terminal region at this spacing; <= 0: only the table "
+                "nodes"),
       STRIDE_COB("scan_refine", scan.refine, "table scan: refine t_td* between table layers"),
-      STRIDE_COB("scan_prefetch", scan.prefetch, "table scan: prefetch the rows it will read (results identical)"),
-      STRIDE_CO("scan_reach_penalty", scan.reach_penalty, 0.0, 1e9, "value", "table scan: added to a touchdown place beyond the reach bound"),
-      STRIDE_COI("fits_num_td_samples", fits.num_td_samples, 0, 10000, "fits: t_td samples of the coarse search; 0 = the stance fit's grid"),
-      STRIDE_COI("fits_polish_iterations", fits.polish_iterations, 0, 1000, "fits: pattern-search iterations on the full tables; 0 = off"),
-      STRIDE_COB("fits_node_scan", fits.node_scan, "fits: evaluate every x_td and y_td node before the polish"),
-      STRIDE_CO("fits_polish_initial_step", fits.polish_initial_step, 0.0, 1000.0, "grid steps", "fits: first pattern-search step"),
-      STRIDE_COI("fits_num_candidates", fits.num_candidates, 1, 100, "fits: local minima re-ranked on the full tables; 1 = off"),
-      STRIDE_COI("fits_candidate_polish_iterations", fits.candidate_polish_iterations, 0, 1000, "fits: polish iterations per candidate"),
-      STRIDE_COI("fits_true_scan_stride", fits.true_scan_stride, 0, 10000, "fits: full tables at every n-th t_td sample when re-ranking; 0 = off"),
-      STRIDE_COI("double_support_num_samples", double_support.num_samples, 0, 10000, "double support: t_t samples; 0 = 4 per grid step"),
+      STRIDE_COB("scan_prefetch", scan.prefetch,
+                 "table scan: prefetch the rows it will read (results identical)"),
+      STRIDE_CO("scan_reach_penalty", scan.reach_penalty, 0.0, 1e9, "value",
+                "table scan: added to a touchdown place beyond the reach bound"),
+      STRIDE_COI("fits_num_td_samples", fits.num_td_samples, 0, 10000,
+                 "fits: t_td samples of the coarse search; 0 = the stance fit's grid"),
+      STRIDE_COI("fits_polish_iterations", fits.polish_iterations, 0, 1000,
+                 "fits: pattern-search iterations on the full tables; 0 = off"),
+      STRIDE_COB("fits_node_scan", fits.node_scan,
+                 "fits: evaluate every x_td and y_td node before the polish"),
+      STRIDE_CO("fits_polish_initial_step", fits.polish_initial_step, 0.0, 1000.0, "grid steps",
+                "fits: first pattern-search step"),
+      STRIDE_COI("fits_num_candidates", fits.num_candidates, 1, 100,
+                 "fits: local minima re-ranked on the full tables; 1 = off"),
+      STRIDE_COI("fits_candidate_polish_iterations", fits.candidate_polish_iterations, 0, 1000,
+                 "fits: polish iterations per candidate"),
+      STRIDE_COI("fits_true_scan_stride", fits.true_scan_stride, 0, 10000,
+                 "fits: full tables at every n-th t_td sample when re-ranking; 0 = off"),
+      STRIDE_COI("double_support_num_samples", double_support.num_samples, 0, 10000,
+                 "double support: t_t samples; 0 = 4 per grid step"),
   };
 #undef STRIDE_CO
 #undef STRIDE_COI
@@ -314,51 +392,74 @@ const Params<CC>& coordinator_params() {
 const Params<StandingConfig>& standing_params() {
   using S = StandingConfig;
   static const Params<S> t = {
-      jr::number<S>("mass_kg", [](S& s) -> auto& { return s.mass_kg; }, 1.0, 500.0, "kg", "model mass (default tables/constants.h)"),
-      jr::number<S>("lipm_height_m", [](S& s) -> auto& { return s.lipm_height_m; }, 0.3, 2.0, "m", "LIPM height (default tables/constants.h)"),
-      jr::number<S>("omega_sq_1ps2", [](S& s) -> auto& { return s.omega_sq_1ps2; }, 0.1, 1000.0, "1/s^2", "g / h (default tables/constants.h)"),
+      jr::number<S>(
+          "mass_kg", [](S & s) -> auto& { return s.mass_kg; }, 1.0, 500.0, "kg",
+          "model mass (default tables/constants.h)"),
+      jr::number<S>(
+          "lipm_height_m", [](S & s) -> auto& { return s.lipm_height_m; }, 0.3, 2.0, "m",
+          "LIPM height (default tables/constants.h)"),
+      jr::number<S>(
+          "omega_sq_1ps2", [](S & s) -> auto& { return s.omega_sq_1ps2; }, 0.1, 1000.0, "1/s^2",
+          "g / h (default tables/constants.h)"),
   };
   return t;
 }
 
 const Params<FC>& rt_params() {
   static const Params<FC> t = {
-      jr::integer<FC>("priority", [](FC& c) -> auto& { return c.rt.priority; }, 1, 99, "", "SCHED_FIFO priority").required(),
-      jr::integer<FC>("cpu", [](FC& c) -> auto& { return c.rt.cpu; }, -1, 1023, "", "CPU to pin the RT thread to; -1 = no affinity"),
-      jr::boolean<FC>("lock_memory", [](FC& c) -> auto& { return c.rt.lock_memory; }, "mlockall(MCL_CURRENT | MCL_FUTURE)"),
-      jr::scaled<FC>("stack_prefault_kib", [](const FC& c) { return c.rt.stack_prefault_bytes / 1024.0; },
-                     [](FC& c, double k) { c.rt.stack_prefault_bytes = static_cast<std::uint32_t>(k * 1024); }, 0, 65536,
-                     true, "KiB", "stack prefaulted before the loop"),
-      jr::boolean<FC>("require_rt", [](FC& c) -> auto& { return c.rt.require_rt; },
-                      "true: refuse to run when RT setup fails; false: a warning, the firmware runs degraded"),
-      jr::integer<FC>("warm_lead_us", [](FC& c) -> auto& { return c.rt.warm_lead_us; }, 0, 2000, "us",
-                      "the loop wakes this long before each period and the active controller warms its caches "
-                      "(`ModeController::warm`), then it spins to the period; under half the period; 0 = off"),
+      jr::integer<FC>(
+          "priority", [](FC & c) -> auto& { return c.rt.priority; }, 1, 99, "", "SCHED_FIFO priority")
+          .required(),
+      jr::integer<FC>(
+          "cpu", [](FC & c) -> auto& { return c.rt.cpu; }, -1, 1023, "",
+          "CPU to pin the RT thread to; -1 = no affinity"),
+      jr::boolean<FC>(
+          "lock_memory", [](FC & c) -> auto& { return c.rt.lock_memory; },
+          "mlockall(MCL_CURRENT | MCL_FUTURE)"),
+      jr::scaled<FC>(
+          "stack_prefault_kib", [](const FC& c) { return c.rt.stack_prefault_bytes / 1024.0; },
+          [](FC& c, double k) { c.rt.stack_prefault_bytes = static_cast<std::uint32_t>(k * 1024); }, 0, 65536,
+          true, "KiB", "stack prefaulted before the loop"),
+      jr::boolean<FC>(
+          "require_rt", [](FC & c) -> auto& { return c.rt.require_rt; },
+          "true: refuse to run when RT setup fails; false: a warning, the firmware runs degraded"),
+      jr::integer<FC>(
+          "warm_lead_us", [](FC & c) -> auto& { return c.rt.warm_lead_us; }, 0, 2000, "us",
+          "the loop wakes this long before each period and the active controller warms its caches "
+          "(`ModeController::warm`), then it spins to the period; under half the period; 0 = off"),
   };
   return t;
 }
 
 const Params<FC>& log_params() {
   static const Params<FC> t = {
-      jr::text<FC>("path", [](FC& c) -> auto& { return c.log_path; }, "log file").required(),
-      jr::integer<FC>("ring_records", [](FC& c) -> auto& { return c.log_ring_records; }, 64, 1 << 20, "",
-                      "log ring size (a power of two)"),
+      jr::text<FC>(
+          "path", [](FC & c) -> auto& { return c.log_path; }, "log file")
+          .required(),
+      jr::integer<FC>(
+          "ring_records", [](FC & c) -> auto& { return c.log_ring_records; }, 64, 1 << 20, "",
+          "log ring size (a power of two)"),
   };
   return t;
 }
 
 const Params<FC>& supervisor_params() {
 #define STRIDE_SV(key, lo, hi, unit, doc) \
-  jr::number<FC>(#key, [](FC& c) -> auto& { return c.limits.key; }, lo, hi, unit, doc)
+  jr::number<FC>(                         \
+      #key, [](FC & c) -> auto& { return c.limits.key; }, lo, hi, unit, doc)
   static const Params<FC> t = {
-      jr::scaled<FC>("node_deadline_ms", [](const FC& c) { return static_cast<double>(c.limits.node_deadline_ns[0]) / 1e6; },
-                     [](FC& c, double ms) {
-                       for (auto& d : c.limits.node_deadline_ns) d = static_cast<std::int64_t>(ms * 1e6);
-                     },
-                     0.1, 1000.0, false, "ms", "default data deadline of every node (`hold_cycles` and `nodes[].deadline_ms` override it)")
+      jr::scaled<FC>(
+          "node_deadline_ms",
+          [](const FC& c) { return static_cast<double>(c.limits.node_deadline_ns[0]) / 1e6; },
+          [](FC& c, double ms) {
+            for (auto& d : c.limits.node_deadline_ns) d = static_cast<std::int64_t>(ms * 1e6);
+          },
+          0.1, 1000.0, false, "ms",
+          "default data deadline of every node (`hold_cycles` and `nodes[].deadline_ms` override it)")
           .required(),
-      jr::integer<FC>("max_consecutive_overruns", [](FC& c) -> auto& { return c.limits.max_consecutive_overruns; }, 1,
-                      1000, "", "this many overruns in a row trip")
+      jr::integer<FC>(
+          "max_consecutive_overruns", [](FC & c) -> auto& { return c.limits.max_consecutive_overruns; }, 1,
+          1000, "", "this many overruns in a row trip")
           .required(),
       STRIDE_SV(tau_cmd_trip_factor, 1.0, 10.0, "", "a command beyond this times the joint's tau_max trips"),
       STRIDE_SV(gyro_max_radps, 0.1, 1000.0, "rad/s", "IMU rate range, per axis"),
@@ -367,19 +468,28 @@ const Params<FC>& supervisor_params() {
       STRIDE_SV(foot_force_min_N, -1e4, 0.0, "N", "below this the foot sensor is implausible"),
       STRIDE_SV(foot_force_max_N, 1.0, 1e5, "N", "above this the foot sensor is implausible"),
       STRIDE_SV(tilt_max_rad, 0.01, M_PI, "rad", "torso tilt from upright that means a fall"),
-      jr::number<FC>("safe_stop_ramp_s", [](FC& c) -> auto& { return c.safe_stop_ramp_s; }, 0.0, 10.0, "s",
-                     "torque ramp-down time in safe stop"),
-      jr::number<FC>("preflight_s", [](FC& c) -> auto& { return c.preflight_s; }, 0.0, 10.0, "s",
-                     "preflight must pass continuously this long"),
-      jr::number<FC>("preflight_timeout_s", [](FC& c) -> auto& { return c.preflight_timeout_s; }, 0.1, 600.0, "s",
-                     "preflight failing this long: stays refused, logs why"),
-      jr::scaled<FC>("heartbeat_timeout_ms", [](const FC& c) { return static_cast<double>(c.limits.heartbeat_timeout_ns) / 1e6; },
-                     [](FC& c, double ms) { c.limits.heartbeat_timeout_ns = static_cast<std::int64_t>(ms * 1e6); }, 1.0,
-                     10000.0, false, "ms", "preflight: every node's heartbeat younger than this", 250.0),
-      STRIDE_SV(foot_force_step_max_N, 1.0, 1e5, "N", "a foot force stepping by more is rejected until confirmed"),
-      STRIDE_SV(joint_jump_margin_rad, 0.0, 1.0, "rad", "added to qd_max_radps x dt before a joint sample is a jump"),
-      jr::integer<FC>("drive_cmd_timeout_syncs", [](FC& c) -> auto& { return c.drive_cmd_timeout_syncs; }, 1, 40, "SYNCs",
-                      "a drive holds its last command this many SYNCs without a fresh one, then damps and sends EMCY"),
+      jr::number<FC>(
+          "safe_stop_ramp_s", [](FC & c) -> auto& { return c.safe_stop_ramp_s; }, 0.0, 10.0, "s",
+          "torque ramp-down time in safe stop"),
+      jr::number<FC>(
+          "preflight_s", [](FC & c) -> auto& { return c.preflight_s; }, 0.0, 10.0, "s",
+          "preflight must pass continuously this long"),
+      jr::number<FC>(
+          "preflight_timeout_s", [](FC & c) -> auto& { return c.preflight_timeout_s; }, 0.1, 600.0, "s",
+          "preflight failing this long: stays refused, logs why"),
+      jr::scaled<FC>(
+          "heartbeat_timeout_ms",
+          [](const FC& c) { return static_cast<double>(c.limits.heartbeat_timeout_ns) / 1e6; },
+          [](FC& c, double ms) { c.limits.heartbeat_timeout_ns = static_cast<std::int64_t>(ms * 1e6); }, 1.0,
+          10000.0, false, "ms", "preflight: every node's heartbeat younger than this", 250.0),
+      STRIDE_SV(foot_force_step_max_N, 1.0, 1e5, "N",
+                "a foot force stepping by more is rejected until confirmed"),
+      STRIDE_SV(joint_jump_margin_rad, 0.0, 1.0, "rad",
+                "added to qd_max_radps x dt before a joint sample is a jump"),
+      jr::integer<FC>(
+          "drive_cmd_timeout_syncs", [](FC & c) -> auto& { return c.drive_cmd_timeout_syncs; }, 1, 40,
+          "SYNCs",
+          "a drive holds its last command this many SYNCs without a fresh one, then damps and sends EMCY"),
   };
 #undef STRIDE_SV
   return t;
@@ -388,17 +498,41 @@ const Params<FC>& supervisor_params() {
 const Params<JointConfig>& joint_params() {
   using J = JointConfig;
   static const Params<J> t = {
-      jr::number<J>("offset_rad", [](J& j) -> auto& { return j.offset_rad; }, -M_PI, M_PI, "rad", "calibration: q = sign * (raw - offset)"),
-      jr::number<J>("sign", [](J& j) -> auto& { return j.sign; }, -1.0, 1.0, "", "+1 or -1; the command sent is sign * tau"),
-      jr::number<J>("q_min_rad", [](J& j) -> auto& { return j.limits.q_min_rad; }, -2 * M_PI, 2 * M_PI, "rad", "joint limit").required(),
-      jr::number<J>("q_max_rad", [](J& j) -> auto& { return j.limits.q_max_rad; }, -2 * M_PI, 2 * M_PI, "rad", "joint limit, above `q_min_rad`").required(),
-      jr::number<J>("qd_max_radps", [](J& j) -> auto& { return j.limits.qd_max_radps; }, 0.01, 1000.0, "rad/s", "|qd| above this is implausible").required(),
-      jr::number<J>("tau_max_Nm", [](J& j) -> auto& { return j.limits.tau_max_Nm; }, 0.01, 1.0e4, "N m", "|measured torque| above this trips").required(),
-      jr::number<J>("tau_cmd_max_Nm", [](J& j) -> auto& { return j.tau_cmd_max_Nm; }, 0.0, 1.0e4, "N m", "commands are clamped to this; at most `tau_max_Nm`")
+      jr::number<J>(
+          "offset_rad", [](J & j) -> auto& { return j.offset_rad; }, -M_PI, M_PI, "rad",
+          "calibration: q = sign * (raw - offset)"),
+      jr::number<J>(
+          "sign", [](J & j) -> auto& { return j.sign; }, -1.0, 1.0, "",
+          "+1 or -1; the command sent is sign * tau"),
+      jr::number<J>(
+          "q_min_rad", [](J & j) -> auto& { return j.limits.q_min_rad; }, -2 * M_PI, 2 * M_PI, "rad",
+          "joint limit")
+          .required(),
+      jr::number<J>(
+          "q_max_rad", [](J & j) -> auto& { return j.limits.q_max_rad; }, -2 * M_PI, 2 * M_PI, "rad",
+          "joint limit, above `q_min_rad`")
+          .required(),
+      jr::number<J>(
+          "qd_max_radps", [](J & j) -> auto& { return j.limits.qd_max_radps; }, 0.01, 1000.0, "rad/s",
+          "|qd| above this is implausible")
+          .required(),
+      jr::number<J>(
+          "tau_max_Nm", [](J & j) -> auto& { return j.limits.tau_max_Nm; }, 0.01, 1.0e4, "N m",
+          "|measured torque| above this trips")
+          .required(),
+      jr::number<J>(
+          "tau_cmd_max_Nm", [](J & j) -> auto& { return j.tau_cmd_max_Nm; }, 0.0, 1.0e4, "N m",
+          "commands are clamped to this; at most `tau_max_Nm`")
           .default_is("`tau_max_Nm`"),
-      jr::number<J>("stand_kp_Nm_per_rad", [](J& j) -> auto& { return j.stand_kp_Nm_per_rad; }, 0.0, 1.0e5, "N m/rad", "posture-hold stiffness (the stand adapter)"),
-      jr::number<J>("stand_kd_Nms_per_rad", [](J& j) -> auto& { return j.stand_kd_Nms_per_rad; }, 0.0, 1.0e4, "N m s/rad", "posture-hold damping"),
-      jr::number<J>("safe_kd_Nms_per_rad", [](J& j) -> auto& { return j.safe_kd_Nms_per_rad; }, 0.0, 1.0e4, "N m s/rad", "damping in safe stop"),
+      jr::number<J>(
+          "stand_kp_Nm_per_rad", [](J & j) -> auto& { return j.stand_kp_Nm_per_rad; }, 0.0, 1.0e5, "N m/rad",
+          "posture-hold stiffness (the stand adapter)"),
+      jr::number<J>(
+          "stand_kd_Nms_per_rad", [](J & j) -> auto& { return j.stand_kd_Nms_per_rad; }, 0.0, 1.0e4,
+          "N m s/rad", "posture-hold damping"),
+      jr::number<J>(
+          "safe_kd_Nms_per_rad", [](J & j) -> auto& { return j.safe_kd_Nms_per_rad; }, 0.0, 1.0e4,
+          "N m s/rad", "damping in safe stop"),
   };
   return t;
 }
@@ -451,27 +585,34 @@ void read_walk(Object w, WalkConfig& k) {
 void read_estimator(Object e, EstimatorConfig& k) {
   jr::read_params(e, estimator_params(), k);
   if (!(k.contact_off_N < k.contact_on_N)) fail("/estimator/contact_off_N", "must be less than contact_on_N");
-  if (!(k.contact_full_N > k.contact_off_N)) fail("/estimator/contact_full_N", "must be greater than contact_off_N");
+  if (!(k.contact_full_N > k.contact_off_N))
+    fail("/estimator/contact_full_N", "must be greater than contact_off_N");
   e.done();
 }
 
 void read_buses(Object& o, FirmwareConfig& c) {
   const json& b = o.at("buses");
   if (!b.is_array() || b.empty()) fail("/buses", "expected a non-empty array of buses");
-  if (b.size() > static_cast<std::size_t>(kMaxBuses)) fail("/buses", "at most " + std::to_string(kMaxBuses) + " buses");
+  if (b.size() > static_cast<std::size_t>(kMaxBuses))
+    fail("/buses", "at most " + std::to_string(kMaxBuses) + " buses");
   for (std::size_t i = 0; i < b.size(); ++i) {
     const std::string p = "/buses/" + std::to_string(i);
     Object bo(b[i], p, kComments);
     BusConfig bc;
     bc.name = bo.text("name");
-    if (bc.name.empty() || bc.name.size() > 15) fail(p + "/name", "must be 1..15 characters (an interface name)");
+    if (bc.name.empty() || bc.name.size() > 15)
+      fail(p + "/name", "must be 1..15 characters (an interface name)");
     for (const auto& other : c.buses)
       if (other.name == bc.name) fail(p + "/name", "duplicate bus name \"" + bc.name + "\"");
     const std::string kind = bo.text("kind", "socketcan");
-    if (kind == "socketcan") bc.kind = BusKind::kSocketCan;
-    else if (kind == "virtual") bc.kind = BusKind::kVirtual;
-    else if (kind == "inprocess") bc.kind = BusKind::kInProcess;
-    else fail(p + "/kind", "unknown bus kind \"" + kind + "\" (socketcan, virtual, inprocess)");
+    if (kind == "socketcan")
+      bc.kind = BusKind::kSocketCan;
+    else if (kind == "virtual")
+      bc.kind = BusKind::kVirtual;
+    else if (kind == "inprocess")
+      bc.kind = BusKind::kInProcess;
+    else
+      fail(p + "/kind", "unknown bus kind \"" + kind + "\" (socketcan, virtual, inprocess)");
     bc.bitrate_bps = static_cast<std::uint32_t>(bo.integer("bitrate_bps", 10'000, 8'000'000, 1'000'000));
     bc.fd = bo.boolean("fd", false);
     bo.done();
@@ -492,7 +633,8 @@ HoldDeadlines read_supervisor(Object s, FirmwareConfig& c) {
     static constexpr const char* kKinds[3] = {"drive", "imu", "foot"};
     for (int k = 0; k < 3; ++k) {
       const auto cycles = h.integer(kKinds[k], 0, 400);
-      hold[k] = static_cast<std::int64_t>((static_cast<double>(cycles) + 1.5) * static_cast<double>(c.period_ns));
+      hold[k] =
+          static_cast<std::int64_t>((static_cast<double>(cycles) + 1.5) * static_cast<double>(c.period_ns));
     }
     h.done();
   }
@@ -511,7 +653,8 @@ void set_deadline(FirmwareConfig& c, NodeConfig& nc, const HoldDeadlines& hold) 
 void finish_nodes(FirmwareConfig& c) {
   c.limits.num_nodes = static_cast<int>(c.nodes.size());
   c.limits.num_buses = static_cast<int>(c.buses.size());
-  for (std::size_t k = c.nodes.size(); k < static_cast<std::size_t>(kMaxNodes); ++k) c.limits.node_deadline_ns[k] = 0;
+  for (std::size_t k = c.nodes.size(); k < static_cast<std::size_t>(kMaxNodes); ++k)
+    c.limits.node_deadline_ns[k] = 0;
 }
 
 // No "nodes": every node of the protocol (drivers/protocol.h: ids, kAllNodes order) on
@@ -553,7 +696,8 @@ void read_nodes(Object& o, FirmwareConfig& c, const HoldDeadlines& hold) {
   }
   const json& n = o.at("nodes");
   if (!n.is_array() || n.empty()) fail("/nodes", "expected a non-empty array of nodes");
-  if (n.size() > static_cast<std::size_t>(kMaxNodes)) fail("/nodes", "at most " + std::to_string(kMaxNodes) + " nodes");
+  if (n.size() > static_cast<std::size_t>(kMaxNodes))
+    fail("/nodes", "at most " + std::to_string(kMaxNodes) + " nodes");
   std::array<bool, kNumJoints> joint_seen{};
   std::array<bool, kNumFeet> foot_seen{};
   bool imu_seen = false;
@@ -574,7 +718,8 @@ void read_nodes(Object& o, FirmwareConfig& c, const HoldDeadlines& hold) {
     if (!found) fail(p + "/bus", "no bus named \"" + bus + "\" in /buses");
     for (const auto& other : c.nodes)
       if (other.bus == nc.bus && other.id == nc.id)
-        fail(p + "/id", "node id " + std::to_string(nc.id) + " is already used on bus " + bus + " by \"" + other.name + "\"");
+        fail(p + "/id", "node id " + std::to_string(nc.id) + " is already used on bus " + bus + " by \"" +
+                            other.name + "\"");
     if (kind == "joint") {
       nc.kind = NodeKind::kJoint;
       const int j = joint_index(no.text("joint"), p + "/joint");
@@ -658,7 +803,8 @@ FirmwareConfig walk(const json& root) {
   }
   read_nodes(o, c, hold);
   o.done();
-  if (sv::validate(c.limits) != stride::core::Status::kOk) fail("/supervisor", "the supervisor limits are inconsistent");
+  if (sv::validate(c.limits) != stride::core::Status::kOk)
+    fail("/supervisor", "the supervisor limits are inconsistent");
   for (std::size_t k = 0; k < c.nodes.size(); ++k) {
     if (c.nodes[k].deadline_ns < c.period_ns)
       fail("/nodes/" + std::to_string(k) + "/deadline_ms", "deadline shorter than one control period");
@@ -680,32 +826,40 @@ std::string config_reference_markdown() {
           jr::reference_markdown(dcm_params(), "walk.dcm."));
   section("`estimator` (optional): the state estimator (`core::estimation::EstimatorConfig`)",
           jr::reference_markdown(estimator_params(), "estimator."));
-  section("`lowlevel` (optional): the low level (`core::lowlevel::LowLevelConfig`; `weights_*` are its DBFC "
-          "weights, `mu` .. `infeasible_tol_N` and `cop_margin` its force distribution)",
-          jr::reference_markdown(lowlevel_params(), "lowlevel."));
-  section("`coordinator` (optional): the ICS coordinator (`core::policy::CoordinatorConfig`; `refine_*`, "
-          "`terminal_*`, `scan_*`, `fits_*` and `double_support_*` its nested structs)",
-          jr::reference_markdown(coordinator_params(), "coordinator."));
+  section(
+      "`lowlevel` (optional): the low level (`core::lowlevel::LowLevelConfig`; `weights_*` are its DBFC "
+      "weights, `mu` .. `infeasible_tol_N` and `cop_margin` its force distribution)",
+      jr::reference_markdown(lowlevel_params(), "lowlevel."));
+  section(
+      "`coordinator` (optional): the ICS coordinator (`core::policy::CoordinatorConfig`; `refine_*`, "
+      "`terminal_*`, `scan_*`, `fits_*` and `double_support_*` its nested structs)",
+      jr::reference_markdown(coordinator_params(), "coordinator."));
   section("`standing` (optional): the standing controller (`core::policy::StandingConfig`)",
           jr::reference_markdown(standing_params(), "standing."));
   section("`rt`: the RT thread", jr::reference_markdown(rt_params(), "rt."));
   section("`log`", jr::reference_markdown(log_params(), "log."));
-  section("`supervisor`; also `hold_cycles.{drive,imu,foot}` (optional, integers [0, 400]: per node kind, the "
-          "cycles a lost or rejected sample is held; sets that kind's deadline to (hold + 1.5) periods)",
-          jr::reference_markdown(supervisor_params(), "supervisor."));
+  section(
+      "`supervisor`; also `hold_cycles.{drive,imu,foot}` (optional, integers [0, 400]: per node kind, the "
+      "cycles a lost or rejected sample is held; sets that kind's deadline to (hold + 1.5) periods)",
+      jr::reference_markdown(supervisor_params(), "supervisor."));
   section("`joints.<name>`: every joint of `kJointNames` (l_hip_x .. r_foot_pitch), each required",
           jr::reference_markdown(joint_params(), "joints.<name>."));
-  md += "### `buses[]` and `nodes[]`\n\n"
-        "`buses[]`: `name` (1..15 characters, unique), `kind` (`socketcan`, `virtual`, `inprocess`; default "
-        "`socketcan`), `bitrate_bps` (integer [10000, 8000000], default 1000000), `fd` (default false); at most " +
-        std::to_string(kMaxBuses) +
-        ".\n\n"
-        "`nodes[]` (optional): absent, every node of the CAN protocol (drivers/PROTOCOL.md: joints 1..12 in "
-        "actuator order named as `joints`, `imu` 32, `foot_left` 33, `foot_right` 34) on the bus the drivers' "
-        "`default_bus_map()` puts it on, `buses[]` then being that map's buses in its order (their names and kinds "
-        "are the file's). Given, it replaces that (a robot wired otherwise): `name`, `kind` (`joint` with `joint` a joint name, `imu`, or `foot` with `side` `left` or "
-        "`right`), `id` (1..127, unique per bus), `bus` (a name in `buses[]`), optional `deadline_ms` [0.1, 1000] "
-        "(not under one period); every joint, the IMU and both foot sensors exactly once.\n";
+  md +=
+      "### `buses[]` and `nodes[]`\n\n"
+      "`buses[]`: `name` (1..15 characters, unique), `kind` (`socketcan`, `virtual`, `inprocess`; default "
+      "`socketcan`), `bitrate_bps` (integer [10000, 8000000], default 1000000), `fd` (default false); at "
+      "most " +
+      std::to_string(kMaxBuses) +
+      ".\n\n"
+      "`nodes[]` (optional): absent, every node of the CAN protocol (drivers/PROTOCOL.md: joints 1..12 in "
+      "actuator order named as `joints`, `imu` 32, `foot_left` 33, `foot_right` 34) on the bus the drivers' "
+      "`default_bus_map()` puts it on, `buses[]` then being that map's buses in its order (their names and "
+      "kinds "
+      "are the file's). Given, it replaces that (a robot wired otherwise): `name`, `kind` (`joint` with "
+      "`joint` a joint name, `imu`, or `foot` with `side` `left` or "
+      "`right`), `id` (1..127, unique per bus), `bus` (a name in `buses[]`), optional `deadline_ms` [0.1, "
+      "1000] "
+      "(not under one period); every joint, the IMU and both foot sensors exactly once.\n";
   return md;
 }
 

@@ -25,17 +25,27 @@ struct Gains {
 const jr::Params<Gains>& gains_params() {
   using G = Gains;
   static const jr::Params<G> t = {
-      jr::number<G>("kp_Nm_per_rad", [](G& g) -> auto& { return g.kp_Nm_per_rad; }, 0.0, 100.0, "N m/rad", "stiffness"),
-      jr::number<G>("kd_Nms_per_rad", [](G& g) -> auto& { return g.kd_Nms_per_rad; }, 0.0, 10.0, "N m s/rad", "a | b"),
-      jr::integer<G>("iterations", [](G& g) -> auto& { return g.iterations; }, 1, 10, "", "count").required(),
-      jr::boolean<G>("enabled", [](G& g) -> auto& { return g.enabled; }, "on"),
-      jr::text<G>("name", [](G& g) -> auto& { return g.name; }, "label"),
-      jr::vector<G>("offset_m", [](G& g) -> auto& { return g.offset_m; }, -1.0, 1.0, "m", "where"),
-      jr::choice<G>("mode", [](G& g) -> auto& { return g.mode; }, {{"fast", G::Mode::kFast}, {"slow", G::Mode::kSlow}},
-                    "how"),
-      jr::scaled<G>("period_ms", [](const G& g) { return static_cast<double>(g.period_ns) / 1e6; },
-                    [](G& g, double ms) { g.period_ns = static_cast<std::int64_t>(ms * 1e6); }, 0.5, 10.0, false, "ms",
-                    "period", 5.0),
+      jr::number<G>(
+          "kp_Nm_per_rad", [](G & g) -> auto& { return g.kp_Nm_per_rad; }, 0.0, 100.0, "N m/rad",
+          "stiffness"),
+      jr::number<G>(
+          "kd_Nms_per_rad", [](G & g) -> auto& { return g.kd_Nms_per_rad; }, 0.0, 10.0, "N m s/rad", "a | b"),
+      jr::integer<G>(
+          "iterations", [](G & g) -> auto& { return g.iterations; }, 1, 10, "", "count")
+          .required(),
+      jr::boolean<G>(
+          "enabled", [](G & g) -> auto& { return g.enabled; }, "on"),
+      jr::text<G>(
+          "name", [](G & g) -> auto& { return g.name; }, "label"),
+      jr::vector<G>(
+          "offset_m", [](G & g) -> auto& { return g.offset_m; }, -1.0, 1.0, "m", "where"),
+      jr::choice<G>(
+          "mode", [](G & g) -> auto& { return g.mode; }, {{"fast", G::Mode::kFast}, {"slow", G::Mode::kSlow}},
+          "how"),
+      jr::scaled<G>(
+          "period_ms", [](const G& g) { return static_cast<double>(g.period_ns) / 1e6; },
+          [](G& g, double ms) { g.period_ns = static_cast<std::int64_t>(ms * 1e6); }, 0.5, 10.0, false, "ms",
+          "period", 5.0),
   };
   return t;
 }
@@ -63,7 +73,8 @@ TEST(JsonReader, ReadsEveryTypeAndKeepsOrAppliesDefaults) {
   Gains g;
   const std::string e = read(
       "{\"_comment\": \"x\", \"gains\": {\"kp_Nm_per_rad\": 50, \"kd_Nms_per_rad\": 2.5, \"iterations\": 7, "
-      "\"enabled\": true, \"name\": \"b\", \"offset_m\": [0.1, -0.2, 0.3], \"mode\": \"slow\", \"_comment_2\": 1}}",
+      "\"enabled\": true, \"name\": \"b\", \"offset_m\": [0.1, -0.2, 0.3], \"mode\": \"slow\", "
+      "\"_comment_2\": 1}}",
       g);
   ASSERT_EQ(e, "");
   EXPECT_DOUBLE_EQ(g.kp_Nm_per_rad, 50.0);
@@ -83,20 +94,24 @@ TEST(JsonReader, ReadsEveryTypeAndKeepsOrAppliesDefaults) {
 
 TEST(JsonReader, UnknownKeyNamesTheKnownOnesWithLineAndColumn) {
   Gains g;
-  EXPECT_EQ(read("{\"gains\": {\n  \"iterations\": 1,\n  \"kp_Nm_per_radd\": 3\n}}", g),
-            "g.json:3:21: /gains/kp_Nm_per_radd: unknown field \"kp_Nm_per_radd\" (known: enabled, iterations, "
-            "kd_Nms_per_rad, kp_Nm_per_rad, mode, name, offset_m, period_ms)");
-  EXPECT_EQ(read("{\"gains\": {\"iterations\": 1},\n \"extra\": 1}", g), "g.json:2:11: /extra: unknown field \"extra\" (known: gains)");
+  EXPECT_EQ(
+      read("{\"gains\": {\n  \"iterations\": 1,\n  \"kp_Nm_per_radd\": 3\n}}", g),
+      "g.json:3:21: /gains/kp_Nm_per_radd: unknown field \"kp_Nm_per_radd\" (known: enabled, iterations, "
+      "kd_Nms_per_rad, kp_Nm_per_rad, mode, name, offset_m, period_ms)");
+  EXPECT_EQ(read("{\"gains\": {\"iterations\": 1},\n \"extra\": 1}", g),
+            "g.json:2:11: /extra: unknown field \"extra\" (known: gains)");
 }
 
 TEST(JsonReader, WrongTypeOutOfRangeAndMissing) {
   Gains g;
   EXPECT_EQ(read("{\"gains\": {\"iterations\": 1,\n   \"kp_Nm_per_rad\": \"stiff\"}}", g),
             "g.json:2:21: /gains/kp_Nm_per_rad: expected a number, got string");
-  EXPECT_EQ(read("{\"gains\": {\"iterations\": 2.5}}", g), "g.json:1:26: /gains/iterations: expected an integer, got number");
+  EXPECT_EQ(read("{\"gains\": {\"iterations\": 2.5}}", g),
+            "g.json:1:26: /gains/iterations: expected an integer, got number");
   EXPECT_EQ(read("{\"gains\": {\"iterations\": 1, \"enabled\": 1}}", g),
             "g.json:1:40: /gains/enabled: expected true or false, got number");
-  EXPECT_EQ(read("{\"gains\": {\"iterations\": 11}}", g), "g.json:1:26: /gains/iterations: value 11 out of range [1, 10]");
+  EXPECT_EQ(read("{\"gains\": {\"iterations\": 11}}", g),
+            "g.json:1:26: /gains/iterations: value 11 out of range [1, 10]");
   EXPECT_EQ(read("{\"gains\": {\"iterations\": 1,\n\n \"kp_Nm_per_rad\": 100.5}}", g),
             "g.json:3:19: /gains/kp_Nm_per_rad: value 100.5 out of range [0, 100]");
   EXPECT_EQ(read("{\"gains\": {\"iterations\": 1, \"offset_m\": [0, 2, 0]}}", g),
@@ -135,10 +150,15 @@ TEST(JsonReader, PointerEscapesAndKeysWithSlashes) {
 
 TEST(JsonReader, ReferenceMarkdownFromTheTable) {
   const std::string md = jr::reference_markdown(gains_params(), "gains.");
-  EXPECT_NE(md.find("| `gains.kp_Nm_per_rad` | number | 10 | [0, 100] | N m/rad | stiffness |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| `gains.kd_Nms_per_rad` | number | 1 | [0, 10] | N m s/rad | a \\| b |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| `gains.kp_Nm_per_rad` | number | 10 | [0, 100] | N m/rad | stiffness |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| `gains.kd_Nms_per_rad` | number | 1 | [0, 10] | N m s/rad | a \\| b |"),
+            std::string::npos)
+      << md;
   EXPECT_NE(md.find("| `gains.iterations` | integer | required | [1, 10] |"), std::string::npos) << md;
   EXPECT_NE(md.find("| `gains.mode` | \"fast\" or \"slow\" | \"fast\" |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| `gains.offset_m` | [3 numbers] | [0, 0, 0.2] | [-1, 1] | m |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| `gains.offset_m` | [3 numbers] | [0, 0, 0.2] | [-1, 1] | m |"), std::string::npos)
+      << md;
   EXPECT_NE(md.find("| `gains.period_ms` | number | 5 | [0.5, 10] | ms |"), std::string::npos) << md;
 }

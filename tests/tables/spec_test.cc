@@ -56,6 +56,28 @@ TEST(Spec, TyposAndBadValuesAreErrors) {
   EXPECT_THROW((void)parse_spec(bad_axis), std::runtime_error);
 }
 
+// Spec errors name the line, the column and the JSON pointer, like every reader's.
+TEST(Spec, ErrorsNameLineColumnAndPointer) {
+  const auto what = [](const std::string& text) {
+    try {
+      (void)parse_spec(text);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const std::string head = "{\"kind\": \"stand\", \"name\": \"s\", \"axis\": \"x\",\n";
+  const std::string grid = " \"grid\": {\"c_m\": {\"min\": -1, \"max\": 1, \"n\": 5}, \"cdot_mps\": {\"min\": -1, \"max\": 1, \"n\": 5}}";
+  EXPECT_EQ(what(head + grid + "}"), "accepted");
+  EXPECT_EQ(what(head + grid + ",\n \"cost\": {\"w_poss\": 1}}"), "spec:3:21: /cost/w_poss: unknown field \"w_poss\" (known: w_pos, w_tau, w_vel)");
+  EXPECT_EQ(what(head + grid + ",\n \"cost\": {\"w_pos\": \"big\"}}"), "spec:3:20: /cost/w_pos: expected a number, got string");
+  EXPECT_EQ(what(head + grid + ",\n \"cost\": {\"w_pos\": {\"value\": 1, \"whyy\": \"x\"}}}"),
+            "spec:3:41: /cost/w_pos/whyy: unknown field \"whyy\" (known: value, why, comment)");
+  EXPECT_EQ(what(head + " \"grid\": {\"c_m\": {\"min\": -1, \"max\": 1, \"n\": 5}}}"),
+            "spec:2:10: /grid/cdot_mps: missing axis \"cdot_mps\" ({\"min\": a, \"max\": b, \"n\": k})");
+  EXPECT_EQ(what("{\"kind\": \"stand\",\n ,}").rfind("spec:2:2: JSON parse error", 0), 0u);
+}
+
 TEST(Spec, HashIgnoresReasonsButNotValues) {
   const std::string base = slurp(std::string(STRIDE_SPEC_DIR) + "/stand_x.json");
   std::string why = base;

@@ -7,7 +7,7 @@ add_library(stride_dp STATIC
   src/spec.cc src/owned_table.cc src/stance.cc src/swing_stand.cc src/lq.cc src/build.cc src/blob_writer.cc)
 target_include_directories(stride_dp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(stride_dp PUBLIC stride_core_tables stride_tables_constants Eigen3::Eigen Threads::Threads
-  PRIVATE nlohmann_json::nlohmann_json stride_warnings)
+  PRIVATE nlohmann_json::nlohmann_json stride_json_reader stride_warnings)
 # The solver loops are the build's hot path: optimise them in every build type
 # (the ASan build never runs them for the default set: it takes tables from the cache).
 target_compile_options(stride_dp PRIVATE -O2)

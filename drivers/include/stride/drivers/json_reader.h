@@ -96,12 +96,13 @@ class Reader {
   bool boolean_at(const json& v, const std::string& ptr) const { return jsonr::boolean_at(v, ptr); }
   bool boolean(const json& obj, const std::string& ptr, const char* key, bool def) const;
   template <std::size_t N>
-  std::array<double, N> vec_at(const json& v, const std::string& ptr, double lo = -1e300, double hi = 1e300) const {
+  std::array<double, N> vec_at(const json& v, const std::string& ptr, double lo = -1e300,
+                               double hi = 1e300) const {
     return jsonr::vec_at<N>(v, ptr, lo, hi);
   }
   template <std::size_t N>
-  std::array<double, N> vec(const json& obj, const std::string& ptr, const char* key, std::array<double, N> def,
-                            bool required = false) const {
+  std::array<double, N> vec(const json& obj, const std::string& ptr, const char* key,
+                            std::array<double, N> def, bool required = false) const {
     const json* v = get(obj, ptr, key, required);
     if (v == nullptr) return def;
     return jsonr::vec_at<N>(*v, ptr + "/" + key);
@@ -143,8 +144,12 @@ class Object {
   Object child(const std::string& k) { return Object(at(k), ptr(k), comments_); }
 
   double number(const std::string& k, double lo, double hi) { return number_at(at(k), ptr(k), lo, hi); }
-  double number(const std::string& k, double lo, double hi, double def) { return has(k) ? number(k, lo, hi) : def; }
-  long long integer(const std::string& k, long long lo, long long hi) { return integer_at(at(k), ptr(k), lo, hi); }
+  double number(const std::string& k, double lo, double hi, double def) {
+    return has(k) ? number(k, lo, hi) : def;
+  }
+  long long integer(const std::string& k, long long lo, long long hi) {
+    return integer_at(at(k), ptr(k), lo, hi);
+  }
   long long integer(const std::string& k, long long lo, long long hi, long long def) {
     return has(k) ? integer(k, lo, hi) : def;
   }
@@ -179,10 +184,10 @@ struct Param {
   std::string unit;   ///< "" when none
   std::string doc;
   bool is_required = false;
-  std::function<void(Object&, S&)> read;           ///< reads the present key into S
-  std::function<void(S&)> apply_default;           ///< when absent; empty: S keeps its value
-  std::function<std::string(const S&)> show;       ///< the value in S, as the reference prints it
-  std::string default_text;                        ///< overrides show() in the reference when set
+  std::function<void(Object&, S&)> read;      ///< reads the present key into S
+  std::function<void(S&)> apply_default;      ///< when absent; empty: S keeps its value
+  std::function<std::string(const S&)> show;  ///< the value in S, as the reference prints it
+  std::string default_text;                   ///< overrides show() in the reference when set
 
   Param& required() {
     is_required = true;
@@ -200,7 +205,9 @@ using Params = std::vector<Param<S>>;
 namespace detail {
 template <class F, class S>
 using Member = std::remove_reference_t<std::invoke_result_t<F, S&>>;
-inline std::string range_text(double lo, double hi) { return "[" + number_text(lo) + ", " + number_text(hi) + "]"; }
+inline std::string range_text(double lo, double hi) {
+  return "[" + number_text(lo) + ", " + number_text(hi) + "]";
+}
 }  // namespace detail
 
 /// A floating-point member, range-checked (NaN and inf refused). `field` returns a
@@ -300,7 +307,8 @@ Param<S> vector(std::string key, F field, double lo, double hi, std::string unit
   };
   p.show = [field](const S& s) {
     std::string r = "[";
-    for (std::size_t i = 0; i < N; ++i) r += (i ? ", " : "") + number_text(static_cast<double>(field(const_cast<S&>(s))[i]));
+    for (std::size_t i = 0; i < N; ++i)
+      r += (i ? ", " : "") + number_text(static_cast<double>(field(const_cast<S&>(s))[i]));
     return r + "]";
   };
   return p;
@@ -309,18 +317,20 @@ Param<S> vector(std::string key, F field, double lo, double hi, std::string unit
 /// `get(s)` gives it back in the file's units for the reference; `def`, when not NaN,
 /// is applied when the key is absent.
 template <class S>
-Param<S> scaled(std::string key, std::function<double(const S&)> get, std::function<void(S&, double)> set, double lo,
-                double hi, bool integral, std::string unit, std::string doc, double def = NAN) {
+Param<S> scaled(std::string key, std::function<double(const S&)> get, std::function<void(S&, double)> set,
+                double lo, double hi, bool integral, std::string unit, std::string doc, double def = NAN) {
   Param<S> p;
   p.key = key;
   p.type = integral ? "integer" : "number";
-  p.range = integral ? "[" + std::to_string(static_cast<long long>(lo)) + ", " + std::to_string(static_cast<long long>(hi)) + "]"
+  p.range = integral ? "[" + std::to_string(static_cast<long long>(lo)) + ", " +
+                           std::to_string(static_cast<long long>(hi)) + "]"
                      : detail::range_text(lo, hi);
   p.unit = std::move(unit);
   p.doc = std::move(doc);
   p.read = [key, set, lo, hi, integral](Object& o, S& s) {
-    set(s, integral ? static_cast<double>(o.integer(key, static_cast<long long>(lo), static_cast<long long>(hi)))
-                    : o.number(key, lo, hi));
+    set(s, integral
+               ? static_cast<double>(o.integer(key, static_cast<long long>(lo), static_cast<long long>(hi)))
+               : o.number(key, lo, hi));
   };
   if (!std::isnan(def)) p.apply_default = [set, def](S& s) { set(s, def); };
   p.show = [get, integral](const S& s) {
@@ -359,9 +369,10 @@ std::string reference_markdown(const Params<S>& table, const std::string& prefix
   };
   std::string md = "| key | type | default | range | unit | meaning |\n|---|---|---|---|---|---|\n";
   for (const Param<S>& p : table) {
-    const std::string def = p.is_required ? "required" : (!p.default_text.empty() ? p.default_text : p.show(defaults));
-    md += "| `" + prefix + p.key + "` | " + p.type + " | " + def + " | " + p.range + " | " + p.unit + " | " + cell(p.doc) +
-          " |\n";
+    const std::string def =
+        p.is_required ? "required" : (!p.default_text.empty() ? p.default_text : p.show(defaults));
+    md += "| `" + prefix + p.key + "` | " + p.type + " | " + def + " | " + p.range + " | " + p.unit + " | " +
+          cell(p.doc) + " |\n";
   }
   return md;
 }

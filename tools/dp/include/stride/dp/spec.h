@@ -168,9 +168,11 @@ struct Spec {
   std::string canonical_json; ///< the effective spec, all defaults filled in
 };
 
-/// Parse a spec from JSON text. Throws std::runtime_error with the offending key.
+/// Parse a spec from JSON text (the strict reader of drivers/json_reader.h: unknown
+/// keys refused, types checked). Throws std::runtime_error
+/// "spec:<line>:<column>: <json pointer>: <what>".
 [[nodiscard]] Spec parse_spec(const std::string& json_text);
-/// Read and parse a spec file.
+/// Read and parse a spec file; errors name the file instead of "spec".
 [[nodiscard]] Spec load_spec_file(const std::string& path);
 
 /// FNV-1a 64-bit hash of bytes (spec hash, cache keys).
