@@ -11,11 +11,11 @@ test "$(wc -l < "$OUT/truth.csv")" -gt 1000
 grep -q ',tx,' "$OUT/frames.csv"
 /usr/bin/python3 "$SRC/tools/render/render.py" "$OUT/run.bin" --strip "$OUT/strip.png" --frames 4 --start 1.9 --end 3.0
 test -s "$OUT/strip.png"
-# A malformed scenario: exit code 2 and a message naming the line and the field.
+# A malformed scenario: exit code 2 and a message naming the line, the column and the field.
 printf '{\n  "duration_s": 1,\n  "pushes": [{"t_s": 1, "force_N": [1, 2]}]\n}\n' > "$OUT/bad.json"
 set +e
 msg=$("$SIM" "$OUT/bad.json" --bus inprocess 2>&1); rc=$?
 set -e
 test "$rc" -eq 2
-echo "$msg" | grep -q "bad.json:3: /pushes/0/force_N: expected an array of 3 numbers"
+echo "$msg" | grep -q "bad.json:3:36: /pushes/0/force_N: expected an array of 3 numbers"
 echo "render_smoke: ok ($OUT)"
