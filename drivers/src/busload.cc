@@ -38,10 +38,17 @@ std::vector<BusLoad> compute_bus_load(const BusMap& map, const BusLoadOptions& o
           case MsgKind::kImuAccel:
           case MsgKind::kImuQuat:
           case MsgKind::kFootForce:
-          case MsgKind::kFootMoment: add(what, map.cycle_rate_Hz, m.dlc, true); break;
-          case MsgKind::kHeartbeat: add(what, opt.heartbeat_Hz, m.dlc, false); break;
-          case MsgKind::kEmcy: add(what, opt.emcy_max_Hz, m.dlc, false); break;
-          default: break;  // configuration frames: pre-operational only, no cyclic traffic
+          case MsgKind::kFootMoment:
+            add(what, map.cycle_rate_Hz, m.dlc, true);
+            break;
+          case MsgKind::kHeartbeat:
+            add(what, opt.heartbeat_Hz, m.dlc, false);
+            break;
+          case MsgKind::kEmcy:
+            add(what, opt.emcy_max_Hz, m.dlc, false);
+            break;
+          default:
+            break;  // configuration frames: pre-operational only, no cyclic traffic
         }
       }
     }

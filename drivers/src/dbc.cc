@@ -40,15 +40,16 @@ std::string generate_dbc() {
       o += "BO_ " + std::to_string(id) + " " + name + ": " + std::to_string(m.dlc) + " " + sender + "\n";
       for (std::uint8_t i = 0; i < m.num_signals; ++i) {
         const SignalDef& s = m.signals[i];
-        o += " SG_ " + std::string(s.name) + " : " + std::to_string(s.start_bit) + "|" + std::to_string(s.bits) +
-             "@1" + (s.is_signed ? "-" : "+") + " (" + num(s.scale) + ",0) [" + num(s.min) + "|" + num(s.max) +
-             "] \"" + s.unit + "\" " + receiver + "\n";
+        o += " SG_ " + std::string(s.name) + " : " + std::to_string(s.start_bit) + "|" +
+             std::to_string(s.bits) + "@1" + (s.is_signed ? "-" : "+") + " (" + num(s.scale) + ",0) [" +
+             num(s.min) + "|" + num(s.max) + "] \"" + s.unit + "\" " + receiver + "\n";
       }
       o += "\n";
       comments += "CM_ BO_ " + std::to_string(id) + " \"" + m.comment + "\";\n";
       if (m.kind == MsgKind::kJointState)
         values += "VAL_ " + std::to_string(id) +
-                  " drive_state 0 \"disabled\" 1 \"enabled\" 2 \"torque\" 3 \"damping\" 4 \"fault\" 5 \"estop\" ;\n";
+                  " drive_state 0 \"disabled\" 1 \"enabled\" 2 \"torque\" 3 \"damping\" 4 \"fault\" 5 "
+                  "\"estop\" ;\n";
       if (m.kind == MsgKind::kJointCommand)
         values += "VAL_ " + std::to_string(id) +
                   " control 0 \"disable\" 1 \"enable_request\" 2 \"torque\" 3 \"damping\" ;\n";

@@ -6,16 +6,21 @@ namespace stride::drivers {
 using namespace proto;
 
 namespace {
-constexpr DriveEmcy emcy(EmcyCode code, std::uint32_t detail = 0) noexcept { return DriveEmcy{true, code, detail}; }
+constexpr DriveEmcy emcy(EmcyCode code, std::uint32_t detail = 0) noexcept {
+  return DriveEmcy{true, code, detail};
+}
 }  // namespace
 
 NmtState nmt_after(NmtCommand c) noexcept {
   switch (c) {
-    case NmtCommand::kStart: return NmtState::kOperational;
-    case NmtCommand::kStop: return NmtState::kStopped;
+    case NmtCommand::kStart:
+      return NmtState::kOperational;
+    case NmtCommand::kStop:
+      return NmtState::kStopped;
     case NmtCommand::kEnterPreOperational:
     case NmtCommand::kResetNode:
-    case NmtCommand::kResetCommunication: return NmtState::kPreOperational;
+    case NmtCommand::kResetCommunication:
+      return NmtState::kPreOperational;
   }
   return NmtState::kPreOperational;
 }
@@ -53,8 +58,10 @@ DriveEmcy DriveNode::on_sync(std::uint8_t counter, bool operational) noexcept {
       state_ = DriveState::kDisabled;
     } else if (c == JointControl::kEnableRequest) {
       if (state_ == DriveState::kDisabled) {
-        if (configured_) state_ = DriveState::kEnabled;
-        else out = emcy(EmcyCode::kEnableRefused);
+        if (configured_)
+          state_ = DriveState::kEnabled;
+        else
+          out = emcy(EmcyCode::kEnableRefused);
       }
     } else if (c == JointControl::kTorque) {
       if (state_ == DriveState::kEnabled || state_ == DriveState::kTorque || state_ == DriveState::kDamping) {

@@ -6,13 +6,13 @@ namespace {
 
 /// Collects the stuffed part of a frame (SOF .. CRC) bit by bit and counts stuff bits.
 struct Stuffer {
-  std::uint32_t bits = 0;      // bits emitted including stuff bits
-  int run = 0;                 // length of the current run of equal bits (incl. stuff bits)
+  std::uint32_t bits = 0;  // bits emitted including stuff bits
+  int run = 0;             // length of the current run of equal bits (incl. stuff bits)
   int last = -1;
-  std::uint16_t crc = 0;       // CRC-15/CAN accumulator
+  std::uint16_t crc = 0;  // CRC-15/CAN accumulator
   bool crc_on = true;
 
-  void raw(int b) noexcept {   // a bit on the wire (data or stuff), updates the run
+  void raw(int b) noexcept {  // a bit on the wire (data or stuff), updates the run
     ++bits;
     if (b == last) {
       ++run;
@@ -49,8 +49,8 @@ std::uint32_t exact_frame_bits(const CanFrame& f) noexcept {
     s.bit(0);                // r0
   } else {
     s.field((f.id >> 18) & 0x7FF, 11);
-    s.bit(1);                // SRR
-    s.bit(1);                // IDE
+    s.bit(1);  // SRR
+    s.bit(1);  // IDE
     s.field(f.id & 0x3FFFF, 18);
     s.bit(f.rtr() ? 1 : 0);  // RTR
     s.bit(0);                // r1
@@ -85,8 +85,8 @@ std::int64_t frame_time_ns(const CanFrame& f, std::uint32_t bitrate_bps,
                            std::uint32_t data_bitrate_bps) noexcept {
   if (bitrate_bps == 0) return 0;
   if (f.fd())
-    return static_cast<std::int64_t>(worst_case_fd_time_ns(f.len, f.extended(), (f.flags & kFlagBrs) != 0,
-                                                           bitrate_bps, data_bitrate_bps));
+    return static_cast<std::int64_t>(
+        worst_case_fd_time_ns(f.len, f.extended(), (f.flags & kFlagBrs) != 0, bitrate_bps, data_bitrate_bps));
   return static_cast<std::int64_t>(exact_frame_bits(f)) * 1000000000LL / bitrate_bps;
 }
 

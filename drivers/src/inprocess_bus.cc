@@ -26,7 +26,8 @@ InProcessBus::InProcessBus(InProcessHub& hub, int id, std::string label, std::ui
 bool InProcessBus::passes(const CanFrame& f) const noexcept {
   if (nfilters_ == 0) return true;
   for (std::size_t i = 0; i < nfilters_; ++i)
-    if (filters_[i].extended == f.extended() && (f.id & filters_[i].mask) == (filters_[i].id & filters_[i].mask))
+    if (filters_[i].extended == f.extended() &&
+        (f.id & filters_[i].mask) == (filters_[i].id & filters_[i].mask))
       return true;
   return false;
 }

@@ -6,9 +6,12 @@ namespace {
 std::string escape(const std::string& k) {
   std::string e;
   for (char c : k) {
-    if (c == '~') e += "~0";
-    else if (c == '/') e += "~1";
-    else e += c;
+    if (c == '~')
+      e += "~0";
+    else if (c == '/')
+      e += "~1";
+    else
+      e += c;
   }
   return e;
 }
@@ -84,8 +87,8 @@ void PositionIndex::value(const std::string& pointer, int depth) {
   } else if (c == '"') {
     str();
   } else {
-    while (i_ < t_.size() && t_[i_] != ',' && t_[i_] != '}' && t_[i_] != ']' && t_[i_] != ' ' && t_[i_] != '\n' &&
-           t_[i_] != '\r' && t_[i_] != '\t')
+    while (i_ < t_.size() && t_[i_] != ',' && t_[i_] != '}' && t_[i_] != ']' && t_[i_] != ' ' &&
+           t_[i_] != '\n' && t_[i_] != '\r' && t_[i_] != '\t')
       ++i_;
   }
 }
@@ -104,7 +107,7 @@ void lineColumn(const std::string& text, std::size_t offset, int& line, int& col
   }
 }
 
-int lineOf(const std::string& text, std::size_t offset) {
+int line_of(const std::string& text, std::size_t offset) {
   int line = 0, column = 0;
   lineColumn(text, offset, line, column);
   return line;

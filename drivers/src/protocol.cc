@@ -26,8 +26,7 @@ inline std::int16_t get_i16(const CanFrame& f, int at) noexcept {
   return static_cast<std::int16_t>(get_u16(f, at));
 }
 inline std::uint32_t get_u32(const CanFrame& f, int at) noexcept {
-  return static_cast<std::uint32_t>(get_u16(f, at)) |
-         (static_cast<std::uint32_t>(get_u16(f, at + 2)) << 16);
+  return static_cast<std::uint32_t>(get_u16(f, at)) | (static_cast<std::uint32_t>(get_u16(f, at + 2)) << 16);
 }
 
 /// Physical -> raw int16 with rounding; -32767..32767 only (-32768 is reserved).
@@ -62,20 +61,18 @@ inline void begin(CanFrame& f, std::uint32_t id, std::uint8_t len) noexcept {
   for (std::size_t i = 0; i < kClassicMaxLen; ++i) f.data[i] = 0;
 }
 
-#define STRIDE_TRY_ENC(expr)                     \
-  do {                                           \
-    const EncodeError e_ = (expr);               \
-    if (e_ != EncodeError::kOk) return e_;       \
+#define STRIDE_TRY_ENC(expr)               \
+  do {                                     \
+    const EncodeError e_ = (expr);         \
+    if (e_ != EncodeError::kOk) return e_; \
   } while (0)
 
 inline bool valid_joint_node(std::uint8_t n) noexcept { return joint_of_node(n) >= 0; }
-inline bool valid_foot_node(std::uint8_t n) noexcept {
-  return n == kFootLeftNode || n == kFootRightNode;
-}
+inline bool valid_foot_node(std::uint8_t n) noexcept { return n == kFootLeftNode || n == kFootRightNode; }
 inline bool valid_node(std::uint8_t n) noexcept { return node_index(n) >= 0; }
 
-EncodeError encode3(const std::array<double, 3>& v, double scale, std::uint8_t status,
-                    std::uint8_t counter, std::uint32_t id, CanFrame& out) noexcept {
+EncodeError encode3(const std::array<double, 3>& v, double scale, std::uint8_t status, std::uint8_t counter,
+                    std::uint32_t id, CanFrame& out) noexcept {
   begin(out, id, 8);
   for (int i = 0; i < 3; ++i) {
     std::int16_t r = 0;
@@ -87,11 +84,10 @@ EncodeError encode3(const std::array<double, 3>& v, double scale, std::uint8_t s
   return EncodeError::kOk;
 }
 
-DecodeError decode3(const CanFrame& f, double scale, std::array<double, 3>& v,
-                    std::uint8_t& status, std::uint8_t& counter) noexcept {
+DecodeError decode3(const CanFrame& f, double scale, std::array<double, 3>& v, std::uint8_t& status,
+                    std::uint8_t& counter) noexcept {
   for (int i = 0; i < 3; ++i)
-    if (!from_i16(get_i16(f, 2 * i), scale, v[static_cast<std::size_t>(i)]))
-      return DecodeError::kOutOfRange;
+    if (!from_i16(get_i16(f, 2 * i), scale, v[static_cast<std::size_t>(i)])) return DecodeError::kOutOfRange;
   status = f.data[6];
   counter = f.data[7];
   if (counter > kSyncCounterMax) return DecodeError::kOutOfRange;
@@ -118,8 +114,8 @@ DecodeError expect(const CanFrame& f, MsgKind k, MsgId& id) noexcept {
 
 const char* node_name(std::uint8_t node) noexcept {
   static constexpr const char* kJointNames[kNumJoints] = {
-      "L_HIP_X", "L_HIP_Y", "L_HIP_Z", "L_KNEE", "R_HIP_X", "R_HIP_Y", "R_HIP_Z", "R_KNEE",
-      "L_FOOT_ROLL", "L_FOOT_PITCH", "R_FOOT_ROLL", "R_FOOT_PITCH"};
+      "L_HIP_X", "L_HIP_Y", "L_HIP_Z",     "L_KNEE",       "R_HIP_X",     "R_HIP_Y",
+      "R_HIP_Z", "R_KNEE",  "L_FOOT_ROLL", "L_FOOT_PITCH", "R_FOOT_ROLL", "R_FOOT_PITCH"};
   const int j = joint_of_node(node);
   if (j >= 0) return kJointNames[j];
   if (node == kImuNode) return "IMU";
@@ -130,35 +126,58 @@ const char* node_name(std::uint8_t node) noexcept {
 
 const char* to_string(DecodeError e) noexcept {
   switch (e) {
-    case DecodeError::kOk: return "ok";
-    case DecodeError::kUnknownId: return "unknown_id";
-    case DecodeError::kWrongDlc: return "wrong_dlc";
-    case DecodeError::kBadFlags: return "bad_flags";
-    case DecodeError::kOutOfRange: return "out_of_range";
-    case DecodeError::kBadEnum: return "bad_enum";
-    case DecodeError::kBadMagic: return "bad_magic";
-    case DecodeError::kWrongType: return "wrong_type";
+    case DecodeError::kOk:
+      return "ok";
+    case DecodeError::kUnknownId:
+      return "unknown_id";
+    case DecodeError::kWrongDlc:
+      return "wrong_dlc";
+    case DecodeError::kBadFlags:
+      return "bad_flags";
+    case DecodeError::kOutOfRange:
+      return "out_of_range";
+    case DecodeError::kBadEnum:
+      return "bad_enum";
+    case DecodeError::kBadMagic:
+      return "bad_magic";
+    case DecodeError::kWrongType:
+      return "wrong_type";
   }
   return "?";
 }
 
 const char* to_string(MsgKind k) noexcept {
   switch (k) {
-    case MsgKind::kUnknown: return "unknown";
-    case MsgKind::kNmt: return "NMT";
-    case MsgKind::kEstop: return "ESTOP";
-    case MsgKind::kSync: return "SYNC";
-    case MsgKind::kEmcy: return "EMCY";
-    case MsgKind::kJointCommand: return "JOINT_CMD";
-    case MsgKind::kJointState: return "JOINT_STATE";
-    case MsgKind::kJointConfig: return "JOINT_CONFIG";
-    case MsgKind::kJointConfigAck: return "JOINT_CONFIG_ACK";
-    case MsgKind::kImuGyro: return "IMU_GYRO";
-    case MsgKind::kImuAccel: return "IMU_ACCEL";
-    case MsgKind::kImuQuat: return "IMU_QUAT";
-    case MsgKind::kFootForce: return "FOOT_FORCE";
-    case MsgKind::kFootMoment: return "FOOT_MOMENT";
-    case MsgKind::kHeartbeat: return "HEARTBEAT";
+    case MsgKind::kUnknown:
+      return "unknown";
+    case MsgKind::kNmt:
+      return "NMT";
+    case MsgKind::kEstop:
+      return "ESTOP";
+    case MsgKind::kSync:
+      return "SYNC";
+    case MsgKind::kEmcy:
+      return "EMCY";
+    case MsgKind::kJointCommand:
+      return "JOINT_CMD";
+    case MsgKind::kJointState:
+      return "JOINT_STATE";
+    case MsgKind::kJointConfig:
+      return "JOINT_CONFIG";
+    case MsgKind::kJointConfigAck:
+      return "JOINT_CONFIG_ACK";
+    case MsgKind::kImuGyro:
+      return "IMU_GYRO";
+    case MsgKind::kImuAccel:
+      return "IMU_ACCEL";
+    case MsgKind::kImuQuat:
+      return "IMU_QUAT";
+    case MsgKind::kFootForce:
+      return "FOOT_FORCE";
+    case MsgKind::kFootMoment:
+      return "FOOT_MOMENT";
+    case MsgKind::kHeartbeat:
+      return "HEARTBEAT";
   }
   return "?";
 }
@@ -178,34 +197,51 @@ MsgId classify(std::uint32_t id) noexcept {
   const auto node = static_cast<std::uint8_t>(id & 0x7F);
   const bool joint = valid_joint_node(node);
   switch (fn) {
-    case kCobEmcyBase: if (valid_node(node)) return {MsgKind::kEmcy, node}; break;
+    case kCobEmcyBase:
+      if (valid_node(node)) return {MsgKind::kEmcy, node};
+      break;
     case kCobTpdo1Base:
       if (joint) return {MsgKind::kJointState, node};
       if (node == kImuNode) return {MsgKind::kImuGyro, node};
       if (valid_foot_node(node)) return {MsgKind::kFootForce, node};
       break;
-    case kCobRpdo1Base: if (joint) return {MsgKind::kJointCommand, node}; break;
+    case kCobRpdo1Base:
+      if (joint) return {MsgKind::kJointCommand, node};
+      break;
     case kCobTpdo2Base:
       if (joint) return {MsgKind::kJointConfigAck, node};
       if (node == kImuNode) return {MsgKind::kImuAccel, node};
       if (valid_foot_node(node)) return {MsgKind::kFootMoment, node};
       break;
-    case kCobRpdo2Base: if (joint) return {MsgKind::kJointConfig, node}; break;
-    case kCobTpdo3Base: if (node == kImuNode) return {MsgKind::kImuQuat, node}; break;
-    case kCobHeartbeatBase: if (valid_node(node)) return {MsgKind::kHeartbeat, node}; break;
-    default: break;
+    case kCobRpdo2Base:
+      if (joint) return {MsgKind::kJointConfig, node};
+      break;
+    case kCobTpdo3Base:
+      if (node == kImuNode) return {MsgKind::kImuQuat, node};
+      break;
+    case kCobHeartbeatBase:
+      if (valid_node(node)) return {MsgKind::kHeartbeat, node};
+      break;
+    default:
+      break;
   }
   return {};
 }
 
 std::uint8_t dlc_of(MsgKind k) noexcept {
   switch (k) {
-    case MsgKind::kUnknown: return 0;
-    case MsgKind::kNmt: return 2;
-    case MsgKind::kEstop: return 4;
-    case MsgKind::kSync: return 1;
-    case MsgKind::kHeartbeat: return 1;
-    default: return 8;
+    case MsgKind::kUnknown:
+      return 0;
+    case MsgKind::kNmt:
+      return 2;
+    case MsgKind::kEstop:
+      return 4;
+    case MsgKind::kSync:
+      return 1;
+    case MsgKind::kHeartbeat:
+      return 1;
+    default:
+      return 8;
   }
 }
 
@@ -257,7 +293,8 @@ EncodeError encode(std::uint8_t node, const JointConfig& m, bool ack, CanFrame& 
   if (!valid_joint_node(node)) return EncodeError::kBadNode;
   if (m.cmd_timeout_syncs < 1 || m.cmd_timeout_syncs > 250) return EncodeError::kOutOfRange;
   if (m.flags != 0) return EncodeError::kBadEnum;
-  if (!(m.tau_max_Nm > 0.0)) return std::isfinite(m.tau_max_Nm) ? EncodeError::kOutOfRange : EncodeError::kNonFinite;
+  if (!(m.tau_max_Nm > 0.0))
+    return std::isfinite(m.tau_max_Nm) ? EncodeError::kOutOfRange : EncodeError::kNonFinite;
   begin(out, ack ? cob_joint_config_ack(node) : cob_joint_config(node), 8);
   std::uint16_t r = 0;
   STRIDE_TRY_ENC(to_u16(m.tau_max_Nm, kScaleConfigTorque_Nm, r));
@@ -304,9 +341,7 @@ EncodeError encode(std::uint8_t node, const FootMoment& m, CanFrame& out) noexce
 }
 
 namespace {
-bool valid_nmt_state(std::uint8_t s) noexcept {
-  return s == 0x00 || s == 0x04 || s == 0x05 || s == 0x7F;
-}
+bool valid_nmt_state(std::uint8_t s) noexcept { return s == 0x00 || s == 0x04 || s == 0x05 || s == 0x7F; }
 bool valid_nmt_command(std::uint8_t c) noexcept {
   return c == 0x01 || c == 0x02 || c == 0x80 || c == 0x81 || c == 0x82;
 }
@@ -490,21 +525,49 @@ DecodeError decode(const CanFrame& f, Message& out, CodecCounters* counters) noe
     std::uint8_t node = 0;
     bool ack = false;
     switch (out.id.kind) {
-      case MsgKind::kUnknown: e = DecodeError::kUnknownId; break;
-      case MsgKind::kNmt: e = decode(f, out.nmt); break;
-      case MsgKind::kEstop: e = decode(f, out.estop); break;
-      case MsgKind::kSync: e = decode(f, out.sync); break;
-      case MsgKind::kEmcy: e = decode(f, node, out.emcy); break;
-      case MsgKind::kJointCommand: e = decode(f, node, out.joint_command); break;
-      case MsgKind::kJointState: e = decode(f, node, out.joint_state); break;
+      case MsgKind::kUnknown:
+        e = DecodeError::kUnknownId;
+        break;
+      case MsgKind::kNmt:
+        e = decode(f, out.nmt);
+        break;
+      case MsgKind::kEstop:
+        e = decode(f, out.estop);
+        break;
+      case MsgKind::kSync:
+        e = decode(f, out.sync);
+        break;
+      case MsgKind::kEmcy:
+        e = decode(f, node, out.emcy);
+        break;
+      case MsgKind::kJointCommand:
+        e = decode(f, node, out.joint_command);
+        break;
+      case MsgKind::kJointState:
+        e = decode(f, node, out.joint_state);
+        break;
       case MsgKind::kJointConfig:
-      case MsgKind::kJointConfigAck: e = decode(f, node, out.joint_config, ack); break;
-      case MsgKind::kImuGyro: e = decode(f, out.imu_gyro); break;
-      case MsgKind::kImuAccel: e = decode(f, out.imu_accel); break;
-      case MsgKind::kImuQuat: e = decode(f, out.imu_quat); break;
-      case MsgKind::kFootForce: e = decode(f, node, out.foot_force); break;
-      case MsgKind::kFootMoment: e = decode(f, node, out.foot_moment); break;
-      case MsgKind::kHeartbeat: e = decode(f, node, out.heartbeat); break;
+      case MsgKind::kJointConfigAck:
+        e = decode(f, node, out.joint_config, ack);
+        break;
+      case MsgKind::kImuGyro:
+        e = decode(f, out.imu_gyro);
+        break;
+      case MsgKind::kImuAccel:
+        e = decode(f, out.imu_accel);
+        break;
+      case MsgKind::kImuQuat:
+        e = decode(f, out.imu_quat);
+        break;
+      case MsgKind::kFootForce:
+        e = decode(f, node, out.foot_force);
+        break;
+      case MsgKind::kFootMoment:
+        e = decode(f, node, out.foot_moment);
+        break;
+      case MsgKind::kHeartbeat:
+        e = decode(f, node, out.heartbeat);
+        break;
     }
   }
   if (counters != nullptr) counters->count(e);

@@ -84,10 +84,13 @@ struct SocketCanBus::Impl {
     }
     if ((cls & CAN_ERR_CRTL) != 0) {
       const std::uint8_t d1 = f.data[1];
-      if ((d1 & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) != 0) set_state(BusState::kErrorPassive, ev);
-      else if ((d1 & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING)) != 0) set_state(BusState::kErrorWarning, ev);
+      if ((d1 & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) != 0)
+        set_state(BusState::kErrorPassive, ev);
+      else if ((d1 & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING)) != 0)
+        set_state(BusState::kErrorWarning, ev);
 #ifdef CAN_ERR_CRTL_ACTIVE
-      else if ((d1 & CAN_ERR_CRTL_ACTIVE) != 0) set_state(BusState::kErrorActive, ev);
+      else if ((d1 & CAN_ERR_CRTL_ACTIVE) != 0)
+        set_state(BusState::kErrorActive, ev);
 #endif
       if ((d1 & (CAN_ERR_CRTL_RX_OVERFLOW | CAN_ERR_CRTL_TX_OVERFLOW)) != 0) {
         ++c.rx_overflow;
@@ -127,7 +130,8 @@ struct SocketCanBus::Impl {
     add_attr(data, IFLA_CAN_RESTART, &one, sizeof one);
     char* base = reinterpret_cast<char*>(&req);
     data->rta_len = static_cast<unsigned short>(base + req.nh.nlmsg_len - reinterpret_cast<char*>(data));
-    linkinfo->rta_len = static_cast<unsigned short>(base + req.nh.nlmsg_len - reinterpret_cast<char*>(linkinfo));
+    linkinfo->rta_len =
+        static_cast<unsigned short>(base + req.nh.nlmsg_len - reinterpret_cast<char*>(linkinfo));
     sockaddr_nl sa{};
     sa.nl_family = AF_NETLINK;
     bool ok = sendto(nl, &req, req.nh.nlmsg_len, 0, reinterpret_cast<sockaddr*>(&sa), sizeof sa) >= 0;
@@ -139,7 +143,8 @@ struct SocketCanBus::Impl {
         const ssize_t n = recv(nl, buf, sizeof buf, 0);
         if (n >= static_cast<ssize_t>(NLMSG_LENGTH(sizeof(nlmsgerr)))) {
           const auto* nh = reinterpret_cast<const nlmsghdr*>(buf);
-          if (nh->nlmsg_type == NLMSG_ERROR) ok = reinterpret_cast<const nlmsgerr*>(NLMSG_DATA(nh))->error == 0;
+          if (nh->nlmsg_type == NLMSG_ERROR)
+            ok = reinterpret_cast<const nlmsgerr*>(NLMSG_DATA(nh))->error == 0;
         }
       }
     }
@@ -291,8 +296,8 @@ IoResult SocketCanBus::write(std::span<const CanFrame> frames) noexcept {
     for (; prepared < want; ++prepared) {
       const CanFrame& f = frames[done + prepared];
       const bool fd = f.fd();
-      if (!valid_len(f.len, fd) || (fd && !m.opt.fd) || (f.extended() ? f.id > CAN_EFF_MASK : f.id > CAN_SFF_MASK) ||
-          f.error() || (fd && f.rtr())) {
+      if (!valid_len(f.len, fd) || (fd && !m.opt.fd) ||
+          (f.extended() ? f.id > CAN_EFF_MASK : f.id > CAN_SFF_MASK) || f.error() || (fd && f.rtr())) {
         r.status = Status::kInvalidArgument;
         break;
       }
@@ -345,7 +350,8 @@ Status SocketCanBus::set_filters(std::span<const CanFilter> filters) noexcept {
   // An empty set means "pass everything" (the kernel's default filter).
   if (filters.empty()) {
     can_filter all{0, 0};
-    return setsockopt(impl_->sock, SOL_CAN_RAW, CAN_RAW_FILTER, &all, sizeof all) == 0 ? Status::kOk : Status::kFault;
+    return setsockopt(impl_->sock, SOL_CAN_RAW, CAN_RAW_FILTER, &all, sizeof all) == 0 ? Status::kOk
+                                                                                       : Status::kFault;
   }
   return setsockopt(impl_->sock, SOL_CAN_RAW, CAN_RAW_FILTER, k.data(),
                     static_cast<socklen_t>(filters.size() * sizeof(can_filter))) == 0

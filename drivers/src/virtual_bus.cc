@@ -49,19 +49,19 @@ struct EndpointRec {
   std::uint32_t in_use;
   std::int32_t pid;
   std::array<char, 16> name;
-  std::uint8_t state;            // BusState
+  std::uint8_t state;  // BusState
   std::uint8_t pad[7];
-  std::int64_t bus_off_t_ns;     // when it went bus-off
-  std::int64_t bus_off_until_ns; // the fault clears
-  std::uint64_t off_gen;         // bus-off count
-  std::uint64_t lost_gen;        // frames of this sender lost (fault injection)
+  std::int64_t bus_off_t_ns;      // when it went bus-off
+  std::int64_t bus_off_until_ns;  // the fault clears
+  std::uint64_t off_gen;          // bus-off count
+  std::uint64_t lost_gen;         // frames of this sender lost (fault injection)
 };
 
 struct Shared {
   std::atomic<std::uint32_t> magic;
   std::uint32_t version;
   pthread_mutex_t mu;
-  std::atomic<std::uint32_t> wake;  // futex word
+  std::atomic<std::uint32_t> wake;     // futex word
   std::atomic<std::uint32_t> waiters;  // endpoints blocked in wait_readable()
   VirtualBusConfig cfg;
   std::int64_t bus_free_at_ns;
@@ -181,12 +181,17 @@ struct VirtualBus::Impl {
         for (std::uint32_t j = 0; j < s.npending && oldest; ++j)
           if (s.pending[j].sender == p.sender && s.pending[j].order < p.order) oldest = false;
         if (!oldest) continue;
-        if (win == kMaxPending) { win = i; continue; }
+        if (win == kMaxPending) {
+          win = i;
+          continue;
+        }
         const Pending& w = s.pending[win];
-        const std::uint64_t kp = (static_cast<std::uint64_t>(p.frame.extended() ? p.frame.id : p.frame.id << 18) << 1) |
-                                 (p.frame.extended() ? 1u : 0u);
-        const std::uint64_t kw = (static_cast<std::uint64_t>(w.frame.extended() ? w.frame.id : w.frame.id << 18) << 1) |
-                                 (w.frame.extended() ? 1u : 0u);
+        const std::uint64_t kp =
+            (static_cast<std::uint64_t>(p.frame.extended() ? p.frame.id : p.frame.id << 18) << 1) |
+            (p.frame.extended() ? 1u : 0u);
+        const std::uint64_t kw =
+            (static_cast<std::uint64_t>(w.frame.extended() ? w.frame.id : w.frame.id << 18) << 1) |
+            (w.frame.extended() ? 1u : 0u);
         if (kp < kw || (kp == kw && p.order < w.order)) win = i;
       }
       const Pending p = s.pending[win];
@@ -314,12 +319,18 @@ bool parse_fault_spec(const std::string& spec, FaultConfig& out, std::string* er
       if (error) *error = "number out of range (max 1e12) in fault spec: " + item;
       return false;
     }
-    if (k == "loss") out.loss_rate = d;
-    else if (k == "corrupt") out.corrupt_rate = d;
-    else if (k == "delay_us") out.extra_delay_ns = static_cast<std::int64_t>(d * 1e3);
-    else if (k == "busoff_at") out.bus_off_at_frame = static_cast<std::uint64_t>(d);
-    else if (k == "busoff_ms") out.bus_off_ns = static_cast<std::int64_t>(d * 1e6);
-    else if (k == "seed") out.seed = static_cast<std::uint64_t>(d);
+    if (k == "loss")
+      out.loss_rate = d;
+    else if (k == "corrupt")
+      out.corrupt_rate = d;
+    else if (k == "delay_us")
+      out.extra_delay_ns = static_cast<std::int64_t>(d * 1e3);
+    else if (k == "busoff_at")
+      out.bus_off_at_frame = static_cast<std::uint64_t>(d);
+    else if (k == "busoff_ms")
+      out.bus_off_ns = static_cast<std::int64_t>(d * 1e6);
+    else if (k == "seed")
+      out.seed = static_cast<std::uint64_t>(d);
     else {
       if (error) *error = "unknown fault spec key: " + k;
       return false;

@@ -8,9 +8,12 @@ using stride::core::Status;
 
 const char* to_string(StandKind k) noexcept {
   switch (k) {
-    case StandKind::kPolicy: return "policy";
-    case StandKind::kCorePd: return "core-pd";
-    case StandKind::kPosture: return "posture";
+    case StandKind::kPolicy:
+      return "policy";
+    case StandKind::kCorePd:
+      return "core-pd";
+    case StandKind::kPosture:
+      return "posture";
   }
   return "?";
 }
@@ -59,13 +62,16 @@ Status FirmwareStack::configure(const FirmwareConfig& cfg, std::span<stride::dri
 
   // The mode controllers (the walk decorator may use the robot I/O decorator).
   core_stand_ = std::make_unique<CoreStandController>(
-      options_.stand == StandKind::kPolicy ? &tables_->standing_ctrl : nullptr, cfg_.estimator, cfg_.lowlevel);
+      options_.stand == StandKind::kPolicy ? &tables_->standing_ctrl : nullptr, cfg_.estimator,
+      cfg_.lowlevel);
   posture_ = std::make_unique<PostureHoldAdapter>(cfg_, "stand: posture-hold ADAPTER (joint PD, no balance)");
   stand_ = options_.stand == StandKind::kPosture ? static_cast<ModeController*>(posture_.get())
                                                  : static_cast<ModeController*>(core_stand_.get());
-  walk_ = std::make_unique<CoreWalkController>(&tables_->coordinator, cfg_.walk, cfg_.estimator, cfg_.lowlevel);
+  walk_ =
+      std::make_unique<CoreWalkController>(&tables_->coordinator, cfg_.walk, cfg_.estimator, cfg_.lowlevel);
   walk_in_cycle_ = options_.wrap_walk ? options_.wrap_walk(*walk_) : walk_.get();
-  if (walk_in_cycle_ == nullptr) return refuse(Status::kInvalidArgument, "the walk decorator returned no controller");
+  if (walk_in_cycle_ == nullptr)
+    return refuse(Status::kInvalidArgument, "the walk decorator returned no controller");
 
   CycleResources res;
   res.io = io;
@@ -77,7 +83,8 @@ Status FirmwareStack::configure(const FirmwareConfig& cfg, std::span<stride::dri
   res.log = options_.log;
   res.tables_status = tables_->check.status;
   const Status c = cycle_.configure(cfg_, res);
-  if (c != Status::kOk) return refuse(c, std::string("the cycle refused its configuration: ") + stride::core::to_string(c));
+  if (c != Status::kOk)
+    return refuse(c, std::string("the cycle refused its configuration: ") + stride::core::to_string(c));
   configured_ = true;
   return Status::kOk;
 }
@@ -87,7 +94,8 @@ Status FirmwareStack::activate(std::int64_t now_ns) {
   const Status io = io_.activate();
   const Status c = cycle_.activate(now_ns);
   if (io != Status::kOk) return refuse(io, "NMT start or a joint configuration was not sent on every bus");
-  if (c != Status::kOk) return refuse(c, std::string("the cycle did not activate: ") + stride::core::to_string(c));
+  if (c != Status::kOk)
+    return refuse(c, std::string("the cycle did not activate: ") + stride::core::to_string(c));
   return Status::kOk;
 }
 

@@ -49,7 +49,8 @@ FirmwareConfig master_config_for(const drv::BusMap& map, double tau_cmd_max_Nm, 
 }
 
 Status CanRobotIo::configure(const FirmwareConfig& cfg, std::span<drv::CanBus* const> buses) {
-  if (buses.size() != cfg.buses.size() || buses.size() > static_cast<std::size_t>(kMaxBuses)) return Status::kInvalidArgument;
+  if (buses.size() != cfg.buses.size() || buses.size() > static_cast<std::size_t>(kMaxBuses))
+    return Status::kInvalidArgument;
   cfg_ = &cfg;
   num_buses_ = static_cast<int>(buses.size());
   for (int b = 0; b < num_buses_; ++b) {
@@ -57,7 +58,8 @@ Status CanRobotIo::configure(const FirmwareConfig& cfg, std::span<drv::CanBus* c
     buses_[b] = buses[b];
   }
   node_slot_.fill(-1);
-  for (std::size_t k = 0; k < cfg.nodes.size(); ++k) node_slot_[cfg.nodes[k].id] = static_cast<std::int8_t>(k);
+  for (std::size_t k = 0; k < cfg.nodes.size(); ++k)
+    node_slot_[cfg.nodes[k].id] = static_cast<std::int8_t>(k);
   // The drives answer on the protocol's fixed ids; a config whose node ids disagree with the
   // protocol's node numbering would silently misroute, so refuse it.
   for (const NodeConfig& n : cfg.nodes) {
@@ -134,8 +136,11 @@ void CanRobotIo::apply(const drv::CanFrame& f) noexcept {
       step_mask_[slot] |= 0x1;
       if (accepted_once_[slot]) {
         const sv::JointSample prev{m_.q_rad[nc.index], m_.qd_radps[nc.index], m_.tau_Nm[nc.index]};
-        const bool ok = sv::joint_sample_plausible(cfg_->limits, nc.index, prev, js, period_s(cycles_since_accept_[slot] + 1)) ||
-                        (pending_valid_[slot] && sv::joint_sample_confirms(cfg_->limits, nc.index, pending_joint_[slot], js, period_s(1)));
+        const bool ok =
+            sv::joint_sample_plausible(cfg_->limits, nc.index, prev, js,
+                                       period_s(cycles_since_accept_[slot] + 1)) ||
+            (pending_valid_[slot] &&
+             sv::joint_sample_confirms(cfg_->limits, nc.index, pending_joint_[slot], js, period_s(1)));
         if (!ok) {
           reject(slot);
           pending_joint_[slot] = js;
@@ -155,9 +160,10 @@ void CanRobotIo::apply(const drv::CanFrame& f) noexcept {
       step_mask_[slot] |= 0x1;
       // The gyro frame carries the IMU's freshness; a rejected or sensor-faulted one is held.
       // A second out-of-range rate in a row is real and is passed to the checks.
-      if (sensor_fault_[slot] || (!sv::imu_sample_plausible(cfg_->limits, msg.imu_gyro.w_I_radps, m_.imu_acc_mps2) &&
-                                  !(pending_valid_[slot] && std::isfinite(msg.imu_gyro.w_I_radps[0]) &&
-                                    std::isfinite(msg.imu_gyro.w_I_radps[1]) && std::isfinite(msg.imu_gyro.w_I_radps[2])))) {
+      if (sensor_fault_[slot] ||
+          (!sv::imu_sample_plausible(cfg_->limits, msg.imu_gyro.w_I_radps, m_.imu_acc_mps2) &&
+           !(pending_valid_[slot] && std::isfinite(msg.imu_gyro.w_I_radps[0]) &&
+             std::isfinite(msg.imu_gyro.w_I_radps[1]) && std::isfinite(msg.imu_gyro.w_I_radps[2])))) {
         reject(slot);
         break;
       }
@@ -167,7 +173,8 @@ void CanRobotIo::apply(const drv::CanFrame& f) noexcept {
     case proto::MsgKind::kImuAccel:
       if (slot < 0) break;
       step_mask_[slot] |= 0x2;
-      if (sensor_fault_[slot] || !sv::imu_sample_plausible(cfg_->limits, m_.imu_gyro_radps, msg.imu_accel.f_I_mps2)) {
+      if (sensor_fault_[slot] ||
+          !sv::imu_sample_plausible(cfg_->limits, m_.imu_gyro_radps, msg.imu_accel.f_I_mps2)) {
         ++m_.nodes[slot].rejected;
         ++rx_implausible_;
         break;
@@ -191,7 +198,8 @@ void CanRobotIo::apply(const drv::CanFrame& f) noexcept {
       node_sync_[slot] = msg.foot_force.sync_counter;
       step_mask_[slot] |= 0x1;
       const double fz = msg.foot_force.f_N[2];
-      bool ok = std::isfinite(msg.foot_force.f_N[0]) && std::isfinite(msg.foot_force.f_N[1]) && !sensor_fault_[slot];
+      bool ok = std::isfinite(msg.foot_force.f_N[0]) && std::isfinite(msg.foot_force.f_N[1]) &&
+                !sensor_fault_[slot];
       if (ok && accepted_once_[slot]) {
         ok = sv::foot_sample_plausible(cfg_->limits, m_.foot_force_N[nc.index][2], fz) ||
              (pending_valid_[slot] && sv::foot_sample_confirms(cfg_->limits, pending_fz_N_[slot], fz));
@@ -213,7 +221,8 @@ void CanRobotIo::apply(const drv::CanFrame& f) noexcept {
       if (slot < 0) break;
       // A sensor node's sensor fault is a data dropout: its samples are held (and count against
       // its hold bound) until it reports the fault cleared. Every other emergency trips.
-      if (cfg_->nodes[static_cast<std::size_t>(slot)].kind != NodeKind::kJoint && msg.emcy.code == proto::EmcyCode::kSensorFault) {
+      if (cfg_->nodes[static_cast<std::size_t>(slot)].kind != NodeKind::kJoint &&
+          msg.emcy.code == proto::EmcyCode::kSensorFault) {
         sensor_fault_[slot] = true;
       } else if (msg.emcy.code == proto::EmcyCode::kNoError) {
         sensor_fault_[slot] = false;

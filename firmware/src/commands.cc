@@ -23,11 +23,16 @@ bool parse_command(const char* text, std::size_t len, Command& out, const char**
   std::size_t n = 0;
   out = Command{};
   *why = "";
-  if (word(text, len, "start", n)) out.kind = CommandKind::kStartWalking;
-  else if (word(text, len, "stop", n)) out.kind = CommandKind::kStop;
-  else if (word(text, len, "stand", n)) out.kind = CommandKind::kStand;
-  else if (word(text, len, "reset", n)) out.kind = CommandKind::kReset;
-  else if (word(text, len, "estop", n)) out.kind = CommandKind::kEStop;
+  if (word(text, len, "start", n))
+    out.kind = CommandKind::kStartWalking;
+  else if (word(text, len, "stop", n))
+    out.kind = CommandKind::kStop;
+  else if (word(text, len, "stand", n))
+    out.kind = CommandKind::kStand;
+  else if (word(text, len, "reset", n))
+    out.kind = CommandKind::kReset;
+  else if (word(text, len, "estop", n))
+    out.kind = CommandKind::kEStop;
   else if (word(text, len, "vdes", n)) {
     char buf[32];
     std::size_t k = 0;

@@ -164,10 +164,12 @@ const Params<dcm::DcmConfig>& dcm_params() {
       STRIDE_DCM(double_support_dcm_tolerance_m, 0.0, 1.0, "m",
                  "double support extended while the DCM is farther than this from its reference"),
       STRIDE_DCM(step_width_nominal_m, 0.0, 1.0, "m", "nominal step width (mirrored y of the next foot)"),
-      STRIDE_DCM(nominal_speed_gain, 0.1, 10.0, "", "the nominal step is this times v_des times the step period"),
+      STRIDE_DCM(nominal_speed_gain, 0.1, 10.0, "",
+                 "the nominal step is this times v_des times the step period"),
       STRIDE_DCM(nominal_speed_rate_mps2, 0.0, 100.0, "m/s^2",
                  "the nominal speed follows v_des at most this fast, from 0; 0 = at once"),
-      STRIDE_DCM(speed_integral_gain_1ps, 0.0, 100.0, "1/s", "integral correction of the speed error; 0 = off"),
+      STRIDE_DCM(speed_integral_gain_1ps, 0.0, 100.0, "1/s",
+                 "integral correction of the speed error; 0 = off"),
       STRIDE_DCM(speed_correction_max_mps, 0.0, 2.0, "m/s", "bound on the integral speed correction"),
       STRIDE_DCM(step_length_min_m, -1.5, 1.5, "m", "box on the step's x"),
       STRIDE_DCM(step_length_max_m, -1.5, 1.5, "m", "not less than `step_length_min_m`"),
@@ -491,9 +493,10 @@ const Params<FC>& supervisor_params() {
                 "a foot force stepping by more is rejected until confirmed"),
       STRIDE_SV(joint_jump_margin_rad, 0.0, 1.0, "rad",
                 "added to qd_max_radps x dt before a joint sample is a jump"),
-      STRIDE_SV(held_fraction_stop, 0.0, 1.0, "",
-                "a node whose samples are held this fraction of the time (averaged) asks for a controlled stop "
-                "into stand; 0 = off"),
+      STRIDE_SV(
+          held_fraction_stop, 0.0, 1.0, "",
+          "a node whose samples are held this fraction of the time (averaged) asks for a controlled stop "
+          "into stand; 0 = off"),
       jr::integer<FC>(
           "drive_cmd_timeout_syncs", [](FC & c) -> auto& { return c.drive_cmd_timeout_syncs; }, 1, 40,
           "SYNCs",

@@ -34,13 +34,15 @@ bool make_addr(const std::string& path, sockaddr_un& a, socklen_t& len, std::str
 std::string format_status(const StatusSnapshot& s) {
   namespace sv = stride::core::supervisor;
   std::ostringstream o;
-  o << "ok mode=" << to_string(s.mode) << " cycle=" << s.cycle << " t_s=" << static_cast<double>(s.t_ns) * 1e-9
-    << " v_des=" << s.v_des_mps << " torque=" << (s.torque_enabled ? "on" : "off") << " overruns=" << s.overruns
+  o << "ok mode=" << to_string(s.mode) << " cycle=" << s.cycle
+    << " t_s=" << static_cast<double>(s.t_ns) * 1e-9 << " v_des=" << s.v_des_mps
+    << " torque=" << (s.torque_enabled ? "on" : "off") << " overruns=" << s.overruns
     << " log_dropped=" << s.log_dropped << " rx=" << s.rx_frames << " rx_rejected=" << s.rx_rejected
     << " rt=" << (s.degraded_rt ? "degraded" : "ok");
   if (s.trip_reason != 0)
-    o << " trip=\"" << sv::to_string(static_cast<sv::Reason>(s.trip_reason)) << "\" trip_index=" << int(s.trip_index)
-      << " trip_value=" << s.trip_value << " trip_cycle=" << s.trip_cycle << " ramp=" << s.safe_stop_scale;
+    o << " trip=\"" << sv::to_string(static_cast<sv::Reason>(s.trip_reason))
+      << "\" trip_index=" << int(s.trip_index) << " trip_value=" << s.trip_value
+      << " trip_cycle=" << s.trip_cycle << " ramp=" << s.safe_stop_scale;
   if (s.mode == Mode::kPreflight && s.preflight_reason != 0)
     o << " preflight=\"" << sv::to_string(static_cast<sv::Reason>(s.preflight_reason))
       << "\" preflight_index=" << int(s.preflight_index);
@@ -89,7 +91,8 @@ void ControlServer::run() {
     if (::poll(&p, 1, 50) <= 0) continue;
     sockaddr_un from;
     socklen_t from_len = sizeof from;
-    const ssize_t n = ::recvfrom(fd_, buf, sizeof buf - 1, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &from_len);
+    const ssize_t n =
+        ::recvfrom(fd_, buf, sizeof buf - 1, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &from_len);
     if (n < 0) continue;
     buf[n] = '\0';
     received_.fetch_add(1);
@@ -106,16 +109,20 @@ void ControlServer::run() {
       } else {
         c.seq = ++seq;
         if (c.kind == CommandKind::kEStop) estop_.store(true);  // seen next cycle even if the queue is full
-        if (queue_.push(c) || c.kind == CommandKind::kEStop) reply = "ok queued " + std::string(buf, len);
-        else reply = "error command queue full";
+        if (queue_.push(c) || c.kind == CommandKind::kEStop)
+          reply = "ok queued " + std::string(buf, len);
+        else
+          reply = "error command queue full";
       }
     }
     if (from_len > offsetof(sockaddr_un, sun_path))
-      (void)::sendto(fd_, reply.data(), reply.size(), MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), from_len);
+      (void)::sendto(fd_, reply.data(), reply.size(), MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from),
+                     from_len);
   }
 }
 
-bool send_command(const std::string& socket_path, const std::string& command, std::string& reply, int timeout_ms) {
+bool send_command(const std::string& socket_path, const std::string& command, std::string& reply,
+                  int timeout_ms) {
   sockaddr_un to;
   socklen_t to_len;
   if (!make_addr(socket_path, to, to_len, reply)) return false;

@@ -49,9 +49,7 @@ PostureHoldAdapter::PostureHoldAdapter(const FirmwareConfig& cfg, const char* na
   }
 }
 
-void PostureHoldAdapter::enter(const ControlContext& ctx, const Torques&) noexcept {
-  q_hold_ = ctx.m->q_rad;
-}
+void PostureHoldAdapter::enter(const ControlContext& ctx, const Torques&) noexcept { q_hold_ = ctx.m->q_rad; }
 
 Status PostureHoldAdapter::step(const ControlContext& ctx, Torques& tau_out) noexcept {
   for (int j = 0; j < kNumJoints; ++j)

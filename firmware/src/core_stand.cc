@@ -49,7 +49,8 @@ Status CoreStandController::step(const ControlContext& ctx, Torques& tau_out) no
     cmd.cddot_y_des_mps2 = -kp_com_1ps2 * c[1] - kd_com_1ps * cd[1];
   }
   cmd.torso_yaw_des_rad = yaw_des_rad_;
-  for (std::size_t a = 0; a < 4; ++a) cmd.ankle_q_rad[a] = em_.joint_pos_rad[8 + a], cmd.ankle_qd_radps[a] = em_.joint_vel_radps[8 + a];
+  for (std::size_t a = 0; a < 4; ++a)
+    cmd.ankle_q_rad[a] = em_.joint_pos_rad[8 + a], cmd.ankle_qd_radps[a] = em_.joint_vel_radps[8 + a];
   const Status s = ll_.step(e, est_.data(), cmd, ctx.dt_s, ll_out_);
   if (s == Status::kNonFinite) return s;
   // kInfeasible / kOutOfRange: the nearest feasible torques are used (and clamped again by the cycle).

@@ -11,7 +11,8 @@ using stride::core::Status;
 void load_core_tables(CoreTables& out, const stride::core::policy::CoordinatorConfig& coordinator,
                       const stride::core::policy::StandingConfig& standing) {
   const auto blobs = stride::tables::embedded_blobs();
-  const Status s = stride::core::policy::assemble_policy_tables(blobs, &out.walking, &out.standing, &out.report);
+  const Status s =
+      stride::core::policy::assemble_policy_tables(blobs, &out.walking, &out.standing, &out.report);
   const auto& r = out.report;
   std::string note = std::to_string(r.blobs_loaded) + " embedded tables validated (checksum, version, axes)";
   if (r.blobs_rejected > 0) {
@@ -23,8 +24,8 @@ void load_core_tables(CoreTables& out, const stride::core::policy::CoordinatorCo
     note += "; the two standing tables are MISSING";
   } else {
     out.check.status = Status::kOk;
-    const Status b = stride::core::policy::StandingController::build(out.standing.stand_x, out.standing.stand_y, standing,
-                                                                     &out.standing_ctrl);
+    const Status b = stride::core::policy::StandingController::build(
+        out.standing.stand_x, out.standing.stand_y, standing, &out.standing_ctrl);
     out.standing_ready = b == Status::kOk;
     if (!out.standing_ready) {
       out.check.status = b;
@@ -40,7 +41,8 @@ void load_core_tables(CoreTables& out, const stride::core::policy::CoordinatorCo
   } else {
     note += "; walking set incomplete (walk mode refused)";
   }
-  if (s != Status::kOk && r.blobs_rejected == 0 && r.walking_complete) note += std::string(" (") + stride::core::to_string(s) + ")";
+  if (s != Status::kOk && r.blobs_rejected == 0 && r.walking_complete)
+    note += std::string(" (") + stride::core::to_string(s) + ")";
   out.check.note = note;
 }
 

@@ -13,12 +13,12 @@ namespace cg = stride::core::gait;
 CoreWalkController::CoreWalkController(const cp::Coordinator* coordinator, const WalkConfig& config,
                                        const EstimatorConfig& estimator, const LowLevelConfig& lowlevel)
     : cfg_(config), ics_(coordinator), dcm_(config.dcm), est_(model_, estimator), ll_(model_, lowlevel) {
-  dry_.storage = ::operator new(sizeof(CoreWalkController), std::align_val_t{alignof(CoreWalkController)});
+  dry_.storage = ::operator new (sizeof(CoreWalkController), std::align_val_t{alignof(CoreWalkController)});
 }
 
 CoreWalkController::DryCopy::~DryCopy() {
   if (live != nullptr) live->~CoreWalkController();
-  if (storage != nullptr) ::operator delete(storage, std::align_val_t{alignof(CoreWalkController)});
+  if (storage != nullptr) ::operator delete (storage, std::align_val_t{alignof(CoreWalkController)});
 }
 
 void CoreWalkController::warm(const ControlContext& next) noexcept {
@@ -57,9 +57,11 @@ Status CoreWalkController::step(const ControlContext& ctx, Torques& tau_out) noe
   if (const Status s = est_.update(em_); s != Status::kOk) return s;
   const cg::GaitInputs in{em_.t_s, ctx.dt_s, ctx.v_des_mps};
   stride::core::lowlevel::LowLevelCommand cmd;
-  if (const Status s = cg::gait_step(cfg_, est_.estimate(), in, planner(), gait_, gait_ws_, cmd); s != Status::kOk)
+  if (const Status s = cg::gait_step(cfg_, est_.estimate(), in, planner(), gait_, gait_ws_, cmd);
+      s != Status::kOk)
     return s;
-  for (std::size_t a = 0; a < 4; ++a) cmd.ankle_q_rad[a] = em_.joint_pos_rad[8 + a], cmd.ankle_qd_radps[a] = em_.joint_vel_radps[8 + a];
+  for (std::size_t a = 0; a < 4; ++a)
+    cmd.ankle_q_rad[a] = em_.joint_pos_rad[8 + a], cmd.ankle_qd_radps[a] = em_.joint_vel_radps[8 + a];
   const Status s = ll_.step(est_.estimate(), est_.data(), cmd, ctx.dt_s, ll_out_);
   if (s == Status::kNonFinite) return s;
   tau_out = ll_out_.tau_Nm;

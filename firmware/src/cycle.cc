@@ -9,11 +9,16 @@ namespace sv = stride::core::supervisor;
 
 const char* to_string(Mode m) noexcept {
   switch (m) {
-    case Mode::kBoot: return "boot";
-    case Mode::kPreflight: return "preflight";
-    case Mode::kStand: return "stand";
-    case Mode::kWalk: return "walk";
-    case Mode::kSafeStop: return "safe-stop";
+    case Mode::kBoot:
+      return "boot";
+    case Mode::kPreflight:
+      return "preflight";
+    case Mode::kStand:
+      return "stand";
+    case Mode::kWalk:
+      return "walk";
+    case Mode::kSafeStop:
+      return "safe-stop";
   }
   return "unknown";
 }
@@ -66,7 +71,8 @@ ControlContext FirmwareCycle::context(std::int64_t now_ns) const noexcept {
   return c;
 }
 
-void FirmwareCycle::event(LogKind k, std::uint8_t a, std::uint8_t b, float value, std::int64_t now_ns) noexcept {
+void FirmwareCycle::event(LogKind k, std::uint8_t a, std::uint8_t b, float value,
+                          std::int64_t now_ns) noexcept {
   if (res_.log == nullptr) return;
   LogRecord r;
   r.kind = k;
@@ -83,10 +89,18 @@ void FirmwareCycle::enter(Mode m, std::int64_t now_ns) noexcept {
   const ControlContext ctx = context(now_ns);
   switch (m) {
     case Mode::kBoot:
-    case Mode::kPreflight: ctrl_ = &zero_; break;
-    case Mode::kStand: ctrl_ = res_.stand; break;
-    case Mode::kWalk: ctrl_ = res_.walk; break;
-    case Mode::kSafeStop: ctrl_ = &safe_; break;
+    case Mode::kPreflight:
+      ctrl_ = &zero_;
+      break;
+    case Mode::kStand:
+      ctrl_ = res_.stand;
+      break;
+    case Mode::kWalk:
+      ctrl_ = res_.walk;
+      break;
+    case Mode::kSafeStop:
+      ctrl_ = &safe_;
+      break;
   }
   ctrl_->enter(ctx, cmd_.tau_Nm);  // the last command actually sent (clamped, finite)
   mode_ = m;
@@ -150,7 +164,8 @@ void FirmwareCycle::handle(const Command& c, std::int64_t now_ns) noexcept {
         enter(Mode::kPreflight, now_ns);
       }
       break;
-    case CommandKind::kNone: break;
+    case CommandKind::kNone:
+      break;
   }
 }
 
@@ -241,12 +256,14 @@ void FirmwareCycle::cycle(std::int64_t now_ns, const CycleTiming& timing) noexce
     } else if (mode_ == Mode::kWalk && sup_.stop_requested() && !stop_requested_) {
       // A fault that allows standing: the walk finishes its step and stops, then stand.
       const sv::Verdict& d = sup_.stop_cause().verdict;
-      event(LogKind::kControlledStop, static_cast<std::uint8_t>(d.reason), d.index, static_cast<float>(d.value), now_ns);
+      event(LogKind::kControlledStop, static_cast<std::uint8_t>(d.reason), d.index,
+            static_cast<float>(d.value), now_ns);
       ctrl_->request_stop();
       stop_requested_ = true;
     } else if (mode_ == Mode::kWalk && stop_requested_ && ctrl_->stopped()) {
       stop_requested_ = false;
-      enter(Mode::kStand, now_ns);  // stand takes over from the next cycle; this cycle's walk torques are sent
+      enter(Mode::kStand,
+            now_ns);  // stand takes over from the next cycle; this cycle's walk torques are sent
     }
   } else if (mode_ == Mode::kSafeStop) {
     // Keep recording a cause seen while already stopping (e.g. an e-stop during the ramp).
@@ -254,7 +271,9 @@ void FirmwareCycle::cycle(std::int64_t now_ns, const CycleTiming& timing) noexce
       fill_supervisor_inputs(now_ns, timing);
       sin_.check_commands = false;
       const sv::Verdict v = sup_.update(sin_, cycle_);
-      if (v.tripped()) event(LogKind::kTrip, static_cast<std::uint8_t>(v.reason), v.index, static_cast<float>(v.value), now_ns);
+      if (v.tripped())
+        event(LogKind::kTrip, static_cast<std::uint8_t>(v.reason), v.index, static_cast<float>(v.value),
+              now_ns);
     }
   }
 
@@ -265,13 +284,20 @@ void FirmwareCycle::cycle(std::int64_t now_ns, const CycleTiming& timing) noexce
   }
 
   // 5. clamp, encode, write
-  const bool enable = mode_ == Mode::kStand || mode_ == Mode::kWalk || (mode_ == Mode::kSafeStop && !safe_.done());
+  const bool enable =
+      mode_ == Mode::kStand || mode_ == Mode::kWalk || (mode_ == Mode::kSafeStop && !safe_.done());
   for (int j = 0; j < kNumJoints; ++j) {
     double t = tau_[j];
     if (!std::isfinite(t) || !enable) t = 0.0;
     const double lim = cfg_->joints[j].tau_cmd_max_Nm;
-    if (t > lim) { t = lim; ++saturations_; }
-    if (t < -lim) { t = -lim; ++saturations_; }
+    if (t > lim) {
+      t = lim;
+      ++saturations_;
+    }
+    if (t < -lim) {
+      t = -lim;
+      ++saturations_;
+    }
     cmd_.tau_Nm[j] = t;
   }
   cmd_.torque_enable = enable;

@@ -19,9 +19,10 @@ std::string format_record(const LogRecord& r) {
     for (float v : r.qd_radps) s << ' ' << v;
     for (float v : r.tau_cmd_Nm) s << ' ' << v;
   } else {
-    static const char* const kNames[] = {"cycle", "mode", "trip", "command", "preflight", "overrun", "controlled-stop"};
-    s << "E " << r.cycle << ' ' << t_s << ' ' << kNames[static_cast<int>(r.kind)] << ' ' << static_cast<int>(r.a)
-      << ' ' << static_cast<int>(r.b) << ' ' << r.value;
+    static const char* const kNames[] = {"cycle",     "mode",    "trip",           "command",
+                                         "preflight", "overrun", "controlled-stop"};
+    s << "E " << r.cycle << ' ' << t_s << ' ' << kNames[static_cast<int>(r.kind)] << ' '
+      << static_cast<int>(r.a) << ' ' << static_cast<int>(r.b) << ' ' << r.value;
   }
   return s.str();
 }
@@ -33,8 +34,10 @@ bool Logger::start(const std::string& path, std::string& err) {
       err = path + ": " + std::strerror(errno);
       return false;
     }
-    std::fputs("# stride-firmware log: C cycle t_s mode wake_us compute_us v_des scale q[12] qd[12] tau_cmd[12]; "
-               "E cycle t_s event a b value\n", file_);
+    std::fputs(
+        "# stride-firmware log: C cycle t_s mode wake_us compute_us v_des scale q[12] qd[12] tau_cmd[12]; "
+        "E cycle t_s event a b value\n",
+        file_);
   }
   stop_.store(false);
   thread_ = std::thread([this] { run(); });

@@ -36,7 +36,8 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration_s, "stop after this many seconds (0 = until SIGINT/SIGTERM)");
   app.add_option("--log", log_override, "log file (overrides the configuration)");
   app.add_option("--socket", socket_override, "control socket path (overrides the configuration)");
-  app.add_option("--stand", stand_kind, "stand controller: core (estimator + low level) or posture (joint PD adapter)")
+  app.add_option("--stand", stand_kind,
+                 "stand controller: core (estimator + low level) or posture (joint PD adapter)")
       ->check(CLI::IsMember({"core", "posture"}));
   CLI11_PARSE(app, argc, argv);
 
@@ -49,8 +50,8 @@ int main(int argc, char** argv) {
   if (!log_override.empty()) cfg.log_path = log_override;
   if (!socket_override.empty()) cfg.control_socket = socket_override;
   if (check_only) {
-    std::printf("%s: ok (%zu buses, %zu nodes, period %.3f ms, v_des %.2f m/s)\n", config_path.c_str(), cfg.buses.size(),
-                cfg.nodes.size(), static_cast<double>(cfg.period_ns) * 1e-6, cfg.v_des_mps);
+    std::printf("%s: ok (%zu buses, %zu nodes, period %.3f ms, v_des %.2f m/s)\n", config_path.c_str(),
+                cfg.buses.size(), cfg.nodes.size(), static_cast<double>(cfg.period_ns) * 1e-6, cfg.v_des_mps);
     return 0;
   }
 
@@ -82,8 +83,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "stride-firmware: %s\n", stack.error().c_str());
     return 3;
   }
-  std::fprintf(stderr, "stride-firmware: %s\nstride-firmware: stand controller: %s\nstride-firmware: walk controller: %s\n",
-               stack.tables().check.note.c_str(), stack.stand().name(), stack.walk().name());
+  std::fprintf(
+      stderr,
+      "stride-firmware: %s\nstride-firmware: stand controller: %s\nstride-firmware: walk controller: %s\n",
+      stack.tables().check.note.c_str(), stack.stand().name(), stack.walk().name());
 
   // Non-RT threads: logger, control socket.
   std::string err;
@@ -98,14 +101,17 @@ int main(int argc, char** argv) {
   }
   fw::FirmwareCycle& cycle = stack.cycle();
   fw::CanRobotIo& io = stack.io();
-  if (io.activate() != stride::core::Status::kOk) std::fprintf(stderr, "stride-firmware: warning: NMT start not sent on every bus\n");
+  if (io.activate() != stride::core::Status::kOk)
+    std::fprintf(stderr, "stride-firmware: warning: NMT start not sent on every bus\n");
 
   const std::uint64_t max_cycles =
-      duration_s > 0.0 ? static_cast<std::uint64_t>(duration_s * 1e9 / static_cast<double>(cfg.period_ns)) : 0;
+      duration_s > 0.0 ? static_cast<std::uint64_t>(duration_s * 1e9 / static_cast<double>(cfg.period_ns))
+                       : 0;
   fw::LoopStats stats;
   std::thread rt_thread([&] {
     if (!no_rt) fw::setup_rt_thread(cfg.rt, rt);
-    for (const std::string& w : rt.warnings) std::fprintf(stderr, "stride-firmware: warning: %s (degraded mode)\n", w.c_str());
+    for (const std::string& w : rt.warnings)
+      std::fprintf(stderr, "stride-firmware: warning: %s (degraded mode)\n", w.c_str());
     if (cfg.rt.require_rt && rt.degraded()) {
       std::fprintf(stderr, "stride-firmware: rt.require_rt is set and RT setup was refused: not starting\n");
       return;
@@ -127,9 +133,12 @@ int main(int argc, char** argv) {
   logger.stop();
   const auto& tr = cycle.supervisor().last_trip();
   if (stats.clock_lost)
-    std::fprintf(stderr, "stride-firmware: lockstep: the simulator stopped stepping (5 step timeouts in a row): stopped\n");
+    std::fprintf(
+        stderr,
+        "stride-firmware: lockstep: the simulator stopped stepping (5 step timeouts in a row): stopped\n");
   std::fprintf(stderr,
-               "stride-firmware: %llu cycles, %llu overruns (max %u in a row), max latency %.1f us, max compute %.1f us, "
+               "stride-firmware: %llu cycles, %llu overruns (max %u in a row), max latency %.1f us, max "
+               "compute %.1f us, "
                "final mode %s, log dropped %llu%s%s\n",
                static_cast<unsigned long long>(stats.cycles), static_cast<unsigned long long>(stats.overruns),
                stats.max_consecutive_overruns, stats.max_latency_ns * 1e-3, stats.max_compute_ns * 1e-3,

@@ -37,8 +37,9 @@ void setup_rt_process(const RtConfig& cfg, RtSetupReport& report) {
   if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
     report.memory_locked = true;
   } else {
-    report.warnings.push_back(std::string("mlockall failed (") + std::strerror(errno) +
-                              "): pages may fault on the RT path; raise LimitMEMLOCK / run with CAP_IPC_LOCK");
+    report.warnings.push_back(
+        std::string("mlockall failed (") + std::strerror(errno) +
+        "): pages may fault on the RT path; raise LimitMEMLOCK / run with CAP_IPC_LOCK");
   }
 }
 
@@ -50,7 +51,8 @@ void setup_rt_thread(const RtConfig& cfg, RtSetupReport& report) {
     report.sched_fifo = true;
   } else {
     report.warnings.push_back("SCHED_FIFO priority " + std::to_string(cfg.priority) + " not permitted (" +
-                              std::strerror(e) + "): running SCHED_OTHER, degraded timing; set LimitRTPRIO / CAP_SYS_NICE");
+                              std::strerror(e) +
+                              "): running SCHED_OTHER, degraded timing; set LimitRTPRIO / CAP_SYS_NICE");
   }
   if (cfg.cpu >= 0) {
     cpu_set_t set;
@@ -60,8 +62,8 @@ void setup_rt_thread(const RtConfig& cfg, RtSetupReport& report) {
     if (a == 0) {
       report.affinity = true;
     } else {
-      report.warnings.push_back("CPU affinity to CPU " + std::to_string(cfg.cpu) + " not permitted (" + std::strerror(a) +
-                                "): the RT thread may migrate");
+      report.warnings.push_back("CPU affinity to CPU " + std::to_string(cfg.cpu) + " not permitted (" +
+                                std::strerror(a) + "): the RT thread may migrate");
     }
   } else {
     report.affinity = true;
@@ -98,7 +100,8 @@ LoopStats run_realtime(FirmwareCycle& cycle, std::int64_t period_ns, const std::
   std::int64_t next = monotonic_ns() + period_ns;
   while (!stop.load(std::memory_order_relaxed) && (max_cycles == 0 || st.cycles < max_cycles)) {
     std::int64_t wake = 0;
-    const std::int64_t latency = wait_for_period(next, warm_lead_ns, [&] { cycle.warm(next); }, &wake);
+    const std::int64_t latency = wait_for_period(
+        next, warm_lead_ns, [&] { cycle.warm(next); }, &wake);
     timing.wake_latency_ns = static_cast<std::int32_t>(std::min<std::int64_t>(latency, INT32_MAX));
     timing.consecutive_overruns = consecutive;
     timing.overruns = st.overruns;
@@ -126,9 +129,9 @@ LoopStats run_realtime(FirmwareCycle& cycle, std::int64_t period_ns, const std::
   return st;
 }
 
-LoopStats run_lockstep(FirmwareCycle& cycle, RobotIo& io, std::int64_t period_ns, const std::atomic<bool>& stop,
-                       std::uint64_t max_cycles, std::int64_t step_timeout_ns, TimingRecorder* recorder,
-                       std::uint32_t max_consecutive_timeouts) noexcept {
+LoopStats run_lockstep(FirmwareCycle& cycle, RobotIo& io, std::int64_t period_ns,
+                       const std::atomic<bool>& stop, std::uint64_t max_cycles, std::int64_t step_timeout_ns,
+                       TimingRecorder* recorder, std::uint32_t max_consecutive_timeouts) noexcept {
   LoopStats st;
   CycleTiming timing;
   std::uint32_t consecutive = 0;

@@ -19,7 +19,7 @@ double unit(std::uint64_t x) { return double(x >> 11) * (1.0 / 9007199254740992.
 FaultyBus::FaultyBus(CanBus& inner, std::function<double()> now_s, std::uint64_t seed)
     : inner_(inner), now_s_(std::move(now_s)), seed_(seed) {}
 
-void FaultyBus::setFaults(const BusFaults& f) {
+void FaultyBus::set_faults(const BusFaults& f) {
   if (f.bus_off && !faults_.bus_off) ++bus_off_events_;
   faults_ = f;
 }

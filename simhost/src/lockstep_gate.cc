@@ -9,8 +9,8 @@ namespace stride::simhost {
 using namespace stride::drivers;
 
 namespace {
-bool isSync(const CanFrame& f) { return f.id == proto::kCobSync && f.flags == 0; }
-bool isStopAll(const CanFrame& f) {
+bool is_sync(const CanFrame& f) { return f.id == proto::kCobSync && f.flags == 0; }
+bool is_stop_all(const CanFrame& f) {
   const auto stop = static_cast<std::uint8_t>(proto::NmtCommand::kStop);
   const auto reset = static_cast<std::uint8_t>(proto::NmtCommand::kResetNode);
   return f.id == proto::kCobNmt && f.len == 2 && f.flags == 0 && f.data[1] == 0 &&
@@ -24,24 +24,24 @@ void GateBus::pump() {
     const IoResult r = inner_.read(buf);
     for (std::uint32_t i = 0; i < r.count; ++i) {
       held_.push_back(buf[i]);
-      if (isSync(buf[i])) ++syncs_held_;
+      if (is_sync(buf[i])) ++syncs_held_;
     }
     if (r.count < buf.size()) break;
   }
 }
 
-bool GateBus::holdsMasterStop() const {
+bool GateBus::holds_master_stop() const {
   if (syncs_held_ > 0) return false;
   for (const CanFrame& f : held_)
-    if (isStopAll(f)) return true;
+    if (is_stop_all(f)) return true;
   return false;
 }
 
-std::size_t GateBus::countToSync() const {
+std::size_t GateBus::count_to_sync() const {
   std::size_t n = 0;
   for (const CanFrame& f : held_) {
     ++n;
-    if (isSync(f)) return n;
+    if (is_sync(f)) return n;
   }
   return n;  // no SYNC: everything
 }
@@ -50,7 +50,7 @@ IoResult GateBus::read(std::span<CanFrame> out) noexcept {
   IoResult r;
   while (release_ > 0 && r.count < out.size()) {
     const CanFrame& f = held_.front();
-    if (isSync(f)) --syncs_held_;
+    if (is_sync(f)) --syncs_held_;
     out[r.count++] = f;
     held_.pop_front();
     --release_;
@@ -66,13 +66,13 @@ LockstepGate::LockstepGate(std::span<CanBus* const> raw_buses) {
   }
 }
 
-bool LockstepGate::waitAndPump(std::int64_t timeout_ns) {
+bool LockstepGate::wait_and_pump(std::int64_t timeout_ns) {
   bool any = false;
   // Wait on the last bus that does not hold its SYNC yet (a master writes bus after bus,
   // SYNC last: one wake-up per cycle is the usual case).
   CanBus* wait_on = raw_.empty() ? nullptr : raw_.back();
   for (std::size_t b = gates_.size(); b-- > 0;)
-    if (!gates_[b]->holdsSync()) {
+    if (!gates_[b]->holds_sync()) {
       wait_on = raw_[b];
       break;
     }
@@ -81,26 +81,26 @@ bool LockstepGate::waitAndPump(std::int64_t timeout_ns) {
   return any;
 }
 
-bool LockstepGate::cycleReady() const {
+bool LockstepGate::cycle_ready() const {
   if (gates_.empty()) return false;
   for (const auto& g : gates_)
-    if (!g->holdsSync()) return false;
+    if (!g->holds_sync()) return false;
   return true;
 }
 
-bool LockstepGate::masterStopped() const {
+bool LockstepGate::master_stopped() const {
   if (gates_.empty()) return false;
   for (const auto& g : gates_)
-    if (!g->holdsMasterStop()) return false;
+    if (!g->holds_master_stop()) return false;
   return true;
 }
 
-void LockstepGate::releaseCycle() {
-  for (auto& g : gates_) g->releaseCycle();
+void LockstepGate::release_cycle() {
+  for (auto& g : gates_) g->release_cycle();
 }
 
-void LockstepGate::releaseAll() {
-  for (auto& g : gates_) g->releaseAll();
+void LockstepGate::release_all() {
+  for (auto& g : gates_) g->release_all();
 }
 
 }  // namespace stride::simhost

@@ -48,7 +48,8 @@ class Rng {
  public:
   Rng() = default;
   Rng(std::uint64_t seed, std::uint8_t node, int quantity) {
-    std::uint64_t x = seed ^ (0xA0761D6478BD642Full * (std::uint64_t(node) * 64u + std::uint64_t(quantity) + 1u));
+    std::uint64_t x =
+        seed ^ (0xA0761D6478BD642Full * (std::uint64_t(node) * 64u + std::uint64_t(quantity) + 1u));
     for (auto& w : s_) w = splitmix64(x);
   }
   std::uint64_t next() {
@@ -62,7 +63,7 @@ class Rng {
     return r;
   }
   double uniform() { return double(next() >> 11) * (1.0 / 9007199254740992.0); }  // [0, 1)
-  double symmetric(double a) { return a * (2.0 * uniform() - 1.0); }               // uniform in [-a, a)
+  double symmetric(double a) { return a * (2.0 * uniform() - 1.0); }              // uniform in [-a, a)
   double gauss() {  // Box-Muller, one draw per call (no cached second value: streams stay simple)
     const double u1 = (double(next() >> 11) + 1.0) * (1.0 / 9007199254740992.0);  // (0, 1]
     const double u2 = uniform();
@@ -77,15 +78,28 @@ class Rng {
 
 // Quantities (the stream index within a node).
 enum Quantity : int {
-  kQEncoder = 0, kQVelocity, kQTorque,
-  kQGyroNoise, kQGyroBias, kQGyroWalk, kQAccelNoise, kQAccelBias, kQTiltBias, kQTiltNoise,
-  kQForceNoise, kQForceOffset, kQMomentNoise, kQScale,
+  kQEncoder = 0,
+  kQVelocity,
+  kQTorque,
+  kQGyroNoise,
+  kQGyroBias,
+  kQGyroWalk,
+  kQAccelNoise,
+  kQAccelBias,
+  kQTiltBias,
+  kQTiltNoise,
+  kQForceNoise,
+  kQForceOffset,
+  kQMomentNoise,
+  kQScale,
 };
 
 using Quat = std::array<double, 4>;  // w, x, y, z
 Quat qmul(const Quat& a, const Quat& b) {
-  return {a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3], a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
-          a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1], a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]};
+  return {a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+          a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+          a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+          a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]};
 }
 Quat from_rotvec(double x, double y, double z) {
   const double a = std::sqrt(x * x + y * y + z * z);
@@ -136,7 +150,7 @@ struct NodeEmulator::PlantState {
   bool servo = false;
   std::size_t delay_len = 0, delay_pos = 0;
   std::array<std::vector<double>, kNumJoints> delay;
-  double a1 = 0.0;                     // first order: y' = a1 y + (1 - a1) x per step
+  double a1 = 0.0;  // first order: y' = a1 y + (1 - a1) x per step
   Eigen::Matrix2d Ad = Eigen::Matrix2d::Identity();
   Eigen::Vector2d Bd = Eigen::Vector2d::Zero();
   std::array<Eigen::Vector2d, kNumJoints> xs{};
@@ -144,7 +158,8 @@ struct NodeEmulator::PlantState {
 
   double encoder(int j, double q) {
     if (sp.encoder.noise_rad > 0) q += sp.encoder.noise_rad * enc_rng[j].gauss();
-    if (sp.encoder.resolution_rad > 0) q = std::round(q / sp.encoder.resolution_rad) * sp.encoder.resolution_rad;
+    if (sp.encoder.resolution_rad > 0)
+      q = std::round(q / sp.encoder.resolution_rad) * sp.encoder.resolution_rad;
     return q;
   }
 };
@@ -329,7 +344,8 @@ void NodeEmulator::sample_plant(const GroundTruth& g, Measured& m) {
       e = qmul(from_rotvec(nx, ny, 0.0), e);
     }
     const double t_s = double(p.imu_samples) * stride::tables::kControlPeriod_s;  // the IMU's own clock
-    if (ah.yaw_drift_deg_per_min != 0) e = qmul(from_rotvec(0.0, 0.0, ah.yaw_drift_deg_per_min / 60.0 * t_s * kDeg), e);
+    if (ah.yaw_drift_deg_per_min != 0)
+      e = qmul(from_rotvec(0.0, 0.0, ah.yaw_drift_deg_per_min / 60.0 * t_s * kDeg), e);
     q = qmul(e, q);
     const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
     for (double& c : q) c /= n;
@@ -357,14 +373,17 @@ void NodeEmulator::drive_sample() {
   if (!p.drive_loop || ++p.step_count % p.drive_every_steps != 0) return;
   std::array<double, 15> gq;
   std::array<double, 14> gu;
-  world_.generalized_state(&gq, &gu);  // not truth(): its force stage at 2 kHz would cost more than the physics
+  world_.generalized_state(&gq,
+                           &gu);  // not truth(): its force stage at 2 kHz would cost more than the physics
   for (int j = 0; j < cm::kNumLegJoints; ++j) {
     const double q = p.encoder(j, gq[cm::u_of_actuator(j) + 1]);
-    const double raw = p.sp.joint_velocity.differentiated ? (p.drive_init ? (q - p.q_enc[j]) / p.drive_dt_s : 0.0)
-                                                          : gu[cm::u_of_actuator(j)];
+    const double raw = p.sp.joint_velocity.differentiated
+                           ? (p.drive_init ? (q - p.q_enc[j]) / p.drive_dt_s : 0.0)
+                           : gu[cm::u_of_actuator(j)];
     p.q_enc[j] = q;
-    p.qd_filt[j] = p.drive_init || !p.sp.joint_velocity.differentiated ? p.qd_filt[j] + p.lowpass_alpha * (raw - p.qd_filt[j])
-                                                                       : 0.0;
+    p.qd_filt[j] = p.drive_init || !p.sp.joint_velocity.differentiated
+                       ? p.qd_filt[j] + p.lowpass_alpha * (raw - p.qd_filt[j])
+                       : 0.0;
   }
   p.drive_init = true;
   p.last_drive_step = world_.steps();
@@ -405,12 +424,12 @@ void NodeEmulator::boot() {
   flush();
 }
 
-void NodeEmulator::addFault(const NodeFault& fault) {
+void NodeEmulator::add_fault(const NodeFault& fault) {
   faults_.push_back(fault);
-  updateFaults();
+  update_faults();
 }
 
-void NodeEmulator::updateFaults() {
+void NodeEmulator::update_faults() {
   const double t = world_.time_s();
   std::array<bool, kNumNodes> was_sensor_fault{};
   for (int i = 0; i < kNumNodes; ++i) was_sensor_fault[i] = nodes_[i].sensor_fault;
@@ -421,8 +440,12 @@ void NodeEmulator::updateFaults() {
     const int ni = node_index(f.node);
     if (ni < 0) continue;
     switch (f.kind) {
-      case NodeFault::Kind::kSilent: nodes_[ni].silent = true; break;
-      case NodeFault::Kind::kSensorFault: nodes_[ni].sensor_fault = true; break;
+      case NodeFault::Kind::kSilent:
+        nodes_[ni].silent = true;
+        break;
+      case NodeFault::Kind::kSensorFault:
+        nodes_[ni].sensor_fault = true;
+        break;
       case NodeFault::Kind::kDriveFault:
         if (joint_of_node(f.node) >= 0) drive_fault[joint_of_node(f.node)] = true;
         break;
@@ -449,7 +472,8 @@ void NodeEmulator::emcy(int ni, EmcyCode code, std::uint32_t detail) {
   e.code = code;
   e.error_register = code == EmcyCode::kNoError ? 0 : 0x01;  // 1001h bit 0: generic error
   const int j = joint_of_node(nodes_[ni].id);
-  e.state = j >= 0 ? static_cast<std::uint8_t>(drives_[j].node.state()) : static_cast<std::uint8_t>(nodes_[ni].nmt);
+  e.state =
+      j >= 0 ? static_cast<std::uint8_t>(drives_[j].node.state()) : static_cast<std::uint8_t>(nodes_[ni].nmt);
   e.detail = detail;
   CanFrame f;
   if (encode(nodes_[ni].id, e, f) == EncodeError::kOk) {
@@ -465,7 +489,7 @@ void NodeEmulator::heartbeat(int ni) {
   if (encode(nodes_[ni].id, hb, f) == EncodeError::kOk) send(ni, f);
 }
 
-void NodeEmulator::nmtCommand(int ni, NmtCommand c) {
+void NodeEmulator::nmt_command(int ni, NmtCommand c) {
   Node& n = nodes_[ni];
   const int j = joint_of_node(n.id);
   if (nmt_is_reset(c)) {
@@ -492,7 +516,7 @@ void NodeEmulator::handle(int bus, const CanFrame& f) {
       if (m.nmt.node == 0)
         bus_stopped_[bus] = m.nmt.command == NmtCommand::kStop || m.nmt.command == NmtCommand::kResetNode;
       for (int i = 0; i < kNumNodes; ++i)
-        if (on_this_bus(i) && (m.nmt.node == 0 || m.nmt.node == nodes_[i].id)) nmtCommand(i, m.nmt.command);
+        if (on_this_bus(i) && (m.nmt.node == 0 || m.nmt.node == nodes_[i].id)) nmt_command(i, m.nmt.command);
       break;
     case MsgKind::kEstop:
       for (int i = 0; i < kNumNodes; ++i) {
@@ -522,12 +546,15 @@ void NodeEmulator::handle(int bus, const CanFrame& f) {
       drives_[j].node.on_command(m.joint_command);
       break;
     }
-    case MsgKind::kSync: onSync(bus, m.sync.counter); break;
-    default: break;  // other masters' or nodes' frames
+    case MsgKind::kSync:
+      on_sync(bus, m.sync.counter);
+      break;
+    default:
+      break;  // other masters' or nodes' frames
   }
 }
 
-bool NodeEmulator::masterStopped() const {
+bool NodeEmulator::master_stopped() const {
   bool any = false;
   for (int b = 0; b < map_.num_buses; ++b) {
     if (buses_[b] == nullptr) continue;
@@ -537,13 +564,13 @@ bool NodeEmulator::masterStopped() const {
   return any;
 }
 
-bool NodeEmulator::syncSeenOnAllBuses() const {
+bool NodeEmulator::sync_seen_on_all_buses() const {
   for (int b = 0; b < map_.num_buses; ++b)
     if (buses_[b] != nullptr && bus_sync_[b] != last_sync_) return false;
   return true;
 }
 
-void NodeEmulator::onSync(int bus, std::uint8_t counter) {
+void NodeEmulator::on_sync(int bus, std::uint8_t counter) {
   // One sample per SYNC period, whatever order the buses deliver their SYNCs in (a
   // torque latched on one bus must not change what another bus's sensors report).
   bus_sync_[bus] = counter;
@@ -575,8 +602,9 @@ void NodeEmulator::onSync(int bus, std::uint8_t counter) {
       // 2. The torque it will produce from now on.
       const bool leg = j < cm::kNumLegJoints;
       const double qd = drive_rate_radps(g, j);
-      const double tau_max = std::min(d.node.config().tau_max_Nm > 0 ? d.node.config().tau_max_Nm : opt_.tau_rating_Nm[j],
-                                      opt_.tau_rating_Nm[j]);
+      const double tau_max =
+          std::min(d.node.config().tau_max_Nm > 0 ? d.node.config().tau_max_Nm : opt_.tau_rating_Nm[j],
+                   opt_.tau_rating_Nm[j]);
       const double tau = d.node.torque_demand_Nm(qd);  // kTorque: the latched command, held while stale
       d.saturated = std::fabs(tau) > tau_max;
       d.tau_target_Nm = std::clamp(tau, -tau_max, tau_max);
@@ -638,7 +666,7 @@ void NodeEmulator::onSync(int bus, std::uint8_t counter) {
 }
 
 int NodeEmulator::poll() {
-  updateFaults();
+  update_faults();
   int periods = 0;
   for (int b = 0; b < map_.num_buses; ++b) {
     CanBus* bus = buses_[b];
@@ -650,7 +678,8 @@ int NodeEmulator::poll() {
         if (tap_) tap_(FrameEvent{world_.time_s(), b, false, f});
         if (f.id == kCobSync && f.len == 1 && f.flags == 0 && f.data[0] != last_sync_ && f.data[0] >= 1 &&
             f.data[0] <= kSyncCounterMax) {
-          const int delta = last_sync_ == 0 ? 1 : (f.data[0] - last_sync_ + kSyncCounterMax) % kSyncCounterMax;
+          const int delta =
+              last_sync_ == 0 ? 1 : (f.data[0] - last_sync_ + kSyncCounterMax) % kSyncCounterMax;
           // More than half the counter range ahead = an older SYNC still queued on another
           // bus (buses are read one after the other): not a new period.
           if (delta <= kSyncCounterMax / 2) {
@@ -664,16 +693,17 @@ int NodeEmulator::poll() {
       if (r.count < rx_.size()) break;
     }
   }
-  if (opt_.actuator_lag_s <= 0 && !(plant_ && plant_->servo))  // no lag: the latched torque acts from this SYNC on
+  if (opt_.actuator_lag_s <= 0 &&
+      !(plant_ && plant_->servo))  // no lag: the latched torque acts from this SYNC on
     for (int j = 0; j < kNumJoints; ++j) tau_actual_[j] = drives_[j].tau_target_Nm;
-  applyTorques();
+  apply_torques();
   flush();
   return periods;
 }
 
-void NodeEmulator::applyTorques() { world_.setActuatorTorques(tau_actual_); }
+void NodeEmulator::apply_torques() { world_.set_actuator_torques(tau_actual_); }
 
-void NodeEmulator::updateTargets() {
+void NodeEmulator::update_targets() {
   if (plant_ && plant_->servo) {
     update_servos();
     return;
@@ -685,7 +715,7 @@ void NodeEmulator::updateTargets() {
     for (int j = 0; j < kNumJoints; ++j) tau_actual_[j] = drives_[j].tau_target_Nm;
 }
 
-void NodeEmulator::advanceSteps(std::int64_t n) {
+void NodeEmulator::advance_steps(std::int64_t n) {
   const GroundTruth* g = nullptr;
   for (std::int64_t i = 0; i < n; ++i) {
     // Damping drives follow the velocity within the period (the drive's own loop).
@@ -695,25 +725,26 @@ void NodeEmulator::advanceSteps(std::int64_t n) {
       g = &world_.truth();
       for (int j = 0; j < cm::kNumLegJoints; ++j)
         if (drives_[j].node.state() == DriveState::kDamping)
-          drives_[j].tau_target_Nm = std::clamp(-drives_[j].node.config().kd_safe_Nmspr * g->u[cm::u_of_actuator(j)],
-                                                -opt_.tau_rating_Nm[j], opt_.tau_rating_Nm[j]);
+          drives_[j].tau_target_Nm =
+              std::clamp(-drives_[j].node.config().kd_safe_Nmspr * g->u[cm::u_of_actuator(j)],
+                         -opt_.tau_rating_Nm[j], opt_.tau_rating_Nm[j]);
     }
-    updateTargets();
-    applyTorques();
+    update_targets();
+    apply_torques();
     world_.step(1);
     if (plant_) drive_sample();
-    syncLossCheck();
+    sync_loss_check();
     const std::int64_t steps = std::llround(world_.time_s() / world_.step_s());
     if (!external_heartbeat_clock_ && steps >= next_heartbeat_step_) {
       next_heartbeat_step_ += heartbeat_steps_;
-      updateFaults();
+      update_faults();
       for (int ni = 0; ni < kNumNodes; ++ni) heartbeat(ni);
       flush();
     }
   }
 }
 
-void NodeEmulator::syncLossCheck() {
+void NodeEmulator::sync_loss_check() {
   // PROTOCOL.md section 4: a drive that saw no SYNC for the consumer time drops to damping
   // (EMCY 0x8130). Only real-time runs get here: in lockstep the world advances per SYNC.
   if (last_sync_t_s_ < 0.0 || world_.time_s() - last_sync_t_s_ <= kHeartbeatTimeout_ms * 1e-3 + 1e-9) return;
@@ -729,7 +760,7 @@ void NodeEmulator::syncLossCheck() {
   if (any) flush();
 }
 
-void NodeEmulator::serviceHeartbeats(double t_s) {
+void NodeEmulator::service_heartbeats(double t_s) {
   if (!external_heartbeat_clock_) {
     external_heartbeat_clock_ = true;
     next_heartbeat_s_ = t_s + kHeartbeatPeriod_ms * 1e-3;
@@ -738,14 +769,14 @@ void NodeEmulator::serviceHeartbeats(double t_s) {
   if (t_s + 1e-9 < next_heartbeat_s_) return;
   next_heartbeat_s_ += kHeartbeatPeriod_ms * 1e-3;
   if (next_heartbeat_s_ <= t_s) next_heartbeat_s_ = t_s + kHeartbeatPeriod_ms * 1e-3;
-  updateFaults();
+  update_faults();
   // Queued, not sent: they go out with the next poll(), ahead of that SYNC's answers, so a
   // lockstep master reads them in a fixed cycle (not whenever the integration ends).
   for (int ni = 0; ni < kNumNodes; ++ni) heartbeat(ni);
 }
 
-void NodeEmulator::advancePeriod() {
-  advanceSteps(std::llround(stride::tables::kControlPeriod_s / world_.step_s()));
+void NodeEmulator::advance_period() {
+  advance_steps(std::llround(stride::tables::kControlPeriod_s / world_.step_s()));
 }
 
 void NodeEmulator::flush() {

@@ -6,8 +6,8 @@
 #include <set>
 #include <sstream>
 
-#include "stride/drivers/json_reader.h"
 #include "plant_json.h"
+#include "stride/drivers/json_reader.h"
 
 #ifndef STRIDE_PLANTS_DIR
 #define STRIDE_PLANTS_DIR "simhost/plants"
@@ -15,10 +15,10 @@
 
 namespace stride::simhost {
 
-using nlohmann::json;
 using jsonr::FieldError;
 using jsonr::FormattedError;
 using jsonr::Reader;
+using nlohmann::json;
 
 namespace {
 
@@ -27,18 +27,22 @@ namespace {
 enum class Kind : std::uint8_t { kDouble, kInt, kBool, kString, kVec3, kBoxes };
 
 struct Field {
-  const char* path;            // dotted member path = JSON path ("sensors.encoder.resolution_rad")
+  const char* path;  // dotted member path = JSON path ("sensors.encoder.resolution_rad")
   Kind kind;
   void* (*member)(Plant&);
-  double lo, hi;               // numbers: the accepted range (vec3: per element)
-  const char* unit;            // for the documentation and error messages
-  const char* choices;         // strings: "a|b"
+  double lo, hi;        // numbers: the accepted range (vec3: per element)
+  const char* unit;     // for the documentation and error messages
+  const char* choices;  // strings: "a|b"
 };
 
-#define STRIDE_PF(kind, path, lo, hi, unit) \
-  Field { #path, kind, [](Plant& p) -> void* { return &p.path; }, lo, hi, unit, nullptr }
-#define STRIDE_PS(path, choices) \
-  Field { #path, Kind::kString, [](Plant& p) -> void* { return &p.path; }, 0, 0, "", choices }
+#define STRIDE_PF(kind, path, lo, hi, unit)                                        \
+  Field {                                                                          \
+#path, kind, [](Plant & p) -> void* { return &p.path; }, lo, hi, unit, nullptr \
+  }
+#define STRIDE_PS(path, choices)                                                        \
+  Field {                                                                               \
+#path, Kind::kString, [](Plant & p) -> void* { return &p.path; }, 0, 0, "", choices \
+  }
 
 const Field kFields[] = {
     STRIDE_PF(Kind::kDouble, sensors.encoder.resolution_rad, 0.0, 0.1, "rad"),
@@ -137,13 +141,19 @@ std::string known_keys(const std::string& dotted, bool top) {
 void read_field(const Reader& r, const Field& f, const json& v, const std::string& ptr, Plant& p) {
   void* m = f.member(p);
   switch (f.kind) {
-    case Kind::kDouble: *static_cast<double*>(m) = r.number_at(v, ptr, f.lo, f.hi); break;
-    case Kind::kInt:
-      *static_cast<int*>(m) = static_cast<int>(r.integer_at(v, ptr, static_cast<long long>(f.lo),
-                                                            static_cast<long long>(f.hi)));
+    case Kind::kDouble:
+      *static_cast<double*>(m) = r.number_at(v, ptr, f.lo, f.hi);
       break;
-    case Kind::kBool: *static_cast<bool*>(m) = r.boolean_at(v, ptr); break;
-    case Kind::kVec3: *static_cast<std::array<double, 3>*>(m) = r.vec_at<3>(v, ptr, f.lo, f.hi); break;
+    case Kind::kInt:
+      *static_cast<int*>(m) =
+          static_cast<int>(r.integer_at(v, ptr, static_cast<long long>(f.lo), static_cast<long long>(f.hi)));
+      break;
+    case Kind::kBool:
+      *static_cast<bool*>(m) = r.boolean_at(v, ptr);
+      break;
+    case Kind::kVec3:
+      *static_cast<std::array<double, 3>*>(m) = r.vec_at<3>(v, ptr, f.lo, f.hi);
+      break;
     case Kind::kString: {
       if (!v.is_string()) r.fail(ptr, "expected a string");
       const std::string s = v.get<std::string>();
@@ -181,7 +191,8 @@ void read_field(const Reader& r, const Field& f, const json& v, const std::strin
 }
 
 // Applies the fields of object `obj` (group `dotted`, at pointer `ptr`) onto `p`.
-void apply_object(const Reader& r, const json& obj, const std::string& dotted, const std::string& ptr, Plant& p) {
+void apply_object(const Reader& r, const json& obj, const std::string& dotted, const std::string& ptr,
+                  Plant& p) {
   if (!obj.is_object()) r.fail(ptr.empty() ? "" : ptr, "expected an object");
   for (auto it = obj.begin(); it != obj.end(); ++it) {
     const std::string& k = it.key();
@@ -208,8 +219,8 @@ void apply_object(const Reader& r, const json& obj, const std::string& dotted, c
 // Checks between fields, after the whole profile (base + overrides) is known.
 void check_consistency(const Reader& r, const Plant& p, const std::string& ptr) {
   if (p.actuators.servo_order > 0 && p.actuators.bandwidth_hz <= 0.0)
-    r.fail(ptr + "/actuators/bandwidth_hz", "a servo of order " + std::to_string(p.actuators.servo_order) +
-                                                " needs bandwidth_hz > 0");
+    r.fail(ptr + "/actuators/bandwidth_hz",
+           "a servo of order " + std::to_string(p.actuators.servo_order) + " needs bandwidth_hz > 0");
 }
 
 std::string read_file(const std::string& path, bool* ok) {
@@ -230,7 +241,8 @@ std::string resolve(const std::string& name_or_file, const std::string& base_dir
   if (!looks_like_file(name_or_file)) return plants_dir() + "/" + name_or_file + ".json";
   namespace fs = std::filesystem;
   const fs::path p(name_or_file);
-  if (p.is_relative() && !base_dir.empty() && fs::exists(fs::path(base_dir) / p)) return (fs::path(base_dir) / p).string();
+  if (p.is_relative() && !base_dir.empty() && fs::exists(fs::path(base_dir) / p))
+    return (fs::path(base_dir) / p).string();
   return name_or_file;
 }
 
@@ -296,15 +308,16 @@ void parse_plant_section(const Reader& r, const json& v, const std::string& ptr,
     return;
   }
   std::string base = "ideal";
-  if (v.is_object() && v.contains("profile") && v["profile"].is_string()) base = stem_of(v["profile"].get<std::string>());
+  if (v.is_object() && v.contains("profile") && v["profile"].is_string())
+    base = stem_of(v["profile"].get<std::string>());
   apply_profile(r, v, ptr, origin, base + "+overrides", out, 1);
 }
 
 bool load_plant(const std::string& name_or_file, Plant& out, std::string* error) {
   const std::string file = resolve(name_or_file, "");
   try {
-    if (!std::filesystem::exists(file)) throw FormattedError{file + ": no such plant profile (a name in " +
-                                                             plants_dir() + " or a file)"};
+    if (!std::filesystem::exists(file))
+      throw FormattedError{file + ": no such plant profile (a name in " + plants_dir() + " or a file)"};
     Plant p;
     load_file(file, p, 0);
     out = std::move(p);
@@ -322,11 +335,21 @@ std::string plant_to_json(const Plant& plant) {
   for (const Field& f : kFields) {
     void* m = f.member(p);
     switch (f.kind) {
-      case Kind::kDouble: put(j, f.path, *static_cast<double*>(m)); break;
-      case Kind::kInt: put(j, f.path, *static_cast<int*>(m)); break;
-      case Kind::kBool: put(j, f.path, *static_cast<bool*>(m)); break;
-      case Kind::kString: put(j, f.path, *static_cast<std::string*>(m)); break;
-      case Kind::kVec3: put(j, f.path, *static_cast<std::array<double, 3>*>(m)); break;
+      case Kind::kDouble:
+        put(j, f.path, *static_cast<double*>(m));
+        break;
+      case Kind::kInt:
+        put(j, f.path, *static_cast<int*>(m));
+        break;
+      case Kind::kBool:
+        put(j, f.path, *static_cast<bool*>(m));
+        break;
+      case Kind::kString:
+        put(j, f.path, *static_cast<std::string*>(m));
+        break;
+      case Kind::kVec3:
+        put(j, f.path, *static_cast<std::array<double, 3>*>(m));
+        break;
       case Kind::kBoxes: {
         json a = json::array();
         for (const GroundBox& b : *static_cast<std::vector<GroundBox>*>(m))

@@ -21,7 +21,9 @@ std::uint64_t fnv1a64(const char* s) {
   return h;
 }
 
-std::uint64_t stream_key(std::uint64_t seed, const char* name) { return splitmix64(seed ^ splitmix64(fnv1a64(name))); }
+std::uint64_t stream_key(std::uint64_t seed, const char* name) {
+  return splitmix64(seed ^ splitmix64(fnv1a64(name)));
+}
 
 // Draws of one stream, in order.
 class Stream {
@@ -87,9 +89,12 @@ void apply_plant_to_world(const Plant& p, std::uint64_t seed, WorldConfig* out) 
   w.body.payload_p_T_m = b.payload_p_T_m;
 
   // Feet.
-  if (p.feet.model == "point") w.feet.model = FootModel::kPoint;
-  else if (p.feet.model == "rigid") w.feet.model = FootModel::kRigid;
-  else bad_field("feet.model", p.feet.model);
+  if (p.feet.model == "point")
+    w.feet.model = FootModel::kPoint;
+  else if (p.feet.model == "rigid")
+    w.feet.model = FootModel::kRigid;
+  else
+    bad_field("feet.model", p.feet.model);
   w.feet.sole_length_m = p.feet.sole_length_m;
   w.feet.sole_width_m = p.feet.sole_width_m;
   w.feet.foot_mass_kg = p.feet.foot_mass_kg;
@@ -110,14 +115,18 @@ void apply_plant_to_world(const Plant& p, std::uint64_t seed, WorldConfig* out) 
   w.contact.mu = g.mu;
   w.contact.k_normal_Npm = g.stiffness_Npm;
   w.contact.b_normal_Nspm = g.damping_Nspm;
-  if (g.contact_law == "damped") w.contact.law = ContactLaw::kDamped;
-  else if (g.contact_law == "bouncy") w.contact.law = ContactLaw::kBouncy;
-  else bad_field("ground.contact_law", g.contact_law);
+  if (g.contact_law == "damped")
+    w.contact.law = ContactLaw::kDamped;
+  else if (g.contact_law == "bouncy")
+    w.contact.law = ContactLaw::kBouncy;
+  else
+    bad_field("ground.contact_law", g.contact_law);
   w.contact.restitution = g.restitution;
   w.ground.slope_pitch_rad = g.slope_pitch_deg * kDeg;
   w.ground.slope_roll_rad = g.slope_roll_deg * kDeg;
   w.ground.boxes.clear();
-  for (const GroundBox& box : g.boxes) w.ground.boxes.push_back({box.center_xy_m, box.size_xy_m, box.height_m});
+  for (const GroundBox& box : g.boxes)
+    w.ground.boxes.push_back({box.center_xy_m, box.size_xy_m, box.height_m});
   w.ground.rough_amplitude_m = g.rough_amplitude_m;
   w.ground.rough_cell_m = g.rough_cell_m;
   w.ground.rough_x_min_m = g.rough_x_min_m;

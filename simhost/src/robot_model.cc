@@ -60,64 +60,63 @@ const Rotation kZToY(-Pi / 2, XAxis);
 
 }  // namespace
 
-Vec3 footStationInShank() { return Vec3(0, 0, -params::kShankLength_m); }
+Vec3 foot_station_in_shank() { return Vec3(0, 0, -params::kShankLength_m); }
 
-Vec3 hipLocationInTorso(int side) {
+Vec3 hip_location_in_torso(int side) {
   return Vec3(0, side == 0 ? params::kHipHalfWidth_m : -params::kHipHalfWidth_m, 0);
 }
 
-Vec3 RobotModel::torsoComInTorso() { return Vec3(0, 0, params::kTorso.com_z_m); }
+Vec3 RobotModel::torso_com_in_torso() { return Vec3(0, 0, params::kTorso.com_z_m); }
 
 RobotModel::RobotModel() : RobotModel(BodyConfig{}, FeetConfig{}) {}
 
 RobotModel::RobotModel(const BodyConfig& body, const FeetConfig& feet)
-    : matter(system),
-      forces(system),
-      gravity(forces, matter, -ZAxis, stride::tables::kGravity_mps2) {
+    : matter(system), forces(system), gravity(forces, matter, -ZAxis, stride::tables::kGravity_mps2) {
   rigid_feet = feet.model == FootModel::kRigid;
-  for (int side = 0; side < 2; ++side) leg_length_m[side] = body.thigh_length_m[side] + body.shank_length_m[side];
+  for (int side = 0; side < 2; ++side)
+    leg_length_m[side] = body.thigh_length_m[side] + body.shank_length_m[side];
   const MassProperties torso_mp = torso_mass_properties(body);
   torso_com_T = torso_mp.getMassCenter();
   torso = MobilizedBody::Free(matter.Ground(), Transform(), Body::Rigid(torso_mp), Transform());
   for (int side = 0; side < 2; ++side) {
     foot_station_S[side] = Vec3(0, 0, -body.shank_length_m[side]);
-    const SegmentConfig shank_p = rigid_feet ? shank_without_foot(body.shank[side], body.shank_length_m[side],
-                                                                  feet.foot_mass_kg)
-                                             : body.shank[side];
-    thigh[side] = MobilizedBody::Gimbal(torso, Transform(hipLocationInTorso(side)),
+    const SegmentConfig shank_p =
+        rigid_feet ? shank_without_foot(body.shank[side], body.shank_length_m[side], feet.foot_mass_kg)
+                   : body.shank[side];
+    thigh[side] = MobilizedBody::Gimbal(torso, Transform(hip_location_in_torso(side)),
                                         Body::Rigid(segment_mass_properties(body.thigh[side])), Transform());
-    shank[side] = MobilizedBody::Pin(thigh[side], Transform(kZToY, Vec3(0, 0, -body.thigh_length_m[side])),
-                                     Body::Rigid(segment_mass_properties(shank_p)), Transform(kZToY, Vec3(0)));
+    shank[side] =
+        MobilizedBody::Pin(thigh[side], Transform(kZToY, Vec3(0, 0, -body.thigh_length_m[side])),
+                           Body::Rigid(segment_mass_properties(shank_p)), Transform(kZToY, Vec3(0)));
   }
   if (rigid_feet) {
     const SegmentConfig foot_p{feet.foot_mass_kg, {0.0, 0.0, 0.0}, feet.foot_inertia_kgm2};
     const Rotation flip(Pi, ZAxis);
     for (int side = 0; side < 2; ++side)
-      foot[side] = MobilizedBody::Universal(shank[side], Transform(flip, foot_station_S[side]),
-                                            Body::Rigid(segment_mass_properties(foot_p)), Transform(flip, Vec3(0)));
+      foot[side] =
+          MobilizedBody::Universal(shank[side], Transform(flip, foot_station_S[side]),
+                                   Body::Rigid(segment_mass_properties(foot_p)), Transform(flip, Vec3(0)));
   }
   system.realizeTopology();
 }
 
-State RobotModel::defaultState() const {
+State RobotModel::default_state() const {
   State s = system.getDefaultState();
   torso.setQToFitTranslation(s, Vec3(0, 0, leg_length_m[0]));
   system.realize(s, Stage::Position);
   return s;
 }
 
-Vec3 RobotModel::footPosition(const State& s, int side) const {
+Vec3 RobotModel::foot_position(const State& s, int side) const {
   return shank[side].findStationLocationInGround(s, foot_station_S[side]);
 }
 
-Vec3 RobotModel::footVelocity(const State& s, int side) const {
+Vec3 RobotModel::foot_velocity(const State& s, int side) const {
   return shank[side].findStationVelocityInGround(s, foot_station_S[side]);
 }
 
-Vec3 RobotModel::comPosition(const State& s) const { return matter.calcSystemMassCenterLocationInGround(s); }
+Vec3 RobotModel::com_position(const State& s) const { return matter.calcSystemMassCenterLocationInGround(s); }
 
-Vec3 RobotModel::comVelocity(const State& s) const {
-  return matter.calcSystemMassCenterVelocityInGround(s);
-}
+Vec3 RobotModel::com_velocity(const State& s) const { return matter.calcSystemMassCenterVelocityInGround(s); }
 
 }  // namespace stride::simhost

@@ -6,11 +6,11 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "stride/drivers/json_reader.h"
+#include "plant_json.h"
 #include "stride/drivers/json_position.h"
+#include "stride/drivers/json_reader.h"
 #include "stride/drivers/protocol.h"
 #include "stride/simhost/plant.h"
-#include "plant_json.h"
 
 namespace stride::simhost {
 
@@ -18,26 +18,30 @@ using nlohmann::json;
 
 const char* to_string(GaitEvent e) {
   switch (e) {
-    case GaitEvent::kLeftLiftoff: return "left_liftoff";
-    case GaitEvent::kRightLiftoff: return "right_liftoff";
-    case GaitEvent::kLeftTouchdown: return "left_touchdown";
-    case GaitEvent::kRightTouchdown: return "right_touchdown";
+    case GaitEvent::kLeftLiftoff:
+      return "left_liftoff";
+    case GaitEvent::kRightLiftoff:
+      return "right_liftoff";
+    case GaitEvent::kLeftTouchdown:
+      return "left_touchdown";
+    case GaitEvent::kRightTouchdown:
+      return "right_touchdown";
   }
   return "?";
 }
 
-int lineOfOffset(const std::string& text, std::size_t offset) { return json_position::lineOf(text, offset); }
+int line_of_offset(const std::string& text, std::size_t offset) {
+  return json_position::line_of(text, offset);
+}
 
 namespace {
 
 using jsonr::FieldError;
 using jsonr::Reader;
 
-void checkKeys(const Reader& r, const json& obj, const std::string& ptr, std::initializer_list<const char*> keys) {
-  jsonr::check_keys(r, obj, ptr, keys);
-}
+using jsonr::check_keys;
 
-std::uint8_t parseNode(const Reader& r, const json& obj, const std::string& ptr) {
+std::uint8_t parse_node(const Reader& r, const json& obj, const std::string& ptr) {
   const json* v = r.get(obj, ptr, "node", true);
   using namespace stride::drivers::proto;
   if (v->is_number_integer()) {
@@ -57,17 +61,20 @@ std::uint8_t parseNode(const Reader& r, const json& obj, const std::string& ptr)
   r.fail(ptr + "/node", "expected a node id or name");
 }
 
-GaitEvent parseEvent(const Reader& r, const std::string& ptr, const std::string& s) {
+GaitEvent parse_event(const Reader& r, const std::string& ptr, const std::string& s) {
   for (GaitEvent e : {GaitEvent::kLeftLiftoff, GaitEvent::kRightLiftoff, GaitEvent::kLeftTouchdown,
                       GaitEvent::kRightTouchdown})
     if (s == to_string(e)) return e;
-  r.fail(ptr, "unknown gait event \"" + s + "\" (left_liftoff, right_liftoff, left_touchdown, right_touchdown)");
+  r.fail(ptr,
+         "unknown gait event \"" + s + "\" (left_liftoff, right_liftoff, left_touchdown, right_touchdown)");
 }
 
 void parse(const Reader& r, const json& root, Scenario& sc, const std::string& origin) {
-  checkKeys(r, root, "", {"name", "duration_s", "step_s", "seed", "actuator_lag_s", "initial", "commands", "pushes",
-                          "faults", "speed_window_s", "stop_after_fall_s", "plant", "comment"});
-  if (const json* pl = r.get(root, "", "plant", false)) parse_plant_section(r, *pl, "/plant", origin, sc.plant);
+  check_keys(r, root, "",
+             {"name", "duration_s", "step_s", "seed", "actuator_lag_s", "initial", "commands", "pushes",
+              "faults", "speed_window_s", "stop_after_fall_s", "plant", "comment"});
+  if (const json* pl = r.get(root, "", "plant", false))
+    parse_plant_section(r, *pl, "/plant", origin, sc.plant);
   sc.name = r.text(root, "", "name", sc.name);
   sc.duration_s = r.number(root, "", "duration_s", sc.duration_s, true, 0.0, 1e6);
   sc.step_s = r.number(root, "", "step_s", sc.step_s, false, 1e-6, 2.5e-3);
@@ -79,7 +86,7 @@ void parse(const Reader& r, const json& root, Scenario& sc, const std::string& o
   sc.speed_window_s = r.vec<2>(root, "", "speed_window_s", sc.speed_window_s);
   if (const json* init = r.get(root, "", "initial", false)) {
     const std::string p = "/initial";
-    checkKeys(r, *init, p, {"knee_rad", "p_xy_m", "v_W_mps", "hold_until_torque", "hold_max_s"});
+    check_keys(r, *init, p, {"knee_rad", "p_xy_m", "v_W_mps", "hold_until_torque", "hold_max_s"});
     sc.initial.knee_rad = r.number(*init, p, "knee_rad", sc.initial.knee_rad, false, 0.0, 2.0);
     sc.initial.p_xy_m = r.vec<2>(*init, p, "p_xy_m", sc.initial.p_xy_m);
     sc.initial.v_W_mps = r.vec<3>(*init, p, "v_W_mps", sc.initial.v_W_mps);
@@ -91,16 +98,19 @@ void parse(const Reader& r, const json& root, Scenario& sc, const std::string& o
     for (std::size_t i = 0; i < cmds->size(); ++i) {
       const std::string p = "/commands/" + std::to_string(i);
       const json& c = (*cmds)[i];
-      checkKeys(r, c, p, {"t_s", "cmd", "v_mps", "comment"});
+      check_keys(r, c, p, {"t_s", "cmd", "v_mps", "comment"});
       CommandSpec cs;
       cs.t_s = r.number(c, p, "t_s", 0.0, true, 0.0, 1e6);
       const std::string k = r.text(c, p, "cmd", "", true);
-      if (k == "start") cs.kind = CommandSpec::Kind::kStart;
-      else if (k == "stop") cs.kind = CommandSpec::Kind::kStop;
+      if (k == "start")
+        cs.kind = CommandSpec::Kind::kStart;
+      else if (k == "stop")
+        cs.kind = CommandSpec::Kind::kStop;
       else if (k == "v_des") {
         cs.kind = CommandSpec::Kind::kVdes;
         cs.v_des_mps = r.number(c, p, "v_mps", 0.0, true, -2.0, 3.0);
-      } else r.fail(p + "/cmd", "unknown command \"" + k + "\" (start, stop, v_des)");
+      } else
+        r.fail(p + "/cmd", "unknown command \"" + k + "\" (start, stop, v_des)");
       sc.commands.push_back(cs);
     }
   }
@@ -109,8 +119,9 @@ void parse(const Reader& r, const json& root, Scenario& sc, const std::string& o
     for (std::size_t i = 0; i < pushes->size(); ++i) {
       const std::string p = "/pushes/" + std::to_string(i);
       const json& j = (*pushes)[i];
-      checkKeys(r, j, p, {"t_s", "after", "occurrence", "delay_s", "duration_s", "force_N", "impulse_Ns",
-                          "magnitude_N", "direction_deg", "comment"});
+      check_keys(r, j, p,
+                 {"t_s", "after", "occurrence", "delay_s", "duration_s", "force_N", "impulse_Ns",
+                  "magnitude_N", "direction_deg", "comment"});
       PushSpec ps;
       ps.duration_s = r.number(j, p, "duration_s", ps.duration_s, false, 1e-6, 1e6);
       const bool has_t = j.contains("t_s"), has_after = j.contains("after");
@@ -118,7 +129,7 @@ void parse(const Reader& r, const json& root, Scenario& sc, const std::string& o
       if (has_t) ps.t_s = r.number(j, p, "t_s", 0.0, true, 0.0, 1e6);
       if (has_after) {
         ps.at_phase = true;
-        ps.event = parseEvent(r, p + "/after", r.text(j, p, "after", "", true));
+        ps.event = parse_event(r, p + "/after", r.text(j, p, "after", "", true));
         ps.occurrence = static_cast<int>(r.number(j, p, "occurrence", 1, false, 1, 1e6));
         ps.delay_s = r.number(j, p, "delay_s", 0.0, false, 0.0, 1e6);
       }
@@ -126,7 +137,9 @@ void parse(const Reader& r, const json& root, Scenario& sc, const std::string& o
       const bool has_f = j.contains("force_N");
       const bool has_mag = j.contains("magnitude_N"), has_imp = j.contains("impulse_Ns");
       if (int(has_f) + int(has_mag) + int(has_imp) != 1)
-        r.fail(p, "give exactly one of \"force_N\" [x,y,z], \"magnitude_N\" or \"impulse_Ns\" (with direction_deg)");
+        r.fail(p,
+               "give exactly one of \"force_N\" [x,y,z], \"magnitude_N\" or \"impulse_Ns\" (with "
+               "direction_deg)");
       if (has_f) {
         ps.force_W_N = r.vec<3>(j, p, "force_N", {});
       } else {
@@ -143,8 +156,9 @@ void parse(const Reader& r, const json& root, Scenario& sc, const std::string& o
     for (std::size_t i = 0; i < faults->size(); ++i) {
       const std::string p = "/faults/" + std::to_string(i);
       const json& j = (*faults)[i];
-      checkKeys(r, j, p, {"t_s", "duration_s", "type", "node", "bus", "loss_rate", "corrupt_rate", "undetected_rate",
-                          "delay_s", "comment"});
+      check_keys(r, j, p,
+                 {"t_s", "duration_s", "type", "node", "bus", "loss_rate", "corrupt_rate", "undetected_rate",
+                  "delay_s", "comment"});
       FaultSpec fs;
       fs.t_s = r.number(j, p, "t_s", 0.0, true, 0.0, 1e6);
       fs.duration_s = r.number(j, p, "duration_s", fs.duration_s, false, 0.0, 1e30);
@@ -154,8 +168,9 @@ void parse(const Reader& r, const json& root, Scenario& sc, const std::string& o
         fs.node.kind = type == "silent"        ? NodeFault::Kind::kSilent
                        : type == "drive_fault" ? NodeFault::Kind::kDriveFault
                                                : NodeFault::Kind::kSensorFault;
-        fs.node.node = parseNode(r, j, p);
-        if (fs.node.kind == NodeFault::Kind::kDriveFault && stride::drivers::proto::joint_of_node(fs.node.node) < 0)
+        fs.node.node = parse_node(r, j, p);
+        if (fs.node.kind == NodeFault::Kind::kDriveFault &&
+            stride::drivers::proto::joint_of_node(fs.node.node) < 0)
           r.fail(p + "/node", "drive_fault needs a joint drive node (1..12)");
         fs.node.t_start_s = fs.t_s;
         fs.node.duration_s = fs.duration_s;
@@ -172,7 +187,8 @@ void parse(const Reader& r, const json& root, Scenario& sc, const std::string& o
           fs.bus_faults.delay_s = r.number(j, p, "delay_s", 0.0, false, 0.0, 10.0);
         }
       } else {
-        r.fail(p + "/type", "unknown fault type \"" + type + "\" (silent, drive_fault, sensor_fault, bus, bus_off)");
+        r.fail(p + "/type",
+               "unknown fault type \"" + type + "\" (silent, drive_fault, sensor_fault, bus, bus_off)");
       }
       sc.faults.push_back(fs);
     }
@@ -181,7 +197,7 @@ void parse(const Reader& r, const json& root, Scenario& sc, const std::string& o
 
 }  // namespace
 
-bool parseScenario(const std::string& text, const std::string& origin, Scenario& out, std::string* error) {
+bool parse_scenario(const std::string& text, const std::string& origin, Scenario& out, std::string* error) {
   json root;
   if (!jsonr::parse_text(text, origin, root, error)) return false;
   Scenario sc;
@@ -199,7 +215,7 @@ bool parseScenario(const std::string& text, const std::string& origin, Scenario&
   return true;
 }
 
-bool loadScenario(const std::string& path, Scenario& out, std::string* error) {
+bool load_scenario(const std::string& path, Scenario& out, std::string* error) {
   std::ifstream in(path);
   if (!in) {
     if (error) *error = path + ": cannot open";
@@ -207,7 +223,7 @@ bool loadScenario(const std::string& path, Scenario& out, std::string* error) {
   }
   std::stringstream ss;
   ss << in.rdbuf();
-  return parseScenario(ss.str(), path, out, error);
+  return parse_scenario(ss.str(), path, out, error);
 }
 
 }  // namespace stride::simhost

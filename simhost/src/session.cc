@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cmath>
+#include <ctime>
 #include <limits>
 #include <nlohmann/json.hpp>
 
@@ -28,17 +28,17 @@ constexpr double kFallTilt_rad = 45.0 * M_PI / 180.0;
 constexpr double kTouchdown_N = 50.0;
 constexpr double kLiftoff_N = 10.0;
 
-std::vector<std::string> fieldNames() {
+std::vector<std::string> field_names() {
   std::vector<std::string> f = {"t_s"};
   for (int i = 0; i < 15; ++i) f.push_back("q" + std::to_string(i));
   for (int i = 0; i < 14; ++i) f.push_back("u" + std::to_string(i));
-  for (const char* n : {"com_x_m", "com_y_m", "com_z_m", "vcom_x_mps", "vcom_y_mps", "vcom_z_mps", "torso_com_x_m",
-                        "torso_com_y_m", "torso_com_z_m", "tilt_rad"})
+  for (const char* n : {"com_x_m", "com_y_m", "com_z_m", "vcom_x_mps", "vcom_y_mps", "vcom_z_mps",
+                        "torso_com_x_m", "torso_com_y_m", "torso_com_z_m", "tilt_rad"})
     f.push_back(n);
   for (const char* side : {"L", "R"}) {
     const std::string s = std::string("foot") + side + "_";
-    for (const char* n : {"p_x_m", "p_y_m", "p_z_m", "f_x_N", "f_y_N", "f_z_N", "tau_x_Nm", "tau_y_Nm", "tau_z_Nm",
-                          "contact", "slip"})
+    for (const char* n : {"p_x_m", "p_y_m", "p_z_m", "f_x_N", "f_y_N", "f_z_N", "tau_x_Nm", "tau_y_Nm",
+                          "tau_z_Nm", "contact", "slip"})
       f.push_back(s + n);
   }
   for (int i = 0; i < 12; ++i) f.push_back("tau_drive" + std::to_string(i) + "_Nm");
@@ -57,7 +57,7 @@ void put(std::FILE* f, const T& v) {
 
 }  // namespace
 
-double threadCpuSeconds() {
+double thread_cpu_seconds() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
@@ -71,14 +71,14 @@ SimSession::SimSession(const Scenario& scenario, const BusMap& map, std::span<Ca
   // The plant's body, feet, ground and joint friction (plant_world.h).
   apply_plant_to_world(sc_.plant, sc_.seed, &wc);
   world_ = std::make_unique<World>(wc);
-  auto q = World::standingQ(sc_.initial.knee_rad, sc_.initial.p_xy_m[0], sc_.initial.p_xy_m[1]);
+  auto q = World::standing_q(sc_.initial.knee_rad, sc_.initial.p_xy_m[0], sc_.initial.p_xy_m[1]);
   std::array<double, 14> u{};
   for (int i = 0; i < 3; ++i) u[cm::kUTorsoLinVel + i] = sc_.initial.v_W_mps[i];
   world_->reset(q, u);
   for (std::size_t b = 0; b < raw_buses.size(); ++b) {
-    fbus_.push_back(std::make_unique<FaultyBus>(*raw_buses[b], [this] { return clock_s_; },
-                                                sc_.seed * 1000003ull + b));
-    fbus_.back()->setCanLayer(CanLayer{sc_.plant.can.retry_limit, sc_.plant.can.retransmit_s});
+    fbus_.push_back(std::make_unique<FaultyBus>(
+        *raw_buses[b], [this] { return clock_s_; }, sc_.seed * 1000003ull + b));
+    fbus_.back()->set_can_layer(CanLayer{sc_.plant.can.retry_limit, sc_.plant.can.retransmit_s});
     fbus_ptrs_.push_back(fbus_.back().get());
   }
   NodeOptions no;
@@ -88,7 +88,7 @@ SimSession::SimSession(const Scenario& scenario, const BusMap& map, std::span<Ca
   no.seed = sc_.seed;
   nodes_ = std::make_unique<NodeEmulator>(*world_, map_, fbus_ptrs_, no);
   for (const FaultSpec& f : sc_.faults)
-    if (f.kind == FaultSpec::Kind::kNode) nodes_->addFault(f.node);
+    if (f.kind == FaultSpec::Kind::kNode) nodes_->add_fault(f.node);
   commands_sorted_ = sc_.commands;
   std::stable_sort(commands_sorted_.begin(), commands_sorted_.end(),
                    [](const CommandSpec& a, const CommandSpec& b) { return a.t_s < b.t_s; });
@@ -102,7 +102,7 @@ SimSession::SimSession(const Scenario& scenario, const BusMap& map, std::span<Ca
   if (!opt_.log_path.empty()) {
     log_ = std::fopen(opt_.log_path.c_str(), "wb");
     if (log_ != nullptr) {
-      const auto names = fieldNames();
+      const auto names = field_names();
       nlohmann::json meta;
       meta["fields"] = names;
       meta["scenario"] = sc_.name;
@@ -120,27 +120,29 @@ SimSession::SimSession(const Scenario& scenario, const BusMap& map, std::span<Ca
       rec_.resize(names.size());
     }
   }
-  nodes_->setFrameTap([this](const FrameEvent& e) { logFrame(e); });
+  nodes_->set_frame_tap([this](const FrameEvent& e) { log_frame(e); });
   if (!opt_.defer_boot) {
     nodes_->boot();
     booted_ = true;
   }
-  nodes_->serviceHeartbeats(0.0);  // heartbeats on the session clock from now on
-  logTruth();
+  nodes_->service_heartbeats(0.0);  // heartbeats on the session clock from now on
+  log_truth();
 }
 
-SimSession::~SimSession() { closeLog(); }
+SimSession::~SimSession() { close_log(); }
 
-void SimSession::closeLog() {
+void SimSession::close_log() {
   if (log_ != nullptr) {
     std::fclose(log_);
     log_ = nullptr;
   }
 }
 
-void SimSession::logFrame(const FrameEvent& e) {
-  if (e.tx) ++frames_tx_;
-  else ++frames_rx_;
+void SimSession::log_frame(const FrameEvent& e) {
+  if (e.tx)
+    ++frames_tx_;
+  else
+    ++frames_rx_;
   if (log_ == nullptr || !opt_.log_frames) return;
   put<std::uint8_t>(log_, 2);
   put<double>(log_, e.t_s);
@@ -152,7 +154,7 @@ void SimSession::logFrame(const FrameEvent& e) {
   std::fwrite(e.frame.data.data(), 1, e.frame.len, log_);
 }
 
-void SimSession::logTruth() {
+void SimSession::log_truth() {
   if (log_ == nullptr) return;
   const GroundTruth& g = world_->truth();
   std::size_t k = 0;
@@ -171,7 +173,7 @@ void SimSession::logTruth() {
     add(f.in_contact ? 1.0 : 0.0);
     add(f.slipping ? 1.0 : 0.0);
   }
-  for (double v : nodes_->torqueApplied()) add(v);
+  for (double v : nodes_->torque_applied()) add(v);
   for (double v : g.tau_applied) add(v);
   for (double v : g.f_W_push_N) add(v);
   for (const auto& p : g.points_W_m)
@@ -181,7 +183,7 @@ void SimSession::logTruth() {
   std::fwrite(rec_.data(), sizeof(double), k, log_);
 }
 
-void SimSession::updateBusFaults() {
+void SimSession::update_bus_faults() {
   const double t = world_->time_s();
   for (std::size_t b = 0; b < fbus_.size(); ++b) {
     BusFaults bf;
@@ -195,7 +197,7 @@ void SimSession::updateBusFaults() {
       bf.undetected_rate = std::max(bf.undetected_rate, f.bus_faults.undetected_rate);
       bf.bus_off = bf.bus_off || f.bus_faults.bus_off;
     }
-    fbus_[b]->setFaults(bf);
+    fbus_[b]->set_faults(bf);
   }
 }
 
@@ -204,11 +206,11 @@ int SimSession::poll() {
     nodes_->boot();
     booted_ = true;
   }
-  updateBusFaults();
+  update_bus_faults();
   return nodes_->poll();
 }
 
-void SimSession::beforeSteps() {
+void SimSession::before_steps() {
   const double t = world_->time_s();
   std::array<double, 3> f{};
   for (std::size_t i = 0; i < sc_.pushes.size(); ++i) {
@@ -234,10 +236,10 @@ void SimSession::beforeSteps() {
       }
     }
   }
-  world_->setPushForce(f);
+  world_->set_push_force(f);
 }
 
-void SimSession::afterPeriod() {
+void SimSession::after_period() {
   const GroundTruth& g = world_->truth();
   const double t = g.t_s;
   for (int side = 0; side < 2; ++side) {
@@ -265,9 +267,12 @@ void SimSession::afterPeriod() {
   }
   if (!fell_) {
     const char* why = nullptr;
-    if (g.p_W_torso_com_m[2] < kFallComHeight_m) why = "torso CoM below 0.6 m";
-    else if (g.tilt_rad > kFallTilt_rad) why = "torso tilt over 45 deg";
-    else if (g.diverged) why = "simulation diverged";
+    if (g.p_W_torso_com_m[2] < kFallComHeight_m)
+      why = "torso CoM below 0.6 m";
+    else if (g.tilt_rad > kFallTilt_rad)
+      why = "torso tilt over 45 deg";
+    else if (g.diverged)
+      why = "simulation diverged";
     if (why != nullptr) {
       fell_ = true;
       fall_t_ = t;
@@ -275,16 +280,16 @@ void SimSession::afterPeriod() {
     }
   }
   com_x_track_.emplace_back(t, g.p_W_com_m[0]);
-  if (++periods_ % std::max(1, opt_.log_every_periods) == 0) logTruth();
+  if (++periods_ % std::max(1, opt_.log_every_periods) == 0) log_truth();
 }
 
-void SimSession::advancePeriod() {
+void SimSession::advance_period() {
   clock_s_ += kPeriod_s;
-  nodes_->serviceHeartbeats(clock_s_);
+  nodes_->service_heartbeats(clock_s_);
   if (!released_) {
     bool all_torque = true;
     for (int j = 0; j < cm::kNumLegJoints; ++j)
-      all_torque = all_torque && nodes_->driveState(j) == proto::DriveState::kTorque;
+      all_torque = all_torque && nodes_->drive_state(j) == proto::DriveState::kTorque;
     hold_s_ += kPeriod_s;
     if (all_torque || hold_s_ >= sc_.initial.hold_max_s) {
       released_ = true;
@@ -292,20 +297,20 @@ void SimSession::advancePeriod() {
       return;  // on the hoist: the world stands still
     }
   }
-  beforeSteps();
-  nodes_->advancePeriod();
-  afterPeriod();
+  before_steps();
+  nodes_->advance_period();
+  after_period();
 }
 
-void SimSession::advanceTo(double t_wall_s) {
+void SimSession::advance_to(double t_wall_s) {
   if (!released_) {  // on the hoist: the world waits, its time origin moves with the wall
     bool all_torque = true;
     for (int j = 0; j < cm::kNumLegJoints; ++j)
-      all_torque = all_torque && nodes_->driveState(j) == proto::DriveState::kTorque;
+      all_torque = all_torque && nodes_->drive_state(j) == proto::DriveState::kTorque;
     hold_s_ = t_wall_s;
     if (!all_torque && hold_s_ < sc_.initial.hold_max_s) {
       clock_s_ = t_wall_s;
-      nodes_->serviceHeartbeats(clock_s_);
+      nodes_->service_heartbeats(clock_s_);
       return;
     }
     released_ = true;
@@ -314,13 +319,13 @@ void SimSession::advanceTo(double t_wall_s) {
   const double step = world_->step_s();
   const double end = std::min(t_s, sc_.duration_s);
   while (world_->time_s() + step <= end + 1e-12) {
-    beforeSteps();
-    nodes_->advanceSteps(1);
+    before_steps();
+    nodes_->advance_steps(1);
     const std::int64_t n = std::llround(world_->time_s() / step);
-    if (n % std::llround(kPeriod_s / step) == 0) afterPeriod();
+    if (n % std::llround(kPeriod_s / step) == 0) after_period();
   }
   clock_s_ = world_->time_s() + hold_s_;
-  nodes_->serviceHeartbeats(clock_s_);
+  nodes_->service_heartbeats(clock_s_);
 }
 
 bool SimSession::finished() const {
@@ -331,7 +336,7 @@ bool SimSession::finished() const {
   return false;
 }
 
-std::vector<CommandSpec> SimSession::takeDueCommands() {
+std::vector<CommandSpec> SimSession::take_due_commands() {
   std::vector<CommandSpec> due;
   const double t = world_->time_s();
   while (next_command_ < commands_sorted_.size() && commands_sorted_[next_command_].t_s <= t + 1e-9)
@@ -379,7 +384,7 @@ Summary SimSession::summary() const {
     s.frames_corrupted += c.rx_corrupted;
     s.frames_retransmitted += c.error_frames;
   }
-  s.emcy = nodes_->emcyCount();
+  s.emcy = nodes_->emcy_count();
   s.syncs = nodes_->syncs();
   s.sim_steps = g.steps;
   s.wall_s = wall_s_;
@@ -389,7 +394,7 @@ Summary SimSession::summary() const {
   return s;
 }
 
-std::string SimSession::summaryJson() const {
+std::string SimSession::summary_json() const {
   const Summary s = summary();
   nlohmann::json j;
   j["scenario"] = s.scenario;
@@ -434,9 +439,9 @@ std::string SimSession::summaryJson() const {
   return j.dump(2);
 }
 
-Summary runLockstepInProcess(const Scenario& scenario, const SessionOptions& options, Controller controller,
-                             const BusMap& map, std::string* summary_json) {
-  if (!controller) controller = [](const firmware::Measurements& m, double) { return standPd(m); };
+Summary run_lockstep_in_process(const Scenario& scenario, const SessionOptions& options,
+                                Controller controller, const BusMap& map, std::string* summary_json) {
+  if (!controller) controller = [](const firmware::Measurements& m, double) { return stand_pd(m); };
   std::vector<std::unique_ptr<InProcessHub>> hubs;
   std::vector<std::unique_ptr<InProcessBus>> master_ends, sim_ends;
   std::vector<CanBus*> master_ptrs, sim_ptrs;
@@ -453,13 +458,13 @@ Summary runLockstepInProcess(const Scenario& scenario, const SessionOptions& opt
   if (master.configure(cfg, master_ptrs) != core::Status::kOk) return Summary{};
   SimSession session(scenario, map, sim_ptrs, options);
   const auto t0 = std::chrono::steady_clock::now();
-  const double cpu0 = threadCpuSeconds();
+  const double cpu0 = thread_cpu_seconds();
   firmware::Measurements meas;
   firmware::ActuatorCommands cmd;
   bool started = false;
   std::int64_t cycle = 0;
   while (!session.finished()) {
-    for (const CommandSpec& c : session.takeDueCommands()) {
+    for (const CommandSpec& c : session.take_due_commands()) {
       if (c.kind == CommandSpec::Kind::kStart) {
         // Drive configuration and NMT start, then the torque-enable handshake.
         if (!started) started = master.activate() == core::Status::kOk;
@@ -475,14 +480,14 @@ Summary runLockstepInProcess(const Scenario& scenario, const SessionOptions& opt
     cmd.tau_Nm = controller(meas, session.world().time_s());
     master.write(now_ns, cmd);
     session.poll();
-    session.advancePeriod();
+    session.advance_period();
     ++cycle;
     if (!session.released() && session.clock_s() > scenario.initial.hold_max_s + 1.0) break;
   }
-  session.setWallTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
-                      threadCpuSeconds() - cpu0);
-  session.closeLog();
-  if (summary_json != nullptr) *summary_json = session.summaryJson();
+  session.set_wall_time(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                        thread_cpu_seconds() - cpu0);
+  session.close_log();
+  if (summary_json != nullptr) *summary_json = session.summary_json();
   return session.summary();
 }
 

@@ -15,7 +15,7 @@ namespace {
 constexpr double zc_torso() { return cm::kTorso.com_z_m; }
 }  // namespace
 
-std::array<double, 12> standPd(const firmware::Measurements& m, const StandPdGains& g) {
+std::array<double, 12> stand_pd(const firmware::Measurements& m, const StandPdGains& g) {
   std::array<double, 12> tau{};
   for (int side = 0; side < 2; ++side) {
     const int base = side == 0 ? cm::kActLeftHipX : cm::kActRightHipX;
@@ -51,8 +51,8 @@ std::array<double, 12> standPd(const firmware::Measurements& m, const StandPdGai
     const double zc = cm::kTorso.com_z_m;
     cx += 0.5 * mT * (x_hip + zc * std::sin(pitch)) + mH * (x_knee + 0.5 * L * std::sin(a_t)) +
           mS * 0.5 * L * std::sin(a_s);
-    cxd += 0.5 * mT * (xd_hip + zc * std::cos(pitch) * w[1]) + mH * (xd_knee + 0.5 * L * std::cos(a_t) * ad_t) +
-           mS * 0.5 * L * std::cos(a_s) * ad_s;
+    cxd += 0.5 * mT * (xd_hip + zc * std::cos(pitch) * w[1]) +
+           mH * (xd_knee + 0.5 * L * std::cos(a_t) * ad_t) + mS * 0.5 * L * std::cos(a_s) * ad_s;
   }
   cx /= cm::kTotalMass_kg;
   cxd /= cm::kTotalMass_kg;
@@ -69,7 +69,8 @@ std::array<double, 12> standPd(const firmware::Measurements& m, const StandPdGai
   }
   const double lever_m = 0.9 * std::cos(0.5 * g.knee_rad);
   const double cy = -lever_m * std::sin(a) - (mT / cm::kTotalMass_kg) * zc_torso() * std::sin(roll);
-  const double cyd = -lever_m * std::cos(a) * ad - (mT / cm::kTotalMass_kg) * zc_torso() * std::cos(roll) * w[0];
+  const double cyd =
+      -lever_m * std::cos(a) * ad - (mT / cm::kTotalMass_kg) * zc_torso() * std::cos(roll) * w[0];
   // A positive tau_x accelerates the CoM toward -y; torso roll damping on top.
   const double tx = g.k_com_y * mg * cy + g.d_com_y * mg * cyd - g.kd_tilt_Nmsprad * w[0];
   tau[cm::kActLeftFootPitch] = tau[cm::kActRightFootPitch] = 0.5 * ty;

@@ -3,11 +3,11 @@
 // runs a scenario (pushes, faults, duration) in lockstep (one control period per SYNC)
 // or in real time (physics paced to the wall clock; the firmware's SYNC is the time
 // master), and writes the log and the JSON summary. See simhost/README.md.
-#include <CLI/CLI.hpp>
 #include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
+#include <CLI/CLI.hpp>
 
 #include <chrono>
 #include <csignal>
@@ -32,7 +32,7 @@ using namespace stride::simhost;
 namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
-void onSignal(int) { g_stop = 1; }
+void on_signal(int) { g_stop = 1; }
 
 // Sends one operator command to the firmware's control socket (Unix datagram; a
 // leading '@' is the abstract namespace) and waits (at most timeout_ms) for its answer:
@@ -40,7 +40,7 @@ void onSignal(int) { g_stop = 1; }
 // In lockstep the simulator does this before it answers the SYNC, so the firmware's
 // cycle that reads those answers is the one that takes the command: a fixed cycle,
 // whatever the timing. Returns false (and prints why) without an "ok" answer.
-bool sendControl(const std::string& path, const std::string& text, int timeout_ms) {
+bool send_control(const std::string& path, const std::string& text, int timeout_ms) {
   if (path.empty()) return true;
   const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   if (fd < 0) return false;
@@ -55,7 +55,8 @@ bool sendControl(const std::string& path, const std::string& text, int timeout_m
   std::size_t n = std::min(path.size(), sizeof(a.sun_path) - 1);
   std::memcpy(a.sun_path, path.data(), n);
   if (path[0] == '@') a.sun_path[0] = '\0';
-  const socklen_t len = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + n + (path[0] == '@' ? 0 : 1));
+  const socklen_t len =
+      static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + n + (path[0] == '@' ? 0 : 1));
   bool ok = ::sendto(fd, text.data(), text.size(), 0, reinterpret_cast<sockaddr*>(&a), len) >= 0;
   char buf[256] = {};
   if (ok) {
@@ -71,11 +72,14 @@ bool sendControl(const std::string& path, const std::string& text, int timeout_m
   return ok;
 }
 
-std::string commandText(const CommandSpec& c) {
+std::string command_text(const CommandSpec& c) {
   switch (c.kind) {
-    case CommandSpec::Kind::kStart: return "start";
-    case CommandSpec::Kind::kStop: return "stop";
-    case CommandSpec::Kind::kVdes: return "vdes " + std::to_string(c.v_des_mps);
+    case CommandSpec::Kind::kStart:
+      return "start";
+    case CommandSpec::Kind::kStop:
+      return "stop";
+    case CommandSpec::Kind::kVdes:
+      return "vdes " + std::to_string(c.v_des_mps);
   }
   return "";
 }
@@ -100,19 +104,21 @@ int main(int argc, char** argv) {
   app.add_option("--log", log_path, "binary log (tools/simlog/simlog.py reads it)");
   app.add_flag("--no-frames", no_frames, "leave bus traffic out of the log");
   app.add_option("--summary", summary_path, "JSON summary (default: stdout)");
-  app.add_option("--control-socket", control_socket, "send the scenario's operator commands to this firmware socket");
-  app.add_option("--plant", plant_name,
-                 "plant profile NAME (simhost/plants/NAME.json) or FILE; replaces the scenario's plant section");
+  app.add_option("--control-socket", control_socket,
+                 "send the scenario's operator commands to this firmware socket");
+  app.add_option(
+      "--plant", plant_name,
+      "plant profile NAME (simhost/plants/NAME.json) or FILE; replaces the scenario's plant section");
   app.add_option("--idle-timeout", idle_timeout_s, "lockstep: give up after this long without a SYNC [s]");
   app.add_option("--ready-file", ready_file,
                  "write this file once the buses are open and the nodes are up (start the master after it)");
   CLI11_PARSE(app, argc, argv);
-  std::signal(SIGINT, onSignal);
-  std::signal(SIGTERM, onSignal);  // stop early, still writing the log and the summary
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);  // stop early, still writing the log and the summary
 
   Scenario sc;
   std::string err;
-  if (!loadScenario(scenario_path, sc, &err)) {
+  if (!load_scenario(scenario_path, sc, &err)) {
     std::fprintf(stderr, "stride-sim: %s\n", err.c_str());
     return 2;
   }
@@ -130,9 +136,11 @@ int main(int argc, char** argv) {
     so.log_path = log_path;
     so.log_frames = !no_frames;
     std::string js;
-    runLockstepInProcess(sc, so, {}, map, &js);
-    if (summary_path.empty()) std::printf("%s\n", js.c_str());
-    else std::ofstream(summary_path) << js << "\n";
+    run_lockstep_in_process(sc, so, {}, map, &js);
+    if (summary_path.empty())
+      std::printf("%s\n", js.c_str());
+    else
+      std::ofstream(summary_path) << js << "\n";
     return 0;
   }
   std::vector<std::unique_ptr<drivers::CanBus>> buses;
@@ -145,7 +153,8 @@ int main(int argc, char** argv) {
       vc.bitrate_bps = map.buses[b].bitrate_bps;
       vc.fd = map.buses[b].fd;
       vc.data_bitrate_bps = map.buses[b].data_bitrate_bps;
-      vc.timing = vbus_logical ? drivers::VirtualBusConfig::Timing::kLogical : drivers::VirtualBusConfig::Timing::kRealTime;
+      vc.timing = vbus_logical ? drivers::VirtualBusConfig::Timing::kLogical
+                               : drivers::VirtualBusConfig::Timing::kRealTime;
       bus = drivers::VirtualBus::create(name, vc, "sim", &err);
     } else {
       drivers::SocketCanOptions so;
@@ -173,11 +182,12 @@ int main(int argc, char** argv) {
                map.num_buses, bus_kind.c_str(), timing.c_str(), sc.duration_s);
   using clock = std::chrono::steady_clock;
   const auto t_start = clock::now();
-  const double cpu_start = threadCpuSeconds();
+  const double cpu_start = thread_cpu_seconds();
   auto last_sync = clock::now();
   int rc = 0;
-  auto forwardCommands = [&] {
-    for (const CommandSpec& c : session.takeDueCommands()) (void)sendControl(control_socket, commandText(c), 2000);
+  auto forward_commands = [&] {
+    for (const CommandSpec& c : session.take_due_commands())
+      (void)send_control(control_socket, command_text(c), 2000);
   };
   if (lockstep) {
     // One cycle: wait until SYNC k is held on every bus; forward the operator commands due
@@ -186,26 +196,27 @@ int main(int argc, char** argv) {
     // Ends at the scenario's end, or when the master stops the nodes (NMT stop to all on
     // every bus: the firmware's shutdown), or (an error) after idle_timeout_s without SYNC.
     while (!session.finished() && !g_stop) {
-      if (gate.cycleReady()) {
-        forwardCommands();
-        gate.releaseCycle();
+      if (gate.cycle_ready()) {
+        forward_commands();
+        gate.release_cycle();
         const int periods = session.poll();
         last_sync = clock::now();
-        for (int i = 0; i < periods && !session.finished(); ++i) session.advancePeriod();
+        for (int i = 0; i < periods && !session.finished(); ++i) session.advance_period();
         continue;
       }
-      if (gate.masterStopped()) {
-        gate.releaseAll();
+      if (gate.master_stopped()) {
+        gate.release_all();
         (void)session.poll();
         std::fprintf(stderr, "stride-sim: the master stopped the nodes (NMT stop): ending the run\n");
         break;
       }
       if (std::chrono::duration<double>(clock::now() - last_sync).count() > idle_timeout_s) {
-        std::fprintf(stderr, "stride-sim: no SYNC for %.1f s: the master is gone; stopping\n", idle_timeout_s);
+        std::fprintf(stderr, "stride-sim: no SYNC for %.1f s: the master is gone; stopping\n",
+                     idle_timeout_s);
         rc = 4;
         break;
       }
-      (void)gate.waitAndPump(20000000);  // 20 ms (a frame ends the wait at once)
+      (void)gate.wait_and_pump(20000000);  // 20 ms (a frame ends the wait at once)
     }
     if (session.finished())
       std::fprintf(stderr, "stride-sim: scenario finished at t = %.4f s; the nodes stop answering\n",
@@ -215,20 +226,21 @@ int main(int argc, char** argv) {
     // (sampled at the physics time then, within one integration step).
     const auto t0 = clock::now();
     while (!session.finished() && !g_stop) {
-      forwardCommands();
+      forward_commands();
       if (session.poll() > 0) last_sync = clock::now();
-      if (session.nodes().masterStopped()) {
+      if (session.nodes().master_stopped()) {
         std::fprintf(stderr, "stride-sim: the master stopped the nodes (NMT stop): ending the run\n");
         break;
       }
       const double now_s = std::chrono::duration<double>(clock::now() - t0).count();
-      session.advanceTo(now_s);
+      session.advance_to(now_s);
       (void)ptrs[0]->wait_readable(200000);  // 0.2 ms
     }
   }
-  session.setWallTime(std::chrono::duration<double>(clock::now() - t_start).count(), threadCpuSeconds() - cpu_start);
-  session.closeLog();
-  const std::string js = session.summaryJson();
+  session.set_wall_time(std::chrono::duration<double>(clock::now() - t_start).count(),
+                        thread_cpu_seconds() - cpu_start);
+  session.close_log();
+  const std::string js = session.summary_json();
   if (summary_path.empty()) {
     std::printf("%s\n", js.c_str());
   } else {

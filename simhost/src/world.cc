@@ -22,12 +22,12 @@ static_assert(kNumActuators == cm::kNumActuators);
 
 namespace {
 
-double wrapPi(double a) { return std::isfinite(a) ? std::remainder(a, 2 * Pi) : 0.0; }
+double wrap_pi(double a) { return std::isfinite(a) ? std::remainder(a, 2 * Pi) : 0.0; }
 
 // Heading of the shank about world z (its x axis projected on the ground).
-double footHeading(const Rotation& R_GS) { return std::atan2(R_GS[1][0], R_GS[0][0]); }
+double foot_heading(const Rotation& R_GS) { return std::atan2(R_GS[1][0], R_GS[0][0]); }
 
-double clampAbs(double x, double lim) { return x > lim ? lim : (x < -lim ? -lim : x); }
+double clamp_abs(double x, double lim) { return x > lim ? lim : (x < -lim ? -lim : x); }
 
 // Counter-based random numbers (splitmix64): the rough ground's corner heights.
 std::uint64_t splitmix64(std::uint64_t x) {
@@ -60,7 +60,7 @@ double hunt_crossley_alpha(double e) {
       const double k4x = v + dt * k3v, k4v = acc(x + dt * k3x, v + dt * k3v);
       const double xn = x + dt / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
       const double vn = v + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
-      if (xn <= 0.0 && i > 0) return -(v + (vn - v) * x / (x - xn));  // speed where X crosses 0
+      if (xn <= 0.0 && i > 0) return -(v + (vn - v) * x / (x - xn));   // speed where X crosses 0
       if (1.0 + alpha * vn * (xn > 0 ? 1.0 : 0.0) <= 0.0) return 0.0;  // force would pull: ends at rest
       x = xn;
       v = vn;
@@ -70,8 +70,10 @@ double hunt_crossley_alpha(double e) {
   double lo = 0.0, hi = 50.0;
   for (int i = 0; i < 60; ++i) {
     const double mid = 0.5 * (lo + hi);
-    if (restitution(mid) > e) lo = mid;
-    else hi = mid;
+    if (restitution(mid) > e)
+      lo = mid;
+    else
+      hi = mid;
   }
   return 0.5 * (lo + hi);
 }
@@ -81,14 +83,15 @@ double hunt_crossley_alpha(double e) {
 GroundShape::GroundShape(const GroundConfig& c) : c_(c) {
   tan_pitch_ = std::tan(c.slope_pitch_rad);
   tan_roll_ = std::tan(c.slope_roll_rad);
-  flat_ = c.slope_pitch_rad == 0.0 && c.slope_roll_rad == 0.0 && c.boxes.empty() && c.rough_amplitude_m == 0.0;
+  flat_ =
+      c.slope_pitch_rad == 0.0 && c.slope_roll_rad == 0.0 && c.boxes.empty() && c.rough_amplitude_m == 0.0;
 }
 
 double GroundShape::rough_corner(long i, long j) const {
   const double x = double(i) * c_.rough_cell_m;
   if (x < c_.rough_x_min_m || x > c_.rough_x_max_m) return 0.0;
-  const std::uint64_t h = splitmix64(c_.rough_seed ^ splitmix64(std::uint64_t(i) * 0x632be59bd9b4e019ull ^
-                                                               splitmix64(std::uint64_t(j))));
+  const std::uint64_t h = splitmix64(
+      c_.rough_seed ^ splitmix64(std::uint64_t(i) * 0x632be59bd9b4e019ull ^ splitmix64(std::uint64_t(j))));
   const double unit = double(h >> 11) * 0x1.0p-53;  // [0, 1)
   return c_.rough_amplitude_m * (2.0 * unit - 1.0);
 }
@@ -117,7 +120,8 @@ double GroundShape::surface_height(double x, double y) const {
   double h = base_height(x, y, nullptr, nullptr);
   bool on_box = false;
   for (const GroundBoxConfig& b : c_.boxes) {
-    if (std::fabs(x - b.center_xy_m[0]) >= 0.5 * b.size_xy_m[0] || std::fabs(y - b.center_xy_m[1]) >= 0.5 * b.size_xy_m[1])
+    if (std::fabs(x - b.center_xy_m[0]) >= 0.5 * b.size_xy_m[0] ||
+        std::fabs(y - b.center_xy_m[1]) >= 0.5 * b.size_xy_m[1])
       continue;
     const double top = b.center_xy_m[0] * tan_pitch_ - b.center_xy_m[1] * tan_roll_ + b.height_m;
     h = on_box ? std::max(h, top) : top;
@@ -143,8 +147,9 @@ GroundContact GroundShape::query(const Vec3& p) const {
   }
   if (best != nullptr) {
     const double hx = 0.5 * best->size_xy_m[0], hy = 0.5 * best->size_xy_m[1];
-    const double pen[5] = {best_top - p[2], p[0] - (best->center_xy_m[0] - hx), (best->center_xy_m[0] + hx) - p[0],
-                           p[1] - (best->center_xy_m[1] - hy), (best->center_xy_m[1] + hy) - p[1]};
+    const double pen[5] = {best_top - p[2], p[0] - (best->center_xy_m[0] - hx),
+                           (best->center_xy_m[0] + hx) - p[0], p[1] - (best->center_xy_m[1] - hy),
+                           (best->center_xy_m[1] + hy) - p[1]};
     const Vec3 normals[5] = {Vec3(0, 0, 1), Vec3(-1, 0, 0), Vec3(1, 0, 0), Vec3(0, -1, 0), Vec3(0, 1, 0)};
     int k = 0;
     for (int i = 1; i < 5; ++i)
@@ -169,8 +174,8 @@ World::Impl::Impl(const WorldConfig& c)
       integ(model.system, c.step_s) {
   const double n = stride::tables::kControlPeriod_s / c.step_s;
   if (!(c.step_s > 0) || std::fabs(n - std::round(n)) > 1e-9) {
-    std::fprintf(stderr, "simhost::World: step %.9g s does not divide the control period %.9g s\n",
-                 c.step_s, stride::tables::kControlPeriod_s);
+    std::fprintf(stderr, "simhost::World: step %.9g s does not divide the control period %.9g s\n", c.step_s,
+                 stride::tables::kControlPeriod_s);
     std::abort();
   }
   // DiscreteForces added after realizeTopology in RobotModel(): realize again.
@@ -186,7 +191,7 @@ World::Impl::Impl(const WorldConfig& c)
   if (model.rigid_feet)
     for (int side = 0; side < 2; ++side) ankle_u[side] = int(model.foot[side].getFirstUIndex(s));
   if (passive_on || model.rigid_feet) {
-    const auto q0 = World::standingQ(0.3);
+    const auto q0 = World::standing_q(0.3);
     for (int i = 0; i < kNq; ++i) s.updQ()[i] = q0[i];
     model.system.realize(s, Stage::Position);
     Matrix m_inv;
@@ -203,8 +208,8 @@ World::Impl::Impl(const WorldConfig& c)
   }
 }
 
-Vec3 World::Impl::point_contact(const Vec3& p, const Vec3& v, double share, PointMemory& mem, bool& in_contact,
-                                bool& slipping, Vec3& n, double& fn) const {
+Vec3 World::Impl::point_contact(const Vec3& p, const Vec3& v, double share, PointMemory& mem,
+                                bool& in_contact, bool& slipping, Vec3& n, double& fn) const {
   const ContactParams& c = config.contact;
   const GroundContact gc = ground.query(p);
   n = gc.n;
@@ -243,13 +248,14 @@ Vec3 World::Impl::point_contact(const Vec3& p, const Vec3& v, double share, Poin
   return fn * n + ft;
 }
 
-void World::Impl::point_foot_contact_shaped(State& s, int side, bool commit, Vector_<SpatialVec>& body_forces) {
+void World::Impl::point_foot_contact_shaped(State& s, int side, bool commit,
+                                            Vector_<SpatialVec>& body_forces) {
   const ContactParams& p = config.contact;
   FootTruth& ft = foot[side];
   PointMemory pm = point_memory[side];
   ContactMemory mem = memory[side];
-  const Vec3 pf = model.footPosition(s, side);
-  const Vec3 vf = model.footVelocity(s, side);
+  const Vec3 pf = model.foot_position(s, side);
+  const Vec3 vf = model.foot_velocity(s, side);
   const Rotation& R = model.shank[side].getBodyRotation(s);
   const Vec3 w = model.shank[side].getBodyAngularVelocity(s);
   bool in_contact = false, slipping = false;
@@ -263,19 +269,19 @@ void World::Impl::point_foot_contact_shaped(State& s, int side, bool commit, Vec
   } else {
     if (!mem.anchored) {
       mem.anchored = true;
-      mem.psi0 = footHeading(R);
+      mem.psi0 = foot_heading(R);
     }
     // Yaw friction about the surface normal (heading measured about Ground z).
-    const double psi = footHeading(R);
-    double tz = -p.k_yaw_Nmprad * wrapPi(psi - mem.psi0) - p.b_yaw_Nmsprad * dot(w, n);
+    const double psi = foot_heading(R);
+    double tz = -p.k_yaw_Nmprad * wrap_pi(psi - mem.psi0) - p.b_yaw_Nmsprad * dot(w, n);
     const double tz_lim = p.mu_yaw_m * fn;
     if (std::fabs(tz) > tz_lim) {
-      tz = clampAbs(tz, tz_lim);
-      mem.psi0 = wrapPi(psi + (tz + p.b_yaw_Nmsprad * dot(w, n)) / p.k_yaw_Nmprad);
+      tz = clamp_abs(tz, tz_lim);
+      mem.psi0 = wrap_pi(psi + (tz + p.b_yaw_Nmsprad * dot(w, n)) / p.k_yaw_Nmprad);
       slipping = true;
     }
-    const double tx = clampAbs(tau_cmd[cm::act_foot_roll(cm::Side(side))], p.foot_half_width_m * fn);
-    const double ty = clampAbs(tau_cmd[cm::act_foot_pitch(cm::Side(side))], p.foot_half_length_m * fn);
+    const double tx = clamp_abs(tau_cmd[cm::act_foot_roll(cm::Side(side))], p.foot_half_width_m * fn);
+    const double ty = clamp_abs(tau_cmd[cm::act_foot_pitch(cm::Side(side))], p.foot_half_length_m * fn);
     tau = Vec3(tx, ty, 0) + tz * n;
     ft.p0_W_m = {pm.p0[0], pm.p0[1]};
     if (fn > 0) ft.cop_W_m = {pf[0] - ty / fn, pf[1] + tx / fn, pf[2]};
@@ -367,8 +373,10 @@ double World::Impl::passive_torque(const State& s, int a) const {
   if (j.viscous_Nms_per_rad > 0) tau -= std::min(j.viscous_Nms_per_rad, cap) * qd;
   if (j.hard_stops) {
     const double k = j.hard_stop_stiffness_Nm_per_rad, b = std::min(j.hard_stop_damping_Nms_per_rad, cap);
-    if (q > kJointStopMax_rad[a]) tau -= std::max(0.0, k * (q - kJointStopMax_rad[a]) + b * qd);
-    else if (q < kJointStopMin_rad[a]) tau += std::max(0.0, k * (kJointStopMin_rad[a] - q) - b * qd);
+    if (q > kJointStopMax_rad[a])
+      tau -= std::max(0.0, k * (q - kJointStopMax_rad[a]) + b * qd);
+    else if (q < kJointStopMin_rad[a])
+      tau += std::max(0.0, k * (kJointStopMin_rad[a] - q) - b * qd);
   }
   return tau;
 }
@@ -390,7 +398,7 @@ void World::Impl::level_feet(State& s) const {
   for (int side = 0; side < 2; ++side) {
     model.system.realize(s, Stage::Position);
     const Rotation& R_GS = model.shank[side].getBodyRotation(s);
-    const Vec3 n = ground.query(model.footPosition(s, side)).n;
+    const Vec3 n = ground.query(model.foot_position(s, side)).n;
     const Vec3 x_S = R_GS * Vec3(1, 0, 0);
     Vec3 x = x_S - dot(x_S, n) * n;
     if (x.norm() < 1e-9) x = Vec3(1, 0, 0) - n[0] * n;
@@ -406,7 +414,7 @@ double World::Impl::max_foot_depth(const State& s) const {
   double d = -1e9;
   for (int side = 0; side < 2; ++side) {
     if (!model.rigid_feet) {
-      d = std::max(d, ground.query(model.footPosition(s, side)).depth_m);
+      d = std::max(d, ground.query(model.foot_position(s, side)).depth_m);
       continue;
     }
     for (const Vec3& c : corners_F[side])
@@ -415,7 +423,7 @@ double World::Impl::max_foot_depth(const State& s) const {
   return d;
 }
 
-void World::Impl::computeContact(State& s, bool commit) {
+void World::Impl::compute_contact(State& s, bool commit) {
   model.system.realize(s, Stage::Velocity);
   const ContactParams& p = config.contact;
   Vector_<SpatialVec>& body_forces = body_forces_buf;  // preallocated: no heap per step
@@ -424,14 +432,16 @@ void World::Impl::computeContact(State& s, bool commit) {
   // The point foot on the flat floor with the damped law: the original code, below.
   const bool flat_point_feet = !model.rigid_feet && ground.flat() && p.law == ContactLaw::kDamped;
   for (int side = 0; side < 2 && !flat_point_feet; ++side) {
-    if (model.rigid_feet) rigid_foot_contact(s, side, commit, body_forces);
-    else point_foot_contact_shaped(s, side, commit, body_forces);
+    if (model.rigid_feet)
+      rigid_foot_contact(s, side, commit, body_forces);
+    else
+      point_foot_contact_shaped(s, side, commit, body_forces);
   }
   for (int side = 0; side < 2 && flat_point_feet; ++side) {
     FootTruth& ft = foot[side];
     ContactMemory mem = memory[side];
-    const Vec3 pf = model.footPosition(s, side);
-    const Vec3 vf = model.footVelocity(s, side);
+    const Vec3 pf = model.foot_position(s, side);
+    const Vec3 vf = model.foot_velocity(s, side);
     const Rotation& R = model.shank[side].getBodyRotation(s);
     const Vec3 w = model.shank[side].getBodyAngularVelocity(s);
     Vec3 f(0), tau(0);
@@ -445,7 +455,7 @@ void World::Impl::computeContact(State& s, bool commit) {
       if (!mem.anchored) {
         mem.anchored = true;
         mem.p0 = Vec2(pf[0], pf[1]);
-        mem.psi0 = footHeading(R);
+        mem.psi0 = foot_heading(R);
       }
       // Tangential spring-damper; on slip scale onto the cone and move the rest point
       // so that the spring-damper reproduces exactly the limited force.
@@ -460,17 +470,17 @@ void World::Impl::computeContact(State& s, bool commit) {
         ft.slipping = true;
       }
       // Yaw friction, same construction about world z.
-      const double psi = footHeading(R);
-      double tz = -p.k_yaw_Nmprad * wrapPi(psi - mem.psi0) - p.b_yaw_Nmsprad * w[2];
+      const double psi = foot_heading(R);
+      double tz = -p.k_yaw_Nmprad * wrap_pi(psi - mem.psi0) - p.b_yaw_Nmsprad * w[2];
       const double tz_lim = p.mu_yaw_m * fz;
       if (std::fabs(tz) > tz_lim) {
-        tz = clampAbs(tz, tz_lim);
-        mem.psi0 = wrapPi(psi + (tz + p.b_yaw_Nmsprad * w[2]) / p.k_yaw_Nmprad);
+        tz = clamp_abs(tz, tz_lim);
+        mem.psi0 = wrap_pi(psi + (tz + p.b_yaw_Nmsprad * w[2]) / p.k_yaw_Nmprad);
         ft.slipping = true;
       }
       // Actuated foot roll/pitch, clamped by the CoP limits (DESIGN.md section 3).
-      const double tx = clampAbs(tau_cmd[cm::act_foot_roll(cm::Side(side))], p.foot_half_width_m * fz);
-      const double ty = clampAbs(tau_cmd[cm::act_foot_pitch(cm::Side(side))], p.foot_half_length_m * fz);
+      const double tx = clamp_abs(tau_cmd[cm::act_foot_roll(cm::Side(side))], p.foot_half_width_m * fz);
+      const double ty = clamp_abs(tau_cmd[cm::act_foot_pitch(cm::Side(side))], p.foot_half_length_m * fz);
       f = Vec3(f_t[0], f_t[1], fz);
       tau = Vec3(tx, ty, tz);
       ft.p0_W_m = {mem.p0[0], mem.p0[1]};
@@ -503,7 +513,7 @@ void World::Impl::computeContact(State& s, bool commit) {
   discrete.setAllBodyForces(s, body_forces);
 }
 
-void World::Impl::applyJointTorques(State& s) {
+void World::Impl::apply_joint_torques(State& s) {
   Vector& f = mobility_buf;
   const int nu = s.getNU();
   if (f.size() != nu) f.resize(nu);
@@ -553,8 +563,8 @@ void World::Impl::initialize(const State& s) {
   last_good_q = state.getQ();
   last_good_u = state.getU();
   diverged = false;
-  applyJointTorques(state);
-  computeContact(state, false);
+  apply_joint_torques(state);
+  compute_contact(state, false);
   truth_valid = false;
 }
 
@@ -584,7 +594,8 @@ void World::Impl::semi_explicit_euler_step(double t1) {
   system.realize(s, Stage::Position);
   ProjectResults results;
   system.projectQ(s, no_err_est, project_options, results);
-  if (results.getExitStatus() != ProjectResults::Succeeded) return;  // accepted as is (fixed step, no error control)
+  if (results.getExitStatus() != ProjectResults::Succeeded)
+    return;  // accepted as is (fixed step, no error control)
   system.realize(s, Stage::Velocity);
   ProjectResults u_results;
   system.projectU(s, no_err_est, project_options, u_results);
@@ -599,11 +610,11 @@ void World::Impl::restore_last_good() {
   clock_s = last_good_t;
 }
 
-void World::Impl::stepOnce() {
+void World::Impl::step_once() {
   // Forces for this step live in the integrated State's DiscreteForces (DESIGN.md section 1).
   State& adv = state;
-  applyJointTorques(adv);
-  computeContact(adv, true);
+  apply_joint_torques(adv);
+  compute_contact(adv, true);
   ++steps;
   const double t_target = double(steps) * config.step_s;
   if (diverged) {  // frozen after a numerical failure (e.g. a Gimbal singularity in a fall)
@@ -626,10 +637,10 @@ void World::Impl::stepOnce() {
   truth_valid = false;
 }
 
-void World::Impl::fillTruth() {
+void World::Impl::fill_truth() {
   State& s = state;
-  applyJointTorques(s);
-  computeContact(s, false);
+  apply_joint_torques(s);
+  compute_contact(s, false);
   model.system.realize(s, Stage::Acceleration);
   GroundTruth& g = truth;
   g.t_s = double(steps) * config.step_s;
@@ -637,7 +648,7 @@ void World::Impl::fillTruth() {
   g.steps = steps;
   for (int i = 0; i < kNq; ++i) g.q[i] = s.getQ()[i];
   for (int i = 0; i < kNu; ++i) g.u[i] = s.getU()[i];
-  const Vec3 com = model.comPosition(s), vcom = model.comVelocity(s);
+  const Vec3 com = model.com_position(s), vcom = model.com_velocity(s);
   const Vec3 tcom = model.torso.findStationLocationInGround(s, model.torso_com_T);
   const Rotation& R = model.torso.getBodyRotation(s);
   const Quaternion quat = R.convertRotationToQuaternion();
@@ -681,9 +692,7 @@ void World::Impl::fillTruth() {
   truth_valid = true;
 }
 
-World::World(const WorldConfig& config) : impl_(std::make_unique<Impl>(config)) {
-  resetStanding();
-}
+World::World(const WorldConfig& config) : impl_(std::make_unique<Impl>(config)) { reset_standing(); }
 
 World::~World() = default;
 
@@ -717,12 +726,12 @@ void World::reset(const std::array<double, 15>& q, const std::array<double, 14>&
   I.initialize(s);
 }
 
-std::array<double, 15> World::standingQ(double knee_rad, double x_m, double y_m) {
+std::array<double, 15> World::standing_q(double knee_rad, double x_m, double y_m) {
   std::array<double, 15> q{};
   q[cm::kQTorsoQuatW] = 1.0;
   const double leg = cm::kThighLength_m + cm::kShankLength_m;  // equal segments: feet under hips
-  const double static_deflection_m = stride::tables::kMass_kg * stride::tables::kGravity_mps2 / 2.0 /
-                                     ContactParams{}.k_normal_Npm;
+  const double static_deflection_m =
+      stride::tables::kMass_kg * stride::tables::kGravity_mps2 / 2.0 / ContactParams{}.k_normal_Npm;
   q[cm::kQTorsoPos + 0] = x_m;
   q[cm::kQTorsoPos + 1] = y_m;
   q[cm::kQTorsoPos + 2] = leg * std::cos(knee_rad / 2.0) - static_deflection_m;
@@ -733,28 +742,28 @@ std::array<double, 15> World::standingQ(double knee_rad, double x_m, double y_m)
   return q;
 }
 
-void World::resetStanding(double knee_rad, double x_m, double y_m) {
-  reset(standingQ(knee_rad, x_m, y_m), {});
+void World::reset_standing(double knee_rad, double x_m, double y_m) {
+  reset(standing_q(knee_rad, x_m, y_m), {});
 }
 
-void World::setActuatorTorques(const std::array<double, kNumActuators>& tau) {
+void World::set_actuator_torques(const std::array<double, kNumActuators>& tau) {
   for (int i = 0; i < kNumActuators; ++i) impl_->tau_cmd[i] = std::isfinite(tau[i]) ? tau[i] : 0.0;
   impl_->truth_valid = false;
 }
 
-void World::setPushForce(const std::array<double, 3>& f_W_N) {
+void World::set_push_force(const std::array<double, 3>& f_W_N) {
   impl_->push = f_W_N;
   impl_->truth_valid = false;
 }
 
 void World::step(std::int64_t n_steps) {
-  for (std::int64_t i = 0; i < n_steps; ++i) impl_->stepOnce();
+  for (std::int64_t i = 0; i < n_steps; ++i) impl_->step_once();
 }
 
 void World::advance(double dt_s) { step(std::llround(dt_s / impl_->config.step_s)); }
 
 const GroundTruth& World::truth() {
-  if (!impl_->truth_valid) impl_->fillTruth();
+  if (!impl_->truth_valid) impl_->fill_truth();
   return impl_->truth;
 }
 
@@ -766,9 +775,7 @@ void World::generalized_state(std::array<double, 15>* q, std::array<double, 14>*
 
 std::int64_t World::steps() const { return impl_->steps; }
 
-double World::ground_height_m(double x_m, double y_m) const {
-  return impl_->ground.surface_height(x_m, y_m);
-}
+double World::ground_height_m(double x_m, double y_m) const { return impl_->ground.surface_height(x_m, y_m); }
 
 double World::time_s() const { return double(impl_->steps) * impl_->config.step_s; }
 double World::step_s() const { return impl_->config.step_s; }

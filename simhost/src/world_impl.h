@@ -24,8 +24,8 @@ struct PointMemory {
 
 /// Contact of a point with the ground: penetration along the local normal.
 struct GroundContact {
-  double depth_m = 0.0;     ///< > 0: penetrating
-  SimTK::Vec3 n{0, 0, 1};   ///< unit normal of the surface there (out of the ground)
+  double depth_m = 0.0;    ///< > 0: penetrating
+  SimTK::Vec3 n{0, 0, 1};  ///< unit normal of the surface there (out of the ground)
 };
 
 /// The ground's shape (GroundConfig): plane + rough patch + boxes.
@@ -56,10 +56,10 @@ struct World::Impl {
   /// Computes contact + push body forces from s (realized to Velocity here) and stores
   /// them in s's DiscreteForces. commit: keep the updated friction memory (only when
   /// the step is then taken, so sampling truth() never changes the trajectory).
-  void computeContact(SimTK::State& s, bool commit);
-  void applyJointTorques(SimTK::State& s);
+  void compute_contact(SimTK::State& s, bool commit);
+  void apply_joint_torques(SimTK::State& s);
   void initialize(const SimTK::State& s);
-  void stepOnce();
+  void step_once();
   // One semi-explicit Euler step of `state` to t1: the arithmetic, realizations and
   // projections of Simbody's SemiExplicitEulerIntegrator step, without its second
   // Position realization at the old q and its copies of the previous state. Nothing in
@@ -69,13 +69,14 @@ struct World::Impl {
   void semi_explicit_euler_step(double t1);
   // Restarts the integration from the last saved (t, q, u) (after a failed step).
   void restore_last_good();
-  void fillTruth();
+  void fill_truth();
 
   // Contact of one point (a point foot on shaped ground, a sole corner): the force of
   // the ground on it, in Ground. share: its fraction of the foot's stiffness/damping.
   SimTK::Vec3 point_contact(const SimTK::Vec3& p, const SimTK::Vec3& v, double share, PointMemory& mem,
                             bool& in_contact, bool& slipping, SimTK::Vec3& n, double& fn) const;
-  void point_foot_contact_shaped(SimTK::State& s, int side, bool commit, SimTK::Vector_<SimTK::SpatialVec>& F);
+  void point_foot_contact_shaped(SimTK::State& s, int side, bool commit,
+                                 SimTK::Vector_<SimTK::SpatialVec>& F);
   void rigid_foot_contact(SimTK::State& s, int side, bool commit, SimTK::Vector_<SimTK::SpatialVec>& F);
   // Passive torque (friction, hard stop) of leg joint a from the state.
   double passive_torque(const SimTK::State& s, int a) const;
@@ -91,17 +92,17 @@ struct World::Impl {
   GroundShape ground;
   SimTK::Force::DiscreteForces discrete;
   SimTK::SemiExplicitEulerIntegrator integ;  ///< initialize() only: realizes and projects a new state
-  SimTK::State state;                          ///< the integrated state (forces in its DiscreteForces)
-  double clock_s = 0.0;                        ///< time of `state` (its own time stays the reset's)
-  SimTK::ProjectOptions project_options;       ///< the integrator's local projection options
+  SimTK::State state;                        ///< the integrated state (forces in its DiscreteForces)
+  double clock_s = 0.0;                      ///< time of `state` (its own time stays the reset's)
+  SimTK::ProjectOptions project_options;     ///< the integrator's local projection options
   bool passive_on = false;
   double hc_alpha = 0.0;  ///< bouncy law: c = hc_alpha k / v_in
   std::array<ContactMemory, 2> memory{};
-  std::array<PointMemory, 2> point_memory{};                 ///< point feet on shaped ground
-  std::array<std::array<PointMemory, 4>, 2> corner_memory{};  ///< rigid feet
-  std::array<std::array<SimTK::Vec3, 4>, 2> corners_F{};       ///< sole corners, foot frame
-  std::array<int, 2> ankle_u{};                              ///< first u of each ankle
-  std::array<double, kNumJointDrives> damping_cap{};         ///< explicit-step stability limit
+  std::array<PointMemory, 2> point_memory{};                         ///< point feet on shaped ground
+  std::array<std::array<PointMemory, 4>, 2> corner_memory{};         ///< rigid feet
+  std::array<std::array<SimTK::Vec3, 4>, 2> corners_F{};             ///< sole corners, foot frame
+  std::array<int, 2> ankle_u{};                                      ///< first u of each ankle
+  std::array<double, kNumJointDrives> damping_cap{};                 ///< explicit-step stability limit
   std::array<double, 4> ankle_damping_cap{}, ankle_stiffness_cap{};  ///< [side * 2 + roll/pitch]
   std::array<FootTruth, 2> foot{};
   std::array<double, kNumActuators> tau_cmd{};
@@ -111,8 +112,8 @@ struct World::Impl {
   std::int64_t steps = 0;
   GroundTruth truth{};
   bool truth_valid = false;
-  bool diverged = false;       ///< integration failed; state frozen
-  double last_good_t = 0.0;               ///< restart point: time, q, u
+  bool diverged = false;     ///< integration failed; state frozen
+  double last_good_t = 0.0;  ///< restart point: time, q, u
   SimTK::Vector last_good_q, last_good_u;
   SimTK::Vector_<SimTK::SpatialVec> body_forces_buf;
   SimTK::Vector mobility_buf;

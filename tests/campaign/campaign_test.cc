@@ -64,12 +64,16 @@ TEST(CampaignDraws, CounterBasedAndIndependentOfOrder) {
 }
 
 TEST(CampaignStats, WilsonAgainstKnownValues) {
-  // 95 % Wilson score intervals (Newcombe 1998 method 3; also python statsmodels proportion_confint 'wilson').
+  // 95 % Wilson score intervals (Newcombe 1998 method 3; also python statsmodels proportion_confint
+  // 'wilson').
   struct Case {
     long k, n;
     double lo, hi;
-  } cases[] = {{0, 10, 0.0, 0.27753}, {5, 10, 0.23659, 0.76341}, {8, 10, 0.49016, 0.94332},
-               {81, 100, 0.72221, 0.87485}, {10, 10, 0.72247, 1.0}};
+  } cases[] = {{0, 10, 0.0, 0.27753},
+               {5, 10, 0.23659, 0.76341},
+               {8, 10, 0.49016, 0.94332},
+               {81, 100, 0.72221, 0.87485},
+               {10, 10, 0.72247, 1.0}};
   for (const Case& c : cases) {
     const cg::Interval w = cg::wilson(c.k, c.n);
     EXPECT_NEAR(w.lo, c.lo, 1e-5) << c.k << "/" << c.n;
@@ -154,8 +158,9 @@ TEST(CampaignGenerate, PlantSectionOnlyWhenAsked) {
   ASSERT_TRUE(cg::generate(c, 1, 0, e, &err));
   EXPECT_EQ(e.scenario["plant"], json({{"profile", "realistic"}}));
   // The plant campaign's fields become a nested override (the simulator of this tree may refuse it).
-  const json spec = json::parse(minimal("\"plant\": {\"profile\": \"realistic\", \"fields\": {\"/body/payload_kg\": "
-                                        "{\"uniform\": [0, 10]}, \"/ground/mu\": 0.6}}"));
+  const json spec =
+      json::parse(minimal("\"plant\": {\"profile\": \"realistic\", \"fields\": {\"/body/payload_kg\": "
+                          "{\"uniform\": [0, 10]}, \"/ground/mu\": 0.6}}"));
   cg::Campaign p;
   p.name = "p";
   p.spec = spec;
@@ -178,24 +183,30 @@ TEST(CampaignGenerate, PlantSectionOnlyWhenAsked) {
 TEST(CampaignParse, StrictErrorsNameLineAndPointer) {
   EXPECT_EQ(refusal(minimal("\"bogus\": 1")).substr(0, 9), "c.json:7:");
   EXPECT_NE(refusal(minimal("\"bogus\": 1")).find("/bogus: unknown field \"bogus\""), std::string::npos);
-  EXPECT_NE(refusal("{\"name\": \"t\", \"report_seed\": 2, \"scenario\": {}}").find("missing required field \"tune_seed\""),
+  EXPECT_NE(refusal("{\"name\": \"t\", \"report_seed\": 2, \"scenario\": {}}")
+                .find("missing required field \"tune_seed\""),
             std::string::npos);
   EXPECT_NE(refusal("{\"name\": \"t\", \"tune_seed\": 3, \"report_seed\": 3, \"scenario\": \"x\"}")
                 .find("/report_seed: must differ from tune_seed"),
             std::string::npos);
   EXPECT_NE(refusal(minimal("\"duration_s\": \"long\"")).find("c.json:7:15: /duration_s: expected a number"),
             std::string::npos);
-  EXPECT_NE(refusal(minimal("\"duration_s\": {\"uniform\": [12, 3]}")).find("/duration_s/uniform: expected low < high"),
+  EXPECT_NE(refusal(minimal("\"duration_s\": {\"uniform\": [12, 3]}"))
+                .find("/duration_s/uniform: expected low < high"),
             std::string::npos);
-  EXPECT_NE(refusal(minimal("\"duration_s\": {\"uniform\": [1, 3], \"binz\": 4}")).find("/duration_s/binz: unknown field"),
+  EXPECT_NE(refusal(minimal("\"duration_s\": {\"uniform\": [1, 3], \"binz\": 4}"))
+                .find("/duration_s/binz: unknown field"),
             std::string::npos);
   EXPECT_NE(refusal(minimal("\"episodes\": 2.5")).find("/episodes: expected an integer"), std::string::npos);
   EXPECT_NE(refusal(minimal("\"speed\": {\"v_des_mps\": 0.5, \"changes\": [{\"v_des_mps\": 0.2}]}"))
                 .find("/speed/changes/0: give exactly one of \"at_s\""),
             std::string::npos);
-  EXPECT_NE(refusal(minimal("\"speed\": {\"v_des_mps\": 0.5, \"changes\": [{\"v_des_mps\": 0.2, \"cycle_after_s\": 3}]}"))
-                .find("needs the \"gait_period_s\" table"),
-            std::string::npos);
+  EXPECT_NE(
+      refusal(
+          minimal(
+              "\"speed\": {\"v_des_mps\": 0.5, \"changes\": [{\"v_des_mps\": 0.2, \"cycle_after_s\": 3}]}"))
+          .find("needs the \"gait_period_s\" table"),
+      std::string::npos);
   EXPECT_NE(refusal(minimal("\"initial\": {\"knee_deg\": 3}")).find("/initial/knee_deg: unknown field"),
             std::string::npos);
   // A value the scenario parser refuses, inside a choice: named in the campaign file.
@@ -205,11 +216,13 @@ TEST(CampaignParse, StrictErrorsNameLineAndPointer) {
   const std::string e = refusal(f);
   EXPECT_NE(e.find("c.json:7:61: /faults/0/choice/"), std::string::npos) << e;
   EXPECT_NE(e.find("unknown node \"NOPE\""), std::string::npos) << e;
-  EXPECT_NE(refusal("{\"name\": \"t\",\n \"tune_seed\": 1,, }").find("c.json:2:17: JSON parse error"), std::string::npos);
-  EXPECT_NE(refusal(minimal("\"pushes\": [{\"t_s\": 1, \"impulse_Ns\": 10, \"direction_deg\": 0, \"delay_s\": "
-                            "{\"gait_cycle\": [0, 1.5]}}]"))
-                .find("expected fractions of a gait period in [0, 1]"),
+  EXPECT_NE(refusal("{\"name\": \"t\",\n \"tune_seed\": 1,, }").find("c.json:2:17: JSON parse error"),
             std::string::npos);
+  EXPECT_NE(
+      refusal(minimal("\"pushes\": [{\"t_s\": 1, \"impulse_Ns\": 10, \"direction_deg\": 0, \"delay_s\": "
+                      "{\"gait_cycle\": [0, 1.5]}}]"))
+          .find("expected fractions of a gait period in [0, 1]"),
+      std::string::npos);
 }
 
 TEST(CampaignOutcome, LineRoundTripIsExact) {
@@ -262,8 +275,10 @@ TEST(CampaignOutput, CsvAndSummary) {
   const std::string csv = cg::episodes_csv(c, eps, outs);
   EXPECT_EQ(csv, cg::episodes_csv(c, eps, outs));
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
-            "episode,scenario_seed,plant,planner,speed.v_des_mps,pushes.0.delay_s,pushes.0.direction_deg,pushes.0.impulse_Ns,"
-            "v_des_start_mps,push_t_s,push_phase,push_support,outcome,cause,fall_time_s,t_end_s,steps,mean_speed_mps,"
+            "episode,scenario_seed,plant,planner,speed.v_des_mps,pushes.0.delay_s,pushes.0.direction_deg,"
+            "pushes.0.impulse_Ns,"
+            "v_des_start_mps,push_t_s,push_phase,push_support,outcome,cause,fall_time_s,t_end_s,steps,mean_"
+            "speed_mps,"
             "speed_error_mps,max_com_dev_y_m");
   EXPECT_NE(csv.find(",fell,torso CoM below 0.6 m,7.2500,12.0000,0,,,0.0000\n"), std::string::npos) << csv;
   cg::RunInfo info;

@@ -86,7 +86,8 @@ inline WalkResult walk(DcmPlanner& pl, double duration_s, double v_des, const st
     double cop[2];
     for (int k = 0; k < 2; ++k) cop[k] = c[k] - out.cddot_des_mps2[k] / w2;
     const double ex = cop[0] - foot[st][0], ey = cop[1] - foot[st][1];
-    bool in_support = std::abs(ex) <= cfg.cop_half_length_m + 1e-9 && std::abs(ey) <= cfg.cop_half_width_m + 1e-9;
+    bool in_support =
+        std::abs(ex) <= cfg.cop_half_length_m + 1e-9 && std::abs(ey) <= cfg.cop_half_width_m + 1e-9;
     if (phase == Phase::kDoubleSupport && !in_support) {
       // Within the two feet's hull: the foot box at some point of the segment
       // between them (sampled finely). The planner knows the other foot as of its
@@ -130,11 +131,13 @@ inline WalkResult walk(DcmPlanner& pl, double duration_s, double v_des, const st
     }
     if (out.transition_due) {
       if (phase == Phase::kSingleSupport) {
-        const double err = std::hypot(foot[sw][0] - foot[st][0] - out.x_td_m, foot[sw][1] - foot[st][1] - out.y_td_m);
+        const double err =
+            std::hypot(foot[sw][0] - foot[st][0] - out.x_td_m, foot[sw][1] - foot[st][1] - out.y_td_m);
         r.max_landing_error_m = std::max(r.max_landing_error_m, std::max(err, std::abs(foot[sw][2])));
-        r.max_touchdown_speed_mps = std::max(
-            r.max_touchdown_speed_mps, std::sqrt(foot_v[sw][0] * foot_v[sw][0] + foot_v[sw][1] * foot_v[sw][1] +
-                                                 foot_v[sw][2] * foot_v[sw][2]));
+        r.max_touchdown_speed_mps =
+            std::max(r.max_touchdown_speed_mps,
+                     std::sqrt(foot_v[sw][0] * foot_v[sw][0] + foot_v[sw][1] * foot_v[sw][1] +
+                               foot_v[sw][2] * foot_v[sw][2]));
         r.min_swing_apex_m = std::min(r.min_swing_apex_m, apex);
         r.step_len_m.push_back(foot[sw][0] - foot[st][0]);
         r.step_width_m.push_back(std::abs(foot[sw][1] - foot[st][1]));

@@ -213,7 +213,8 @@ TEST(DcmPlanner, TransitionDueAtTheChosenTime) {
   ASSERT_EQ(pl.plan(single_input(pl, Side::kRight, xi[0], xi[1], T - 0.001), out), Status::kOk);
   EXPECT_TRUE(out.transition_due);
   // Past T_max the step is due at once.
-  ASSERT_EQ(pl.plan(single_input(pl, Side::kRight, 0.0, 0.0, pl.config().step_time_max_s + 0.1), out), Status::kOk);
+  ASSERT_EQ(pl.plan(single_input(pl, Side::kRight, 0.0, 0.0, pl.config().step_time_max_s + 0.1), out),
+            Status::kOk);
   EXPECT_TRUE(out.transition_due);
   EXPECT_NEAR(out.t_decision_s, 0.0, 1e-12);
 }

@@ -38,15 +38,16 @@ double speed(const WalkResult& r, double t0, double t1) {
 }
 
 void report(const char* name, const WalkResult& r) {
-  std::printf("%s: fell=%d t=%.2f s steps=%d speed(10-20 s)=%.3f m/s step length %.3f [%.3f, %.3f] m, width %.3f "
-              "[%.3f, %.3f] m, single support %.3f [%.3f, %.3f] s, double support %.3f [%.3f, %.3f] s, landing "
-              "error %.2g m, touchdown speed %.2g m/s, lowest apex %.3f m, CoP violations %d\n",
-              name, r.fell ? 1 : 0, r.t_end_s, r.steps, r.t_end_s >= 20.0 ? speed(r, 10.0, 20.0) : 0.0,
-              mean(r.step_len_m, 10), min_of(r.step_len_m, 10), max_of(r.step_len_m, 10), mean(r.step_width_m, 10),
-              min_of(r.step_width_m, 10), max_of(r.step_width_m, 10), mean(r.step_time_s, 10),
-              min_of(r.step_time_s, 10), max_of(r.step_time_s, 10), mean(r.ds_time_s, 10), min_of(r.ds_time_s, 10),
-              max_of(r.ds_time_s, 10), r.max_landing_error_m, r.max_touchdown_speed_mps, r.min_swing_apex_m,
-              r.cop_violations);
+  std::printf(
+      "%s: fell=%d t=%.2f s steps=%d speed(10-20 s)=%.3f m/s step length %.3f [%.3f, %.3f] m, width %.3f "
+      "[%.3f, %.3f] m, single support %.3f [%.3f, %.3f] s, double support %.3f [%.3f, %.3f] s, landing "
+      "error %.2g m, touchdown speed %.2g m/s, lowest apex %.3f m, CoP violations %d\n",
+      name, r.fell ? 1 : 0, r.t_end_s, r.steps, r.t_end_s >= 20.0 ? speed(r, 10.0, 20.0) : 0.0,
+      mean(r.step_len_m, 10), min_of(r.step_len_m, 10), max_of(r.step_len_m, 10), mean(r.step_width_m, 10),
+      min_of(r.step_width_m, 10), max_of(r.step_width_m, 10), mean(r.step_time_s, 10),
+      min_of(r.step_time_s, 10), max_of(r.step_time_s, 10), mean(r.ds_time_s, 10), min_of(r.ds_time_s, 10),
+      max_of(r.ds_time_s, 10), r.max_landing_error_m, r.max_touchdown_speed_mps, r.min_swing_apex_m,
+      r.cop_violations);
 }
 
 // On its exact model the nominal gait needs no calibration: the shipped
@@ -106,8 +107,11 @@ TEST(DcmWalk, RecoversFromALateralAndAForwardPush) {
     for (int k = 0; k < 16; ++k) {
       const double phase_s = k * stride_s / 16.0;
       char name[64];
-      std::snprintf(name, sizeof name, "push y %+.1f at 8+%.3f s, x +0.6 at 14+%.3f s", 0.3 * dir, phase_s, phase_s);
-      ASSERT_TRUE(recovers({{8.0 + phase_s, {0.0, 0.3 * dir}}, {14.0 + phase_s, {0.6, 0.0}}}, name, k % 4 == 1)) << name;
+      std::snprintf(name, sizeof name, "push y %+.1f at 8+%.3f s, x +0.6 at 14+%.3f s", 0.3 * dir, phase_s,
+                    phase_s);
+      ASSERT_TRUE(
+          recovers({{8.0 + phase_s, {0.0, 0.3 * dir}}, {14.0 + phase_s, {0.6, 0.0}}}, name, k % 4 == 1))
+          << name;
       ++episodes;
     }
   }

@@ -101,7 +101,8 @@ TEST(VirtualBus, LogicalTimingArbitratesByIdentifierAcrossSenders) {
   const auto st = rx->bus_stats();
   EXPECT_EQ(st.frames, 3u);
   EXPECT_EQ(st.busy_ns, (static_cast<std::int64_t>(exact_frame_bits(a[0]) + exact_frame_bits(a[1]) +
-                                                    exact_frame_bits(b[0]))) * 1000);
+                                                   exact_frame_bits(b[0]))) *
+                            1000);
   EXPECT_EQ(out[2].t_rx_ns, st.busy_ns);
   VirtualBus::unlink(name);
 }
@@ -135,7 +136,8 @@ TEST(VirtualBus, RealTimeModelsLoadAndArbitrationDelay) {
   // it, n's higher-priority frames win every arbitration against m's queue.
   EXPECT_EQ(out[0].id, 0x400u);
   for (int i = 1; i <= 4; ++i) EXPECT_LT(out[static_cast<std::size_t>(i)].id, 0x100u);
-  for (int i = 1; i < 8; ++i) EXPECT_GT(out[static_cast<std::size_t>(i)].t_rx_ns, out[static_cast<std::size_t>(i - 1)].t_rx_ns);
+  for (int i = 1; i < 8; ++i)
+    EXPECT_GT(out[static_cast<std::size_t>(i)].t_rx_ns, out[static_cast<std::size_t>(i - 1)].t_rx_ns);
   const auto st = rx->bus_stats();
   EXPECT_GT(st.max_arb_delay_ns, 4 * 8 * 8000);  // m's last frame waited for >= 4 frames of 64+ bits
   VirtualBus::unlink(name);
@@ -236,7 +238,8 @@ TEST(VirtualBus, ConnectsProcesses) {
     (void)parent->write(std::span<const CanFrame>(&f, 1));
     if (parent->wait_readable(100000000)) {
       const IoResult r = parent->read(in);
-      for (std::uint32_t k = 0; k < r.count; ++k) echoed = echoed || (in[k].id == 0x101 && in[k].data[0] == 7);
+      for (std::uint32_t k = 0; k < r.count; ++k)
+        echoed = echoed || (in[k].id == 0x101 && in[k].data[0] == 7);
     }
   }
   int st = 0;

@@ -115,8 +115,9 @@ int run_sim(const Args& a) {
   }
   signal(SIGTERM, on_term);
   stride::simhost::World world;
-  world.resetStanding();
-  stride::simhost::NodeEmulator nodes(world, map, std::span<CanBus* const>(ptrs.data(), static_cast<std::size_t>(map.num_buses)));
+  world.reset_standing();
+  stride::simhost::NodeEmulator nodes(
+      world, map, std::span<CanBus* const>(ptrs.data(), static_cast<std::size_t>(map.num_buses)));
   nodes.boot();
   // Lockstep: once SYNC k is held on every bus, release that cycle on all buses,
   // handle it (fixed bus order), then advance the world one period.
@@ -126,12 +127,12 @@ int run_sim(const Args& a) {
     bool all = true;
     for (auto& g : gates) {
       g->pump();
-      all = g->holdsSync() && all;
+      all = g->holds_sync() && all;
     }
     if (!all) continue;
-    for (auto& g : gates) g->releaseCycle();
+    for (auto& g : gates) g->release_cycle();
     nodes.poll();
-    nodes.advancePeriod();
+    nodes.advance_period();
   }
   return nodes.codec().rejected() == 0 ? 0 : 1;
 }
@@ -178,16 +179,18 @@ int run_master(const Args& a, const char* self) {
     if (pid == 0) {
       const std::string bs = std::to_string(b);
       if (a.nodes == "sim")
-        execl(self, self, "sim", "--kind", a.kind.c_str(), "--prefix", a.prefix.c_str(), static_cast<char*>(nullptr));
-      else
-        execl(self, self, "nodes", "--kind", a.kind.c_str(), "--bus", bs.c_str(), "--prefix", a.prefix.c_str(),
+        execl(self, self, "sim", "--kind", a.kind.c_str(), "--prefix", a.prefix.c_str(),
               static_cast<char*>(nullptr));
+      else
+        execl(self, self, "nodes", "--kind", a.kind.c_str(), "--bus", bs.c_str(), "--prefix",
+              a.prefix.c_str(), static_cast<char*>(nullptr));
       _exit(127);
     }
     kids.push_back(pid);
   }
   std::array<CanBus*, kMaxBuses> ptrs{};
-  for (int b = 0; b < map.num_buses; ++b) ptrs[static_cast<std::size_t>(b)] = taps[static_cast<std::size_t>(b)].get();
+  for (int b = 0; b < map.num_buses; ++b)
+    ptrs[static_cast<std::size_t>(b)] = taps[static_cast<std::size_t>(b)].get();
   const stride::firmware::FirmwareConfig cfg = stride::firmware::master_config_for(map, 200.0, 20.0, 2);
   stride::firmware::CanRobotIo io;
   if (io.configure(cfg, std::span<CanBus* const>(ptrs.data(), static_cast<std::size_t>(map.num_buses))) !=
@@ -209,7 +212,8 @@ int run_master(const Args& a, const char* self) {
     for (auto& bus : buses) bus->wait_readable(5000000);
     io.read(0, m);
     booted = 0;
-    for (int i = 0; i < proto::kNumNodes; ++i) booted += m.nodes[static_cast<std::size_t>(i)].heartbeat_seen ? 1 : 0;
+    for (int i = 0; i < proto::kNumNodes; ++i)
+      booted += m.nodes[static_cast<std::size_t>(i)].heartbeat_seen ? 1 : 0;
   }
   (void)take();
   std::FILE* log = std::fopen(a.log.c_str(), "w");
@@ -227,7 +231,8 @@ int run_master(const Args& a, const char* self) {
   cmd.torque_enable = true;
   const int estop_at = a.cycles - 20;
   for (int c = 0; c < a.cycles && rc == 0; ++c) {
-    for (int j = 0; j < proto::kNumJoints; ++j) cmd.tau_Nm[static_cast<std::size_t>(j)] = 20.0 * std::sin(0.05 * c + j);
+    for (int j = 0; j < proto::kNumJoints; ++j)
+      cmd.tau_Nm[static_cast<std::size_t>(j)] = 20.0 * std::sin(0.05 * c + j);
     cmd.estop = c == estop_at;
     io.write(c, cmd);
     // Lockstep: wait for all answers to this SYNC (the e-stop cycle's answers come late:
@@ -280,9 +285,8 @@ int run_master(const Args& a, const char* self) {
     waitpid(k, &st, 0);
     if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) ++kids_failed;
   }
-  const bool all_estop = std::all_of(drive.begin(), drive.end(), [](proto::DriveState s) {
-    return s == proto::DriveState::kEstop;
-  });
+  const bool all_estop = std::all_of(drive.begin(), drive.end(),
+                                     [](proto::DriveState s) { return s == proto::DriveState::kEstop; });
   const unsigned long long rejected = io.codec_counters().rejected();
   std::fprintf(log, "result reached_active %d all_estop %d rejected %llu\n", reached_active ? 1 : 0,
                all_estop ? 1 : 0, rejected);
@@ -291,8 +295,10 @@ int run_master(const Args& a, const char* self) {
     for (int b = 0; b < map.num_buses; ++b) VirtualBus::unlink(bus_name(a, b));
   if (rc != 0) return rc;
   if (!reached_active || !all_estop || rejected != 0 || kids_failed != 0) {
-    std::fprintf(stderr, "stride-can-lockstep: scenario failed (active %d, estop %d, rejected %llu, nodes failed %d)\n",
-                 reached_active, all_estop, rejected, kids_failed);
+    std::fprintf(
+        stderr,
+        "stride-can-lockstep: scenario failed (active %d, estop %d, rejected %llu, nodes failed %d)\n",
+        reached_active, all_estop, rejected, kids_failed);
     return 1;
   }
   return 0;
@@ -303,18 +309,25 @@ int run_master(const Args& a, const char* self) {
 int main(int argc, char** argv) {
   Args a;
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s run|nodes --kind vbus|socketcan [--cycles N] [--log FILE] [--bus B]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s run|nodes --kind vbus|socketcan [--cycles N] [--log FILE] [--bus B]\n",
+                 argv[0]);
     return 2;
   }
   a.mode = argv[1];
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--kind") a.kind = v;
-    else if (k == "--log") a.log = v;
-    else if (k == "--cycles") a.cycles = std::stoi(v);
-    else if (k == "--bus") a.bus = std::stoi(v);
-    else if (k == "--prefix") a.prefix = v;
-    else if (k == "--nodes") a.nodes = v;
+    if (k == "--kind")
+      a.kind = v;
+    else if (k == "--log")
+      a.log = v;
+    else if (k == "--cycles")
+      a.cycles = std::stoi(v);
+    else if (k == "--bus")
+      a.bus = std::stoi(v);
+    else if (k == "--prefix")
+      a.prefix = v;
+    else if (k == "--nodes")
+      a.nodes = v;
     else {
       std::fprintf(stderr, "unknown option %s\n", k.c_str());
       return 2;

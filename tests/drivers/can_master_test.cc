@@ -120,7 +120,8 @@ TEST(CanMaster, EstopLatchesEveryDriveAndReportsIt) {
   r.each_drive([](const test::EchoNodes::Joint& j) { EXPECT_EQ(j.drive.state(), DriveState::kEstop); });
   r.cycle();
   EXPECT_TRUE(r.meas.hw_estop);  // the drives report kEstop
-  for (int k = 0; k < 12; ++k) EXPECT_TRUE(r.meas.nodes[static_cast<std::size_t>(k)].emcy) << k;  // EMCY kEstopReceived
+  for (int k = 0; k < 12; ++k)
+    EXPECT_TRUE(r.meas.nodes[static_cast<std::size_t>(k)].emcy) << k;  // EMCY kEstopReceived
 }
 
 TEST(CanMaster, SilentBusIsHeldNotRefreshed) {

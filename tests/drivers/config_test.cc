@@ -123,7 +123,8 @@ std::map<std::uint32_t, DbcMessage> parse_dbc(const std::string& text) {
 
 double dbc_get(const CanFrame& f, const DbcSignal& s) {
   std::uint64_t raw = 0;
-  for (int i = 0; i < 8; ++i) raw |= static_cast<std::uint64_t>(f.data[static_cast<std::size_t>(i)]) << (8 * i);
+  for (int i = 0; i < 8; ++i)
+    raw |= static_cast<std::uint64_t>(f.data[static_cast<std::size_t>(i)]) << (8 * i);
   std::uint64_t v = (raw >> s.start) & ((s.bits == 64) ? ~0ULL : ((1ULL << s.bits) - 1));
   std::int64_t sv = static_cast<std::int64_t>(v);
   if (s.is_signed && (v >> (s.bits - 1)) != 0) sv -= static_cast<std::int64_t>(1ULL << s.bits);
@@ -132,7 +133,8 @@ double dbc_get(const CanFrame& f, const DbcSignal& s) {
 
 void dbc_set(CanFrame& f, const DbcSignal& s, double phys) {
   std::uint64_t raw = 0;
-  for (int i = 0; i < 8; ++i) raw |= static_cast<std::uint64_t>(f.data[static_cast<std::size_t>(i)]) << (8 * i);
+  for (int i = 0; i < 8; ++i)
+    raw |= static_cast<std::uint64_t>(f.data[static_cast<std::size_t>(i)]) << (8 * i);
   const std::int64_t r = std::llround((phys - s.offset) / s.factor);
   const std::uint64_t mask = (s.bits == 64) ? ~0ULL : ((1ULL << s.bits) - 1);
   raw = (raw & ~(mask << s.start)) | ((static_cast<std::uint64_t>(r) & mask) << s.start);
@@ -143,7 +145,9 @@ void dbc_set(CanFrame& f, const DbcSignal& s, double phys) {
 std::map<std::string, double> codec_values(const Message& m) {
   std::map<std::string, double> v;
   switch (m.id.kind) {
-    case MsgKind::kSync: v["counter"] = m.sync.counter; break;
+    case MsgKind::kSync:
+      v["counter"] = m.sync.counter;
+      break;
     case MsgKind::kNmt:
       v["command"] = static_cast<double>(m.nmt.command);
       v["node"] = m.nmt.node;
@@ -220,8 +224,11 @@ std::map<std::string, double> codec_values(const Message& m) {
       v["status"] = m.foot_moment.status;
       v["sync_counter"] = m.foot_moment.sync_counter;
       break;
-    case MsgKind::kHeartbeat: v["nmt_state"] = static_cast<double>(m.heartbeat.state); break;
-    case MsgKind::kUnknown: break;
+    case MsgKind::kHeartbeat:
+      v["nmt_state"] = static_cast<double>(m.heartbeat.state);
+      break;
+    case MsgKind::kUnknown:
+      break;
   }
   return v;
 }

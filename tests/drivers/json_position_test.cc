@@ -20,16 +20,17 @@ TEST(JsonPosition, ValuesKeysParentsAndEscapes) {
   EXPECT_EQ(col, 3);
   EXPECT_EQ(t.substr(idx.offset("/b/c/1/d"), 4), "true");
   EXPECT_EQ(t.substr(idx.offset("/b/c/0"), 2), "10");
-  EXPECT_EQ(t[idx.offset("/b/missing")], '{');         // a missing field: its parent object
-  EXPECT_EQ(t[idx.offset("/b/c/7")], '[');             // a missing element: its array
+  EXPECT_EQ(t[idx.offset("/b/missing")], '{');              // a missing field: its parent object
+  EXPECT_EQ(t[idx.offset("/b/c/7")], '[');                  // a missing element: its array
   EXPECT_EQ(t.substr(idx.offset("/x~1y~0z"), 3), "\"s\"");  // RFC 6901 escapes
   EXPECT_EQ(idx.offset(""), 0u);
-  EXPECT_EQ(lineOf(t, idx.offset("/x~1y~0z")), 4);
-  EXPECT_EQ(lineOf(t, 100000), 6);  // past the end: the end
+  EXPECT_EQ(line_of(t, idx.offset("/x~1y~0z")), 4);
+  EXPECT_EQ(line_of(t, 100000), 6);  // past the end: the end
 }
 
 TEST(JsonPosition, MalformedTextStopsSafely) {
-  for (const std::string t : {"{", "[", "{\"a\"", "{\"a\": [1, 2", "[[[[", "{1: 2}", "\"abc", "", "]]]", "{\"a\":}"}) {
+  for (const std::string t :
+       {"{", "[", "{\"a\"", "{\"a\": [1, 2", "[[[[", "{1: 2}", "\"abc", "", "]]]", "{\"a\":}"}) {
     const PositionIndex idx(t);
     EXPECT_LE(idx.offset("/a/0"), t.size()) << t;
   }

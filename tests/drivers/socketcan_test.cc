@@ -73,7 +73,8 @@ TEST(SocketCan, BatchedReadWriteBetweenSockets) {
   EXPECT_EQ(w.count, 150u);
   std::vector<CanFrame> rx;
   EXPECT_EQ(drain(*b, rx, 150), 150u);
-  for (int i = 0; i < 150; ++i) EXPECT_TRUE(same_frame(rx[static_cast<std::size_t>(i)], tx[static_cast<std::size_t>(i)]));
+  for (int i = 0; i < 150; ++i)
+    EXPECT_TRUE(same_frame(rx[static_cast<std::size_t>(i)], tx[static_cast<std::size_t>(i)]));
   // No local loopback to the sender itself.
   std::vector<CanFrame> own;
   EXPECT_EQ(drain(*a, own, 1, 3), 0u);

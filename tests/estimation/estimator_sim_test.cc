@@ -36,24 +36,30 @@ struct Noise {
   Vec3 acc_bias_T_mps2 = Vec3::Zero();
 };
 
-estimation::Measurements measure(const stride::simhost::GroundTruth& t, const Noise& nz, std::mt19937_64& rng) {
+estimation::Measurements measure(const stride::simhost::GroundTruth& t, const Noise& nz,
+                                 std::mt19937_64& rng) {
   std::normal_distribution<double> n01(0, 1);
   estimation::Measurements m;
   m.t_s = t.t_s;
   for (int i = 0; i < kNumLegJoints; ++i) {
-    m.joint_pos_rad[static_cast<std::size_t>(i)] = t.q[static_cast<std::size_t>(kQLeftHip + i)] + nz.joint_rad * n01(rng);
+    m.joint_pos_rad[static_cast<std::size_t>(i)] =
+        t.q[static_cast<std::size_t>(kQLeftHip + i)] + nz.joint_rad * n01(rng);
     m.joint_vel_radps[static_cast<std::size_t>(i)] =
         t.u[static_cast<std::size_t>(kULeftHip + i)] + nz.joint_vel_radps * n01(rng);
   }
   const Eigen::Quaterniond dq(Eigen::AngleAxisd(nz.imu_att_rad * n01(rng), Vec3::UnitX()) *
                               Eigen::AngleAxisd(nz.imu_att_rad * n01(rng), Vec3::UnitY()));
   const double tb = nz.tilt_bias_W_rad.norm();
-  const Eigen::Quaterniond B =
-      tb > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(tb, nz.tilt_bias_W_rad / tb)) : Eigen::Quaterniond::Identity();
-  const Eigen::Quaterniond qt = B * Eigen::Quaterniond(t.quat_WT[0], t.quat_WT[1], t.quat_WT[2], t.quat_WT[3]) * dq;
+  const Eigen::Quaterniond B = tb > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(tb, nz.tilt_bias_W_rad / tb))
+                                      : Eigen::Quaterniond::Identity();
+  const Eigen::Quaterniond qt =
+      B * Eigen::Quaterniond(t.quat_WT[0], t.quat_WT[1], t.quat_WT[2], t.quat_WT[3]) * dq;
   m.quat_WT = {qt.w(), qt.x(), qt.y(), qt.z()};
-  for (int i = 0; i < 3; ++i) m.omega_T_radps[static_cast<std::size_t>(i)] = t.omega_T_radps[static_cast<std::size_t>(i)] + nz.imu_rate_radps * n01(rng);
-  for (int l = 0; l < 2; ++l) m.foot_force_W_N[static_cast<std::size_t>(l)] = t.foot[static_cast<std::size_t>(l)].f_W_N;
+  for (int i = 0; i < 3; ++i)
+    m.omega_T_radps[static_cast<std::size_t>(i)] =
+        t.omega_T_radps[static_cast<std::size_t>(i)] + nz.imu_rate_radps * n01(rng);
+  for (int l = 0; l < 2; ++l)
+    m.foot_force_W_N[static_cast<std::size_t>(l)] = t.foot[static_cast<std::size_t>(l)].f_W_N;
   if (nz.acc_mps2 > 0 || nz.acc_bias_T_mps2.norm() > 0) {
     for (int i = 0; i < 3; ++i)
       m.acc_T_mps2[static_cast<std::size_t>(i)] =
@@ -80,7 +86,7 @@ void run(const Noise& nz, const Bounds& bound) {
   std::mt19937_64 rng(99);
   Model model;
   stride::simhost::World world;
-  world.resetStanding(0.7);
+  world.reset_standing(0.7);
   estimation::StateEstimator est(model);
   lowlevel::LowLevelController ctl(model);
   const double dt = stride::tables::kControlPeriod_s;
@@ -96,7 +102,8 @@ void run(const Noise& nz, const Bounds& bound) {
     const auto& t = world.truth();
     ASSERT_EQ(est.update(measure(t, nz, rng)), Status::kOk);
     const auto& e = est.estimate();
-    if (seq.empty() || seq.back().first != e.phase || seq.back().second != e.stance) seq.emplace_back(e.phase, e.stance);
+    if (seq.empty() || seq.back().first != e.phase || seq.back().second != e.stance)
+      seq.emplace_back(e.phase, e.stance);
 
     // Estimate vs truth, in the estimate's own ICS frame.
     const auto st = static_cast<std::size_t>(side_index(e.stance));
@@ -134,15 +141,17 @@ void run(const Noise& nz, const Bounds& bound) {
     lowlevel::LowLevelOutput out;
     if (landed) cmd.lift[1] = false;
     ASSERT_NE(ctl.step(e, est.data(), cmd, dt, out), Status::kNonFinite);
-    world.setActuatorTorques(out.tau_Nm);
+    world.set_actuator_torques(out.tau_Nm);
     world.advance(dt);
     ASSERT_LT(world.truth().tilt_rad, 0.2) << "fell at " << world.truth().t_s;
   }
   (void)t_lift;
-  std::printf("noise %.0e/%.0e/%.0e/%.0e: estimator vs truth: CoM(ICS) %.2e m, %.2e m/s; swing(ICS) %.2e m, %.2e m/s; torso %.2e m; "
-              "%zu phases\n",
-              nz.joint_rad, nz.joint_vel_radps, nz.imu_att_rad, nz.imu_rate_radps, e_c, e_cv, e_sw, e_swv, e_torso,
-              seq.size());
+  std::printf(
+      "noise %.0e/%.0e/%.0e/%.0e: estimator vs truth: CoM(ICS) %.2e m, %.2e m/s; swing(ICS) %.2e m, %.2e "
+      "m/s; torso %.2e m; "
+      "%zu phases\n",
+      nz.joint_rad, nz.joint_vel_radps, nz.imu_att_rad, nz.imu_rate_radps, e_c, e_cv, e_sw, e_swv, e_torso,
+      seq.size());
   // Phases: double support (stance = the more loaded foot), single support on
   // the left, double support with the right (touched down last) as stance.
   ASSERT_GE(seq.size(), 3u);
@@ -170,7 +179,8 @@ TEST(EstimatorSim, WeightShiftLiftHoldTouchdown) {
 // With sensor noise (encoders 2e-4 rad, joint rates 5e-3 rad/s, IMU 1e-3 rad
 // and 5e-3 rad/s, 1 sigma): the stated ICS bounds.
 TEST(EstimatorSim, WeightShiftLiftHoldTouchdownWithSensorNoise) {
-  run(Noise{2e-4, 5e-3, 1e-3, 5e-3}, Bounds{kComIcsErr_m, kComIcsVelErr_mps, kSwingIcsErr_m, kSwingIcsVelErr_mps, kTorsoPosErr_m});
+  run(Noise{2e-4, 5e-3, 1e-3, 5e-3},
+      Bounds{kComIcsErr_m, kComIcsVelErr_mps, kSwingIcsErr_m, kSwingIcsVelErr_mps, kTorsoPosErr_m});
 }
 
 // The same scenario on sensors with noise and bias as a real robot's: joint
@@ -190,7 +200,7 @@ TEST(EstimatorSim, RefinedVsDefaultOnNoisyBiasedSensors) {
   std::mt19937_64 rng(1001);
   Model model;
   stride::simhost::World world;
-  world.resetStanding(0.7);
+  world.reset_standing(0.7);
   estimation::EstimatorConfig on;
   on.debounce_contact = true;
   on.filter_joint_vel = true;
@@ -244,16 +254,18 @@ TEST(EstimatorSim, RefinedVsDefaultOnNoisyBiasedSensors) {
     if (landed) cmd.lift[1] = false;
     lowlevel::LowLevelOutput out;
     ASSERT_NE(ctl.step(e, est_new.data(), cmd, dt, out), Status::kNonFinite);
-    world.setActuatorTorques(out.tau_Nm);
+    world.set_actuator_torques(out.tau_Nm);
     world.advance(dt);
     ASSERT_LT(world.truth().tilt_rad, 0.2) << "fell at " << world.truth().t_s;
   }
   const double rms_new = std::sqrt(se_new / n_samples), rms_old = std::sqrt(se_old / n_samples);
   const double bias_err_deg = (est_new.estimate().tilt_bias_W_rad - nz.tilt_bias_W_rad).norm() / kDeg;
-  std::printf("noisy, biased sensors, %d samples: CoM velocity RMS error refined %.4f m/s, default %.4f m/s; "
-              "CoM (ICS, xy) RMS error refined %.4f m, default %.4f m; tilt bias error %.3f deg; transitions %d vs %d\n",
-              n_samples, rms_new, rms_old, std::sqrt(sc_new / n_samples), std::sqrt(sc_old / n_samples), bias_err_deg,
-              tr_new, tr_old);
+  std::printf(
+      "noisy, biased sensors, %d samples: CoM velocity RMS error refined %.4f m/s, default %.4f m/s; "
+      "CoM (ICS, xy) RMS error refined %.4f m, default %.4f m; tilt bias error %.3f deg; transitions %d vs "
+      "%d\n",
+      n_samples, rms_new, rms_old, std::sqrt(sc_new / n_samples), std::sqrt(sc_old / n_samples), bias_err_deg,
+      tr_new, tr_old);
   EXPECT_TRUE(landed);
   EXPECT_LT(rms_new, kFusedComVelRms_mps);
   EXPECT_LT(std::sqrt(sc_new / n_samples), std::sqrt(sc_old / n_samples));  // the tilt bias removed

@@ -31,7 +31,10 @@ Truth make_truth(std::mt19937_64& rng, const Model& model, Side stance, double x
   const Eigen::Quaterniond qt(Eigen::AngleAxisd(0.3 * n01(rng), Vec3::UnitZ()) *
                               Eigen::AngleAxisd(0.1 * n01(rng), Vec3::UnitY()) *
                               Eigen::AngleAxisd(0.1 * n01(rng), Vec3::UnitX()));
-  t.q[0] = qt.w(); t.q[1] = qt.x(); t.q[2] = qt.y(); t.q[3] = qt.z();
+  t.q[0] = qt.w();
+  t.q[1] = qt.x();
+  t.q[2] = qt.y();
+  t.q[3] = qt.z();
   for (int i = 0; i < kNumLegJoints; ++i) t.q[kQLeftHip + i] = 0.3 * n01(rng);
   t.q[kQLeftKnee] = 0.5 + 0.2 * n01(rng);
   t.q[kQRightKnee] = 0.5 + 0.2 * n01(rng);
@@ -245,7 +248,7 @@ TEST(Estimator, SlippingStanceFootIsDropped) {
   Model model;
   Truth t = standing(model);
   VecU u_joints = VecU::Zero();
-  u_joints[kULeftHip + 1] = 0.6;   // hip pitch: the foot slides, about 0.5 m/s
+  u_joints[kULeftHip + 1] = 0.6;  // hip pitch: the foot slides, about 0.5 m/s
   u_joints[kULeftKnee] = -0.3;
   for (bool fused : {false, true}) {
     Truth tt = t;
@@ -305,7 +308,8 @@ TEST(Estimator, TiltBiasEstimatedWhileStandingStill) {
     const Estimate& e = est.estimate();
     if (turn_radps == 0.0) {
       const double err = (e.tilt_bias_W_rad - bias_W).norm();
-      std::printf("tilt bias 1 deg: estimated %.4f deg, error %.4f deg\n", e.tilt_bias_W_rad.norm() / kDeg, err / kDeg);
+      std::printf("tilt bias 1 deg: estimated %.4f deg, error %.4f deg\n", e.tilt_bias_W_rad.norm() / kDeg,
+                  err / kDeg);
       EXPECT_LT(err, 0.1 * kDeg);
       const double att_err = Eigen::AngleAxisd(Mat3(e.R_WT * t.d.R_WB[kBodyTorso].transpose())).angle();
       EXPECT_LT(att_err, 0.1 * kDeg);
@@ -315,7 +319,8 @@ TEST(Estimator, TiltBiasEstimatedWhileStandingStill) {
       StateEstimator other(model, all_on());
       other.set_tilt_bias(e.tilt_bias_W_rad);
       ASSERT_EQ(other.reset(sample(time += 0.0025)), Status::kOk);
-      EXPECT_LT(Eigen::AngleAxisd(Mat3(other.estimate().R_WT * t.d.R_WB[kBodyTorso].transpose())).angle(), 0.1 * kDeg);
+      EXPECT_LT(Eigen::AngleAxisd(Mat3(other.estimate().R_WT * t.d.R_WB[kBodyTorso].transpose())).angle(),
+                0.1 * kDeg);
     } else {
       EXPECT_EQ(e.tilt_bias_W_rad.norm(), 0.0);
     }
@@ -358,7 +363,8 @@ TEST(Estimator, JointVelocityNoiseIsAttenuated) {
     forward_kinematics(model, t.q, t.u, t.d);
     const Measurements m = measure(t, 390, 390, time);
     Measurements mn = m;
-    for (int i = 0; i < kNumLegJoints; ++i) mn.joint_vel_radps[static_cast<std::size_t>(i)] += sigma * n01(rng);
+    for (int i = 0; i < kNumLegJoints; ++i)
+      mn.joint_vel_radps[static_cast<std::size_t>(i)] += sigma * n01(rng);
     ASSERT_EQ(k == 0 ? clean.reset(m) : clean.update(m), Status::kOk);
     ASSERT_EQ(k == 0 ? noisy.reset(mn) : noisy.update(mn), Status::kOk);
     if (k < 400) continue;  // settle 1 s
@@ -376,7 +382,8 @@ TEST(Estimator, JointVelocityNoiseIsAttenuated) {
   }
   const double lag_s = -ea / aa;  // e = v_filtered - v ~ -lag * acceleration
   const double factor = std::sqrt(sn / so);
-  std::printf("joint filter: lag %.2f ms (2 Hz); velocity noise attenuated by %.2f (RMS)\n", lag_s * 1e3, factor);
+  std::printf("joint filter: lag %.2f ms (2 Hz); velocity noise attenuated by %.2f (RMS)\n", lag_s * 1e3,
+              factor);
   EXPECT_GT(lag_s, 0.0);
   EXPECT_LT(lag_s, 0.004);
   EXPECT_GT(factor, 3.0);
@@ -390,7 +397,8 @@ TEST(Estimator, NoHeap) {
   ASSERT_EQ(est.reset(measure(t, 400, 400, 0)), Status::kOk);
   stride::test::AllocGuard guard;
   int ok = 0;
-  for (int i = 1; i <= 1000; ++i) ok += est.update(measure(t, 400, (i / 50) % 2 ? 0 : 400, 0.0025 * i)) == Status::kOk;
+  for (int i = 1; i <= 1000; ++i)
+    ok += est.update(measure(t, 400, (i / 50) % 2 ? 0 : 400, 0.0025 * i)) == Status::kOk;
   EXPECT_EQ(guard.allocations(), 0u);
   EXPECT_EQ(ok, 1000);
 }
@@ -403,7 +411,8 @@ TEST(Estimator, NoHeapWithAllRefinements) {
   ASSERT_EQ(est.reset(measure(t, 400, 400, 0)), Status::kOk);
   stride::test::AllocGuard guard;
   int ok = 0;
-  for (int i = 1; i <= 1000; ++i) ok += est.update(measure(t, 400, (i / 50) % 2 ? 0 : 400, 0.0025 * i)) == Status::kOk;
+  for (int i = 1; i <= 1000; ++i)
+    ok += est.update(measure(t, 400, (i / 50) % 2 ? 0 : 400, 0.0025 * i)) == Status::kOk;
   EXPECT_EQ(guard.allocations(), 0u);
   EXPECT_EQ(ok, 1000);
   Measurements m = measure(t, 400, 400, 3.0);

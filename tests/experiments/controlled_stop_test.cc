@@ -28,7 +28,7 @@ sh::Scenario walk_with_fault(const std::string& fault_json, double duration_s) {
   const std::size_t at = text.find(key);
   EXPECT_NE(at, std::string::npos);
   text.replace(at, key.size(), key + " \"faults\": [" + fault_json + "],");
-  EXPECT_TRUE(sh::parseScenario(text, "controlled_stop", sc, &err)) << err;
+  EXPECT_TRUE(sh::parse_scenario(text, "controlled_stop", sc, &err)) << err;
   sc.duration_s = duration_s;
   return sc;
 }
@@ -42,7 +42,8 @@ std::string config_without_stop_bounds() {
   std::string line;
   int removed = 0;
   while (std::getline(in, line)) {
-    if (line.find("\"stop_hold_cycles\"") != std::string::npos || line.find("\"held_fraction_stop\"") != std::string::npos) {
+    if (line.find("\"stop_hold_cycles\"") != std::string::npos ||
+        line.find("\"held_fraction_stop\"") != std::string::npos) {
       ++removed;
       continue;
     }
@@ -75,8 +76,8 @@ double first_mode_after(const ex::RunResult& r, const std::string& mode, double 
 // past its hold bound, within its stop bound): the walk stops into stand, no safe stop; the
 // same run with every stale node a safe stop trips "node data stale".
 TEST(ControlledStop, SensorDropoutWhileWalkingEndsStanding) {
-  const sh::Scenario sc =
-      walk_with_fault(R"({"t_s": 4.0, "duration_s": 0.06, "type": "sensor_fault", "node": "L_FOOT_FT"})", 9.0);
+  const sh::Scenario sc = walk_with_fault(
+      R"({"t_s": 4.0, "duration_s": 0.06, "type": "sensor_fault", "node": "L_FOOT_FT"})", 9.0);
   const ex::RunResult r = run(sc, STRIDE_FW_DEFAULT_CONFIG);
   EXPECT_FALSE(r.tripped) << r.trip_reason;
   EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
@@ -84,7 +85,7 @@ TEST(ControlledStop, SensorDropoutWhileWalkingEndsStanding) {
   const double t_walk = first_mode_after(r, "walk", 0.0);
   const double t_stand = first_mode_after(r, "stand", t_walk);
   ASSERT_GT(t_walk, 0.0);
-  EXPECT_GT(t_stand, t_walk + 3.0);  // the fault's stop, not a start-up hiccup
+  EXPECT_GT(t_stand, t_walk + 3.0);     // the fault's stop, not a start-up hiccup
   EXPECT_LT(t_stand, r.t_end_s - 1.0);  // the stop took a few steps at most
   EXPECT_LT(std::hypot(r.final_vcom_mps[0], r.final_vcom_mps[1]), 0.1);
 
@@ -96,7 +97,8 @@ TEST(ControlledStop, SensorDropoutWhileWalkingEndsStanding) {
 
 // A drive silent past its hold bound and back within its stop bound: the same controlled stop.
 TEST(ControlledStop, DriveSilentPastItsHoldBoundEndsStanding) {
-  const sh::Scenario sc = walk_with_fault(R"({"t_s": 4.0, "duration_s": 0.04, "type": "silent", "node": "R_KNEE"})", 9.0);
+  const sh::Scenario sc =
+      walk_with_fault(R"({"t_s": 4.0, "duration_s": 0.04, "type": "silent", "node": "R_KNEE"})", 9.0);
   const ex::RunResult r = run(sc, STRIDE_FW_DEFAULT_CONFIG);
   EXPECT_FALSE(r.tripped) << r.trip_reason;
   EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;

@@ -18,7 +18,8 @@ namespace {
 sh::Scenario walk_scenario(double duration_s) {
   sh::Scenario sc;
   std::string err;
-  EXPECT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/walk_push.json", sc, &err))
+  EXPECT_TRUE(sh::load_scenario(
+      std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/walk_push.json", sc, &err))
       << err;
   sc.duration_s = duration_s;  // the push (after the 5th left lift-off) comes later: a plain walk from rest
   return sc;
@@ -49,7 +50,8 @@ TEST(WalkReplay, ARecordedWalkReplaysBitForBit) {
   EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
   EXPECT_GT(rec->steps.size(), 1000u);  // walk mode from ~0.5 s
 
-  const stride::firmware::ReplayResult same = stride::firmware::replay_walk(*rec, STRIDE_FW_DEFAULT_CONFIG, 2);
+  const stride::firmware::ReplayResult same =
+      stride::firmware::replay_walk(*rec, STRIDE_FW_DEFAULT_CONFIG, 2);
   ASSERT_TRUE(same.ok) << same.error;
   EXPECT_EQ(same.steps, 2 * rec->steps.size());
   EXPECT_EQ(same.mismatches, 0u);

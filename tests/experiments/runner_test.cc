@@ -22,7 +22,7 @@ sh::Scenario standing_push(double impulse_Ns, double dir_deg, double duration_s 
   const double f = impulse_Ns / p.duration_s, a = dir_deg * M_PI / 180.0;
   p.force_W_N = {f * std::cos(a), f * std::sin(a), 0.0};
   std::string err;
-  EXPECT_TRUE(sh::loadScenario(
+  EXPECT_TRUE(sh::load_scenario(
       std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/stand_push_forward.json", sc, &err))
       << err;
   sc.duration_s = duration_s;
@@ -43,8 +43,8 @@ ex::RunOptions options(ex::StandKind k) {
 void expect_walks_on_after_early_push(double impulse_Ns, double dir_deg) {
   sh::Scenario sc;
   std::string err;
-  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/walk_push.json",
-                               sc, &err))
+  ASSERT_TRUE(sh::load_scenario(
+      std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/walk_push.json", sc, &err))
       << err;
   ASSERT_EQ(sc.pushes.size(), 1u);
   sh::PushSpec& p = sc.pushes[0];
@@ -107,8 +107,8 @@ namespace {
 sh::Scenario walking(double v_des_mps, double duration_s, std::vector<sh::CommandSpec> more = {}) {
   sh::Scenario sc;
   std::string err;
-  EXPECT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/demo_walk.json",
-                               sc, &err))
+  EXPECT_TRUE(sh::load_scenario(
+      std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/demo_walk.json", sc, &err))
       << err;
   sc.duration_s = duration_s;
   sc.pushes.clear();
@@ -178,8 +178,8 @@ TEST(ExperimentRunner, StopEndsInStandWithoutFalling) {
 TEST(ExperimentRunner, WalkingRecoversA30NsSidePush) {
   sh::Scenario sc;
   std::string err;
-  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/demo_walk.json",
-                               sc, &err))
+  ASSERT_TRUE(sh::load_scenario(
+      std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/demo_walk.json", sc, &err))
       << err;
   sc.duration_s = 9.0;
   ex::RunResult r;
@@ -281,8 +281,8 @@ TEST(ExperimentRunner, WalkingCyclesWithTheDcmPlannerDoNotTouchTheHeap) {
 TEST(ExperimentRunner, WalkEventsAndTheCoordinatorsSearchAfterAPush) {
   sh::Scenario sc;
   std::string err;
-  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/demo_walk.json",
-                               sc, &err))
+  ASSERT_TRUE(sh::load_scenario(
+      std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/demo_walk.json", sc, &err))
       << err;
   ex::RunOptions o = options(ex::StandKind::kPolicy);
   o.trace_every = 1;

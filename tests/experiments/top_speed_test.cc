@@ -31,8 +31,9 @@ sh::CommandSpec vdes(double t_s, double v_mps) {
 TEST(TopSpeed, WalksSteadilyAtTheFastTable) {
   sh::Scenario sc;
   std::string err;
-  ASSERT_TRUE(sh::loadScenario(std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/walk_push.json", sc,
-                               &err)) << err;
+  ASSERT_TRUE(sh::load_scenario(
+      std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/walk_push.json", sc, &err))
+      << err;
   sc.pushes.clear();
   sc.duration_s = 15.0;
   sh::CommandSpec start;

@@ -53,7 +53,7 @@ TEST(FirmwareAllocation, StandWalkStopAndSafeStopOnTheSimulatorWithoutHeap) {
   cfg.rt.warm_lead_us = 200;  // the real-time loop then warms the caches before each cycle: so does this one
   sh::Scenario sc;
   std::string err;
-  ASSERT_TRUE(sh::parseScenario(kScenario, "alloc-walk", sc, &err)) << err;
+  ASSERT_TRUE(sh::parse_scenario(kScenario, "alloc-walk", sc, &err)) << err;
 
   fw::Logger logger(1024);
   ASSERT_TRUE(logger.start("", err)) << err;
@@ -77,7 +77,7 @@ TEST(FirmwareAllocation, StandWalkStopAndSafeStopOnTheSimulatorWithoutHeap) {
   bool estop_sent = false, reset_sent = false, fell_before_estop = false;
   std::int64_t t_stand_again_ns = -1;
   while (!session.finished() && !(reset_sent && cycle.mode() == fw::Mode::kPreflight)) {
-    for (const sh::CommandSpec& c : session.takeDueCommands()) {
+    for (const sh::CommandSpec& c : session.take_due_commands()) {
       if (c.kind == sh::CommandSpec::Kind::kStart) (void)stack.command(fw::CommandKind::kStartWalking);
       if (c.kind == sh::CommandSpec::Kind::kStop) (void)stack.command(fw::CommandKind::kStop);
       if (c.kind == sh::CommandSpec::Kind::kVdes) (void)stack.command(fw::CommandKind::kSetVdes, c.v_des_mps);
@@ -115,7 +115,7 @@ TEST(FirmwareAllocation, StandWalkStopAndSafeStopOnTheSimulatorWithoutHeap) {
       reset_sent = true;
     }
     session.poll();
-    session.advancePeriod();
+    session.advance_period();
     t_ns += cfg.period_ns;
   }
   logger.stop();

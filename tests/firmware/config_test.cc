@@ -114,7 +114,8 @@ TEST(FirmwareConfig, SyntaxErrorNamesLineAndColumn) {
   EXPECT_EQ(r.error.line, line_of(text, "\"v_des_mps\"")) << r.error.message();
   EXPECT_GT(r.error.column, 0);
   EXPECT_NE(r.error.reason.find("syntax error"), std::string::npos) << r.error.reason;
-  EXPECT_EQ(r.error.message().rfind("bad.json:" + std::to_string(r.error.line) + ":", 0), 0u) << r.error.message();
+  EXPECT_EQ(r.error.message().rfind("bad.json:" + std::to_string(r.error.line) + ":", 0), 0u)
+      << r.error.message();
 }
 
 TEST(FirmwareConfig, TruncatedFile) {
@@ -134,10 +135,12 @@ TEST(FirmwareConfig, OutOfRangeNamesKeyPathAndLine) {
 }
 
 TEST(FirmwareConfig, WarmLeadMustBeShorterThanHalfThePeriod) {
-  const auto ok = fw::parse_config(edited("\"priority\": 80", "\"priority\": 80, \"warm_lead_us\": 200"), "f.json");
+  const auto ok =
+      fw::parse_config(edited("\"priority\": 80", "\"priority\": 80, \"warm_lead_us\": 200"), "f.json");
   ASSERT_TRUE(ok.config) << ok.error.message();
   EXPECT_EQ(ok.config->rt.warm_lead_us, 200u);
-  const auto r = fw::parse_config(edited("\"priority\": 80", "\"priority\": 80, \"warm_lead_us\": 1500"), "f.json");
+  const auto r =
+      fw::parse_config(edited("\"priority\": 80", "\"priority\": 80, \"warm_lead_us\": 1500"), "f.json");
   ASSERT_FALSE(r.config);
   EXPECT_EQ(r.error.path, "/rt/warm_lead_us");
 }
@@ -157,7 +160,8 @@ TEST(FirmwareConfig, UnknownKeyRefused) {
   ASSERT_FALSE(r.config);
   EXPECT_EQ(r.error.path, "/rt/lock_memroy");
   EXPECT_EQ(r.error.reason.rfind("unknown field \"lock_memroy\" (known: ", 0), 0u) << r.error.reason;
-  EXPECT_NE(r.error.reason.find("lock_memory"), std::string::npos) << r.error.reason;  // names the keys it knows
+  EXPECT_NE(r.error.reason.find("lock_memory"), std::string::npos)
+      << r.error.reason;  // names the keys it knows
   EXPECT_EQ(r.error.line, line_of(text, "\"lock_memroy\""));
 }
 
@@ -230,7 +234,7 @@ TEST(FirmwareConfig, PerNodeDeadline) {
   ASSERT_TRUE(r.config) << r.error.message();
   EXPECT_EQ(r.config->limits.node_deadline_ns[12], 12'500'000);
   EXPECT_EQ(r.config->limits.node_deadline_ns[11], 23'750'000);  // hold_cycles.drive = 8: (8 + 1.5) periods
-  j["nodes"][12]["deadline_ms"] = 1.0;  // below one period
+  j["nodes"][12]["deadline_ms"] = 1.0;                           // below one period
   r = fw::parse_config(j.dump(2), "f.json");
   ASSERT_FALSE(r.config);
   EXPECT_EQ(r.error.path, "/nodes/12/deadline_ms");
@@ -245,7 +249,8 @@ TEST(FirmwareConfig, UnreadableFile) {
 
 // The walk section: read into FirmwareConfig::walk; a bad value names its key and line.
 TEST(FirmwareConfig, WalkSection) {
-  const fw::ConfigResult ok = fw::parse_config(edited("\"min_swing_s\": 0.12", "\"min_swing_s\": 0.15"), "walk.json");
+  const fw::ConfigResult ok =
+      fw::parse_config(edited("\"min_swing_s\": 0.12", "\"min_swing_s\": 0.15"), "walk.json");
   ASSERT_TRUE(ok.config) << ok.error.message();
   EXPECT_DOUBLE_EQ(ok.config->walk.min_swing_s, 0.15);
   const std::string text = edited("\"seek_ground_mps2\": 3.0", "\"seek_ground_mps2\": -1");
@@ -308,7 +313,8 @@ TEST(FirmwareConfig, WalkPlannerAndDcmSection) {
   ASSERT_TRUE(dcm.config) << dcm.error.message();
   EXPECT_EQ(dcm.config->walk.planner, fw::WalkPlanner::kDcm);
   EXPECT_STREQ(fw::walk_planner_name(dcm.config->walk.planner), "dcm");
-  const fw::ConfigResult tuned = fw::parse_config(edited("\"dcm_gain_1ps\": 3.0", "\"dcm_gain_1ps\": 4.5"), "walk.json");
+  const fw::ConfigResult tuned =
+      fw::parse_config(edited("\"dcm_gain_1ps\": 3.0", "\"dcm_gain_1ps\": 4.5"), "walk.json");
   ASSERT_TRUE(tuned.config) << tuned.error.message();
   EXPECT_DOUBLE_EQ(tuned.config->walk.dcm.dcm_gain_1ps, 4.5);
 
@@ -317,7 +323,8 @@ TEST(FirmwareConfig, WalkPlannerAndDcmSection) {
   ASSERT_FALSE(up.config);
   EXPECT_EQ(up.error.path, "/walk/planner");
   EXPECT_EQ(up.error.line, line_of(unknown_planner, "\"planner\""));
-  const fw::ConfigResult range = fw::parse_config(edited("\"weight_tau\": 5.0", "\"weight_tau\": 0"), "walk.json");
+  const fw::ConfigResult range =
+      fw::parse_config(edited("\"weight_tau\": 5.0", "\"weight_tau\": 0"), "walk.json");
   ASSERT_FALSE(range.config);
   EXPECT_EQ(range.error.path, "/walk/dcm/weight_tau");
   const fw::ConfigResult order =
@@ -361,12 +368,12 @@ TEST(FirmwareConfig, EstimatorAndLowLevelSections) {
   EXPECT_TRUE(ok.config->lowlevel.swing_ankle_hold);
   EXPECT_DOUBLE_EQ(ok.config->lowlevel.swing_ankle_kp_Nm_per_rad, 30.0);
 
-  const fw::ConfigResult typo =
-      fw::parse_config(edited("\"walk\": {", "\"estimator\": {\"fuse_imu_\": true},\n  \"walk\": {"), "est.json");
+  const fw::ConfigResult typo = fw::parse_config(
+      edited("\"walk\": {", "\"estimator\": {\"fuse_imu_\": true},\n  \"walk\": {"), "est.json");
   ASSERT_FALSE(typo.config);
   EXPECT_EQ(typo.error.path, "/estimator/fuse_imu_");
-  const fw::ConfigResult off =
-      fw::parse_config(edited("\"walk\": {", "\"estimator\": {\"contact_off_N\": 70},\n  \"walk\": {"), "est.json");
+  const fw::ConfigResult off = fw::parse_config(
+      edited("\"walk\": {", "\"estimator\": {\"contact_off_N\": 70},\n  \"walk\": {"), "est.json");
   ASSERT_FALSE(off.config);
   EXPECT_EQ(off.error.path, "/estimator/contact_off_N");
   const fw::ConfigResult tau = fw::parse_config(
@@ -382,7 +389,8 @@ TEST(FirmwareConfig, ReadmeReferenceIsTheDeclaration) {
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string readme = ss.str();
-  const std::string begin = "<!-- BEGIN config-reference: generated by stride-config-reference, do not edit -->\n";
+  const std::string begin =
+      "<!-- BEGIN config-reference: generated by stride-config-reference, do not edit -->\n";
   const std::string end = "<!-- END config-reference -->";
   const auto b = readme.find(begin);
   ASSERT_NE(b, std::string::npos) << "no BEGIN config-reference marker in " << STRIDE_FW_README;
@@ -390,7 +398,8 @@ TEST(FirmwareConfig, ReadmeReferenceIsTheDeclaration) {
   ASSERT_NE(e, std::string::npos) << "no END config-reference marker in " << STRIDE_FW_README;
   const std::string in_readme = readme.substr(b + begin.size(), e - b - begin.size());
   EXPECT_EQ(in_readme, fw::config_reference_markdown())
-      << "firmware/README.md's configuration reference differs from the declaration tables; regenerate it with "
+      << "firmware/README.md's configuration reference differs from the declaration tables; regenerate it "
+         "with "
          "build/bin/stride-config-reference";
 }
 
@@ -406,11 +415,12 @@ TEST(FirmwareConfig, CoreTunablesDefaultToTheCoresAndAreSettable) {
   EXPECT_EQ(def.config->lowlevel.kp_torso_Nmprad, stride::core::lowlevel::LowLevelConfig{}.kp_torso_Nmprad);
   EXPECT_EQ(def.config->standing.mass_kg, stride::core::policy::StandingConfig{}.mass_kg);
 
-  const std::string text = edited("\"auto_stand\": true,",
-                                  "\"auto_stand\": true,\n  \"coordinator\": {\"search\": \"fits\", \"fits_num_candidates\": 5, "
-                                  "\"terminal_effort_weight\": [1e-3, 2e-3, 3e-3], \"scan_prefetch\": false},\n"
-                                  "  \"standing\": {\"lipm_height_m\": 0.9},\n"
-                                  "  \"lowlevel\": {\"kp_torso_Nmprad\": 1000, \"weights_swing\": 2e5, \"mu\": 0.8},");
+  const std::string text =
+      edited("\"auto_stand\": true,",
+             "\"auto_stand\": true,\n  \"coordinator\": {\"search\": \"fits\", \"fits_num_candidates\": 5, "
+             "\"terminal_effort_weight\": [1e-3, 2e-3, 3e-3], \"scan_prefetch\": false},\n"
+             "  \"standing\": {\"lipm_height_m\": 0.9},\n"
+             "  \"lowlevel\": {\"kp_torso_Nmprad\": 1000, \"weights_swing\": 2e5, \"mu\": 0.8},");
   const auto r = fw::parse_config(text, "f.json");
   ASSERT_TRUE(r.config) << r.error.message();
   EXPECT_EQ(r.config->coordinator.search, stride::core::policy::CoordinatorConfig::Search::kFits);
@@ -422,16 +432,18 @@ TEST(FirmwareConfig, CoreTunablesDefaultToTheCoresAndAreSettable) {
   EXPECT_DOUBLE_EQ(r.config->lowlevel.weights.swing, 2e5);
   EXPECT_DOUBLE_EQ(r.config->lowlevel.distribution.mu, 0.8);
 
-  const std::string bad = edited("\"auto_stand\": true,", "\"auto_stand\": true,\n  \"coordinator\": {\"search\": \"brute\"},");
+  const std::string bad =
+      edited("\"auto_stand\": true,", "\"auto_stand\": true,\n  \"coordinator\": {\"search\": \"brute\"},");
   const auto rb = fw::parse_config(bad, "f.json");
   ASSERT_FALSE(rb.config);
   EXPECT_EQ(rb.error.path, "/coordinator/search");
   EXPECT_EQ(rb.error.reason, "unknown value \"brute\" (one of: table_scan, fits)");
   EXPECT_EQ(rb.error.line, line_of(bad, "\"coordinator\""));
-  EXPECT_EQ(rb.error.message().rfind("f.json:" + std::to_string(rb.error.line) + ":" + std::to_string(rb.error.column) +
-                                         ": /coordinator/search: unknown value",
-                                     0),
-            0u)
+  EXPECT_EQ(
+      rb.error.message().rfind("f.json:" + std::to_string(rb.error.line) + ":" +
+                                   std::to_string(rb.error.column) + ": /coordinator/search: unknown value",
+                               0),
+      0u)
       << rb.error.message();
 }
 

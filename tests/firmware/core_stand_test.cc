@@ -42,7 +42,8 @@ TEST(CoreStand, RunsInTheCycleWithoutHeap) {
     }
     rig.robot.step();
     rig.t_ns += rig.cfg.period_ns;
-    ASSERT_EQ(rig.cycle.mode(), fw::Mode::kStand) << "cycle " << i << ": "
+    ASSERT_EQ(rig.cycle.mode(), fw::Mode::kStand)
+        << "cycle " << i << ": "
         << stride::core::supervisor::to_string(rig.cycle.supervisor().last_trip().verdict.reason);
     for (double t : rig.cycle.last_commands().tau_Nm) ASSERT_TRUE(std::isfinite(t));
     max_hip_y = std::max(max_hip_y, std::fabs(rig.cycle.last_commands().tau_Nm[1]));

@@ -18,8 +18,8 @@
 namespace fw = stride::firmware;
 namespace sv = stride::core::supervisor;
 namespace proto = stride::drivers::proto;
-using stride::test::Rig;
 using fw::Mode;
+using stride::test::Rig;
 
 TEST(FirmwareCycle, BootPreflightStand) {
   Rig rig;
@@ -172,7 +172,8 @@ TEST_P(SupervisorCause, SafeStopInTheSameCycle) {
   const std::uint64_t before = rig.cycle.cycles();
   rig.cycle.cycle(rig.t_ns, rig.timing);
   for (int k = 0; k < c.confirm_cycles; ++k) {
-    EXPECT_EQ(rig.cycle.mode(), Mode::kWalk) << c.name << ": a single impossible sample is rejected, not acted on";
+    EXPECT_EQ(rig.cycle.mode(), Mode::kWalk)
+        << c.name << ": a single impossible sample is rejected, not acted on";
     rig.t_ns += rig.cfg.period_ns;
     rig.robot.step();
     rig.cycle.cycle(rig.t_ns, rig.timing);
@@ -186,7 +187,8 @@ TEST_P(SupervisorCause, SafeStopInTheSameCycle) {
   EXPECT_EQ(trip.cycle, before + 1 + static_cast<std::uint64_t>(c.confirm_cycles)) << c.name;
   // The torque written in that same cycle is already the safe-stop torque (ramp starts at
   // the last command sent; never more than it).
-  for (int j = 0; j < 12; ++j) EXPECT_LE(std::fabs(rig.cycle.last_commands().tau_Nm[j]), 5.0 + 1e-9) << c.name;
+  for (int j = 0; j < 12; ++j)
+    EXPECT_LE(std::fabs(rig.cycle.last_commands().tau_Nm[j]), 5.0 + 1e-9) << c.name;
   EXPECT_EQ(rig.status.read().trip_reason, static_cast<std::uint8_t>(c.reason));
 }
 
@@ -199,16 +201,23 @@ INSTANTIATE_TEST_SUITE_P(
         Cause{"node_emcy", [](Rig& r) { r.robot.emcy_node = 7; }, sv::Reason::kNodeFault, 6},
         Cause{"joint_limit", [](Rig& r) { r.robot.q_raw[1] = 1.2; }, sv::Reason::kJointLimit, 1, 1},
         Cause{"torque_limit_measured",
-              [](Rig& r) { r.robot.tau_override[5] = true; r.robot.tau_meas[5] = 320.0; },
+              [](Rig& r) {
+                r.robot.tau_override[5] = true;
+                r.robot.tau_meas[5] = 320.0;
+              },
               sv::Reason::kTorqueLimit, 5},
         Cause{"torque_limit_commanded", [](Rig& r) { r.walk.out[2] = 400.0; }, sv::Reason::kTorqueLimit, 2},
-        Cause{"non_finite_command",
-              [](Rig& r) { r.walk.out[4] = std::numeric_limits<double>::quiet_NaN(); }, sv::Reason::kNonFinite,
-              sv::kChTauCmd + 4},
-        Cause{"out_of_range_gyro", [](Rig& r) { r.robot.gyro[1] = 25.0; }, sv::Reason::kOutOfRange, sv::kChImuGyro, 1},
+        Cause{"non_finite_command", [](Rig& r) { r.walk.out[4] = std::numeric_limits<double>::quiet_NaN(); },
+              sv::Reason::kNonFinite, sv::kChTauCmd + 4},
+        Cause{"out_of_range_gyro", [](Rig& r) { r.robot.gyro[1] = 25.0; }, sv::Reason::kOutOfRange,
+              sv::kChImuGyro, 1},
         Cause{"out_of_range_velocity", [](Rig& r) { r.robot.qd_raw[9] = 16.0; }, sv::Reason::kOutOfRange,
               sv::kChJointQd + 9},
-        Cause{"tilt", [](Rig& r) { r.robot.quat = {std::cos(0.45), std::sin(0.45), 0.0, 0.0}; }, sv::Reason::kTilt, -1},
+        Cause{"tilt",
+              [](Rig& r) {
+                r.robot.quat = {std::cos(0.45), std::sin(0.45), 0.0, 0.0};
+              },
+              sv::Reason::kTilt, -1},
         Cause{"overruns", [](Rig& r) { r.timing.consecutive_overruns = 3; }, sv::Reason::kOverruns, -1},
         Cause{"controller_fault", [](Rig& r) { r.walk.status = stride::core::Status::kInfeasible; },
               sv::Reason::kControllerFault, -1}),

@@ -39,7 +39,7 @@ struct SimRig {
     // Accept it for preflight here (the robot's nodes beat from power-on; reported to simhost).
     cfg.limits.heartbeat_timeout_ns = 10'000'000'000;
     std::string err;
-    if (!sh::parseScenario(scenario_json, "test", sc, &err)) {
+    if (!sh::parse_scenario(scenario_json, "test", sc, &err)) {
       ADD_FAILURE() << err;
       std::abort();
     }
@@ -48,7 +48,8 @@ struct SimRig {
       hubs.push_back(std::make_unique<drv::InProcessHub>(cfg.buses[b].name, 4096, false));
       fw_raw.push_back(hubs.back()->attach("firmware"));
       // The firmware's own endpoint can be put bus-off (a fault of the firmware's controller).
-      fw_fault.push_back(std::make_unique<sh::FaultyBus>(*fw_raw.back(), [this] { return t_s(); }, 7 + b));
+      fw_fault.push_back(std::make_unique<sh::FaultyBus>(
+          *fw_raw.back(), [this] { return t_s(); }, 7 + b));
       sim_raw.push_back(hubs.back()->attach("sim"));
       fw_buses.push_back(fw_fault.back().get());
       sim_buses.push_back(sim_raw.back().get());
@@ -71,7 +72,7 @@ struct SimRig {
   void period() {
     cycle.cycle(t_ns, timing);
     session->poll();
-    session->advancePeriod();
+    session->advance_period();
     t_ns += cfg.period_ns;
   }
   /// Runs until safe stop or `max_s` of firmware time; returns the cycle count at the trip (0 if none).
@@ -104,16 +105,18 @@ std::string scenario(const std::string& faults) {
   return R"({"name": "fw-graded", "duration_s": 3.0, "seed": 11, "faults": [)" + faults + "]}";
 }
 
-std::uint32_t held_cycles(const SimRig& rig, int slot) { return rig.cycle.measurements().nodes[slot].held_cycles; }
+std::uint32_t held_cycles(const SimRig& rig, int slot) {
+  return rig.cycle.measurements().nodes[slot].held_cycles;
+}
 std::uint32_t rejected(const SimRig& rig, int slot) { return rig.cycle.measurements().nodes[slot].rejected; }
 
 std::string trip_text(const SimRig& rig) {
   const auto& t = rig.cycle.supervisor().last_trip();
-  return std::string(sv::to_string(t.verdict.reason)) + " index " + std::to_string(int(t.verdict.index)) + " value " +
-         std::to_string(t.verdict.value) + " cycle " + std::to_string(t.cycle);
+  return std::string(sv::to_string(t.verdict.reason)) + " index " + std::to_string(int(t.verdict.index)) +
+         " value " + std::to_string(t.verdict.value) + " cycle " + std::to_string(t.cycle);
 }
 
-constexpr int kLKneeSlot = 3;   // L_KNEE is node 4, slot 3 of the configuration
+constexpr int kLKneeSlot = 3;  // L_KNEE is node 4, slot 3 of the configuration
 constexpr int kImuSlot = 12;
 constexpr int kLFootSlot = 13;
 
@@ -155,7 +158,7 @@ TEST(GradedFaults, TwoPercentLossOnEveryBusIsHeld) {
   ASSERT_EQ(rig.run_until_safe_stop(0.8), 0u) << trip_text(rig);
   sh::BusFaults f;
   f.loss_rate = 0.02;
-  for (auto& b : rig.fw_fault) b->setFaults(f);
+  for (auto& b : rig.fw_fault) b->set_faults(f);
   std::uint32_t held0 = 0;
   for (int k = 0; k < rig.cfg.limits.num_nodes; ++k) held0 += held_cycles(rig, k);
   EXPECT_EQ(rig.run_until_safe_stop(1.8), 0u) << trip_text(rig);
@@ -168,13 +171,15 @@ TEST(GradedFaults, TwoPercentLossOnEveryBusIsHeld) {
 // Row "corruption that passes the CRC": corrupted values are rejected and counted, the
 // robot keeps standing.
 TEST(GradedFaults, UndetectedCorruptionIsRejectedAndCounted) {
-  SimRig rig(scenario(R"({"t_s": 1.0, "duration_s": 0.5, "type": "bus", "bus": 0, "undetected_rate": 0.02})"));
+  SimRig rig(
+      scenario(R"({"t_s": 1.0, "duration_s": 0.5, "type": "bus", "bus": 0, "undetected_rate": 0.02})"));
   ASSERT_EQ(rig.run_until_safe_stop(1.6), 0u) << trip_text(rig);
   EXPECT_EQ(rig.cycle.mode(), fw::Mode::kStand);
   // Either the codec refuses the frame (rx_rejected) or the sample checks do (rx_implausible);
   // a flipped low bit that leaves a possible value is used as it is.
   EXPECT_GT(rig.cycle.status().rx_implausible + rig.cycle.status().rx_rejected, 0u)
-      << "implausible " << rig.cycle.status().rx_implausible << " rejected " << rig.cycle.status().rx_rejected;
+      << "implausible " << rig.cycle.status().rx_implausible << " rejected "
+      << rig.cycle.status().rx_rejected;
   EXPECT_GT(rig.session->bus(0).counters().rx_corrupted, 0u);
 }
 
@@ -199,7 +204,8 @@ TEST(GradedFaults, LongSensorDropoutIsStale) {
 // same SYNC (so it is the one the firmware reads last) with an impossible value is
 // rejected and counted; the robot keeps standing on the held sample.
 void inject(SimRig& rig, int slot, const drv::CanFrame& f) {
-  const drv::IoResult r = rig.sim_buses[rig.cfg.nodes[slot].bus]->write(std::span<const drv::CanFrame>(&f, 1));
+  const drv::IoResult r =
+      rig.sim_buses[rig.cfg.nodes[slot].bus]->write(std::span<const drv::CanFrame>(&f, 1));
   ASSERT_EQ(r.count, 1u);
 }
 
@@ -230,7 +236,8 @@ TEST(GradedFaults, NonUnitQuaternionIsRejected) {
   namespace proto = stride::drivers::proto;
   proto::ImuQuat q;
   drv::CanFrame f;
-  ASSERT_EQ(proto::encode(q, f), proto::EncodeError::kOk);  // (1, 0, 0, 0); the encoder refuses a non-unit one
+  ASSERT_EQ(proto::encode(q, f),
+            proto::EncodeError::kOk);  // (1, 0, 0, 0); the encoder refuses a non-unit one
   // Halve w on the wire (little-endian int16): |q| = 0.5.
   const auto w = static_cast<std::int16_t>(f.data[0] | (f.data[1] << 8));
   const auto half = static_cast<std::uint16_t>(w / 2);

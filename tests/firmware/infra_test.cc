@@ -2,10 +2,10 @@
 // logger's drop counting, the control socket.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <chrono>
 #include <cstring>
 #include <thread>
-#include <unistd.h>
 
 #include "alloc_guard.h"
 #include "stride/firmware/commands.h"

@@ -14,15 +14,16 @@ namespace sv = stride::core::supervisor;
 namespace {
 // Answers SYNCs from another thread, as the simulator process would.
 struct Responder {
-  explicit Responder(stride::test::FakeRobot& r) : robot(r), th([this] {
-    while (!done.load()) {
-      const bool readable = robot.robot_bus(0).wait_readable(1'000'000);
-      if (!mute.load() && budget.load() != 0) {
-        robot.step();
-        if (readable && budget.load() > 0) budget.fetch_sub(1);
-      }
-    }
-  }) {}
+  explicit Responder(stride::test::FakeRobot& r)
+      : robot(r), th([this] {
+          while (!done.load()) {
+            const bool readable = robot.robot_bus(0).wait_readable(1'000'000);
+            if (!mute.load() && budget.load() != 0) {
+              robot.step();
+              if (readable && budget.load() > 0) budget.fetch_sub(1);
+            }
+          }
+        }) {}
   ~Responder() {
     done.store(true);
     th.join();
@@ -39,7 +40,8 @@ TEST(Lockstep, EveryCycleWaitsForTheRobotsAnswer) {
   stride::test::Rig rig;
   Responder resp(rig.robot);
   std::atomic<bool> stop{false};
-  const fw::LoopStats st = fw::run_lockstep(rig.cycle, rig.io, rig.cfg.period_ns, stop, 400, 500'000'000, nullptr);
+  const fw::LoopStats st =
+      fw::run_lockstep(rig.cycle, rig.io, rig.cfg.period_ns, stop, 400, 500'000'000, nullptr);
   EXPECT_EQ(st.cycles, 400u);
   EXPECT_EQ(st.overruns, 0u);  // every step completed (a missing answer would time out and count)
   EXPECT_EQ(rig.cycle.mode(), fw::Mode::kStand);
@@ -55,7 +57,8 @@ TEST(Lockstep, ASilentSimulatorEndsInSafeStop) {
   (void)fw::run_lockstep(rig.cycle, rig.io, rig.cfg.period_ns, stop, 200, 500'000'000, nullptr);
   ASSERT_EQ(rig.cycle.mode(), fw::Mode::kStand);
   resp.mute.store(true);
-  const fw::LoopStats st = fw::run_lockstep(rig.cycle, rig.io, rig.cfg.period_ns, stop, 5, 2'000'000, nullptr);
+  const fw::LoopStats st =
+      fw::run_lockstep(rig.cycle, rig.io, rig.cfg.period_ns, stop, 5, 2'000'000, nullptr);
   EXPECT_GE(st.overruns, 3u);
   EXPECT_EQ(rig.cycle.mode(), fw::Mode::kSafeStop);
   EXPECT_EQ(rig.cycle.supervisor().last_trip().verdict.reason, sv::Reason::kOverruns);
@@ -67,7 +70,8 @@ TEST(Lockstep, ASimulatorThatStopsSteppingEndsTheLoop) {
   resp.budget.store(200);  // the simulator answers 200 steps, then stops (its scenario ended)
   std::atomic<bool> stop{false};
   // 2000 cycles asked, but the clock is gone after 4 timeouts in a row: the loop ends there.
-  const fw::LoopStats st = fw::run_lockstep(rig.cycle, rig.io, rig.cfg.period_ns, stop, 2000, 2'000'000, nullptr, 4);
+  const fw::LoopStats st =
+      fw::run_lockstep(rig.cycle, rig.io, rig.cfg.period_ns, stop, 2000, 2'000'000, nullptr, 4);
   EXPECT_TRUE(st.clock_lost);
   EXPECT_LE(st.cycles, 210u);
   EXPECT_EQ(st.max_consecutive_overruns, 4u);

@@ -30,7 +30,8 @@ class ScriptedController final : public stride::firmware::ModeController {
   const char* name() const noexcept override { return "scripted (test)"; }
   bool is_adapter() const noexcept override { return true; }
   void enter(const stride::firmware::ControlContext&, const stride::firmware::Torques&) noexcept override {}
-  stride::core::Status step(const stride::firmware::ControlContext&, stride::firmware::Torques& tau) noexcept override {
+  stride::core::Status step(const stride::firmware::ControlContext&,
+                            stride::firmware::Torques& tau) noexcept override {
     tau = out;
     return status;
   }
@@ -79,9 +80,9 @@ struct Rig {
   std::int64_t t_ns = 0;
 
  private:
-  static std::unique_ptr<stride::firmware::FirmwareStack> make_stack(const stride::firmware::FirmwareConfig& cfg,
-                                                                     FakeRobot& robot, ScriptedController& walk,
-                                                                     stride::firmware::Logger* log) {
+  static std::unique_ptr<stride::firmware::FirmwareStack> make_stack(
+      const stride::firmware::FirmwareConfig& cfg, FakeRobot& robot, ScriptedController& walk,
+      stride::firmware::Logger* log) {
     auto s = std::make_unique<stride::firmware::FirmwareStack>();
     stride::firmware::StackOptions opt;
     opt.stand = stride::firmware::StandKind::kPosture;

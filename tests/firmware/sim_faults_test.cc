@@ -36,7 +36,7 @@ struct SimRig {
     // Accept it for preflight here (the robot's nodes beat from power-on; reported to simhost).
     cfg.limits.heartbeat_timeout_ns = 10'000'000'000;
     std::string err;
-    if (!sh::parseScenario(scenario_json, "test", sc, &err)) {
+    if (!sh::parse_scenario(scenario_json, "test", sc, &err)) {
       ADD_FAILURE() << err;
       std::abort();
     }
@@ -44,7 +44,8 @@ struct SimRig {
     for (int b = 0; b < map.num_buses; ++b) {
       buses.add(cfg.buses[b].name);
       // The firmware's own endpoint can be put bus-off (a fault of the firmware's controller).
-      fw_fault.push_back(std::make_unique<sh::FaultyBus>(buses.master(b), [this] { return t_s(); }, 7 + b));
+      fw_fault.push_back(std::make_unique<sh::FaultyBus>(
+          buses.master(b), [this] { return t_s(); }, 7 + b));
       fw_buses.push_back(fw_fault.back().get());
     }
     session = std::make_unique<sh::SimSession>(sc, map, buses.robot());
@@ -52,7 +53,8 @@ struct SimRig {
     fw::StackOptions opt;
     opt.stand = fw::StandKind::kCorePd;
     opt.tables = &fw::FirmwareStack::shared_tables();
-    if (stack.configure(cfg, fw_buses, opt) != stride::core::Status::kOk || stack.activate(0) != stride::core::Status::kOk) {
+    if (stack.configure(cfg, fw_buses, opt) != stride::core::Status::kOk ||
+        stack.activate(0) != stride::core::Status::kOk) {
       ADD_FAILURE() << stack.error();
       std::abort();
     }
@@ -62,7 +64,7 @@ struct SimRig {
   void period() {
     cycle.cycle(t_ns, timing);
     session->poll();
-    session->advancePeriod();
+    session->advance_period();
     t_ns += cfg.period_ns;
   }
   /// Runs until safe stop or `max_s` of firmware time; returns the cycle count at the trip (0 if none).
@@ -96,11 +98,12 @@ TEST(SimFaults, StandsWithoutFault) {
   SimRig rig(scenario(""));
   EXPECT_EQ(rig.run_until_safe_stop(1.5), 0u)
       << sv::to_string(rig.cycle.supervisor().last_trip().verdict.reason) << " index "
-      << int(rig.cycle.supervisor().last_trip().verdict.index) << " at cycle " << rig.cycle.supervisor().last_trip().cycle;
+      << int(rig.cycle.supervisor().last_trip().verdict.index) << " at cycle "
+      << rig.cycle.supervisor().last_trip().cycle;
   EXPECT_EQ(rig.cycle.mode(), fw::Mode::kStand)
       << "preflight: " << sv::to_string(rig.cycle.last_preflight().reason) << " index "
-      << int(rig.cycle.last_preflight().index) << " value " << rig.cycle.last_preflight().value
-      << " rx " << rig.cycle.status().rx_frames << " rejected " << rig.cycle.status().rx_rejected;
+      << int(rig.cycle.last_preflight().index) << " value " << rig.cycle.last_preflight().value << " rx "
+      << rig.cycle.status().rx_frames << " rejected " << rig.cycle.status().rx_rejected;
   EXPECT_TRUE(rig.session->released());
   EXPECT_GT(rig.session->clock_s(), 1.0) << "world time " << rig.session->world().time_s();
 }
@@ -115,7 +118,8 @@ TEST(SimFaults, SilentNodeIsStale) {
   const double deadline_s = static_cast<double>(sv::stale_bound_ns(rig.cfg.limits, 3)) * 1e-9;
   EXPECT_GT(deadline_s, static_cast<double>(rig.cfg.limits.node_deadline_ns[3]) * 1e-9);
   EXPECT_GT(v.value, deadline_s);  // past its deadline
-  EXPECT_LE(v.value, deadline_s + 2.5e-3 + 1e-9);  // ... by at most one period: tripped in the first cycle past it
+  EXPECT_LE(v.value,
+            deadline_s + 2.5e-3 + 1e-9);  // ... by at most one period: tripped in the first cycle past it
 }
 
 TEST(SimFaults, DriveFaultEmergency) {
@@ -147,7 +151,8 @@ TEST(SimFaults, SimulatorSideBusOffMakesItsNodesStale) {
 // their stop bound: a controlled stop (standing already), no safe stop.
 TEST(SimFaults, ShortSimulatorSideBusOffIsAControlledStop) {
   SimRig rig(scenario(R"({"t_s": 1.0, "duration_s": 0.05, "type": "bus_off", "bus": 2})"));
-  EXPECT_EQ(rig.run_until_safe_stop(2.0), 0u) << sv::to_string(rig.cycle.supervisor().last_trip().verdict.reason);
+  EXPECT_EQ(rig.run_until_safe_stop(2.0), 0u)
+      << sv::to_string(rig.cycle.supervisor().last_trip().verdict.reason);
   EXPECT_EQ(rig.cycle.mode(), fw::Mode::kStand);
   ASSERT_TRUE(rig.cycle.supervisor().stop_requested());
   const auto& d = rig.cycle.supervisor().stop_cause().verdict;
@@ -160,7 +165,7 @@ TEST(SimFaults, FirmwareSideBusOff) {
   ASSERT_EQ(rig.run_until_safe_stop(1.0), 0u);
   sh::BusFaults f;
   f.bus_off = true;
-  rig.fw_fault[1]->setFaults(f);
+  rig.fw_fault[1]->set_faults(f);
   const std::uint64_t before = rig.cycle.cycles();
   rig.period();
   EXPECT_EQ(rig.cycle.mode(), fw::Mode::kSafeStop);
@@ -171,7 +176,8 @@ TEST(SimFaults, FirmwareSideBusOff) {
 
 TEST(SimFaults, LossAndCorruptionAreStaleNotUndefined) {
   // 80 % loss on bus 0: some node misses its hold bound; corrupted frames are rejected and counted.
-  SimRig rig(scenario(R"({"t_s": 1.0, "duration_s": 1.0, "type": "bus", "bus": 0, "loss_rate": 0.8, "corrupt_rate": 0.1})"));
+  SimRig rig(scenario(
+      R"({"t_s": 1.0, "duration_s": 1.0, "type": "bus", "bus": 0, "loss_rate": 0.8, "corrupt_rate": 0.1})"));
   ASSERT_GT(rig.run_until_safe_stop(2.5), 0u);
   EXPECT_EQ(rig.cycle.supervisor().last_trip().verdict.reason, sv::Reason::kNodeStale);
 }

@@ -368,7 +368,7 @@ TEST(GaitFrames, HeadingFrameInGroundOut) {
   EXPECT_EQ(r.tel().stance, Side::kLeft);  // laterally nearer: 0.08 vs 0.12
   ASSERT_EQ(r.step(), Status::kOk);
   const CoordinatorInputs& in = r.planner.calls.back().state;
-  EXPECT_NEAR(in.c_m[0], 0.05, 1e-12);  // forward
+  EXPECT_NEAR(in.c_m[0], 0.05, 1e-12);   // forward
   EXPECT_NEAR(in.c_m[1], -0.08, 1e-12);  // right of the left foot
   EXPECT_NEAR(in.cdot_mps[0], 0.4, 1e-12);
   EXPECT_NEAR(in.cdot_mps[1], 0.0, 1e-12);
@@ -535,7 +535,9 @@ TEST(GaitIcsPlanner, TheCoordinatorsOutputsAreFinal) {
     const Status s = c->step(rec.last.state, *ref_ws, *ref);
     ASSERT_TRUE(s == Status::kOk || s == Status::kOutOfRange);
     const CoordinatorOutputs& out = st.telemetry.out;
-    ASSERT_EQ(std::memcmp(out.pddot_swing_des_mps2, ref->pddot_swing_des_mps2, sizeof ref->pddot_swing_des_mps2), 0);
+    ASSERT_EQ(
+        std::memcmp(out.pddot_swing_des_mps2, ref->pddot_swing_des_mps2, sizeof ref->pddot_swing_des_mps2),
+        0);
     ASSERT_EQ(std::memcmp(out.cddot_des_mps2, ref->cddot_des_mps2, sizeof ref->cddot_des_mps2), 0);
     ASSERT_EQ(out.x_td_m, ref->x_td_m);
     ASSERT_EQ(out.t_decision_s, ref->t_decision_s);
@@ -553,8 +555,9 @@ TEST(GaitIcsPlanner, TheCoordinatorsOutputsAreFinal) {
       }
       saw_latch = true;
       const double T = std::max(out.latched_t_td_s - t, out.t_decision_s);
-      const float a = c->terminal_accel(0, static_cast<float>(rec.last.state.p_swing_m[0] - out.x_td_m),
-                                        static_cast<float>(rec.last.state.pdot_swing_mps[0]), static_cast<float>(T));
+      const float a =
+          c->terminal_accel(0, static_cast<float>(rec.last.state.p_swing_m[0] - out.x_td_m),
+                            static_cast<float>(rec.last.state.pdot_swing_mps[0]), static_cast<float>(T));
       EXPECT_EQ(out.pddot_swing_des_mps2[0], static_cast<double>(a));
     } else if (st.telemetry.phase == Phase::kSingleSupport) {
       EXPECT_FALSE(saw_latch) << "the latch let go within the swing";
@@ -596,11 +599,12 @@ class DcmTwin final : public StepPlanner {
     bare.state.now_s = 0.0;
     const Status s = planner.plan(in, out);
     const Status st = twin.plan(bare, twin_out);
-    same = same && s == st && std::memcmp(&out.cddot_des_mps2, &twin_out.cddot_des_mps2, sizeof out.cddot_des_mps2) == 0 &&
+    same = same && s == st &&
+           std::memcmp(&out.cddot_des_mps2, &twin_out.cddot_des_mps2, sizeof out.cddot_des_mps2) == 0 &&
            std::memcmp(&out.pddot_swing_des_mps2, &twin_out.pddot_swing_des_mps2,
                        sizeof out.pddot_swing_des_mps2) == 0 &&
-           out.x_td_m == twin_out.x_td_m && out.y_td_m == twin_out.y_td_m && out.t_decision_s == twin_out.t_decision_s &&
-           out.transition_due == twin_out.transition_due;
+           out.x_td_m == twin_out.x_td_m && out.y_td_m == twin_out.y_td_m &&
+           out.t_decision_s == twin_out.t_decision_s && out.transition_due == twin_out.transition_due;
     return s;
   }
   void on_phase_change(Phase p, Side side) noexcept override {

@@ -17,9 +17,9 @@ using namespace stride::core::lowlevel;
 using stride::core::estimation::Estimate;
 
 // Residual bounds asserted below (measured worst cases are printed).
-constexpr double kComAccelTol_mps2 = 2e-4;   ///< CoM acceleration vs. desired
-constexpr double kSwingAccelTol_mps2 = 1e-3; ///< swing foot acceleration vs. desired
-constexpr double kForceTol_N = 0.05;         ///< contact force vs. planned wrench
+constexpr double kComAccelTol_mps2 = 2e-4;    ///< CoM acceleration vs. desired
+constexpr double kSwingAccelTol_mps2 = 1e-3;  ///< swing foot acceleration vs. desired
+constexpr double kForceTol_N = 0.05;          ///< contact force vs. planned wrench
 
 // A random near-standing state: knees bent, small random joint and torso
 // perturbations and speeds; the stance feet have zero velocity.
@@ -35,7 +35,10 @@ Sample random_state(std::mt19937_64& rng, const Model& model, std::array<bool, 2
   const Eigen::Quaterniond qt(Eigen::AngleAxisd(0.1 * n01(rng), Vec3::UnitZ()) *
                               Eigen::AngleAxisd(0.01 * n01(rng), Vec3::UnitY()) *
                               Eigen::AngleAxisd(0.01 * n01(rng), Vec3::UnitX()));
-  s.q[0] = qt.w(); s.q[1] = qt.x(); s.q[2] = qt.y(); s.q[3] = qt.z();
+  s.q[0] = qt.w();
+  s.q[1] = qt.x();
+  s.q[2] = qt.y();
+  s.q[3] = qt.z();
   s.q[kQTorsoPos + 2] = 0.85;
   for (int l = 0; l < 2; ++l) {
     const Side sd = static_cast<Side>(l);
@@ -163,7 +166,8 @@ void run_cases(std::array<bool, 2> contact, std::uint64_t seed) {
     ASSERT_NE(st, Status::kNonFinite);
     n_inf += o.force_infeasible;
     n_sat += o.torque_saturated;
-    if (o.force_infeasible || o.torque_saturated) continue;  // demands outside the limits: not a tracking case
+    if (o.force_infeasible || o.torque_saturated)
+      continue;  // demands outside the limits: not a tracking case
     ++checked;
     const Fd fd = forward_dynamics(d, contact, o);
     // CoM acceleration: the commanded horizontal part and the height PD's vertical part.
@@ -173,7 +177,9 @@ void run_cases(std::array<bool, 2> contact, std::uint64_t seed) {
     EXPECT_NEAR(a_des.x(), cmd.cddot_x_des_mps2, 1e-12);
     for (int l = 0; l < 2; ++l) {
       if (contact[static_cast<std::size_t>(l)]) {
-        worst_f = std::max(worst_f, (fd.f[static_cast<std::size_t>(l)] - o.wrench[static_cast<std::size_t>(l)].f_W_N).norm());
+        worst_f = std::max(
+            worst_f,
+            (fd.f[static_cast<std::size_t>(l)] - o.wrench[static_cast<std::size_t>(l)].f_W_N).norm());
       } else {
         const Vec3 a_sw = d.J_foot[l] * fd.udot + d.Jdotu_foot_mps2[l];
         worst_swing = std::max(worst_swing, (a_sw - cmd.pddot_swing_des_W_mps2).norm());
@@ -185,9 +191,10 @@ void run_cases(std::array<bool, 2> contact, std::uint64_t seed) {
   EXPECT_LT(worst_swing, kSwingAccelTol_mps2);
   EXPECT_LT(worst_f, kForceTol_N);
   std::printf("(%d infeasible, %d saturated) ", n_inf, n_sat);
-  std::printf("contact L%d R%d: %d tracking cases, worst |a_com - des| %.2e m/s^2, |a_swing - des| %.2e m/s^2, "
-              "|f - planned| %.2e N\n",
-              contact[0], contact[1], checked, worst_com, worst_swing, worst_f);
+  std::printf(
+      "contact L%d R%d: %d tracking cases, worst |a_com - des| %.2e m/s^2, |a_swing - des| %.2e m/s^2, "
+      "|f - planned| %.2e N\n",
+      contact[0], contact[1], checked, worst_com, worst_swing, worst_f);
 }
 
 TEST(LowLevel, DoubleSupportTorquesProduceDesiredAccelerations) { run_cases({true, true}, 40); }

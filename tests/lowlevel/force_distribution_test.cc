@@ -83,7 +83,8 @@ TEST(ForceDistribution, RandomDemandsAlwaysReturnFeasibleWrenches) {
       EXPECT_LT(out.residual_moment_Nm, cfg.infeasible_tol_N);
     } else {
       ++infeasible;
-      EXPECT_TRUE(out.residual_force_N > cfg.infeasible_tol_N || out.residual_moment_Nm > cfg.infeasible_tol_N);
+      EXPECT_TRUE(out.residual_force_N > cfg.infeasible_tol_N ||
+                  out.residual_moment_Nm > cfg.infeasible_tol_N);
     }
   }
   EXPECT_GT(infeasible, 100);  // the generator does produce impossible demands
@@ -118,7 +119,8 @@ TEST(ForceDistribution, ScaledFootLimitsHold) {
   ForceDistribution a, b;
   const Vec3 pL(0, 0.1, 0), pR(0, -0.1, 0), c(0, 0.05, 0.95);
   ASSERT_EQ(distribute_forces(cfg, Vec3(0, 50, kM * kG), Vec3(20, 0, 0), c, pL, pR, a), Status::kOk);
-  ASSERT_EQ(distribute_forces(cfg, Vec3(0, 50, kM * kG), Vec3(20, 0, 0), c, pL, pR, b, {NAN, 2.0}), Status::kOk);
+  ASSERT_EQ(distribute_forces(cfg, Vec3(0, 50, kM * kG), Vec3(20, 0, 0), c, pL, pR, b, {NAN, 2.0}),
+            Status::kOk);
   EXPECT_NEAR((a.foot[0].f_W_N - b.foot[0].f_W_N).norm(), 0.0, 1e-12);
 }
 
@@ -154,7 +156,8 @@ TEST(ForceDistribution, StandingSplitsEvenlyAndCopOffsetsMatch) {
   const double copL = out.foot[0].tau_y_Nm / out.foot[0].f_W_N.z();
   const double copR = out.foot[1].tau_y_Nm / out.foot[1].f_W_N.z();
   EXPECT_NEAR(copL, copR, 2e-3);
-  EXPECT_NEAR(out.foot[0].f_W_N.x() / out.foot[0].f_W_N.z(), out.foot[1].f_W_N.x() / out.foot[1].f_W_N.z(), 2e-3);
+  EXPECT_NEAR(out.foot[0].f_W_N.x() / out.foot[0].f_W_N.z(), out.foot[1].f_W_N.x() / out.foot[1].f_W_N.z(),
+              2e-3);
 }
 
 TEST(ForceDistribution, NoHeap) {

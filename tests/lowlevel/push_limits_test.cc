@@ -27,8 +27,9 @@ TEST(StandingPush, LargestRecoveredPushes) {
   for (double d : dirs) {
     const double jp = largest_recovered(StandHigh::kPolicy, d);
     const double jd = largest_recovered(StandHigh::kPd, d);
-    std::printf("largest recovered push at %4.0f deg (0.1 s at the torso CoM): policy %.1f N s, PD %.1f N s\n", d, jp,
-                jd);
+    std::printf(
+        "largest recovered push at %4.0f deg (0.1 s at the torso CoM): policy %.1f N s, PD %.1f N s\n", d, jp,
+        jd);
     if (d == 90 || d == -90) side_min = std::min(side_min, jp);
     if (d == 0) fwd = jp;
   }

@@ -36,13 +36,13 @@ constexpr double kComBackKp_1ps2 = 4.0;
 constexpr double kComBackKd_1ps = 4.0;
 
 // Bounds asserted (raise + hold + lowering, until the touchdown):
-constexpr double kSwingPosErr_m = 0.005;    ///< |p_swing - p_ref|, truth
-constexpr double kSwingAccErr_mps2 = 0.5;   ///< |pddot_swing (truth, 2.5 ms difference) - commanded|, RMS
+constexpr double kSwingPosErr_m = 0.005;      ///< |p_swing - p_ref|, truth
+constexpr double kSwingAccErr_mps2 = 0.5;     ///< |pddot_swing (truth, 2.5 ms difference) - commanded|, RMS
 constexpr double kSwingAccErrMax_mps2 = 2.0;  ///< the same, worst cycle
-constexpr double kStanceMove_m = 0.005;     ///< stance foot horizontal motion, whole run (friction spring)
-constexpr double kStanceMoveSs_m = 0.0005;  ///< the same from lift-off to touchdown
-constexpr double kTilt_rad = 0.03;          ///< torso tilt, any time
-constexpr double kComOverFoot_m = 0.02;     ///< |CoM_xy - stance foot| during the hold
+constexpr double kStanceMove_m = 0.005;       ///< stance foot horizontal motion, whole run (friction spring)
+constexpr double kStanceMoveSs_m = 0.0005;    ///< the same from lift-off to touchdown
+constexpr double kTilt_rad = 0.03;            ///< torso tilt, any time
+constexpr double kComOverFoot_m = 0.02;       ///< |CoM_xy - stance foot| during the hold
 // Estimator vs ground truth, noise-free sensors, ICS frame (relative to the
 // stance foot), every cycle of the run: relative quantities are pure leg
 // kinematics plus the IMU, so exact to round-off (with seeded sensor noise:
@@ -66,21 +66,23 @@ Profile raise(double s_time, double dur, double from, double to) {
 TEST(SingleSupportSim, StandsOnOneFootWithTheOtherLiftedAndHeld) {
   Model model;
   stride::simhost::World world;
-  world.resetStanding(knee_for_height(model, stride::tables::kLipmHeight_m));
+  world.reset_standing(knee_for_height(model, stride::tables::kLipmHeight_m));
   estimation::StateEstimator est(model);
   lowlevel::LowLevelController ctl(model);
   const double dt = stride::tables::kControlPeriod_s;
   ASSERT_EQ(est.reset(measure(world.truth())), Status::kOk);
-  const Vec3 swing0(world.truth().foot[1].p_W_m[0], world.truth().foot[1].p_W_m[1], world.truth().foot[1].p_W_m[2]);
-  const Vec3 stance0(world.truth().foot[0].p_W_m[0], world.truth().foot[0].p_W_m[1], world.truth().foot[0].p_W_m[2]);
+  const Vec3 swing0(world.truth().foot[1].p_W_m[0], world.truth().foot[1].p_W_m[1],
+                    world.truth().foot[1].p_W_m[2]);
+  const Vec3 stance0(world.truth().foot[0].p_W_m[0], world.truth().foot[0].p_W_m[1],
+                     world.truth().foot[0].p_W_m[2]);
 
   enum { kShift, kRaise, kHoldUp, kLower, kDown } stage = kShift;
   double t_stage = 0.0;
   Vec3 swing_start = Vec3::Zero();
   Vec3 a_cmd_prev = Vec3::Zero(), v_prev = Vec3::Zero();
   bool have_prev = false;
-  double pos_err = 0, pos_err_abs = 0, acc_err_max = 0, acc_err_sq = 0, stance_move = 0, tilt = 0, com_off = 0, z_min_hold = 1e9,
-         z_max_hold = 0;
+  double pos_err = 0, pos_err_abs = 0, acc_err_max = 0, acc_err_sq = 0, stance_move = 0, tilt = 0,
+         com_off = 0, z_min_hold = 1e9, z_max_hold = 0;
   int acc_n = 0, infeasible_ss = 0, saturated = 0, ss_cycles = 0;
   double t_lift = -1, t_land = -1;
   double est_c = 0, est_cv = 0, est_sw = 0, est_swv = 0;
@@ -120,7 +122,8 @@ TEST(SingleSupportSim, StandsOnOneFootWithTheOtherLiftedAndHeld) {
       est_c = std::max(est_c, (e.c_ics_m - to_ics(t.p_W_com_m, t.foot[sti].p_W_m)).norm());
       est_cv = std::max(est_cv, (e.cdot_ics_mps - to_ics(t.v_W_com_mps, t.foot[sti].v_W_mps)).norm());
       est_sw = std::max(est_sw, (e.p_ics_swing_m - to_ics(t.foot[swi].p_W_m, t.foot[sti].p_W_m)).norm());
-      est_swv = std::max(est_swv, (e.v_ics_swing_mps - to_ics(t.foot[swi].v_W_mps, t.foot[sti].v_W_mps)).norm());
+      est_swv =
+          std::max(est_swv, (e.v_ics_swing_mps - to_ics(t.foot[swi].v_W_mps, t.foot[sti].v_W_mps)).norm());
     }
 
     lowlevel::LowLevelCommand cmd;
@@ -128,17 +131,23 @@ TEST(SingleSupportSim, StandsOnOneFootWithTheOtherLiftedAndHeld) {
     cmd.cddot_x_des_mps2 = kComKp_1ps2 * (target.x() - e.com_W_m.x()) - kComKd_1ps * e.comdot_W_mps.x();
     cmd.cddot_y_des_mps2 = kComKp_1ps2 * (target.y() - e.com_W_m.y()) - kComKd_1ps * e.comdot_W_mps.y();
     const Vec3 c_rel = e.com_W_m - target;
-    if (stage == kShift && time > 0.5 && c_rel.head<2>().norm() < 0.005 && e.comdot_W_mps.head<2>().norm() < 0.01) {
+    if (stage == kShift && time > 0.5 && c_rel.head<2>().norm() < 0.005 &&
+        e.comdot_W_mps.head<2>().norm() < 0.01) {
       stage = kRaise;
       t_stage = time;
       t_lift = time;
     }
     const double s = time - t_stage;
-    if (stage == kRaise && s >= kRaise_s) { stage = kHoldUp; t_stage = time; }
-    else if (stage == kHoldUp && s >= kHold_s) { stage = kLower; t_stage = time; }
+    if (stage == kRaise && s >= kRaise_s) {
+      stage = kHoldUp;
+      t_stage = time;
+    } else if (stage == kHoldUp && s >= kHold_s) {
+      stage = kLower;
+      t_stage = time;
+    }
     if (stage == kRaise || stage == kHoldUp || stage == kLower) {
       const double st = time - t_stage;
-      const Profile p = stage == kRaise   ? raise(st, kRaise_s, 0.0, kLift_m)
+      const Profile p = stage == kRaise    ? raise(st, kRaise_s, 0.0, kLift_m)
                         : stage == kHoldUp ? Profile{kLift_m, 0.0, 0.0}
                                            : raise(st, kRaise_s, kLift_m, -0.01);
       if (swing_start.isZero()) swing_start = e.p_W_foot_m[1];  // the estimate at lift-off
@@ -165,13 +174,17 @@ TEST(SingleSupportSim, StandsOnOneFootWithTheOtherLiftedAndHeld) {
       if (stage == kHoldUp) {
         z_min_hold = std::min(z_min_hold, sw_true.z() - t.foot[0].p_W_m[2]);
         z_max_hold = std::max(z_max_hold, sw_true.z() - t.foot[0].p_W_m[2]);
-        com_off = std::max(com_off, (Vec3(t.p_W_com_m[0], t.p_W_com_m[1], 0) - Vec3(t.foot[0].p_W_m[0], t.foot[0].p_W_m[1], 0)).norm());
+        com_off = std::max(com_off, (Vec3(t.p_W_com_m[0], t.p_W_com_m[1], 0) -
+                                     Vec3(t.foot[0].p_W_m[0], t.foot[0].p_W_m[1], 0))
+                                        .norm());
       }
     }
     if (stage == kDown) {  // both feet: CoM back between them
       const Vec3 mid = 0.5 * (e.p_W_foot_m[0] + e.p_W_foot_m[1]);
-      cmd.cddot_x_des_mps2 = kComBackKp_1ps2 * (mid.x() - e.com_W_m.x()) - kComBackKd_1ps * e.comdot_W_mps.x();
-      cmd.cddot_y_des_mps2 = kComBackKp_1ps2 * (mid.y() - e.com_W_m.y()) - kComBackKd_1ps * e.comdot_W_mps.y();
+      cmd.cddot_x_des_mps2 =
+          kComBackKp_1ps2 * (mid.x() - e.com_W_m.x()) - kComBackKd_1ps * e.comdot_W_mps.x();
+      cmd.cddot_y_des_mps2 =
+          kComBackKp_1ps2 * (mid.y() - e.com_W_m.y()) - kComBackKd_1ps * e.comdot_W_mps.y();
     }
     lowlevel::LowLevelOutput out;
     const Status st = ctl.step(e, est.data(), cmd, dt, out);
@@ -182,33 +195,41 @@ TEST(SingleSupportSim, StandsOnOneFootWithTheOtherLiftedAndHeld) {
       infeasible_ss += out.force_infeasible;  // includes the touchdown's bounces (reported)
     }
     saturated += out.torque_saturated;
-    world.setActuatorTorques(out.tau_Nm);
+    world.set_actuator_torques(out.tau_Nm);
     world.advance(dt);
     const auto& t2 = world.truth();
     tilt = std::max(tilt, t2.tilt_rad);
     tilt_stage[stage] = std::max(tilt_stage[stage], t2.tilt_rad);
-    if (stage == kRaise && stance_at_lift.isZero()) stance_at_lift = Vec3(t2.foot[0].p_W_m[0], t2.foot[0].p_W_m[1], 0);
+    if (stage == kRaise && stance_at_lift.isZero())
+      stance_at_lift = Vec3(t2.foot[0].p_W_m[0], t2.foot[0].p_W_m[1], 0);
     if (stage != kShift && stage != kDown)
-      stance_move_ss = std::max(stance_move_ss, std::hypot(t2.foot[0].p_W_m[0] - stance_at_lift.x(), t2.foot[0].p_W_m[1] - stance_at_lift.y()));
-    stance_move = std::max(stance_move, std::hypot(t2.foot[0].p_W_m[0] - stance0.x(), t2.foot[0].p_W_m[1] - stance0.y()));
+      stance_move_ss = std::max(stance_move_ss, std::hypot(t2.foot[0].p_W_m[0] - stance_at_lift.x(),
+                                                           t2.foot[0].p_W_m[1] - stance_at_lift.y()));
+    stance_move = std::max(stance_move,
+                           std::hypot(t2.foot[0].p_W_m[0] - stance0.x(), t2.foot[0].p_W_m[1] - stance0.y()));
     ASSERT_LT(t2.tilt_rad, 0.3) << "fell at " << t2.t_s;
   }
   const auto& tf = world.truth();
-  std::printf("by stage (shift, raise, hold, lower, down): max tilt %.3f %.3f %.3f %.3f %.3f rad, infeasible %d %d %d %d %d "
-              "cycles; stance foot moved in single support %.2e m\n",
-              tilt_stage[0], tilt_stage[1], tilt_stage[2], tilt_stage[3], tilt_stage[4], infeasible_stage[0],
-              infeasible_stage[1], infeasible_stage[2], infeasible_stage[3], infeasible_stage[4], stance_move_ss);
+  std::printf(
+      "by stage (shift, raise, hold, lower, down): max tilt %.3f %.3f %.3f %.3f %.3f rad, infeasible %d %d "
+      "%d %d %d "
+      "cycles; stance foot moved in single support %.2e m\n",
+      tilt_stage[0], tilt_stage[1], tilt_stage[2], tilt_stage[3], tilt_stage[4], infeasible_stage[0],
+      infeasible_stage[1], infeasible_stage[2], infeasible_stage[3], infeasible_stage[4], stance_move_ss);
   const double acc_rms = acc_n > 0 ? std::sqrt(acc_err_sq / acc_n) : 1e9;
-  std::printf("single support: lift at %.3f s, touchdown at %.3f s (%d SS cycles, %d infeasible, %d saturated); "
-              "swing pos err %.2e m (rel. stance; %.2e absolute), acc err rms %.2e max %.2e m/s^2 (%d cycles); hold height %.4f..%.4f m; "
-              "stance foot moved %.2e m; max tilt %.2e rad; CoM-stance foot %.2e m; end: both in contact %d%d, "
-              "speed %.2e m/s\n",
-              t_lift, t_land, ss_cycles, infeasible_ss, saturated, pos_err, pos_err_abs, acc_rms, acc_err_max, acc_n, z_min_hold,
-              z_max_hold, stance_move, tilt, com_off, tf.foot[0].in_contact, tf.foot[1].in_contact,
-              std::hypot(tf.v_W_com_mps[0], tf.v_W_com_mps[1]));
-  std::printf("estimator vs truth (ICS, whole run incl. lift-off and touchdown): CoM %.2e m, %.2e m/s; swing foot "
-              "%.2e m, %.2e m/s\n",
-              est_c, est_cv, est_sw, est_swv);
+  std::printf(
+      "single support: lift at %.3f s, touchdown at %.3f s (%d SS cycles, %d infeasible, %d saturated); "
+      "swing pos err %.2e m (rel. stance; %.2e absolute), acc err rms %.2e max %.2e m/s^2 (%d cycles); hold "
+      "height %.4f..%.4f m; "
+      "stance foot moved %.2e m; max tilt %.2e rad; CoM-stance foot %.2e m; end: both in contact %d%d, "
+      "speed %.2e m/s\n",
+      t_lift, t_land, ss_cycles, infeasible_ss, saturated, pos_err, pos_err_abs, acc_rms, acc_err_max, acc_n,
+      z_min_hold, z_max_hold, stance_move, tilt, com_off, tf.foot[0].in_contact, tf.foot[1].in_contact,
+      std::hypot(tf.v_W_com_mps[0], tf.v_W_com_mps[1]));
+  std::printf(
+      "estimator vs truth (ICS, whole run incl. lift-off and touchdown): CoM %.2e m, %.2e m/s; swing foot "
+      "%.2e m, %.2e m/s\n",
+      est_c, est_cv, est_sw, est_swv);
   ASSERT_GT(t_lift, 0.0) << "the CoM never settled over the stance foot";
   EXPECT_LT(est_c, kEstComIcs_m);
   EXPECT_LT(est_cv, kEstComIcsVel_mps);

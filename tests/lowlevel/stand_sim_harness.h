@@ -29,7 +29,8 @@ inline estimation::Measurements measure(const stride::simhost::GroundTruth& t) {
   }
   m.quat_WT = t.quat_WT;
   m.omega_T_radps = t.omega_T_radps;
-  for (int l = 0; l < 2; ++l) m.foot_force_W_N[static_cast<std::size_t>(l)] = t.foot[static_cast<std::size_t>(l)].f_W_N;
+  for (int l = 0; l < 2; ++l)
+    m.foot_force_W_N[static_cast<std::size_t>(l)] = t.foot[static_cast<std::size_t>(l)].f_W_N;
   return m;
 }
 
@@ -39,7 +40,7 @@ inline double knee_for_height(const Model& model, double h) {
   Data d;
   for (int i = 0; i < 60; ++i) {
     const double k = 0.5 * (lo + hi);
-    const auto qa = stride::simhost::World::standingQ(k);
+    const auto qa = stride::simhost::World::standing_q(k);
     VecQ q;
     for (int j = 0; j < kNq; ++j) q[j] = qa[static_cast<std::size_t>(j)];
     forward_kinematics(model, q, VecU::Zero(), d);
@@ -92,16 +93,18 @@ inline const policy::StandingController& standing_policy() {
   if (!sc.ready()) {
     policy::AssemblyReport rep;
     (void)policy::assemble_policy_tables(stride::tables::embedded_blobs(), &walking, &standing, &rep);
-    if (rep.standing_complete) (void)policy::StandingController::build(standing.stand_x, standing.stand_y, {}, &sc);
+    if (rep.standing_complete)
+      (void)policy::StandingController::build(standing.stand_x, standing.stand_y, {}, &sc);
   }
   return sc;
 }
 
-inline PushResult run_push(StandHigh high, double impulse_Ns, double dir_deg, const lowlevel::LowLevelConfig& llc = {}) {
+inline PushResult run_push(StandHigh high, double impulse_Ns, double dir_deg,
+                           const lowlevel::LowLevelConfig& llc = {}) {
   PushResult r;
   Model model;
   stride::simhost::World world;
-  world.resetStanding(knee_for_height(model, stride::tables::kLipmHeight_m));
+  world.reset_standing(knee_for_height(model, stride::tables::kLipmHeight_m));
   estimation::StateEstimator est(model);
   lowlevel::LowLevelController ctl(model, llc);
   const policy::StandingController& sc = standing_policy();
@@ -114,7 +117,7 @@ inline PushResult run_push(StandHigh high, double impulse_Ns, double dir_deg, co
   for (int k = 0; k < n; ++k) {
     const auto& t = world.truth();
     const bool pushing = t.t_s >= t_push - 1e-9 && t.t_s < t_push + push_s - 1e-9;
-    world.setPushForce({pushing ? f * std::cos(a) : 0.0, pushing ? f * std::sin(a) : 0.0, 0.0});
+    world.set_push_force({pushing ? f * std::cos(a) : 0.0, pushing ? f * std::sin(a) : 0.0, 0.0});
     if (est.update(measure(t)) != Status::kOk) return r;
     const auto& e = est.estimate();
     const Vec3 mid = 0.5 * (e.p_W_foot_m[0] + e.p_W_foot_m[1]);
@@ -139,7 +142,7 @@ inline PushResult run_push(StandHigh high, double impulse_Ns, double dir_deg, co
     if (ctl.step(e, est.data(), cmd, dt, out) == Status::kNonFinite) return r;
     r.held_cycles += out.held[0] || out.held[1];
     r.infeasible += out.force_infeasible;
-    world.setActuatorTorques(out.tau_Nm);
+    world.set_actuator_torques(out.tau_Nm);
     world.advance(dt);
     const auto& t2 = world.truth();
     r.max_tilt = std::max(r.max_tilt, t2.tilt_rad);
@@ -158,18 +161,20 @@ inline PushResult run_push(StandHigh high, double impulse_Ns, double dir_deg, co
   r.end_speed = std::hypot(tf.v_W_com_mps[0], tf.v_W_com_mps[1]);
   r.end_offset = std::hypot(tf.p_W_com_m[0] - 0.5 * (tf.foot[0].p_W_m[0] + tf.foot[1].p_W_m[0]),
                             tf.p_W_com_m[1] - 0.5 * (tf.foot[0].p_W_m[1] + tf.foot[1].p_W_m[1]));
-  r.recovered = !r.fell && r.end_tilt < kRecTilt_rad && r.end_speed < kRecSpeed_mps && r.end_offset < kRecComOffset_m &&
-                r.max_foot_move < kRecFootMove_m && tf.foot[0].in_contact && tf.foot[1].in_contact;
+  r.recovered = !r.fell && r.end_tilt < kRecTilt_rad && r.end_speed < kRecSpeed_mps &&
+                r.end_offset < kRecComOffset_m && r.max_foot_move < kRecFootMove_m && tf.foot[0].in_contact &&
+                tf.foot[1].in_contact;
   return r;
 }
 
 inline std::string describe(const PushResult& r) {
   char b[256];
-  std::snprintf(b, sizeof b,
-                "fell %d recovered %d: max tilt %.3f rad, end tilt %.1e rad, speed %.1e m/s, CoM offset %.1e m, "
-                "feet moved %.1e m; held %d, infeasible %d cycles",
-                r.fell, r.recovered, r.max_tilt, r.end_tilt, r.end_speed, r.end_offset, r.max_foot_move,
-                r.held_cycles, r.infeasible);
+  std::snprintf(
+      b, sizeof b,
+      "fell %d recovered %d: max tilt %.3f rad, end tilt %.1e rad, speed %.1e m/s, CoM offset %.1e m, "
+      "feet moved %.1e m; held %d, infeasible %d cycles",
+      r.fell, r.recovered, r.max_tilt, r.end_tilt, r.end_speed, r.end_offset, r.max_foot_move, r.held_cycles,
+      r.infeasible);
   return b;
 }
 

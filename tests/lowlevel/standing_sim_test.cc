@@ -28,7 +28,7 @@ constexpr double kEstComVelErr_mps = 0.02;
 TEST(StandingSim, StaysUprightAndStillFor10s) {
   Model model;
   stride::simhost::World world;
-  world.resetStanding(knee_for_height(model, stride::tables::kLipmHeight_m));
+  world.reset_standing(knee_for_height(model, stride::tables::kLipmHeight_m));
   estimation::StateEstimator est(model);
   lowlevel::LowLevelController ctl(model);
   const double dt = stride::tables::kControlPeriod_s;
@@ -55,7 +55,7 @@ TEST(StandingSim, StaysUprightAndStillFor10s) {
     infeasible += out.force_infeasible;
     saturated += out.torque_saturated;
     max_base_res = std::max(max_base_res, out.base_residual_N);
-    world.setActuatorTorques(out.tau_Nm);
+    world.set_actuator_torques(out.tau_Nm);
     world.advance(dt);
 
     const auto& t2 = world.truth();
@@ -71,11 +71,12 @@ TEST(StandingSim, StaysUprightAndStillFor10s) {
   }
   const auto& tf = world.truth();
   const double v_end = Vec3(tf.v_W_com_mps[0], tf.v_W_com_mps[1], tf.v_W_com_mps[2]).norm();
-  std::printf("standing 10 s: CoM drift %.2e m, end speed %.2e m/s, max tilt %.2e rad, height err %.2e m; "
-              "estimator CoM err %.2e m, CoM vel err %.2e m/s; base residual %.2e N; infeasible %d, saturated %d "
-              "cycles\n",
-              max_drift, v_end, max_tilt, max_height_err, max_est_com, max_est_vcom, max_base_res, infeasible,
-              saturated);
+  std::printf(
+      "standing 10 s: CoM drift %.2e m, end speed %.2e m/s, max tilt %.2e rad, height err %.2e m; "
+      "estimator CoM err %.2e m, CoM vel err %.2e m/s; base residual %.2e N; infeasible %d, saturated %d "
+      "cycles\n",
+      max_drift, v_end, max_tilt, max_height_err, max_est_com, max_est_vcom, max_base_res, infeasible,
+      saturated);
   EXPECT_LT(max_drift, kComDrift_m);
   EXPECT_LT(v_end, kComSpeedEnd_mps);
   EXPECT_LT(max_tilt, kTiltMax_rad);
@@ -93,8 +94,8 @@ struct PushCase {
 void expect_recovers(StandHigh high, const std::vector<PushCase>& cases) {
   for (const PushCase& pc : cases) {
     const PushResult r = run_push(high, pc.impulse_Ns, pc.dir_deg);
-    std::printf("%s %5.1f N s at %4.0f deg: %s\n", high == StandHigh::kPd ? "PD    " : "policy", pc.impulse_Ns,
-                pc.dir_deg, describe(r).c_str());
+    std::printf("%s %5.1f N s at %4.0f deg: %s\n", high == StandHigh::kPd ? "PD    " : "policy",
+                pc.impulse_Ns, pc.dir_deg, describe(r).c_str());
     EXPECT_TRUE(r.recovered) << pc.impulse_Ns << " N s at " << pc.dir_deg << " deg: " << describe(r);
   }
 }
@@ -103,13 +104,31 @@ void expect_recovers(StandHigh high, const std::vector<PushCase>& cases) {
 // comparison (directions: 0 = +x forward, 90 = +y left).
 TEST(StandingPush, PolicyChainRecoversSideAndDiagonalPushes) {
   ASSERT_TRUE(standing_policy().ready());
-  expect_recovers(StandHigh::kPolicy, {{10, 90}, {10, -90}, {20, 90}, {20, -90}, {25, 90}, {25, -90},
-                                       {15, 45}, {15, -45}, {15, 135}, {15, -135}, {15, 0}, {15, 180}});
+  expect_recovers(StandHigh::kPolicy, {{10, 90},
+                                       {10, -90},
+                                       {20, 90},
+                                       {20, -90},
+                                       {25, 90},
+                                       {25, -90},
+                                       {15, 45},
+                                       {15, -45},
+                                       {15, 135},
+                                       {15, -135},
+                                       {15, 0},
+                                       {15, 180}});
 }
 
 TEST(StandingPush, PdChainRecoversSideAndDiagonalPushes) {
-  expect_recovers(StandHigh::kPd, {{10, 90}, {10, -90}, {15, 90}, {15, -90}, {10, 45}, {10, -45}, {10, 135},
-                                   {10, -135}, {10, 0}, {10, 180}});
+  expect_recovers(StandHigh::kPd, {{10, 90},
+                                   {10, -90},
+                                   {15, 90},
+                                   {15, -90},
+                                   {10, 45},
+                                   {10, -45},
+                                   {10, 135},
+                                   {10, -135},
+                                   {10, 0},
+                                   {10, 180}});
 }
 
 // The regression above: with the old behaviour (a foot out of contact is a

@@ -25,8 +25,8 @@ VecQ integrate(const VecQ& q, const VecU& u, double dt) {
   const Vec3 w = u.segment<3>(kUTorsoAngVel);
   Eigen::Quaterniond qq(q[0], q[1], q[2], q[3]);
   const double wn = w.norm();
-  Eigen::Quaterniond dq = wn > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(wn * dt, w / wn))
-                                 : Eigen::Quaterniond::Identity();
+  Eigen::Quaterniond dq =
+      wn > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(wn * dt, w / wn)) : Eigen::Quaterniond::Identity();
   qq = dq * qq;  // omega is in Ground
   r[0] = qq.w();
   r[1] = qq.x();
@@ -60,7 +60,10 @@ TEST(Dynamics, JacobiansMatchFiniteDifferences) {
     VecQ q = standing_q();
     for (int i = 7; i < kNq; ++i) q[i] = 0.8 * n01(rng);
     Eigen::Quaterniond qq(Eigen::AngleAxisd(0.5 * n01(rng), Vec3(n01(rng), n01(rng), n01(rng)).normalized()));
-    q[0] = qq.w(); q[1] = qq.x(); q[2] = qq.y(); q[3] = qq.z();
+    q[0] = qq.w();
+    q[1] = qq.x();
+    q[2] = qq.y();
+    q[3] = qq.z();
     VecU u;
     for (int i = 0; i < kNu; ++i) u[i] = n01(rng);
     const double h = 1e-6;
@@ -116,8 +119,12 @@ TEST(Dynamics, FeetKinematicsEqualsTheFullPassBitForBit) {
   std::normal_distribution<double> n01(0, 1);
   for (int n = 0; n < 200; ++n) {
     VecQ q = standing_q();
-    Eigen::Quaterniond qq(1.0 + 0.1 * n01(rng), 0.1 * n01(rng), 0.1 * n01(rng), 0.1 * n01(rng));  // normalized inside
-    q[0] = qq.w(); q[1] = qq.x(); q[2] = qq.y(); q[3] = qq.z();
+    Eigen::Quaterniond qq(1.0 + 0.1 * n01(rng), 0.1 * n01(rng), 0.1 * n01(rng),
+                          0.1 * n01(rng));  // normalized inside
+    q[0] = qq.w();
+    q[1] = qq.x();
+    q[2] = qq.y();
+    q[3] = qq.z();
     for (int i = 0; i < 3; ++i) q[kQTorsoPos + i] = n01(rng);
     for (int i = kUFirstJoint; i < kNu; ++i) q[i + 1] = 0.5 * n01(rng);
     VecU u;

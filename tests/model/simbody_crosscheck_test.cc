@@ -59,7 +59,7 @@ class SimbodyCrossCheck : public ::testing::Test {
  protected:
   stride::simhost::RobotModel sim;
   Model model;
-  SimTK::State state = sim.defaultState();
+  SimTK::State state = sim.default_state();
 
   void set(const RandomState& rs) {
     for (int i = 0; i < kNq; ++i) state.updQ()[i] = rs.q[i];
@@ -85,8 +85,8 @@ TEST_F(SimbodyCrossCheck, LayoutMatches) {
 TEST_F(SimbodyCrossCheck, RandomStatesAgreeTo1e9) {
   std::mt19937_64 rng(20240505);
   Data d;
-  double worst_M = 0, worst_res = 0, worst_J = 0, worst_Jdu = 0, worst_com = 0, worst_vcom = 0,
-         worst_L = 0, worst_pf = 0;
+  double worst_M = 0, worst_res = 0, worst_J = 0, worst_Jdu = 0, worst_com = 0, worst_vcom = 0, worst_L = 0,
+         worst_pf = 0;
   for (int n = 0; n < kStates; ++n) {
     const RandomState rs = make_state(rng);
     set(rs);
@@ -103,7 +103,8 @@ TEST_F(SimbodyCrossCheck, RandomStatesAgreeTo1e9) {
     worst_M = std::max(worst_M, rel_err(d.M, Mref));
 
     // Residual M udot + h (gravity as the applied body forces).
-    const SimTK::Vector_<SimTK::SpatialVec>& fb = sim.system.getRigidBodyForces(state, SimTK::Stage::Dynamics);
+    const SimTK::Vector_<SimTK::SpatialVec>& fb =
+        sim.system.getRigidBodyForces(state, SimTK::Stage::Dynamics);
     const SimTK::Vector& fm = sim.system.getMobilityForces(state, SimTK::Stage::Dynamics);
     SimTK::Vector udot_s(kNu), res_s;
     for (int i = 0; i < kNu; ++i) udot_s[i] = rs.udot[i];
@@ -118,24 +119,24 @@ TEST_F(SimbodyCrossCheck, RandomStatesAgreeTo1e9) {
     for (int side = 0; side < 2; ++side) {
       SimTK::Matrix Js;
       sim.matter.calcStationJacobian(state, sim.shank[side].getMobilizedBodyIndex(),
-                                     stride::simhost::footStationInShank(), Js);
+                                     stride::simhost::foot_station_in_shank(), Js);
       Jac3 Jref;
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < kNu; ++j) Jref(i, j) = Js(i, j);
       worst_J = std::max(worst_J, rel_err(d.J_foot[side], Jref));
       const SimTK::Vec3 b = sim.matter.calcBiasForStationJacobian(
-          state, sim.shank[side].getMobilizedBodyIndex(), stride::simhost::footStationInShank());
+          state, sim.shank[side].getMobilizedBodyIndex(), stride::simhost::foot_station_in_shank());
       worst_Jdu = std::max(worst_Jdu, rel_err(d.Jdotu_foot_mps2[side], Vec3(b[0], b[1], b[2])));
-      const SimTK::Vec3 pf = sim.footPosition(state, side);
+      const SimTK::Vec3 pf = sim.foot_position(state, side);
       worst_pf = std::max(worst_pf, rel_err(d.p_W_foot_m[side], Vec3(pf[0], pf[1], pf[2])));
-      const SimTK::Vec3 vf = sim.footVelocity(state, side);
+      const SimTK::Vec3 vf = sim.foot_velocity(state, side);
       worst_pf = std::max(worst_pf, rel_err(d.v_W_foot_mps[side], Vec3(vf[0], vf[1], vf[2])));
     }
 
     // System CoM, its velocity, central angular momentum.
-    const SimTK::Vec3 c = sim.comPosition(state);
+    const SimTK::Vec3 c = sim.com_position(state);
     worst_com = std::max(worst_com, rel_err(d.com_W_m, Vec3(c[0], c[1], c[2])));
-    const SimTK::Vec3 vc = sim.comVelocity(state);
+    const SimTK::Vec3 vc = sim.com_velocity(state);
     worst_vcom = std::max(worst_vcom, rel_err(d.comdot_W_mps, Vec3(vc[0], vc[1], vc[2])));
     const SimTK::SpatialVec Lc = sim.matter.calcSystemCentralMomentum(state);
     worst_L = std::max(worst_L, rel_err(d.L_com_W, Vec3(Lc[0][0], Lc[0][1], Lc[0][2])));
@@ -149,9 +150,10 @@ TEST_F(SimbodyCrossCheck, RandomStatesAgreeTo1e9) {
   EXPECT_LE(worst_vcom, kRelTol);
   EXPECT_LE(worst_L, kRelTol);
   RecordProperty("worst_M", std::to_string(worst_M));
-  std::printf("worst relative errors over %d states: M %.2e  M*udot+h %.2e  J_foot %.2e  Jdot*u %.2e  "
-              "foot p/v %.2e  com %.2e  comdot %.2e  L_com %.2e\n",
-              kStates, worst_M, worst_res, worst_J, worst_Jdu, worst_pf, worst_com, worst_vcom, worst_L);
+  std::printf(
+      "worst relative errors over %d states: M %.2e  M*udot+h %.2e  J_foot %.2e  Jdot*u %.2e  "
+      "foot p/v %.2e  com %.2e  comdot %.2e  L_com %.2e\n",
+      kStates, worst_M, worst_res, worst_J, worst_Jdu, worst_pf, worst_com, worst_vcom, worst_L);
 }
 
 }  // namespace

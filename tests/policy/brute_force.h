@@ -18,8 +18,8 @@ struct BruteForce {
   float t = 0.0f, x = 0.0f, y = 0.0f;  // mirrored frame
 };
 
-inline BruteForce brute_force(const core::policy::Coordinator& c, const core::policy::CoordinatorInputs& in, int nt,
-                              int nx, int ny) {
+inline BruteForce brute_force(const core::policy::Coordinator& c, const core::policy::CoordinatorInputs& in,
+                              int nt, int nx, int ny) {
   const auto m = core::policy::Coordinator::mirror(in);
   const int si = in.sagittal_index;
   BruteForce r;
@@ -36,14 +36,25 @@ inline BruteForce brute_force(const core::policy::Coordinator& c, const core::po
       const auto v = c.full_values(si, m, t, x, y);
       vz = v.swing_z;
       const float px = v.sagittal + v.swing_x;
-      if (px < bx) { bx = px; xb = x; }
+      if (px < bx) {
+        bx = px;
+        xb = x;
+      }
       wx = std::max(wx, px);
       const float py = v.coronal + v.swing_y;
-      if (py < by) { by = py; yb = y; }
+      if (py < by) {
+        by = py;
+        yb = y;
+      }
       wy = std::max(wy, py);
     }
     const float tot = bx + by + vz;
-    if (tot < r.best) { r.best = tot; r.t = t; r.x = xb; r.y = yb; }
+    if (tot < r.best) {
+      r.best = tot;
+      r.t = t;
+      r.x = xb;
+      r.y = yb;
+    }
     r.worst = std::max(r.worst, wx + wy + vz);
   }
   r.range = r.worst - r.best;
@@ -74,11 +85,12 @@ struct BruteForceStats {
   }
   [[nodiscard]] std::string summary() const {
     char buf[384];
-    std::snprintf(buf, sizeof buf,
-                  "brute force: %d states, excess/range mean %.2e max %.2e, %d above 0.1%%, %d better than the grid; "
-                  "absolute excess mean %.2e max %.2e (mean optimum %.3f)",
-                  n, n ? sum_rel / n : 0.0, max_rel, above_01pct, better, n ? sum_abs / n : 0.0, max_abs,
-                  n ? sum_best / n : 0.0);
+    std::snprintf(
+        buf, sizeof buf,
+        "brute force: %d states, excess/range mean %.2e max %.2e, %d above 0.1%%, %d better than the grid; "
+        "absolute excess mean %.2e max %.2e (mean optimum %.3f)",
+        n, n ? sum_rel / n : 0.0, max_rel, above_01pct, better, n ? sum_abs / n : 0.0, max_abs,
+        n ? sum_best / n : 0.0);
     return buf;
   }
 };

@@ -100,8 +100,9 @@ std::vector<Variant> variants() {
   for (int search = 0; search < 2; ++search)
     for (int prefetch = 0; prefetch < 2; ++prefetch)
       for (int reach = 0; reach < 2; ++reach) {
-        static const char* names[2][2][2] = {{{"scan", "scan+reach"}, {"scan+prefetch", "scan+prefetch+reach"}},
-                                             {{"fits", "fits+reach"}, {"fits+prefetch", "fits+prefetch+reach"}}};
+        static const char* names[2][2][2] = {
+            {{"scan", "scan+reach"}, {"scan+prefetch", "scan+prefetch+reach"}},
+            {{"fits", "fits+reach"}, {"fits+prefetch", "fits+prefetch+reach"}}};
         CoordinatorConfig c;
         c.search = search == 0 ? CoordinatorConfig::Search::kTableScan : CoordinatorConfig::Search::kFits;
         c.scan.prefetch = prefetch == 1;
@@ -200,7 +201,8 @@ TEST(CoordinatorGolden, OutputsBitwiseEqualToTheRecording) {
   for (std::size_t i = 0; i < got.size(); ++i)
     if (got[i] != want[i]) {
       ++mismatches;
-      ADD_FAILURE() << STRIDE_POLICY_GOLDEN_PATH << ":" << i + 1 << "\n  want " << want[i] << "\n  got  " << got[i];
+      ADD_FAILURE() << STRIDE_POLICY_GOLDEN_PATH << ":" << i + 1 << "\n  want " << want[i] << "\n  got  "
+                    << got[i];
     }
   EXPECT_EQ(mismatches, 0);
 }

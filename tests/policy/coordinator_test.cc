@@ -91,8 +91,8 @@ TEST(Coordinator, TableScanIsNeverWorseThanTheBruteForce) {
     const auto bf = stride::test::brute_force(c, in, 121, 61, 41);
     stats.add(c, in, out, bf);
     // float rounding only (values ~1..100)
-    ASSERT_LE(stats.last_excess, 2e-5 * std::fabs(bf.best) + 1e-5) << "state " << i << " t*=" << out.t_decision_s
-                                                                     << " bf t=" << bf.t;
+    ASSERT_LE(stats.last_excess, 2e-5 * std::fabs(bf.best) + 1e-5)
+        << "state " << i << " t*=" << out.t_decision_s << " bf t=" << bf.t;
     // The per-t outputs hold the scan: their minimum is the decision's value.
     float mn = INFINITY;
     for (int k = 0; k < out.num_samples; ++k) mn = std::min(mn, out.total_value[k]);
@@ -238,10 +238,10 @@ TEST(Coordinator, DoubleSupportEndsWithinTheTtAxisOnceTheElapsedTimeIsKnown) {
   in.phase = Phase::kDoubleSupport;
   in.stance = Side::kRight;  // mirrored y = world y
   in.sagittal_index = 0;
-  in.c_m[0] = 0.44;          // sagittal prefers t_t ~ 0.19 s
+  in.c_m[0] = 0.44;  // sagittal prefers t_t ~ 0.19 s
   in.cdot_mps[0] = 0.3;
   in.c_m[1] = 0.1;
-  in.cdot_mps[1] = 0.6;      // coronal prefers t_t ~ 0.26 s: beyond the axis
+  in.cdot_mps[1] = 0.6;  // coronal prefers t_t ~ 0.26 s: beyond the axis
   const auto m = Coordinator::mirror(in);
   GridTable<3> sd, cd;
   ASSERT_EQ(GridTable<3>::make(f.b.tables.sagittal[0].dbl, 2, &sd), Status::kOk);

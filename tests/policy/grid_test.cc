@@ -17,8 +17,8 @@ using stride::test::make_table;
 
 // A multilinear function of 4 variables (bilinear terms between all pairs).
 void multilinear4(const float* x, float* o) {
-  o[0] = 1.0f + 2.0f * x[0] - 3.0f * x[1] + 0.5f * x[2] + 1.5f * x[3] + 0.7f * x[0] * x[1] - 0.4f * x[2] * x[3] +
-         0.3f * x[0] * x[1] * x[2] * x[3];
+  o[0] = 1.0f + 2.0f * x[0] - 3.0f * x[1] + 0.5f * x[2] + 1.5f * x[3] + 0.7f * x[0] * x[1] -
+         0.4f * x[2] * x[3] + 0.3f * x[0] * x[1] * x[2] * x[3];
   o[1] = -x[0] + x[3];
 }
 
@@ -79,7 +79,8 @@ TEST(GridTable, GridPointsReproduceStoredValuesExactly) {
 
 TEST(GridTable, ClampsAtEdgesAndFlagsOutOfRange) {
   const tables::Axis a0{-1.0f, 1.0f, 5}, a1{0.0f, 2.0f, 5};
-  auto t = make_table(tables::Subsystem::kStandX, {a0, a1}, 1, [](const float* x, float* o) { o[0] = x[0] + 10 * x[1]; });
+  auto t = make_table(tables::Subsystem::kStandX, {a0, a1}, 1,
+                      [](const float* x, float* o) { o[0] = x[0] + 10 * x[1]; });
   GridTable<2> g;
   ASSERT_EQ(GridTable<2>::make(t->view, 1, &g), Status::kOk);
   bool oor = false;
@@ -206,7 +207,8 @@ TEST(Parabola, BuildFitTableOverLastAndFirstAxes) {
   EXPECT_NEAR(gs.lookup(2, q), 3.0f, 1e-2f);
   float small[3];
   tables::TableView out;
-  EXPECT_EQ(build_parabolic_fit(t->view, 3, tables::Subsystem::kFitSagittal, small, 3, &out), Status::kBadSize);
+  EXPECT_EQ(build_parabolic_fit(t->view, 3, tables::Subsystem::kFitSagittal, small, 3, &out),
+            Status::kBadSize);
 }
 
 }  // namespace

@@ -29,12 +29,12 @@ namespace {
 using namespace stride::core;
 using namespace stride::core::policy;
 
-constexpr int kN = 41;          // grid points of a, b, d on [-1, 1]
+constexpr int kN = 41;  // grid points of a, b, d on [-1, 1]
 constexpr double kH = 2.0 / (kN - 1);
-constexpr int kT = 16;          // deadline (steps)
-constexpr int kU = 2;           // |u| <= 2 grid steps per step
+constexpr int kT = 16;  // deadline (steps)
+constexpr int kU = 2;   // |u| <= 2 grid steps per step
 constexpr double kQa = 1.0, kRa = 0.02, kRb = 0.05, kP = 3.0, kC0 = 0.2, kARef = 0.3;
-constexpr double kBig = 1e4;    // infeasible touchdown (B not at d)
+constexpr double kBig = 1e4;  // infeasible touchdown (B not at d)
 
 double grid(int i) { return -1.0 + kH * i; }
 double W(int ia, int id) {  // value after the event; a - d on the grid of spacing kH
@@ -51,7 +51,9 @@ struct Problem {
   GridTable<3> ga, gb;
 
   double& Vf(int r, int ia, int ib) { return vf[(r * kN + ia) * kN + ib]; }
-  static std::size_t aug(int i, int tau, int id) { return (static_cast<std::size_t>(i) * (kT + 1) + tau) * kN + id; }
+  static std::size_t aug(int i, int tau, int id) {
+    return (static_cast<std::size_t>(i) * (kT + 1) + tau) * kN + id;
+  }
 
   Problem() {
     vf.assign((kT + 1) * kN * kN, 0.0);
@@ -93,10 +95,17 @@ struct Problem {
           for (int u = -kU; u <= kU; ++u) {
             const int n = i + u;
             if (n < 0 || n >= kN) continue;
-            const double ca = kQa * (grid(i) - kARef) * (grid(i) - kARef) + kRa * u * u + VA[aug(n, tau - 1, id)];
+            const double ca =
+                kQa * (grid(i) - kARef) * (grid(i) - kARef) + kRa * u * u + VA[aug(n, tau - 1, id)];
             const double cb = kRb * u * u + VB[aug(n, tau - 1, id)];
-            if (ca < ba) { ba = ca; bua = u; }
-            if (cb < bb) { bb = cb; bub = u; }
+            if (ca < ba) {
+              ba = ca;
+              bua = u;
+            }
+            if (cb < bb) {
+              bb = cb;
+              bub = u;
+            }
           }
           VA[aug(i, tau, id)] = ba;
           VB[aug(i, tau, id)] = std::min(bb, kBig);
@@ -128,7 +137,10 @@ struct Problem {
   }
 
   // The coordinator of the toy ICS: argmin over tau <= r, d of V_A + V_B.
-  struct Decision { int tau, id; float value; };
+  struct Decision {
+    int tau, id;
+    float value;
+  };
   Decision decide(double a, double b, int r) const {
     Decision best{0, 0, std::numeric_limits<float>::infinity()};
     for (int tau = 0; tau <= r; ++tau)
@@ -153,7 +165,8 @@ TEST(IcsEquivalence, MinimumOfSummedAugmentedValuesEqualsFullDpValue) {
         worst = std::max(worst, std::fabs(d.value - vf) / (1.0 + vf));
         ASSERT_NEAR(d.value, vf, 1e-5 * (1.0 + vf)) << "r " << r << " a " << grid(ia) << " b " << grid(ib);
       }
-  std::printf("eq. 19 over %d states: max |min(V_A+V_B) - V_full| / (1 + V_full) = %.2e\n", (kT + 1) * kN * kN, worst);
+  std::printf("eq. 19 over %d states: max |min(V_A+V_B) - V_full| / (1 + V_full) = %.2e\n",
+              (kT + 1) * kN * kN, worst);
 }
 
 TEST(IcsEquivalence, CoordinatedClosedLoopCostEqualsFullDpOptimum) {
@@ -191,8 +204,10 @@ TEST(IcsEquivalence, CoordinatedClosedLoopCostEqualsFullDpOptimum) {
     worst = std::max(worst, std::fabs(cost - v_full) / (1.0 + v_full));
     EXPECT_NEAR(cost, v_full, 1e-5 * (1.0 + v_full)) << "trial " << trial;
   }
-  std::printf("closed loop, 300 starts: max |cost - V_full| / (1 + V_full) = %.2e; %d events chosen before the deadline\n",
-              worst, events_before_deadline);
+  std::printf(
+      "closed loop, 300 starts: max |cost - V_full| / (1 + V_full) = %.2e; %d events chosen before the "
+      "deadline\n",
+      worst, events_before_deadline);
   // The decision time is a real choice: many runs touch down before they must.
   EXPECT_GT(events_before_deadline, 30);
 }

@@ -73,7 +73,8 @@ TEST(Standing, OutOfRangeAndNonFinite) {
   in.c_m[1] = NAN;
   EXPECT_EQ(sc.step(in, out), Status::kNonFinite);
   EXPECT_EQ(out.cddot_des_mps2[0], 0.0);
-  EXPECT_EQ(StandingController::build(tx->view, tx->view, StandingConfig{}, nullptr), Status::kInvalidArgument);
+  EXPECT_EQ(StandingController::build(tx->view, tx->view, StandingConfig{}, nullptr),
+            Status::kInvalidArgument);
 }
 
 }  // namespace

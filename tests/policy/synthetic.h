@@ -21,15 +21,15 @@ namespace ct = stride::core::tables;
 namespace cp = stride::core::policy;
 
 struct OwnedTable {
-  std::vector<std::vector<float>> f;        // float fields
+  std::vector<std::vector<float>> f;         // float fields
   std::vector<std::vector<std::int16_t>> q;  // int16 fields (quantised variant)
   ct::TableView view{};
 };
 
 using FieldFn = std::function<void(const float* x, float* out)>;
 
-inline std::unique_ptr<OwnedTable> make_table(ct::Subsystem id, const std::vector<ct::Axis>& axes, int nfields,
-                                              const FieldFn& fn, float v_des = 0.0f) {
+inline std::unique_ptr<OwnedTable> make_table(ct::Subsystem id, const std::vector<ct::Axis>& axes,
+                                              int nfields, const FieldFn& fn, float v_des = 0.0f) {
   auto t = std::make_unique<OwnedTable>();
   t->view.subsystem = id;
   t->view.v_des_mps = v_des;
@@ -42,7 +42,8 @@ inline std::unique_ptr<OwnedTable> make_table(ct::Subsystem id, const std::vecto
   float x[4], out[4];
   for (std::size_t p = 0; p < P; ++p) {
     for (std::size_t k = 0; k < axes.size(); ++k)
-      x[k] = axes[k].min + (axes[k].max - axes[k].min) * static_cast<float>(idx[k]) / static_cast<float>(axes[k].n - 1);
+      x[k] = axes[k].min +
+             (axes[k].max - axes[k].min) * static_cast<float>(idx[k]) / static_cast<float>(axes[k].n - 1);
     fn(x, out);
     for (int fi = 0; fi < nfields; ++fi) t->f[fi][p] = out[fi];
     for (int k = static_cast<int>(axes.size()) - 1; k >= 0; --k) {
@@ -64,7 +65,10 @@ inline std::unique_ptr<OwnedTable> quantise(const OwnedTable& src) {
   t->q.resize(src.f.size());
   for (std::size_t fi = 0; fi < src.f.size(); ++fi) {
     float lo = src.f[fi][0], hi = lo;
-    for (float v : src.f[fi]) { lo = std::min(lo, v); hi = std::max(hi, v); }
+    for (float v : src.f[fi]) {
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
     const float offset = 0.5f * (lo + hi);
     const float scale = hi > lo ? (hi - lo) / 65000.0f : 1.0f;
     t->q[fi].resize(src.f[fi].size());
@@ -80,7 +84,8 @@ inline std::unique_ptr<OwnedTable> make_fit(const OwnedTable& src, int axis, ct:
   auto t = std::make_unique<OwnedTable>();
   const std::size_t P = cp::fit_num_points(src.view, axis);
   t->f.assign(1, std::vector<float>(3 * P));
-  const core::Status s = cp::build_parabolic_fit(src.view, axis, id, t->f[0].data(), t->f[0].size(), &t->view);
+  const core::Status s =
+      cp::build_parabolic_fit(src.view, axis, id, t->f[0].data(), t->f[0].size(), &t->view);
   if (s != core::Status::kOk) return nullptr;
   return t;
 }
@@ -111,21 +116,27 @@ inline Bundle make_synthetic_bundle(std::uint32_t seed, int num_sagittal = 2) {
   b.tables.num_sagittal = num_sagittal;
   for (int i = 0; i < num_sagittal; ++i) {
     const float vdes = 0.3f + 0.3f * static_cast<float>(i);
-    auto single = make_table(ct::Subsystem::kSagittalSingle, {ac, av, at, ax}, 2, [=](const float* x, float* o) {
-      const float c = x[0], v = x[1], t = x[2], xt = x[3];
-      const float x0 = 0.15f + a1 * 0.25f * v * (0.2f + t) + 0.3f * c;
-      const float t0 = 0.35f - 0.3f * c - 0.1f * (v - vdes);
-      const float d = xt - x0;
-      o[0] = 2.0f * (v - vdes) * (v - vdes) + 3.0f * a2 * (t - t0) * (t - t0) + (4.0f + 6.0f * t) * d * d +
-             8.0f * a3 * d * d * d * d + 0.5f * std::sin(3.0f * xt) * 0.05f;
-      o[1] = -200.0f * (v - vdes) - 100.0f * c + 50.0f * d;
-    }, vdes);
-    auto dbl = make_table(ct::Subsystem::kSagittalDouble, {ac, av, att}, 2, [=](const float* x, float* o) {
-      const float c = x[0], v = x[1], t = x[2];
-      const float t0 = 0.1f + 0.2f * c;
-      o[0] = 2.0f * (v - vdes) * (v - vdes) + 4.0f * (t - t0) * (t - t0) + c * c;
-      o[1] = -150.0f * (v - vdes) - 80.0f * c;
-    }, vdes);
+    auto single = make_table(
+        ct::Subsystem::kSagittalSingle, {ac, av, at, ax}, 2,
+        [=](const float* x, float* o) {
+          const float c = x[0], v = x[1], t = x[2], xt = x[3];
+          const float x0 = 0.15f + a1 * 0.25f * v * (0.2f + t) + 0.3f * c;
+          const float t0 = 0.35f - 0.3f * c - 0.1f * (v - vdes);
+          const float d = xt - x0;
+          o[0] = 2.0f * (v - vdes) * (v - vdes) + 3.0f * a2 * (t - t0) * (t - t0) +
+                 (4.0f + 6.0f * t) * d * d + 8.0f * a3 * d * d * d * d + 0.5f * std::sin(3.0f * xt) * 0.05f;
+          o[1] = -200.0f * (v - vdes) - 100.0f * c + 50.0f * d;
+        },
+        vdes);
+    auto dbl = make_table(
+        ct::Subsystem::kSagittalDouble, {ac, av, att}, 2,
+        [=](const float* x, float* o) {
+          const float c = x[0], v = x[1], t = x[2];
+          const float t0 = 0.1f + 0.2f * c;
+          o[0] = 2.0f * (v - vdes) * (v - vdes) + 4.0f * (t - t0) * (t - t0) + c * c;
+          o[1] = -150.0f * (v - vdes) - 80.0f * c;
+        },
+        vdes);
     auto fit = make_fit(*single, 3, ct::Subsystem::kFitSagittal);
     b.tables.sagittal[i].single = b.keep(std::move(single));
     b.tables.sagittal[i].dbl = b.keep(std::move(dbl));
@@ -153,7 +164,8 @@ inline Bundle make_synthetic_bundle(std::uint32_t seed, int num_sagittal = 2) {
       const float e = x[0], ed = x[1], t = x[2];
       const float T = t + 0.03f;
       const float d = e + 0.5f * ed * T;
-      o[0] = k * (12.0f * 1e-3f * d * d / (T * T * T) + 1e-3f * ed * ed / T) + 0.02f * (t - 0.3f) * (t - 0.3f);
+      o[0] =
+          k * (12.0f * 1e-3f * d * d / (T * T * T) + 1e-3f * ed * ed / T) + 0.02f * (t - 0.3f) * (t - 0.3f);
       o[1] = -6.0f * d / (T * T);
     });
   };
@@ -163,7 +175,8 @@ inline Bundle make_synthetic_bundle(std::uint32_t seed, int num_sagittal = 2) {
     const float z = x[0], zd = x[1], t = x[2];
     const float T = t + 0.03f;
     const float d = z + 0.5f * zd * T;
-    o[0] = a3 * (12.0f * 1e-3f * d * d / (T * T * T) + 1e-3f * zd * zd / T) + 0.5f * (t - 0.25f) * (t - 0.25f);
+    o[0] =
+        a3 * (12.0f * 1e-3f * d * d / (T * T * T) + 1e-3f * zd * zd / T) + 0.5f * (t - 0.25f) * (t - 0.25f);
     o[1] = -6.0f * d / (T * T);
   });
   auto fx = make_fit(*sx, 0, ct::Subsystem::kFitSwingX);

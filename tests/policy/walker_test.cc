@@ -12,20 +12,20 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iterator>
 #include <random>
 #include <span>
-#include <vector>
-#include <fstream>
 #include <string>
+#include <vector>
 
 #include "alloc_guard.h"
 #include "brute_force.h"
 #include "stride/core/policy/coordinator.h"
 #include "stride/core/policy/policy_tables.h"
 #include "stride/core/policy/standing.h"
-#include "stride/tables/blobs.h"
 #include "stride/pointmass/walker.h"
+#include "stride/tables/blobs.h"
 
 namespace {
 using namespace stride::core;
@@ -68,10 +68,13 @@ struct Real {
     if (const char* e = std::getenv("STRIDE_POLICY_NODESCAN")) cfg.fits.node_scan = std::atoi(e) != 0;
     if (const char* e = std::getenv("STRIDE_POLICY_H0")) cfg.fits.polish_initial_step = std::atof(e);
     if (const char* e = std::getenv("STRIDE_POLICY_SCAN")) cfg.fits.true_scan_stride = std::atoi(e);
-    if (const char* e = std::getenv("STRIDE_POLICY_CAND_IT")) cfg.fits.candidate_polish_iterations = std::atoi(e);
+    if (const char* e = std::getenv("STRIDE_POLICY_CAND_IT"))
+      cfg.fits.candidate_polish_iterations = std::atoi(e);
     if (const char* e = std::getenv("STRIDE_POLICY_TD_SAMPLES")) cfg.fits.num_td_samples = std::atoi(e);
-    if (const char* e = std::getenv("STRIDE_POLICY_REFINE")) cfg.refine.mode = static_cast<CoordinatorConfig::Refinement::Mode>(std::atoi(e));
-    if (const char* e = std::getenv("STRIDE_POLICY_SEARCH")) cfg.search = static_cast<CoordinatorConfig::Search>(std::atoi(e));
+    if (const char* e = std::getenv("STRIDE_POLICY_REFINE"))
+      cfg.refine.mode = static_cast<CoordinatorConfig::Refinement::Mode>(std::atoi(e));
+    if (const char* e = std::getenv("STRIDE_POLICY_SEARCH"))
+      cfg.search = static_cast<CoordinatorConfig::Search>(std::atoi(e));
     if (const char* e = std::getenv("STRIDE_POLICY_SCAN_REFINE")) cfg.scan.refine = std::atoi(e) != 0;
     if (const char* e = std::getenv("STRIDE_POLICY_SCAN_TERM")) cfg.scan.terminal_step_s = std::atof(e);
     if (assembled == Status::kOk) built = Coordinator::build(walking, cfg, &c);
@@ -82,9 +85,9 @@ const Real& real() {
   return r;
 }
 
-#define REQUIRE_TABLES()                                                                         \
-  ASSERT_EQ(real().assembled, Status::kOk) << "embedded tables: " << to_string(real().assembled) \
-                                           << ", loaded " << real().report.blobs_loaded;         \
+#define REQUIRE_TABLES()                                                                                  \
+  ASSERT_EQ(real().assembled, Status::kOk)                                                                \
+      << "embedded tables: " << to_string(real().assembled) << ", loaded " << real().report.blobs_loaded; \
   ASSERT_EQ(real().built, Status::kOk)
 
 // Write a CSV of the walk when STRIDE_WALKER_CSV_DIR is set (plots, diagnosis).
@@ -94,10 +97,10 @@ void maybe_dump(const PointMassWalker& w, const std::string& name) {
   std::ofstream f(std::string(dir) + "/" + name + ".csv");
   f << "t,phase,cx,cy,vx,vy,t_dec,x_td,y_td,Vs,Vr,Vx,Vy,Vz\n";
   for (const auto& s : w.log)
-    f << s.t_s << "," << static_cast<int>(s.phase) << "," << s.c_rel[0] << "," << s.c_rel[1] << "," << s.cdot_w[0]
-      << "," << s.cdot_w[1] << "," << s.t_decision_s << "," << s.x_td_m << "," << s.y_td_m << "," << s.values.sagittal
-      << "," << s.values.coronal << "," << s.values.swing_x << "," << s.values.swing_y << "," << s.values.swing_z
-      << "\n";
+    f << s.t_s << "," << static_cast<int>(s.phase) << "," << s.c_rel[0] << "," << s.c_rel[1] << ","
+      << s.cdot_w[0] << "," << s.cdot_w[1] << "," << s.t_decision_s << "," << s.x_td_m << "," << s.y_td_m
+      << "," << s.values.sagittal << "," << s.values.coronal << "," << s.values.swing_x << ","
+      << s.values.swing_y << "," << s.values.swing_z << "\n";
 }
 
 void run_until(PointMassWalker& w, double t_end) {
@@ -148,9 +151,10 @@ TEST(Walker, WalksFromRestToVdesWithin3sAndHoldsWithin5Percent) {
       val += r.values.total();
       ++nv;
     }
-  std::printf("steps %d, step widths: last %.3f m; mean |v - v_des| %.4f m/s; mean single-support value %.3f; "
-              "speeds %s\n",
-              w.s.steps, w.step_width.back(), ne ? err / ne : 0.0, nv ? val / nv : 0.0, speeds_str(w).c_str());
+  std::printf(
+      "steps %d, step widths: last %.3f m; mean |v - v_des| %.4f m/s; mean single-support value %.3f; "
+      "speeds %s\n",
+      w.s.steps, w.step_width.back(), ne ? err / ne : 0.0, nv ? val / nv : 0.0, speeds_str(w).c_str());
 }
 
 double mean_speed(const PointMassWalker& w, double t0, double t1) {
@@ -186,7 +190,8 @@ TEST(Walker, ChangesSpeedWhenTheSagittalTableIsSwitched) {
     EXPECT_NEAR(mean, v[k], 0.15 * v[k]) << "v_des " << v[k];
     if (k > 0) {
       const double prev = mean_speed(w, t_switch[k] - 2.0, t_switch[k]);
-      EXPECT_GT(std::fabs(mean - prev), 0.7 * std::fabs(v[k] - v[k - 1])) << "speed did not follow the switch";
+      EXPECT_GT(std::fabs(mean - prev), 0.7 * std::fabs(v[k] - v[k - 1]))
+          << "speed did not follow the switch";
     }
   }
   maybe_dump(w, "speed_switch");
@@ -231,8 +236,9 @@ TEST_P(WalkerPush, RecoversA038mpsLateralVelocityChange) {
   double max_dy = 0.0;  // largest lateral CoM excursion from the stance foot after the push
   for (const auto& r : w.log)
     if (r.t_s >= t_push) max_dy = std::max(max_dy, std::fabs(r.c_rel[1]));
-  std::printf("push phase %d dir %+.0f at %.3f s: speed %.3f -> %.3f m/s, width %.3f -> %.3f m, max |c_y| %.3f m\n",
-              phase, dir, t_push, before, after, width_before, w.step_width.back(), max_dy);
+  std::printf(
+      "push phase %d dir %+.0f at %.3f s: speed %.3f -> %.3f m/s, width %.3f -> %.3f m, max |c_y| %.3f m\n",
+      phase, dir, t_push, before, after, width_before, w.step_width.back(), max_dy);
   EXPECT_NEAR(after, before, 0.15 * before);
   EXPECT_NEAR(w.step_width.back(), width_before, 0.06);
 }
@@ -271,15 +277,19 @@ TEST(Walker, LateralPushMakesCoronalPreferEarlierTouchdownAndCoordinatedWiderEar
       for (int iy = 0; iy <= 50; ++iy) {
         const float y = c.ytd_min() + (c.ytd_max() - c.ytd_min()) * iy / 50.0f;
         const float v = c.full_values(x.sagittal_index, m, t, 0.0f, y).coronal;
-        if (v < best) { best = v; tb = t; }
+        if (v < best) {
+          best = v;
+          tb = t;
+        }
       }
     }
     return tb;
   };
   const double tr_nominal = coronal_pref(in), tr_pushed = coronal_pref(pushed);
-  std::printf("coronal prefers t_td %.3f s (nominal) -> %.3f s (pushed); coordinated t_td* %.3f -> %.3f s, "
-              "y_td* %.3f -> %.3f m (|y| from the stance foot)\n",
-              tr_nominal, tr_pushed, a.t_decision_s, b.t_decision_s, std::fabs(a.y_td_m), std::fabs(b.y_td_m));
+  std::printf(
+      "coronal prefers t_td %.3f s (nominal) -> %.3f s (pushed); coordinated t_td* %.3f -> %.3f s, "
+      "y_td* %.3f -> %.3f m (|y| from the stance foot)\n",
+      tr_nominal, tr_pushed, a.t_decision_s, b.t_decision_s, std::fabs(a.y_td_m), std::fabs(b.y_td_m));
   EXPECT_LT(tr_pushed, tr_nominal);
   EXPECT_LT(tr_pushed, b.t_decision_s);  // the paper's ordering: coronal alone earlier than the compromise
   EXPECT_LT(b.t_decision_s, a.t_decision_s);
@@ -370,11 +380,12 @@ TEST(Walker, DecisionsOnRealTablesWithinOnePercentOfBruteForce) {
         const float s = in.stance == Side::kLeft ? -1.0f : 1.0f;
         const auto vd = c.full_values(si, m, out.t_decision_s, out.x_td_m, s * out.y_td_m);
         const auto vb = c.full_values(si, m, bf.t, bf.x, bf.y);
-        std::printf("set %d excess %.3f: coord t %.3f x %.3f y %.3f [%.3f %.3f %.3f %.3f %.3f] bf t %.3f x %.3f y "
-                    "%.3f [%.3f %.3f %.3f %.3f %.3f] range %.3g\n",
-                    si, stats.last_excess, out.t_decision_s, out.x_td_m, s * out.y_td_m, vd.sagittal, vd.coronal,
-                    vd.swing_x, vd.swing_y, vd.swing_z, bf.t, bf.x, bf.y, vb.sagittal, vb.coronal, vb.swing_x,
-                    vb.swing_y, vb.swing_z, bf.range);
+        std::printf(
+            "set %d excess %.3f: coord t %.3f x %.3f y %.3f [%.3f %.3f %.3f %.3f %.3f] bf t %.3f x %.3f y "
+            "%.3f [%.3f %.3f %.3f %.3f %.3f] range %.3g\n",
+            si, stats.last_excess, out.t_decision_s, out.x_td_m, s * out.y_td_m, vd.sagittal, vd.coronal,
+            vd.swing_x, vd.swing_y, vd.swing_z, bf.t, bf.x, bf.y, vb.sagittal, vb.coronal, vb.swing_x,
+            vb.swing_y, vb.swing_z, bf.range);
       }
     }
     EXPECT_EQ(stats.n, kWalkStates + kRandomStates);
@@ -428,7 +439,8 @@ TEST(Walker, PrefetchChangesNoOutput) {
       const Status sa = a.step(in, wsa, oa), sb = b.step(in, wsb, ob);
       ASSERT_EQ(sa, sb);
       ASSERT_EQ(std::memcmp(&oa.cddot_des_mps2, &ob.cddot_des_mps2, sizeof oa.cddot_des_mps2), 0) << w.s.t_s;
-      ASSERT_EQ(std::memcmp(&oa.pddot_swing_des_mps2, &ob.pddot_swing_des_mps2, sizeof oa.pddot_swing_des_mps2), 0);
+      ASSERT_EQ(
+          std::memcmp(&oa.pddot_swing_des_mps2, &ob.pddot_swing_des_mps2, sizeof oa.pddot_swing_des_mps2), 0);
       ASSERT_EQ(oa.t_decision_s, ob.t_decision_s);
       ASSERT_EQ(oa.x_td_m, ob.x_td_m);
       ASSERT_EQ(oa.y_td_m, ob.y_td_m);
@@ -455,8 +467,9 @@ TEST(Standing, RealStandTablesRecoverForwardPushes) {
   REQUIRE_TABLES();
   ASSERT_TRUE(real().report.standing_complete);
   StandingController sc;
-  ASSERT_EQ(StandingController::build(real().standing.stand_x, real().standing.stand_y, StandingConfig{}, &sc),
-            Status::kOk);
+  ASSERT_EQ(
+      StandingController::build(real().standing.stand_x, real().standing.stand_y, StandingConfig{}, &sc),
+      Status::kOk);
   for (double push : {0.1, 0.2, 0.28}) {
     StandingInputs in;
     in.cdot_mps[0] = push;
@@ -476,7 +489,8 @@ TEST(Standing, RealStandTablesRecoverForwardPushes) {
       // The CoP stays within the two-foot support (|tau_y| <= l_f m g).
       ASSERT_LE(std::fabs(out.tau_y_Nm), 0.10 * 78.0 * 9.81 * 1.05);
     }
-    std::printf("standing push %.1f m/s: max |c_x| %.3f m, final c (%.4f, %.4f) m\n", push, max_c, in.c_m[0], in.c_m[1]);
+    std::printf("standing push %.1f m/s: max |c_x| %.3f m, final c (%.4f, %.4f) m\n", push, max_c, in.c_m[0],
+                in.c_m[1]);
     EXPECT_LT(std::fabs(in.c_m[0]), 0.01);
     EXPECT_LT(std::fabs(in.c_m[1]), 0.01);
     EXPECT_LT(std::fabs(in.cdot_mps[0]), 0.02);

@@ -164,43 +164,47 @@ TEST_F(NodesTest, ConfigIsEchoedAndTorqueNeedsTheHandshake) {
   nodes->poll();
   m = decodeAll(drain());
   EXPECT_EQ(m.at({MsgKind::kEmcy, joint_node(0)}).emcy.code, EmcyCode::kCommandRejected);
-  EXPECT_EQ(nodes->driveState(0), DriveState::kDisabled);
-  EXPECT_EQ(nodes->torqueApplied()[0], 0.0);
+  EXPECT_EQ(nodes->drive_state(0), DriveState::kDisabled);
+  EXPECT_EQ(nodes->torque_applied()[0], 0.0);
 }
 
 TEST_F(NodesTest, CommandTakesEffectAtTheSyncItNames) {
   std::uint8_t c = enableAll();
-  EXPECT_EQ(nodes->driveState(cm::kActLeftKnee), DriveState::kTorque);
+  EXPECT_EQ(nodes->drive_state(cm::kActLeftKnee), DriveState::kTorque);
   // A command for SYNC c+2 sent before SYNC c+1 is not applied at c+1 ...
   for (int j = 0; j < kNumJoints; ++j) command(j, JointControl::kTorque, 0.0, c + 1);
   command(cm::kActLeftKnee, JointControl::kTorque, 77.0, c + 2);  // overwrites the pending one
   sync(c + 1);
   nodes->poll();
-  EXPECT_EQ(nodes->torqueApplied()[cm::kActLeftKnee], 0.0);
+  EXPECT_EQ(nodes->torque_applied()[cm::kActLeftKnee], 0.0);
   auto m = decodeAll(drain());
   EXPECT_TRUE(m.at({MsgKind::kJointState, joint_node(cm::kActLeftKnee)}).joint_state.flags & kJsCmdStale);
   // ... but at c+2.
-  for (int j = 0; j < kNumJoints; ++j) command(j, JointControl::kTorque, j == cm::kActLeftKnee ? 77.0 : 0.0, c + 2);
+  for (int j = 0; j < kNumJoints; ++j)
+    command(j, JointControl::kTorque, j == cm::kActLeftKnee ? 77.0 : 0.0, c + 2);
   sync(c + 2);
   nodes->poll();
-  EXPECT_DOUBLE_EQ(nodes->torqueApplied()[cm::kActLeftKnee], 77.0);
+  EXPECT_DOUBLE_EQ(nodes->torque_applied()[cm::kActLeftKnee], 77.0);
   // The clip: 500 N m against the configured 200.
-  for (int j = 0; j < kNumJoints; ++j) command(j, JointControl::kTorque, j == cm::kActLeftKnee ? 500.0 : 0.0, c + 3);
+  for (int j = 0; j < kNumJoints; ++j)
+    command(j, JointControl::kTorque, j == cm::kActLeftKnee ? 500.0 : 0.0, c + 3);
   sync(c + 3);
   nodes->poll();
-  EXPECT_DOUBLE_EQ(nodes->torqueApplied()[cm::kActLeftKnee], 200.0);
+  EXPECT_DOUBLE_EQ(nodes->torque_applied()[cm::kActLeftKnee], 200.0);
   m = decodeAll(drain());
-  EXPECT_TRUE(m.at({MsgKind::kJointState, joint_node(cm::kActLeftKnee)}).joint_state.flags & kJsSaturated) ;
+  EXPECT_TRUE(m.at({MsgKind::kJointState, joint_node(cm::kActLeftKnee)}).joint_state.flags & kJsSaturated);
 }
 
 TEST_F(NodesTest, FootDriveTorqueIsClampedByTheCopLimit) {
   std::uint8_t c = enableAll();
-  for (int j = 0; j < kNumJoints; ++j) command(j, JointControl::kTorque, j == cm::kActLeftFootPitch ? 120.0 : 0.0, c + 1);
+  for (int j = 0; j < kNumJoints; ++j)
+    command(j, JointControl::kTorque, j == cm::kActLeftFootPitch ? 120.0 : 0.0, c + 1);
   sync(c + 1);
   nodes->poll();
   drain();
-  nodes->advancePeriod();
-  for (int j = 0; j < kNumJoints; ++j) command(j, JointControl::kTorque, j == cm::kActLeftFootPitch ? 120.0 : 0.0, c + 2);
+  nodes->advance_period();
+  for (int j = 0; j < kNumJoints; ++j)
+    command(j, JointControl::kTorque, j == cm::kActLeftFootPitch ? 120.0 : 0.0, c + 2);
   sync(c + 2);
   nodes->poll();
   auto m = decodeAll(drain());
@@ -215,11 +219,11 @@ TEST_F(NodesTest, CommandTimeoutGoesToDampingWithEmcy) {
   std::uint8_t c = enableAll();
   sync(c + 1);  // no commands
   nodes->poll();
-  EXPECT_EQ(nodes->driveState(0), DriveState::kTorque);
+  EXPECT_EQ(nodes->drive_state(0), DriveState::kTorque);
   drain();
   sync(c + 2);
   nodes->poll();
-  EXPECT_EQ(nodes->driveState(0), DriveState::kDamping);
+  EXPECT_EQ(nodes->drive_state(0), DriveState::kDamping);
   auto m = decodeAll(drain());
   EXPECT_EQ(m.at({MsgKind::kEmcy, joint_node(0)}).emcy.code, EmcyCode::kRpdoTimeout);
 }
@@ -227,11 +231,11 @@ TEST_F(NodesTest, CommandTimeoutGoesToDampingWithEmcy) {
 // PROTOCOL.md section 4: no SYNC for 250 ms (the master died) -> damping + EMCY 0x8130.
 TEST_F(NodesTest, SyncLossGoesToDampingWithEmcy) {
   enableAll();
-  nodes->advanceSteps(480);  // 240 ms at 0.5 ms: still within the consumer time
-  EXPECT_EQ(nodes->driveState(0), DriveState::kTorque);
+  nodes->advance_steps(480);  // 240 ms at 0.5 ms: still within the consumer time
+  EXPECT_EQ(nodes->drive_state(0), DriveState::kTorque);
   drain();
-  nodes->advanceSteps(30);  // 255 ms
-  for (int j = 0; j < kNumJoints; ++j) EXPECT_EQ(nodes->driveState(j), DriveState::kDamping) << j;
+  nodes->advance_steps(30);  // 255 ms
+  for (int j = 0; j < kNumJoints; ++j) EXPECT_EQ(nodes->drive_state(j), DriveState::kDamping) << j;
   auto m = decodeAll(drain());
   EXPECT_EQ(m.at({MsgKind::kEmcy, joint_node(3)}).emcy.code, EmcyCode::kHeartbeatLost);
 }
@@ -244,11 +248,11 @@ TEST_F(NodesTest, EstopLatchesUntilResetNode) {
   nodes->poll();
   auto m = decodeAll(drain());
   EXPECT_EQ(m.at({MsgKind::kEmcy, joint_node(3)}).emcy.code, EmcyCode::kEstopReceived);
-  EXPECT_EQ(nodes->driveState(3), DriveState::kEstop);
-  EXPECT_EQ(nodes->torqueApplied()[3], 0.0);
+  EXPECT_EQ(nodes->drive_state(3), DriveState::kEstop);
+  EXPECT_EQ(nodes->torque_applied()[3], 0.0);
   nmt(NmtCommand::kResetNode);
   nodes->poll();
-  EXPECT_EQ(nodes->driveState(3), DriveState::kDisabled);
+  EXPECT_EQ(nodes->drive_state(3), DriveState::kDisabled);
 }
 
 TEST_F(NodesTest, HeartbeatEvery100msAndSilentNodeSaysNothing) {
@@ -258,9 +262,9 @@ TEST_F(NodesTest, HeartbeatEvery100msAndSilentNodeSaysNothing) {
   nf.kind = NodeFault::Kind::kSilent;
   nf.node = kImuNode;
   nf.t_start_s = 0.0;
-  nodes->addFault(nf);
+  nodes->add_fault(nf);
   drain();
-  for (int k = 0; k < 40; ++k) nodes->advancePeriod();  // 0.1 s
+  for (int k = 0; k < 40; ++k) nodes->advance_period();  // 0.1 s
   auto frames = drain();
   int hb = 0;
   for (const CanFrame& fr : frames) {
@@ -282,16 +286,16 @@ TEST_F(NodesTest, DriveFaultSendsEmcyAndRecoversOnlyAfterItsWindow) {
   nf.node = joint_node(5);
   nf.t_start_s = 0.0;
   nf.duration_s = 0.01;
-  nodes->addFault(nf);
+  nodes->add_fault(nf);
   nodes->poll();
   auto m = decodeAll(drain());
   EXPECT_EQ(m.at({MsgKind::kEmcy, joint_node(5)}).emcy.code, EmcyCode::kValveFault);
-  EXPECT_EQ(nodes->driveState(5), DriveState::kFault);
-  for (int k = 0; k < 8; ++k) nodes->advancePeriod();  // 20 ms: the window is over
+  EXPECT_EQ(nodes->drive_state(5), DriveState::kFault);
+  for (int k = 0; k < 8; ++k) nodes->advance_period();  // 20 ms: the window is over
   command(5, JointControl::kDisable, 0.0, c + 1);
   sync(c + 1);
   nodes->poll();
-  EXPECT_EQ(nodes->driveState(5), DriveState::kDisabled);
+  EXPECT_EQ(nodes->drive_state(5), DriveState::kDisabled);
 }
 
 }  // namespace

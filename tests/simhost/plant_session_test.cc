@@ -35,7 +35,7 @@ Scenario scenario() {
 std::string run(const Scenario& sc, const std::string& name, std::string* summary = nullptr) {
   SessionOptions o;
   o.log_path = ::testing::TempDir() + "/plant_session_" + name + ".bin";
-  runLockstepInProcess(sc, o, {}, drivers::default_bus_map(), summary);
+  run_lockstep_in_process(sc, o, {}, drivers::default_bus_map(), summary);
   return slurp(o.log_path);
 }
 

@@ -8,8 +8,8 @@
 #include <cstdlib>
 #include <fstream>
 #include <functional>
-#include <sstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "stride/simhost/scenario.h"
 
@@ -105,7 +105,8 @@ TEST(Plant, EveryFieldIsDocumented) {
   std::function<void(const nlohmann::json&, const std::string&)> walk = [&](const nlohmann::json& v,
                                                                             const std::string& path) {
     if (v.is_object()) {
-      for (auto it = v.begin(); it != v.end(); ++it) walk(*it, path.empty() ? it.key() : path + "." + it.key());
+      for (auto it = v.begin(); it != v.end(); ++it)
+        walk(*it, path.empty() ? it.key() : path + "." + it.key());
       return;
     }
     if (path == "name") return;
@@ -132,11 +133,11 @@ TEST(Plant, BaseProfileAndOverrides) {
 TEST(Plant, ScenarioPlantSection) {
   Scenario a, b, c;
   std::string err;
-  ASSERT_TRUE(parseScenario(R"({"duration_s": 1})", "s.json", a, &err)) << err;
+  ASSERT_TRUE(parse_scenario(R"({"duration_s": 1})", "s.json", a, &err)) << err;
   EXPECT_EQ(plant_to_json(a.plant), plant_to_json(Plant{}));  // absent: ideal
-  ASSERT_TRUE(parseScenario(R"({"duration_s": 1, "plant": "realistic"})", "s.json", b, &err)) << err;
+  ASSERT_TRUE(parse_scenario(R"({"duration_s": 1, "plant": "realistic"})", "s.json", b, &err)) << err;
   EXPECT_EQ(b.plant.name, "realistic");
-  ASSERT_TRUE(parseScenario(
+  ASSERT_TRUE(parse_scenario(
       R"({"duration_s": 1, "plant": {"profile": "realistic", "sensors": {"latency_periods": 2}, "ground": {"mu": 0.4}}})",
       "s.json", c, &err))
       << err;
@@ -149,15 +150,16 @@ TEST(Plant, ScenarioPlantSection) {
 TEST(Plant, ScenarioBusFaultUndetectedRate) {
   Scenario sc;
   std::string err;
-  ASSERT_TRUE(parseScenario(
+  ASSERT_TRUE(parse_scenario(
       R"({"duration_s": 1, "faults": [{"t_s": 0, "type": "bus", "corrupt_rate": 0.1, "undetected_rate": 0.001}]})",
       "s.json", sc, &err))
       << err;
   ASSERT_EQ(sc.faults.size(), 1u);
   EXPECT_DOUBLE_EQ(sc.faults[0].bus_faults.corrupt_rate, 0.1);
   EXPECT_DOUBLE_EQ(sc.faults[0].bus_faults.undetected_rate, 0.001);
-  EXPECT_FALSE(parseScenario(R"({"duration_s": 1, "faults": [{"t_s": 0, "type": "bus", "undetected_rate": 2}]})",
-                             "s.json", sc, &err));
+  EXPECT_FALSE(
+      parse_scenario(R"({"duration_s": 1, "faults": [{"t_s": 0, "type": "bus", "undetected_rate": 2}]})",
+                     "s.json", sc, &err));
   EXPECT_NE(err.find("/faults/0/undetected_rate: value 2 out of range"), std::string::npos) << err;
 }
 
@@ -170,11 +172,15 @@ TEST(Plant, ProfileErrorsNameFileLineAndPointer) {
   const Bad cases[] = {
       {"{\n  \"sensors\": {\n    \"gyro\": {\"bias_dps\": 0.1,\n      \"bias_dsp\": 1}}\n}",
        ":4:19: /sensors/gyro/bias_dsp: unknown field \"bias_dsp\""},
-      {"{\n  \"actuators\": {\n    \"servo_order\": \"first\"\n  }\n}", ":3:20: /actuators/servo_order: expected an integer"},
-      {"{\n  \"sensors\": {\"encoder\": {\n    \"noise_rad\": true}}\n}", ":3:18: /sensors/encoder/noise_rad: expected a number"},
+      {"{\n  \"actuators\": {\n    \"servo_order\": \"first\"\n  }\n}",
+       ":3:20: /actuators/servo_order: expected an integer"},
+      {"{\n  \"sensors\": {\"encoder\": {\n    \"noise_rad\": true}}\n}",
+       ":3:18: /sensors/encoder/noise_rad: expected a number"},
       {"{\n\n  \"ground\": {\"mu\": 3.5}\n}", ":3:20: /ground/mu: value 3.5 out of range [0, 2]"},
-      {"{\"feet\": {\n \"model\": \"soft\"}}", ":2:11: /feet/model: unknown value \"soft\" (one of: point,rigid)"},
-      {"{\"actuators\": {\"servo_order\": 1}}", "/actuators/bandwidth_hz: a servo of order 1 needs bandwidth_hz > 0"},
+      {"{\"feet\": {\n \"model\": \"soft\"}}",
+       ":2:11: /feet/model: unknown value \"soft\" (one of: point,rigid)"},
+      {"{\"actuators\": {\"servo_order\": 1}}",
+       "/actuators/bandwidth_hz: a servo of order 1 needs bandwidth_hz > 0"},
       {"{\"sensors\": {\"latency_periods\": 1.5}}", "/sensors/latency_periods: expected an integer"},
       {"{\"profile\": \"no_such_profile\"}", ":1:13: /profile: no plant profile"},
       {"{\"ground\": {\"boxes\": [{\"center_xy_m\": [0, 0], \"size_xy_m\": [1]}]}}",
@@ -196,14 +202,15 @@ TEST(Plant, ProfileErrorsNameFileLineAndPointer) {
 TEST(Plant, ScenarioPlantErrorsNameTheScenarioLine) {
   Scenario sc;
   std::string err;
-  EXPECT_FALSE(parseScenario("{\"duration_s\": 1,\n \"plant\": {\"profile\": \"ideal\",\n  \"sensors\": {\"gyro\": 3}}}",
-                             "s.json", sc, &err));
+  EXPECT_FALSE(parse_scenario(
+      "{\"duration_s\": 1,\n \"plant\": {\"profile\": \"ideal\",\n  \"sensors\": {\"gyro\": 3}}}", "s.json",
+      sc, &err));
   EXPECT_NE(err.find("s.json:3:23: /plant/sensors/gyro: expected an object"), std::string::npos) << err;
-  EXPECT_FALSE(parseScenario("{\"duration_s\": 1,\n \"plant\": \"no_such_profile\"}", "s.json", sc, &err));
+  EXPECT_FALSE(parse_scenario("{\"duration_s\": 1,\n \"plant\": \"no_such_profile\"}", "s.json", sc, &err));
   EXPECT_NE(err.find("s.json:2:11: /plant: no plant profile"), std::string::npos) << err;
   // An error inside a named profile file names that file.
   const std::string f = write_tmp("bad_in_scenario.json", "{\n \"ground\": {\"mu\": -1}}");
-  EXPECT_FALSE(parseScenario("{\"duration_s\": 1, \"plant\": \"" + f + "\"}", "s.json", sc, &err));
+  EXPECT_FALSE(parse_scenario("{\"duration_s\": 1, \"plant\": \"" + f + "\"}", "s.json", sc, &err));
   EXPECT_NE(err.find(f + ":2:19: /ground/mu: value -1 out of range"), std::string::npos) << err;
 }
 

@@ -12,7 +12,7 @@ using namespace SimTK;
 
 TEST(RobotModel, SizesAndOrder) {
   RobotModel m;
-  State s = m.defaultState();
+  State s = m.default_state();
   EXPECT_EQ(s.getNQ(), kNq);
   EXPECT_EQ(s.getNU(), kNu);
   EXPECT_EQ(int(m.torso.getMobilizedBodyIndex()), 1);
@@ -30,14 +30,14 @@ TEST(RobotModel, SizesAndOrder) {
 
 TEST(RobotModel, MassAndStandingCom) {
   RobotModel m;
-  State s = m.defaultState();
+  State s = m.default_state();
   EXPECT_NEAR(m.matter.calcSystemMass(s), stride::core::model::kTotalMass_kg, 1e-12);
-  const Vec3 com = m.comPosition(s);
+  const Vec3 com = m.com_position(s);
   EXPECT_NEAR(com[0], 0.0, 1e-12);
   EXPECT_NEAR(com[1], 0.0, 1e-12);
   EXPECT_NEAR(com[2], 1.00, 0.02);  // DESIGN.md section 6: standing CoM 1.00 +/- 0.02 m
   for (int side = 0; side < 2; ++side) {
-    const Vec3 p = m.footPosition(s, side);
+    const Vec3 p = m.foot_position(s, side);
     EXPECT_NEAR(p[2], 0.0, 1e-12);
     EXPECT_NEAR(p[1], side == 0 ? 0.1 : -0.1, 1e-12);
   }
@@ -45,17 +45,17 @@ TEST(RobotModel, MassAndStandingCom) {
 
 TEST(RobotModel, KneeFlexionMovesFootBackward) {
   RobotModel m;
-  State s = m.defaultState();
+  State s = m.default_state();
   m.shank[0].setOneQ(s, 0, 0.3);
   m.system.realize(s, Stage::Position);
-  const Vec3 p = m.footPosition(s, 0);
+  const Vec3 p = m.foot_position(s, 0);
   EXPECT_NEAR(p[0], -0.45 * std::sin(0.3), 1e-12);
   EXPECT_NEAR(p[2], 0.45 - 0.45 * std::cos(0.3), 1e-12);
 }
 
 TEST(RobotModel, HipGimbalIsBodyFixedXYZ) {
   RobotModel m;
-  State s = m.defaultState();
+  State s = m.default_state();
   const Vec3 qhip(0.2, -0.3, 0.4);
   m.thigh[1].setQ(s, qhip);
   m.system.realize(s, Stage::Position);

@@ -32,7 +32,7 @@ TEST(Scenario, FullExampleParses) {
 })";
   Scenario sc;
   std::string err;
-  ASSERT_TRUE(parseScenario(text, "x.json", sc, &err)) << err;
+  ASSERT_TRUE(parse_scenario(text, "x.json", sc, &err)) << err;
   EXPECT_EQ(sc.name, "walk_push");
   EXPECT_EQ(sc.seed, 7u);
   ASSERT_EQ(sc.commands.size(), 3u);
@@ -61,13 +61,16 @@ TEST(Scenario, ErrorsNameLineAndField) {
   const BadCase cases[] = {
       {"{\n  \"duration_s\": 5,\n  \"pushes\": [\n    {\"t_s\": 1, \"force_N\": [1, 2]}\n  ]\n}",
        "x.json:4:27: /pushes/0/force_N: expected an array of 3 numbers"},
-      {"{\n  \"duration_s\": 5,\n  \"pushes\": [ {\"t_s\": 1 \"force_N\": [1,2,3]} ]\n}", "x.json:3:33: JSON"},
+      {"{\n  \"duration_s\": 5,\n  \"pushes\": [ {\"t_s\": 1 \"force_N\": [1,2,3]} ]\n}",
+       "x.json:3:33: JSON"},
       {"{\n\n  \"duraton_s\": 5\n}", "x.json:3:16: /duraton_s: unknown field"},
       {"{\n  \"name\": \"a\"\n}", "missing required field \"duration_s\""},
       {"{\"duration_s\": 5,\n \"step_s\": 0.0007}", "x.json:2:12: /step_s: must divide"},
-      {"{\"duration_s\": 5,\n \"faults\": [\n {\"t_s\": 1,\n  \"type\": \"silent\",\n  \"node\": \"L_ANKLE\"}]}",
+      {"{\"duration_s\": 5,\n \"faults\": [\n {\"t_s\": 1,\n  \"type\": \"silent\",\n  \"node\": "
+       "\"L_ANKLE\"}]}",
        "x.json:5:11: /faults/0/node: unknown node \"L_ANKLE\""},
-      {"{\"duration_s\": 5, \"commands\": [{\"t_s\": 1, \"cmd\": \"jump\"}]}", "/commands/0/cmd: unknown command"},
+      {"{\"duration_s\": 5, \"commands\": [{\"t_s\": 1, \"cmd\": \"jump\"}]}",
+       "/commands/0/cmd: unknown command"},
       {"{\"duration_s\": 5, \"pushes\": [{\"after\": \"left_liftof\", \"force_N\": [0,0,0]}]}",
        "/pushes/0/after: unknown gait event"},
       {"{\"duration_s\": -1}", "/duration_s: value -1 out of range"},
@@ -76,7 +79,7 @@ TEST(Scenario, ErrorsNameLineAndField) {
   for (const BadCase& c : cases) {
     Scenario sc;
     std::string err;
-    EXPECT_FALSE(parseScenario(c.text, "x.json", sc, &err)) << c.text;
+    EXPECT_FALSE(parse_scenario(c.text, "x.json", sc, &err)) << c.text;
     EXPECT_NE(err.find(c.expect), std::string::npos) << "got: " << err << "\nwanted: " << c.expect;
   }
 }
@@ -85,7 +88,7 @@ TEST(Scenario, ShippedScenariosParse) {
   for (const char* f : {"stand_push.json", "walk_push_phase.json", "faults.json"}) {
     Scenario sc;
     std::string err;
-    EXPECT_TRUE(loadScenario(std::string(STRIDE_SIMHOST_SCENARIOS) + "/" + f, sc, &err)) << err;
+    EXPECT_TRUE(load_scenario(std::string(STRIDE_SIMHOST_SCENARIOS) + "/" + f, sc, &err)) << err;
   }
 }
 

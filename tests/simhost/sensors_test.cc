@@ -60,8 +60,9 @@ struct Sample {
 
 class Rig {
  public:
-  explicit Rig(const NodeOptions& o) : hub("t", 65536, false), master(hub.attach("master")), sim(hub.attach("sim")) {
-    world.resetStanding();
+  explicit Rig(const NodeOptions& o)
+      : hub("t", 65536, false), master(hub.attach("master")), sim(hub.attach("sim")) {
+    world.reset_standing();
     CanBus* p[1] = {sim.get()};
     nodes = std::make_unique<NodeEmulator>(world, oneBus(), std::span<CanBus* const>(p, 1), o);
     configure();
@@ -127,16 +128,29 @@ class Rig {
       Message m;
       if (decode(fr, m) != DecodeError::kOk) continue;
       switch (m.id.kind) {
-        case MsgKind::kJointState: s.joint[joint_of_node(m.id.node)] = m.joint_state; break;
-        case MsgKind::kImuGyro: s.gyro = m.imu_gyro; break;
-        case MsgKind::kImuAccel: s.accel = m.imu_accel; break;
-        case MsgKind::kImuQuat: s.quat = m.imu_quat; break;
-        case MsgKind::kFootForce: s.force[m.id.node == kFootLeftNode ? 0 : 1] = m.foot_force; break;
-        case MsgKind::kFootMoment: s.moment[m.id.node == kFootLeftNode ? 0 : 1] = m.foot_moment; break;
-        default: break;
+        case MsgKind::kJointState:
+          s.joint[joint_of_node(m.id.node)] = m.joint_state;
+          break;
+        case MsgKind::kImuGyro:
+          s.gyro = m.imu_gyro;
+          break;
+        case MsgKind::kImuAccel:
+          s.accel = m.imu_accel;
+          break;
+        case MsgKind::kImuQuat:
+          s.quat = m.imu_quat;
+          break;
+        case MsgKind::kFootForce:
+          s.force[m.id.node == kFootLeftNode ? 0 : 1] = m.foot_force;
+          break;
+        case MsgKind::kFootMoment:
+          s.moment[m.id.node == kFootLeftNode ? 0 : 1] = m.foot_moment;
+          break;
+        default:
+          break;
       }
     }
-    if (advance) nodes->advancePeriod();
+    if (advance) nodes->advance_period();
     return s;
   }
 
@@ -173,7 +187,8 @@ TEST(Sensors, EncoderNoiseAndQuantisation) {
     Sample s = rig.sync();
     e.add(s.joint.at(3).q_rad - true_q(s.truth, 3));
   }
-  std::printf("encoder noise: configured 2e-3 rad, measured %.4g rad (mean %.2g, %d samples)\n", e.sd(), e.mean(), kN);
+  std::printf("encoder noise: configured 2e-3 rad, measured %.4g rad (mean %.2g, %d samples)\n", e.sd(),
+              e.mean(), kN);
   EXPECT_NEAR(e.sd(), 2e-3, 0.1 * 2e-3);
   EXPECT_NEAR(e.mean(), 0.0, 5.0 * 2e-3 / std::sqrt(kN));
 
@@ -188,7 +203,8 @@ TEST(Sensors, EncoderNoiseAndQuantisation) {
     EXPECT_NEAR(steps, std::round(steps), 0.5e-4 / 2e-3 + 1e-9) << v;  // on the grid, within the frame's LSB
     levels.insert(std::lround(steps));
   }
-  std::printf("encoder quantisation: configured 2e-3 rad, %zu distinct levels, all on the 2e-3 grid\n", levels.size());
+  std::printf("encoder quantisation: configured 2e-3 rad, %zu distinct levels, all on the 2e-3 grid\n",
+              levels.size());
   EXPECT_GT(levels.size(), 4u);
 }
 
@@ -203,8 +219,9 @@ TEST(Sensors, GyroNoiseBiasAndRandomWalk) {
     for (int i = 0; i < 3; ++i) e[i].add((s.gyro.w_I_radps[i] - s.truth.omega_T_radps[i]) / kDegRad);
   }
   for (int i = 0; i < 3; ++i) {
-    std::printf("gyro axis %d: sigma configured 1.000 deg/s measured %.3f; |bias| configured 2.000 measured %.3f\n", i,
-                e[i].sd(), std::fabs(e[i].mean()));
+    std::printf(
+        "gyro axis %d: sigma configured 1.000 deg/s measured %.3f; |bias| configured 2.000 measured %.3f\n",
+        i, e[i].sd(), std::fabs(e[i].mean()));
     EXPECT_NEAR(e[i].sd(), 1.0, 0.1);
     EXPECT_NEAR(std::fabs(e[i].mean()), 2.0, 5.0 / std::sqrt(kN));
   }
@@ -220,7 +237,8 @@ TEST(Sensors, GyroNoiseBiasAndRandomWalk) {
     inc.add((v - prev) / kDegRad);
     prev = v;
   }
-  std::printf("gyro bias random walk: increment sigma configured %.3f deg/s measured %.3f\n", expect, inc.sd());
+  std::printf("gyro bias random walk: increment sigma configured %.3f deg/s measured %.3f\n", expect,
+              inc.sd());
   EXPECT_NEAR(inc.sd(), expect, 0.1 * expect);
 }
 
@@ -236,8 +254,9 @@ TEST(Sensors, AccelNoiseAndBias) {
     for (int i = 0; i < 3; ++i) e[i].add(s.accel.f_I_mps2[i] - s.truth.f_T_imu_mps2[i]);
   }
   for (int i = 0; i < 3; ++i) {
-    std::printf("accel axis %d: sigma configured %.3f m/s2 measured %.3f; |bias| configured %.3f measured %.3f\n", i,
-                sigma, e[i].sd(), bias, std::fabs(e[i].mean()));
+    std::printf(
+        "accel axis %d: sigma configured %.3f m/s2 measured %.3f; |bias| configured %.3f measured %.3f\n", i,
+        sigma, e[i].sd(), bias, std::fabs(e[i].mean()));
     EXPECT_NEAR(e[i].sd(), sigma, 0.1 * sigma);
     EXPECT_NEAR(std::fabs(e[i].mean()), bias, 5.0 * sigma / std::sqrt(kN));
   }
@@ -254,7 +273,9 @@ TEST(Sensors, AhrsTiltBiasNoiseAndYawDrift) {
     const double ang = 2.0 * std::asin(std::sqrt(r[1] * r[1] + r[2] * r[2] + r[3] * r[3])) / kDegRad;
     EXPECT_NEAR(ang, 2.0, 0.01);
     EXPECT_NEAR(r[3], 0.0, 2e-4);  // about a horizontal axis
-    if (k == 0) std::printf("AHRS tilt bias: configured 2.000 deg, measured %.4f deg (axis z component %.1e)\n", ang, r[3]);
+    if (k == 0)
+      std::printf("AHRS tilt bias: configured 2.000 deg, measured %.4f deg (axis z component %.1e)\n", ang,
+                  r[3]);
   }
   NodeOptions n;
   n.sensors.ahrs.tilt_noise_deg = 0.5;
@@ -295,8 +316,10 @@ TEST(Sensors, FootForceNoiseOffsetAndScale) {
     }
   }
   for (int i = 0; i < 3; ++i) {
-    std::printf("foot force axis %d: sigma configured 5.000 N measured %.3f; moment sigma configured 1.000 N m measured %.3f\n",
-                i, ef[i].sd(), em[i].sd());
+    std::printf(
+        "foot force axis %d: sigma configured 5.000 N measured %.3f; moment sigma configured 1.000 N m "
+        "measured %.3f\n",
+        i, ef[i].sd(), em[i].sd());
     EXPECT_NEAR(ef[i].sd(), 5.0, 0.5);
     EXPECT_NEAR(em[i].sd(), 1.0, 0.1);
   }
@@ -336,13 +359,17 @@ TEST(Sensors, LatencyInWholePeriods) {
   for (int k = 10; k < 60; ++k) {
     for (int L = 0; L <= 5; ++L) {
       const double d = std::fabs(s[k].joint.at(3).q_rad - true_q(s[k - L].truth, 3));
-      if (L == 3) EXPECT_LT(d, 1e-4) << k;
-      else if (std::fabs(true_q(s[k - L].truth, 3) - true_q(s[k - 3].truth, 3)) > 5e-4) EXPECT_GT(d, 1e-4) << k << " " << L;
+      if (L == 3)
+        EXPECT_LT(d, 1e-4) << k;
+      else if (std::fabs(true_q(s[k - L].truth, 3) - true_q(s[k - 3].truth, 3)) > 5e-4)
+        EXPECT_GT(d, 1e-4) << k << " " << L;
     }
     EXPECT_NEAR(s[k].force[0].f_N[2], s[k - 3].truth.foot[0].f_W_N[2], 0.06);
     ++checked;
   }
-  std::printf("latency: configured 3 periods; q and foot force match the truth 3 SYNCs earlier (%d samples)\n", checked);
+  std::printf(
+      "latency: configured 3 periods; q and foot force match the truth 3 SYNCs earlier (%d samples)\n",
+      checked);
 }
 
 TEST(Sensors, DifferentiatedVelocityNoiseAndLag) {
@@ -367,8 +394,8 @@ TEST(Sensors, DifferentiatedVelocityNoiseAndLag) {
     if (k >= 5)
       for (int j = 0; j < cm::kNumLegJoints; ++j) e.add(a.joint.at(j).qd_radps - b.joint.at(j).qd_radps);
   }
-  std::printf("differentiated velocity noise: expected %.4f rad/s measured %.4f (%zu samples)\n", expect, e.sd(),
-              e.v.size());
+  std::printf("differentiated velocity noise: expected %.4f rad/s measured %.4f (%zu samples)\n", expect,
+              e.sd(), e.v.size());
   EXPECT_NEAR(e.sd(), expect, 0.1 * expect);
 
   // The realistic 16-bit encoder (2 pi/65536, noise 5e-5 rad, dithering the quantisation:
@@ -387,9 +414,11 @@ TEST(Sensors, DifferentiatedVelocityNoiseAndLag) {
       if (k >= 5)
         for (int j = 0; j < cm::kNumLegJoints; ++j) q.add(a.joint.at(j).qd_radps - b.joint.at(j).qd_radps);
     }
-    std::printf("16-bit encoder differentiated at 2 kHz, 100 Hz low-pass: velocity noise expected %.4f rad/s measured "
-                "%.4f (%zu samples)\n",
-                want, q.sd(), q.v.size());
+    std::printf(
+        "16-bit encoder differentiated at 2 kHz, 100 Hz low-pass: velocity noise expected %.4f rad/s "
+        "measured "
+        "%.4f (%zu samples)\n",
+        want, q.sd(), q.v.size());
     EXPECT_NEAR(q.sd(), want, 0.1 * want);
   }
 
@@ -411,7 +440,8 @@ TEST(Sensors, DifferentiatedVelocityNoiseAndLag) {
     den += qdd * qdd;
   }
   const double lag = num / den;
-  std::printf("differentiated velocity lag: expected %.3f ms measured %.3f ms\n", lag_expect * 1e3, lag * 1e3);
+  std::printf("differentiated velocity lag: expected %.3f ms measured %.3f ms\n", lag_expect * 1e3,
+              lag * 1e3);
   EXPECT_NEAR(lag, lag_expect, 0.1 * lag_expect);
 }
 
@@ -454,11 +484,13 @@ TEST(Servo, FirstOrderBandwidthFromTheStepResponse) {
     // 63 % rise time, interpolated between the frames (from the latch, SYNC 0 of the step).
     double t63 = -1;
     for (std::size_t k = 1; k < y.size(); ++k)
-      if (y[k] >= 63.2 && y[k - 1] < 63.2) t63 = (double(k - 1) + (63.2 - y[k - 1]) / (y[k] - y[k - 1])) * kPeriod;
+      if (y[k] >= 63.2 && y[k - 1] < 63.2)
+        t63 = (double(k - 1) + (63.2 - y[k - 1]) / (y[k] - y[k - 1])) * kPeriod;
     t63 -= 0.5e-3;  // frame k: the torque of the step that ended 0.5 ms before SYNC k
-    std::printf("servo order 1: configured %.1f Hz (tau %.2f ms); fitted tau %.2f ms = %.2f Hz; 63 %% rise time "
-                "%.2f ms after the latch = %.2f Hz\n",
-                bw, 1e3 / (2 * M_PI * bw), tau * 1e3, 1.0 / (2 * M_PI * tau), t63 * 1e3, 1.0 / (2 * M_PI * t63));
+    std::printf(
+        "servo order 1: configured %.1f Hz (tau %.2f ms); fitted tau %.2f ms = %.2f Hz; 63 %% rise time "
+        "%.2f ms after the latch = %.2f Hz\n",
+        bw, 1e3 / (2 * M_PI * bw), tau * 1e3, 1.0 / (2 * M_PI * tau), t63 * 1e3, 1.0 / (2 * M_PI * t63));
     EXPECT_NEAR(1.0 / (2 * M_PI * tau), bw, 0.03 * bw);
     EXPECT_NEAR(t63, 1.0 / (2 * M_PI * bw), 0.1 / (2 * M_PI * bw));
     EXPECT_NEAR(y.back(), 100.0, 0.05);
@@ -472,9 +504,10 @@ TEST(Servo, ActuatorLagIsAFirstOrderServo) {
   NodeOptions servo;
   servo.actuators.servo_order = 1;
   servo.actuators.bandwidth_hz = 1.0 / (2.0 * M_PI * 0.010);
-  const double a = fit_tau(step_response(lag, 100.0, 60), 100.0), b = fit_tau(step_response(servo, 100.0, 60), 100.0);
-  std::printf("actuator_lag_s 10 ms: fitted tau %.3f ms; servo order 1 at %.2f Hz: fitted tau %.3f ms\n", a * 1e3,
-              servo.actuators.bandwidth_hz, b * 1e3);
+  const double a = fit_tau(step_response(lag, 100.0, 60), 100.0),
+               b = fit_tau(step_response(servo, 100.0, 60), 100.0);
+  std::printf("actuator_lag_s 10 ms: fitted tau %.3f ms; servo order 1 at %.2f Hz: fitted tau %.3f ms\n",
+              a * 1e3, servo.actuators.bandwidth_hz, b * 1e3);
   EXPECT_NEAR(a, 0.010, 3e-4);
   EXPECT_NEAR(b, 0.010, 3e-4);
 }
@@ -488,12 +521,14 @@ TEST(Servo, SecondOrderOvershootAndPeakTime) {
   const double peak = *std::max_element(y.begin(), y.end());
   const std::size_t kp = std::max_element(y.begin(), y.end()) - y.begin();
   const double wn = 2 * M_PI * 10.0, z = 0.5;
-  const double os = 100.0 * std::exp(-z * M_PI / std::sqrt(1 - z * z)), tp = M_PI / (wn * std::sqrt(1 - z * z));
+  const double os = 100.0 * std::exp(-z * M_PI / std::sqrt(1 - z * z)),
+               tp = M_PI / (wn * std::sqrt(1 - z * z));
   // Frame k reports the torque of the step that ended 0.5 ms before SYNC k (k periods after the latch).
   const double t_peak = double(kp) * kPeriod - 0.5e-3;
-  std::printf("servo order 2 (10 Hz, damping 0.5): overshoot expected %.2f %% measured %.2f %%; peak time expected "
-              "%.1f ms measured %.1f ms (2.5 ms frames)\n",
-              os, peak - 100.0, tp * 1e3, t_peak * 1e3);
+  std::printf(
+      "servo order 2 (10 Hz, damping 0.5): overshoot expected %.2f %% measured %.2f %%; peak time expected "
+      "%.1f ms measured %.1f ms (2.5 ms frames)\n",
+      os, peak - 100.0, tp * 1e3, t_peak * 1e3);
   EXPECT_NEAR(peak - 100.0, os, 0.6);
   EXPECT_NEAR(t_peak, tp, 0.5 * kPeriod + 1e-4);
   EXPECT_NEAR(y.back(), 100.0, 0.3);
@@ -564,12 +599,14 @@ TEST(Sensors, RealisticProfileSigmasFromTheFrames) {
     for (std::size_t k = 10; k < y.size(); ++k) torque.add(y[k]);
   }
   const double g_sigma = 0.005 * 20.0, a_sigma = 25e-6 * 9.80665 * 20.0;
-  std::printf("realistic: gyro sigma configured %.4f deg/s measured %.4f; accel sigma configured %.5f m/s2 measured "
-              "%.5f; tilt noise configured 0.100 deg measured %.4f; foot force sigma configured 2.000 N measured %.3f; "
-              "moment sigma configured 0.200 N m measured %.4f; torque noise configured 1.000 N m measured %.3f "
-              "(%d samples each, torque %zu)\n",
-              g_sigma, gyro.sd() / kDegRad, a_sigma, accel.sd(), tilt.sd(), force.sd(), moment.sd(), torque.sd(), kN,
-              torque.v.size());
+  std::printf(
+      "realistic: gyro sigma configured %.4f deg/s measured %.4f; accel sigma configured %.5f m/s2 measured "
+      "%.5f; tilt noise configured 0.100 deg measured %.4f; foot force sigma configured 2.000 N measured "
+      "%.3f; "
+      "moment sigma configured 0.200 N m measured %.4f; torque noise configured 1.000 N m measured %.3f "
+      "(%d samples each, torque %zu)\n",
+      g_sigma, gyro.sd() / kDegRad, a_sigma, accel.sd(), tilt.sd(), force.sd(), moment.sd(), torque.sd(), kN,
+      torque.v.size());
   EXPECT_NEAR(gyro.sd() / kDegRad, g_sigma, 0.1 * g_sigma);
   EXPECT_NEAR(accel.sd(), a_sigma, 0.1 * a_sigma);
   EXPECT_NEAR(tilt.sd(), 0.1, 0.01);
@@ -589,11 +626,12 @@ TEST(CanLayer, CrcErrorsDelayByRetransmissionsAndLoseAfterTheLimit) {
   InProcessHub hub("c", 65536, false);
   auto a = hub.attach("a"), b = hub.attach("b");
   double now = 0.0;
-  FaultyBus fb(*a, [&] { return now; }, 42);
-  fb.setCanLayer(CanLayer{2, 150e-6});
+  FaultyBus fb(
+      *a, [&] { return now; }, 42);
+  fb.set_can_layer(CanLayer{2, 150e-6});
   BusFaults f;
   f.corrupt_rate = 0.5;
-  fb.setFaults(f);
+  fb.set_faults(f);
   const int n = 8000;
   std::array<int, 4> at{};  // delivered after 0, 1, 2 retries; [3] lost
   std::array<CanFrame, 64> buf;
@@ -616,10 +654,12 @@ TEST(CanLayer, CrcErrorsDelayByRetransmissionsAndLoseAfterTheLimit) {
     ++at[got < 0 ? 3 : got];
   }
   const BusCounters c = fb.counters();
-  std::printf("CRC errors p = 0.5, retry limit 2, %d frames: delivered at once %.4f (0.5), after 1 retry %.4f (0.25), "
-              "after 2 %.4f (0.125), lost %.4f (p^3 = 0.125); error frames %llu\n",
-              n, at[0] / double(n), at[1] / double(n), at[2] / double(n), at[3] / double(n),
-              static_cast<unsigned long long>(c.error_frames));
+  std::printf(
+      "CRC errors p = 0.5, retry limit 2, %d frames: delivered at once %.4f (0.5), after 1 retry %.4f "
+      "(0.25), "
+      "after 2 %.4f (0.125), lost %.4f (p^3 = 0.125); error frames %llu\n",
+      n, at[0] / double(n), at[1] / double(n), at[2] / double(n), at[3] / double(n),
+      static_cast<unsigned long long>(c.error_frames));
   EXPECT_NEAR(at[0] / double(n), 0.5, 0.05);
   EXPECT_NEAR(at[1] / double(n), 0.25, 0.025);
   EXPECT_NEAR(at[2] / double(n), 0.125, 0.0125);
@@ -633,10 +673,11 @@ TEST(CanLayer, UndetectedCorruptionAtItsOwnRate) {
   InProcessHub hub("u", 65536, false);
   auto a = hub.attach("a"), b = hub.attach("b");
   double now = 0.0;
-  FaultyBus fb(*b, [&] { return now; }, 7);
+  FaultyBus fb(
+      *b, [&] { return now; }, 7);
   BusFaults f;
   f.undetected_rate = 0.05;
-  fb.setFaults(f);
+  fb.set_faults(f);
   const int n = 20000;
   int bad = 0, got = 0;
   std::array<CanFrame, 64> buf;
@@ -654,7 +695,8 @@ TEST(CanLayer, UndetectedCorruptionAtItsOwnRate) {
       EXPECT_LE(ones, 1);
     }
   }
-  std::printf("undetected corruption: configured 0.0500, measured %.4f (%d frames, all delivered)\n", bad / double(n), n);
+  std::printf("undetected corruption: configured 0.0500, measured %.4f (%d frames, all delivered)\n",
+              bad / double(n), n);
   EXPECT_EQ(got, n);
   EXPECT_NEAR(bad / double(n), 0.05, 0.005);
   EXPECT_EQ(fb.counters().rx_corrupted, static_cast<std::uint64_t>(bad));

@@ -31,10 +31,10 @@ TEST(Session, StandsThroughCanWithPd) {
   std::string js;
   SessionOptions o;
   o.log_path = ::testing::TempDir() + "/simhost_stand.bin";
-  const Summary s = runLockstepInProcess(standing(3.0), o, {}, drivers::default_bus_map(), &js);
+  const Summary s = run_lockstep_in_process(standing(3.0), o, {}, drivers::default_bus_map(), &js);
   EXPECT_FALSE(s.fell) << js;
   EXPECT_NEAR(s.duration_s, 3.0, 1e-9);
-  EXPECT_GT(s.hold_s, 0.0);   // configure + enable handshake on the hoist
+  EXPECT_GT(s.hold_s, 0.0);  // configure + enable handshake on the hoist
   EXPECT_LT(s.hold_s, 0.5);
   EXPECT_EQ(s.step_count, 0);
   EXPECT_LT(std::abs(s.distance_m), 0.05);
@@ -44,12 +44,12 @@ TEST(Session, StandsThroughCanWithPd) {
 
 TEST(Session, NoTorqueFalls) {
   Scenario sc = standing(3.0);
-  sc.commands.clear();             // never started: hoist releases after hold_max_s
+  sc.commands.clear();  // never started: hoist releases after hold_max_s
   sc.initial.hold_max_s = 0.1;
-  const Summary s = runLockstepInProcess(sc, {});
+  const Summary s = run_lockstep_in_process(sc, {});
   EXPECT_TRUE(s.fell);
   EXPECT_GT(s.fall_time_s, 0.1);
-  EXPECT_LT(s.duration_s, 3.0);    // stopped stop_after_fall_s after the fall
+  EXPECT_LT(s.duration_s, 3.0);  // stopped stop_after_fall_s after the fall
 }
 
 TEST(Session, LogIsBitwiseDeterministic) {
@@ -58,10 +58,10 @@ TEST(Session, LogIsBitwiseDeterministic) {
   sc.faults.push_back(FaultSpec{FaultSpec::Kind::kBus, 0.5, 0.2, {}, -1, BusFaults{0.05, 0.01, 0.0, false}});
   SessionOptions o;
   o.log_path = ::testing::TempDir() + "/simhost_det_a.bin";
-  runLockstepInProcess(sc, o);
+  run_lockstep_in_process(sc, o);
   const std::string a = slurp(o.log_path);
   o.log_path = ::testing::TempDir() + "/simhost_det_b.bin";
-  runLockstepInProcess(sc, o);
+  run_lockstep_in_process(sc, o);
   const std::string b = slurp(o.log_path);
   ASSERT_GT(a.size(), 100000u);
   EXPECT_TRUE(a == b);
@@ -71,7 +71,7 @@ TEST(Session, LogIsBitwiseDeterministic) {
 TEST(Session, PushIsAppliedAndReported) {
   Scenario sc = standing(1.5);
   sc.pushes.push_back(PushSpec{false, 0.5, GaitEvent::kLeftLiftoff, 1, 0.0, 0.1, {0.0, 100.0, 0.0}});
-  const Summary s = runLockstepInProcess(sc, {});
+  const Summary s = run_lockstep_in_process(sc, {});
   ASSERT_EQ(s.pushes.size(), 1u);
   EXPECT_NEAR(s.pushes[0].t_start_s, 0.5, 1e-9);
   EXPECT_FALSE(s.fell);
@@ -86,7 +86,7 @@ TEST(Session, SilentNodeMakesItsDriveTimeOutAndMasterFault) {
   nf.duration_s = 1.0;
   sc.faults.push_back(FaultSpec{FaultSpec::Kind::kNode, 0.5, 1.0, nf, 0, {}});
   std::string js;
-  const Summary s = runLockstepInProcess(sc, {}, {}, drivers::default_bus_map(), &js);
+  const Summary s = run_lockstep_in_process(sc, {}, {}, drivers::default_bus_map(), &js);
   // The silent drive cannot send its EMCY; the other drives go to damping when the
   // master faults (their EMCYs are not sent: the master commands damping, not a timeout).
   EXPECT_NEAR(s.duration_s, 1.0, 1e-9) << js;
@@ -99,12 +99,13 @@ TEST(Session, PushAtAGaitPhase) {
   sc.stop_after_fall_s = 10.0;
   sc.pushes.push_back(PushSpec{true, 0.0, GaitEvent::kLeftLiftoff, 1, 0.1, 0.05, {20.0, 0.0, 0.0}});
   const Controller lift = [](const firmware::Measurements& ns, double t_s) {
-    auto tau = standPd(ns);
+    auto tau = stand_pd(ns);
     if (t_s > 0.5) tau[stride::core::model::kActLeftKnee] = -150.0;  // flex hard: foot leaves the ground
-    if (t_s > 0.5) tau[stride::core::model::kActLeftFootPitch] = tau[stride::core::model::kActLeftFootRoll] = 0.0;
+    if (t_s > 0.5)
+      tau[stride::core::model::kActLeftFootPitch] = tau[stride::core::model::kActLeftFootRoll] = 0.0;
     return tau;
   };
-  const Summary s = runLockstepInProcess(sc, {}, lift);
+  const Summary s = run_lockstep_in_process(sc, {}, lift);
   ASSERT_EQ(s.pushes.size(), 1u);
   EXPECT_GT(s.pushes[0].t_start_s, 0.6);
   EXPECT_LT(s.pushes[0].t_start_s, 0.9);
@@ -115,7 +116,7 @@ TEST(Session, ActuatorLagDelaysTheTorque) {
   // With a 20 ms lag the drives still stand the robot (the PD is slow enough).
   Scenario sc = standing(1.0);
   sc.actuator_lag_s = 0.02;
-  const Summary s = runLockstepInProcess(sc, {});
+  const Summary s = run_lockstep_in_process(sc, {});
   EXPECT_FALSE(s.fell);
 }
 

@@ -14,7 +14,7 @@ namespace stride::simhost {
 
 inline std::vector<double> golden_run(World& w) {
   namespace cm = stride::core::model;
-  const auto q_ref = World::standingQ(0.3);
+  const auto q_ref = World::standing_q(0.3);
   std::vector<double> rec;
   for (int k = 0; k < 600; ++k) {  // 1.5 s
     const GroundTruth& g = w.truth();
@@ -31,8 +31,8 @@ inline std::vector<double> golden_run(World& w) {
     tau[cm::kActLeftFootPitch] = tau[cm::kActRightFootPitch] = 0.5 * ty;
     tau[cm::kActLeftFootRoll] = 20.0 * std::sin(0.03 * k);
     tau[cm::kActRightFootRoll] = -20.0 * std::sin(0.03 * k);
-    w.setActuatorTorques(tau);
-    w.setPushForce({k > 100 && k < 140 ? 120.0 : 0.0, k > 300 && k < 320 ? 1500.0 : 0.0, 0.0});
+    w.set_actuator_torques(tau);
+    w.set_push_force({k > 100 && k < 140 ? 120.0 : 0.0, k > 300 && k < 320 ? 1500.0 : 0.0, 0.0});
     w.advance(stride::tables::kControlPeriod_s);
     const GroundTruth& h = w.truth();
     rec.insert(rec.end(), h.q.begin(), h.q.end());

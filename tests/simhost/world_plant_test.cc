@@ -43,9 +43,9 @@ WorldConfig rigid_config() {
 }
 
 void stand(World& w, int periods, double knee_rad = 0.3) {
-  const auto q_ref = World::standingQ(knee_rad);
+  const auto q_ref = World::standing_q(knee_rad);
   for (int k = 0; k < periods; ++k) {
-    w.setActuatorTorques(stand_pd(w.truth(), q_ref));
+    w.set_actuator_torques(stand_pd(w.truth(), q_ref));
     w.advance(kPeriod);
   }
 }
@@ -121,7 +121,7 @@ TEST(WorldPlant, SameSeedSameTrajectoryOtherSeedOther) {
     WorldConfig c;
     apply_plant_to_world(p, seed, &c);
     World w(c);
-    w.resetStanding(0.3);
+    w.reset_standing(0.3);
     stand(w, 200);
     return w.truth();
   };
@@ -153,7 +153,7 @@ TEST(WorldPlant, RigidFootTipsOnceCopPassesSoleEdge) {
   for (double frac : {0.6, 1.5}) {
     World w(rigid_config());
     stand(w, 400);
-    const auto q_ref = World::standingQ(0.3);
+    const auto q_ref = World::standing_q(0.3);
     const double fz = w.truth().foot[0].f_W_N[2];
     ASSERT_GT(fz, 300.0);
     const double tau_y = frac * fz * stride::tables::kFootHalfLength_m;
@@ -162,7 +162,7 @@ TEST(WorldPlant, RigidFootTipsOnceCopPassesSoleEdge) {
     for (int k = 0; k < 20; ++k) {  // 50 ms
       auto tau = stand_pd(w.truth(), q_ref);
       tau[cm::kActLeftFootPitch] = tau_y;
-      w.setActuatorTorques(tau);
+      w.set_actuator_torques(tau);
       w.advance(kPeriod);
       const FootTruth& f = w.truth().foot[0];
       min_corners = std::min(min_corners, f.corners_in_contact);
@@ -173,7 +173,8 @@ TEST(WorldPlant, RigidFootTipsOnceCopPassesSoleEdge) {
       }
     }
     const FootTruth& f = w.truth().foot[0];
-    const double tilt = std::acos(f.sole_z_W[0] * f.n_W[0] + f.sole_z_W[1] * f.n_W[1] + f.sole_z_W[2] * f.n_W[2]);
+    const double tilt =
+        std::acos(f.sole_z_W[0] * f.n_W[0] + f.sole_z_W[1] * f.n_W[1] + f.sole_z_W[2] * f.n_W[2]);
     if (frac > 1.0) {
       EXPECT_EQ(min_corners, 2);  // on the heel edge
       EXPECT_NEAR(cop_dx, -stride::tables::kFootHalfLength_m, 0.01);
@@ -189,13 +190,13 @@ TEST(WorldPlant, RigidFootTipsOnceCopPassesSoleEdge) {
 // its positive sense, and the reported angle is the joint's.
 TEST(WorldPlant, AnkleDrivesActuateTheAnkleJoint) {
   World w(rigid_config());
-  auto q = World::standingQ(0.3);
+  auto q = World::standing_q(0.3);
   q[cm::kQTorsoPos + 2] = 5.0;
   w.reset(q, {});
   std::array<double, 12> tau{};
   tau[cm::kActLeftFootRoll] = 0.5;
   tau[cm::kActRightFootPitch] = -0.5;
-  w.setActuatorTorques(tau);
+  w.set_actuator_torques(tau);
   w.advance(0.05);
   const GroundTruth& g = w.truth();
   EXPECT_FALSE(g.foot[0].in_contact);
@@ -211,11 +212,11 @@ TEST(WorldPlant, RigidFeetSlipInsideTheFrictionCone) {
   for (double f_push : {50.0, 2000.0}) {
     World w(rigid_config());
     stand(w, 200);
-    const auto q_ref = World::standingQ(0.3);
+    const auto q_ref = World::standing_q(0.3);
     bool slipped = false;
     for (int k = 0; k < 80; ++k) {
-      w.setPushForce({0.0, f_push, 0.0});
-      w.setActuatorTorques(stand_pd(w.truth(), q_ref));
+      w.set_push_force({0.0, f_push, 0.0});
+      w.set_actuator_torques(stand_pd(w.truth(), q_ref));
       w.advance(kPeriod);
       for (const FootTruth& f : w.truth().foot) {
         EXPECT_LE(std::hypot(f.f_W_N[0], f.f_W_N[1]), stride::tables::kFriction * f.f_W_N[2] + 1e-9);
@@ -229,13 +230,13 @@ TEST(WorldPlant, RigidFeetSlipInsideTheFrictionCone) {
 // A free foot driven against its ankle's mechanical range stops there.
 TEST(WorldPlant, AnkleStopsHoldAFreeFoot) {
   World w(rigid_config());
-  auto q = World::standingQ(0.3);
+  auto q = World::standing_q(0.3);
   q[cm::kQTorsoPos + 2] = 5.0;
   w.reset(q, {});
   std::array<double, 12> tau{};
   tau[cm::kActLeftFootPitch] = 5.0;
   tau[cm::kActLeftFootRoll] = -5.0;
-  w.setActuatorTorques(tau);
+  w.set_actuator_torques(tau);
   w.advance(0.4);
   const GroundTruth& g = w.truth();
   EXPECT_NEAR(g.ankle_q_rad[0][1], kAnklePitchStop_rad, 0.02);
@@ -254,7 +255,7 @@ TEST(WorldPlant, SlopeContactNormal) {
     WorldConfig c;
     apply_plant_to_world(p, 1, &c);
     World w(c);
-    w.resetStanding(0.3);
+    w.reset_standing(0.3);
     w.advance(0.01);
     const double tp = std::tan(8.0 * M_PI / 180), tr = std::tan(-4.0 * M_PI / 180);
     const double norm = std::sqrt(1 + tp * tp + tr * tr);
@@ -270,12 +271,12 @@ TEST(WorldPlant, SlopeContactNormal) {
 
 TEST(WorldPlant, BoxUnderFootRaisesContact) {
   const World probe;
-  const auto p_left = probe.standingQ(0.3);  // feet at x = 0, y = +/-0.10
+  const auto p_left = probe.standing_q(0.3);  // feet at x = 0, y = +/-0.10
   (void)p_left;
   WorldConfig c;
   c.ground.boxes.push_back({{0.0, 0.10}, {0.30, 0.15}, 0.03});  // under the left foot only
   World w(c);
-  auto q = World::standingQ(0.3);
+  auto q = World::standing_q(0.3);
   q[cm::kQTorsoPos + 2] += 0.02;  // feet 2 cm above the floor, 1 cm into the box
   w.reset(q, {});
   const GroundTruth& g = w.truth();
@@ -290,7 +291,7 @@ TEST(WorldPlant, BoxUnderFootRaisesContact) {
 // A point that enters a box from its side leaves by the nearest face: the side.
 TEST(WorldPlant, BoxSideFacePushesSideways) {
   WorldConfig c;
-  const auto q = World::standingQ(0.3);
+  const auto q = World::standing_q(0.3);
   World w0;
   const double xf = w0.truth().foot[0].p_W_m[0];
   c.ground.boxes.push_back({{xf + 0.25 - 0.005, 0.0}, {0.5, 1.0}, 0.10});  // -x face 5 mm behind the feet
@@ -327,8 +328,8 @@ TEST(WorldPlant, RoughGroundBoundedSeededAndInItsPatch) {
       h_sq += h * h;
       ++n;
     }
-  EXPECT_GT(h_max, 0.008);                     // uses its amplitude
-  EXPECT_GT(std::sqrt(h_sq / n), 0.002);        // not mostly flat
+  EXPECT_GT(h_max, 0.008);                // uses its amplitude
+  EXPECT_GT(std::sqrt(h_sq / n), 0.002);  // not mostly flat
   EXPECT_GT(differ, n * 9 / 10);
   EXPECT_EQ(wa.ground_height_m(0.3, 0.2), 0.0);  // before the patch
   EXPECT_EQ(wa.ground_height_m(3.2, 0.2), 0.0);  // after it
@@ -345,7 +346,7 @@ double drop_restitution(ContactLaw law, double e, bool* left_ground, FootModel f
   if (law == ContactLaw::kBouncy) c.contact.k_normal_Npm = 1.0e6;
   c.feet.model = feet;
   World w(c);
-  auto q = World::standingQ(0.0);
+  auto q = World::standing_q(0.0);
   q[cm::kQTorsoPos + 2] += 0.03;
   w.reset(q, {});
   double v_in = 0.0, v_out = 0.0;
@@ -359,7 +360,7 @@ double drop_restitution(ContactLaw law, double e, bool* left_ground, FootModel f
       const int u = cm::u_of_actuator(a);
       tau[a] = 3000.0 * (q[u + 1] - g.q[u + 1]) - 60.0 * g.u[u];
     }
-    w.setActuatorTorques(tau);
+    w.set_actuator_torques(tau);
     const bool before = g.foot[0].in_contact || g.foot[1].in_contact;
     const double vz = g.u[cm::kUTorsoLinVel + 2];
     w.step(1);
@@ -404,12 +405,12 @@ GroundTruth free_fall(const JointPassiveConfig& j, double knee_tau_Nm, double t_
   WorldConfig c;
   c.joints = j;
   World w(c);
-  auto q = World::standingQ(0.3);
+  auto q = World::standing_q(0.3);
   q[cm::kQTorsoPos + 2] = 5.0;
   w.reset(q, {});
   std::array<double, 12> tau{};
   tau[cm::kActLeftKnee] = knee_tau_Nm;
-  w.setActuatorTorques(tau);
+  w.set_actuator_torques(tau);
   w.advance(t_s);
   return w.truth();
 }
@@ -419,11 +420,12 @@ TEST(WorldPlant, CoulombFrictionHoldsASmallTorqueViscousLimitsSpeed) {
   JointPassiveConfig none, coulomb, viscous;
   coulomb.coulomb_Nm = 2.0;
   viscous.viscous_Nms_per_rad = 5.0;
-  const GroundTruth a = free_fall(none, 1.0, 0.3), b = free_fall(coulomb, 1.0, 0.3), c = free_fall(viscous, 1.0, 0.5);
-  EXPECT_GT(a.u[u], 0.5);                       // free: accelerates
-  EXPECT_LT(std::fabs(b.u[u]), 0.05);           // held by 2 N m (smoothed: creeps at < 0.05 rad/s)
+  const GroundTruth a = free_fall(none, 1.0, 0.3), b = free_fall(coulomb, 1.0, 0.3),
+                    c = free_fall(viscous, 1.0, 0.5);
+  EXPECT_GT(a.u[u], 0.5);              // free: accelerates
+  EXPECT_LT(std::fabs(b.u[u]), 0.05);  // held by 2 N m (smoothed: creeps at < 0.05 rad/s)
   EXPECT_NEAR(b.tau_passive_Nm[cm::kActLeftKnee], -1.0, 0.05);
-  EXPECT_NEAR(c.u[u], 1.0 / 5.0, 0.03);         // terminal speed tau / b
+  EXPECT_NEAR(c.u[u], 1.0 / 5.0, 0.03);  // terminal speed tau / b
 }
 
 TEST(WorldPlant, HardStopStopsAJointDrivenIntoIt) {

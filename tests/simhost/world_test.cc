@@ -16,7 +16,7 @@ namespace cm = stride::core::model;
 
 // A joint-space PD about the standing pose plus gravity-ish feedforward, computed
 // from ground truth (no CAN): enough to stand.
-std::array<double, 12> standPd(const GroundTruth& g, const std::array<double, 15>& q_ref) {
+std::array<double, 12> stand_pd(const GroundTruth& g, const std::array<double, 15>& q_ref) {
   std::array<double, 12> tau{};
   for (int a = 0; a < 8; ++a) {
     const int u = cm::u_of_actuator(a);
@@ -36,9 +36,9 @@ std::array<double, 12> standPd(const GroundTruth& g, const std::array<double, 15
 
 TEST(World, StandsOnGroundWithStaticDeflection) {
   World w;
-  const auto q_ref = World::standingQ(0.3);
+  const auto q_ref = World::standing_q(0.3);
   for (int k = 0; k < 400; ++k) {  // 1 s at 400 Hz
-    w.setActuatorTorques(standPd(w.truth(), q_ref));
+    w.set_actuator_torques(stand_pd(w.truth(), q_ref));
     w.advance(stride::tables::kControlPeriod_s);
   }
   const GroundTruth& g = w.truth();
@@ -69,17 +69,17 @@ TEST(World, FootTorquesClampedAndOnlyInContact) {
   std::array<double, 12> tau{};
   tau[cm::kActLeftFootRoll] = 1000.0;
   tau[cm::kActLeftFootPitch] = -1000.0;
-  w.setActuatorTorques(tau);
+  w.set_actuator_torques(tau);
   const GroundTruth& g = w.truth();
   const double fz = g.foot[0].f_W_N[2];
   ASSERT_GT(fz, 100.0);
   EXPECT_NEAR(g.tau_applied[cm::kActLeftFootRoll], stride::tables::kFootHalfWidth_m * fz, 1e-9);
   EXPECT_NEAR(g.tau_applied[cm::kActLeftFootPitch], -stride::tables::kFootHalfLength_m * fz, 1e-9);
   // Lift the robot: no contact, no foot torque.
-  auto q = World::standingQ(0.3);
+  auto q = World::standing_q(0.3);
   q[cm::kQTorsoPos + 2] += 0.1;
   w.reset(q, {});
-  w.setActuatorTorques(tau);
+  w.set_actuator_torques(tau);
   EXPECT_FALSE(w.truth().foot[0].in_contact);
   EXPECT_EQ(w.truth().tau_applied[cm::kActLeftFootRoll], 0.0);
 }
@@ -88,11 +88,11 @@ TEST(World, FrictionConeHoldsAndSlipResetsRestPoint) {
   // A sideways push well below mu m g: feet stick; far above: they slip.
   for (double f_push : {50.0, 2000.0}) {
     World w;
-    const auto q_ref = World::standingQ(0.3);
+    const auto q_ref = World::standing_q(0.3);
     bool slipped = false;
     for (int k = 0; k < 80; ++k) {
-      w.setPushForce({0.0, f_push, 0.0});
-      w.setActuatorTorques(standPd(w.truth(), q_ref));
+      w.set_push_force({0.0, f_push, 0.0});
+      w.set_actuator_torques(stand_pd(w.truth(), q_ref));
       w.advance(stride::tables::kControlPeriod_s);
       for (const auto& f : w.truth().foot) {
         const double ft = std::hypot(f.f_W_N[0], f.f_W_N[1]);
@@ -107,10 +107,10 @@ TEST(World, FrictionConeHoldsAndSlipResetsRestPoint) {
 TEST(World, BitwiseDeterministic) {
   auto run = []() {
     World w;
-    const auto q_ref = World::standingQ(0.3);
+    const auto q_ref = World::standing_q(0.3);
     for (int k = 0; k < 200; ++k) {
-      w.setPushForce({k > 40 && k < 80 ? 150.0 : 0.0, 0.0, 0.0});
-      w.setActuatorTorques(standPd(w.truth(), q_ref));
+      w.set_push_force({k > 40 && k < 80 ? 150.0 : 0.0, 0.0, 0.0});
+      w.set_actuator_torques(stand_pd(w.truth(), q_ref));
       w.advance(stride::tables::kControlPeriod_s);
     }
     return w.truth();
@@ -123,11 +123,11 @@ TEST(World, BitwiseDeterministic) {
 
 TEST(World, PushMovesComInItsDirection) {
   World w;
-  const auto q_ref = World::standingQ(0.3);
+  const auto q_ref = World::standing_q(0.3);
   const double y0 = w.truth().p_W_com_m[1];
   for (int k = 0; k < 40; ++k) {  // 0.1 s of 200 N to the left: 20 N s
-    w.setPushForce({0.0, 200.0, 0.0});
-    w.setActuatorTorques(standPd(w.truth(), q_ref));
+    w.set_push_force({0.0, 200.0, 0.0});
+    w.set_actuator_torques(stand_pd(w.truth(), q_ref));
     w.advance(stride::tables::kControlPeriod_s);
   }
   EXPECT_GT(w.truth().v_W_com_mps[1], 0.05);

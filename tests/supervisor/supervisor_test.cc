@@ -29,7 +29,8 @@ sv::SupervisorLimits limits() {
 sv::SupervisorInputs healthy() {
   sv::SupervisorInputs in;
   in.now_ns = 1000 * kMs;
-  for (int n = 0; n < 15; ++n) in.nodes[n] = sv::NodeHealth{in.now_ns - 2'500'000, true, false, in.now_ns - 100'000'000, true};
+  for (int n = 0; n < 15; ++n)
+    in.nodes[n] = sv::NodeHealth{in.now_ns - 2'500'000, true, false, in.now_ns - 100'000'000, true};
   for (int j = 0; j < sv::kNumJoints; ++j) {
     in.q_rad[j] = 0.1 * (j % 3);
     in.qd_radps[j] = 0.01;
@@ -307,7 +308,7 @@ TEST(ControlledStop, SafeStopStaysForWhatMakesStandingImpossible) {
   for (int n = 0; n < l.num_nodes; ++n) l.node_stop_deadline_ns[n] = 100 * kMs;
   auto in = healthy();
   in.nodes[12].last_rx_ns = in.now_ns - 40 * kMs;  // a controlled stop is due...
-  in.estop = true;                                  // ...but the e-stop trips
+  in.estop = true;                                 // ...but the e-stop trips
   sv::Supervisor s(l);
   EXPECT_EQ(s.update(in, 1).reason, Reason::kEStop);
   EXPECT_FALSE(s.stop_requested());
@@ -405,7 +406,8 @@ TEST(SamplePlausibility, JointJumpBeyondItsVelocityLimit) {
   EXPECT_FALSE(sv::joint_sample_plausible(l, 0, prev, {0.3 + 1.1 * step_max, 1.0, 10.0}, dt));
   // Two periods since the last accepted sample allow twice the motion.
   EXPECT_TRUE(sv::joint_sample_plausible(l, 0, prev, {0.3 + 1.1 * step_max, 1.0, 10.0}, 2 * dt));
-  // Velocity or torque beyond the limits are the supervisor's (a trip), not a rejection; non-finite is rejected.
+  // Velocity or torque beyond the limits are the supervisor's (a trip), not a rejection; non-finite is
+  // rejected.
   EXPECT_TRUE(sv::joint_sample_plausible(l, 0, prev, {0.3, l.joints[0].qd_max_radps * 1.01, 0.0}, dt));
   EXPECT_FALSE(sv::joint_sample_plausible(l, 0, prev, {std::nan(""), 0.0, 0.0}, dt));
   EXPECT_FALSE(sv::joint_sample_plausible(l, sv::kNumJoints, prev, prev, dt));
@@ -440,7 +442,11 @@ TEST(SamplePlausibility, ImuRanges) {
   EXPECT_TRUE(sv::imu_sample_plausible(l, {0.1, 0.2, 0.3}, {0.0, 0.0, 9.81}));
   EXPECT_FALSE(sv::imu_sample_plausible(l, {l.gyro_max_radps * 1.01, 0.0, 0.0}, {0.0, 0.0, 9.81}));
   EXPECT_FALSE(sv::imu_sample_plausible(l, {0.0, 0.0, 0.0}, {0.0, 0.0, l.acc_max_mps2 * 1.01}));
-  EXPECT_FALSE(sv::validate([] { auto x = limits(); x.foot_force_step_max_N = 0.0; return x; }()) == stride::core::Status::kOk);
+  EXPECT_FALSE(sv::validate([] {
+                 auto x = limits();
+                 x.foot_force_step_max_N = 0.0;
+                 return x;
+               }()) == stride::core::Status::kOk);
 }
 
 }  // namespace

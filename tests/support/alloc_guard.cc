@@ -36,7 +36,8 @@ inline void note_free() noexcept {
 }  // namespace
 
 #ifdef STRIDE_ALLOC_GUARD_SANITIZER
-extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*,
+                                                                             std::size_t),
                                                          void (*free_hook)(const volatile void*));
 namespace {
 void san_malloc_hook(const volatile void*, std::size_t) { note_alloc(); }
@@ -100,8 +101,9 @@ void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return std::
 void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return std::malloc(n ? n : 1); }
 void* operator new(std::size_t n, std::align_val_t a) {
   void* p = nullptr;
-  if (posix_memalign(&p, static_cast<std::size_t>(a) < sizeof(void*) ? sizeof(void*) : static_cast<std::size_t>(a),
-                     n ? n : 1) != 0)
+  if (posix_memalign(
+          &p, static_cast<std::size_t>(a) < sizeof(void*) ? sizeof(void*) : static_cast<std::size_t>(a),
+          n ? n : 1) != 0)
     throw std::bad_alloc();
   return p;
 }

@@ -65,8 +65,8 @@ Err swing_error(SwingSpec::Axis axis, int n, bool residual, double w_td_vel = 0.
     for (double e = -0.15; e <= 0.1501; e += 0.05) {
       for (double v = -0.5; v <= 0.501; v += 0.25) {  // grid points: compare grid values
         const double e0 = axis == SwingSpec::Axis::kZ ? e + 0.1 : e;
-        const double ref =
-            lq::swing_cost_to_go(e0, v, k, s.num.dt_s, gamma, s.w_acc, s.w_pos, s.pos_ref_m, s.w_touchdown_vel);
+        const double ref = lq::swing_cost_to_go(e0, v, k, s.num.dt_s, gamma, s.w_acc, s.w_pos, s.pos_ref_m,
+                                                s.w_touchdown_vel);
         const double dp = value_at(t, {e0, v, k * s.num.dt_s});
         lo = std::min(lo, ref);
         hi = std::max(hi, ref);
@@ -154,9 +154,10 @@ void swing_case(SwingSpec::Axis axis, const char* label) {
   const Err coarse = swing_error(axis, 25, false);
   const Err fine = swing_error(axis, 49, false);
   const double rate = std::log2(coarse.abs / fine.abs);
-  std::printf("%s: residual-LQ DP max|dV| %.3g (%.4f%% of range); plain interpolation %.3g (%.1f%%) at h, "
-              "%.3g (%.1f%%) at h/2: rate %.2f\n",
-              label, exact.abs, 100 * exact.rel, coarse.abs, 100 * coarse.rel, fine.abs, 100 * fine.rel, rate);
+  std::printf(
+      "%s: residual-LQ DP max|dV| %.3g (%.4f%% of range); plain interpolation %.3g (%.1f%%) at h, "
+      "%.3g (%.1f%%) at h/2: rate %.2f\n",
+      label, exact.abs, 100 * exact.rel, coarse.abs, 100 * coarse.rel, fine.abs, 100 * fine.rel, rate);
   EXPECT_LT(exact.rel, 1e-3);
   EXPECT_GT(rate, 0.5) << "plain interpolation error must shrink with the grid step";
 }
@@ -283,8 +284,8 @@ TEST(GroundTruthRefinement, SagittalStanceWithoutTorqueBoundMatchesPeriodicRicca
   const Err coarse = stance_error(17, StanceSpec::Plane::kSagittal);
   const Err fine = stance_error(33, StanceSpec::Plane::kSagittal);
   const double rate = std::log2(coarse.abs / fine.abs);
-  std::printf("sagittal stance: max|dV| %.3g (%.2f%% of range) at h, %.3g (%.2f%%) at h/2: rate %.2f\n", coarse.abs,
-              100 * coarse.rel, fine.abs, 100 * fine.rel, rate);
+  std::printf("sagittal stance: max|dV| %.3g (%.2f%% of range) at h, %.3g (%.2f%%) at h/2: rate %.2f\n",
+              coarse.abs, 100 * coarse.rel, fine.abs, 100 * fine.rel, rate);
   // Plain multilinear interpolation of a quadratic value over a 0.02 s step: the
   // error is the h^2/dt interpolation bias (measured rates 1.3..1.8, see tables/README.md).
   EXPECT_LT(fine.abs, 0.5 * coarse.abs);
@@ -296,8 +297,8 @@ TEST(GroundTruthRefinement, CoronalStanceWithoutTorqueBoundMatchesPeriodicRiccat
   const Err coarse = stance_error(17, StanceSpec::Plane::kCoronal);
   const Err fine = stance_error(33, StanceSpec::Plane::kCoronal);
   const double rate = std::log2(coarse.abs / fine.abs);
-  std::printf("coronal stance: max|dV| %.3g (%.2f%% of range) at h, %.3g (%.2f%%) at h/2: rate %.2f\n", coarse.abs,
-              100 * coarse.rel, fine.abs, 100 * fine.rel, rate);
+  std::printf("coronal stance: max|dV| %.3g (%.2f%% of range) at h, %.3g (%.2f%%) at h/2: rate %.2f\n",
+              coarse.abs, 100 * coarse.rel, fine.abs, 100 * fine.rel, rate);
   // Plain multilinear interpolation of a quadratic value over a 0.02 s step: the
   // error is the h^2/dt interpolation bias (measured rates 1.3..1.8, see tables/README.md).
   EXPECT_LT(fine.abs, 0.5 * coarse.abs);

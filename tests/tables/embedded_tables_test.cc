@@ -40,7 +40,8 @@ TEST(EmbeddedTables, AllPresentValidAndWithinBudget) {
     EXPECT_EQ(reinterpret_cast<std::uintptr_t>(b.data) % 16u, 0u) << b.name;
     total += b.size;
   }
-  std::printf("embedded tables: %zu blobs, %.2f MiB\n", stride::tables::embedded_blobs().size(), total / 1048576.0);
+  std::printf("embedded tables: %zu blobs, %.2f MiB\n", stride::tables::embedded_blobs().size(),
+              total / 1048576.0);
   EXPECT_LE(total, 64ull << 20);
   const char* vdes[] = {"0.00", "0.25", "0.50", "0.56", "0.63", "0.80", "1.00", "1.10"};
   for (const char* v : vdes) {
@@ -108,7 +109,8 @@ Walk walk(double v_des, double duration_s, double v_start = -1.0, double t_switc
       double best = 1e300, bt = 0, bx = 0;
       for (std::uint32_t i = 0; i < ss.axes[2].n; ++i)
         for (std::uint32_t j = 0; j < ss.axes[3].n; ++j) {
-          const double x[4] = {c, cd, ss.axes[2].min + i * ss.axes[2].step(), ss.axes[3].min + j * ss.axes[3].step()};
+          const double x[4] = {c, cd, ss.axes[2].min + i * ss.axes[2].step(),
+                               ss.axes[3].min + j * ss.axes[3].step()};
           const double v = stride::test::table_interp(ss, 0, x);
           if (v < best) best = v, bt = x[2], bx = x[3];
         }
@@ -280,9 +282,10 @@ Walk2 walk2(double v_des, double duration_s, double push_y_mps) {
 TEST(EmbeddedTables, SagittalPlusCoronalPointMassWalkerKeepsTheLegsApartAndSurvivesASidePush) {
   for (double push : {0.0, 0.38}) {
     const Walk2 w = walk2(0.56, 10.0, push);
-    std::printf("v_des 0.56 + coronal, side push %.2f m/s: %d steps, speed over the last 4 s %.3f m/s, step "
-                "width min %.3f mean %.3f max %.3f m%s\n",
-                push, w.steps, w.speed_late, w.min_width, w.mean_width, w.max_width, w.fell ? " (FELL)" : "");
+    std::printf(
+        "v_des 0.56 + coronal, side push %.2f m/s: %d steps, speed over the last 4 s %.3f m/s, step "
+        "width min %.3f mean %.3f max %.3f m%s\n",
+        push, w.steps, w.speed_late, w.min_width, w.mean_width, w.max_width, w.fell ? " (FELL)" : "");
     EXPECT_FALSE(w.fell);
     EXPECT_GT(w.steps, 10);
     EXPECT_GE(w.min_width, 0.12) << "feet must stay apart";

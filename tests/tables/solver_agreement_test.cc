@@ -64,12 +64,13 @@ void agree(StanceSpec::Plane plane, double vref) {
   for (std::size_t i = 0; i < fast.dbl.fields[0].size(); ++i) {
     d = std::max(d, std::fabs(static_cast<double>(fast.dbl.fields[0][i]) - ra.dbl.fields[0][i]));
   }
-  std::printf("max|dV| = %.3g = %.3f%% of the value range %.3g; fast used %.3g backups, random action %.3g "
-              "(%.1fx); wall %.3f s vs %.3f s\n",
-              d, 100.0 * d / (hi - lo), hi - lo, static_cast<double>(fast.report.backups),
-              static_cast<double>(ra.report.backups),
-              static_cast<double>(ra.report.backups) / static_cast<double>(fast.report.backups), fast.report.wall_s,
-              ra.report.wall_s);
+  std::printf(
+      "max|dV| = %.3g = %.3f%% of the value range %.3g; fast used %.3g backups, random action %.3g "
+      "(%.1fx); wall %.3f s vs %.3f s\n",
+      d, 100.0 * d / (hi - lo), hi - lo, static_cast<double>(fast.report.backups),
+      static_cast<double>(ra.report.backups),
+      static_cast<double>(ra.report.backups) / static_cast<double>(fast.report.backups), fast.report.wall_s,
+      ra.report.wall_s);
   EXPECT_LE(d, 0.01 * (hi - lo));
   EXPECT_GT(ra.report.backups, fast.report.backups) << "the fast solver should need fewer backups";
 }

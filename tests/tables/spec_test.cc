@@ -19,13 +19,15 @@ std::string slurp(const std::string& p) {
 }  // namespace
 
 TEST(Spec, EveryDefaultSpecParsesAndExplainsItself) {
-  for (const char* n : {"sagittal", "sagittal_fast", "coronal", "swing_x", "swing_y", "swing_z", "stand_x", "stand_y"}) {
+  for (const char* n :
+       {"sagittal", "sagittal_fast", "coronal", "swing_x", "swing_y", "swing_z", "stand_x", "stand_y"}) {
     const std::string path = std::string(STRIDE_SPEC_DIR) + "/" + n + ".json";
     const Spec s = load_spec_file(path);
     EXPECT_NE(s.hash, 0u) << n;
     const std::string text = slurp(path);
     std::size_t whys = 0;
-    for (std::size_t at = text.find("\"why\""); at != std::string::npos; at = text.find("\"why\"", at + 1)) ++whys;
+    for (std::size_t at = text.find("\"why\""); at != std::string::npos; at = text.find("\"why\"", at + 1))
+      ++whys;
     EXPECT_GE(whys, 10u) << n << ": every choice needs its reason";
   }
   const Spec sag = load_spec_file(std::string(STRIDE_SPEC_DIR) + "/sagittal.json");
@@ -67,10 +69,14 @@ TEST(Spec, ErrorsNameLineColumnAndPointer) {
     return std::string("accepted");
   };
   const std::string head = "{\"kind\": \"stand\", \"name\": \"s\", \"axis\": \"x\",\n";
-  const std::string grid = " \"grid\": {\"c_m\": {\"min\": -1, \"max\": 1, \"n\": 5}, \"cdot_mps\": {\"min\": -1, \"max\": 1, \"n\": 5}}";
+  const std::string grid =
+      " \"grid\": {\"c_m\": {\"min\": -1, \"max\": 1, \"n\": 5}, \"cdot_mps\": {\"min\": -1, \"max\": 1, "
+      "\"n\": 5}}";
   EXPECT_EQ(what(head + grid + "}"), "accepted");
-  EXPECT_EQ(what(head + grid + ",\n \"cost\": {\"w_poss\": 1}}"), "spec:3:21: /cost/w_poss: unknown field \"w_poss\" (known: w_pos, w_tau, w_vel)");
-  EXPECT_EQ(what(head + grid + ",\n \"cost\": {\"w_pos\": \"big\"}}"), "spec:3:20: /cost/w_pos: expected a number, got string");
+  EXPECT_EQ(what(head + grid + ",\n \"cost\": {\"w_poss\": 1}}"),
+            "spec:3:21: /cost/w_poss: unknown field \"w_poss\" (known: w_pos, w_tau, w_vel)");
+  EXPECT_EQ(what(head + grid + ",\n \"cost\": {\"w_pos\": \"big\"}}"),
+            "spec:3:20: /cost/w_pos: expected a number, got string");
   EXPECT_EQ(what(head + grid + ",\n \"cost\": {\"w_pos\": {\"value\": 1, \"whyy\": \"x\"}}}"),
             "spec:3:41: /cost/w_pos/whyy: unknown field \"whyy\" (known: value, why, comment)");
   EXPECT_EQ(what(head + " \"grid\": {\"c_m\": {\"min\": -1, \"max\": 1, \"n\": 5}}}"),

@@ -37,14 +37,18 @@ int main(int argc, char** argv) {
     const bool bad = L.load * 100.0 > limit_pct;
     over = over || bad;
     if (json) {
-      nlohmann::json jb{{"bus", L.name}, {"bitrate_bps", L.bitrate_bps}, {"nodes", L.nodes},
-                        {"bits_per_s", L.bits_per_s}, {"load_percent", L.load * 100.0},
-                        {"cyclic_bits_per_cycle", L.cyclic_bits_per_cycle}, {"over_limit", bad}};
+      nlohmann::json jb{{"bus", L.name},
+                        {"bitrate_bps", L.bitrate_bps},
+                        {"nodes", L.nodes},
+                        {"bits_per_s", L.bits_per_s},
+                        {"load_percent", L.load * 100.0},
+                        {"cyclic_bits_per_cycle", L.cyclic_bits_per_cycle},
+                        {"over_limit", bad}};
       j.push_back(jb);
       continue;
     }
-    std::printf("%-6s %7u bit/s  %2d nodes  %5.0f cyclic bits/cycle  %9.0f bit/s  load %5.1f %%%s\n", L.name.c_str(),
-                L.bitrate_bps, L.nodes, L.cyclic_bits_per_cycle, L.bits_per_s, L.load * 100.0,
+    std::printf("%-6s %7u bit/s  %2d nodes  %5.0f cyclic bits/cycle  %9.0f bit/s  load %5.1f %%%s\n",
+                L.name.c_str(), L.bitrate_bps, L.nodes, L.cyclic_bits_per_cycle, L.bits_per_s, L.load * 100.0,
                 bad ? "  OVER LIMIT" : "");
     if (verbose)
       for (const BusLoadItem& it : L.items)

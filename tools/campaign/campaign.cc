@@ -74,8 +74,10 @@ double gait_phase(const std::vector<double>& lo, double t) {
   std::size_t i = 0;
   while (i + 1 < lo.size() && lo[i + 1] <= t) ++i;
   double period = 0.0;
-  if (i + 1 < lo.size()) period = lo[i + 1] - lo[i];
-  else if (i > 0) period = lo[i] - lo[i - 1];  // the last cycle: the one before it
+  if (i + 1 < lo.size())
+    period = lo[i + 1] - lo[i];
+  else if (i > 0)
+    period = lo[i] - lo[i - 1];  // the last cycle: the one before it
   if (period <= 0.0) return -1.0;
   const double ph = (t - lo[i]) / period;
   return ph < 1.0 ? ph : -1.0;
@@ -86,12 +88,12 @@ double gait_phase(const std::vector<double>& lo, double t) {
 namespace {
 
 using stride::jsonr::check_keys;
-using stride::jsonr::FieldError;
 using stride::jsonr::fail;
+using stride::jsonr::FieldError;
 
 const char* const kDistKinds[] = {"uniform", "int_uniform", "choice", "gait_cycle"};
-const char* const kDistKeys[] = {"uniform", "int_uniform", "choice", "gait_cycle", "bins", "distinct", "periodic_deg",
-                                 "comment"};
+const char* const kDistKeys[] = {"uniform", "int_uniform", "choice",       "gait_cycle",
+                                 "bins",    "distinct",    "periodic_deg", "comment"};
 
 bool is_dist(const json& v) {
   if (!v.is_object()) return false;
@@ -144,15 +146,18 @@ class Loader {
       return;
     }
     if (v.is_object()) {
-      for (auto it = v.begin(); it != v.end(); ++it) collect(it.value(), ptr + "/" + it.key(), allow, gait_cycle_ok);
+      for (auto it = v.begin(); it != v.end(); ++it)
+        collect(it.value(), ptr + "/" + it.key(), allow, gait_cycle_ok);
     } else if (v.is_array()) {
-      for (std::size_t i = 0; i < v.size(); ++i) collect(v[i], ptr + "/" + std::to_string(i), allow, gait_cycle_ok);
+      for (std::size_t i = 0; i < v.size(); ++i)
+        collect(v[i], ptr + "/" + std::to_string(i), allow, gait_cycle_ok);
     }
   }
 
   void add(const json& v, const std::string& ptr, Allow allow, bool gait_cycle_ok) {
-    check_keys(v, ptr, {"uniform", "int_uniform", "choice", "gait_cycle", "bins", "distinct", "periodic_deg",
-                        "comment"});
+    check_keys(
+        v, ptr,
+        {"uniform", "int_uniform", "choice", "gait_cycle", "bins", "distinct", "periodic_deg", "comment"});
     int kinds = 0;
     for (const char* k : kDistKinds) kinds += v.contains(k) ? 1 : 0;
     if (kinds != 1) fail(ptr, "give exactly one of \"uniform\", \"int_uniform\", \"choice\", \"gait_cycle\"");
@@ -163,10 +168,12 @@ class Loader {
       const json& a = v[key];
       const std::string p = ptr + "/" + key;
       if (!a.is_array() || a.size() != 2) fail(p, "expected [low, high]");
-      if (integer && (!a[0].is_number_integer() || !a[1].is_number_integer())) fail(p, "expected two integers");
+      if (integer && (!a[0].is_number_integer() || !a[1].is_number_integer()))
+        fail(p, "expected two integers");
       f.lo = num(a[0], p + "/0");
       f.hi = num(a[1], p + "/1");
-      if (integer ? f.hi < f.lo : !(f.hi > f.lo)) fail(p, integer ? "expected low <= high" : "expected low < high");
+      if (integer ? f.hi < f.lo : !(f.hi > f.lo))
+        fail(p, integer ? "expected low <= high" : "expected low < high");
     };
     if (v.contains("uniform")) {
       f.kind = Factor::Kind::kUniform;
@@ -178,7 +185,8 @@ class Loader {
       if (!gait_cycle_ok) fail(ptr + "/gait_cycle", "a gait-cycle draw is allowed only for a push's delay_s");
       f.kind = Factor::Kind::kGaitCycle;
       range("gait_cycle", false);
-      if (f.lo < 0.0 || f.hi > 1.0) fail(ptr + "/gait_cycle", "expected fractions of a gait period in [0, 1]");
+      if (f.lo < 0.0 || f.hi > 1.0)
+        fail(ptr + "/gait_cycle", "expected fractions of a gait period in [0, 1]");
       uses_gait_cycle_ = true;
     } else {
       f.kind = Factor::Kind::kChoice;
@@ -218,9 +226,10 @@ class Loader {
 };
 
 void parse_root(const json& root, const std::string& dir, const std::string& default_firmware, Campaign& c) {
-  check_keys(root, "", {"name", "comment", "tune_seed", "report_seed", "episodes", "scenario", "firmware",
-                        "gait_period_s", "duration_s", "initial", "speed", "pushes", "faults", "plant",
-                        "speed_window_s", "speed_window_after_last_change_s"});
+  check_keys(root, "",
+             {"name", "comment", "tune_seed", "report_seed", "episodes", "scenario", "firmware",
+              "gait_period_s", "duration_s", "initial", "speed", "pushes", "faults", "plant",
+              "speed_window_s", "speed_window_after_last_change_s"});
   if (!root.contains("name") || !root["name"].is_string() || root["name"].get<std::string>().empty())
     fail(root.contains("name") ? "/name" : "", "missing or empty \"name\" (a string)");
   c.name = root["name"].get<std::string>();
@@ -229,7 +238,8 @@ void parse_root(const json& root, const std::string& dir, const std::string& def
   }
   c.tune_seed = seed_of(root["tune_seed"], "/tune_seed");
   c.report_seed = seed_of(root["report_seed"], "/report_seed");
-  if (c.tune_seed == c.report_seed) fail("/report_seed", "must differ from tune_seed (nothing is tuned on it)");
+  if (c.tune_seed == c.report_seed)
+    fail("/report_seed", "must differ from tune_seed (nothing is tuned on it)");
   if (root.contains("episodes")) {
     if (!root["episodes"].is_number_integer()) fail("/episodes", "expected an integer");
     c.episodes = static_cast<int>(num(root["episodes"], "/episodes", 1, 1e7));
@@ -248,13 +258,13 @@ void parse_root(const json& root, const std::string& dir, const std::string& def
     ss << in.rdbuf();
     sh::Scenario probe;
     std::string err;
-    if (!sh::parseScenario(ss.str(), p.string(), probe, &err)) fail("/scenario", err);
+    if (!sh::parse_scenario(ss.str(), p.string(), probe, &err)) fail("/scenario", err);
     c.base = json::parse(ss.str());
   } else if (s.is_object()) {
     c.base = s;
     sh::Scenario probe;
     std::string err;
-    if (!sh::parseScenario(s.dump(), "inline scenario", probe, &err)) fail("/scenario", err);
+    if (!sh::parse_scenario(s.dump(), "inline scenario", probe, &err)) fail("/scenario", err);
   } else {
     fail("/scenario", "expected a scenario file name or a scenario object");
   }
@@ -290,7 +300,8 @@ void parse_root(const json& root, const std::string& dir, const std::string& def
       const std::string p = "/gait_period_s/" + std::to_string(i);
       if (!g[i].is_array() || g[i].size() != 2) fail(p, "expected [v_des_mps, period_s]");
       const double v = num(g[i][0], p + "/0", -2.0, 3.0), t = num(g[i][1], p + "/1", 0.05, 10.0);
-      if (!c.gait_period_s.empty() && v <= c.gait_period_s.back().first) fail(p + "/0", "speeds must increase");
+      if (!c.gait_period_s.empty() && v <= c.gait_period_s.back().first)
+        fail(p + "/0", "speeds must increase");
       c.gait_period_s.push_back({v, t});
     }
   }
@@ -299,7 +310,8 @@ void parse_root(const json& root, const std::string& dir, const std::string& def
     if (!is_dist(root["duration_s"])) num(root["duration_s"], "/duration_s", 0.0, 1e6);
   }
   if (root.contains("initial")) {
-    check_keys(root["initial"], "/initial", {"knee_rad", "p_xy_m", "v_W_mps", "hold_until_torque", "hold_max_s"});
+    check_keys(root["initial"], "/initial",
+               {"knee_rad", "p_xy_m", "v_W_mps", "hold_until_torque", "hold_max_s"});
     ld.collect(root["initial"], "/initial", Allow::kNumber, false);
   }
   if (root.contains("speed")) {
@@ -319,8 +331,10 @@ void parse_root(const json& root, const std::string& dir, const std::string& def
         ld.collect(ch["v_des_mps"], p + "/v_des_mps", Allow::kNumber, false);
         if (!is_dist(ch["v_des_mps"])) num(ch["v_des_mps"], p + "/v_des_mps", -2.0, 3.0);
         if (ch.contains("at_s") == ch.contains("cycle_after_s"))
-          fail(p, "give exactly one of \"at_s\" (a time or a distribution) or \"cycle_after_s\" (uniform over the "
-                  "gait cycle after this time)");
+          fail(p,
+               "give exactly one of \"at_s\" (a time or a distribution) or \"cycle_after_s\" (uniform over "
+               "the "
+               "gait cycle after this time)");
         if (ch.contains("at_s")) {
           ld.collect(ch["at_s"], p + "/at_s", Allow::kNumber, false);
           if (!is_dist(ch["at_s"])) num(ch["at_s"], p + "/at_s", 0.0, 1e6);
@@ -352,7 +366,8 @@ void parse_root(const json& root, const std::string& dir, const std::string& def
       const std::string pi = p + "/" + std::to_string(i);
       if (is_dist(it)) {
         const Factor& f = c.factors[c.factor_index.at(pi)];
-        if (f.kind != Factor::Kind::kChoice) fail(pi, "an item is a push/fault object or a choice among them");
+        if (f.kind != Factor::Kind::kChoice)
+          fail(pi, "an item is a push/fault object or a choice among them");
         for (std::size_t k = 0; k < f.choices.size(); ++k)
           if (!f.choices[k].is_object() && !f.choices[k].is_null())
             fail(pi + "/choice/" + std::to_string(k), "expected an object or null");
@@ -369,7 +384,8 @@ void parse_root(const json& root, const std::string& dir, const std::string& def
         ld.collect(pl["profile"], "/plant/profile", Allow::kAny, false);
         for (const json& ch : c.factors.back().choices)
           if (!ch.is_string()) fail("/plant/profile", "a choice of profile names (strings)");
-        if (c.factors.back().kind != Factor::Kind::kChoice) fail("/plant/profile", "a profile is a choice of names");
+        if (c.factors.back().kind != Factor::Kind::kChoice)
+          fail("/plant/profile", "a profile is a choice of names");
       } else if (!pl["profile"].is_string()) {
         fail("/plant/profile", "expected a profile name or file");
       }
@@ -383,12 +399,14 @@ void parse_root(const json& root, const std::string& dir, const std::string& def
         try {
           jp = json::json_pointer(key);
         } catch (const json::exception&) {
-          fail("/plant/fields", "\"" + key + "\" is not a JSON pointer into the plant (e.g. /body/payload_kg)");
+          fail("/plant/fields",
+               "\"" + key + "\" is not a JSON pointer into the plant (e.g. /body/payload_kg)");
         }
         if (key.empty()) fail("/plant/fields", "an empty pointer");
         // The factor's pointer in the campaign file escapes '/' in the key (RFC 6901).
         std::string esc;
-        for (char ch : key) esc += ch == '/' ? std::string("~1") : ch == '~' ? std::string("~0") : std::string(1, ch);
+        for (char ch : key)
+          esc += ch == '/' ? std::string("~1") : ch == '~' ? std::string("~0") : std::string(1, ch);
         ld.collect(it.value(), "/plant/fields/" + esc, Allow::kNumber, false);
       }
     }
@@ -419,7 +437,8 @@ std::string fmt(const char* f, double v) {
 
 class Gen {
  public:
-  Gen(const Campaign& c, std::uint64_t seed, long index, Episode& ep) : c_(c), seed_(seed), index_(index), ep_(ep) {}
+  Gen(const Campaign& c, std::uint64_t seed, long index, Episode& ep)
+      : c_(c), seed_(seed), index_(index), ep_(ep) {}
 
   const Factor& factor(const std::string& ptr) const { return c_.factors.at(c_.factor_index.at(ptr)); }
   double u(const Factor& f, std::uint64_t k = 0) const {
@@ -438,8 +457,9 @@ class Gen {
       }
       case Factor::Kind::kIntUniform: {
         const auto n = static_cast<std::uint64_t>(f.hi - f.lo + 1.0);
-        const long x = static_cast<long>(f.lo) + static_cast<long>(std::min<std::uint64_t>(
-                                                     n - 1, static_cast<std::uint64_t>(u(f) * static_cast<double>(n))));
+        const long x =
+            static_cast<long>(f.lo) + static_cast<long>(std::min<std::uint64_t>(
+                                          n - 1, static_cast<std::uint64_t>(u(f) * static_cast<double>(n))));
         ep_.values[f.column] = std::to_string(x);
         ep_.numeric[f.column] = static_cast<double>(x);
         return x;
@@ -456,7 +476,9 @@ class Gen {
           for (std::size_t k = 0; k < f.choices.size(); ++k)
             if (f.choices[k] == *prev) skip = k;
         if (skip < n) --n;
-        std::size_t k = n == 0 ? 0 : std::min<std::size_t>(n - 1, static_cast<std::size_t>(u(f) * static_cast<double>(n)));
+        std::size_t k =
+            n == 0 ? 0
+                   : std::min<std::size_t>(n - 1, static_cast<std::size_t>(u(f) * static_cast<double>(n)));
         if (skip < f.choices.size() && k >= skip) ++k;
         last_choice_ = static_cast<long>(k);
         ep_.values[f.column] = f.labels[k];
@@ -485,9 +507,9 @@ class Gen {
         const std::string src = ptr + "/" + std::to_string(i);
         json v = instantiate(t[i], src, period_s);
         if (v.is_null()) continue;
-        ep_.origins.push_back({ptr + "/" + std::to_string(a.size()),
-                               is_dist(t[i]) && last_choice_ >= 0 ? src + "/choice/" + std::to_string(last_choice_)
-                                                                  : src});
+        ep_.origins.push_back(
+            {ptr + "/" + std::to_string(a.size()),
+             is_dist(t[i]) && last_choice_ >= 0 ? src + "/choice/" + std::to_string(last_choice_) : src});
         a.push_back(std::move(v));
       }
       return a;
@@ -498,12 +520,13 @@ class Gen {
   void run() {
     const json& s = c_.spec;
     ep_.index = index_;
-    ep_.scenario_seed = draw_bits(seed_, static_cast<std::uint64_t>(index_), factor_id("/seed")) & ((1ull << 52) - 1);
+    ep_.scenario_seed =
+        draw_bits(seed_, static_cast<std::uint64_t>(index_), factor_id("/seed")) & ((1ull << 52) - 1);
     json sc = c_.base;
     sc["name"] = c_.name + "#" + std::to_string(index_);
     sc["seed"] = ep_.scenario_seed;
-    sc["comment"] = "episode " + std::to_string(index_) + " of campaign " + c_.name + " (" + c_.path + "), seed " +
-                    std::to_string(seed_);
+    sc["comment"] = "episode " + std::to_string(index_) + " of campaign " + c_.name + " (" + c_.path +
+                    "), seed " + std::to_string(seed_);
     if (s.contains("duration_s")) sc["duration_s"] = instantiate(s["duration_s"], "/duration_s", 0.0);
     if (s.contains("initial")) {
       const json init = instantiate(s["initial"], "/initial", 0.0);
@@ -532,8 +555,10 @@ class Gen {
           } else {
             t = ch["cycle_after_s"].get<double>() + draw(p + "/cycle_after_s", period).get<double>();
           }
-          if (is_dist(ch["v_des_mps"])) v = draw(p + "/v_des_mps", period, &prev);
-          else v = ch["v_des_mps"];
+          if (is_dist(ch["v_des_mps"]))
+            v = draw(p + "/v_des_mps", period, &prev);
+          else
+            v = ch["v_des_mps"];
           t = std::max(t, t_prev);
           cmds.push_back(json{{"t_s", t}, {"cmd", "v_des"}, {"v_mps", v}});
           ep_.v_des_mps.push_back(v.get<double>());
@@ -554,7 +579,8 @@ class Gen {
     json fields = json::object();
     if (s.contains("plant")) {
       const json& pl = s["plant"];
-      if (pl.contains("profile")) profile = instantiate(pl["profile"], "/plant/profile", 0.0).get<std::string>();
+      if (pl.contains("profile"))
+        profile = instantiate(pl["profile"], "/plant/profile", 0.0).get<std::string>();
       if (pl.contains("fields"))
         for (auto it = pl["fields"].begin(); it != pl["fields"].end(); ++it) {
           std::string esc;
@@ -573,7 +599,8 @@ class Gen {
     if (s.contains("speed_window_s")) sc["speed_window_s"] = s["speed_window_s"];
     if (s.contains("speed_window_after_last_change_s")) {
       double t_last = 0.0;
-      for (const json& c : sc.value("commands", json::array())) t_last = std::max(t_last, c.value("t_s", 0.0));
+      for (const json& c : sc.value("commands", json::array()))
+        t_last = std::max(t_last, c.value("t_s", 0.0));
       const double dur = sc.value("duration_s", 10.0);
       const double from = std::min(t_last + s["speed_window_after_last_change_s"].get<double>(), dur);
       sc["speed_window_s"] = json::array({from, dur});
@@ -629,8 +656,9 @@ bool parse_campaign(const std::string& text, const std::string& origin, const st
           mapped = src + ptr.substr(gen.size());
         }
       ptr = mapped;
-      *error = stride::jsonr::format(text, origin,
-                                     FieldError{ptr, "the scenario of episode " + std::to_string(k) + " is refused: " + err});
+      *error = stride::jsonr::format(
+          text, origin,
+          FieldError{ptr, "the scenario of episode " + std::to_string(k) + " is refused: " + err});
       return false;
     }
   }
@@ -638,7 +666,8 @@ bool parse_campaign(const std::string& text, const std::string& origin, const st
   return true;
 }
 
-bool load_campaign(const std::string& path, const std::string& default_firmware, Campaign& out, std::string* error) {
+bool load_campaign(const std::string& path, const std::string& default_firmware, Campaign& out,
+                   std::string* error) {
   std::ifstream in(path);
   if (!in) {
     *error = path + ": cannot open";
@@ -665,10 +694,12 @@ bool generate(const Campaign& c, std::uint64_t seed, long index, Episode& out, s
 
 bool episode_scenario(const Campaign& c, const Episode& ep, sh::Scenario& out, std::string* error) {
   (void)c;
-  return sh::parseScenario(ep.scenario.dump(2), "episode " + std::to_string(ep.index) + " scenario", out, error);
+  return sh::parse_scenario(ep.scenario.dump(2), "episode " + std::to_string(ep.index) + " scenario", out,
+                            error);
 }
 
-bool firmware_config_path(const Campaign& c, const std::string& scratch, std::string& path, std::string* error) {
+bool firmware_config_path(const Campaign& c, const std::string& scratch, std::string& path,
+                          std::string* error) {
   if (c.firmware_patch.is_null()) {
     path = c.firmware_config;
     return true;
@@ -738,22 +769,31 @@ Outcome measure(const Episode& ep, const ex::RunResult& r) {
     o.push_phase = gait_phase(lo, r.first_push_s);
     for (const ex::TraceRow& row : r.trace)
       if (row.t_s >= r.first_push_s - 1e-9) {
-        o.push_support = row.walk_phase == 1 ? "ds" : row.walk_phase == 0 ? (row.walk_stance == 0 ? "l" : "r") : "";
+        o.push_support = row.walk_phase == 1   ? "ds"
+                         : row.walk_phase == 0 ? (row.walk_stance == 0 ? "l" : "r")
+                                               : "";
         break;
       }
   }
   // A change after the fall (or the end) never happened while walking: no phase.
-  for (double t : ep.switch_t_s)
-    o.switch_phase.push_back(reached(o, t) ? gait_phase(lo, t) : -1.0);
+  for (double t : ep.switch_t_s) o.switch_phase.push_back(reached(o, t) ? gait_phase(lo, t) : -1.0);
   return o;
 }
 
 std::string outcome_to_line(const Outcome& o) {
   auto d = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
-  json j = {{"i", o.index},          {"o", o.outcome},          {"c", o.cause},
-            {"f", d(o.fall_time_s)}, {"t", d(o.t_end_s)},       {"v", d(o.mean_speed_mps)},
-            {"e", d(o.speed_error_mps)}, {"y", d(o.max_com_dev_y_m)}, {"pt", d(o.push_t_s)},
-            {"pp", d(o.push_phase)}, {"ps", o.push_support},    {"n", o.steps}};
+  json j = {{"i", o.index},
+            {"o", o.outcome},
+            {"c", o.cause},
+            {"f", d(o.fall_time_s)},
+            {"t", d(o.t_end_s)},
+            {"v", d(o.mean_speed_mps)},
+            {"e", d(o.speed_error_mps)},
+            {"y", d(o.max_com_dev_y_m)},
+            {"pt", d(o.push_t_s)},
+            {"pp", d(o.push_phase)},
+            {"ps", o.push_support},
+            {"n", o.steps}};
   json sw = json::array();
   for (double v : o.switch_phase) sw.push_back(d(v));
   j["sw"] = sw;
@@ -813,14 +853,16 @@ std::string cause_key(const Outcome& o) {
 
 }  // namespace
 
-std::string episodes_csv(const Campaign& c, const std::vector<Episode>& eps, const std::vector<Outcome>& outs) {
+std::string episodes_csv(const Campaign& c, const std::vector<Episode>& eps,
+                         const std::vector<Outcome>& outs) {
   std::ostringstream os;
   const int nch = max_changes(eps);
   const bool push = has_pushes(c);
   os << "episode,scenario_seed,plant,planner";
   for (const Factor& f : c.factors) os << "," << f.column;
   os << ",v_des_start_mps";
-  for (int i = 0; i < nch; ++i) os << ",switch" << i << "_t_s,switch" << i << "_to_mps,switch" << i << "_phase";
+  for (int i = 0; i < nch; ++i)
+    os << ",switch" << i << "_t_s,switch" << i << "_to_mps,switch" << i << "_phase";
   if (push) os << ",push_t_s,push_phase,push_support";
   os << ",outcome,cause,fall_time_s,t_end_s,steps,mean_speed_mps,speed_error_mps,max_com_dev_y_m\n";
   for (std::size_t k = 0; k < eps.size(); ++k) {
@@ -846,9 +888,9 @@ std::string episodes_csv(const Campaign& c, const std::vector<Episode>& eps, con
       os << "," << (o.push_t_s >= 0.0 ? fmt("%.4f", o.push_t_s) : std::string()) << ","
          << (o.push_phase >= 0.0 ? fmt("%.4f", o.push_phase) : std::string()) << "," << o.push_support;
     os << "," << o.outcome << "," << csv_field(o.cause) << ","
-       << (o.fall_time_s >= 0.0 ? fmt("%.4f", o.fall_time_s) : std::string()) << "," << fmt("%.4f", o.t_end_s) << ","
-       << o.steps << "," << fmt("%.4f", o.mean_speed_mps) << "," << fmt("%.4f", o.speed_error_mps) << ","
-       << fmt("%.4f", o.max_com_dev_y_m) << "\n";
+       << (o.fall_time_s >= 0.0 ? fmt("%.4f", o.fall_time_s) : std::string()) << "," << fmt("%.4f", o.t_end_s)
+       << "," << o.steps << "," << fmt("%.4f", o.mean_speed_mps) << "," << fmt("%.4f", o.speed_error_mps)
+       << "," << fmt("%.4f", o.max_com_dev_y_m) << "\n";
   }
   return os.str();
 }
@@ -866,8 +908,11 @@ json bins_json(const std::vector<Bin>& bins) {
   for (const Bin& b : bins) {
     if (b.n == 0) continue;
     const Interval w = wilson(b.ok, b.n);
-    json j = {{"bin", b.label}, {"episodes", b.n}, {"survived", b.ok},
-              {"rate", static_cast<double>(b.ok) / static_cast<double>(b.n)}, {"wilson95", {w.lo, w.hi}}};
+    json j = {{"bin", b.label},
+              {"episodes", b.n},
+              {"survived", b.ok},
+              {"rate", static_cast<double>(b.ok) / static_cast<double>(b.n)},
+              {"wilson95", {w.lo, w.hi}}};
     if (std::isfinite(b.lo)) j["range"] = {b.lo, b.hi};
     a.push_back(j);
   }
@@ -905,12 +950,14 @@ void add_cat(std::vector<Bin>& b, const std::string& label, bool ok) {
 
 }  // namespace
 
-json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vector<Outcome>& outs, const RunInfo& info) {
+json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vector<Outcome>& outs,
+             const RunInfo& info) {
   json j;
   j["campaign"] = c.name;
   j["file"] = c.path;
-  j["chain"] = "stride-firmware cycle (CanRobotIo, FirmwareCycle, supervisor) <-> in-process CAN buses <-> simhost "
-               "emulated nodes + Simbody, lockstep; one episode per forked worker run";
+  j["chain"] =
+      "stride-firmware cycle (CanRobotIo, FirmwareCycle, supervisor) <-> in-process CAN buses <-> simhost "
+      "emulated nodes + Simbody, lockstep; one episode per forked worker run";
   j["seed"] = info.seed;
   j["seed_kind"] = info.seed_kind;
   j["tune_seed"] = c.tune_seed;
@@ -921,7 +968,8 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
   j["planner"] = c.planner;
   std::set<std::string> plants;
   for (const Episode& e : eps) plants.insert(e.plant);
-  j["plant"] = plants.size() == 1 ? json(*plants.begin()) : json(std::vector<std::string>(plants.begin(), plants.end()));
+  j["plant"] = plants.size() == 1 ? json(*plants.begin())
+                                  : json(std::vector<std::string>(plants.begin(), plants.end()));
   const long n = static_cast<long>(outs.size());
   long ok = 0;
   std::map<std::string, long> by_outcome;
@@ -934,8 +982,9 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
   j["survived"] = ok;
   j["success_rate"] = n > 0 ? static_cast<double>(ok) / static_cast<double>(n) : 0.0;
   j["wilson95"] = {w.lo, w.hi};
-  j["survival"] = "no fall (torso CoM below 0.6 m or tilt over 45 deg), no supervisor trip, still in walk mode at the "
-                  "end";
+  j["survival"] =
+      "no fall (torso CoM below 0.6 m or tilt over 45 deg), no supervisor trip, still in walk mode at the "
+      "end";
   j["outcomes"] = by_outcome;
 
   // Speed error and excursion over the survivors.
@@ -968,10 +1017,13 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
       const bool s = outs[k].outcome == "survived";
       const auto it = eps[k].values.find(f.column);
       if (it == eps[k].values.end()) continue;
-      if (numeric_bins) add_to(b, f.lo, f.hi, eps[k].numeric.at(f.column), s);
-      else add_cat(b, it->second, s);
+      if (numeric_bins)
+        add_to(b, f.lo, f.hi, eps[k].numeric.at(f.column), s);
+      else
+        add_cat(b, it->second, s);
     }
-    if (!numeric_bins) std::sort(b.begin(), b.end(), [](const Bin& a, const Bin& b2) { return a.label < b2.label; });
+    if (!numeric_bins)
+      std::sort(b.begin(), b.end(), [](const Bin& a, const Bin& b2) { return a.label < b2.label; });
     byf[f.column] = bins_json(b);
   }
   // Measured phases (the place in the gait cycle, from the walk controller's left lift-offs).
@@ -990,7 +1042,8 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
         ++fails_before;
         continue;
       }
-      if (ii < outs[k].switch_phase.size() && outs[k].switch_phase[ii] >= 0.0) add_to(b, 0.0, 1.0, outs[k].switch_phase[ii], s);
+      if (ii < outs[k].switch_phase.size() && outs[k].switch_phase[ii] >= 0.0)
+        add_to(b, 0.0, 1.0, outs[k].switch_phase[ii], s);
       add_cat(pair, fmt("%.2f", eps[k].v_des_mps[ii]) + "->" + fmt("%.2f", eps[k].v_des_mps[ii + 1]), s);
     }
     before.push_back(fails_before);
@@ -1005,10 +1058,12 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
     for (std::size_t k = 0; k < eps.size(); ++k)
       if (outs[k].outcome == "survived") ++ok_last;
     const Interval wl = wilson(ok_last, reached_last);
-    j["after_last_change"] = {{"episodes", reached_last}, {"survived", ok_last},
-                              {"rate", reached_last > 0 ? static_cast<double>(ok_last) / static_cast<double>(reached_last) : 0.0},
-                              {"wilson95", {wl.lo, wl.hi}},
-                              {"what", "the episodes still walking at the last speed change, and how many of them survived"}};
+    j["after_last_change"] = {
+        {"episodes", reached_last},
+        {"survived", ok_last},
+        {"rate", reached_last > 0 ? static_cast<double>(ok_last) / static_cast<double>(reached_last) : 0.0},
+        {"wilson95", {wl.lo, wl.hi}},
+        {"what", "the episodes still walking at the last speed change, and how many of them survived"}};
   }
   if (has_pushes(c)) {
     std::vector<Bin> b = equal_bins(0.0, 1.0, 8, "%.3g"), sup;
@@ -1022,7 +1077,8 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
   }
   {
     std::vector<Bin> b;
-    for (std::size_t k = 0; k < eps.size(); ++k) add_cat(b, fmt("%.2f", eps[k].v_final_mps), outs[k].outcome == "survived");
+    for (std::size_t k = 0; k < eps.size(); ++k)
+      add_cat(b, fmt("%.2f", eps[k].v_final_mps), outs[k].outcome == "survived");
     std::sort(b.begin(), b.end(), [](const Bin& a, const Bin& b2) { return a.label < b2.label; });
     byf["v_des_final_mps"] = bins_json(b);
   }
@@ -1036,14 +1092,17 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
     if (o.outcome == "survived") continue;
     groups[cause_key(o)].push_back(o.index);
     const std::string dir = info.out_dir + "/episode_" + std::to_string(o.index);
-    json fj = {{"episode", o.index}, {"outcome", o.outcome}, {"cause", o.cause},
+    json fj = {{"episode", o.index},
+               {"outcome", o.outcome},
+               {"cause", o.cause},
                {"reproduce", info.reproduce_prefix + " --seed " + std::to_string(info.seed) + " --episode " +
                                  std::to_string(o.index) + " -o " + dir}};
     if (o.fall_time_s >= 0.0) fj["fall_time_s"] = o.fall_time_s;
     fails.push_back(fj);
   }
   json gj = json::array();
-  for (const auto& [key, idx] : groups) gj.push_back({{"cause", key}, {"count", idx.size()}, {"episodes", idx}});
+  for (const auto& [key, idx] : groups)
+    gj.push_back({{"cause", key}, {"count", idx.size()}, {"episodes", idx}});
   std::sort(gj.begin(), gj.end(), [](const json& a, const json& b) { return a["count"] > b["count"]; });
   j["failures_by_cause"] = gj;
   j["failures"] = fails;
@@ -1065,7 +1124,9 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
   if (nch > 0) plots["switch_phase"] = "switch" + std::to_string(nch - 1) + "_phase";
   if (has_pushes(c)) plots["push_phase"] = "push_phase";
   j["plots"] = plots;
-  j["run"] = {{"jobs", info.jobs}, {"ranks", info.ranks}, {"wall_s", info.wall_s},
+  j["run"] = {{"jobs", info.jobs},
+              {"ranks", info.ranks},
+              {"wall_s", info.wall_s},
               {"episodes_per_min", info.wall_s > 0 ? 60.0 * static_cast<double>(n) / info.wall_s : 0.0},
               {"mpi_built", info.mpi_built}};
   return j;

@@ -36,7 +36,8 @@ namespace stride::campaign {
 [[nodiscard]] std::uint64_t draw_bits(std::uint64_t seed, std::uint64_t episode, std::uint64_t factor,
                                       std::uint64_t k = 0);
 /// Uniform in [0, 1) (53 bits) from the same counters.
-[[nodiscard]] double draw_u01(std::uint64_t seed, std::uint64_t episode, std::uint64_t factor, std::uint64_t k = 0);
+[[nodiscard]] double draw_u01(std::uint64_t seed, std::uint64_t episode, std::uint64_t factor,
+                              std::uint64_t k = 0);
 
 // ---- statistics ----
 
@@ -55,7 +56,7 @@ struct Factor {
   std::string pointer;  ///< where it is in the campaign file ("/pushes/0/impulse_Ns")
   std::string column;   ///< its episodes.csv column ("pushes.0.impulse_Ns")
   Kind kind = Kind::kUniform;
-  double lo = 0.0, hi = 1.0;       ///< kUniform, kIntUniform, kGaitCycle (fractions of a gait period)
+  double lo = 0.0, hi = 1.0;            ///< kUniform, kIntUniform, kGaitCycle (fractions of a gait period)
   std::vector<nlohmann::json> choices;  ///< kChoice
   std::vector<std::string> labels;      ///< kChoice: the csv value of each choice
   int bins = 5;                         ///< kUniform: equal bins for the summary
@@ -65,22 +66,22 @@ struct Factor {
 
 struct Campaign {
   std::string name;
-  std::string path;              ///< the campaign file as given
-  std::string dir;               ///< its folder (relative paths in it are relative to this)
+  std::string path;  ///< the campaign file as given
+  std::string dir;   ///< its folder (relative paths in it are relative to this)
   std::uint64_t tune_seed = 0, report_seed = 0;
-  int episodes = 100;            ///< default episode count
-  nlohmann::json base;           ///< the base scenario (simhost scenario JSON object)
-  std::string firmware_config;   ///< resolved path
-  nlohmann::json firmware_patch; ///< RFC 7386 merge patch onto that configuration (null: none)
-  std::string stand = "policy";  ///< runner StandKind: policy, core-pd, posture
+  int episodes = 100;             ///< default episode count
+  nlohmann::json base;            ///< the base scenario (simhost scenario JSON object)
+  std::string firmware_config;    ///< resolved path
+  nlohmann::json firmware_patch;  ///< RFC 7386 merge patch onto that configuration (null: none)
+  std::string stand = "policy";   ///< runner StandKind: policy, core-pd, posture
   /// Walk mode's step planner, "ics" or "dcm" (stride-campaign --planner; "" = the
   /// firmware configuration's walk.planner, which the tool fills in before a run).
   std::string planner;
-  nlohmann::json spec;           ///< the campaign document itself (generation walks it)
-  std::vector<Factor> factors;   ///< every distribution, in file order
+  nlohmann::json spec;                              ///< the campaign document itself (generation walks it)
+  std::vector<Factor> factors;                      ///< every distribution, in file order
   std::map<std::string, std::size_t> factor_index;  ///< pointer -> index in factors
   std::vector<std::pair<double, double>> gait_period_s;  ///< (v_des, gait period) table
-  std::string plant_override;    ///< --plant NAME|FILE (replaces the plant profile)
+  std::string plant_override;                            ///< --plant NAME|FILE (replaces the plant profile)
 };
 
 /// Reads, checks and resolves a campaign file. Unknown keys, wrong types and bad ranges
@@ -97,14 +98,14 @@ bool parse_campaign(const std::string& text, const std::string& origin, const st
 /// One episode as drawn: its scenario and the factors' values.
 struct Episode {
   long index = 0;
-  std::uint64_t scenario_seed = 0;       ///< the scenario's "seed" (bus faults, plant noise)
-  nlohmann::json scenario;               ///< the generated scenario JSON
+  std::uint64_t scenario_seed = 0;            ///< the scenario's "seed" (bus faults, plant noise)
+  nlohmann::json scenario;                    ///< the generated scenario JSON
   std::map<std::string, std::string> values;  ///< csv column -> drawn value as written (fixed format)
   std::map<std::string, double> numeric;      ///< csv column -> drawn value (numeric factors)
-  std::vector<double> v_des_mps;         ///< commanded speeds in order (the first at the start)
-  std::vector<double> switch_t_s;        ///< the instant of each change (v_des_mps[i+1])
-  double v_final_mps = 0.0;              ///< the speed commanded last
-  std::string plant;                     ///< plant profile ("ideal" when no plant key is emitted)
+  std::vector<double> v_des_mps;              ///< commanded speeds in order (the first at the start)
+  std::vector<double> switch_t_s;             ///< the instant of each change (v_des_mps[i+1])
+  double v_final_mps = 0.0;                   ///< the speed commanded last
+  std::string plant;                          ///< plant profile ("ideal" when no plant key is emitted)
   /// Generated array items and the campaign template they came from ("/faults/0" ->
   /// "/faults/0/choice/2"): messages about a generated scenario name the campaign field.
   std::vector<std::pair<std::string, std::string>> origins;
@@ -113,27 +114,28 @@ struct Episode {
 /// Generates episode `index` of `seed`. On a campaign the scenario parser refuses,
 /// returns false and sets *error (naming the campaign pointer when it can).
 bool generate(const Campaign& c, std::uint64_t seed, long index, Episode& out, std::string* error);
-/// The generated scenario parsed (simhost::parseScenario on ep.scenario).
+/// The generated scenario parsed (simhost::parse_scenario on ep.scenario).
 bool episode_scenario(const Campaign& c, const Episode& ep, simhost::Scenario& out, std::string* error);
 /// The firmware configuration the episodes run with: c.firmware_config, or (when the
 /// campaign patches it) the patched document written to `scratch_path`.
-bool firmware_config_path(const Campaign& c, const std::string& scratch_path, std::string& path, std::string* error);
+bool firmware_config_path(const Campaign& c, const std::string& scratch_path, std::string& path,
+                          std::string* error);
 
 /// What one episode gave (measured from the run).
 struct Outcome {
   long index = 0;
-  std::string outcome;      ///< survived, fell, tripped, stopped (not walking at the end), crashed, error
-  std::string cause;        ///< fall reason, trip reason, final mode, ...
+  std::string outcome;  ///< survived, fell, tripped, stopped (not walking at the end), crashed, error
+  std::string cause;    ///< fall reason, trip reason, final mode, ...
   double fall_time_s = -1.0;
   double t_end_s = 0.0;
-  double mean_speed_mps = 0.0;  ///< over the speed window (simhost)
-  double speed_error_mps = 0.0; ///< mean_speed - the last v_des (survived only; else NaN)
-  double max_com_dev_y_m = 0.0; ///< largest lateral CoM excursion from its place at release (to the fall)
-  double push_t_s = -1.0;       ///< the first push's start (-1: none)
-  double push_phase = -1.0;     ///< its place in the gait cycle [0, 1) from the left lift-off (-1: unknown)
-  std::string push_support;     ///< l / r (single support on that foot), ds, or empty
+  double mean_speed_mps = 0.0;   ///< over the speed window (simhost)
+  double speed_error_mps = 0.0;  ///< mean_speed - the last v_des (survived only; else NaN)
+  double max_com_dev_y_m = 0.0;  ///< largest lateral CoM excursion from its place at release (to the fall)
+  double push_t_s = -1.0;        ///< the first push's start (-1: none)
+  double push_phase = -1.0;      ///< its place in the gait cycle [0, 1) from the left lift-off (-1: unknown)
+  std::string push_support;      ///< l / r (single support on that foot), ds, or empty
   std::vector<double> switch_phase;  ///< each speed change's place in the gait cycle (-1: unknown)
-  int steps = 0;                ///< touchdowns (simhost)
+  int steps = 0;                     ///< touchdowns (simhost)
 };
 
 /// The trace decimation the campaign runs with (a row every N periods, for the CoM metric).
@@ -151,11 +153,12 @@ bool outcome_from_line(const std::string& line, Outcome& o);
 
 /// episodes.csv text: a header and one row per episode, in index order. Fixed float
 /// formats, no timings: the same campaign gives the same bytes however it was run.
-std::string episodes_csv(const Campaign& c, const std::vector<Episode>& eps, const std::vector<Outcome>& outs);
+std::string episodes_csv(const Campaign& c, const std::vector<Episode>& eps,
+                         const std::vector<Outcome>& outs);
 
 struct RunInfo {
   std::uint64_t seed = 0;
-  std::string seed_kind;       ///< tune, report or explicit
+  std::string seed_kind;  ///< tune, report or explicit
   int jobs = 1, ranks = 1;
   double wall_s = 0.0;
   std::string out_dir;

@@ -12,11 +12,11 @@
 
 #include <algorithm>
 #include <chrono>
-#include <csignal>
-#include <cstring>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -46,7 +46,9 @@ using nlohmann::json;
 namespace {
 
 ex::StandKind stand_of(const std::string& s) {
-  return s == "core-pd" ? ex::StandKind::kCorePd : s == "posture" ? ex::StandKind::kPosture : ex::StandKind::kPolicy;
+  return s == "core-pd"   ? ex::StandKind::kCorePd
+         : s == "posture" ? ex::StandKind::kPosture
+                          : ex::StandKind::kPolicy;
 }
 
 /// The embedded tables, validated once per process (the workers inherit them on fork).
@@ -192,8 +194,9 @@ class Pool {
           cg::Outcome o;
           o.index = x.current;
           o.outcome = "crashed";
-          o.cause = WIFSIGNALED(status) ? std::string("worker killed by signal ") + strsignal(WTERMSIG(status))
-                                        : "worker exited with status " + std::to_string(WEXITSTATUS(status));
+          o.cause = WIFSIGNALED(status)
+                        ? std::string("worker killed by signal ") + strsignal(WTERMSIG(status))
+                        : "worker exited with status " + std::to_string(WEXITSTATUS(status));
           x.current = -1;
           on_result(o);
           if (x.to >= 0) ::close(x.to);
@@ -264,15 +267,20 @@ std::string fmt_time(double s) {
   if (!std::isfinite(s) || s < 0) return "?";
   char b[32];
   const long t = std::lround(s);
-  if (t >= 3600) std::snprintf(b, sizeof b, "%ldh%02ldm", t / 3600, (t / 60) % 60);
-  else std::snprintf(b, sizeof b, "%ldm%02lds", t / 60, t % 60);
+  if (t >= 3600)
+    std::snprintf(b, sizeof b, "%ldh%02ldm", t / 3600, (t / 60) % 60);
+  else
+    std::snprintf(b, sizeof b, "%ldm%02lds", t / 60, t % 60);
   return b;
 }
 
 class Progress {
  public:
   Progress(std::string name, long total, bool quiet)
-      : name_(std::move(name)), total_(total), quiet_(quiet), tty_(::isatty(2) != 0),
+      : name_(std::move(name)),
+        total_(total),
+        quiet_(quiet),
+        tty_(::isatty(2) != 0),
         t0_(std::chrono::steady_clock::now()) {}
   void add(const cg::Outcome& o) {
     ++done_;
@@ -287,17 +295,22 @@ class Progress {
     last_ = now;
     const double el = std::chrono::duration<double>(now - t0_).count();
     const double per_min = el > 0 ? 60.0 * static_cast<double>(done_) / el : 0.0;
-    const double eta = done_ > 0 ? el / static_cast<double>(done_) * static_cast<double>(total_ - done_) : NAN;
+    const double eta =
+        done_ > 0 ? el / static_cast<double>(done_) * static_cast<double>(total_ - done_) : NAN;
     const cg::Interval w = cg::wilson(ok_, done_);
-    std::fprintf(stderr, "%sstride-campaign %s: %ld/%ld done, survived %ld (%.1f %%, 95 %% %.1f-%.1f), %.1f episodes/min, "
-                 "ETA %s%s",
-                 tty_ ? "\r" : "", name_.c_str(), done_, total_, ok_,
-                 done_ ? 100.0 * static_cast<double>(ok_) / static_cast<double>(done_) : 0.0, 100.0 * w.lo,
-                 100.0 * w.hi, per_min, fmt_time(eta).c_str(), tty_ ? "   " : "\n");
+    std::fprintf(
+        stderr,
+        "%sstride-campaign %s: %ld/%ld done, survived %ld (%.1f %%, 95 %% %.1f-%.1f), %.1f episodes/min, "
+        "ETA %s%s",
+        tty_ ? "\r" : "", name_.c_str(), done_, total_, ok_,
+        done_ ? 100.0 * static_cast<double>(ok_) / static_cast<double>(done_) : 0.0, 100.0 * w.lo,
+        100.0 * w.hi, per_min, fmt_time(eta).c_str(), tty_ ? "   " : "\n");
     if (tty_ && done_ == total_) std::fputc('\n', stderr);
     std::fflush(stderr);
   }
-  double elapsed() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
+  double elapsed() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  }
 
  private:
   std::string name_;
@@ -323,7 +336,8 @@ bool launched_by_mpi() {
 }
 
 std::string shell_quote(const std::string& s) {
-  if (s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=:,+") == std::string::npos)
+  if (s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=:,+") ==
+      std::string::npos)
     return s;
   std::string q = "'";
   for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
@@ -333,8 +347,9 @@ std::string shell_quote(const std::string& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"stride-campaign: success rates over many randomised, seeded episodes (firmware <-> CAN <-> "
-               "simulated robot, lockstep); tools/campaign/README.md"};
+  CLI::App app{
+      "stride-campaign: success rates over many randomised, seeded episodes (firmware <-> CAN <-> "
+      "simulated robot, lockstep); tools/campaign/README.md"};
   std::string path, out_dir, seeds = "tune", plant, fw_override;
   std::string planner;
   long episodes = -1, episode = -1;
@@ -345,21 +360,26 @@ int main(int argc, char** argv) {
   app.add_option("-n,--episodes", episodes, "number of episodes (default: the file's \"episodes\")")
       ->check(CLI::Range(1L, 100000000L));
   auto* seed_opt = app.add_option("--seed", seed, "campaign seed (overrides --seeds)");
-  app.add_option("--seeds", seeds, "which of the file's seeds: tune (default; tests and tuning) or report (figures "
-                                   "only, never tuned on)")
+  app.add_option("--seeds", seeds,
+                 "which of the file's seeds: tune (default; tests and tuning) or report (figures "
+                 "only, never tuned on)")
       ->check(CLI::IsMember({"tune", "report"}));
-  app.add_option("-j,--jobs", jobs, "worker processes on this machine (default: every core; 1 per rank under MPI)")
+  app.add_option("-j,--jobs", jobs,
+                 "worker processes on this machine (default: every core; 1 per rank under MPI)")
       ->check(CLI::Range(1, 4096));
   app.add_option("-o,--out", out_dir, "output folder (default <build>/campaigns/<name>)");
-  app.add_option("--episode", episode, "run this one episode alone: writes its scenario.json, summary.json, "
-                                       "trace.csv and outcome.json into the output folder")
+  app.add_option("--episode", episode,
+                 "run this one episode alone: writes its scenario.json, summary.json, "
+                 "trace.csv and outcome.json into the output folder")
       ->check(CLI::Range(0L, 100000000L));
   app.add_option("--plant", plant, "plant profile or file for every episode (replaces the campaign's)");
   app.add_option("-c,--config", fw_override, "firmware configuration (replaces the campaign's)");
-  app.add_option("--planner", planner, "walk mode's step planner for every episode (replaces the configuration's "
+  app.add_option("--planner", planner,
+                 "walk mode's step planner for every episode (replaces the configuration's "
                  "walk.planner)")
       ->check(CLI::IsMember({"ics", "dcm"}));
-  app.add_flag("--check", check, "parse the campaign and every episode's scenario, print episode 0's and exit");
+  app.add_flag("--check", check,
+               "parse the campaign and every episode's scenario, print episode 0's and exit");
   app.add_flag("--no-plots", no_plots, "do not run the plot script");
   app.add_flag("--mpi", force_mpi, "initialise MPI even when no launcher is seen");
   app.add_flag("-q,--quiet", quiet, "no progress line");
@@ -384,8 +404,9 @@ int main(int argc, char** argv) {
   };
 #else
   if (force_mpi || launched_by_mpi()) {
-    std::fprintf(stderr, "stride-campaign: built without MPI (libopenmpi-dev was not found at configure time); "
-                         "refusing to run as one of several copies\n");
+    std::fprintf(stderr,
+                 "stride-campaign: built without MPI (libopenmpi-dev was not found at configure time); "
+                 "refusing to run as one of several copies\n");
     return 2;
   }
   auto finish = [](int code) { return code; };
@@ -402,18 +423,23 @@ int main(int argc, char** argv) {
   c.planner = planner;
   c.plant_override = plant;
   std::string seed_kind = seeds;
-  if (seed_opt->count() > 0) seed_kind = "explicit";
-  else seed = seeds == "report" ? c.report_seed : c.tune_seed;
+  if (seed_opt->count() > 0)
+    seed_kind = "explicit";
+  else
+    seed = seeds == "report" ? c.report_seed : c.tune_seed;
   if (seed_opt->count() > 0 && seed == c.report_seed) seed_kind = "report";
   if (seed_opt->count() > 0 && seed == c.tune_seed) seed_kind = "tune";
   const long n = episodes > 0 ? episodes : c.episodes;
-  if (out_dir.empty()) out_dir = std::string(STRIDE_BUILD_DIR) + "/campaigns/" + c.name + (episode >= 0 ? "/episode_" + std::to_string(episode) : "");
+  if (out_dir.empty())
+    out_dir = std::string(STRIDE_BUILD_DIR) + "/campaigns/" + c.name +
+              (episode >= 0 ? "/episode_" + std::to_string(episode) : "");
 
   // Every episode's scenario must parse on this simulator (e.g. a plant section it does not know).
   for (long k = 0; k < (episode >= 0 ? 1 : n); ++k) {
     cg::Episode ep;
     sh::Scenario sc;
-    if (!cg::generate(c, seed, episode >= 0 ? episode : k, ep, &err) || !cg::episode_scenario(c, ep, sc, &err)) {
+    if (!cg::generate(c, seed, episode >= 0 ? episode : k, ep, &err) ||
+        !cg::episode_scenario(c, ep, sc, &err)) {
       std::fprintf(stderr, "stride-campaign: %s: %s\n", path.c_str(), err.c_str());
       return finish(2);
     }
@@ -432,7 +458,8 @@ int main(int argc, char** argv) {
   // The firmware configuration (patched: a scratch copy per process; ranks may not share a disk).
   std::string fw;
   const std::string scratch = (std::filesystem::temp_directory_path() /
-                               ("stride-campaign-" + std::to_string(::getpid()) + "-firmware.json")).string();
+                               ("stride-campaign-" + std::to_string(::getpid()) + "-firmware.json"))
+                                  .string();
   if (!cg::firmware_config_path(c, scratch, fw, &err)) {
     std::fprintf(stderr, "stride-campaign: %s\n", err.c_str());
     return finish(4);
@@ -478,8 +505,9 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "stride-campaign: %s\n", err.c_str());
       return finish(4);
     }
-    if (fw == scratch) std::filesystem::copy_file(scratch, out_dir + "/firmware.json",
-                                                  std::filesystem::copy_options::overwrite_existing, ec);
+    if (fw == scratch)
+      std::filesystem::copy_file(scratch, out_dir + "/firmware.json",
+                                 std::filesystem::copy_options::overwrite_existing, ec);
     json oj = json::parse(cg::outcome_to_line(o));
     oj["row"] = cg::episodes_csv(c, {ep}, {o});
     oj["full_trace_run_agrees"] = o_full.outcome == o.outcome && o_full.fall_time_s == o.fall_time_s;
@@ -565,7 +593,8 @@ int main(int argc, char** argv) {
   // Rank 0 logs into the output folder; other ranks (maybe on another disk) into their temp folder.
   const std::string log = rank == 0 ? out_dir + "/workers.log"
                                     : (std::filesystem::temp_directory_path() /
-                                       ("stride-campaign-rank" + std::to_string(rank) + ".log")).string();
+                                       ("stride-campaign-rank" + std::to_string(rank) + ".log"))
+                                          .string();
   if (rank == 0) std::remove(log.c_str());
   (void)tables();  // before the fork: every worker shares one validated copy
   Pool pool(c, seed, fw, log);
@@ -610,11 +639,13 @@ int main(int argc, char** argv) {
     return finish(4);
   }
   const cg::Interval w = cg::wilson(summ["survived"].get<long>(), n);
-  std::printf("%s: survived %ld of %ld = %.1f %% (95 %% Wilson %.1f-%.1f %%), seed %llu (%s), %.0f s wall, %d job%s x %d "
-              "rank%s -> %s\n",
-              c.name.c_str(), summ["survived"].get<long>(), n, 100.0 * summ["success_rate"].get<double>(), 100.0 * w.lo,
-              100.0 * w.hi, static_cast<unsigned long long>(seed), seed_kind.c_str(), info.wall_s, jobs,
-              jobs == 1 ? "" : "s", ranks, ranks == 1 ? "" : "s", out_dir.c_str());
+  std::printf(
+      "%s: survived %ld of %ld = %.1f %% (95 %% Wilson %.1f-%.1f %%), seed %llu (%s), %.0f s wall, %d job%s "
+      "x %d "
+      "rank%s -> %s\n",
+      c.name.c_str(), summ["survived"].get<long>(), n, 100.0 * summ["success_rate"].get<double>(),
+      100.0 * w.lo, 100.0 * w.hi, static_cast<unsigned long long>(seed), seed_kind.c_str(), info.wall_s, jobs,
+      jobs == 1 ? "" : "s", ranks, ranks == 1 ? "" : "s", out_dir.c_str());
   for (const json& g : summ["failures_by_cause"])
     std::printf("  %4ld x %s\n", g["count"].get<long>(), g["cause"].get<std::string>().c_str());
   if (!no_plots && ::access("/usr/bin/python3", X_OK) == 0) {
@@ -627,7 +658,8 @@ int main(int argc, char** argv) {
     if (posix_spawn(&pid, av[0], nullptr, nullptr, av.data(), environ) == 0) {
       int st = 0;
       ::waitpid(pid, &st, 0);
-      if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) std::fprintf(stderr, "stride-campaign: the plot script failed\n");
+      if (!WIFEXITED(st) || WEXITSTATUS(st) != 0)
+        std::fprintf(stderr, "stride-campaign: the plot script failed\n");
     }
   }
   return finish(0);

@@ -51,14 +51,15 @@ int main(int argc, char** argv) {
   bool stand = false;
   app.add_option("scenario", scenario_path, "scenario JSON (default: scenarios/demo_walk.json)");
   app.add_flag("--stand", stand, "run the standing-balance demo (scenarios/demo_stand.json) instead");
-  app.add_option("-o,--out", out_dir, "output folder (summary.json, trace.csv, sim.bin: the simulator's log)");
+  app.add_option("-o,--out", out_dir,
+                 "output folder (summary.json, trace.csv, sim.bin: the simulator's log)");
   CLI11_PARSE(app, argc, argv);
   const std::string dir = std::string(STRIDE_SOURCE_DIR) + "/tools/experiments/scenarios/";
   if (scenario_path.empty()) scenario_path = dir + (stand ? "demo_stand.json" : "demo_walk.json");
 
   sh::Scenario sc;
   std::string err;
-  if (!sh::loadScenario(scenario_path, sc, &err)) {
+  if (!sh::load_scenario(scenario_path, sc, &err)) {
     std::fprintf(stderr, "stride-demo: %s\n", err.c_str());
     return 2;
   }
@@ -70,15 +71,17 @@ int main(int argc, char** argv) {
   std::filesystem::create_directories(out_dir, ec);
   opt.sim_log = out_dir + "/sim.bin";
   std::printf("stride-demo: scenario %s (%s)\n", sc.name.c_str(), scenario_path.c_str());
-  std::printf("  chain: stride-firmware cycle (CanRobotIo + FirmwareCycle + supervisor) <-> 4 in-process CAN buses\n"
-              "         <-> simhost's emulated drives/IMU/feet <-> Simbody robot, lockstep at 400 Hz\n");
+  std::printf(
+      "  chain: stride-firmware cycle (CanRobotIo + FirmwareCycle + supervisor) <-> 4 in-process CAN buses\n"
+      "         <-> simhost's emulated drives/IMU/feet <-> Simbody robot, lockstep at 400 Hz\n");
   ex::RunResult r;
   if (!ex::run(sc, opt, &r, &err)) {
     std::fprintf(stderr, "stride-demo: %s\n", err.c_str());
     return 3;
   }
   std::printf("  stand controller: %s%s\n  walk controller:  %s%s\n", r.stand_controller.c_str(),
-              r.stand_is_adapter ? " [ADAPTER]" : "", r.walk_controller.c_str(), r.walk_is_adapter ? " [ADAPTER]" : "");
+              r.stand_is_adapter ? " [ADAPTER]" : "", r.walk_controller.c_str(),
+              r.walk_is_adapter ? " [ADAPTER]" : "");
   std::printf("  firmware entered stand at clock %.3f s (after preflight and the torque-enable handshake)\n",
               r.first_stand_s);
   // Commands and what followed them.
@@ -104,9 +107,9 @@ int main(int argc, char** argv) {
   for (const auto& p : r.sim.pushes) {
     const double f = std::hypot(p.force_W_N[0], p.force_W_N[1]);
     if (t_push < 0.0) t_push = p.t_start_s;
-    std::printf("  push at t = %.3f s: %.1f N s over %.2f s, direction %.0f deg (0 forward, 90 left) (%s)\n", p.t_start_s,
-                f * p.duration_s, p.duration_s, std::atan2(p.force_W_N[1], p.force_W_N[0]) * 180.0 / M_PI,
-                p.trigger.c_str());
+    std::printf("  push at t = %.3f s: %.1f N s over %.2f s, direction %.0f deg (0 forward, 90 left) (%s)\n",
+                p.t_start_s, f * p.duration_s, p.duration_s,
+                std::atan2(p.force_W_N[1], p.force_W_N[0]) * 180.0 / M_PI, p.trigger.c_str());
   }
   // Speeds: before the push, and over the last 2 s of every v_des segment.
   std::vector<std::pair<double, double>> segs;  // (t_start, v_des)
@@ -114,33 +117,41 @@ int main(int argc, char** argv) {
     if (c.kind == sh::CommandSpec::Kind::kVdes) segs.push_back({c.t_s, c.v_des_mps});
   const double t_end = r.t_end_s;
   if (t_push > 0.0 && t_walk >= 0.0 && t_push - 2.0 > t_walk)
-    std::printf("  mean forward speed %.3f m/s over the 2 s before the push\n", window_speed(r, t_push - 2.0, t_push));
+    std::printf("  mean forward speed %.3f m/s over the 2 s before the push\n",
+                window_speed(r, t_push - 2.0, t_push));
   for (std::size_t i = 0; i < segs.size(); ++i) {
     const double t1 = i + 1 < segs.size() ? segs[i + 1].first : t_end;
     if (t1 - segs[i].first < 2.5 || t_walk < 0.0) continue;
     const double v = window_speed(r, t1 - 2.0, t1);
-    std::printf("  v_des %.2f m/s (from t = %.1f s): mean forward speed %.3f m/s over [%.1f, %.1f] s (%+.1f %%)\n",
-                segs[i].second, segs[i].first, v, t1 - 2.0, t1, 100.0 * (v / segs[i].second - 1.0));
+    std::printf(
+        "  v_des %.2f m/s (from t = %.1f s): mean forward speed %.3f m/s over [%.1f, %.1f] s (%+.1f %%)\n",
+        segs[i].second, segs[i].first, v, t1 - 2.0, t1, 100.0 * (v / segs[i].second - 1.0));
   }
   if (t_walk >= 0.0)
     std::printf("  touchdowns: %d in all%s\n", touchdowns_between(r, 0.0, 1e9),
-                t_push > 0.0 ? (", " + std::to_string(touchdowns_between(r, t_push, 1e9)) + " after the push").c_str()
-                             : "");
+                t_push > 0.0
+                    ? (", " + std::to_string(touchdowns_between(r, t_push, 1e9)) + " after the push").c_str()
+                    : "");
   std::printf("  simulated %.2f s in %.2f s wall (%.1fx real time); %llu frames to the nodes, %llu back\n",
               r.sim.duration_s, r.wall_s, r.wall_s > 0 ? r.sim.duration_s / r.wall_s : 0.0,
-              static_cast<unsigned long long>(r.sim.frames_rx), static_cast<unsigned long long>(r.sim.frames_tx));
+              static_cast<unsigned long long>(r.sim.frames_rx),
+              static_cast<unsigned long long>(r.sim.frames_tx));
   const bool ok = !r.sim.fell && !r.tripped;
-  std::printf("  result: %s; final mode %s%s%s\n",
-              r.sim.fell ? ("FELL at t = " + std::to_string(r.sim.fall_time_s) + " s (" + r.sim.fall_reason + ")").c_str()
-                         : (t_push > 0.0 ? "stayed up through the push" : "stayed up"),
-              r.final_mode.c_str(), r.tripped ? ", supervisor trip: " : "", r.trip_reason.c_str());
+  std::printf(
+      "  result: %s; final mode %s%s%s\n",
+      r.sim.fell
+          ? ("FELL at t = " + std::to_string(r.sim.fall_time_s) + " s (" + r.sim.fall_reason + ")").c_str()
+          : (t_push > 0.0 ? "stayed up through the push" : "stayed up"),
+      r.final_mode.c_str(), r.tripped ? ", supervisor trip: " : "", r.trip_reason.c_str());
   if (t_walk < 0.0)
-    std::printf("  standing: feet moved at most %.3f m (%s); final CoM velocity (%.3f, %.3f) m/s\n", r.max_foot_move_m,
-                r.stepped ? "a foot moved or lifted" : "no step", r.final_vcom_mps[0], r.final_vcom_mps[1]);
+    std::printf("  standing: feet moved at most %.3f m (%s); final CoM velocity (%.3f, %.3f) m/s\n",
+                r.max_foot_move_m, r.stepped ? "a foot moved or lifted" : "no step", r.final_vcom_mps[0],
+                r.final_vcom_mps[1]);
   if (!ex::write_outputs(out_dir, sc, opt, r, &err)) {
     std::fprintf(stderr, "stride-demo: %s\n", err.c_str());
     return 4;
   }
-  std::printf("  wrote %s/summary.json, trace.csv and sim.bin (plots: tools/experiments/walking all)\n", out_dir.c_str());
+  std::printf("  wrote %s/summary.json, trace.csv and sim.bin (plots: tools/experiments/walking all)\n",
+              out_dir.c_str());
   return ok ? 0 : 1;
 }

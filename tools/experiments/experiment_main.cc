@@ -1,9 +1,9 @@
 // stride-experiment: one experiment run, the firmware against the simulated robot
 // over in-process CAN in lockstep (runner.h). Writes <out>/summary.json and
 // <out>/trace.csv. The Python runners in tools/experiments/ call it.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -25,25 +25,31 @@ int main(int argc, char** argv) {
   double push_delay = 0.0;
   std::string vdes, plant_name;
   app.add_option("-s,--scenario", scenario_path, "scenario JSON (simhost/README.md)")->required();
-  app.add_option("-o,--out", out_dir, "output folder (summary.json, trace.csv); empty: print the summary only");
+  app.add_option("-o,--out", out_dir,
+                 "output folder (summary.json, trace.csv); empty: print the summary only");
   app.add_option("-c,--config", opt.firmware_config, "firmware configuration");
   app.add_option("--stand", stand, "stand controller: policy (standing tables), core-pd, posture")
       ->check(CLI::IsMember({"policy", "core-pd", "posture"}));
   app.add_option("--trace-every", opt.trace_every, "trace row every N periods (0: none)");
-  app.add_option("--push-impulse", push_impulse, "replace the scenario's pushes by one push of this impulse [N s]");
+  app.add_option("--push-impulse", push_impulse,
+                 "replace the scenario's pushes by one push of this impulse [N s]");
   app.add_option("--push-dir", push_dir, "... direction [deg], 0 = +x forward, 90 = +y left");
   app.add_option("--push-t", push_t, "... start time [s]");
   app.add_option("--push-duration", push_duration, "... duration [s]");
-  app.add_option("--push-liftoff", push_liftoff,
-                 "with --push-impulse: push --push-delay after the N-th left lift-off (instead of at --push-t)");
+  app.add_option(
+      "--push-liftoff", push_liftoff,
+      "with --push-impulse: push --push-delay after the N-th left lift-off (instead of at --push-t)");
   app.add_option("--push-delay", push_delay, "... delay after that lift-off [s]");
   app.add_option("--vdes", vdes, "replace the scenario's v_des commands: t:v[,t:v...] (s, m/s)");
-  app.add_option("--end-after-push", opt.end_after_push_s, "end the run this long after the first push started [s]");
-  app.add_option("--fig4-after-push", opt.fig4_after_push_s,
-                 "keep the coordinator's t_td search of the first single-support cycle this long after the push "
-                 "(<out>/fig4.csv)");
+  app.add_option("--end-after-push", opt.end_after_push_s,
+                 "end the run this long after the first push started [s]");
+  app.add_option(
+      "--fig4-after-push", opt.fig4_after_push_s,
+      "keep the coordinator's t_td search of the first single-support cycle this long after the push "
+      "(<out>/fig4.csv)");
   app.add_option("--duration", duration, "override the scenario's duration [s]");
-  app.add_option("--plant", plant_name, "plant profile NAME (simhost/plants) or FILE: replaces the scenario's plant");
+  app.add_option("--plant", plant_name,
+                 "plant profile NAME (simhost/plants) or FILE: replaces the scenario's plant");
   app.add_option("--log", opt.sim_log, "the simulator's binary log (frames + ground truth; tools/simlog)")
       ->each([&](const std::string&) { opt.sim_log_frames = true; });
   std::string planner;
@@ -52,12 +58,14 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "no summary on stdout");
   CLI11_PARSE(app, argc, argv);
   if (!planner.empty())
-    opt.planner = planner == "dcm" ? stride::firmware::WalkPlanner::kDcm : stride::firmware::WalkPlanner::kIcs;
-  opt.stand = stand == "policy" ? ex::StandKind::kPolicy : stand == "core-pd" ? ex::StandKind::kCorePd
-                                                                              : ex::StandKind::kPosture;
+    opt.planner =
+        planner == "dcm" ? stride::firmware::WalkPlanner::kDcm : stride::firmware::WalkPlanner::kIcs;
+  opt.stand = stand == "policy"    ? ex::StandKind::kPolicy
+              : stand == "core-pd" ? ex::StandKind::kCorePd
+                                   : ex::StandKind::kPosture;
   sh::Scenario sc;
   std::string err;
-  if (!sh::loadScenario(scenario_path, sc, &err)) {
+  if (!sh::load_scenario(scenario_path, sc, &err)) {
     std::fprintf(stderr, "stride-experiment: %s\n", err.c_str());
     return 2;
   }

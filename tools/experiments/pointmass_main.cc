@@ -17,14 +17,15 @@
 
 #include "stride/core/policy/coordinator.h"
 #include "stride/core/policy/policy_tables.h"
-#include "stride/tables/blobs.h"
 #include "stride/pointmass/walker.h"
+#include "stride/tables/blobs.h"
 
 namespace cp = stride::core::policy;
 using stride::core::Status;
 
 int main(int argc, char** argv) {
-  CLI::App app{"stride-pointmass: the point-mass walker + ICS coordinator (a development stand-in, not the robot)"};
+  CLI::App app{
+      "stride-pointmass: the point-mass walker + ICS coordinator (a development stand-in, not the robot)"};
   double duration = 10.0, push_J = 0.0, push_dir = 90.0, push_delay = 0.2, push_t = -1.0, fig4_after = 0.05;
   int push_liftoff = 5, every = 1;
   std::string vdes_sched = "0:0.56", out_dir;
@@ -36,7 +37,8 @@ int main(int argc, char** argv) {
   app.add_option("--push-liftoff", push_liftoff, "push after the n-th left lift-off ...");
   app.add_option("--push-delay", push_delay, "... this long after it [s]");
   app.add_option("--push-t", push_t, "or at this time [s] (>= 0 overrides the lift-off trigger)");
-  app.add_option("--fig4-after", fig4_after, "dump the coordinator's t_td search this long after the push [s]");
+  app.add_option("--fig4-after", fig4_after,
+                 "dump the coordinator's t_td search this long after the push [s]");
   app.add_option("--trace-every", every, "trace row every N cycles (0: none)");
   app.add_option("-o,--out", out_dir, "output folder (trace.csv, summary.json, fig4.csv)");
   app.add_flag("-q,--quiet", quiet, "no summary on stdout");
@@ -58,7 +60,8 @@ int main(int argc, char** argv) {
   cp::PolicyTables walking;
   cp::StandingTables standing;
   cp::AssemblyReport rep;
-  if (cp::assemble_policy_tables(stride::tables::embedded_blobs(), &walking, &standing, &rep) != Status::kOk) {
+  if (cp::assemble_policy_tables(stride::tables::embedded_blobs(), &walking, &standing, &rep) !=
+      Status::kOk) {
     std::fprintf(stderr, "stride-pointmass: the embedded walking tables are incomplete\n");
     return 3;
   }
@@ -76,8 +79,10 @@ int main(int argc, char** argv) {
   std::size_t lo_seen = 0;
   std::string trace;
   trace.reserve(1 << 20);
-  trace += "t_s,phase,stance,c_x_m,c_y_m,cdot_x_mps,cdot_y_mps,stance_x_m,stance_y_m,swing_x_m,swing_y_m,swing_z_m,"
-           "t_decision_s,x_td_m,y_td_m,v_des_mps,v_sag,v_cor,v_swx,v_swy,v_swz\n";
+  trace +=
+      "t_s,phase,stance,c_x_m,c_y_m,cdot_x_mps,cdot_y_mps,stance_x_m,stance_y_m,swing_x_m,swing_y_m,swing_z_"
+      "m,"
+      "t_decision_s,x_td_m,y_td_m,v_des_mps,v_sag,v_cor,v_swx,v_swy,v_swz\n";
   std::string fig4;
   double v_des = sched.front().second;
   std::size_t si = 0;
@@ -91,7 +96,8 @@ int main(int argc, char** argv) {
     while (lo_seen < w.liftoff_times.size()) {
       if (w.s.stance == cp::Side::kRight) {
         ++left_liftoffs;
-        if (push_t < 0.0 && push_J > 0.0 && left_liftoffs == push_liftoff) push_at = w.liftoff_times[lo_seen] + push_delay;
+        if (push_t < 0.0 && push_J > 0.0 && left_liftoffs == push_liftoff)
+          push_at = w.liftoff_times[lo_seen] + push_delay;
       }
       ++lo_seen;
     }
@@ -106,25 +112,30 @@ int main(int argc, char** argv) {
       fig4 = "t_td_s,total,sagittal,coronal,swing_x,swing_y,swing_z,x_td_m,y_td_m\n";
       char b[256];
       for (int k = 0; k < w.out().num_samples; ++k) {
-        std::snprintf(b, sizeof b, "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4f,%.4f\n", w.out().t_s[k], w.out().total_value[k],
-                      w.out().v_sagittal[k], w.out().v_coronal[k], w.out().v_swing_x[k], w.out().v_swing_y[k],
-                      w.out().v_swing_z[k], w.out().x_td_star_m[k], w.out().y_td_star_m[k]);
+        std::snprintf(b, sizeof b, "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4f,%.4f\n", w.out().t_s[k],
+                      w.out().total_value[k], w.out().v_sagittal[k], w.out().v_coronal[k],
+                      w.out().v_swing_x[k], w.out().v_swing_y[k], w.out().v_swing_z[k],
+                      w.out().x_td_star_m[k], w.out().y_td_star_m[k]);
         fig4 += b;
       }
       fig4_done = true;
     }
     if (every > 0 && cyc % every == 0) {
       char b[512];
-      std::snprintf(b, sizeof b, "%.4f,%d,%d,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.4f,%.4f,%.4f,%.3f,%.5g,%.5g,%.5g,%.5g,%.5g\n",
-                    w.s.t_s, static_cast<int>(w.s.phase), static_cast<int>(w.s.stance), w.s.c_w[0], w.s.c_w[1],
-                    w.s.cdot_w[0], w.s.cdot_w[1], w.s.stance_w()[0], w.s.stance_w()[1], w.s.swing_w()[0], w.s.swing_w()[1],
-                    w.s.swing_w()[2], w.out().t_decision_s, w.out().x_td_m, w.out().y_td_m, v_des, w.out().values.sagittal,
-                    w.out().values.coronal, w.out().values.swing_x, w.out().values.swing_y, w.out().values.swing_z);
+      std::snprintf(b, sizeof b,
+                    "%.4f,%d,%d,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.4f,%.4f,%.4f,%.3f,%.5g,%.5g,%."
+                    "5g,%.5g,%.5g\n",
+                    w.s.t_s, static_cast<int>(w.s.phase), static_cast<int>(w.s.stance), w.s.c_w[0],
+                    w.s.c_w[1], w.s.cdot_w[0], w.s.cdot_w[1], w.s.stance_w()[0], w.s.stance_w()[1],
+                    w.s.swing_w()[0], w.s.swing_w()[1], w.s.swing_w()[2], w.out().t_decision_s,
+                    w.out().x_td_m, w.out().y_td_m, v_des, w.out().values.sagittal, w.out().values.coronal,
+                    w.out().values.swing_x, w.out().values.swing_y, w.out().values.swing_z);
       trace += b;
     }
   }
   nlohmann::json j;
-  j["backend"] = "point-mass stand-in (tools/pointmass walker + core/gait + core/policy coordinator), NOT the robot";
+  j["backend"] =
+      "point-mass stand-in (tools/pointmass walker + core/gait + core/policy coordinator), NOT the robot";
   j["fell"] = w.s.fallen;
   j["t_end_s"] = w.s.t_s;
   j["steps"] = w.s.steps;

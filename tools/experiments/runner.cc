@@ -42,11 +42,10 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
   cfg.log_path.clear();
   const dr::BusMap& map = dr::default_bus_map();
   if (static_cast<int>(cfg.buses.size()) != map.num_buses) {
-    *error = "firmware configuration has " + std::to_string(cfg.buses.size()) + " buses, the simulator's bus map " +
-             std::to_string(map.num_buses);
+    *error = "firmware configuration has " + std::to_string(cfg.buses.size()) +
+             " buses, the simulator's bus map " + std::to_string(map.num_buses);
     return false;
   }
-
 
   // In-process CAN: one hub per bus, the firmware's end and the simulator's end.
   dr::InProcessBusPairs buses;
@@ -80,7 +79,7 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
   r.walk_is_adapter = walk->is_adapter();
 
   const auto wall0 = std::chrono::steady_clock::now();
-  const double cpu0 = sh::threadCpuSeconds();
+  const double cpu0 = sh::thread_cpu_seconds();
   fw::CycleTiming timing;
   std::int64_t now_ns = 0;
   std::uint64_t seq = 0;
@@ -91,7 +90,7 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
   fw::Mode last_mode = fw::Mode::kBoot;
   int prev_phase = -1, prev_stance = -1;
   while (!session.finished()) {
-    for (const sh::CommandSpec& c : session.takeDueCommands()) {
+    for (const sh::CommandSpec& c : session.take_due_commands()) {
       fw::Command fc;
       fc.seq = ++seq;
       if (c.kind == sh::CommandSpec::Kind::kStart) {
@@ -108,7 +107,7 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
     cycle.cycle(now_ns, timing);
     if (opt.observer != nullptr) opt.observer->end();
     session.poll();
-    session.advancePeriod();
+    session.advance_period();
     now_ns += cfg.period_ns;
     ++period;
     if (cycle.mode() != last_mode) {
@@ -144,7 +143,8 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
         WalkEvent e{};
         e.t_s = g.t_s;
         e.touchdown = wt.phase == cp::Phase::kDoubleSupport;
-        e.foot = e.touchdown ? 1 - prev_stance : 1 - stance_i;  // the swing foot that landed / the one that lifted
+        e.foot =
+            e.touchdown ? 1 - prev_stance : 1 - stance_i;  // the swing foot that landed / the one that lifted
         e.com_m = g.p_W_com_m;
         e.foot_m = g.foot[e.foot].p_W_m;
         r.walk_events.push_back(e);
@@ -163,9 +163,9 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
         f.y_td_m = wt.out.y_td_m;
         for (int k = 0; k < wt.out.num_samples; ++k) {
           const auto i = static_cast<std::size_t>(k);
-          f.samples.push_back({wt.out.t_s[i], wt.out.total_value[i], wt.out.v_sagittal[i], wt.out.v_coronal[i],
-                               wt.out.v_swing_x[i], wt.out.v_swing_y[i], wt.out.v_swing_z[i], wt.out.x_td_star_m[i],
-                               wt.out.y_td_star_m[i]});
+          f.samples.push_back({wt.out.t_s[i], wt.out.total_value[i], wt.out.v_sagittal[i],
+                               wt.out.v_coronal[i], wt.out.v_swing_x[i], wt.out.v_swing_y[i],
+                               wt.out.v_swing_z[i], wt.out.x_td_star_m[i], wt.out.y_td_star_m[i]});
         }
       }
     } else {
@@ -194,9 +194,12 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
       row.omega_T_radps = g.omega_T_radps;
       {
         const auto& qq = g.quat_WT;  // w x y z
-        row.yaw_rad = std::atan2(2.0 * (qq[0] * qq[3] + qq[1] * qq[2]), 1.0 - 2.0 * (qq[2] * qq[2] + qq[3] * qq[3]));
-        for (int j = 0; j < 8; ++j) row.q_leg_rad[static_cast<std::size_t>(j)] = g.q[static_cast<std::size_t>(7 + j)];
-        row.roll_rad = std::atan2(2.0 * (qq[0] * qq[1] + qq[2] * qq[3]), 1.0 - 2.0 * (qq[1] * qq[1] + qq[2] * qq[2]));
+        row.yaw_rad =
+            std::atan2(2.0 * (qq[0] * qq[3] + qq[1] * qq[2]), 1.0 - 2.0 * (qq[2] * qq[2] + qq[3] * qq[3]));
+        for (int j = 0; j < 8; ++j)
+          row.q_leg_rad[static_cast<std::size_t>(j)] = g.q[static_cast<std::size_t>(7 + j)];
+        row.roll_rad =
+            std::atan2(2.0 * (qq[0] * qq[1] + qq[2] * qq[3]), 1.0 - 2.0 * (qq[1] * qq[1] + qq[2] * qq[2]));
         row.pitch_rad = std::asin(std::clamp(2.0 * (qq[0] * qq[2] - qq[3] * qq[1]), -1.0, 1.0));
       }
       if (cycle.mode() == fw::Mode::kWalk) {
@@ -214,13 +217,15 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
         row.tau_x_Nm = wt.out.tau_x_Nm;
         row.tau_y_Nm = wt.out.tau_y_Nm;
         const auto& ll = walk->lowlevel_output();
-        row.ll_flags = (ll.torque_saturated ? 1 : 0) | (ll.force_infeasible ? 2 : 0) | (ll.yaw_slip_risk ? 4 : 0);
+        row.ll_flags =
+            (ll.torque_saturated ? 1 : 0) | (ll.force_infeasible ? 2 : 0) | (ll.yaw_slip_risk ? 4 : 0);
         row.deferred_liftoffs = wt.deferred_liftoffs;
         row.plan_fy_N = {ll.wrench[0].f_W_N.y(), ll.wrench[1].f_W_N.y()};
         row.plan_fz_N = {ll.wrench[0].f_W_N.z(), ll.wrench[1].f_W_N.z()};
         row.f_des_N = {ll.f_des_W_N.x(), ll.f_des_W_N.y()};
         row.n_des_Nm = {ll.n_des_com_W_Nm.x(), ll.n_des_com_W_Nm.y()};
-        row.ll_contact = (ll.contact[0] ? 1 : 0) | (ll.contact[1] ? 2 : 0) | (ll.held[0] ? 4 : 0) | (ll.held[1] ? 8 : 0);
+        row.ll_contact =
+            (ll.contact[0] ? 1 : 0) | (ll.contact[1] ? 2 : 0) | (ll.held[0] ? 4 : 0) | (ll.held[1] ? 8 : 0);
       } else if (core_stand != nullptr) {
         const auto& e = core_stand->estimate();
         row.est_com_m = {e.com_W_m.x(), e.com_W_m.y(), e.com_W_m.z()};
@@ -231,19 +236,20 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
       row.tau_max_Nm = tmax;
       r.trace.push_back(row);
     }
-    if (opt.end_after_push_s >= 0.0 && pushed_seen && g.t_s >= r.first_push_s + opt.end_after_push_s - 1e-9) break;
+    if (opt.end_after_push_s >= 0.0 && pushed_seen && g.t_s >= r.first_push_s + opt.end_after_push_s - 1e-9)
+      break;
   }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  session.setWallTime(r.wall_s, sh::threadCpuSeconds() - cpu0);
+  session.set_wall_time(r.wall_s, sh::thread_cpu_seconds() - cpu0);
   stack.io().deactivate();
   r.sim = session.summary();
-  r.sim_json = session.summaryJson();
+  r.sim_json = session.summary_json();
   r.final_mode = fw::to_string(cycle.mode());
   r.tripped = cycle.supervisor().tripped();
   if (r.tripped) {
     const auto& v = cycle.supervisor().last_trip().verdict;
-    r.trip_reason = std::string(stride::core::supervisor::to_string(v.reason)) + " (index " + std::to_string(v.index) +
-                    ", value " + std::to_string(v.value) + ")";
+    r.trip_reason = std::string(stride::core::supervisor::to_string(v.reason)) + " (index " +
+                    std::to_string(v.index) + ", value " + std::to_string(v.value) + ")";
   }
   const sh::GroundTruth& g = session.world().truth();
   r.final_vcom_mps = {g.v_W_com_mps[0], g.v_W_com_mps[1]};
@@ -255,8 +261,9 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
 std::string summary_json(const sh::Scenario& scenario, const RunOptions& opt, const RunResult& r) {
   nlohmann::json j;
   j["scenario"] = scenario.name;
-  j["chain"] = "stride-firmware cycle (CanRobotIo, FirmwareCycle, supervisor) <-> in-process CAN buses <-> "
-               "simhost emulated nodes + Simbody, lockstep";
+  j["chain"] =
+      "stride-firmware cycle (CanRobotIo, FirmwareCycle, supervisor) <-> in-process CAN buses <-> "
+      "simhost emulated nodes + Simbody, lockstep";
   j["stand_kind"] = to_string(opt.stand);
   j["stand_controller"] = r.stand_controller;
   j["stand_is_adapter"] = r.stand_is_adapter;
@@ -281,9 +288,13 @@ std::string summary_json(const sh::Scenario& scenario, const RunOptions& opt, co
   nlohmann::json pushes = nlohmann::json::array();
   for (const auto& p : r.sim.pushes) {
     const double imp = std::sqrt(p.force_W_N[0] * p.force_W_N[0] + p.force_W_N[1] * p.force_W_N[1] +
-                                 p.force_W_N[2] * p.force_W_N[2]) * p.duration_s;
-    pushes.push_back({{"t_start_s", p.t_start_s}, {"duration_s", p.duration_s}, {"force_W_N", p.force_W_N},
-                      {"impulse_Ns", imp}, {"trigger", p.trigger}});
+                                 p.force_W_N[2] * p.force_W_N[2]) *
+                       p.duration_s;
+    pushes.push_back({{"t_start_s", p.t_start_s},
+                      {"duration_s", p.duration_s},
+                      {"force_W_N", p.force_W_N},
+                      {"impulse_Ns", imp},
+                      {"trigger", p.trigger}});
   }
   j["pushes_applied"] = pushes;
   j["first_push_s"] = r.first_push_s;
@@ -292,14 +303,20 @@ std::string summary_json(const sh::Scenario& scenario, const RunOptions& opt, co
   {
     nlohmann::json ev = nlohmann::json::array();
     for (const WalkEvent& e : r.walk_events)
-      ev.push_back({{"t_s", e.t_s}, {"event", e.touchdown ? "touchdown" : "liftoff"}, {"foot", e.foot == 0 ? "l" : "r"},
-                    {"com_m", e.com_m}, {"foot_m", e.foot_m}});
+      ev.push_back({{"t_s", e.t_s},
+                    {"event", e.touchdown ? "touchdown" : "liftoff"},
+                    {"foot", e.foot == 0 ? "l" : "r"},
+                    {"com_m", e.com_m},
+                    {"foot_m", e.foot_m}});
     j["walk_events"] = ev;
   }
   if (r.fig4.t_s >= 0.0) {
-    j["fig4_cycle"] = {{"t_s", r.fig4.t_s}, {"time_in_phase_s", r.fig4.time_in_phase_s},
-                       {"stance", r.fig4.stance == 0 ? "l" : "r"}, {"t_decision_s", r.fig4.t_decision_s},
-                       {"x_td_m", r.fig4.x_td_m}, {"y_td_m", r.fig4.y_td_m},
+    j["fig4_cycle"] = {{"t_s", r.fig4.t_s},
+                       {"time_in_phase_s", r.fig4.time_in_phase_s},
+                       {"stance", r.fig4.stance == 0 ? "l" : "r"},
+                       {"t_decision_s", r.fig4.t_decision_s},
+                       {"x_td_m", r.fig4.x_td_m},
+                       {"y_td_m", r.fig4.y_td_m},
                        {"num_samples", r.fig4.samples.size()}};
   }
   j["sim"] = nlohmann::json::parse(r.sim_json, nullptr, false);
@@ -307,8 +324,8 @@ std::string summary_json(const sh::Scenario& scenario, const RunOptions& opt, co
   return j.dump(2);
 }
 
-bool write_outputs(const std::string& dir, const sh::Scenario& scenario, const RunOptions& opt, const RunResult& r,
-                   std::string* error) {
+bool write_outputs(const std::string& dir, const sh::Scenario& scenario, const RunOptions& opt,
+                   const RunResult& r, std::string* error) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) {
@@ -328,8 +345,8 @@ bool write_outputs(const std::string& dir, const sh::Scenario& scenario, const R
     f << "t_td_s,total,sagittal,coronal,swing_x,swing_y,swing_z,x_td_m,y_td_m\n";
     char buf[256];
     for (const ValueSample& v : r.fig4.samples) {
-      std::snprintf(buf, sizeof buf, "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4f,%.4f\n", v.t_td_s, v.total, v.sagittal,
-                    v.coronal, v.swing_x, v.swing_y, v.swing_z, v.x_td_m, v.y_td_m);
+      std::snprintf(buf, sizeof buf, "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4f,%.4f\n", v.t_td_s, v.total,
+                    v.sagittal, v.coronal, v.swing_x, v.swing_y, v.swing_z, v.x_td_m, v.y_td_m);
       f << buf;
     }
     if (!f) {
@@ -340,28 +357,36 @@ bool write_outputs(const std::string& dir, const sh::Scenario& scenario, const R
   if (opt.trace_every > 0) {
     std::ofstream t(dir + "/trace.csv");
     t << "t_s,mode,com_x_m,com_y_m,com_z_m,vcom_x_mps,vcom_y_mps,vcom_z_mps,foot_l_x_m,foot_l_y_m,foot_l_z_m,"
-         "foot_r_x_m,foot_r_y_m,foot_r_z_m,fz_l_N,fz_r_N,contact_l,contact_r,tilt_rad,push_x_N,push_y_N,push_z_N,"
+         "foot_r_x_m,foot_r_y_m,foot_r_z_m,fz_l_N,fz_r_N,contact_l,contact_r,tilt_rad,push_x_N,push_y_N,push_"
+         "z_N,"
          "est_com_x_m,est_com_y_m,est_com_z_m,est_vcom_x_mps,est_vcom_y_mps,est_vcom_z_mps,tau_max_Nm,"
          "walk_phase,walk_stance,t_decision_s,x_td_m,y_td_m,walk_steps,sagittal_index,yaw_rad,"
          "q_lhx,q_lhy,q_lhz,q_lk,q_rhx,q_rhy,q_rhz,q_rk,roll_rad,pitch_rad,tau_x_Nm,tau_y_Nm,ll_flags,"
-         "deferred_liftoffs,vfoot_l_x_mps,vfoot_l_y_mps,vfoot_r_x_mps,vfoot_r_y_mps,omega_x_radps,omega_y_radps,"
-         "omega_z_radps,plan_fy_l_N,plan_fy_r_N,plan_fz_l_N,plan_fz_r_N,ll_contact,f_des_x_N,f_des_y_N,n_des_x_Nm,n_des_y_Nm\n";
+         "deferred_liftoffs,vfoot_l_x_mps,vfoot_l_y_mps,vfoot_r_x_mps,vfoot_r_y_mps,omega_x_radps,omega_y_"
+         "radps,"
+         "omega_z_radps,plan_fy_l_N,plan_fy_r_N,plan_fz_l_N,plan_fz_r_N,ll_contact,f_des_x_N,f_des_y_N,n_des_"
+         "x_Nm,n_des_y_Nm\n";
     char buf[1280];
     for (const TraceRow& w : r.trace) {
       std::snprintf(buf, sizeof buf,
-                    "%.4f,%d,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.2f,%.2f,%d,%d,%.5f,%.2f,%.2f,"
-                    "%.2f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.2f,%d,%d,%.4f,%.4f,%.4f,%d,%d,%.5f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,"
-                    "%.4f,%.4f,%.5f,%.5f,%.2f,%.2f,%d,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.1f,%.1f,%.1f,%.1f,%d,%.1f,%.1f,%.1f,%.1f\n",
-                    w.t_s, w.mode, w.com_m[0], w.com_m[1], w.com_m[2], w.vcom_mps[0], w.vcom_mps[1], w.vcom_mps[2],
-                    w.foot_l_m[0], w.foot_l_m[1], w.foot_l_m[2], w.foot_r_m[0], w.foot_r_m[1], w.foot_r_m[2], w.fz_N[0],
-                    w.fz_N[1], w.contact[0], w.contact[1], w.tilt_rad, w.push_N[0], w.push_N[1], w.push_N[2],
-                    w.est_com_m[0], w.est_com_m[1], w.est_com_m[2], w.est_vcom_mps[0], w.est_vcom_mps[1],
-                    w.est_vcom_mps[2], w.tau_max_Nm, w.walk_phase, w.walk_stance, w.t_decision_s, w.x_td_m,
-                    w.y_td_m, w.walk_steps, w.sagittal_index, w.yaw_rad, w.q_leg_rad[0], w.q_leg_rad[1],
-                    w.q_leg_rad[2], w.q_leg_rad[3], w.q_leg_rad[4], w.q_leg_rad[5], w.q_leg_rad[6], w.q_leg_rad[7], w.roll_rad, w.pitch_rad,
-                    w.tau_x_Nm, w.tau_y_Nm, w.ll_flags, w.deferred_liftoffs, w.vfoot_l_mps[0], w.vfoot_l_mps[1],
-                    w.vfoot_r_mps[0], w.vfoot_r_mps[1], w.omega_T_radps[0], w.omega_T_radps[1], w.omega_T_radps[2], w.plan_fy_N[0], w.plan_fy_N[1],
-                    w.plan_fz_N[0], w.plan_fz_N[1], w.ll_contact, w.f_des_N[0], w.f_des_N[1], w.n_des_Nm[0], w.n_des_Nm[1]);
+                    "%.4f,%d,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.2f,%.2f,%d,%d,%."
+                    "5f,%.2f,%.2f,"
+                    "%.2f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.2f,%d,%d,%.4f,%.4f,%.4f,%d,%d,%.5f,%.4f,%.4f,%.4f,%"
+                    ".4f,%.4f,%.4f,"
+                    "%.4f,%.4f,%.5f,%.5f,%.2f,%.2f,%d,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.1f,%.1f,%.1f,%."
+                    "1f,%d,%.1f,%.1f,%.1f,%.1f\n",
+                    w.t_s, w.mode, w.com_m[0], w.com_m[1], w.com_m[2], w.vcom_mps[0], w.vcom_mps[1],
+                    w.vcom_mps[2], w.foot_l_m[0], w.foot_l_m[1], w.foot_l_m[2], w.foot_r_m[0], w.foot_r_m[1],
+                    w.foot_r_m[2], w.fz_N[0], w.fz_N[1], w.contact[0], w.contact[1], w.tilt_rad, w.push_N[0],
+                    w.push_N[1], w.push_N[2], w.est_com_m[0], w.est_com_m[1], w.est_com_m[2],
+                    w.est_vcom_mps[0], w.est_vcom_mps[1], w.est_vcom_mps[2], w.tau_max_Nm, w.walk_phase,
+                    w.walk_stance, w.t_decision_s, w.x_td_m, w.y_td_m, w.walk_steps, w.sagittal_index,
+                    w.yaw_rad, w.q_leg_rad[0], w.q_leg_rad[1], w.q_leg_rad[2], w.q_leg_rad[3], w.q_leg_rad[4],
+                    w.q_leg_rad[5], w.q_leg_rad[6], w.q_leg_rad[7], w.roll_rad, w.pitch_rad, w.tau_x_Nm,
+                    w.tau_y_Nm, w.ll_flags, w.deferred_liftoffs, w.vfoot_l_mps[0], w.vfoot_l_mps[1],
+                    w.vfoot_r_mps[0], w.vfoot_r_mps[1], w.omega_T_radps[0], w.omega_T_radps[1],
+                    w.omega_T_radps[2], w.plan_fy_N[0], w.plan_fy_N[1], w.plan_fz_N[0], w.plan_fz_N[1],
+                    w.ll_contact, w.f_des_N[0], w.f_des_N[1], w.n_des_Nm[0], w.n_des_Nm[1]);
       t << buf;
     }
     if (!t) {

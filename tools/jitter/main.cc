@@ -61,7 +61,8 @@ CyclictestResult run_cyclictest(int period_us, int priority, int cpu, double dur
   const std::string hist = "/tmp/stride-jitter-cyclictest-" + std::to_string(::getpid()) + ".hist";
   const long loops = static_cast<long>(duration_s * 1e6 / period_us);
   std::ostringstream cmd;
-  cmd << "cyclictest -q -m -t1 -p" << priority << " -i" << period_us << " -l" << loops << " -h 20000 --histfile=" << hist;
+  cmd << "cyclictest -q -m -t1 -p" << priority << " -i" << period_us << " -l" << loops
+      << " -h 20000 --histfile=" << hist;
   if (cpu >= 0) cmd << " -a" << cpu;
   cmd << " > /dev/null 2>&1";
   const int rc = std::system(cmd.str().c_str());
@@ -142,7 +143,8 @@ class TimedRobotIo final : public fw::RobotIo {
 
  private:
   static void add(std::vector<std::int32_t>& v, std::int64_t ns) noexcept {
-    if (v.size() < v.capacity()) v.push_back(static_cast<std::int32_t>(std::min<std::int64_t>(ns, INT32_MAX)));
+    if (v.size() < v.capacity())
+      v.push_back(static_cast<std::int32_t>(std::min<std::int64_t>(ns, INT32_MAX)));
   }
   fw::RobotIo& inner_;
   std::vector<std::int32_t> read_ns_, write_ns_;
@@ -163,8 +165,11 @@ class TimedController final : public fw::ModeController {
   }
   [[nodiscard]] const char* name() const noexcept override { return inner_.name(); }
   [[nodiscard]] bool is_adapter() const noexcept override { return inner_.is_adapter(); }
-  void enter(const fw::ControlContext& ctx, const fw::Torques& tau_last) noexcept override { inner_.enter(ctx, tau_last); }
-  [[nodiscard]] stride::core::Status step(const fw::ControlContext& ctx, fw::Torques& tau_out) noexcept override {
+  void enter(const fw::ControlContext& ctx, const fw::Torques& tau_last) noexcept override {
+    inner_.enter(ctx, tau_last);
+  }
+  [[nodiscard]] stride::core::Status step(const fw::ControlContext& ctx,
+                                          fw::Torques& tau_out) noexcept override {
     const auto phase_before = tel_ ? tel_->phase : decltype(tel_->phase){};
     const std::int64_t t0 = fw::monotonic_ns();
     const stride::core::Status st = inner_.step(ctx, tau_out);
@@ -172,7 +177,9 @@ class TimedController final : public fw::ModeController {
     if (step_ns_.size() < step_ns_.capacity()) {
       step_ns_.push_back(static_cast<std::int32_t>(std::min<std::int64_t>(dt, INT32_MAX)));
       phase_change_.push_back(tel_ != nullptr && tel_->phase != phase_before ? 1 : 0);
-      cycle_.push_back(cycles_read_ != nullptr && !cycles_read_->empty() ? static_cast<std::int32_t>(cycles_read_->size() - 1) : -1);
+      cycle_.push_back(cycles_read_ != nullptr && !cycles_read_->empty()
+                           ? static_cast<std::int32_t>(cycles_read_->size() - 1)
+                           : -1);
     }
     return st;
   }
@@ -204,25 +211,32 @@ struct Options {
 };
 
 void add_options(CLI::App& app, Options& o) {
-  app.add_option("-c,--config", o.config_path, "firmware configuration (buses are replaced by in-process buses)");
+  app.add_option("-c,--config", o.config_path,
+                 "firmware configuration (buses are replaced by in-process buses)");
   app.add_option("-d,--duration", o.duration_s, "seconds of firmware loop (and again of cyclictest)");
-  app.add_option("-p,--priority", o.priority, "SCHED_FIFO priority (default: the configuration's rt.priority)");
+  app.add_option("-p,--priority", o.priority,
+                 "SCHED_FIFO priority (default: the configuration's rt.priority)");
   app.add_option("--cpu", o.cpu, "CPU for the RT thread and cyclictest (default: rt.cpu; -1 = none)");
-  app.add_option("--robot", o.robot, "robot behind the buses: sim (simhost in real time, its own thread) or fake (FakeNodes test double)")
+  app.add_option(
+         "--robot", o.robot,
+         "robot behind the buses: sim (simhost in real time, its own thread) or fake (FakeNodes test double)")
       ->check(CLI::IsMember({"sim", "fake"}));
   app.add_flag("--walk", o.walk, "send start walking once standing (exercises the walk mode)");
   app.add_flag("--no-cyclictest", o.no_cyclictest, "skip the cyclictest reference run");
-  app.add_option("--warm-lead-us", o.warm_lead_us,
-                 "wake this long before each period to warm the controller's caches (default: the configuration's "
-                 "rt.warm_lead_us; 0 = off)")
+  app.add_option(
+         "--warm-lead-us", o.warm_lead_us,
+         "wake this long before each period to warm the controller's caches (default: the configuration's "
+         "rt.warm_lead_us; 0 = off)")
       ->check(CLI::Range(0, 1000));
-  app.add_flag("--busy-poll", o.busy_poll,
-               "keep the RT CPU out of idle: a SCHED_IDLE thread spins there (no memory traffic) for the whole run, "
-               "as idle=poll would on the robot; on a VM an idle vCPU is halted and its core lent out");
+  app.add_flag(
+      "--busy-poll", o.busy_poll,
+      "keep the RT CPU out of idle: a SCHED_IDLE thread spins there (no memory traffic) for the whole run, "
+      "as idle=poll would on the robot; on a VM an idle vCPU is halted and its core lent out");
   app.add_flag("--no-replay", o.no_replay,
                "with --walk: skip the real-time replay of the recorded walk without the simulator");
   app.add_option("--floor-us", o.floor_us,
-                 "compute-floor kernels of 0.5x/1x/2x this many us beside the firmware (0 = none; see compute_floor.h)")
+                 "compute-floor kernels of 0.5x/1x/2x this many us beside the firmware (0 = none; see "
+                 "compute_floor.h)")
       ->check(CLI::Range(0.0, 1000.0));
   // Off by default: on the firmware's CPU a chase through more than a few tens of KiB
   // evicts the firmware's own cache lines every cycle (its median doubled with 2 MiB).
@@ -232,7 +246,9 @@ void add_options(CLI::App& app, Options& o) {
       ->check(CLI::Range(1, 1 << 20));
   app.add_option("--json", o.json_path, "write the figures as JSON to this file");
   app.add_option("--cycles-csv", o.cycles_csv, "write every cycle's timings (ns) to this CSV file");
-  app.add_option("--stand", o.stand_kind, "stand controller: core (estimator + standing policies + low level) or posture (joint PD adapter)")
+  app.add_option(
+         "--stand", o.stand_kind,
+         "stand controller: core (estimator + standing policies + low level) or posture (joint PD adapter)")
       ->check(CLI::IsMember({"core", "posture"}));
 }
 
@@ -249,11 +265,13 @@ struct Robot {
 bool make_robot(const Options& o, fw::FirmwareConfig& cfg, Robot& r, std::string& err) {
   if (o.robot == "sim") {
     stride::simhost::Scenario sc;
-    const std::string text = "{\"name\": \"jitter-stand\", \"duration_s\": " + std::to_string(o.duration_s + 10.0) + "}";
-    if (!stride::simhost::parseScenario(text, "stride-jitter", sc, &err)) return false;
+    const std::string text =
+        "{\"name\": \"jitter-stand\", \"duration_s\": " + std::to_string(o.duration_s + 10.0) + "}";
+    if (!stride::simhost::parse_scenario(text, "stride-jitter", sc, &err)) return false;
     r.pairs = std::make_unique<stride::drivers::InProcessBusPairs>();
     for (const fw::BusConfig& b : cfg.buses) r.pairs->add(b.name, "firmware", "robot");
-    r.session = std::make_unique<stride::simhost::SimSession>(sc, stride::drivers::default_bus_map(), r.pairs->robot());
+    r.session = std::make_unique<stride::simhost::SimSession>(sc, stride::drivers::default_bus_map(),
+                                                              r.pairs->robot());
     r.firmware_buses = r.pairs->master();
     // simhost's nodes beat only while the world advances (not on the hoist): accept the boot-up heartbeat.
     cfg.limits.heartbeat_timeout_ns = 60'000'000'000;
@@ -282,7 +300,8 @@ void run_robot(const Options& o, const fw::FirmwareConfig& cfg, Robot& robot, fw
   fw::RtSetupReport ignored;
   fw::setup_rt_thread(rc, ignored);
   auto start_walking_once_standing = [&] {
-    if (o.walk && stack.status().read().mode == fw::Mode::kStand) (void)stack.command(fw::CommandKind::kStartWalking);
+    if (o.walk && stack.status().read().mode == fw::Mode::kStand)
+      (void)stack.command(fw::CommandKind::kStartWalking);
   };
   if (robot.session) {
     // The simulator polls its buses on its own 250 us clock instead of waiting on them:
@@ -297,7 +316,7 @@ void run_robot(const Options& o, const fw::FirmwareConfig& cfg, Robot& robot, fw
       const timespec ts = fw::to_timespec(next);
       clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
       robot.session->poll();
-      robot.session->advanceTo(static_cast<double>(fw::monotonic_ns() - t0) * 1e-9);
+      robot.session->advance_to(static_cast<double>(fw::monotonic_ns() - t0) * 1e-9);
       start_walking_once_standing();
     }
     return;
@@ -337,17 +356,21 @@ struct Floors {
       rc.stack_prefault_bytes = 0;
       fw::RtSetupReport ignored;
       fw::setup_rt_thread(rc, ignored);
-      for (int k = 0; k < kSizes; ++k) kernel[k].calibrate(static_cast<std::int64_t>(o.floor_us * 1e3 * kScale[k]));
+      for (int k = 0; k < kSizes; ++k)
+        kernel[k].calibrate(static_cast<std::int64_t>(o.floor_us * 1e3 * kScale[k]));
       for (auto& m : mem_kernel) m->calibrate(static_cast<std::int64_t>(o.floor_us * 1e3));
       std::int64_t t0 = 0;
-      while ((t0 = rt_start_ns.load()) == 0 && !done.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      while ((t0 = rt_start_ns.load()) == 0 && !done.load())
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
       for (std::uint64_t c = 1; c <= n_cycles && !done.load(); ++c) {
         const std::int64_t at = t0 + static_cast<std::int64_t>(c) * cfg.period_ns + cfg.period_ns / 2;
         const timespec ts = fw::to_timespec(at);
         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
-        for (int k = 0; k < kSizes; ++k) ns[k].push_back(static_cast<std::int32_t>(kernel[k].timed_run_ns(static_cast<double>(c))));
+        for (int k = 0; k < kSizes; ++k)
+          ns[k].push_back(static_cast<std::int32_t>(kernel[k].timed_run_ns(static_cast<double>(c))));
         for (std::size_t k = 0; k < mem_kernel.size(); ++k)
-          mem_ns[k].push_back(static_cast<std::int32_t>(std::min<std::int64_t>(mem_kernel[k]->timed_run_ns(), INT32_MAX)));
+          mem_ns[k].push_back(
+              static_cast<std::int32_t>(std::min<std::int64_t>(mem_kernel[k]->timed_run_ns(), INT32_MAX)));
       }
     });
   }
@@ -396,9 +419,11 @@ ReplayTiming replay_in_real_time(const fw::WalkRecorder& rec, const fw::Firmware
           next += cfg.period_ns;
           // The same wait and warm-up as the loop's (rt.warm_lead_us).
           std::int64_t t0 = 0;
-          (void)fw::wait_for_period(next, static_cast<std::int64_t>(cfg.rt.warm_lead_us) * 1000, run_warm, &t0);
+          (void)fw::wait_for_period(next, static_cast<std::int64_t>(cfg.rt.warm_lead_us) * 1000, run_warm,
+                                    &t0);
           run_step();
-          out.ns.push_back(static_cast<std::int32_t>(std::min<std::int64_t>(fw::monotonic_ns() - t0, INT32_MAX)));
+          out.ns.push_back(
+              static_cast<std::int32_t>(std::min<std::int64_t>(fw::monotonic_ns() - t0, INT32_MAX)));
         });
     out.mismatches = rr.ok ? rr.mismatches : rec.steps.size();
   });
@@ -433,7 +458,8 @@ void print_walk_rows(const TimedController& timed_walk) {
   if (changed.empty()) return;
   const fw::Percentiles pc = fw::percentiles(changed), ps = fw::percentiles(steady);
   print_row("    walk, phase unchanged", ps, 1e-3, "   (" + std::to_string(ps.n) + " cycles)");
-  print_row("    walk, phase changes", pc, 1e-3, "   (" + std::to_string(pc.n) + " lift-off/touchdown cycles)");
+  print_row("    walk, phase changes", pc, 1e-3,
+            "   (" + std::to_string(pc.n) + " lift-off/touchdown cycles)");
 }
 
 void print_report(const Options& o, const fw::FirmwareConfig& cfg, const fw::RtSetupReport& rt,
@@ -441,16 +467,20 @@ void print_report(const Options& o, const fw::FirmwareConfig& cfg, const fw::RtS
   const int period_us = static_cast<int>(cfg.period_ns / 1000);
   const fw::FirmwareCycle& cycle = stack.cycle();
   const auto& trip = cycle.supervisor().last_trip();
-  std::printf("stride-jitter: %.1f s at %d us period, SCHED_FIFO %d, CPU %d%s%s, robot=%s (in-process CAN)\n"
-              "  stand controller: %s\n",
-              o.duration_s, period_us, cfg.rt.priority, cfg.rt.cpu, rt.degraded() ? " (DEGRADED RT)" : "",
-              std::string(o.busy_poll ? ", busy-poll" : "").append(cfg.rt.warm_lead_us > 0 ? ", cache warm-up" : "").c_str(),
-              o.robot.c_str(), stack.stand().name());
+  std::printf(
+      "stride-jitter: %.1f s at %d us period, SCHED_FIFO %d, CPU %d%s%s, robot=%s (in-process CAN)\n"
+      "  stand controller: %s\n",
+      o.duration_s, period_us, cfg.rt.priority, cfg.rt.cpu, rt.degraded() ? " (DEGRADED RT)" : "",
+      std::string(o.busy_poll ? ", busy-poll" : "")
+          .append(cfg.rt.warm_lead_us > 0 ? ", cache warm-up" : "")
+          .c_str(),
+      o.robot.c_str(), stack.stand().name());
   std::printf("  final mode %s%s%s; %llu cycles, %llu overruns (max %u in a row), %llu missed periods\n",
               fw::to_string(cycle.mode()), trip.verdict.tripped() ? ", trip: " : "",
               trip.verdict.tripped() ? stride::core::supervisor::to_string(trip.verdict.reason) : "",
-              static_cast<unsigned long long>(r.stats.cycles), static_cast<unsigned long long>(r.stats.overruns),
-              r.stats.max_consecutive_overruns, static_cast<unsigned long long>(r.stats.missed_periods));
+              static_cast<unsigned long long>(r.stats.cycles),
+              static_cast<unsigned long long>(r.stats.overruns), r.stats.max_consecutive_overruns,
+              static_cast<unsigned long long>(r.stats.missed_periods));
   std::printf("  %-28s %9s %9s %9s %9s\n", "", "p50 us", "p99 us", "p99.9 us", "max us");
   print_row("firmware wake-up latency", r.lat, 1e-3);
   print_row("firmware cycle compute", r.comp, 1e-3);
@@ -460,11 +490,14 @@ void print_report(const Options& o, const fw::FirmwareConfig& cfg, const fw::RtS
   if (!r.replay.ns.empty()) {
     const fw::Percentiles rp = fw::percentiles(r.replay.ns);
     print_row("  walk, RT replay, no sim", rp, 1e-3,
-              "   (" + std::to_string(rp.n) + " steps, " + (r.replay.mismatches == 0 ? "identical" : "MISMATCHED") + " torques)");
+              "   (" + std::to_string(rp.n) + " steps, " +
+                  (r.replay.mismatches == 0 ? "identical" : "MISMATCHED") + " torques)");
   }
   if (o.floor_us > 0) {
     for (int k = 0; k < Floors::kSizes; ++k)
-      print_row(("compute floor, " + std::to_string(static_cast<int>(o.floor_us * Floors::kScale[k])) + " us kernel").c_str(),
+      print_row(("compute floor, " + std::to_string(static_cast<int>(o.floor_us * Floors::kScale[k])) +
+                 " us kernel")
+                    .c_str(),
                 r.floor_p[k], 1e-3);
   }
   for (std::size_t k = 0; k < r.mem_p.size(); ++k)
@@ -475,8 +508,10 @@ void print_report(const Options& o, const fw::FirmwareConfig& cfg, const fw::RtS
     return;
   }
   print_row("cyclictest latency", r.ct.latency_us, 1.0, "   (" + std::to_string(r.ct.samples) + " samples)");
-  std::printf("  p99.9 latency ratio firmware/cyclictest: %.2f (target <= 1.25); compute p99.9 %.1f us (target <= 60)\n",
-              r.ratio, r.comp.p999 * 1e-3);
+  std::printf(
+      "  p99.9 latency ratio firmware/cyclictest: %.2f (target <= 1.25); compute p99.9 %.1f us (target <= "
+      "60)\n",
+      r.ratio, r.comp.p999 * 1e-3);
 }
 
 // One row per cycle: wake-up latency, compute and bus phases (ns), and, for the
@@ -490,11 +525,13 @@ void write_cycles_csv(const std::string& path, const fw::TimingRecorder& rec, co
   std::vector<std::int32_t> walk_at(lv.size(), -1);
   for (std::size_t k = 0; k < timed_walk.cycle().size(); ++k) {
     const std::int32_t c = timed_walk.cycle()[k];
-    if (c >= 0 && static_cast<std::size_t>(c) < walk_at.size()) walk_at[static_cast<std::size_t>(c)] = static_cast<std::int32_t>(k);
+    if (c >= 0 && static_cast<std::size_t>(c) < walk_at.size())
+      walk_at[static_cast<std::size_t>(c)] = static_cast<std::int32_t>(k);
   }
   auto at = [](const std::vector<std::int32_t>& v, std::size_t i) { return i < v.size() ? v[i] : -1; };
   for (std::size_t i = 0; i < lv.size(); ++i) {
-    f << i << ',' << lv[i] << ',' << cv[i] << ',' << at(timed_io.read_ns(), i) << ',' << at(timed_io.write_ns(), i) << ',';
+    f << i << ',' << lv[i] << ',' << cv[i] << ',' << at(timed_io.read_ns(), i) << ','
+      << at(timed_io.write_ns(), i) << ',';
     if (walk_at[i] >= 0) {
       const auto k = static_cast<std::size_t>(walk_at[i]);
       f << timed_walk.step_ns()[k] << ',' << static_cast<int>(timed_walk.phase_change()[k]) << '\n';
@@ -504,8 +541,8 @@ void write_cycles_csv(const std::string& path, const fw::TimingRecorder& rec, co
   }
 }
 
-void write_json(const Options& o, const fw::FirmwareConfig& cfg, const fw::RtSetupReport& rt, fw::FirmwareStack& stack,
-                const Measured& r) {
+void write_json(const Options& o, const fw::FirmwareConfig& cfg, const fw::RtSetupReport& rt,
+                fw::FirmwareStack& stack, const Measured& r) {
   auto pct_json = [](const fw::Percentiles& p, double scale) {
     std::ostringstream s;
     s << "{\"p50\": " << p.p50 * scale << ", \"p99\": " << p.p99 * scale << ", \"p999\": " << p.p999 * scale
@@ -513,13 +550,16 @@ void write_json(const Options& o, const fw::FirmwareConfig& cfg, const fw::RtSet
     return s.str();
   };
   std::ofstream j(o.json_path);
-  j << "{\n  \"duration_s\": " << o.duration_s << ",\n  \"period_us\": " << cfg.period_ns / 1000 << ",\n  \"priority\": "
-    << cfg.rt.priority << ",\n  \"cpu\": " << cfg.rt.cpu << ",\n  \"degraded_rt\": " << (rt.degraded() ? "true" : "false")
-    << ",\n  \"robot\": \"" << o.robot << "\",\n  \"stand_controller\": \"" << stack.stand().name()
-    << "\",\n  \"cycles\": " << r.stats.cycles << ",\n  \"overruns\": " << r.stats.overruns << ",\n  \"final_mode\": \""
+  j << "{\n  \"duration_s\": " << o.duration_s << ",\n  \"period_us\": " << cfg.period_ns / 1000
+    << ",\n  \"priority\": " << cfg.rt.priority << ",\n  \"cpu\": " << cfg.rt.cpu
+    << ",\n  \"degraded_rt\": " << (rt.degraded() ? "true" : "false") << ",\n  \"robot\": \"" << o.robot
+    << "\",\n  \"stand_controller\": \"" << stack.stand().name() << "\",\n  \"cycles\": " << r.stats.cycles
+    << ",\n  \"overruns\": " << r.stats.overruns << ",\n  \"final_mode\": \""
     << fw::to_string(stack.cycle().mode()) << "\",\n  \"wake_latency_us\": " << pct_json(r.lat, 1e-3)
     << ",\n  \"compute_us\": " << pct_json(r.comp, 1e-3);
-  if (r.ct.ok) j << ",\n  \"cyclictest_latency_us\": " << pct_json(r.ct.latency_us, 1.0) << ",\n  \"p999_ratio\": " << r.ratio;
+  if (r.ct.ok)
+    j << ",\n  \"cyclictest_latency_us\": " << pct_json(r.ct.latency_us, 1.0)
+      << ",\n  \"p999_ratio\": " << r.ratio;
   if (o.floor_us > 0) {
     j << ",\n  \"compute_floor_us\": [";
     for (int k = 0; k < Floors::kSizes; ++k) {
@@ -555,7 +595,8 @@ int main(int argc, char** argv) {
   if (o.priority > 0) cfg.rt.priority = o.priority;
   if (o.cpu != -2) cfg.rt.cpu = o.cpu;
   if (o.warm_lead_us >= 0) cfg.rt.warm_lead_us = static_cast<std::uint32_t>(o.warm_lead_us);
-  const std::uint64_t n_cycles = static_cast<std::uint64_t>(o.duration_s * 1e9 / static_cast<double>(cfg.period_ns));
+  const std::uint64_t n_cycles =
+      static_cast<std::uint64_t>(o.duration_s * 1e9 / static_cast<double>(cfg.period_ns));
 
   fw::RtSetupReport rt;
   fw::setup_rt_process(cfg.rt, rt);
@@ -588,7 +629,8 @@ int main(int argc, char** argv) {
       walk_recorder = std::make_unique<fw::WalkRecorder>(walk, n_cycles + 16);
       inner = walk_recorder.get();
     }
-    timed_walk = std::make_unique<TimedController>(*inner, n_cycles + 16, &stack.walk().telemetry(), &timed_io->read_ns());
+    timed_walk = std::make_unique<TimedController>(*inner, n_cycles + 16, &stack.walk().telemetry(),
+                                                   &timed_io->read_ns());
     return timed_walk.get();
   };
   if (stack.configure(cfg, robot.firmware_buses, opt) != stride::core::Status::kOk) {

@@ -47,7 +47,8 @@ class Timer final : public ex::CycleObserver {
     if (!with_floor) return;
     if (cpu_us.size() == kCalibrateAt) {
       std::vector<double> recent(cpu_us.end() - kCalibrateAt / 2, cpu_us.end());
-      std::nth_element(recent.begin(), recent.begin() + static_cast<std::ptrdiff_t>(recent.size() / 2), recent.end());
+      std::nth_element(recent.begin(), recent.begin() + static_cast<std::ptrdiff_t>(recent.size() / 2),
+                       recent.end());
       floor_target_us = recent[recent.size() / 2];
       floor.calibrate(static_cast<std::int64_t>(floor_target_us * 1e3));
     } else if (cpu_us.size() > kCalibrateAt) {
@@ -75,12 +76,14 @@ double pct(std::vector<double> v, double p) {
 
 // The replay (walk_replay.h) timed: thread CPU time per step, and from the
 // second pass on a floor kernel calibrated to the first pass's median after each.
-void timed_replay(const stride::firmware::WalkRecorder& rec, const std::string& config_path, int passes, bool with_floor) {
+void timed_replay(const stride::firmware::WalkRecorder& rec, const std::string& config_path, int passes,
+                  bool with_floor) {
   std::vector<double> cpu, floor_cpu;
   stride::firmware::ComputeFloor floor;
   int calibrated_pass = -1;
-  const stride::firmware::ReplayResult r =
-      stride::firmware::replay_walk(rec, config_path, passes, [&](int pass, std::size_t, const std::function<void()>&, const std::function<void()>& step) {
+  const stride::firmware::ReplayResult r = stride::firmware::replay_walk(
+      rec, config_path, passes,
+      [&](int pass, std::size_t, const std::function<void()>&, const std::function<void()>& step) {
         if (with_floor && pass == 1 && calibrated_pass < 0) {
           floor.calibrate(static_cast<std::int64_t>(pct(cpu, 50) * 1e3));
           calibrated_pass = pass;
@@ -98,9 +101,10 @@ void timed_replay(const stride::firmware::WalkRecorder& rec, const std::string& 
     std::fprintf(stderr, "stride-walk-timing: replay: %s\n", r.error.c_str());
     return;
   }
-  std::printf("  replay: the recorded walk (%zu steps) through a fresh walk controller, %d passes back to back:\n"
-              "  %s torques (bitwise, every step of every pass)\n",
-              rec.steps.size(), passes, r.mismatches == 0 ? "identical" : "MISMATCHED");
+  std::printf(
+      "  replay: the recorded walk (%zu steps) through a fresh walk controller, %d passes back to back:\n"
+      "  %s torques (bitwise, every step of every pass)\n",
+      rec.steps.size(), passes, r.mismatches == 0 ? "identical" : "MISMATCHED");
   if (r.mismatches != 0) std::printf("  (%zu steps differ)\n", r.mismatches);
   std::printf("  walk step CPU      %9.1f %9.1f %9.1f %9.1f\n", pct(cpu, 50), pct(cpu, 99), pct(cpu, 99.9),
               pct(cpu, 100));
@@ -122,12 +126,13 @@ int main(int argc, char** argv) {
   bool no_floor = false;
   app.add_flag("--no-floor", no_floor, "do not run the compute-floor kernel after each cycle");
   int replays = 3;
-  app.add_option("--replays", replays,
-                 "then replay the recorded walk this many times back to back through a fresh walk controller (0: none)");
+  app.add_option(
+      "--replays", replays,
+      "then replay the recorded walk this many times back to back through a fresh walk controller (0: none)");
   CLI11_PARSE(app, argc, argv);
   sh::Scenario sc;
   std::string err;
-  if (!sh::loadScenario(scenario_path, sc, &err)) {
+  if (!sh::load_scenario(scenario_path, sc, &err)) {
     std::fprintf(stderr, "stride-walk-timing: %s\n", err.c_str());
     return 2;
   }
@@ -140,7 +145,8 @@ int main(int argc, char** argv) {
   opt.observer = &timer;
   std::unique_ptr<stride::firmware::WalkRecorder> recorder;
   opt.wrap_walk = [&](stride::firmware::ModeController& inner) -> stride::firmware::ModeController* {
-    recorder = std::make_unique<stride::firmware::WalkRecorder>(inner, static_cast<std::size_t>(duration_s * 400.0) + 16);
+    recorder = std::make_unique<stride::firmware::WalkRecorder>(
+        inner, static_cast<std::size_t>(duration_s * 400.0) + 16);
     return recorder.get();
   };
   ex::RunResult r;
@@ -159,9 +165,12 @@ int main(int argc, char** argv) {
     wall.push_back(timer.wall_us[n - rows + i]);
     // A cycle whose phase differs from the previous one's is a lift-off or touchdown
     // cycle (a lift-off cycle runs the coordinator a second time, in the new phase).
-    const bool transition = i > 0 && r.trace[i - 1].mode == 3 && r.trace[i - 1].walk_phase != r.trace[i].walk_phase;
-    if (transition) cpu_transition.push_back(c);
-    else (r.trace[i].walk_phase == 0 ? cpu_single : cpu_double).push_back(c);
+    const bool transition =
+        i > 0 && r.trace[i - 1].mode == 3 && r.trace[i - 1].walk_phase != r.trace[i].walk_phase;
+    if (transition)
+      cpu_transition.push_back(c);
+    else
+      (r.trace[i].walk_phase == 0 ? cpu_single : cpu_double).push_back(c);
   }
   std::printf("stride-walk-timing: %zu walk-mode cycles of %zu (%s, fell=%d, final mode %s)\n", cpu.size(), n,
               sc.name.c_str(), r.sim.fell ? 1 : 0, r.final_mode.c_str());
@@ -174,18 +183,25 @@ int main(int argc, char** argv) {
               pct(cpu_single, 99), pct(cpu_single, 99.9), pct(cpu_single, 100), cpu_single.size());
   std::printf("  CPU, double support %9.1f %9.1f %9.1f %9.1f  (%zu cycles)\n", pct(cpu_double, 50),
               pct(cpu_double, 99), pct(cpu_double, 99.9), pct(cpu_double, 100), cpu_double.size());
-  std::printf("  CPU, phase changes %9.1f %9.1f %9.1f %9.1f  (%zu lift-off/touchdown cycles; a lift-off runs the coordinator twice)\n",
-              pct(cpu_transition, 50), pct(cpu_transition, 99), pct(cpu_transition, 99.9), pct(cpu_transition, 100),
-              cpu_transition.size());
+  std::printf(
+      "  CPU, phase changes %9.1f %9.1f %9.1f %9.1f  (%zu lift-off/touchdown cycles; a lift-off runs the "
+      "coordinator twice)\n",
+      pct(cpu_transition, 50), pct(cpu_transition, 99), pct(cpu_transition, 99.9), pct(cpu_transition, 100),
+      cpu_transition.size());
   if (!timer.floor_cpu_us.empty()) {
     const auto& f = timer.floor_cpu_us;
-    std::printf("  compute floor CPU  %9.1f %9.1f %9.1f %9.1f  (fixed ALU kernel calibrated to %.1f us, run after each\n"
-                "                                                        cycle from cycle %zu: %zu samples; compute_floor.h)\n",
-                pct(f, 50), pct(f, 99), pct(f, 99.9), pct(f, 100), timer.floor_target_us, Timer::kCalibrateAt,
-                f.size());
+    std::printf(
+        "  compute floor CPU  %9.1f %9.1f %9.1f %9.1f  (fixed ALU kernel calibrated to %.1f us, run after "
+        "each\n"
+        "                                                        cycle from cycle %zu: %zu samples; "
+        "compute_floor.h)\n",
+        pct(f, 50), pct(f, 99), pct(f, 99.9), pct(f, 100), timer.floor_target_us, Timer::kCalibrateAt,
+        f.size());
     const auto& fw_ = timer.floor_wall_us;
-    std::printf("  compute floor wall %9.1f %9.1f %9.1f %9.1f\n", pct(fw_, 50), pct(fw_, 99), pct(fw_, 99.9), pct(fw_, 100));
+    std::printf("  compute floor wall %9.1f %9.1f %9.1f %9.1f\n", pct(fw_, 50), pct(fw_, 99), pct(fw_, 99.9),
+                pct(fw_, 100));
   }
-  if (replays > 0 && recorder && !recorder->steps.empty()) timed_replay(*recorder, config_path, replays, !no_floor);
+  if (replays > 0 && recorder && !recorder->steps.empty())
+    timed_replay(*recorder, config_path, replays, !no_floor);
   return r.sim.fell ? 1 : 0;
 }

@@ -103,27 +103,54 @@ Status DcmPlanner::configure(const DcmConfig& c) noexcept {
   seen_ = have_swing_ = have_other_ = false;
   diag_ = DcmDiagnostics{};
   v_nom_mps_ = v_corr_mps_ = 0.0;
-  const double all[] = {c.gravity_mps2, c.lipm_height_m, c.mass_kg, c.step_time_nominal_s, c.step_time_min_s,
-                        c.step_time_max_s, c.double_support_s, c.double_support_min_s, c.double_support_max_s,
-                        c.double_support_dcm_tolerance_m, c.step_width_nominal_m, c.nominal_speed_gain, c.nominal_speed_rate_mps2, c.speed_integral_gain_1ps, c.speed_correction_max_mps,
+  const double all[] = {c.gravity_mps2,
+                        c.lipm_height_m,
+                        c.mass_kg,
+                        c.step_time_nominal_s,
+                        c.step_time_min_s,
+                        c.step_time_max_s,
+                        c.double_support_s,
+                        c.double_support_min_s,
+                        c.double_support_max_s,
+                        c.double_support_dcm_tolerance_m,
+                        c.step_width_nominal_m,
+                        c.nominal_speed_gain,
+                        c.nominal_speed_rate_mps2,
+                        c.speed_integral_gain_1ps,
+                        c.speed_correction_max_mps,
                         c.step_length_min_m,
-                        c.step_length_max_m, c.step_width_min_m, c.step_width_max_m, c.weight_step_x,
-                        c.weight_step_y, c.weight_tau, c.weight_offset_x, c.weight_offset_y, c.dcm_gain_1ps,
-                        c.cop_half_length_m, c.cop_half_width_m, c.swing_height_m, c.swing_apex_fraction,
-                        c.swing_min_horizon_s, c.swing_max_accel_mps2, c.swing_terminal_s, c.transition_threshold_s, c.control_period_s};
+                        c.step_length_max_m,
+                        c.step_width_min_m,
+                        c.step_width_max_m,
+                        c.weight_step_x,
+                        c.weight_step_y,
+                        c.weight_tau,
+                        c.weight_offset_x,
+                        c.weight_offset_y,
+                        c.dcm_gain_1ps,
+                        c.cop_half_length_m,
+                        c.cop_half_width_m,
+                        c.swing_height_m,
+                        c.swing_apex_fraction,
+                        c.swing_min_horizon_s,
+                        c.swing_max_accel_mps2,
+                        c.swing_terminal_s,
+                        c.transition_threshold_s,
+                        c.control_period_s};
   if (!finite_all(all, static_cast<int>(sizeof(all) / sizeof(all[0])))) return Status::kInvalidArgument;
   const bool valid =
       c.gravity_mps2 > 0.0 && c.lipm_height_m > 0.0 && c.mass_kg > 0.0 && c.step_time_min_s > 0.0 &&
       c.step_time_min_s <= c.step_time_nominal_s && c.step_time_nominal_s <= c.step_time_max_s &&
       c.double_support_min_s >= 0.0 && c.double_support_min_s <= c.double_support_s &&
       c.double_support_s <= c.double_support_max_s && c.double_support_dcm_tolerance_m >= 0.0 &&
-      c.nominal_speed_gain > 0.0 && c.nominal_speed_rate_mps2 >= 0.0 &&
-      c.speed_integral_gain_1ps >= 0.0 && c.speed_correction_max_mps >= 0.0 && c.step_length_min_m <= c.step_length_max_m && c.step_width_min_m <= c.step_width_max_m &&
-      c.weight_step_x > 0.0 && c.weight_step_y > 0.0 && c.weight_tau > 0.0 && c.weight_offset_x > 0.0 &&
-      c.weight_offset_y > 0.0 && c.dcm_gain_1ps >= 0.0 && c.cop_half_length_m >= 0.0 && c.cop_half_width_m >= 0.0 &&
-      c.swing_height_m > 0.0 && c.swing_apex_fraction > 0.0 && c.swing_apex_fraction < 1.0 &&
-      c.swing_min_horizon_s > 0.0 && c.swing_max_accel_mps2 > 0.0 && c.swing_terminal_s >= 0.0 &&
-      c.transition_threshold_s >= 0.0 && c.control_period_s > 0.0 && c.qp_max_iterations >= 1;
+      c.nominal_speed_gain > 0.0 && c.nominal_speed_rate_mps2 >= 0.0 && c.speed_integral_gain_1ps >= 0.0 &&
+      c.speed_correction_max_mps >= 0.0 && c.step_length_min_m <= c.step_length_max_m &&
+      c.step_width_min_m <= c.step_width_max_m && c.weight_step_x > 0.0 && c.weight_step_y > 0.0 &&
+      c.weight_tau > 0.0 && c.weight_offset_x > 0.0 && c.weight_offset_y > 0.0 && c.dcm_gain_1ps >= 0.0 &&
+      c.cop_half_length_m >= 0.0 && c.cop_half_width_m >= 0.0 && c.swing_height_m > 0.0 &&
+      c.swing_apex_fraction > 0.0 && c.swing_apex_fraction < 1.0 && c.swing_min_horizon_s > 0.0 &&
+      c.swing_max_accel_mps2 > 0.0 && c.swing_terminal_s >= 0.0 && c.transition_threshold_s >= 0.0 &&
+      c.control_period_s > 0.0 && c.qp_max_iterations >= 1;
   if (!valid) return Status::kInvalidArgument;
   cfg_ = c;
   omega_ = std::sqrt(c.gravity_mps2 / c.lipm_height_m);
@@ -192,8 +219,9 @@ Status DcmPlanner::plan(const gait::StepPlanInputs& in, CoordinatorOutputs& out)
     }
     if (cfg_.speed_integral_gain_1ps > 0.0) {
       const double lim = cfg_.speed_correction_max_mps;
-      v_corr_mps_ = clamp(v_corr_mps_ + cfg_.speed_integral_gain_1ps * (v_nom_mps_ - st.cdot_mps[0]) * cfg_.control_period_s,
-                          -lim, lim);
+      v_corr_mps_ = clamp(
+          v_corr_mps_ + cfg_.speed_integral_gain_1ps * (v_nom_mps_ - st.cdot_mps[0]) * cfg_.control_period_s,
+          -lim, lim);
     }
     const double v_plan = v_nom_mps_ + v_corr_mps_;
     diag_.v_nominal_mps = v_plan;
@@ -202,8 +230,8 @@ Status DcmPlanner::plan(const gait::StepPlanInputs& in, CoordinatorOutputs& out)
   }
   const bool finite_out = std::isfinite(out.cddot_des_mps2[0]) && std::isfinite(out.cddot_des_mps2[1]) &&
                           finite_all(out.pddot_swing_des_mps2, 3) && std::isfinite(out.t_decision_s) &&
-                          std::isfinite(out.x_td_m) && std::isfinite(out.y_td_m) && std::isfinite(out.tau_x_Nm) &&
-                          std::isfinite(out.tau_y_Nm);
+                          std::isfinite(out.x_td_m) && std::isfinite(out.y_td_m) &&
+                          std::isfinite(out.tau_x_Nm) && std::isfinite(out.tau_y_Nm);
   if (!finite_in || !finite_out) {
     safe_command(out);
     status = Status::kNonFinite;
@@ -291,15 +319,15 @@ Status DcmPlanner::plan_single(const gait::StepPlanInputs& in, double v_nom, dou
   const double a_max = cfg_.swing_max_accel_mps2;
   const double hold = cfg_.control_period_s;
   for (int k = 0; k < 2; ++k) {
-    out.pddot_swing_des_mps2[k] =
-        clamp(cubic_hold_accel(st.p_swing_m[k], st.pdot_swing_mps[k], target[k], horizon, hold), -a_max, a_max);
+    out.pddot_swing_des_mps2[k] = clamp(
+        cubic_hold_accel(st.p_swing_m[k], st.pdot_swing_mps[k], target[k], horizon, hold), -a_max, a_max);
   }
   const double t_apex = cfg_.swing_apex_fraction * t_step;
   const bool rising = t_e < t_apex;
   const double z_target = rising ? cfg_.swing_height_m : 0.0;
   const double z_horizon = rising ? std::max(t_apex - t_e, cfg_.swing_min_horizon_s) : horizon;
-  out.pddot_swing_des_mps2[2] =
-      clamp(cubic_hold_accel(st.p_swing_m[2], st.pdot_swing_mps[2], z_target, z_horizon, hold), -a_max, a_max);
+  out.pddot_swing_des_mps2[2] = clamp(
+      cubic_hold_accel(st.p_swing_m[2], st.pdot_swing_mps[2], z_target, z_horizon, hold), -a_max, a_max);
 
   out.phase = Phase::kSingleSupport;
   out.t_decision_s = t_rem;

@@ -19,8 +19,8 @@ bool finite(const Measurements& m) {
   for (double v : m.omega_T_radps) ok = ok && std::isfinite(v);
   for (const auto& f : m.foot_force_W_N)
     for (double v : f) ok = ok && std::isfinite(v);
-  const double qn = m.quat_WT[0] * m.quat_WT[0] + m.quat_WT[1] * m.quat_WT[1] +
-                    m.quat_WT[2] * m.quat_WT[2] + m.quat_WT[3] * m.quat_WT[3];
+  const double qn = m.quat_WT[0] * m.quat_WT[0] + m.quat_WT[1] * m.quat_WT[1] + m.quat_WT[2] * m.quat_WT[2] +
+                    m.quat_WT[3] * m.quat_WT[3];
   return ok && qn > 0.25;
 }
 
@@ -81,7 +81,10 @@ Status StateEstimator::reset(const Measurements& m, double x_W_torso_m, double y
     quat = Eigen::Quaterniond(rot(-est_.tilt_bias_W_rad)) * quat;
     quat.normalize();
   }
-  q[0] = quat.w(); q[1] = quat.x(); q[2] = quat.y(); q[3] = quat.z();
+  q[0] = quat.w();
+  q[1] = quat.x();
+  q[2] = quat.y();
+  q[3] = quat.z();
   for (int i = 0; i < kNumLegJoints; ++i) q[kQLeftHip + i] = m.joint_pos_rad[static_cast<std::size_t>(i)];
   forward_kinematics(model_, q, VecU::Zero(), data_);
   const auto st = static_cast<std::size_t>(side_index(est_.stance));
@@ -149,7 +152,10 @@ Status StateEstimator::update(const Measurements& m) noexcept {
     quat = Eigen::Quaterniond(rot(-est_.tilt_bias_W_rad)) * quat;
     quat.normalize();
   }
-  q[0] = quat.w(); q[1] = quat.x(); q[2] = quat.y(); q[3] = quat.z();
+  q[0] = quat.w();
+  q[1] = quat.x();
+  q[2] = quat.y();
+  q[3] = quat.z();
   const Mat3 R = quat.toRotationMatrix();
   const Vec3 omega_W = R * Vec3(m.omega_T_radps[0], m.omega_T_radps[1], m.omega_T_radps[2]);
   u.segment<3>(kUTorsoAngVel) = omega_W;
@@ -316,8 +322,8 @@ void StateEstimator::update_tilt_bias(const Measurements& m, double dt) noexcept
   est_.tilt_bias_W_rad = theta;
 }
 
-void StateEstimator::fuse(const Measurements& m, double dt, const std::array<bool, kNumLegs>& was, const Mat3& R,
-                          const Vec3& omega_W, const std::array<Vec3, kNumLegs>& p_rel,
+void StateEstimator::fuse(const Measurements& m, double dt, const std::array<bool, kNumLegs>& was,
+                          const Mat3& R, const Vec3& omega_W, const std::array<Vec3, kNumLegs>& p_rel,
                           const std::array<Vec3, kNumLegs>& v_rel) noexcept {
   using Mat6 = Eigen::Matrix<double, 6, 6>;
   using Mat63 = Eigen::Matrix<double, 6, 3>;

@@ -48,14 +48,17 @@ void gait_reset(const estimation::Estimate& e, double t_s, GaitState& state) noe
   state.phase_start_s = t_s;
   state.heading_rad = e.heading_rad;
   const double s = std::sin(state.heading_rad), c = std::cos(state.heading_rad);
-  auto lateral = [&](const mdl::Vec3& p) { return -s * (p.x() - e.com_W_m.x()) + c * (p.y() - e.com_W_m.y()); };
+  auto lateral = [&](const mdl::Vec3& p) {
+    return -s * (p.x() - e.com_W_m.x()) + c * (p.y() - e.com_W_m.y());
+  };
   state.telemetry.stance =
       std::fabs(lateral(e.p_W_foot_m[1])) < std::fabs(lateral(e.p_W_foot_m[0])) ? Side::kRight : Side::kLeft;
   state.telemetry.phase = Phase::kDoubleSupport;
 }
 
-Status gait_step(const GaitConfig& cfg, const estimation::Estimate& e, const GaitInputs& gin, StepPlanner& planner,
-                 GaitState& st, GaitWorkspace& ws, lowlevel::LowLevelCommand& cmd) noexcept {
+Status gait_step(const GaitConfig& cfg, const estimation::Estimate& e, const GaitInputs& gin,
+                 StepPlanner& planner, GaitState& st, GaitWorkspace& ws,
+                 lowlevel::LowLevelCommand& cmd) noexcept {
   GaitTelemetry& tel = st.telemetry;
   const double t_s = gin.t_s;
   ramp(cfg, gin, st);
@@ -90,8 +93,8 @@ Status gait_step(const GaitConfig& cfg, const estimation::Estimate& e, const Gai
       // An aborted swing: the lifted foot never cleared the ground, still carries
       // load, and the last plan puts its touchdown sooner than the shortest swing:
       // it would be dragged as a swing foot. Back to double support, same stance.
-      if (may_switch && cfg.abort_unclear_swing && e.contact[sw] && st.max_swing_height_m < cfg.min_clearance_m &&
-          out.t_decision_s < cfg.min_planned_swing_s) {
+      if (may_switch && cfg.abort_unclear_swing && e.contact[sw] &&
+          st.max_swing_height_m < cfg.min_clearance_m && out.t_decision_s < cfg.min_planned_swing_s) {
         tel.phase = Phase::kDoubleSupport;
         st.phase_start_s = t_s;
         ++tel.aborted_swings;
@@ -116,7 +119,8 @@ Status gait_step(const GaitConfig& cfg, const estimation::Estimate& e, const Gai
       to_h(e.v_W_foot_mps[sw], in.pdot_swing_mps);
       in.p_swing_m[2] = e.p_W_foot_m[sw].z() - e.p_W_foot_m[sti].z();
       in.pdot_swing_mps[2] = e.v_W_foot_mps[sw].z();
-      if (tel.v_cmd_mps <= cfg.reach_bound_max_v_des_mps) in.max_step_ahead_of_com_m = cfg.max_step_ahead_of_com_m;
+      if (tel.v_cmd_mps <= cfg.reach_bound_max_v_des_mps)
+        in.max_step_ahead_of_com_m = cfg.max_step_ahead_of_com_m;
       if (cfg.latch_touchdown_x_s > 0.0) {
         in.latch_x_td_below_s = cfg.latch_touchdown_x_s;
         in.latched_x_td_valid = st.x_td_latched;
@@ -183,8 +187,9 @@ Status gait_step(const GaitConfig& cfg, const estimation::Estimate& e, const Gai
   if (single) {
     double az = out.pddot_swing_des_mps2[2];
     if (out.transition_due && !e.contact[sw]) az -= cfg.seek_ground_mps2;  // overdue: find the ground
-    cmd.pddot_swing_des_W_mps2 = mdl::Vec3(cs * out.pddot_swing_des_mps2[0] - sn * out.pddot_swing_des_mps2[1],
-                                           sn * out.pddot_swing_des_mps2[0] + cs * out.pddot_swing_des_mps2[1], az);
+    cmd.pddot_swing_des_W_mps2 =
+        mdl::Vec3(cs * out.pddot_swing_des_mps2[0] - sn * out.pddot_swing_des_mps2[1],
+                  sn * out.pddot_swing_des_mps2[0] + cs * out.pddot_swing_des_mps2[1], az);
     cmd.lift[static_cast<std::size_t>(sw)] = true;
   }
   return Status::kOk;

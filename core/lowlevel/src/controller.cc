@@ -63,7 +63,8 @@ double dbfc_solve(const Model& model, const Data& data, const DbfcWeights& w,
   // Dynamics rows as functions of x: D x = M udot - sum_i Jz_i^T tau_z_i.
   Eigen::Matrix<double, kNu, kN> D;
   D.leftCols<kNu>() = data.M;
-  for (int l = 0; l < kNumLegs; ++l) D.col(kNu + l) = -data.Jw_shank[static_cast<std::size_t>(l)].row(2).transpose();
+  for (int l = 0; l < kNumLegs; ++l)
+    D.col(kNu + l) = -data.Jw_shank[static_cast<std::size_t>(l)].row(2).transpose();
 
   MatN H = MatN::Zero();
   VecN b = VecN::Zero();
@@ -184,8 +185,8 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
     ForceDistribution dist;
     const std::array<double, 2> scale = {out.held[0] ? config_.held_limit_scale : 1.0,
                                          out.held[1] ? config_.held_limit_scale : 1.0};
-    const Status s = distribute_forces(config_.distribution, out.f_des_W_N, out.n_des_com_W_Nm,
-                                       data.com_W_m, data.p_W_foot_m[0], data.p_W_foot_m[1], dist, scale);
+    const Status s = distribute_forces(config_.distribution, out.f_des_W_N, out.n_des_com_W_Nm, data.com_W_m,
+                                       data.p_W_foot_m[0], data.p_W_foot_m[1], dist, scale);
     if (s == Status::kNonFinite) return Status::kNonFinite;
     out.wrench = dist.foot;
     out.force_infeasible = s == Status::kInfeasible;
@@ -266,8 +267,8 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
     const Side s = static_cast<Side>(l);
     const double tx = contact[li] ? clamp(out.wrench[li].tau_x_Nm, kFootTorqueLimit_Nm) : 0.0;
     const double ty = contact[li] ? clamp(out.wrench[li].tau_y_Nm, kFootTorqueLimit_Nm) : 0.0;
-    out.torque_saturated = out.torque_saturated || (contact[li] && (tx != out.wrench[li].tau_x_Nm ||
-                                                                    ty != out.wrench[li].tau_y_Nm));
+    out.torque_saturated = out.torque_saturated ||
+                           (contact[li] && (tx != out.wrench[li].tau_x_Nm || ty != out.wrench[li].tau_y_Nm));
     out.tau_Nm[static_cast<std::size_t>(act_foot_roll(s))] = tx;
     out.tau_Nm[static_cast<std::size_t>(act_foot_pitch(s))] = ty;
     if (!config_.swing_ankle_hold || contact[li]) {
@@ -281,7 +282,8 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
     const std::array<double, 2> q_des = {std::atan2(n.y(), n.z()), -std::asin(std::clamp(n.x(), -1.0, 1.0))};
     for (std::size_t k = 0; k < 2; ++k) {
       const std::size_t a = 2 * li + k;
-      const double qd_des = ankle_des_valid_[li] && dt_s > 0.0 ? (q_des[k] - ankle_des_prev_rad_[a]) / dt_s : 0.0;
+      const double qd_des =
+          ankle_des_valid_[li] && dt_s > 0.0 ? (q_des[k] - ankle_des_prev_rad_[a]) / dt_s : 0.0;
       ankle_des_prev_rad_[a] = q_des[k];
       const double t = config_.swing_ankle_kp_Nm_per_rad * (q_des[k] - cmd.ankle_q_rad[a]) +
                        config_.swing_ankle_kd_Nms_per_rad * (qd_des - cmd.ankle_qd_radps[a]);

@@ -305,7 +305,8 @@ VecU rnea(const Model& model, const Data& d, const VecU* udot) {
     const SpatialInertia I = body_inertia(model, d, b);
     F[bi] = I.apply(A) + crf(d.V_WB[bi], I.apply(d.V_WB[bi]));
   }
-  for (int b = kNumBodies - 1; b > 0; --b) F[static_cast<std::size_t>(kBodyParent[b])] += F[static_cast<std::size_t>(b)];
+  for (int b = kNumBodies - 1; b > 0; --b)
+    F[static_cast<std::size_t>(kBodyParent[b])] += F[static_cast<std::size_t>(b)];
   VecU tau;
   for (int k = 0; k < kNu; ++k) tau[k] = d.S.col(k).dot(F[static_cast<std::size_t>(kDofBody[k])]);
   return tau;

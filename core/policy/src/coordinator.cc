@@ -41,11 +41,12 @@ Status Coordinator::build(const PolicyTables& t, const CoordinatorConfig& cfg, C
   if (out == nullptr) return Status::kInvalidArgument;
   if (t.num_sagittal < 1 || t.num_sagittal > kMaxSagittalTables) return Status::kInvalidArgument;
   if (!(cfg.mass_kg > 0) || !(cfg.lipm_height_m > 0) || !(cfg.omega_sq_1ps2 > 0) ||
-      !(cfg.terminal_swing.start_s >= 0) || !(cfg.terminal_swing.min_horizon_s > 0) || cfg.refine.subdivisions < 0 ||
-      cfg.fits.polish_iterations < 0)
+      !(cfg.terminal_swing.start_s >= 0) || !(cfg.terminal_swing.min_horizon_s > 0) ||
+      cfg.refine.subdivisions < 0 || cfg.fits.polish_iterations < 0)
     return Status::kInvalidArgument;
   for (int a = 0; a < 3; ++a)
-    if (!(cfg.terminal_swing.effort_weight[a] > 0) || !std::isfinite(cfg.terminal_swing.touchdown_velocity_weight[a]))
+    if (!(cfg.terminal_swing.effort_weight[a] > 0) ||
+        !std::isfinite(cfg.terminal_swing.touchdown_velocity_weight[a]))
       return Status::kInvalidArgument;
   Coordinator c;
   c.cfg_ = cfg;
@@ -88,7 +89,8 @@ void Coordinator::make_td_samples() noexcept {
   const GridTable<3>& f0 = sag_[0].fit;
   td_lo_ = f0.axis_min(2);
   td_hi_ = f0.axis_max(2);
-  const int K = clamp_samples(cfg_.fits.num_td_samples > 0 ? cfg_.fits.num_td_samples : static_cast<int>(f0.n(2)));
+  const int K =
+      clamp_samples(cfg_.fits.num_td_samples > 0 ? cfg_.fits.num_td_samples : static_cast<int>(f0.n(2)));
   num_td_ = K;
   even_samples(td_lo_, td_hi_, K, td_samples_.data());
   for (int i = 0; i < num_sagittal_; ++i)
@@ -139,7 +141,8 @@ Status Coordinator::make_scan_samples() noexcept {
     push(tsw);
     const float h = static_cast<float>(cfg_.scan.terminal_step_s);
     if (h > 0.0f)
-      for (int j = 1; static_cast<float>(j) * h < tsw - 1e-6f && j < kMaxTdSamples; ++j) push(static_cast<float>(j) * h);
+      for (int j = 1; static_cast<float>(j) * h < tsw - 1e-6f && j < kMaxTdSamples; ++j)
+        push(static_cast<float>(j) * h);
   }
   sort_ascending(cand, nc);
   int ns = 0;
@@ -205,7 +208,8 @@ SubsystemValues Coordinator::full_values(int si, const MirroredState& m, float t
   return v;
 }
 
-Status Coordinator::step(const CoordinatorInputs& in, CoordinatorWorkspace& ws, CoordinatorOutputs& out) const noexcept {
+Status Coordinator::step(const CoordinatorInputs& in, CoordinatorWorkspace& ws,
+                         CoordinatorOutputs& out) const noexcept {
   out.status = Status::kNotReady;
   out.x_td_latched = false;
   out.latched_t_td_s = 0.0;
@@ -236,8 +240,9 @@ Status Coordinator::step(const CoordinatorInputs& in, CoordinatorWorkspace& ws, 
 
 // Each swing axis' acceleration and value at the decision: the analytic
 // terminal controller, or the swing tables.
-void Coordinator::swing_controls(const MirroredState& m, const TerminalTails& tl, const Decision& d, bool terminal,
-                                 float (&acc)[3], float (&val)[3], bool (&oor)[5]) const noexcept {
+void Coordinator::swing_controls(const MirroredState& m, const TerminalTails& tl, const Decision& d,
+                                 bool terminal, float (&acc)[3], float (&val)[3],
+                                 bool (&oor)[5]) const noexcept {
   const TerminalSwingConfig& tc = cfg_.terminal_swing;
   const float e[3] = {m.px - d.x, m.py - d.y, m.pz};
   const float v[3] = {m.vpx, m.vpy, m.vpz};
@@ -316,8 +321,9 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
     }
     if (held) {
       const double T = std::max(t_held - in.now_s, out.t_decision_s);
-      out.pddot_swing_des_mps2[0] = terminal_accel(0, static_cast<float>(in.p_swing_m[0] - x_held),
-                                                   static_cast<float>(in.pdot_swing_mps[0]), static_cast<float>(T));
+      out.pddot_swing_des_mps2[0] =
+          terminal_accel(0, static_cast<float>(in.p_swing_m[0] - x_held),
+                         static_cast<float>(in.pdot_swing_mps[0]), static_cast<float>(T));
       out.x_td_m = x_held;
       out.x_td_latched = true;
       out.latched_t_td_s = t_held;
@@ -337,8 +343,8 @@ float Coordinator::lift_off_cap(const Sag& S, double time_in_phase_s, float* t_t
   return t_cap < dt_samples_[0] ? dt_samples_[0] : t_cap;
 }
 
-float Coordinator::search_double(const Sag& S, const Stencil<3>& ss, const Stencil<3>& sr, double time_in_phase_s,
-                                 CoordinatorOutputs& out) const noexcept {
+float Coordinator::search_double(const Sag& S, const Stencil<3>& ss, const Stencil<3>& sr,
+                                 double time_in_phase_s, CoordinatorOutputs& out) const noexcept {
   const auto value_at_t = [&](float t) {
     return S.dbl.sample_sweep(0, ss.base, ss.frac, S.dbl.axis_pos(2, t)) +
            cor_double_.sample_sweep(0, sr.base, sr.frac, cor_double_.axis_pos(2, t));
@@ -371,14 +377,15 @@ float Coordinator::search_double(const Sag& S, const Stencil<3>& ss, const Stenc
     if (t_best > t_cap) t_best = t_cap;
   }
   if (!parabolic && cfg_.refine.subdivisions > 0)
-    detail::subsample_refine(dt_samples_.data(), K, kbest, cfg_.refine.subdivisions, [&](float t, int, float) {
-      if (t > t_cap) return false;
-      if (const float v = value_at_t(t); v < best) {
-        best = v;
-        t_best = t;
-      }
-      return true;
-    });
+    detail::subsample_refine(dt_samples_.data(), K, kbest, cfg_.refine.subdivisions,
+                             [&](float t, int, float) {
+                               if (t > t_cap) return false;
+                               if (const float v = value_at_t(t); v < best) {
+                                 best = v;
+                                 t_best = t;
+                               }
+                               return true;
+                             });
   return t_best;
 }
 

@@ -35,22 +35,46 @@ void place(const tables::TableView& v, PolicyTables* walking, StandingTables* st
       const int k = sagittal_slot(walking, v.v_des_mps, overflow);
       if (k < 0) break;
       SagittalSet& set = walking->sagittal[k];
-      if (v.subsystem == Subsystem::kSagittalSingle) set.single = v;
-      else if (v.subsystem == Subsystem::kSagittalDouble) set.dbl = v;
-      else set.fit = v;
+      if (v.subsystem == Subsystem::kSagittalSingle)
+        set.single = v;
+      else if (v.subsystem == Subsystem::kSagittalDouble)
+        set.dbl = v;
+      else
+        set.fit = v;
       break;
     }
-    case Subsystem::kCoronalSingle: walking->coronal_single = v; break;
-    case Subsystem::kCoronalDouble: walking->coronal_double = v; break;
-    case Subsystem::kFitCoronal: walking->coronal_fit = v; break;
-    case Subsystem::kSwingX: walking->swing_x = v; break;
-    case Subsystem::kSwingY: walking->swing_y = v; break;
-    case Subsystem::kSwingZ: walking->swing_z = v; break;
-    case Subsystem::kFitSwingX: walking->swing_x_fit = v; break;
-    case Subsystem::kFitSwingY: walking->swing_y_fit = v; break;
-    case Subsystem::kStandX: standing->stand_x = v; break;
-    case Subsystem::kStandY: standing->stand_y = v; break;
-    default: break;
+    case Subsystem::kCoronalSingle:
+      walking->coronal_single = v;
+      break;
+    case Subsystem::kCoronalDouble:
+      walking->coronal_double = v;
+      break;
+    case Subsystem::kFitCoronal:
+      walking->coronal_fit = v;
+      break;
+    case Subsystem::kSwingX:
+      walking->swing_x = v;
+      break;
+    case Subsystem::kSwingY:
+      walking->swing_y = v;
+      break;
+    case Subsystem::kSwingZ:
+      walking->swing_z = v;
+      break;
+    case Subsystem::kFitSwingX:
+      walking->swing_x_fit = v;
+      break;
+    case Subsystem::kFitSwingY:
+      walking->swing_y_fit = v;
+      break;
+    case Subsystem::kStandX:
+      standing->stand_x = v;
+      break;
+    case Subsystem::kStandY:
+      standing->stand_y = v;
+      break;
+    default:
+      break;
   }
 }
 

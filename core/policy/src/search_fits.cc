@@ -92,7 +92,15 @@ struct Coordinator::FitsPass {
 
   FitsPass(const Coordinator& c_, const MirroredState& m_, const Sag& S_, const TerminalTails& tl_, float s_,
            CoordinatorWorkspace& ws_, CoordinatorOutputs& out_) noexcept
-      : c(c_), tc(c_.cfg_.terminal_swing), fc(c_.cfg_.fits), m(m_), S(S_), tl(tl_), s(s_), ws(ws_), out(out_) {
+      : c(c_),
+        tc(c_.cfg_.terminal_swing),
+        fc(c_.cfg_.fits),
+        m(m_),
+        S(S_),
+        tl(tl_),
+        s(s_),
+        ws(ws_),
+        out(out_) {
     tsw = static_cast<float>(tc.start_s);
     xlo = S.single.axis_min(3);
     xhi = S.single.axis_max(3);
@@ -109,7 +117,8 @@ struct Coordinator::FitsPass {
   }
 
   // Swing parabola in x_td (y_td) at sample k: x_td = p - e, so the vertex is p - e0.
-  [[nodiscard]] Parabola swing_fit(int axis, float t, int k, const Stencil<2>& st, float p, float v) const noexcept {
+  [[nodiscard]] Parabola swing_fit(int axis, float t, int k, const Stencil<2>& st, float p,
+                                   float v) const noexcept {
     Parabola q;
     if (t < tsw) {
       q = policy::terminal_parabola(tc, axis, v, t);
@@ -137,7 +146,8 @@ struct Coordinator::FitsPass {
       ws.fit_x[k] = swing_fit(0, t, k, sx, m.px, m.vpx);
       ws.fit_y[k] = swing_fit(1, t, k, sy, m.py, m.vpy);
       ws.vz[k] = z_value(t, k);
-      const SampleValues v = combine(ws.fit_s[k], ws.fit_x[k], ws.fit_r[k], ws.fit_y[k], ws.vz[k], xlo, xhi, ylo, yhi);
+      const SampleValues v =
+          combine(ws.fit_s[k], ws.fit_x[k], ws.fit_r[k], ws.fit_y[k], ws.vz[k], xlo, xhi, ylo, yhi);
       detail::record_sample(out, k, t, v, s);
       if (v.total < *best) {
         *best = v.total;
@@ -243,8 +253,8 @@ struct Coordinator::FitsPass {
       py = lerp(ws.fit_y[k0], ws.fit_y[k0 + 1], f);
       vz = ws.vz[k0] + f * (ws.vz[k0 + 1] - ws.vz[k0]);
     }
-    return combine(lerp(ws.fit_s[k0], ws.fit_s[k0 + 1], f), px, lerp(ws.fit_r[k0], ws.fit_r[k0 + 1], f), py, vz, xlo,
-                   xhi, ylo, yhi);
+    return combine(lerp(ws.fit_s[k0], ws.fit_s[k0 + 1], f), px, lerp(ws.fit_r[k0], ws.fit_r[k0 + 1], f), py,
+                   vz, xlo, xhi, ylo, yhi);
   }
 
   // t_td between the neighbours of sample kbest (value best): the parabola's
@@ -258,8 +268,8 @@ struct Coordinator::FitsPass {
     float delta = 0.0f;
     if (rc.mode == CoordinatorConfig::Refinement::Mode::kParabolic) {
       if (kbest > 0 && kbest + 1 < K &&
-          detail::parabolic_vertex(out.total_value[kbest - 1], out.total_value[kbest], out.total_value[kbest + 1],
-                                   &delta)) {
+          detail::parabolic_vertex(out.total_value[kbest - 1], out.total_value[kbest],
+                                   out.total_value[kbest + 1], &delta)) {
         const int k0 = delta < 0.0f ? kbest - 1 : kbest;
         const float f = delta < 0.0f ? 1.0f + delta : delta;
         const float t = td[k0] + f * (td[k0 + 1] - td[k0]);
@@ -289,8 +299,8 @@ struct Coordinator::FitsPass {
   }
 };
 
-Coordinator::Decision Coordinator::fits_single(const MirroredState& m, const Sag& S, const TerminalTails& tl, float s,
-                                               CoordinatorWorkspace& ws, CoordinatorOutputs& out,
+Coordinator::Decision Coordinator::fits_single(const MirroredState& m, const Sag& S, const TerminalTails& tl,
+                                               float s, CoordinatorWorkspace& ws, CoordinatorOutputs& out,
                                                bool (&oor)[5]) const noexcept {
   FitsPass p(*this, m, S, tl, s, ws, out);
   oor[0] |= p.ss.out_of_range;

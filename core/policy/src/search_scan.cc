@@ -72,8 +72,8 @@ void with_field0(const GridTable<R>& g, std::size_t base, F&& f) noexcept {
 // (fractions f0, f1; d at the lower corner of axes 0..2) and linear in axis 2 (t).
 // Written for the vectoriser (see CMakeLists.txt): no aliasing, no branches inside.
 template <typename T>
-void stance_row(const T* __restrict d, std::size_t s0, std::size_t s1, std::size_t s2, int n, float f0, float f1,
-                float ft, float scale, float offset, float* __restrict out) noexcept {
+void stance_row(const T* __restrict d, std::size_t s0, std::size_t s1, std::size_t s2, int n, float f0,
+                float f1, float ft, float scale, float offset, float* __restrict out) noexcept {
   const float w11 = f0 * f1, w10 = f0 - w11, w01 = f1 - w11, w00 = 1.0f - f0 - f1 + w11;
   const T* __restrict a = d;
   const T* __restrict b = d + s1;
@@ -91,12 +91,13 @@ void stance_row(const T* __restrict d, std::size_t s0, std::size_t s1, std::size
   const float h00 = scale * ft * w00, h01 = scale * ft * w01, h10 = scale * ft * w10, h11 = scale * ft * w11;
   for (int j = 0; j < n; ++j)
     out[j] = offset + k00 * static_cast<float>(a[j]) + k01 * static_cast<float>(b[j]) +
-             k10 * static_cast<float>(c[j]) + k11 * static_cast<float>(e[j]) + h00 * static_cast<float>(a[j + s2]) +
-             h01 * static_cast<float>(b[j + s2]) + h10 * static_cast<float>(c[j + s2]) +
-             h11 * static_cast<float>(e[j + s2]);
+             k10 * static_cast<float>(c[j]) + k11 * static_cast<float>(e[j]) +
+             h00 * static_cast<float>(a[j + s2]) + h01 * static_cast<float>(b[j + s2]) +
+             h10 * static_cast<float>(c[j + s2]) + h11 * static_cast<float>(e[j + s2]);
 }
 
-void stance_row(const GridTable<4>& g, const AxisPos& p0, const AxisPos& p1, const AxisPos& pt, float* out) noexcept {
+void stance_row(const GridTable<4>& g, const AxisPos& p0, const AxisPos& p1, const AxisPos& pt,
+                float* out) noexcept {
   const std::size_t base = p0.i * g.stride(0) + p1.i * g.stride(1) + pt.i * g.stride(2);
   const int n = static_cast<int>(g.n(3));
   with_field0(g, base, [&](const auto* d, float scale, float offset) {
@@ -115,8 +116,8 @@ void t_row(const GridTable<3>& g, const AxisPos& p0, const AxisPos& p1, float* o
 
 // Rank-3 swing table {e, v, t} at e nodes e0 .. e0 + ne - 1, linear in v and t.
 template <typename T>
-void swing_row(const T* __restrict d, std::size_t s0, std::size_t s1, std::size_t s2, int ne, float fv, float ft,
-               float scale, float offset, float* __restrict out) noexcept {
+void swing_row(const T* __restrict d, std::size_t s0, std::size_t s1, std::size_t s2, int ne, float fv,
+               float ft, float scale, float offset, float* __restrict out) noexcept {
   if (ft == 0.0f) {  // at a t node (every table-region sample but the terminal start): two reads per node
     const float k0 = scale * (1.0f - fv), k1 = scale * fv;
     for (int i = 0; i < ne; ++i) {
@@ -134,8 +135,10 @@ void swing_row(const T* __restrict d, std::size_t s0, std::size_t s1, std::size_
   }
 }
 
-void swing_row(const GridTable<3>& g, int e0, int ne, const AxisPos& pv, const AxisPos& pt, float* out) noexcept {
-  const std::size_t base = static_cast<std::size_t>(e0) * g.stride(0) + pv.i * g.stride(1) + pt.i * g.stride(2);
+void swing_row(const GridTable<3>& g, int e0, int ne, const AxisPos& pv, const AxisPos& pt,
+               float* out) noexcept {
+  const std::size_t base =
+      static_cast<std::size_t>(e0) * g.stride(0) + pv.i * g.stride(1) + pt.i * g.stride(2);
   with_field0(g, base, [&](const auto* d, float scale, float offset) {
     swing_row(d, g.stride(0), g.stride(1), g.stride(2), ne, pv.f, pt.f, scale, offset, out);
   });
@@ -180,8 +183,8 @@ struct AxisGrid {
 // Exact minimum over u of the piecewise-linear stance[] (on the u nodes) plus the
 // piecewise-linear swing[] (on the e nodes): every breakpoint. *u_out = argmin,
 // parts in *vs, *vw. Branch-free loops (the argmin by selects), parts recomputed once.
-float min_table(const ScanAxis& a, const float* __restrict st, const AxisGrid& g, float p, float* u_out, float* vs,
-                float* vw) noexcept {
+float min_table(const ScanAxis& a, const float* __restrict st, const AxisGrid& g, float p, float* u_out,
+                float* vs, float* vw) noexcept {
   const float* __restrict sw = a.swing.data();
   float best = INFINITY;
   int bj = 0;
@@ -312,8 +315,16 @@ struct Coordinator::ScanPass {
 
   ScanPass(const Coordinator& c_, const MirroredState& m_, const Sag& S_, const TerminalTails& tl_, float s_,
            float reach_, CoordinatorWorkspace& ws, CoordinatorOutputs& out_) noexcept
-      : c(c_), tc(c_.cfg_.terminal_swing), m(m_), S(S_), tl(tl_), s(s_), reach(reach_), ax(ws.scan[0]),
-        ay(ws.scan[1]), out(out_) {
+      : c(c_),
+        tc(c_.cfg_.terminal_swing),
+        m(m_),
+        S(S_),
+        tl(tl_),
+        s(s_),
+        reach(reach_),
+        ax(ws.scan[0]),
+        ay(ws.scan[1]),
+        out(out_) {
     sc = S.single.axis_pos(0, m.cx);
     sv = S.single.axis_pos(1, m.vx);
     rc = c.cor_single_.axis_pos(0, m.cy);
@@ -325,7 +336,8 @@ struct Coordinator::ScanPass {
     setup_axis(c.cor_single_, c.swing_[1], m.py, ay);
     if (c.cfg_.scan.prefetch) prefetch();
     gx = {S.single.axis_min(3), S.single.axis_step(3), c.swing_[0].axis_min(0), c.swing_[0].axis_step(0)};
-    gy = {c.cor_single_.axis_min(3), c.cor_single_.axis_step(3), c.swing_[1].axis_min(0), c.swing_[1].axis_step(0)};
+    gy = {c.cor_single_.axis_min(3), c.cor_single_.axis_step(3), c.swing_[1].axis_min(0),
+          c.swing_[1].axis_step(0)};
     ax.node_idx = {-1, -1};
     ay.node_idx = {-1, -1};
   }
@@ -345,7 +357,8 @@ struct Coordinator::ScanPass {
     const float w2f = static_cast<float>(c.cfg_.omega_sq_1ps2);
     const float xr = m.cx + m.vx * t + 0.5f * w2f * m.cx * t * t + reach;
     float* b = ax.bounded.data();
-    for (int j = 0; j < ax.n_u; ++j) b[j] = stx[j] + ((gx.u_min + gx.u_step * static_cast<float>(j)) > xr ? penalty : 0.0f);
+    for (int j = 0; j < ax.n_u; ++j)
+      b[j] = stx[j] + ((gx.u_min + gx.u_step * static_cast<float>(j)) > xr ? penalty : 0.0f);
     return b;
   }
 
@@ -358,12 +371,13 @@ struct Coordinator::ScanPass {
     if (reach > 0.0f) stx = reach_bounded(stx, t);
     if (t < static_cast<float>(tc.start_s)) {
       const float capv = static_cast<float>(tc.value_cap);
-      const Parabola qx = policy::terminal_parabola(tc, 0, m.vpx, t), qy = policy::terminal_parabola(tc, 1, m.vpy, t);
+      const Parabola qx = policy::terminal_parabola(tc, 0, m.vpx, t),
+                     qy = policy::terminal_parabola(tc, 1, m.vpy, t);
       // In u = x_td: e = p - u, so q(u) = v0 + a (u - (p - e0))^2.
-      const float bx = min_terminal(ax.n_u, stx, gx.u_min, gx.u_step, tl.v[0] + qx.v0, qx.a, m.px - qx.u0, capv, &r.x,
-                                    &r.vs, &r.vx);
-      const float by = min_terminal(ay.n_u, sty, gy.u_min, gy.u_step, tl.v[1] + qy.v0, qy.a, m.py - qy.u0, capv, &r.y,
-                                    &r.vr, &r.vy);
+      const float bx = min_terminal(ax.n_u, stx, gx.u_min, gx.u_step, tl.v[0] + qx.v0, qx.a, m.px - qx.u0,
+                                    capv, &r.x, &r.vs, &r.vx);
+      const float by = min_terminal(ay.n_u, sty, gy.u_min, gy.u_step, tl.v[1] + qy.v0, qy.a, m.py - qy.u0,
+                                    capv, &r.y, &r.vr, &r.vy);
       r.vz = terminal_value(tc, tl, 2, m.pz, m.vpz, t);
       r.total = bx + by + r.vz;
       return r;
@@ -383,8 +397,8 @@ struct Coordinator::ScanPass {
     *best = INFINITY;
     for (int k = 0; k < c.num_scan_; ++k) {
       const float t = c.scan_samples_[k];
-      const SampleValues r =
-          at(t, S.scan_t[k], c.scan_cor_t_[k], c.scan_swing_t_[0][k], c.scan_swing_t_[1][k], c.scan_swing_t_[2][k]);
+      const SampleValues r = at(t, S.scan_t[k], c.scan_cor_t_[k], c.scan_swing_t_[0][k],
+                                c.scan_swing_t_[1][k], c.scan_swing_t_[2][k]);
       detail::record_sample(out, k, t, r, s);
       if (r.total < *best) {
         *best = r.total;
@@ -407,15 +421,16 @@ struct Coordinator::ScanPass {
     if (den == 0.0f) return d;
     const float tr = t1 - 0.5f * ((t1 - t0) * a - (t1 - t2) * b) / den;
     if (!(tr > t0 && tr < t2 && std::fabs(tr - t1) > 1e-4f)) return d;
-    const SampleValues r = at(tr, S.single.axis_pos(2, tr), c.cor_single_.axis_pos(2, tr), c.swing_[0].axis_pos(2, tr),
-                              c.swing_[1].axis_pos(2, tr), c.swing_[2].axis_pos(2, tr));
+    const SampleValues r =
+        at(tr, S.single.axis_pos(2, tr), c.cor_single_.axis_pos(2, tr), c.swing_[0].axis_pos(2, tr),
+           c.swing_[1].axis_pos(2, tr), c.swing_[2].axis_pos(2, tr));
     if (r.total <= best + static_cast<float>(c.cfg_.refine.accept)) d = Decision{tr, r.x, r.y};
     return d;
   }
 };
 
-Coordinator::Decision Coordinator::scan_single(const MirroredState& m, const Sag& S, const TerminalTails& tl, float s,
-                                               float reach_m, CoordinatorWorkspace& ws,
+Coordinator::Decision Coordinator::scan_single(const MirroredState& m, const Sag& S, const TerminalTails& tl,
+                                               float s, float reach_m, CoordinatorWorkspace& ws,
                                                CoordinatorOutputs& out) const noexcept {
   ScanPass p(*this, m, S, tl, s, reach_m, ws, out);
   float best;

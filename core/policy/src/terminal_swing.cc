@@ -82,8 +82,8 @@ float terminal_value(const TerminalSwingConfig& c, const TerminalTails& tl, int 
   return cap_terminal_value(c, tl.v[axis] + terminal_parabola(c, axis, v0, T).eval(e));
 }
 
-TerminalTails terminal_tails(const TerminalSwingConfig& c, const GridTable<3> (&swing)[3], const float (&v)[3],
-                             float pz, bool* oor) noexcept {
+TerminalTails terminal_tails(const TerminalSwingConfig& c, const GridTable<3> (&swing)[3],
+                             const float (&v)[3], float pz, bool* oor) noexcept {
   TerminalTails tl{};
   const float tsw = static_cast<float>(c.start_s);
   if (!(tsw > 0.0f)) return tl;
@@ -98,8 +98,8 @@ TerminalTails terminal_tails(const TerminalSwingConfig& c, const GridTable<3> (&
   return tl;
 }
 
-float swing_value(const TerminalSwingConfig& c, const GridTable<3>& table, const TerminalTails& tl, int axis, float e,
-                  float v, float t, bool* oor) noexcept {
+float swing_value(const TerminalSwingConfig& c, const GridTable<3>& table, const TerminalTails& tl, int axis,
+                  float e, float v, float t, bool* oor) noexcept {
   if (t < static_cast<float>(c.start_s)) return terminal_value(c, tl, axis, e, v, t);
   const float x[3] = {e, v, t};
   return table.lookup(0, x, oor);

@@ -6,20 +6,34 @@ namespace stride::core::supervisor {
 
 const char* to_string(Reason r) noexcept {
   switch (r) {
-    case Reason::kNone: return "none";
-    case Reason::kEStop: return "e-stop";
-    case Reason::kBusOff: return "bus-off";
-    case Reason::kNodeStale: return "node data stale or missing";
-    case Reason::kNodeFault: return "node emergency (EMCY)";
-    case Reason::kNonFinite: return "non-finite value";
-    case Reason::kOutOfRange: return "value out of range";
-    case Reason::kJointLimit: return "joint limit";
-    case Reason::kTorqueLimit: return "torque limit";
-    case Reason::kOverruns: return "repeated overruns";
-    case Reason::kTilt: return "torso tilt (fall)";
-    case Reason::kControllerFault: return "controller fault";
-    case Reason::kPreflight: return "preflight failed";
-    case Reason::kNodeLossy: return "node data held too often";
+    case Reason::kNone:
+      return "none";
+    case Reason::kEStop:
+      return "e-stop";
+    case Reason::kBusOff:
+      return "bus-off";
+    case Reason::kNodeStale:
+      return "node data stale or missing";
+    case Reason::kNodeFault:
+      return "node emergency (EMCY)";
+    case Reason::kNonFinite:
+      return "non-finite value";
+    case Reason::kOutOfRange:
+      return "value out of range";
+    case Reason::kJointLimit:
+      return "joint limit";
+    case Reason::kTorqueLimit:
+      return "torque limit";
+    case Reason::kOverruns:
+      return "repeated overruns";
+    case Reason::kTilt:
+      return "torso tilt (fall)";
+    case Reason::kControllerFault:
+      return "controller fault";
+    case Reason::kPreflight:
+      return "preflight failed";
+    case Reason::kNodeLossy:
+      return "node data held too often";
   }
   return "unknown";
 }
@@ -38,7 +52,8 @@ Verdict check_nodes(const SupervisorLimits& lim, const SupervisorInputs& in) noe
     const NodeHealth& h = in.nodes[n];
     if (!h.seen) return make(Reason::kNodeStale, n, INFINITY);
     const std::int64_t age_ns = in.now_ns - h.last_rx_ns;
-    if (age_ns > stale_bound_ns(lim, n)) return make(Reason::kNodeStale, n, static_cast<double>(age_ns) * 1e-9);
+    if (age_ns > stale_bound_ns(lim, n))
+      return make(Reason::kNodeStale, n, static_cast<double>(age_ns) * 1e-9);
   }
   return {};
 }
@@ -47,7 +62,8 @@ Verdict check_finite(const SupervisorInputs& in) noexcept {
   for (int j = 0; j < kNumJoints; ++j) {
     if (!std::isfinite(in.q_rad[j])) return make(Reason::kNonFinite, kChJointQ + j, in.q_rad[j]);
     if (!std::isfinite(in.qd_radps[j])) return make(Reason::kNonFinite, kChJointQd + j, in.qd_radps[j]);
-    if (!std::isfinite(in.tau_meas_Nm[j])) return make(Reason::kNonFinite, kChJointTau + j, in.tau_meas_Nm[j]);
+    if (!std::isfinite(in.tau_meas_Nm[j]))
+      return make(Reason::kNonFinite, kChJointTau + j, in.tau_meas_Nm[j]);
   }
   for (double v : in.imu_quat_wxyz)
     if (!std::isfinite(v)) return make(Reason::kNonFinite, kChImuQuat, v);
@@ -80,7 +96,8 @@ Verdict check_ranges(const SupervisorLimits& lim, const SupervisorInputs& in) no
     if (std::fabs(v) > lim.acc_max_mps2) return make(Reason::kOutOfRange, kChImuAcc, v);
   for (int f = 0; f < kNumFeet; ++f) {
     const double fz = in.foot_fz_N[f];
-    if (fz < lim.foot_force_min_N || fz > lim.foot_force_max_N) return make(Reason::kOutOfRange, kChFootForce + f, fz);
+    if (fz < lim.foot_force_min_N || fz > lim.foot_force_max_N)
+      return make(Reason::kOutOfRange, kChFootForce + f, fz);
   }
   return {};
 }
@@ -95,7 +112,8 @@ Verdict check_joint_limits(const SupervisorLimits& lim, const SupervisorInputs& 
 
 Verdict check_torques(const SupervisorLimits& lim, const SupervisorInputs& in) noexcept {
   for (int j = 0; j < kNumJoints; ++j) {
-    if (std::fabs(in.tau_meas_Nm[j]) > lim.joints[j].tau_max_Nm) return make(Reason::kTorqueLimit, j, in.tau_meas_Nm[j]);
+    if (std::fabs(in.tau_meas_Nm[j]) > lim.joints[j].tau_max_Nm)
+      return make(Reason::kTorqueLimit, j, in.tau_meas_Nm[j]);
   }
   if (in.check_commands) {
     for (int j = 0; j < kNumJoints; ++j) {
@@ -162,7 +180,8 @@ Verdict preflight(const SupervisorLimits& lim, const SupervisorInputs& in, Statu
     const NodeHealth& h = in.nodes[n];
     if (!h.heartbeat_seen) return make(Reason::kNodeStale, n, INFINITY);
     const std::int64_t age_ns = in.now_ns - h.last_heartbeat_ns;
-    if (age_ns > lim.heartbeat_timeout_ns) return make(Reason::kNodeStale, n, static_cast<double>(age_ns) * 1e-9);
+    if (age_ns > lim.heartbeat_timeout_ns)
+      return make(Reason::kNodeStale, n, static_cast<double>(age_ns) * 1e-9);
   }
   SupervisorInputs pre = in;
   pre.check_commands = false;
@@ -176,30 +195,33 @@ Status validate(const SupervisorLimits& lim) noexcept {
   for (int n = 0; n < lim.num_nodes; ++n)
     if (lim.node_deadline_ns[n] <= 0) return Status::kInvalidArgument;
   for (const JointLimits& j : lim.joints) {
-    if (!(j.q_min_rad < j.q_max_rad) || !(j.qd_max_radps > 0.0) || !(j.tau_max_Nm > 0.0)) return Status::kInvalidArgument;
+    if (!(j.q_min_rad < j.q_max_rad) || !(j.qd_max_radps > 0.0) || !(j.tau_max_Nm > 0.0))
+      return Status::kInvalidArgument;
   }
   if (!(lim.tau_cmd_trip_factor >= 1.0) || !(lim.gyro_max_radps > 0.0) || !(lim.acc_max_mps2 > 0.0) ||
-      !(lim.quat_norm_tol > 0.0) || !(lim.foot_force_min_N < lim.foot_force_max_N) || !(lim.tilt_max_rad > 0.0) ||
-      lim.max_consecutive_overruns == 0 || lim.heartbeat_timeout_ns <= 0 || !(lim.foot_force_step_max_N > 0.0) ||
-      !(lim.joint_jump_margin_rad >= 0.0) || !(lim.held_fraction_stop >= 0.0) || !(lim.held_fraction_stop <= 1.0) ||
+      !(lim.quat_norm_tol > 0.0) || !(lim.foot_force_min_N < lim.foot_force_max_N) ||
+      !(lim.tilt_max_rad > 0.0) || lim.max_consecutive_overruns == 0 || lim.heartbeat_timeout_ns <= 0 ||
+      !(lim.foot_force_step_max_N > 0.0) || !(lim.joint_jump_margin_rad >= 0.0) ||
+      !(lim.held_fraction_stop >= 0.0) || !(lim.held_fraction_stop <= 1.0) ||
       !(lim.held_fraction_tau_s > 0.0))
     return Status::kInvalidArgument;
   return Status::kOk;
 }
 
-bool joint_sample_plausible(const SupervisorLimits& lim, int joint, const JointSample& prev, const JointSample& s,
-                            double dt_s) noexcept {
+bool joint_sample_plausible(const SupervisorLimits& lim, int joint, const JointSample& prev,
+                            const JointSample& s, double dt_s) noexcept {
   if (joint < 0 || joint >= kNumJoints) return false;
   const JointLimits& jl = lim.joints[joint];
   if (!std::isfinite(s.q_rad) || !std::isfinite(s.qd_radps) || !std::isfinite(s.tau_Nm)) return false;
   return std::fabs(s.q_rad - prev.q_rad) <= jl.qd_max_radps * dt_s + lim.joint_jump_margin_rad;
 }
 
-bool joint_sample_confirms(const SupervisorLimits& lim, int joint, const JointSample& pending, const JointSample& s,
-                           double dt_s) noexcept {
+bool joint_sample_confirms(const SupervisorLimits& lim, int joint, const JointSample& pending,
+                           const JointSample& s, double dt_s) noexcept {
   if (joint < 0 || joint >= kNumJoints) return false;
   if (!std::isfinite(s.q_rad) || !std::isfinite(s.qd_radps) || !std::isfinite(s.tau_Nm)) return false;
-  return std::fabs(s.q_rad - pending.q_rad) <= lim.joints[joint].qd_max_radps * dt_s + lim.joint_jump_margin_rad;
+  return std::fabs(s.q_rad - pending.q_rad) <=
+         lim.joints[joint].qd_max_radps * dt_s + lim.joint_jump_margin_rad;
 }
 
 bool quat_plausible(const SupervisorLimits& lim, const std::array<double, 4>& q) noexcept {

@@ -40,8 +40,8 @@ Status load_any_table(const void* data, std::size_t size, TableView* out, BlobIn
   return load_table(data, size, e, out, info);
 }
 
-Status load_table(const void* data, std::size_t size, const TableExpectation& expect,
-                  TableView* out, BlobInfo* info) noexcept {
+Status load_table(const void* data, std::size_t size, const TableExpectation& expect, TableView* out,
+                  BlobInfo* info) noexcept {
   if (out == nullptr) return Status::kInvalidArgument;
   *out = TableView{};
   if (data == nullptr) return Status::kInvalidArgument;

@@ -123,4 +123,3 @@ void BM_DcmPlan(benchmark::State& state) {
 BENCHMARK(BM_DcmPlan)->DenseRange(0, 2)->ArgName("states")->MinTime(2.0)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
-

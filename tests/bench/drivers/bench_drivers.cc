@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
 #include "echo_nodes.h"
 #include "stride/drivers/bus_map.h"
 #include "stride/drivers/inprocess_bus.h"
@@ -24,7 +25,6 @@
 #include "stride/drivers/socketcan_bus.h"
 #include "stride/drivers/virtual_bus.h"
 #include "stride/firmware/can_robot_io.h"
-#include <unistd.h>
 
 using namespace stride::drivers;
 using namespace stride::drivers::proto;
@@ -135,7 +135,8 @@ static bool open_buses(Kind k, int n, Buses& b, std::string& why) {
       if (!b.master.back() || !b.nodes.back()) return false;
     } else {
       VirtualBusConfig c;
-      c.timing = k == kVirtualLogical ? VirtualBusConfig::Timing::kLogical : VirtualBusConfig::Timing::kRealTime;
+      c.timing =
+          k == kVirtualLogical ? VirtualBusConfig::Timing::kLogical : VirtualBusConfig::Timing::kRealTime;
       const std::string name = "bench" + std::to_string(getpid()) + "-" + std::to_string(i);
       b.vnames.push_back(name);
       b.master.push_back(VirtualBus::create(name, c, "master", &why));
@@ -148,10 +149,14 @@ static bool open_buses(Kind k, int n, Buses& b, std::string& why) {
 
 static const char* kind_name(Kind k) {
   switch (k) {
-    case kInProcess: return "inprocess";
-    case kVirtualLogical: return "vbus-logical";
-    case kVirtualRealTime: return "vbus-realtime";
-    case kSocketCan: return "socketcan";
+    case kInProcess:
+      return "inprocess";
+    case kVirtualLogical:
+      return "vbus-logical";
+    case kVirtualRealTime:
+      return "vbus-realtime";
+    case kSocketCan:
+      return "socketcan";
   }
   return "?";
 }
@@ -188,7 +193,8 @@ static void BM_BusCycle(benchmark::State& st) {
       frames += b.master[ui]->read(rx).count;
     }
   }
-  st.counters["frames_per_cycle"] = benchmark::Counter(static_cast<double>(frames) / static_cast<double>(st.iterations()));
+  st.counters["frames_per_cycle"] =
+      benchmark::Counter(static_cast<double>(frames) / static_cast<double>(st.iterations()));
   st.SetLabel(kind_name(k));
 }
 BENCHMARK(BM_BusCycle)->Arg(kInProcess)->Arg(kVirtualLogical)->Arg(kSocketCan);
@@ -206,7 +212,8 @@ static void BM_MasterCycle(benchmark::State& st) {
   std::vector<std::unique_ptr<stride::drivers::test::EchoNodes>> nodes;
   for (int i = 0; i < map.num_buses; ++i) {
     ptrs.push_back(b.master[static_cast<std::size_t>(i)].get());
-    nodes.push_back(std::make_unique<stride::drivers::test::EchoNodes>(map, i, *b.nodes[static_cast<std::size_t>(i)]));
+    nodes.push_back(
+        std::make_unique<stride::drivers::test::EchoNodes>(map, i, *b.nodes[static_cast<std::size_t>(i)]));
   }
   const stride::firmware::FirmwareConfig cfg = stride::firmware::master_config_for(map, 200.0, 20.0, 3);
   stride::firmware::CanRobotIo io;

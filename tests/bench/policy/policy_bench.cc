@@ -66,7 +66,9 @@ void BM_Lookup2D(benchmark::State& s) {
   BM_Lookup<2>(s, bundle().tables.swing_x_fit, s.range(0) != 0);
 }
 void BM_Lookup3D(benchmark::State& s) { BM_Lookup<3>(s, bundle().tables.swing_x, s.range(0) != 0); }
-void BM_Lookup4D(benchmark::State& s) { BM_Lookup<4>(s, bundle().tables.sagittal[0].single, s.range(0) != 0); }
+void BM_Lookup4D(benchmark::State& s) {
+  BM_Lookup<4>(s, bundle().tables.sagittal[0].single, s.range(0) != 0);
+}
 BENCHMARK(BM_Lookup2D)->Arg(0)->Arg(1)->ArgName("int16");
 BENCHMARK(BM_Lookup3D)->Arg(0)->Arg(1)->ArgName("int16");
 BENCHMARK(BM_Lookup4D)->Arg(0)->Arg(1)->ArgName("int16");
@@ -99,7 +101,8 @@ void BM_CoordinatorCycle(benchmark::State& state) {
   if (const char* e = std::getenv("STRIDE_POLICY_SCAN")) cfg.fits.true_scan_stride = std::atoi(e);
   if (const char* e = std::getenv("STRIDE_POLICY_CAND")) cfg.fits.num_candidates = std::atoi(e);
   if (const char* e = std::getenv("STRIDE_POLICY_POLISH")) cfg.fits.polish_iterations = std::atoi(e);
-  if (const char* e = std::getenv("STRIDE_POLICY_SEARCH")) cfg.search = static_cast<CoordinatorConfig::Search>(std::atoi(e));
+  if (const char* e = std::getenv("STRIDE_POLICY_SEARCH"))
+    cfg.search = static_cast<CoordinatorConfig::Search>(std::atoi(e));
   if (Coordinator::build(bundle().tables, cfg, &c) != Status::kOk) {
     state.SkipWithError("build failed");
     return;

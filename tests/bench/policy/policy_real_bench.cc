@@ -1,7 +1,7 @@
 // The coordinator's whole cycle on the REAL embedded tables (stride_tables_blobs),
 // the single-support searches side by side in one run:
 //   search 0 = kTableScan (default: exact minimum of the summed full tables),
-//   search 1 = kFits (the paper's fits + re-ranking + polish; session 1's default),
+//   search 1 = kFits (the paper's fits + re-ranking + polish),
 //   search 2, 3 = kTableScan with fewer terminal samples (0.01 s step; none).
 // States: a walk (consecutive 400 Hz cycles of the point-mass walker at
 // v_des 0.56 with lateral pushes, so the tables' working set moves as on the
@@ -57,7 +57,8 @@ void BM_RealCycle(benchmark::State& state) {
     state.SkipWithError("build failed");
     return;
   }
-  // 0 walk (all cycles), 1 walk (single support only), 2 shuffled single support, 3 walk (double support only)
+  // 0 walk (all cycles), 1 walk (single support only), 2 shuffled single support, 3 walk (double support
+  // only)
   const int mode = static_cast<int>(state.range(1));
   std::vector<CoordinatorInputs> ins;
   for (const auto& in : walk_states())
@@ -153,11 +154,16 @@ void BM_RealCyclePerStateMin(benchmark::State& state) {
   std::sort(mins.begin(), mins.end());
   if (mins.empty()) return;
   state.counters["state_min_median_ns"] = mins[mins.size() / 2];
-  state.counters["state_min_p999_ns"] = mins[std::min(mins.size() - 1, static_cast<std::size_t>(0.999 * static_cast<double>(mins.size())))];
+  state.counters["state_min_p999_ns"] =
+      mins[std::min(mins.size() - 1, static_cast<std::size_t>(0.999 * static_cast<double>(mins.size())))];
   state.counters["state_min_max_ns"] = mins.back();
   state.counters["states"] = static_cast<double>(mins.size());
 }
-BENCHMARK(BM_RealCyclePerStateMin)->DenseRange(0, 3)->ArgName("search")->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RealCyclePerStateMin)
+    ->DenseRange(0, 3)
+    ->ArgName("search")
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 
 // The coordinator beside the machine's compute floor (firmware/testing compute_floor.h),
 // interleaved call by call in one loop: a fixed ALU kernel calibrated to the

@@ -58,20 +58,20 @@ void BM_LockstepFirmwareInProcess(benchmark::State& state) {
     }
     fw::FirmwareCycle& cycle = stack.cycle();
     fw::CycleTiming timing;
-    const double w0 = wall_s(), c0 = sh::threadCpuSeconds();
+    const double w0 = wall_s(), c0 = sh::thread_cpu_seconds();
     std::int64_t t_ns = 0;
     while (!session.finished()) {
-      const double f0 = sh::threadCpuSeconds();
+      const double f0 = sh::thread_cpu_seconds();
       cycle.cycle(t_ns, timing);
-      fw_cpu += sh::threadCpuSeconds() - f0;
+      fw_cpu += sh::thread_cpu_seconds() - f0;
       session.poll();
-      session.advancePeriod();
+      session.advance_period();
       t_ns += cfg.period_ns;
       ++periods;
       if (t_ns > 20'000'000'000) break;  // never released from the hoist
     }
     wall += wall_s() - w0;
-    cpu += sh::threadCpuSeconds() - c0;
+    cpu += sh::thread_cpu_seconds() - c0;
     const sh::Summary s = session.summary();
     sim += s.duration_s;
     if (s.fell) state.SkipWithError("the robot fell");
@@ -85,4 +85,3 @@ void BM_LockstepFirmwareInProcess(benchmark::State& state) {
 BENCHMARK(BM_LockstepFirmwareInProcess)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace
-

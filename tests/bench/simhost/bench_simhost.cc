@@ -50,16 +50,16 @@ void BM_WorldPeriod(benchmark::State& state) {
   World w;
   std::array<double, 12> tau{};
   std::int64_t periods = 0;
-  const double c0 = threadCpuSeconds();
+  const double c0 = thread_cpu_seconds();
   for (auto _ : state) {
-    w.setActuatorTorques(tau);
+    w.set_actuator_torques(tau);
     w.advance(stride::tables::kControlPeriod_s);
     benchmark::DoNotOptimize(w.truth().t_s);
-    if (++periods % 100 == 0) w.resetStanding();  // before the unpowered robot falls
+    if (++periods % 100 == 0) w.reset_standing();  // before the unpowered robot falls
   }
   const double sim = double(periods) * stride::tables::kControlPeriod_s;
-  state.counters["steps_per_s_cpu"] = double(periods) * 5.0 / (threadCpuSeconds() - c0);
-  state.counters["rtf_cpu"] = sim / (threadCpuSeconds() - c0);
+  state.counters["steps_per_s_cpu"] = double(periods) * 5.0 / (thread_cpu_seconds() - c0);
+  state.counters["rtf_cpu"] = sim / (thread_cpu_seconds() - c0);
 }
 BENCHMARK(BM_WorldPeriod)->Unit(benchmark::kMicrosecond);
 
@@ -68,7 +68,7 @@ void BM_LockstepInProcess(benchmark::State& state) {
   const Scenario sc = standing(5.0);
   double sim = 0, wall = 0, cpu = 0;
   for (auto _ : state) {
-    const Summary s = runLockstepInProcess(sc, {});
+    const Summary s = run_lockstep_in_process(sc, {});
     sim += s.duration_s;
     wall += s.wall_s;
     cpu += s.cpu_s;
@@ -114,9 +114,9 @@ const char* bench_world_name(int which) { return which == 0 ? "ideal" : "realist
 // Physics alone for the ideal (0) and the realistic (1) world, side by side.
 void BM_WorldPeriodPlant(benchmark::State& state) {
   World w(bench_world(int(state.range(0))));
-  const auto q_ref = World::standingQ(0.3);
+  const auto q_ref = World::standing_q(0.3);
   std::int64_t periods = 0;
-  const double c0 = threadCpuSeconds();
+  const double c0 = thread_cpu_seconds();
   for (auto _ : state) {
     std::array<double, 12> tau{};
     const GroundTruth& g = w.truth();
@@ -125,13 +125,13 @@ void BM_WorldPeriodPlant(benchmark::State& state) {
       const bool yaw = a == 2 || a == 6;  // the hip yaw's small inertia takes small gains
       tau[a] = (yaw ? 30.0 : 800.0) * (q_ref[u + 1] - g.q[u + 1]) - (yaw ? 1.0 : 40.0) * g.u[u];
     }
-    w.setActuatorTorques(tau);
+    w.set_actuator_torques(tau);
     w.advance(stride::tables::kControlPeriod_s);
-    if (++periods % 400 == 0) w.resetStanding();
+    if (++periods % 400 == 0) w.reset_standing();
   }
   const double sim = double(periods) * stride::tables::kControlPeriod_s;
   state.SetLabel(bench_world_name(int(state.range(0))));
-  state.counters["rtf_cpu"] = sim / (threadCpuSeconds() - c0);
+  state.counters["rtf_cpu"] = sim / (thread_cpu_seconds() - c0);
 }
 BENCHMARK(BM_WorldPeriodPlant)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
@@ -166,25 +166,26 @@ void BM_LockstepPlant(benchmark::State& state) {
     firmware::Measurements meas;
     firmware::ActuatorCommands cmd;
     cmd.torque_enable = true;
-    const double w0 = now_s(), c0 = threadCpuSeconds();
+    const double w0 = now_s(), c0 = thread_cpu_seconds();
     const std::int64_t periods = std::llround(duration_s / stride::tables::kControlPeriod_s);
     bool torque_phase = false;
     std::int64_t k = 0, advanced = 0;
     for (; advanced < periods && k < periods + 4000; ++k) {
       master.read(k * 2500000, meas);
-      cmd.tau_Nm = standPd(meas);
+      cmd.tau_Nm = stand_pd(meas);
       master.write(k * 2500000, cmd);
       nodes.poll();
       if (!torque_phase) {  // on the hoist until every leg drive is in torque mode
         torque_phase = true;
-        for (int j = 0; j < 8; ++j) torque_phase = torque_phase && nodes.driveState(j) == drivers::proto::DriveState::kTorque;
+        for (int j = 0; j < 8; ++j)
+          torque_phase = torque_phase && nodes.drive_state(j) == drivers::proto::DriveState::kTorque;
         if (!torque_phase) continue;
       }
-      nodes.advancePeriod();
+      nodes.advance_period();
       ++advanced;
     }
     wall += now_s() - w0;
-    cpu += threadCpuSeconds() - c0;
+    cpu += thread_cpu_seconds() - c0;
     sim += double(advanced) * stride::tables::kControlPeriod_s;
     if (world.truth().p_W_torso_com_m[2] < 0.6) state.SkipWithError("the robot fell");
     if (advanced < periods) state.SkipWithError("the drives never reached torque mode");
@@ -219,7 +220,7 @@ int runMaster(const std::string& prefix, const drivers::BusMap& map, double dura
     // Wait (bounded) until every node answered the last SYNC: the lockstep handshake.
     (void)m.wait_step(50'000'000);
     m.read(k * 2500000, meas);
-    cmd.tau_Nm = standPd(meas);
+    cmd.tau_Nm = stand_pd(meas);
     m.write(k * 2500000, cmd);
   }
   return 0;
@@ -248,23 +249,23 @@ void BM_LockstepVirtualBus(benchmark::State& state) {
     const pid_t child = ::fork();
     if (child == 0) ::_exit(runMaster(prefix, map, duration_s));
     SimSession session(standing(duration_s), map, ptrs, {});
-    const double w0 = now_s(), c0 = threadCpuSeconds();
+    const double w0 = now_s(), c0 = thread_cpu_seconds();
     double last_sync = w0;
     while (!session.finished()) {
       const int periods = session.poll();
       if (periods > 0) {
         last_sync = now_s();
-        for (int spin = 0; spin < 40 && !session.nodes().syncSeenOnAllBuses(); ++spin) {
+        for (int spin = 0; spin < 40 && !session.nodes().sync_seen_on_all_buses(); ++spin) {
           (void)ptrs[0]->wait_readable(50000);
           (void)session.poll();
         }
-        for (int i = 0; i < periods && !session.finished(); ++i) session.advancePeriod();
+        for (int i = 0; i < periods && !session.finished(); ++i) session.advance_period();
         continue;
       }
       if (now_s() - last_sync > 5.0) break;
       (void)ptrs[0]->wait_readable(1000000);  // returns at the next frame; 1 ms cap
     }
-    const double w = now_s() - w0, c = threadCpuSeconds() - c0;
+    const double w = now_s() - w0, c = thread_cpu_seconds() - c0;
     ::kill(child, SIGTERM);
     int st = 0;
     ::waitpid(child, &st, 0);

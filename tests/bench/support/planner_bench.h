@@ -66,7 +66,8 @@ inline double elapsed_ns(Clock::time_point t0, Clock::time_point t1) {
 
 /// Percentile p (0..1) of sorted samples.
 inline double pct(const std::vector<double>& v, double p) {
-  return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+  return v.empty() ? 0.0
+                   : v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
 }
 
 /// Per-call samples [ns] in a buffer touched before the timed loop (first-touch page
@@ -92,7 +93,8 @@ class Samples {
 };
 
 /// prefix + "median_ns", "p99_ns", "p999_ns" of sorted samples as counters.
-inline void put_percentiles(benchmark::State& state, const std::string& prefix, const std::vector<double>& sorted) {
+inline void put_percentiles(benchmark::State& state, const std::string& prefix,
+                            const std::vector<double>& sorted) {
   state.counters[prefix + "median_ns"] = pct(sorted, 0.5);
   state.counters[prefix + "p99_ns"] = pct(sorted, 0.99);
   state.counters[prefix + "p999_ns"] = pct(sorted, 0.999);

@@ -75,8 +75,11 @@ int EchoNodes::poll() {
           for (Joint& j : joints)
             if (j.node == m.id.node) j.drive.on_command(m.joint_command);
           break;
-        case MsgKind::kSync: on_sync(m.sync.counter); break;
-        default: break;
+        case MsgKind::kSync:
+          on_sync(m.sync.counter);
+          break;
+        default:
+          break;
       }
     }
     if (r.count < rx.size()) break;

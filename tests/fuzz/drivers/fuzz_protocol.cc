@@ -16,21 +16,50 @@ bool reencode(const Message& m, CanFrame& g) {
   const std::uint8_t node = m.id.node;
   EncodeError e = EncodeError::kBadEnum;
   switch (m.id.kind) {
-    case MsgKind::kNmt: e = encode(m.nmt, g); break;
-    case MsgKind::kEstop: e = encode(m.estop, g); break;
-    case MsgKind::kSync: e = encode(m.sync, g); break;
-    case MsgKind::kEmcy: e = encode(node, m.emcy, g); break;
-    case MsgKind::kJointCommand: e = encode(node, m.joint_command, g); break;
-    case MsgKind::kJointState: e = encode(node, m.joint_state, g); break;
-    case MsgKind::kJointConfig: e = encode(node, m.joint_config, false, g); break;
-    case MsgKind::kJointConfigAck: e = encode(node, m.joint_config, true, g); break;
-    case MsgKind::kImuGyro: e = encode(m.imu_gyro, g); break;
-    case MsgKind::kImuAccel: e = encode(m.imu_accel, g); break;
-    case MsgKind::kImuQuat: e = encode(m.imu_quat, g); break;
-    case MsgKind::kFootForce: e = encode(node, m.foot_force, g); break;
-    case MsgKind::kFootMoment: e = encode(node, m.foot_moment, g); break;
-    case MsgKind::kHeartbeat: e = encode(node, m.heartbeat, g); break;
-    case MsgKind::kUnknown: break;
+    case MsgKind::kNmt:
+      e = encode(m.nmt, g);
+      break;
+    case MsgKind::kEstop:
+      e = encode(m.estop, g);
+      break;
+    case MsgKind::kSync:
+      e = encode(m.sync, g);
+      break;
+    case MsgKind::kEmcy:
+      e = encode(node, m.emcy, g);
+      break;
+    case MsgKind::kJointCommand:
+      e = encode(node, m.joint_command, g);
+      break;
+    case MsgKind::kJointState:
+      e = encode(node, m.joint_state, g);
+      break;
+    case MsgKind::kJointConfig:
+      e = encode(node, m.joint_config, false, g);
+      break;
+    case MsgKind::kJointConfigAck:
+      e = encode(node, m.joint_config, true, g);
+      break;
+    case MsgKind::kImuGyro:
+      e = encode(m.imu_gyro, g);
+      break;
+    case MsgKind::kImuAccel:
+      e = encode(m.imu_accel, g);
+      break;
+    case MsgKind::kImuQuat:
+      e = encode(m.imu_quat, g);
+      break;
+    case MsgKind::kFootForce:
+      e = encode(node, m.foot_force, g);
+      break;
+    case MsgKind::kFootMoment:
+      e = encode(node, m.foot_moment, g);
+      break;
+    case MsgKind::kHeartbeat:
+      e = encode(node, m.heartbeat, g);
+      break;
+    case MsgKind::kUnknown:
+      break;
   }
   return e == EncodeError::kOk;
 }
@@ -56,8 +85,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     Message m;
     if (decode(f, m, &cc) != DecodeError::kOk) continue;
     CanFrame g;
-    if (!reencode(m, g)) std::abort();      // a decoded message must be encodable
-    if (!same_frame(f, g)) std::abort();    // ... to the very same bytes
+    if (!reencode(m, g)) std::abort();    // a decoded message must be encodable
+    if (!same_frame(f, g)) std::abort();  // ... to the very same bytes
     Message m2;
     if (decode(g, m2) != DecodeError::kOk || m2.id.kind != m.id.kind) std::abort();
   }

@@ -25,7 +25,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // Exact-size heap copy as well, so that ASan sees reads past the end of the input.
   auto* exact = static_cast<std::uint8_t*>(std::malloc(size == 0 ? 1 : size));
   std::memcpy(exact, data, size);
-  for (const std::uint8_t* p : {static_cast<const std::uint8_t*>(g_buf), static_cast<const std::uint8_t*>(exact)}) {
+  for (const std::uint8_t* p :
+       {static_cast<const std::uint8_t*>(g_buf), static_cast<const std::uint8_t*>(exact)}) {
     ct::TableView v;
     ct::BlobInfo info;
     if (ct::load_any_table(p, size, &v, &info) == stride::core::Status::kOk) {

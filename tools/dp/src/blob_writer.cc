@@ -42,8 +42,10 @@ double int16_error_bound(const OwnedTable& t, int field) {
 }
 
 std::vector<std::uint8_t> encode_blob(const OwnedTable& t, const EncodeOptions& opt) {
-  if (t.axes.empty() || t.axes.size() > static_cast<std::size_t>(ct::kMaxRank)) throw std::runtime_error("encode_blob: rank");
-  if (t.fields.empty() || t.fields.size() > static_cast<std::size_t>(ct::kMaxFields)) throw std::runtime_error("encode_blob: fields");
+  if (t.axes.empty() || t.axes.size() > static_cast<std::size_t>(ct::kMaxRank))
+    throw std::runtime_error("encode_blob: rank");
+  if (t.fields.empty() || t.fields.size() > static_cast<std::size_t>(ct::kMaxFields))
+    throw std::runtime_error("encode_blob: fields");
   if (t.name.size() >= ct::kBlobNameLen) throw std::runtime_error("encode_blob: name too long");
   const std::size_t n = t.num_points();
   ct::BlobHeader h;

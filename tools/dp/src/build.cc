@@ -15,7 +15,8 @@ std::string SolveReport::summary() const {
   return buf;
 }
 
-std::vector<OwnedTable> build_spec(const Spec& spec, const SolverOptions& opt, std::vector<SolveReport>* reports) {
+std::vector<OwnedTable> build_spec(const Spec& spec, const SolverOptions& opt,
+                                   std::vector<SolveReport>* reports) {
   std::vector<OwnedTable> out;
   auto add_report = [&](const SolveReport& r) {
     if (reports) reports->push_back(r);

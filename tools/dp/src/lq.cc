@@ -79,9 +79,10 @@ void lipm_ab(double wsq, double b, double dt, Eigen::Matrix2d* A, Eigen::Vector2
 }
 
 template <int N>
-Eigen::Matrix<double, N, N> riccati_step(const Eigen::Matrix<double, N, N>& P, const Eigen::Matrix<double, N, N>& A,
-                                         const Eigen::Matrix<double, N, 1>& B, const Eigen::Matrix<double, N, N>& Q,
-                                         double R, double gamma) {
+Eigen::Matrix<double, N, N> riccati_step(const Eigen::Matrix<double, N, N>& P,
+                                         const Eigen::Matrix<double, N, N>& A,
+                                         const Eigen::Matrix<double, N, 1>& B,
+                                         const Eigen::Matrix<double, N, N>& Q, double R, double gamma) {
   const Eigen::Matrix<double, N, 1> PB = P * B;
   const double s = R + gamma * B.dot(PB);
   const Eigen::Matrix<double, 1, N> K = gamma * (PB.transpose() * A) / s;

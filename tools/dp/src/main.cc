@@ -50,19 +50,32 @@ bool valid_blob(const std::vector<std::uint8_t>& b) {
 
 const char* subsystem_name(ct::Subsystem s) {
   switch (s) {
-    case ct::Subsystem::kSagittalSingle: return "sagittal single support {c_x, cdot_x, t_td, x_td}";
-    case ct::Subsystem::kSagittalDouble: return "sagittal double support {c_x, cdot_x, t_t}";
-    case ct::Subsystem::kCoronalSingle: return "coronal single support {c_y, cdot_y, t_td, y_td}";
-    case ct::Subsystem::kCoronalDouble: return "coronal double support {c_y, cdot_y, t_t}";
-    case ct::Subsystem::kSwingX: return "swing x {p_wx - x_td, pdot_wx, t_td}";
-    case ct::Subsystem::kSwingY: return "swing y {p_wy - y_td, pdot_wy, t_td}";
-    case ct::Subsystem::kSwingZ: return "swing z {p_wz, pdot_wz, t_td}";
-    case ct::Subsystem::kStandX: return "standing x {c_x, cdot_x}";
-    case ct::Subsystem::kStandY: return "standing y {c_y, cdot_y}";
-    case ct::Subsystem::kFitSagittal: return "fit of V_s over x_td {c_x, cdot_x, t_td}";
-    case ct::Subsystem::kFitCoronal: return "fit of V_r over y_td {c_y, cdot_y, t_td}";
-    case ct::Subsystem::kFitSwingX: return "fit of V_x over e {pdot_wx, t_td}";
-    case ct::Subsystem::kFitSwingY: return "fit of V_y over e {pdot_wy, t_td}";
+    case ct::Subsystem::kSagittalSingle:
+      return "sagittal single support {c_x, cdot_x, t_td, x_td}";
+    case ct::Subsystem::kSagittalDouble:
+      return "sagittal double support {c_x, cdot_x, t_t}";
+    case ct::Subsystem::kCoronalSingle:
+      return "coronal single support {c_y, cdot_y, t_td, y_td}";
+    case ct::Subsystem::kCoronalDouble:
+      return "coronal double support {c_y, cdot_y, t_t}";
+    case ct::Subsystem::kSwingX:
+      return "swing x {p_wx - x_td, pdot_wx, t_td}";
+    case ct::Subsystem::kSwingY:
+      return "swing y {p_wy - y_td, pdot_wy, t_td}";
+    case ct::Subsystem::kSwingZ:
+      return "swing z {p_wz, pdot_wz, t_td}";
+    case ct::Subsystem::kStandX:
+      return "standing x {c_x, cdot_x}";
+    case ct::Subsystem::kStandY:
+      return "standing y {c_y, cdot_y}";
+    case ct::Subsystem::kFitSagittal:
+      return "fit of V_s over x_td {c_x, cdot_x, t_td}";
+    case ct::Subsystem::kFitCoronal:
+      return "fit of V_r over y_td {c_y, cdot_y, t_td}";
+    case ct::Subsystem::kFitSwingX:
+      return "fit of V_x over e {pdot_wx, t_td}";
+    case ct::Subsystem::kFitSwingY:
+      return "fit of V_y over e {pdot_wy, t_td}";
   }
   return "?";
 }
@@ -75,8 +88,8 @@ std::string asm_for(const std::string& stem, const std::vector<std::pair<std::st
   s << "__asm__(R\"STRIDE_ASM(\n";
   s << "\t.pushsection .rodata.stride_tables,\"a\"\n";
   for (std::size_t i = 0; i < blobs.size(); ++i) {
-    s << "\t.balign 16\n.Lstride_" << stem << "_blob_" << i << ":\n\t.incbin \"" << fs::absolute(blobs[i].second).string()
-      << "\"\n.Lstride_" << stem << "_blob_" << i << "_end:\n";
+    s << "\t.balign 16\n.Lstride_" << stem << "_blob_" << i << ":\n\t.incbin \""
+      << fs::absolute(blobs[i].second).string() << "\"\n.Lstride_" << stem << "_blob_" << i << "_end:\n";
     s << ".Lstride_" << stem << "_name_" << i << ":\n\t.asciz \"" << blobs[i].first << "\"\n";
   }
   s << "\t.popsection\n";
@@ -85,7 +98,8 @@ std::string asm_for(const std::string& stem, const std::vector<std::pair<std::st
   s << "stride_tables_spec_" << stem << ":\n";
   for (std::size_t i = 0; i < blobs.size(); ++i) {
     const std::string b = ".Lstride_" + stem + "_blob_" + std::to_string(i);
-    s << "\t.quad .Lstride_" << stem << "_name_" << i << "\n\t.quad " << b << "\n\t.quad " << b << "_end - " << b << "\n";
+    s << "\t.quad .Lstride_" << stem << "_name_" << i << "\n\t.quad " << b << "\n\t.quad " << b << "_end - "
+      << b << "\n";
   }
   s << "\t.globl stride_tables_spec_" << stem << "_count\n";
   s << "\t.type stride_tables_spec_" << stem << "_count, @object\n";
@@ -115,9 +129,15 @@ int cmd_build(const std::string& spec_path, const fs::path& out_dir, const std::
     while (m >> name) {
       try {
         auto b = read_file(cache / (name + ".stbl"));
-        if (!valid_blob(b)) { hit = false; break; }
+        if (!valid_blob(b)) {
+          hit = false;
+          break;
+        }
         got.emplace_back(name, std::move(b));
-      } catch (const std::exception&) { hit = false; break; }
+      } catch (const std::exception&) {
+        hit = false;
+        break;
+      }
     }
     if (got.empty()) hit = false;
     if (hit) {
@@ -134,7 +154,8 @@ int cmd_build(const std::string& spec_path, const fs::path& out_dir, const std::
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<SolveReport> reps;
     const auto tables = build_spec(spec, opt, &reps);
-    for (const auto& r : reps) std::fprintf(stderr, "stride-dp: %s: %s\n", spec_path.c_str(), r.summary().c_str());
+    for (const auto& r : reps)
+      std::fprintf(stderr, "stride-dp: %s: %s\n", spec_path.c_str(), r.summary().c_str());
     EncodeOptions eo;
     eo.quant = float32 ? ct::Quant::kFloat32 : ct::Quant::kInt16;
     std::size_t bytes = 0;
@@ -202,17 +223,19 @@ int cmd_inspect(const std::vector<std::string>& paths) {
     std::printf("  subsystem   %u  %s\n", static_cast<unsigned>(v.subsystem), subsystem_name(v.subsystem));
     if (v.v_des_mps != 0.0f) std::printf("  v_des       %.3f m/s\n", v.v_des_mps);
     std::printf("  spec hash   %016llx\n", static_cast<unsigned long long>(info.spec_hash));
-    std::printf("  payload     %llu bytes, CRC-32 %08x\n", static_cast<unsigned long long>(info.payload_bytes),
-                info.payload_crc32);
+    std::printf("  payload     %llu bytes, CRC-32 %08x\n",
+                static_cast<unsigned long long>(info.payload_bytes), info.payload_crc32);
     std::printf("  points      %zu\n", v.num_points());
     for (int k = 0; k < v.rank; ++k) {
       std::printf("  axis %d      [%g, %g], n = %u, step %g\n", k, v.axes[k].min, v.axes[k].max, v.axes[k].n,
                   v.axes[k].step());
     }
     for (int f = 0; f < v.num_fields; ++f) {
-      std::printf("  field %d     %s, range [%g, %g]", f, v.fields[f].quant == ct::Quant::kInt16 ? "int16" : "float32",
-                  info.value_min[f], info.value_max[f]);
-      if (v.fields[f].quant == ct::Quant::kInt16) std::printf(", scale %g, offset %g", v.fields[f].scale, v.fields[f].offset);
+      std::printf("  field %d     %s, range [%g, %g]", f,
+                  v.fields[f].quant == ct::Quant::kInt16 ? "int16" : "float32", info.value_min[f],
+                  info.value_max[f]);
+      if (v.fields[f].quant == ct::Quant::kInt16)
+        std::printf(", scale %g, offset %g", v.fields[f].scale, v.fields[f].offset);
       std::printf("\n");
     }
   }
@@ -240,10 +263,16 @@ int cmd_compare(const std::string& spec_path, SolverOptions opt) {
   nlohmann::json j = {{"spec", spec_path},
                       {"points", a.single.num_points() + a.dbl.num_points()},
                       {"tol", opt.tol},
-                      {"fast", {{"iterations", a.report.iterations}, {"wall_s", a.report.wall_s},
-                                {"backups", a.report.backups}, {"converged", a.report.converged}}},
-                      {"random_action", {{"sweeps", b.report.iterations}, {"wall_s", b.report.wall_s},
-                                         {"backups", b.report.backups}, {"converged", b.report.converged}}},
+                      {"fast",
+                       {{"iterations", a.report.iterations},
+                        {"wall_s", a.report.wall_s},
+                        {"backups", a.report.backups},
+                        {"converged", a.report.converged}}},
+                      {"random_action",
+                       {{"sweeps", b.report.iterations},
+                        {"wall_s", b.report.wall_s},
+                        {"backups", b.report.backups},
+                        {"converged", b.report.converged}}},
                       {"speed_ratio_wall", b.report.wall_s / a.report.wall_s},
                       {"max_abs_dV", dmax},
                       {"value_range", hi - lo},
@@ -290,7 +319,8 @@ int main(int argc, char** argv) {
   auto* inspect = app.add_subcommand("inspect", "print a blob's axes, ranges, hash and checksum status");
   inspect->add_option("blob", blobs, "blob files")->required();
   std::string blob_dir, plot_out, script;
-  auto* plot = app.add_subcommand("plot", "PNG plots of value functions and policies (incl. the Fig. 3 analogue)");
+  auto* plot =
+      app.add_subcommand("plot", "PNG plots of value functions and policies (incl. the Fig. 3 analogue)");
   plot->add_option("--blob-dir", blob_dir, "directory of .stbl blobs")->required();
   plot->add_option("--out-dir", plot_out, "where the PNGs go")->required();
   plot->add_option("--script", script, "plot script (default: next to the sources)");
@@ -299,8 +329,10 @@ int main(int argc, char** argv) {
   try {
     if (*build || *solve) {
       if (stem.empty()) stem = fs::path(spec_path).stem().string();
-      for (char& ch : stem) if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
-      return cmd_build(spec_path, out_dir, *build ? cache_dir : "", *build ? gen_hash : "", asm_path, stem, opt, float32);
+      for (char& ch : stem)
+        if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+      return cmd_build(spec_path, out_dir, *build ? cache_dir : "", *build ? gen_hash : "", asm_path, stem,
+                       opt, float32);
     }
     if (*compare) return cmd_compare(spec_path, opt);
     if (*inspect) return cmd_inspect(blobs);
@@ -308,7 +340,8 @@ int main(int argc, char** argv) {
 #ifdef STRIDE_DP_SOURCE_DIR
       if (script.empty()) script = std::string(STRIDE_DP_SOURCE_DIR) + "/plot_tables.py";
 #endif
-      const std::string cmd = "/usr/bin/python3 '" + script + "' --blob-dir '" + blob_dir + "' --out-dir '" + plot_out + "'";
+      const std::string cmd =
+          "/usr/bin/python3 '" + script + "' --blob-dir '" + blob_dir + "' --out-dir '" + plot_out + "'";
       return std::system(cmd.c_str()) == 0 ? 0 : 1;
     }
   } catch (const std::exception& e) {

@@ -61,9 +61,9 @@ struct Phase {
   // c' = a00 c + a01 cd + b0 tau, cd' = a10 c + a11 cd + b1 tau.
   double omega_sq = 0.0, b = 0.0, tau_max = 0.0;
   double a00 = 1, a01 = 0, a10 = 0, a11 = 1, b0 = 0, b1 = 0;
-  std::vector<double> u;        // candidates
-  std::vector<Stencil> st;      // [point * K + k]
-  std::vector<float> cost;      // [point * K + k], dt * stage cost
+  std::vector<double> u;    // candidates
+  std::vector<Stencil> st;  // [point * K + k]
+  std::vector<float> cost;  // [point * K + k], dt * stage cost
 };
 
 class StanceSolver {
@@ -159,14 +159,15 @@ class StanceSolver {
 
   double stage(double c, double cd, double tau) const {
     const double ep = c - s_.pos_ref_m, ev = cd - vref_, r = over_reach(c);
-    return s_.num.dt_s * (s_.w_tau * tau * tau + s_.w_pos * ep * ep + s_.w_vel * ev * ev + s_.w_reach * r * r);
+    return s_.num.dt_s *
+           (s_.w_tau * tau * tau + s_.w_pos * ep * ep + s_.w_vel * ev * ev + s_.w_reach * r * r);
   }
 
   double q_cont(const Phase& ph, const float* src, int ic, int iv, double u) const {
     const double c = s_.c_m.at(ic), cd = s_.cdot_mps.at(iv);
     const double cn = ph.a00 * c + ph.a01 * cd + ph.b0 * u, cdn = ph.a10 * c + ph.a11 * cd + ph.b1 * u;
-    return stage(c, cd, u) + gamma_ * apply(make_stencil(s_.c_m, s_.cdot_mps, cn, cdn), src, nv_,
-                                            s_.num.fall_value);
+    return stage(c, cd, u) +
+           gamma_ * apply(make_stencil(s_.c_m, s_.cdot_mps, cn, cdn), src, nv_, s_.num.fall_value);
   }
 
   // Bellman backup of one plane (all (ic, iv)) from the plane below. Returns max |dV|.
@@ -228,10 +229,12 @@ class StanceSolver {
           const double c = s_.c_m.at(ic), cd = s_.cdot_mps.at(iv);
           const double c2 = mirror_ * (c - ptd), cd2 = mirror_ * cd;
           const Stencil st = make_stencil(s_.c_m, s_.cdot_mps, c2, cd2);
-          const std::size_t i = static_cast<std::size_t>(p) * plane_ + static_cast<std::size_t>(ic) * nv_ + iv;
+          const std::size_t i =
+              static_cast<std::size_t>(p) * plane_ + static_cast<std::size_t>(ic) * nv_ + iv;
           // Reach: the new leg at touchdown, the old stance (trailing) leg at the nominal lift-off.
           const double rl = over_reach(ptd - c), rt = over_reach(c + cd * s_.nominal_ds_s);
-          const double val = apply(st, vds_src, nv_, s_.num.fall_value) + pen + s_.w_reach_td * (rl * rl + rt * rt);
+          const double val =
+              apply(st, vds_src, nv_, s_.num.fall_value) + pen + s_.w_reach_td * (rl * rl + rt * rt);
           res = std::max(res, std::fabs(val - v[i]));
           v[i] = static_cast<float>(val);
           u[i] = static_cast<float>(st.idx < 0 ? 0.0 : mirror_ * apply(st, uds_src, nv_, 0.0));
@@ -270,9 +273,13 @@ class StanceSolver {
     auto ss_layers = [&](int t_lo, int t_hi) {
       double res = 0.0;
       for (int t = t_lo; t <= t_hi; ++t) {
-        pool_.run(np_, [&](long b, long e) {
-          for (long p = b; p < e; ++p) res_p[p] = backup_plane(ss_, ss(t - 1, p), ss(t, p), uss(t, p), &ev[p]);
-        }, 1);
+        pool_.run(
+            np_,
+            [&](long b, long e) {
+              for (long p = b; p < e; ++p)
+                res_p[p] = backup_plane(ss_, ss(t - 1, p), ss(t, p), uss(t, p), &ev[p]);
+            },
+            1);
         for (int p = 0; p < np_; ++p) res = std::max(res, res_p[p]);
       }
       return res;
@@ -307,12 +314,14 @@ class StanceSolver {
   void random_action(SolveReport* rep) {
     const std::size_t nss = vss_.size(), nds = vds_.size();
     std::vector<float> vss_new(nss), vds_new(nds);
-    std::vector<std::uint8_t> ass(nss, static_cast<std::uint8_t>(K_ / 2)), ads(nds, static_cast<std::uint8_t>(K_ / 2));
+    std::vector<std::uint8_t> ass(nss, static_cast<std::uint8_t>(K_ / 2)),
+        ads(nds, static_cast<std::uint8_t>(K_ / 2));
     const double fall = s_.num.fall_value;
     int quiet = 0;
     const int max_sweeps = opt_.max_iterations * 100;
     auto rnd = [&](std::uint64_t sweep, std::uint64_t i) {
-      std::uint64_t z = opt_.seed * 0x9E3779B97F4A7C15ull + sweep * 0xBF58476D1CE4E5B9ull + i * 0x94D049BB133111EBull;
+      std::uint64_t z =
+          opt_.seed * 0x9E3779B97F4A7C15ull + sweep * 0xBF58476D1CE4E5B9ull + i * 0x94D049BB133111EBull;
       z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
       z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
       z ^= z >> 31;
@@ -322,27 +331,32 @@ class StanceSolver {
       // Single support, layers t >= 1 from the old values of layer t-1.
       const long nrows = static_cast<long>(nt_ - 1) * np_;
       std::vector<double> res_row(nrows, 0.0);
-      pool_.run(nrows, [&](long b, long e) {
-        for (long r = b; r < e; ++r) {
-          const int t = 1 + static_cast<int>(r / np_), p = static_cast<int>(r % np_);
-          const float* src = ss(t - 1, p);
-          const std::size_t base = (static_cast<std::size_t>(t) * np_ + p) * plane_;
-          double res = 0.0;
-          for (std::size_t pt = 0; pt < plane_; ++pt) {
-            const std::size_t i = base + pt;
-            const int ka = ass[i], kb = rnd(sw, i);
-            const double qa = ss_.cost[pt * K_ + ka] + gamma_ * apply(ss_.st[pt * K_ + ka], src, nv_, fall);
-            const double qb = ss_.cost[pt * K_ + kb] + gamma_ * apply(ss_.st[pt * K_ + kb], src, nv_, fall);
-            const int k = qb < qa ? kb : ka;
-            const double q = qb < qa ? qb : qa;
-            ass[i] = static_cast<std::uint8_t>(k);
-            res = std::max(res, std::fabs(q - vss_[i]));
-            vss_new[i] = static_cast<float>(q);
-            uss_[i] = static_cast<float>(ss_.u[k]);
-          }
-          res_row[r] = res;
-        }
-      }, 1);
+      pool_.run(
+          nrows,
+          [&](long b, long e) {
+            for (long r = b; r < e; ++r) {
+              const int t = 1 + static_cast<int>(r / np_), p = static_cast<int>(r % np_);
+              const float* src = ss(t - 1, p);
+              const std::size_t base = (static_cast<std::size_t>(t) * np_ + p) * plane_;
+              double res = 0.0;
+              for (std::size_t pt = 0; pt < plane_; ++pt) {
+                const std::size_t i = base + pt;
+                const int ka = ass[i], kb = rnd(sw, i);
+                const double qa =
+                    ss_.cost[pt * K_ + ka] + gamma_ * apply(ss_.st[pt * K_ + ka], src, nv_, fall);
+                const double qb =
+                    ss_.cost[pt * K_ + kb] + gamma_ * apply(ss_.st[pt * K_ + kb], src, nv_, fall);
+                const int k = qb < qa ? kb : ka;
+                const double q = qb < qa ? qb : qa;
+                ass[i] = static_cast<std::uint8_t>(k);
+                res = std::max(res, std::fabs(q - vss_[i]));
+                vss_new[i] = static_cast<float>(q);
+                uss_[i] = static_cast<float>(ss_.u[k]);
+              }
+              res_row[r] = res;
+            }
+          },
+          1);
       double res = 0.0;
       for (double x : res_row) res = std::max(res, x);
       // Double support layers t >= 1.
@@ -373,7 +387,8 @@ class StanceSolver {
       rep->history.push_back(res);
       rep->iterations = sw;
       rep->residual = res;
-      if (opt_.verbose && (sw % 50 == 0)) std::fprintf(stderr, "  random-action sweep %5d  max|dV| = %.3e\n", sw, res);
+      if (opt_.verbose && (sw % 50 == 0))
+        std::fprintf(stderr, "  random-action sweep %5d  max|dV| = %.3e\n", sw, res);
       quiet = res < opt_.tol ? quiet + 1 : 0;
       if (quiet >= opt_.ra_quiet_sweeps) {
         rep->converged = true;
@@ -394,7 +409,8 @@ class StanceSolver {
       for (int p = 0; p < np_; ++p)
         for (int ic = 0; ic < nc_; ++ic)
           for (int iv = 0; iv < nv_; ++iv) {
-            const std::size_t src = (static_cast<std::size_t>(t) * np_ + p) * plane_ + static_cast<std::size_t>(ic) * nv_ + iv;
+            const std::size_t src =
+                (static_cast<std::size_t>(t) * np_ + p) * plane_ + static_cast<std::size_t>(ic) * nv_ + iv;
             const std::size_t dst = ((static_cast<std::size_t>(ic) * nv_ + iv) * nt_ + t) * np_ + p;
             a.fields[0][dst] = vss_[src];
             a.fields[1][dst] = uss_[src];
@@ -407,7 +423,8 @@ class StanceSolver {
     for (int t = 0; t < ntt_; ++t)
       for (int ic = 0; ic < nc_; ++ic)
         for (int iv = 0; iv < nv_; ++iv) {
-          const std::size_t src = static_cast<std::size_t>(t) * plane_ + static_cast<std::size_t>(ic) * nv_ + iv;
+          const std::size_t src =
+              static_cast<std::size_t>(t) * plane_ + static_cast<std::size_t>(ic) * nv_ + iv;
           const std::size_t dst = (static_cast<std::size_t>(ic) * nv_ + iv) * ntt_ + t;
           d.fields[0][dst] = vds_[src];
           d.fields[1][dst] = uds_[src];

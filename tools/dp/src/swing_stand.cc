@@ -1,9 +1,9 @@
 // Swing (finite horizon, one backward pass) and standing (infinite horizon,
 // modified policy iteration / random-action VI) DPs, the parabolic fits, decimation.
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <array>
 #include <random>
 #include <stdexcept>
 
@@ -24,7 +24,8 @@ bool locate(const AxisSpec& a, double x, int* i, double* f) {
 }
 
 // Bilinear value on a plane [i][j] (n0 x n1) or `fall` outside.
-double plane_interp(const float* v, const AxisSpec& a0, const AxisSpec& a1, double x0, double x1, double fall) {
+double plane_interp(const float* v, const AxisSpec& a0, const AxisSpec& a1, double x0, double x1,
+                    double fall) {
   int i, j;
   double f, g;
   if (!locate(a0, x0, &i, &f) || !locate(a1, x1, &j, &g)) return fall;
@@ -118,38 +119,41 @@ OwnedTable solve_swing(const SwingSpec& s, const SolverOptions& opt, SolveReport
     const float* src = t > 0 ? &R[(t - 1) * plane] : nullptr;
     const bool analytic = t <= n_analytic;
     std::vector<std::uint64_t> ev(ne, 0);
-    pool.run(ne, [&](long b, long e) {
-      for (long ie = b; ie < e; ++ie) {
-        const double x = s.e_m.at(static_cast<int>(ie));
-        for (int iv = 0; iv < nv; ++iv) {
-          const double xd = s.edot_mps.at(iv);
-          double ub, qb;
-          if (analytic) {
-            // Exact discrete LQ to meet e = 0 at touchdown, with the touchdown-velocity
-            // cost (t = 0 uses the one-step value).
-            qb = lq::swing_cost_to_go(x, xd, std::max(t, 1), dt, gamma, s.w_acc, s.w_pos, s.pos_ref_m,
-                                      s.w_touchdown_vel, &ub);
-            qb = std::min(qb, fall);
-          } else {
-            const double c0 = dt * s.w_pos * (x - s.pos_ref_m) * (x - s.pos_ref_m);
-            // Outside the grid the residual is held at its border value (the LQ part
-            // extrapolates); only a swing-z foot below the ground is a fall.
-            auto q = [&](double a) {
-              const double xn = x + xd * dt + 0.5 * a * dt * dt, xdn = xd + a * dt;
-              if (ground && xn < s.e_m.min - 1e-9) return c0 + dt * s.w_acc * a * a + gamma * fall;
-              const double rn = plane_interp(src, s.e_m, s.edot_mps, std::clamp(xn, s.e_m.min, s.e_m.max),
-                                             std::clamp(xdn, s.edot_mps.min, s.edot_mps.max), fall);
-              const double next = std::min(fall, rn + vlq(t - 1, xn, xdn));
-              return c0 + dt * s.w_acc * a * a + gamma * next;
-            };
-            minimise(q, s.num.n_controls, s.acc_max_mps2, s.num.refine_iterations, &ub, &qb, &ev[ie]);
+    pool.run(
+        ne,
+        [&](long b, long e) {
+          for (long ie = b; ie < e; ++ie) {
+            const double x = s.e_m.at(static_cast<int>(ie));
+            for (int iv = 0; iv < nv; ++iv) {
+              const double xd = s.edot_mps.at(iv);
+              double ub, qb;
+              if (analytic) {
+                // Exact discrete LQ to meet e = 0 at touchdown, with the touchdown-velocity
+                // cost (t = 0 uses the one-step value).
+                qb = lq::swing_cost_to_go(x, xd, std::max(t, 1), dt, gamma, s.w_acc, s.w_pos, s.pos_ref_m,
+                                          s.w_touchdown_vel, &ub);
+                qb = std::min(qb, fall);
+              } else {
+                const double c0 = dt * s.w_pos * (x - s.pos_ref_m) * (x - s.pos_ref_m);
+                // Outside the grid the residual is held at its border value (the LQ part
+                // extrapolates); only a swing-z foot below the ground is a fall.
+                auto q = [&](double a) {
+                  const double xn = x + xd * dt + 0.5 * a * dt * dt, xdn = xd + a * dt;
+                  if (ground && xn < s.e_m.min - 1e-9) return c0 + dt * s.w_acc * a * a + gamma * fall;
+                  const double rn = plane_interp(src, s.e_m, s.edot_mps, std::clamp(xn, s.e_m.min, s.e_m.max),
+                                                 std::clamp(xdn, s.edot_mps.min, s.edot_mps.max), fall);
+                  const double next = std::min(fall, rn + vlq(t - 1, xn, xdn));
+                  return c0 + dt * s.w_acc * a * a + gamma * next;
+                };
+                minimise(q, s.num.n_controls, s.acc_max_mps2, s.num.refine_iterations, &ub, &qb, &ev[ie]);
+              }
+              v[ie * nv + iv] = static_cast<float>(qb);
+              u[ie * nv + iv] = static_cast<float>(ub);
+              res[ie * nv + iv] = static_cast<float>(qb - vlq(t, x, xd));
+            }
           }
-          v[ie * nv + iv] = static_cast<float>(qb);
-          u[ie * nv + iv] = static_cast<float>(ub);
-          res[ie * nv + iv] = static_cast<float>(qb - vlq(t, x, xd));
-        }
-      }
-    }, 1);
+        },
+        1);
     for (auto e : ev) rep.backups += e;
   }
   rep.iterations = 1;
@@ -202,34 +206,38 @@ OwnedTable solve_stand(const StandSpec& s, const SolverOptions& opt, SolveReport
   for (int it = 1; it <= max_it; ++it) {
     std::vector<double> res_row(nc, 0.0);
     std::vector<std::uint64_t> ev(nc, 0);
-    pool.run(nc, [&](long bb, long ee) {
-      for (long ic = bb; ic < ee; ++ic) {
-        const double c = s.c_m.at(static_cast<int>(ic));
-        for (int iv = 0; iv < nv; ++iv) {
-          const std::size_t i = static_cast<std::size_t>(ic) * nv + iv;
-          const double cd = s.cdot_mps.at(iv);
-          double ub, qb;
-          if (opt.method == Method::kFast) {
-            minimise([&](double u) { return q_of(V.data(), c, cd, u); }, K, tau_max, s.num.refine_iterations,
-                     &ub, &qb, &ev[ic]);
-          } else {
-            std::uint64_t z = opt.seed * 0x9E3779B97F4A7C15ull ^ (static_cast<std::uint64_t>(it) << 32) ^ i;
-            z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-            z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-            z ^= z >> 31;
-            const int kb = static_cast<int>(z % K), ka = act[i];
-            const double qa = q_of(V.data(), c, cd, cand(ka)), qr = q_of(V.data(), c, cd, cand(kb));
-            act[i] = static_cast<std::uint8_t>(qr < qa ? kb : ka);
-            qb = std::min(qa, qr);
-            ub = cand(act[i]);
-            ev[ic] += 2;
+    pool.run(
+        nc,
+        [&](long bb, long ee) {
+          for (long ic = bb; ic < ee; ++ic) {
+            const double c = s.c_m.at(static_cast<int>(ic));
+            for (int iv = 0; iv < nv; ++iv) {
+              const std::size_t i = static_cast<std::size_t>(ic) * nv + iv;
+              const double cd = s.cdot_mps.at(iv);
+              double ub, qb;
+              if (opt.method == Method::kFast) {
+                minimise([&](double u) { return q_of(V.data(), c, cd, u); }, K, tau_max,
+                         s.num.refine_iterations, &ub, &qb, &ev[ic]);
+              } else {
+                std::uint64_t z =
+                    opt.seed * 0x9E3779B97F4A7C15ull ^ (static_cast<std::uint64_t>(it) << 32) ^ i;
+                z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+                z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+                z ^= z >> 31;
+                const int kb = static_cast<int>(z % K), ka = act[i];
+                const double qa = q_of(V.data(), c, cd, cand(ka)), qr = q_of(V.data(), c, cd, cand(kb));
+                act[i] = static_cast<std::uint8_t>(qr < qa ? kb : ka);
+                qb = std::min(qa, qr);
+                ub = cand(act[i]);
+                ev[ic] += 2;
+              }
+              res_row[ic] = std::max(res_row[ic], std::fabs(qb - V[i]));
+              Vn[i] = static_cast<float>(qb);
+              U[i] = static_cast<float>(ub);
+            }
           }
-          res_row[ic] = std::max(res_row[ic], std::fabs(qb - V[i]));
-          Vn[i] = static_cast<float>(qb);
-          U[i] = static_cast<float>(ub);
-        }
-      }
-    }, 1);
+        },
+        1);
     V.swap(Vn);
     double res = 0.0;
     for (double r : res_row) res = std::max(res, r);
@@ -237,13 +245,17 @@ OwnedTable solve_stand(const StandSpec& s, const SolverOptions& opt, SolveReport
     if (opt.method == Method::kFast) {
       // Policy evaluation sweeps with the improved policy (modified policy iteration).
       for (int k = 0; k < 20; ++k) {
-        pool.run(nc, [&](long bb, long ee) {
-          for (long ic = bb; ic < ee; ++ic)
-            for (int iv = 0; iv < nv; ++iv) {
-              const std::size_t i = static_cast<std::size_t>(ic) * nv + iv;
-              Vn[i] = static_cast<float>(q_of(V.data(), s.c_m.at(static_cast<int>(ic)), s.cdot_mps.at(iv), U[i]));
-            }
-        }, 1);
+        pool.run(
+            nc,
+            [&](long bb, long ee) {
+              for (long ic = bb; ic < ee; ++ic)
+                for (int iv = 0; iv < nv; ++iv) {
+                  const std::size_t i = static_cast<std::size_t>(ic) * nv + iv;
+                  Vn[i] = static_cast<float>(
+                      q_of(V.data(), s.c_m.at(static_cast<int>(ic)), s.cdot_mps.at(iv), U[i]));
+                }
+            },
+            1);
         V.swap(Vn);
         rep.backups += n;
       }
@@ -251,8 +263,10 @@ OwnedTable solve_stand(const StandSpec& s, const SolverOptions& opt, SolveReport
     rep.history.push_back(res);
     rep.iterations = it;
     rep.residual = res;
-    if (opt.verbose && (it % 20 == 0)) std::fprintf(stderr, "  stand iteration %4d max|dV| = %.3e\n", it, res);
-    if (opt.method == Method::kFast ? res < opt.tol : (quiet = res < opt.tol ? quiet + 1 : 0) >= opt.ra_quiet_sweeps) {
+    if (opt.verbose && (it % 20 == 0))
+      std::fprintf(stderr, "  stand iteration %4d max|dV| = %.3e\n", it, res);
+    if (opt.method == Method::kFast ? res < opt.tol
+                                    : (quiet = res < opt.tol ? quiet + 1 : 0) >= opt.ra_quiet_sweeps) {
       rep.converged = true;
       break;
     }
@@ -260,7 +274,8 @@ OwnedTable solve_stand(const StandSpec& s, const SolverOptions& opt, SolveReport
   rep.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (report) *report = rep;
   OwnedTable t;
-  t.subsystem = s.axis == StandSpec::Axis::kX ? core::tables::Subsystem::kStandX : core::tables::Subsystem::kStandY;
+  t.subsystem =
+      s.axis == StandSpec::Axis::kX ? core::tables::Subsystem::kStandX : core::tables::Subsystem::kStandY;
   t.axes = {s.c_m, s.cdot_mps};
   t.fields = {V, U};
   return t;
@@ -301,8 +316,9 @@ OwnedTable fit_stance(const OwnedTable& single, const FitSpec& fit) {
   const auto& ax = single.axes;
   if (ax.size() != 4) throw std::runtime_error("fit_stance: needs a 4-D single-support table");
   OwnedTable f;
-  f.subsystem = single.subsystem == core::tables::Subsystem::kSagittalSingle ? core::tables::Subsystem::kFitSagittal
-                                                                              : core::tables::Subsystem::kFitCoronal;
+  f.subsystem = single.subsystem == core::tables::Subsystem::kSagittalSingle
+                    ? core::tables::Subsystem::kFitSagittal
+                    : core::tables::Subsystem::kFitCoronal;
   f.v_des_mps = single.v_des_mps;
   f.spec_hash = single.spec_hash;
   f.axes = {ax[0], ax[1], ax[2]};
@@ -323,7 +339,7 @@ OwnedTable fit_swing(const OwnedTable& swing, const FitSpec& fit) {
   if (ax.size() != 3) throw std::runtime_error("fit_swing: needs a 3-D swing table");
   OwnedTable f;
   f.subsystem = swing.subsystem == core::tables::Subsystem::kSwingX ? core::tables::Subsystem::kFitSwingX
-                                                                     : core::tables::Subsystem::kFitSwingY;
+                                                                    : core::tables::Subsystem::kFitSwingY;
   f.spec_hash = swing.spec_hash;
   f.axes = {ax[1], ax[2]};
   f.store_float32 = true;

@@ -17,10 +17,10 @@ inline constexpr int kMaxBuses = core::model::kMaxCanBuses;
 
 /// One bus.
 struct BusSpec {
-  std::array<char, 16> name{};         ///< interface name, e.g. "can0" (NUL-terminated)
-  std::uint32_t bitrate_bps = 1000000; ///< nominal (arbitration) bit rate
-  bool fd = false;                     ///< CAN FD frames allowed
-  std::uint32_t data_bitrate_bps = 0;  ///< FD data-phase bit rate (0 = same as nominal)
+  std::array<char, 16> name{};          ///< interface name, e.g. "can0" (NUL-terminated)
+  std::uint32_t bitrate_bps = 1000000;  ///< nominal (arbitration) bit rate
+  bool fd = false;                      ///< CAN FD frames allowed
+  std::uint32_t data_bitrate_bps = 0;   ///< FD data-phase bit rate (0 = same as nominal)
 };
 
 /// The map. bus_of_node is indexed by proto::node_index() (kAllNodes order).
@@ -28,7 +28,7 @@ struct BusMap {
   int num_buses = 0;
   std::array<BusSpec, kMaxBuses> buses{};
   std::array<std::int8_t, proto::kNumNodes> bus_of_node{};
-  double cycle_rate_Hz = 400.0;        ///< SYNC rate
+  double cycle_rate_Hz = 400.0;  ///< SYNC rate
 
   /// Bus index of a node id, or -1 when unknown.
   [[nodiscard]] constexpr int bus_of(std::uint8_t node) const noexcept {

@@ -15,13 +15,13 @@ namespace stride::drivers {
 
 struct BusLoadOptions {
   double heartbeat_Hz = 1000.0 / proto::kHeartbeatPeriod_ms;  ///< per node
-  double emcy_max_Hz = 10.0;      ///< per node: EMCY inhibit time 100 ms
-  double nmt_Hz = 1.0;            ///< master NMT frames, worst case
-  double estop_Hz = 1.0;          ///< e-stop frames, worst case
+  double emcy_max_Hz = 10.0;                                  ///< per node: EMCY inhibit time 100 ms
+  double nmt_Hz = 1.0;                                        ///< master NMT frames, worst case
+  double estop_Hz = 1.0;                                      ///< e-stop frames, worst case
 };
 
 struct BusLoadItem {
-  std::string what;      ///< e.g. "JOINT_STATE L_KNEE"
+  std::string what;  ///< e.g. "JOINT_STATE L_KNEE"
   double rate_Hz = 0.0;
   std::uint32_t bits = 0;  ///< worst-case bits per frame (incl. intermission)
   double bits_per_s = 0.0;
@@ -32,7 +32,7 @@ struct BusLoad {
   std::string name;
   std::uint32_t bitrate_bps = 0;
   double bits_per_s = 0.0;
-  double load = 0.0;               ///< fraction of the bit rate, worst case
+  double load = 0.0;  ///< fraction of the bit rate, worst case
   double cyclic_bits_per_cycle = 0.0;
   int nodes = 0;
   std::vector<BusLoadItem> items;

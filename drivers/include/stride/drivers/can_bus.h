@@ -46,33 +46,33 @@ struct RestartPolicy {
     kAuto,        ///< restart after `delay_ms`, at most `max_restarts` times
   };
   Mode mode = Mode::kAuto;
-  std::uint32_t delay_ms = 100;     ///< wait after bus-off before restarting
-  std::uint32_t max_restarts = 3;   ///< then stay bus-off (latched fault); 0 = unlimited
+  std::uint32_t delay_ms = 100;    ///< wait after bus-off before restarting
+  std::uint32_t max_restarts = 3;  ///< then stay bus-off (latched fault); 0 = unlimited
 };
 
 /// Cumulative counters of a bus endpoint. Monotonic; never reset by the bus.
 struct BusCounters {
-  std::uint64_t rx_frames = 0;        ///< data frames delivered by read()
-  std::uint64_t tx_frames = 0;        ///< frames accepted by write()
-  std::uint64_t rx_overflow = 0;      ///< frames lost because the receive queue was full
-                                      ///< (SocketCAN: SO_RXQ_OVFL; virtual bus: ring lap)
-  std::uint64_t tx_dropped = 0;       ///< frames write() could not queue (queue full, bus-off)
-  std::uint64_t rx_filtered = 0;      ///< frames dropped by user-space filters (virtual buses)
-  std::uint64_t error_frames = 0;     ///< error frames / error events seen
-  std::uint64_t bus_off_events = 0;   ///< transitions into kBusOff
+  std::uint64_t rx_frames = 0;             ///< data frames delivered by read()
+  std::uint64_t tx_frames = 0;             ///< frames accepted by write()
+  std::uint64_t rx_overflow = 0;           ///< frames lost because the receive queue was full
+                                           ///< (SocketCAN: SO_RXQ_OVFL; virtual bus: ring lap)
+  std::uint64_t tx_dropped = 0;            ///< frames write() could not queue (queue full, bus-off)
+  std::uint64_t rx_filtered = 0;           ///< frames dropped by user-space filters (virtual buses)
+  std::uint64_t error_frames = 0;          ///< error frames / error events seen
+  std::uint64_t bus_off_events = 0;        ///< transitions into kBusOff
   std::uint64_t error_passive_events = 0;  ///< transitions into kErrorPassive
-  std::uint64_t restarts = 0;         ///< bus-off recoveries performed
-  std::uint64_t rx_corrupted = 0;     ///< fault injection: frames delivered corrupted
-  std::uint64_t lost = 0;             ///< fault injection: frames lost on the wire
+  std::uint64_t restarts = 0;              ///< bus-off recoveries performed
+  std::uint64_t rx_corrupted = 0;          ///< fault injection: frames delivered corrupted
+  std::uint64_t lost = 0;                  ///< fault injection: frames lost on the wire
 };
 
 /// Instantaneous status of a bus endpoint.
 struct BusStatus {
   BusState state = BusState::kDown;
-  std::uint16_t tx_error_count = 0;   ///< TEC if known, else 0
-  std::uint16_t rx_error_count = 0;   ///< REC if known, else 0
-  bool fd_enabled = false;            ///< FD frames may be written
-  bool restart_latched = false;       ///< bus-off and the restart policy gave up
+  std::uint16_t tx_error_count = 0;  ///< TEC if known, else 0
+  std::uint16_t rx_error_count = 0;  ///< REC if known, else 0
+  bool fd_enabled = false;           ///< FD frames may be written
+  bool restart_latched = false;      ///< bus-off and the restart policy gave up
 };
 
 /// Events raised by one read() or write() call (bit mask).
@@ -88,8 +88,8 @@ enum BusEvent : std::uint16_t {
 
 /// Result of a batched read() or write().
 struct IoResult {
-  Status status = Status::kOk;  ///< kOk; kFault when bus-off / down; kInvalidArgument for a bad frame
-  std::uint32_t count = 0;      ///< frames read, or frames accepted for transmission
+  Status status = Status::kOk;        ///< kOk; kFault when bus-off / down; kInvalidArgument for a bad frame
+  std::uint32_t count = 0;            ///< frames read, or frames accepted for transmission
   std::uint16_t events = kEventNone;  ///< BusEvent bits
 };
 

@@ -29,9 +29,9 @@ enum CanFrameFlags : std::uint8_t {
 
 /// A CAN or CAN FD frame. `id` is the bare 11- or 29-bit identifier (no flag bits).
 struct CanFrame {
-  std::uint32_t id = 0;     ///< 11-bit (standard) or 29-bit (kFlagExtended) identifier
-  std::uint8_t len = 0;     ///< payload bytes: 0..8 classic, FD: 0..8,12,16,20,24,32,48,64
-  std::uint8_t flags = 0;   ///< CanFrameFlags
+  std::uint32_t id = 0;    ///< 11-bit (standard) or 29-bit (kFlagExtended) identifier
+  std::uint8_t len = 0;    ///< payload bytes: 0..8 classic, FD: 0..8,12,16,20,24,32,48,64
+  std::uint8_t flags = 0;  ///< CanFrameFlags
   std::uint8_t reserved0 = 0;
   std::uint8_t reserved1 = 0;
   /// Receive timestamp, ns, on the bus implementation's clock (CLOCK_MONOTONIC for
@@ -58,8 +58,7 @@ static_assert(sizeof(CanFrame) == 80);
 /// True when `len` is a valid payload length for a classic (fd=false) or FD frame.
 [[nodiscard]] constexpr bool valid_len(std::size_t len, bool fd) noexcept {
   if (!fd) return len <= kClassicMaxLen;
-  return len <= 8 || len == 12 || len == 16 || len == 20 || len == 24 || len == 32 ||
-         len == 48 || len == 64;
+  return len <= 8 || len == 12 || len == 16 || len == 20 || len == 24 || len == 32 || len == 48 || len == 64;
 }
 
 }  // namespace stride::drivers

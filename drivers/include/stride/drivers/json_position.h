@@ -41,6 +41,6 @@ class PositionIndex {
 /// as the end).
 void lineColumn(const std::string& text, std::size_t offset, int& line, int& column);
 /// 1-based line of byte `offset` in `text`.
-[[nodiscard]] int lineOf(const std::string& text, std::size_t offset);
+[[nodiscard]] int line_of(const std::string& text, std::size_t offset);
 
 }  // namespace stride::json_position

@@ -31,10 +31,10 @@ namespace stride::drivers::proto {
 /// Number of joint drives. Joint node id = actuator index + 1 (robot_indices.h order:
 /// L hip x,y,z, L knee, R hip x,y,z, R knee, L foot roll, L foot pitch, R foot roll, R foot pitch).
 inline constexpr int kNumJoints = core::model::kNumActuators;  ///< 12
-inline constexpr std::uint8_t kFirstJointNode = 1;   ///< joints are nodes 1..12
-inline constexpr std::uint8_t kImuNode = 0x20;       ///< 32
-inline constexpr std::uint8_t kFootLeftNode = 0x21;  ///< 33
-inline constexpr std::uint8_t kFootRightNode = 0x22; ///< 34
+inline constexpr std::uint8_t kFirstJointNode = 1;             ///< joints are nodes 1..12
+inline constexpr std::uint8_t kImuNode = 0x20;                 ///< 32
+inline constexpr std::uint8_t kFootLeftNode = 0x21;            ///< 33
+inline constexpr std::uint8_t kFootRightNode = 0x22;           ///< 34
 inline constexpr int kNumFeet = 2;
 /// Every node on the robot, in canonical order (joints, IMU, left foot, right foot).
 inline constexpr int kNumNodes = kNumJoints + 1 + kNumFeet;  ///< 15
@@ -47,13 +47,10 @@ constexpr std::uint8_t joint_node(int joint) noexcept {
 }
 /// Joint index of a node id, or -1.
 constexpr int joint_of_node(std::uint8_t node) noexcept {
-  return (node >= kFirstJointNode && node < kFirstJointNode + kNumJoints) ? node - kFirstJointNode
-                                                                           : -1;
+  return (node >= kFirstJointNode && node < kFirstJointNode + kNumJoints) ? node - kFirstJointNode : -1;
 }
 /// Foot node of side 0 (left) / 1 (right).
-constexpr std::uint8_t foot_node(int side) noexcept {
-  return side == 0 ? kFootLeftNode : kFootRightNode;
-}
+constexpr std::uint8_t foot_node(int side) noexcept { return side == 0 ? kFootLeftNode : kFootRightNode; }
 /// Index of a node in kAllNodes, or -1 if it is not a Stride node.
 constexpr int node_index(std::uint8_t node) noexcept {
   for (int i = 0; i < kNumNodes; ++i)
@@ -67,15 +64,15 @@ constexpr int node_index(std::uint8_t node) noexcept {
 // COB-IDs (CiA 301 predefined connection set, 11-bit)
 // ---------------------------------------------------------------------------
 
-inline constexpr std::uint32_t kCobNmt = 0x000;        ///< NMT node control, master -> all
-inline constexpr std::uint32_t kCobEstop = 0x001;      ///< Stride emergency stop, highest data priority
-inline constexpr std::uint32_t kCobSync = 0x080;       ///< SYNC, master -> all
-inline constexpr std::uint32_t kCobEmcyBase = 0x080;   ///< EMCY = 0x080 + node
-inline constexpr std::uint32_t kCobTpdo1Base = 0x180;  ///< TPDO1 = 0x180 + node (node -> master)
-inline constexpr std::uint32_t kCobRpdo1Base = 0x200;  ///< RPDO1 = 0x200 + node (master -> node)
-inline constexpr std::uint32_t kCobTpdo2Base = 0x280;  ///< TPDO2
-inline constexpr std::uint32_t kCobRpdo2Base = 0x300;  ///< RPDO2
-inline constexpr std::uint32_t kCobTpdo3Base = 0x380;  ///< TPDO3
+inline constexpr std::uint32_t kCobNmt = 0x000;            ///< NMT node control, master -> all
+inline constexpr std::uint32_t kCobEstop = 0x001;          ///< Stride emergency stop, highest data priority
+inline constexpr std::uint32_t kCobSync = 0x080;           ///< SYNC, master -> all
+inline constexpr std::uint32_t kCobEmcyBase = 0x080;       ///< EMCY = 0x080 + node
+inline constexpr std::uint32_t kCobTpdo1Base = 0x180;      ///< TPDO1 = 0x180 + node (node -> master)
+inline constexpr std::uint32_t kCobRpdo1Base = 0x200;      ///< RPDO1 = 0x200 + node (master -> node)
+inline constexpr std::uint32_t kCobTpdo2Base = 0x280;      ///< TPDO2
+inline constexpr std::uint32_t kCobRpdo2Base = 0x300;      ///< RPDO2
+inline constexpr std::uint32_t kCobTpdo3Base = 0x380;      ///< TPDO3
 inline constexpr std::uint32_t kCobHeartbeatBase = 0x700;  ///< heartbeat = 0x700 + node
 
 // Which PDO carries what:
@@ -100,15 +97,15 @@ constexpr std::uint32_t cob_heartbeat(std::uint8_t node) noexcept { return kCobH
 // ("not available") and rejected by every decoder.
 // ---------------------------------------------------------------------------
 
-inline constexpr double kScaleAngle_rad = 1e-4;        ///< int16: +/-3.2767 rad
-inline constexpr double kScaleJointVel_radps = 1e-3;   ///< int16: +/-32.767 rad/s
-inline constexpr double kScaleTorque_Nm = 0.02;        ///< int16: +/-655.34 N m
-inline constexpr double kScaleGyro_radps = 1e-3;       ///< int16: +/-32.767 rad/s
-inline constexpr double kScaleAccel_mps2 = 5e-3;       ///< int16: +/-163.835 m/s^2 (16.7 g)
-inline constexpr double kScaleQuat = 1.0 / 16384.0;    ///< int16: 2^-14, 1.0 exact
-inline constexpr double kScaleForce_N = 0.1;           ///< int16: +/-3276.7 N
-inline constexpr double kScaleMoment_Nm = 0.01;        ///< int16: +/-327.67 N m
-inline constexpr double kScaleConfigTorque_Nm = 0.1;   ///< uint16: 0..6553.5 N m
+inline constexpr double kScaleAngle_rad = 1e-4;           ///< int16: +/-3.2767 rad
+inline constexpr double kScaleJointVel_radps = 1e-3;      ///< int16: +/-32.767 rad/s
+inline constexpr double kScaleTorque_Nm = 0.02;           ///< int16: +/-655.34 N m
+inline constexpr double kScaleGyro_radps = 1e-3;          ///< int16: +/-32.767 rad/s
+inline constexpr double kScaleAccel_mps2 = 5e-3;          ///< int16: +/-163.835 m/s^2 (16.7 g)
+inline constexpr double kScaleQuat = 1.0 / 16384.0;       ///< int16: 2^-14, 1.0 exact
+inline constexpr double kScaleForce_N = 0.1;              ///< int16: +/-3276.7 N
+inline constexpr double kScaleMoment_Nm = 0.01;           ///< int16: +/-327.67 N m
+inline constexpr double kScaleConfigTorque_Nm = 0.1;      ///< uint16: 0..6553.5 N m
 inline constexpr double kScaleConfigDamping_Nmspr = 0.1;  ///< uint16: 0..6553.5 N m s/rad
 inline constexpr std::int16_t kRawNotAvailable = INT16_MIN;
 
@@ -129,10 +126,10 @@ enum class NmtState : std::uint8_t {
 
 /// NMT commands (CiA 301), byte 0 of the NMT frame.
 enum class NmtCommand : std::uint8_t {
-  kStart = 0x01,              ///< -> operational (cyclic PDOs run)
-  kStop = 0x02,               ///< -> stopped (drive torque off, valves to safe)
+  kStart = 0x01,  ///< -> operational (cyclic PDOs run)
+  kStop = 0x02,   ///< -> stopped (drive torque off, valves to safe)
   kEnterPreOperational = 0x80,
-  kResetNode = 0x81,          ///< also clears a latched e-stop
+  kResetNode = 0x81,  ///< also clears a latched e-stop
   kResetCommunication = 0x82,
 };
 
@@ -147,22 +144,22 @@ inline constexpr std::uint8_t kJointControlMax = 3;
 
 /// Joint drive state (JointState byte 6, bits 0..2).
 enum class DriveState : std::uint8_t {
-  kDisabled = 0,   ///< torque off; waits for kEnableRequest
-  kEnabled = 1,    ///< enable accepted, zero torque, accepts kTorque
-  kTorque = 2,     ///< applying commanded torque
-  kDamping = 3,    ///< safe stop damping
-  kFault = 4,      ///< fault latched (see EMCY); torque off; needs kDisable then kEnableRequest
-  kEstop = 5,      ///< e-stop latched; torque off; needs NMT reset node
+  kDisabled = 0,  ///< torque off; waits for kEnableRequest
+  kEnabled = 1,   ///< enable accepted, zero torque, accepts kTorque
+  kTorque = 2,    ///< applying commanded torque
+  kDamping = 3,   ///< safe stop damping
+  kFault = 4,     ///< fault latched (see EMCY); torque off; needs kDisable then kEnableRequest
+  kEstop = 5,     ///< e-stop latched; torque off; needs NMT reset node
 };
 inline constexpr std::uint8_t kDriveStateMax = 5;
 
 /// JointState byte 6 flag bits (bits 3..7).
 enum JointStateFlags : std::uint8_t {
-  kJsPressureOk = 1u << 3,   ///< hydraulic supply pressure in range
-  kJsSaturated = 1u << 4,    ///< commanded torque clipped to tau_max
-  kJsCmdStale = 1u << 5,     ///< no fresh command at the last SYNC (held or safe)
-  kJsLimit = 1u << 6,        ///< at a position limit
-  kJsReserved7 = 1u << 7,    ///< must be 0
+  kJsPressureOk = 1u << 3,  ///< hydraulic supply pressure in range
+  kJsSaturated = 1u << 4,   ///< commanded torque clipped to tau_max
+  kJsCmdStale = 1u << 5,    ///< no fresh command at the last SYNC (held or safe)
+  kJsLimit = 1u << 6,       ///< at a position limit
+  kJsReserved7 = 1u << 7,   ///< must be 0
 };
 
 /// SYNC (0x080, DLC 1): CiA 301 SYNC with counter 1..240.
@@ -177,9 +174,9 @@ constexpr std::uint8_t next_sync_counter(std::uint8_t c) noexcept {
 
 /// Joint command (RPDO1 0x200+node, DLC 8), master -> joint drive, effective at the next SYNC.
 struct JointCommand {
-  double tau_Nm = 0.0;          ///< feed-forward joint torque
-  double q_des_rad = 0.0;       ///< desired angle (drive-side monitoring / impedance, see spec)
-  double qd_des_radps = 0.0;    ///< desired velocity
+  double tau_Nm = 0.0;        ///< feed-forward joint torque
+  double q_des_rad = 0.0;     ///< desired angle (drive-side monitoring / impedance, see spec)
+  double qd_des_radps = 0.0;  ///< desired velocity
   JointControl control = JointControl::kDisable;
   std::uint8_t sync_counter = 0;  ///< SYNC counter of the cycle this command was computed in
 };
@@ -188,20 +185,20 @@ struct JointCommand {
 struct JointState {
   double q_rad = 0.0;
   double qd_radps = 0.0;
-  double tau_Nm = 0.0;          ///< measured joint torque (from the load cell / pressures)
+  double tau_Nm = 0.0;  ///< measured joint torque (from the load cell / pressures)
   DriveState state = DriveState::kDisabled;
-  std::uint8_t flags = 0;       ///< JointStateFlags (bits 3..6)
+  std::uint8_t flags = 0;         ///< JointStateFlags (bits 3..6)
   std::uint8_t sync_counter = 0;  ///< counter of the SYNC at which it was sampled
 };
 
 /// Joint configuration (RPDO2 0x300+node, DLC 8), master -> drive in pre-operational;
 /// the drive echoes it unchanged on TPDO2 0x280+node once applied (the configure ack).
 struct JointConfig {
-  double tau_max_Nm = 0.0;          ///< torque clip, > 0
-  double kd_safe_Nmspr = 0.0;       ///< damping used in kDamping and on command timeout
+  double tau_max_Nm = 0.0;             ///< torque clip, > 0
+  double kd_safe_Nmspr = 0.0;          ///< damping used in kDamping and on command timeout
   std::uint8_t cmd_timeout_syncs = 2;  ///< SYNCs without a fresh command -> kDamping (1..250)
-  std::uint8_t flags = 0;           ///< reserved, 0
-  std::uint16_t config_id = 0;      ///< chosen by the master, echoed, identifies the set
+  std::uint8_t flags = 0;              ///< reserved, 0
+  std::uint16_t config_id = 0;         ///< chosen by the master, echoed, identifies the set
 };
 
 /// IMU angular rate (TPDO1 0x1A0, DLC 8), IMU frame.
@@ -221,15 +218,15 @@ struct ImuQuat {
   std::array<double, 4> q_WI{1.0, 0.0, 0.0, 0.0};
 };
 enum ImuStatus : std::uint8_t {
-  kImuOk = 1u << 0,          ///< the sensor is healthy
-  kImuSaturated = 1u << 1,   ///< a channel clipped
-  kImuAligning = 1u << 2,    ///< orientation filter not converged yet
+  kImuOk = 1u << 0,         ///< the sensor is healthy
+  kImuSaturated = 1u << 1,  ///< a channel clipped
+  kImuAligning = 1u << 2,   ///< orientation filter not converged yet
 };
 
 /// Foot sensor force (TPDO1 0x180+node, DLC 8): force of the ground on the foot, sensor frame.
 struct FootForce {
   std::array<double, 3> f_N{};
-  std::uint8_t status = 0;        ///< FootStatus bits
+  std::uint8_t status = 0;  ///< FootStatus bits
   std::uint8_t sync_counter = 0;
 };
 /// Foot sensor moment (TPDO2 0x280+node, DLC 8): moment about the sensor origin, sensor frame.
@@ -241,7 +238,7 @@ struct FootMoment {
 enum FootStatus : std::uint8_t {
   kFootOk = 1u << 0,
   kFootSaturated = 1u << 1,
-  kFootContact = 1u << 2,   ///< the sensor's own threshold (fz > 30 N) says "in contact"
+  kFootContact = 1u << 2,  ///< the sensor's own threshold (fz > 30 N) says "in contact"
 };
 
 /// Heartbeat (0x700+node, DLC 1), every node at kHeartbeatPeriod_ms.
@@ -259,20 +256,20 @@ struct Nmt {
 
 /// EMCY error codes (CiA 301 classes; 0xFFxx manufacturer-specific, CiA 408-flavoured).
 enum class EmcyCode : std::uint16_t {
-  kNoError = 0x0000,          ///< error reset / no error
+  kNoError = 0x0000,  ///< error reset / no error
   kGeneric = 0x1000,
   kOverTemperature = 0x4210,
   kSupplyVoltage = 0x3100,
   kHardware = 0x5000,
   kSoftware = 0x6000,
-  kCanOverrun = 0x8110,       ///< CAN receive overrun
+  kCanOverrun = 0x8110,  ///< CAN receive overrun
   kCanErrorPassive = 0x8120,
-  kHeartbeatLost = 0x8130,    ///< life guard / heartbeat (or SYNC) consumer error
+  kHeartbeatLost = 0x8130,  ///< life guard / heartbeat (or SYNC) consumer error
   kBusOffRecovered = 0x8140,
-  kPdoLength = 0x8210,        ///< PDO not processed: length error
-  kRpdoTimeout = 0x8250,      ///< command not fresh for cmd_timeout_syncs SYNCs
-  kPressureLow = 0xFF01,      ///< hydraulic supply pressure low
-  kValveFault = 0xFF02,       ///< servo valve spool / driver fault
+  kPdoLength = 0x8210,    ///< PDO not processed: length error
+  kRpdoTimeout = 0x8250,  ///< command not fresh for cmd_timeout_syncs SYNCs
+  kPressureLow = 0xFF01,  ///< hydraulic supply pressure low
+  kValveFault = 0xFF02,   ///< servo valve spool / driver fault
   kPositionLimit = 0xFF03,
   kTorqueLimit = 0xFF04,
   kSensorFault = 0xFF05,      ///< encoder / load cell / IMU / force sensor
@@ -285,7 +282,7 @@ enum class EmcyCode : std::uint16_t {
 /// Stride: byte 3 = DriveState (or NmtState for sensors), bytes 4..7 = detail (u32).
 struct Emcy {
   EmcyCode code = EmcyCode::kNoError;
-  std::uint8_t error_register = 0;   ///< CiA 301 object 1001h bits
+  std::uint8_t error_register = 0;  ///< CiA 301 object 1001h bits
   std::uint8_t state = 0;
   std::uint32_t detail = 0;
 };
@@ -293,14 +290,14 @@ struct Emcy {
 /// Emergency stop (0x001, DLC 4): [0xE5, 0x1A, reason, source]. Every node drops
 /// torque (valves safe), latches DriveState::kEstop, and stays until NMT reset node.
 struct Estop {
-  std::uint8_t reason = 0;   ///< EstopReason
-  std::uint8_t source = 0;   ///< node id of the sender (0 = master)
+  std::uint8_t reason = 0;  ///< EstopReason
+  std::uint8_t source = 0;  ///< node id of the sender (0 = master)
 };
 inline constexpr std::uint8_t kEstopMagic0 = 0xE5;
-inline constexpr std::uint8_t kEstopMagic1 = 0x1A;   ///< = ~0xE5
+inline constexpr std::uint8_t kEstopMagic1 = 0x1A;  ///< = ~0xE5
 enum EstopReason : std::uint8_t {
   kEstopOperator = 1,
-  kEstopSupervisor = 2,      ///< the firmware's safety supervisor
+  kEstopSupervisor = 2,  ///< the firmware's safety supervisor
   kEstopFall = 3,
   kEstopCommLoss = 4,
   kEstopTest = 0xFF,
@@ -312,22 +309,23 @@ enum EstopReason : std::uint8_t {
 
 enum class DecodeError : std::uint8_t {
   kOk = 0,
-  kUnknownId,     ///< no Stride message has this COB-ID (or wrong node for the message)
-  kWrongDlc,      ///< data length differs from the message's DLC
-  kBadFlags,      ///< any flag set (extended id, RTR, FD, BRS, error, unknown): Stride frames are classic 11-bit data frames
-  kOutOfRange,    ///< a raw value is reserved (0x8000) or a decoded value leaves its range
-  kBadEnum,       ///< an enumerated field (control, state, NMT command) is unknown
-  kBadMagic,      ///< e-stop magic bytes wrong
-  kWrongType,     ///< the frame is a valid Stride message, but not the one asked for
+  kUnknownId,  ///< no Stride message has this COB-ID (or wrong node for the message)
+  kWrongDlc,   ///< data length differs from the message's DLC
+  kBadFlags,   ///< any flag set (extended id, RTR, FD, BRS, error, unknown): Stride frames are classic 11-bit
+               ///< data frames
+  kOutOfRange,  ///< a raw value is reserved (0x8000) or a decoded value leaves its range
+  kBadEnum,     ///< an enumerated field (control, state, NMT command) is unknown
+  kBadMagic,    ///< e-stop magic bytes wrong
+  kWrongType,   ///< the frame is a valid Stride message, but not the one asked for
 };
 inline constexpr int kNumDecodeErrors = 8;
 [[nodiscard]] const char* to_string(DecodeError e) noexcept;
 
 enum class EncodeError : std::uint8_t {
   kOk = 0,
-  kNonFinite,     ///< NaN or Inf
-  kOutOfRange,    ///< the value is not representable (|raw| > 32767 etc.)
-  kBadNode,       ///< the node id is not valid for this message
+  kNonFinite,   ///< NaN or Inf
+  kOutOfRange,  ///< the value is not representable (|raw| > 32767 etc.)
+  kBadNode,     ///< the node id is not valid for this message
   kBadEnum,
 };
 
@@ -366,10 +364,19 @@ struct CodecCounters {
 /// Kind of a Stride message, from its COB-ID alone.
 enum class MsgKind : std::uint8_t {
   kUnknown = 0,
-  kNmt, kEstop, kSync, kEmcy,
-  kJointCommand, kJointState, kJointConfig, kJointConfigAck,
-  kImuGyro, kImuAccel, kImuQuat,
-  kFootForce, kFootMoment,
+  kNmt,
+  kEstop,
+  kSync,
+  kEmcy,
+  kJointCommand,
+  kJointState,
+  kJointConfig,
+  kJointConfigAck,
+  kImuGyro,
+  kImuAccel,
+  kImuQuat,
+  kFootForce,
+  kFootMoment,
   kHeartbeat,
 };
 inline constexpr int kNumMsgKinds = 15;

@@ -23,10 +23,10 @@
 namespace stride::drivers {
 
 struct SocketCanOptions {
-  bool fd = false;              ///< enable CAN FD frames (the interface must have MTU 72)
-  bool receive_own = false;     ///< CAN_RAW_RECV_OWN_MSGS
-  bool loopback = true;         ///< CAN_RAW_LOOPBACK: other sockets on this host see our frames
-  int rcvbuf_bytes = 0;         ///< SO_RCVBUF (0 = kernel default)
+  bool fd = false;           ///< enable CAN FD frames (the interface must have MTU 72)
+  bool receive_own = false;  ///< CAN_RAW_RECV_OWN_MSGS
+  bool loopback = true;      ///< CAN_RAW_LOOPBACK: other sockets on this host see our frames
+  int rcvbuf_bytes = 0;      ///< SO_RCVBUF (0 = kernel default)
   RestartPolicy restart{};
 };
 

@@ -38,16 +38,16 @@ namespace stride::drivers {
 
 /// Faults of one virtual bus. Rates are probabilities per frame in [0, 1].
 struct FaultConfig {
-  double loss_rate = 0.0;          ///< frame consumes bus time but reaches nobody (counted as lost)
-  double corrupt_rate = 0.0;       ///< one data bit flipped in the delivered frame
-  std::int64_t extra_delay_ns = 0; ///< added to every delivery (>= 0)
+  double loss_rate = 0.0;           ///< frame consumes bus time but reaches nobody (counted as lost)
+  double corrupt_rate = 0.0;        ///< one data bit flipped in the delivered frame
+  std::int64_t extra_delay_ns = 0;  ///< added to every delivery (>= 0)
   /// Bus-off of endpoint `bus_off_endpoint` (its name) when the bus's frame
   /// sequence number reaches `bus_off_at_frame` (0 = never), for `bus_off_ns`
   /// (then the endpoint may restart, per its RestartPolicy).
   std::uint64_t bus_off_at_frame = 0;
   std::int64_t bus_off_ns = 50000000;
   std::array<char, 16> bus_off_endpoint{};
-  std::uint64_t seed = 1;          ///< fault generator seed
+  std::uint64_t seed = 1;  ///< fault generator seed
 };
 
 /// Parses "loss=0.01,corrupt=0.001,delay_us=200,busoff_at=1000,busoff_ms=50,busoff_node=can0.m,seed=7"
@@ -58,8 +58,8 @@ bool parse_fault_spec(const std::string& spec, FaultConfig& out, std::string* er
 struct VirtualBusConfig {
   enum class Timing : std::uint8_t { kRealTime = 0, kLogical = 1 };
   std::uint32_t bitrate_bps = 1000000;
-  std::uint32_t data_bitrate_bps = 0;   ///< FD data phase (0 = nominal)
-  bool fd = false;                      ///< FD frames allowed
+  std::uint32_t data_bitrate_bps = 0;  ///< FD data phase (0 = nominal)
+  bool fd = false;                     ///< FD frames allowed
   Timing timing = Timing::kRealTime;
   FaultConfig faults{};
 };
@@ -95,9 +95,9 @@ class VirtualBus final : public CanBus {
   /// The bus's whole-bus statistics: frames and bus time, ns, since creation.
   struct BusStats {
     std::uint64_t frames = 0;
-    std::int64_t busy_ns = 0;          ///< sum of frame times
-    std::int64_t max_arb_delay_ns = 0; ///< longest wait from write() to start of transmission
-    std::int64_t modelled_now_ns = 0;  ///< end of the last frame (logical timing)
+    std::int64_t busy_ns = 0;           ///< sum of frame times
+    std::int64_t max_arb_delay_ns = 0;  ///< longest wait from write() to start of transmission
+    std::int64_t modelled_now_ns = 0;   ///< end of the last frame (logical timing)
   };
   [[nodiscard]] BusStats bus_stats() const noexcept;
 

@@ -41,7 +41,8 @@ class CanRobotIo final : public RobotIo {
   static constexpr int kMaxBatches = 4;
 
   /// `buses[b]` serves cfg.buses[b]; non-owning, must outlive this. Not RT-safe.
-  [[nodiscard]] stride::core::Status configure(const FirmwareConfig& cfg, std::span<stride::drivers::CanBus* const> buses);
+  [[nodiscard]] stride::core::Status configure(const FirmwareConfig& cfg,
+                                               std::span<stride::drivers::CanBus* const> buses);
   /// Sends each drive its JointConfig (torque clip, safe damping) and NMT start. Not RT-safe.
   [[nodiscard]] stride::core::Status activate();
   /// NMT stop to every node. Not RT-safe.
@@ -51,7 +52,9 @@ class CanRobotIo final : public RobotIo {
   void write(std::int64_t now_ns, const ActuatorCommands& c) noexcept override;
   bool wait_step(std::int64_t timeout_ns) noexcept override;
 
-  [[nodiscard]] const stride::drivers::proto::CodecCounters& codec_counters() const noexcept { return codec_; }
+  [[nodiscard]] const stride::drivers::proto::CodecCounters& codec_counters() const noexcept {
+    return codec_;
+  }
   [[nodiscard]] std::uint64_t tx_dropped() const noexcept { return tx_dropped_; }
   [[nodiscard]] std::uint8_t sync_counter() const noexcept { return sync_; }
 
@@ -68,8 +71,8 @@ class CanRobotIo final : public RobotIo {
   int num_buses_ = 0;
   /// node id (0..127) -> index in cfg.nodes, or -1.
   std::array<std::int8_t, 128> node_slot_{};
-  Measurements m_{};                       ///< accumulated state (raw -> calibrated)
-  std::array<bool, kMaxNodes> got_data_{};     ///< data since the last read()
+  Measurements m_{};                        ///< accumulated state (raw -> calibrated)
+  std::array<bool, kMaxNodes> got_data_{};  ///< data since the last read()
   std::array<bool, kMaxNodes> got_heartbeat_{};
   std::array<std::uint8_t, kMaxNodes> node_sync_{};  ///< sync counter of each node's last data
   std::array<std::uint8_t, kMaxNodes> step_mask_{};  ///< frames seen for node_sync_ (lockstep completeness)
@@ -81,13 +84,13 @@ class CanRobotIo final : public RobotIo {
   std::array<bool, kMaxNodes> pending_valid_{};
   std::array<stride::core::supervisor::JointSample, kMaxNodes> pending_joint_{};
   std::array<double, kMaxNodes> pending_fz_N_{};
-  std::array<bool, kMaxNodes> sensor_fault_{};   ///< an IMU / foot node reported a sensor fault: data held
+  std::array<bool, kMaxNodes> sensor_fault_{};  ///< an IMU / foot node reported a sensor fault: data held
   std::uint32_t rx_implausible_ = 0;
   stride::drivers::proto::CodecCounters codec_{};
   std::uint32_t rx_frames_ = 0;
   std::uint32_t rx_rejected_ = 0;
   bool hw_estop_ = false;
-  std::uint8_t sync_ = 0;                  ///< counter of the last SYNC sent (0: none yet)
+  std::uint8_t sync_ = 0;  ///< counter of the last SYNC sent (0: none yet)
   std::uint64_t tx_dropped_ = 0;
 };
 

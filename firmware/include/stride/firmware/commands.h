@@ -44,19 +44,19 @@ struct StatusSnapshot {
   std::uint64_t cycle = 0;
   std::int64_t t_ns = 0;
   Mode mode = Mode::kBoot;
-  std::uint8_t trip_reason = 0;   ///< supervisor::Reason of the latched trip
+  std::uint8_t trip_reason = 0;  ///< supervisor::Reason of the latched trip
   std::uint8_t trip_index = 0;
   double trip_value = 0.0;
   std::uint64_t trip_cycle = 0;
   double v_des_mps = 0.0;
-  double safe_stop_scale = 1.0;   ///< torque ramp factor in safe stop (1 -> 0)
+  double safe_stop_scale = 1.0;  ///< torque ramp factor in safe stop (1 -> 0)
   std::uint64_t overruns = 0;
   std::uint64_t log_dropped = 0;
   std::uint64_t rx_frames = 0;
   std::uint64_t rx_rejected = 0;
   std::uint64_t rx_implausible = 0;  ///< samples rejected as physically impossible (held), since activation
   bool torque_enabled = false;
-  bool degraded_rt = false;       ///< RT setup was not fully permitted
+  bool degraded_rt = false;           ///< RT setup was not fully permitted
   std::uint8_t preflight_reason = 0;  ///< last preflight failure (supervisor::Reason)
   std::uint8_t preflight_index = 0;
 };

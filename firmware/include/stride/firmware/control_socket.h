@@ -51,6 +51,7 @@ std::string format_status(const StatusSnapshot& s);
 
 /// Client side (stride-ctl, tests): sends one command and waits up to
 /// timeout_ms for the answer. Returns false with the reason in `reply`.
-bool send_command(const std::string& socket_path, const std::string& command, std::string& reply, int timeout_ms = 1000);
+bool send_command(const std::string& socket_path, const std::string& command, std::string& reply,
+                  int timeout_ms = 1000);
 
 }  // namespace stride::firmware

@@ -27,15 +27,20 @@ class CoreStandController final : public ModeController {
   explicit CoreStandController(const stride::core::policy::StandingController* standing = nullptr,
                                const EstimatorConfig& estimator = {}, const LowLevelConfig& lowlevel = {});
   const char* name() const noexcept override {
-    return standing_ != nullptr ? "stand: estimator + standing policies + low level (core)"
-                                : "stand: estimator + low level (core) with a CoM-PD ADAPTER for the standing policies";
+    return standing_ != nullptr
+               ? "stand: estimator + standing policies + low level (core)"
+               : "stand: estimator + low level (core) with a CoM-PD ADAPTER for the standing policies";
   }
   bool is_adapter() const noexcept override { return standing_ == nullptr; }
   void enter(const ControlContext& ctx, const Torques& tau_last) noexcept override;
   stride::core::Status step(const ControlContext& ctx, Torques& tau_out) noexcept override;
 
-  [[nodiscard]] const stride::core::estimation::Estimate& estimate() const noexcept { return est_.estimate(); }
-  [[nodiscard]] const stride::core::lowlevel::LowLevelOutput& lowlevel_output() const noexcept { return ll_out_; }
+  [[nodiscard]] const stride::core::estimation::Estimate& estimate() const noexcept {
+    return est_.estimate();
+  }
+  [[nodiscard]] const stride::core::lowlevel::LowLevelOutput& lowlevel_output() const noexcept {
+    return ll_out_;
+  }
 
   double kp_com_1ps2 = 20.0;  ///< the PD adapter's gains
   double kd_com_1ps = 9.0;

@@ -7,10 +7,10 @@
 /// CRC, non-finite, axes) or missing standing tables refuse torque enable.
 /// Not RT-safe: runs once at start-up; the views point into the binary's data.
 
+#include <string>
 #include "stride/core/policy/coordinator.h"
 #include "stride/core/policy/policy_tables.h"
 #include "stride/core/policy/standing.h"
-#include <string>
 
 #include "stride/core/status.h"
 
@@ -28,9 +28,9 @@ struct CoreTables {
   stride::core::policy::StandingTables standing{};
   stride::core::policy::AssemblyReport report{};
   stride::core::policy::StandingController standing_ctrl{};
-  bool standing_ready = false;   ///< standing_ctrl built from the embedded stand tables
+  bool standing_ready = false;                      ///< standing_ctrl built from the embedded stand tables
   stride::core::policy::Coordinator coordinator{};  ///< the ICS coordinator over `walking`
-  bool walking_ready = false;    ///< coordinator built from the embedded walking set
+  bool walking_ready = false;                       ///< coordinator built from the embedded walking set
 };
 
 /// Validates and assembles every embedded blob into `out` and builds the

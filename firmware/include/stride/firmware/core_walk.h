@@ -36,8 +36,9 @@ class CoreWalkController final : public ModeController {
  public:
   /// coordinator: built, must outlive this object (needed only with the ICS
   /// planner; may be nullptr with the DCM one). Not RT-safe.
-  explicit CoreWalkController(const stride::core::policy::Coordinator* coordinator, const WalkConfig& config = {},
-                              const EstimatorConfig& estimator = {}, const LowLevelConfig& lowlevel = {});
+  explicit CoreWalkController(const stride::core::policy::Coordinator* coordinator,
+                              const WalkConfig& config = {}, const EstimatorConfig& estimator = {},
+                              const LowLevelConfig& lowlevel = {});
   const char* name() const noexcept override {
     return cfg_.planner == WalkPlanner::kDcm ? "walk: estimator + DCM planner + low level (core)"
                                              : "walk: estimator + ICS coordinator + low level (core)";
@@ -53,8 +54,12 @@ class CoreWalkController final : public ModeController {
   void warm(const ControlContext& next) noexcept override;
 
   [[nodiscard]] const WalkTelemetry& telemetry() const noexcept { return gait_.telemetry; }
-  [[nodiscard]] const stride::core::estimation::Estimate& estimate() const noexcept { return est_.estimate(); }
-  [[nodiscard]] const stride::core::lowlevel::LowLevelOutput& lowlevel_output() const noexcept { return ll_out_; }
+  [[nodiscard]] const stride::core::estimation::Estimate& estimate() const noexcept {
+    return est_.estimate();
+  }
+  [[nodiscard]] const stride::core::lowlevel::LowLevelOutput& lowlevel_output() const noexcept {
+    return ll_out_;
+  }
 
  private:
   /// Storage for warm()'s copy (allocated by the constructor). Copying a
@@ -64,7 +69,7 @@ class CoreWalkController final : public ModeController {
     DryCopy(const DryCopy&) noexcept {}
     DryCopy& operator=(const DryCopy&) = delete;
     ~DryCopy();
-    void* storage = nullptr;            ///< sizeof(CoreWalkController) bytes, or nullptr
+    void* storage = nullptr;             ///< sizeof(CoreWalkController) bytes, or nullptr
     CoreWalkController* live = nullptr;  ///< the copy constructed in `storage`, if any
   };
 

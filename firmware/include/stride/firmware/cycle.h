@@ -45,15 +45,15 @@ struct CycleTiming {
 
 /// Everything the cycle talks to; owned by the caller, outliving the cycle.
 struct CycleResources {
-  RobotIo* io = nullptr;                       ///< required
-  ModeController* stand = nullptr;             ///< required
-  ModeController* walk = nullptr;              ///< nullptr: "start" is refused
-  SpscRing<Command>* commands = nullptr;       ///< optional operator command queue
-  std::atomic<bool>* estop = nullptr;          ///< optional operator e-stop flag
-  SeqLock<StatusSnapshot>* status = nullptr;   ///< optional status publication
-  Logger* log = nullptr;                       ///< optional
+  RobotIo* io = nullptr;                                                 ///< required
+  ModeController* stand = nullptr;                                       ///< required
+  ModeController* walk = nullptr;                                        ///< nullptr: "start" is refused
+  SpscRing<Command>* commands = nullptr;                                 ///< optional operator command queue
+  std::atomic<bool>* estop = nullptr;                                    ///< optional operator e-stop flag
+  SeqLock<StatusSnapshot>* status = nullptr;                             ///< optional status publication
+  Logger* log = nullptr;                                                 ///< optional
   stride::core::Status tables_status = stride::core::Status::kNotReady;  ///< from the table loader
-  std::uint32_t log_every = 1;                 ///< a cycle record every N cycles (events always)
+  std::uint32_t log_every = 1;  ///< a cycle record every N cycles (events always)
 };
 
 class FirmwareCycle {
@@ -110,7 +110,7 @@ class FirmwareCycle {
   ModeController* ctrl_ = nullptr;
   std::uint64_t cycle_ = 0;
   std::int64_t t_mode_ns_ = 0;
-  std::int64_t t_preflight_ok_ns_ = -1;   ///< since when preflight passes continuously
+  std::int64_t t_preflight_ok_ns_ = -1;  ///< since when preflight passes continuously
   bool preflight_timeout_logged_ = false;
   bool stand_requested_ = false;
   bool stop_requested_ = false;  ///< walk -> stand asked for, waiting for the walk controller's stopped()

@@ -20,13 +20,20 @@
 
 namespace stride::firmware {
 
-enum class LogKind : std::uint8_t { kCycle = 0, kMode = 1, kTrip = 2, kCommand = 3, kPreflight = 4, kOverrun = 5,
-                                    kControlledStop = 6 };
+enum class LogKind : std::uint8_t {
+  kCycle = 0,
+  kMode = 1,
+  kTrip = 2,
+  kCommand = 3,
+  kPreflight = 4,
+  kOverrun = 5,
+  kControlledStop = 6
+};
 
 struct LogRecord {
   LogKind kind = LogKind::kCycle;
-  std::uint8_t a = 0;          ///< mode / reason / command kind
-  std::uint8_t b = 0;          ///< index
+  std::uint8_t a = 0;  ///< mode / reason / command kind
+  std::uint8_t b = 0;  ///< index
   std::uint8_t mode = 0;
   std::int32_t wake_latency_ns = 0;
   std::uint64_t cycle = 0;

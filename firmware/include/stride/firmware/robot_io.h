@@ -22,29 +22,29 @@ namespace stride::firmware {
 /// Joint order: the core's actuator order (core/model/robot_indices.h).
 struct Measurements {
   static constexpr int kJoints = stride::core::supervisor::kNumJoints;
-  std::int64_t t_ns = 0;                              ///< time of this read (cycle clock)
+  std::int64_t t_ns = 0;  ///< time of this read (cycle clock)
   std::array<double, kJoints> q_rad{};
   std::array<double, kJoints> qd_radps{};
-  std::array<double, kJoints> tau_Nm{};               ///< measured joint torques
+  std::array<double, kJoints> tau_Nm{};                     ///< measured joint torques
   std::array<double, 4> imu_quat_wxyz{1.0, 0.0, 0.0, 0.0};  ///< world <- torso
-  std::array<double, 3> imu_gyro_radps{};             ///< torso frame
-  std::array<double, 3> imu_acc_mps2{};               ///< specific force, torso frame
-  std::array<std::array<double, 3>, 2> foot_force_N{};  ///< per foot (0 left): fx, fy, fz, sensor frame
+  std::array<double, 3> imu_gyro_radps{};                   ///< torso frame
+  std::array<double, 3> imu_acc_mps2{};                     ///< specific force, torso frame
+  std::array<std::array<double, 3>, 2> foot_force_N{};      ///< per foot (0 left): fx, fy, fz, sensor frame
   std::array<stride::core::supervisor::NodeHealth, stride::core::supervisor::kMaxNodes> nodes{};
-  std::uint32_t bus_off_mask = 0;                     ///< bit b: bus b is bus-off
-  bool hw_estop = false;                              ///< a hardware e-stop seen on a bus
-  std::uint32_t rx_frames = 0;                        ///< frames read this cycle
-  std::uint32_t rx_rejected = 0;                      ///< malformed / unknown frames this cycle
-  std::uint32_t rx_implausible = 0;                   ///< decoded samples rejected as implausible this cycle (held)
+  std::uint32_t bus_off_mask = 0;    ///< bit b: bus b is bus-off
+  bool hw_estop = false;             ///< a hardware e-stop seen on a bus
+  std::uint32_t rx_frames = 0;       ///< frames read this cycle
+  std::uint32_t rx_rejected = 0;     ///< malformed / unknown frames this cycle
+  std::uint32_t rx_implausible = 0;  ///< decoded samples rejected as implausible this cycle (held)
 };
 
 /// What the cycle sends.
 struct ActuatorCommands {
   std::array<double, stride::core::supervisor::kNumJoints> tau_Nm{};
-  bool torque_enable = false;   ///< true: the drives apply tau_Nm (after the enable handshake)
-  bool damping = false;         ///< with torque_enable false: the drives damp on their own (safe stop
-                                ///< after the ramp); false: torque off (boot, preflight)
-  bool estop = false;           ///< broadcast the protocol's e-stop frame this cycle
+  bool torque_enable = false;  ///< true: the drives apply tau_Nm (after the enable handshake)
+  bool damping = false;        ///< with torque_enable false: the drives damp on their own (safe stop
+                               ///< after the ramp); false: torque off (boot, preflight)
+  bool estop = false;          ///< broadcast the protocol's e-stop frame this cycle
 };
 
 class RobotIo {

@@ -28,7 +28,7 @@ struct RtSetupReport {
   bool memory_locked = false;
   bool stack_prefaulted = false;
   bool sched_fifo = false;
-  bool affinity = false;     ///< true also when no affinity was asked for
+  bool affinity = false;  ///< true also when no affinity was asked for
   std::vector<std::string> warnings;
   /// Some RT setting was asked for and not granted: the firmware runs, degraded.
   [[nodiscard]] bool degraded() const noexcept { return !warnings.empty(); }
@@ -48,9 +48,15 @@ void setup_rt_thread(const RtConfig& cfg, RtSetupReport& report);
 /// RT); add() is RT-safe and drops (counts) samples beyond the capacity.
 class TimingRecorder {
  public:
-  explicit TimingRecorder(std::size_t capacity) { latency_ns_.reserve(capacity); compute_ns_.reserve(capacity); }
+  explicit TimingRecorder(std::size_t capacity) {
+    latency_ns_.reserve(capacity);
+    compute_ns_.reserve(capacity);
+  }
   void add(std::int32_t latency_ns, std::int32_t compute_ns) noexcept {
-    if (latency_ns_.size() == latency_ns_.capacity()) { ++dropped_; return; }
+    if (latency_ns_.size() == latency_ns_.capacity()) {
+      ++dropped_;
+      return;
+    }
     latency_ns_.push_back(latency_ns);  // within capacity: no allocation
     compute_ns_.push_back(compute_ns);
   }
@@ -73,12 +79,12 @@ struct Percentiles {
 
 struct LoopStats {
   std::uint64_t cycles = 0;
-  std::uint64_t overruns = 0;          ///< cycles that ended after the next wake-up time
-  std::uint64_t missed_periods = 0;    ///< periods skipped to catch up
+  std::uint64_t overruns = 0;        ///< cycles that ended after the next wake-up time
+  std::uint64_t missed_periods = 0;  ///< periods skipped to catch up
   std::uint32_t max_consecutive_overruns = 0;
   std::int32_t max_latency_ns = 0;
   std::int32_t max_compute_ns = 0;
-  bool clock_lost = false;             ///< lockstep: ended because the simulator stopped stepping
+  bool clock_lost = false;  ///< lockstep: ended because the simulator stopped stepping
 };
 
 /// Monotonic nanoseconds as a timespec (for clock_nanosleep). RT-safe.
@@ -131,8 +137,8 @@ LoopStats run_realtime(FirmwareCycle& cycle, std::int64_t period_ns, const std::
 /// the clock: once it has stepped, after `max_consecutive_timeouts` timeouts in a row (0 = never) the
 /// loop ends with LoopStats::clock_lost (the overrun check has sent the robot to
 /// safe stop by then), instead of waiting out a timeout per cycle. RT-safe.
-LoopStats run_lockstep(FirmwareCycle& cycle, RobotIo& io, std::int64_t period_ns, const std::atomic<bool>& stop,
-                       std::uint64_t max_cycles, std::int64_t step_timeout_ns, TimingRecorder* recorder,
-                       std::uint32_t max_consecutive_timeouts = 0) noexcept;
+LoopStats run_lockstep(FirmwareCycle& cycle, RobotIo& io, std::int64_t period_ns,
+                       const std::atomic<bool>& stop, std::uint64_t max_cycles, std::int64_t step_timeout_ns,
+                       TimingRecorder* recorder, std::uint32_t max_consecutive_timeouts = 0) noexcept;
 
 }  // namespace stride::firmware

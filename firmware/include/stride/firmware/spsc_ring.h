@@ -21,8 +21,7 @@ class SpscRing {
 
  public:
   /// capacity must be a power of two >= 2. Allocates: not RT-safe.
-  explicit SpscRing(std::size_t capacity)
-      : mask_(capacity - 1), slots_(std::make_unique<T[]>(capacity)) {}
+  explicit SpscRing(std::size_t capacity) : mask_(capacity - 1), slots_(std::make_unique<T[]>(capacity)) {}
 
   /// Producer side. Returns false (and counts a drop) when full. RT-safe, wait-free.
   bool push(const T& v) noexcept {

@@ -28,12 +28,12 @@ namespace stride::simhost {
 
 /// The bus faults active now (the scenario's fault scheduler updates them).
 struct BusFaults {
-  double loss_rate = 0.0;     ///< probability per frame, [0, 1]: lost on the wire
+  double loss_rate = 0.0;  ///< probability per frame, [0, 1]: lost on the wire
   /// Probability per transmission attempt that bits flip, [0, 1]: the receivers' CRC
   /// check fails, an error frame follows and the sender retransmits (CanLayer).
   double corrupt_rate = 0.0;
-  double delay_s = 0.0;       ///< added to every frame's delivery
-  bool bus_off = false;       ///< the endpoint is bus-off while set
+  double delay_s = 0.0;  ///< added to every frame's delivery
+  bool bus_off = false;  ///< the endpoint is bus-off while set
   /// Probability per frame that flipped bits pass the CRC and reach the receiver, [0, 1].
   double undetected_rate = 0.0;
 };
@@ -49,9 +49,9 @@ class FaultyBus final : public drivers::CanBus {
   /// `inner` must outlive this; `now_s` gives the current (simulated) time.
   FaultyBus(drivers::CanBus& inner, std::function<double()> now_s, std::uint64_t seed);
 
-  void setFaults(const BusFaults& f);
+  void set_faults(const BusFaults& f);
   /// The CAN controllers' retransmission behaviour (plant.h CanPlant).
-  void setCanLayer(const CanLayer& c) { can_ = c; }
+  void set_can_layer(const CanLayer& c) { can_ = c; }
   [[nodiscard]] const BusFaults& faults() const { return faults_; }
 
   drivers::IoResult read(std::span<drivers::CanFrame> out) noexcept override;

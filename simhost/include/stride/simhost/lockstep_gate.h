@@ -10,8 +10,8 @@
 /// every node samples and answers, never depends on which bus's SYNC arrived first
 /// or on how the master's writes were interleaved with the simulator's reads.
 ///
-/// Usage (one cycle): pump() until cycleReady() (every bus holds a SYNC), then
-/// releaseCycle(), read/poll the GateBuses, integrate the period. masterStopped()
+/// Usage (one cycle): pump() until cycle_ready() (every bus holds a SYNC), then
+/// release_cycle(), read/poll the GateBuses, integrate the period. master_stopped()
 /// tells a master that ended (an NMT stop to all nodes on every bus and no SYNC
 /// after it). The same pattern is the drivers' lockstep test simulator's
 /// (tests/drivers/can_lockstep.cc).
@@ -42,21 +42,25 @@ class GateBus final : public drivers::CanBus {
   /// Moves everything the raw bus has received into the hold queue.
   void pump();
   /// True when the hold queue contains a SYNC.
-  [[nodiscard]] bool holdsSync() const { return syncs_held_ > 0; }
+  [[nodiscard]] bool holds_sync() const { return syncs_held_ > 0; }
   /// True when the hold queue holds an NMT stop (or reset) to all nodes and no SYNC.
-  [[nodiscard]] bool holdsMasterStop() const;
+  [[nodiscard]] bool holds_master_stop() const;
   /// Lets reads pass the frames up to and including the first held SYNC.
-  void releaseCycle() { release_ = held_.empty() ? 0 : countToSync(); }
+  void release_cycle() { release_ = held_.empty() ? 0 : count_to_sync(); }
   /// Lets reads pass everything held.
-  void releaseAll() { release_ = held_.size(); }
+  void release_all() { release_ = held_.size(); }
   /// Frames held (not yet released and read).
   [[nodiscard]] std::size_t held() const { return held_.size(); }
 
   drivers::IoResult read(std::span<drivers::CanFrame> out) noexcept override;
-  drivers::IoResult write(std::span<const drivers::CanFrame> frames) noexcept override { return inner_.write(frames); }
+  drivers::IoResult write(std::span<const drivers::CanFrame> frames) noexcept override {
+    return inner_.write(frames);
+  }
   drivers::BusStatus status() const noexcept override { return inner_.status(); }
   drivers::BusCounters counters() const noexcept override { return inner_.counters(); }
-  drivers::Status set_filters(std::span<const drivers::CanFilter> f) noexcept override { return inner_.set_filters(f); }
+  drivers::Status set_filters(std::span<const drivers::CanFilter> f) noexcept override {
+    return inner_.set_filters(f);
+  }
   void set_restart_policy(const drivers::RestartPolicy& p) noexcept override { inner_.set_restart_policy(p); }
   void poll_restart() noexcept override { inner_.poll_restart(); }
   drivers::Status restart() noexcept override { return inner_.restart(); }
@@ -67,7 +71,7 @@ class GateBus final : public drivers::CanBus {
   const char* name() const noexcept override { return inner_.name(); }
 
  private:
-  [[nodiscard]] std::size_t countToSync() const;
+  [[nodiscard]] std::size_t count_to_sync() const;
   drivers::CanBus& inner_;
   std::deque<drivers::CanFrame> held_;
   std::size_t release_ = 0;  ///< frames at the front of held_ that reads may return
@@ -84,13 +88,13 @@ class LockstepGate {
   [[nodiscard]] std::span<drivers::CanBus* const> buses() const { return ptrs_; }
   /// Waits (bounded by timeout_ns) until some raw bus is readable, then pumps every bus.
   /// Returns true if any bus was readable.
-  bool waitAndPump(std::int64_t timeout_ns);
+  bool wait_and_pump(std::int64_t timeout_ns);
   /// Every bus holds a SYNC: the next cycle is complete.
-  [[nodiscard]] bool cycleReady() const;
+  [[nodiscard]] bool cycle_ready() const;
   /// Every bus holds an NMT stop/reset to all nodes and no SYNC: the master ended.
-  [[nodiscard]] bool masterStopped() const;
-  void releaseCycle();
-  void releaseAll();
+  [[nodiscard]] bool master_stopped() const;
+  void release_cycle();
+  void release_all();
 
  private:
   std::vector<std::unique_ptr<GateBus>> gates_;

@@ -63,9 +63,9 @@ namespace stride::simhost {
 struct NodeFault {
   enum class Kind : std::uint8_t { kSilent = 0, kDriveFault, kSensorFault };
   Kind kind = Kind::kSilent;
-  std::uint8_t node = 0;           ///< CANopen node id (proto::kAllNodes)
+  std::uint8_t node = 0;  ///< CANopen node id (proto::kAllNodes)
   double t_start_s = 0.0;
-  double duration_s = 1e30;        ///< default: for the rest of the run
+  double duration_s = 1e30;  ///< default: for the rest of the run
 };
 
 /// Options of the node emulation.
@@ -87,9 +87,9 @@ struct NodeOptions {
 
 /// One frame seen or sent by the emulation (for the log). tx: sent by a node.
 struct FrameEvent {
-  double t_s = 0.0;    ///< simulated time
-  int bus = 0;         ///< bus index in the BusMap
-  bool tx = false;     ///< true: sent by an emulated node; false: received from the master
+  double t_s = 0.0;  ///< simulated time
+  int bus = 0;       ///< bus index in the BusMap
+  bool tx = false;   ///< true: sent by an emulated node; false: received from the master
   drivers::CanFrame frame{};
 };
 
@@ -111,44 +111,44 @@ class NodeEmulator {
   int poll();
   /// Advances the world by n integration steps, updating the actuator lag each step
   /// and sending heartbeats that fall due.
-  void advanceSteps(std::int64_t n);
+  void advance_steps(std::int64_t n);
   /// Advances by one control period (2.5 ms).
-  void advancePeriod();
+  void advance_period();
 
   /// Sends the heartbeats that fell due by time t_s [s] on the caller's clock. Once
   /// called, heartbeats follow that clock only (SimSession uses its session clock, which
   /// runs on the hoist too, so a master's preflight sees heartbeats before the release);
-  /// otherwise they follow simulated time in advanceSteps(). The heartbeats are queued and
+  /// otherwise they follow simulated time in advance_steps(). The heartbeats are queued and
   /// sent by the next poll(), ahead of the answers to the SYNC it handles (a lockstep master
   /// then sees them in a fixed cycle, whatever the timing of the two processes).
-  void serviceHeartbeats(double t_s);
+  void service_heartbeats(double t_s);
 
   /// Adds a node-level fault (any time; takes effect when its window starts).
-  void addFault(const NodeFault& fault);
+  void add_fault(const NodeFault& fault);
   /// Called for every frame received from or sent to a bus (e.g. to log it).
-  void setFrameTap(std::function<void(const FrameEvent&)> tap) { tap_ = std::move(tap); }
+  void set_frame_tap(std::function<void(const FrameEvent&)> tap) { tap_ = std::move(tap); }
 
   /// The torque each drive currently gives (after clip, delay, servo, lag and noise), actuator order.
-  [[nodiscard]] const std::array<double, drivers::proto::kNumJoints>& torqueApplied() const {
+  [[nodiscard]] const std::array<double, drivers::proto::kNumJoints>& torque_applied() const {
     return tau_actual_;
   }
   /// Drive state of joint j (0..11).
-  [[nodiscard]] drivers::proto::DriveState driveState(int j) const { return drives_[j].node.state(); }
+  [[nodiscard]] drivers::proto::DriveState drive_state(int j) const { return drives_[j].node.state(); }
   /// NMT state of a node (by proto::node_index()).
-  [[nodiscard]] drivers::proto::NmtState nmtState(int node_index) const { return nodes_[node_index].nmt; }
+  [[nodiscard]] drivers::proto::NmtState nmt_state(int node_index) const { return nodes_[node_index].nmt; }
   /// Number of SYNC periods handled.
   [[nodiscard]] std::uint64_t syncs() const { return syncs_; }
   /// Counter of the last SYNC (0 = none yet).
-  [[nodiscard]] std::uint8_t lastSyncCounter() const { return last_sync_; }
+  [[nodiscard]] std::uint8_t last_sync_counter() const { return last_sync_; }
   /// True when the last SYNC counter has been seen on every bus (a lockstep driver over
   /// buses that deliver independently waits for this before integrating the period, so
   /// every node latches its command and samples at the same instant).
-  [[nodiscard]] bool syncSeenOnAllBuses() const;
+  [[nodiscard]] bool sync_seen_on_all_buses() const;
   /// True when the master has sent an NMT stop (or reset) to all nodes on every bus and
   /// no NMT start since (a master that shut down; stride-sim ends its run on it).
-  [[nodiscard]] bool masterStopped() const;
+  [[nodiscard]] bool master_stopped() const;
   /// EMCYs sent so far.
-  [[nodiscard]] std::uint64_t emcyCount() const { return emcy_count_; }
+  [[nodiscard]] std::uint64_t emcy_count() const { return emcy_count_; }
   /// Frames rejected by the nodes' decoders.
   [[nodiscard]] const drivers::proto::CodecCounters& codec() const { return codec_; }
   [[nodiscard]] World& world() { return world_; }
@@ -162,21 +162,21 @@ class NodeEmulator {
     bool sensor_fault = false;
   };
   struct Drive {
-    drivers::DriveNode node;     ///< the protocol state (drivers/drive_node.h)
+    drivers::DriveNode node;  ///< the protocol state (drivers/drive_node.h)
     bool saturated = false;
     double tau_target_Nm = 0.0;  ///< after the clip, before the lag
   };
 
   void handle(int bus, const drivers::CanFrame& f);
-  void onSync(int bus, std::uint8_t counter);
+  void on_sync(int bus, std::uint8_t counter);
   void send(int node_index, const drivers::CanFrame& f);
   void emcy(int node_index, drivers::proto::EmcyCode code, std::uint32_t detail = 0);
   void heartbeat(int node_index);
-  void nmtCommand(int node_index, drivers::proto::NmtCommand c);
-  void updateFaults();
-  void syncLossCheck();
-  void updateTargets();
-  void applyTorques();
+  void nmt_command(int node_index, drivers::proto::NmtCommand c);
+  void update_faults();
+  void sync_loss_check();
+  void update_targets();
+  void apply_torques();
   void flush();
   // The plant (nodes.cc): sensor values of one SYNC and the drive servo.
   struct Measured;
@@ -201,8 +201,8 @@ class NodeEmulator {
   std::uint8_t last_sync_ = 0;
   std::array<std::uint8_t, drivers::kMaxBuses> bus_sync_{};  ///< last SYNC counter per bus
   std::array<bool, drivers::kMaxBuses> bus_stopped_{};       ///< NMT stop to all seen on the bus
-  std::uint8_t sampled_counter_ = 0;  ///< SYNC counter of sample_
-  GroundTruth sample_{};              ///< the world at that SYNC (shared by every bus)
+  std::uint8_t sampled_counter_ = 0;                         ///< SYNC counter of sample_
+  GroundTruth sample_{};                                     ///< the world at that SYNC (shared by every bus)
   std::uint64_t syncs_ = 0;
   std::uint64_t emcy_count_ = 0;
   std::int64_t next_heartbeat_step_ = 0;
@@ -210,8 +210,8 @@ class NodeEmulator {
   bool external_heartbeat_clock_ = false;
   double last_sync_t_s_ = -1.0;  ///< world time of the last SYNC (-1: none yet)
   double next_heartbeat_s_ = 0.0;
-  std::unique_ptr<PlantState> plant_;  ///< null: the ideal plant (no sensor or drive effect)
-  std::unique_ptr<Measured> reported_; ///< what the nodes report at sampled_counter_ (with plant_)
+  std::unique_ptr<PlantState> plant_;   ///< null: the ideal plant (no sensor or drive effect)
+  std::unique_ptr<Measured> reported_;  ///< what the nodes report at sampled_counter_ (with plant_)
 };
 
 }  // namespace stride::simhost

@@ -36,9 +36,9 @@ struct JointVelocityPlant {
   /// false: the true joint velocity (plus noise_radps); true: differentiated from the
   /// drive's own (quantised, noisy) encoder at drive_rate_hz, then low-pass filtered.
   bool differentiated = false;
-  double drive_rate_hz = 2000.0;   ///< the drive's sampling rate (differentiated)
-  double lowpass_hz = 0.0;         ///< first-order low-pass cut-off (0: none)
-  double noise_radps = 0.0;        ///< extra white noise sigma on the reported velocity
+  double drive_rate_hz = 2000.0;  ///< the drive's sampling rate (differentiated)
+  double lowpass_hz = 0.0;        ///< first-order low-pass cut-off (0: none)
+  double noise_radps = 0.0;       ///< extra white noise sigma on the reported velocity
 };
 
 /// Gyro (IMU angular rate, torso frame).
@@ -63,10 +63,10 @@ struct AhrsPlant {
 
 /// Foot force/torque sensors.
 struct FootFtPlant {
-  double force_noise_N = 0.0;      ///< white noise sigma per axis
-  double force_offset_max_N = 0.0; ///< constant offset per axis, uniform in +/- this (seeded)
-  double moment_noise_Nm = 0.0;    ///< white noise sigma per axis
-  double scale_error_max = 0.0;    ///< gain error, uniform in 1 +/- this (seeded)
+  double force_noise_N = 0.0;       ///< white noise sigma per axis
+  double force_offset_max_N = 0.0;  ///< constant offset per axis, uniform in +/- this (seeded)
+  double moment_noise_Nm = 0.0;     ///< white noise sigma per axis
+  double scale_error_max = 0.0;     ///< gain error, uniform in 1 +/- this (seeded)
 };
 
 struct SensorPlant {
@@ -88,11 +88,11 @@ struct ActuatorPlant {
   /// 1 = first order at bandwidth_hz, 2 = second order at bandwidth_hz with `damping`.
   int servo_order = 0;
   double bandwidth_hz = 0.0;
-  double damping = 0.7;            ///< second-order damping ratio
-  double torque_noise_Nm = 0.0;    ///< white noise sigma on the applied torque
-  int transport_delay_periods = 0; ///< whole periods between latch and servo input
-  double coulomb_Nm = 0.0;         ///< joint Coulomb friction (leg joints)
-  double viscous_Nms_per_rad = 0.0;///< joint viscous friction (leg joints)
+  double damping = 0.7;              ///< second-order damping ratio
+  double torque_noise_Nm = 0.0;      ///< white noise sigma on the applied torque
+  int transport_delay_periods = 0;   ///< whole periods between latch and servo input
+  double coulomb_Nm = 0.0;           ///< joint Coulomb friction (leg joints)
+  double viscous_Nms_per_rad = 0.0;  ///< joint viscous friction (leg joints)
   /// Hard stops at the robot's mechanical joint limits, one-sided spring-dampers.
   bool hard_stops = false;
   double hard_stop_stiffness_Nm_per_rad = 2.0e4;
@@ -102,12 +102,12 @@ struct ActuatorPlant {
 // ---- body (world: the Simbody robot differs from core/model's nominal one) ----
 
 struct BodyPlant {
-  double mass_error_max_frac = 0.0;     ///< per segment, uniform in +/- (seeded)
-  double com_error_max_m = 0.0;         ///< per segment and axis, uniform in +/- (seeded)
-  double inertia_error_max_frac = 0.0;  ///< per segment, uniform in +/- (seeded)
-  double payload_kg = 0.0;              ///< extra point mass on the torso
+  double mass_error_max_frac = 0.0;                    ///< per segment, uniform in +/- (seeded)
+  double com_error_max_m = 0.0;                        ///< per segment and axis, uniform in +/- (seeded)
+  double inertia_error_max_frac = 0.0;                 ///< per segment, uniform in +/- (seeded)
+  double payload_kg = 0.0;                             ///< extra point mass on the torso
   std::array<double, 3> payload_p_T_m{0.0, 0.0, 0.0};  ///< its place, torso frame (from the torso CoM)
-  double leg_length_error_max_m = 0.0;  ///< thigh and shank length, uniform in +/- (seeded)
+  double leg_length_error_max_m = 0.0;                 ///< thigh and shank length, uniform in +/- (seeded)
 };
 
 // ---- feet and ground (world) ----
@@ -133,15 +133,15 @@ struct GroundPlant {
   /// Contact law: "damped" (today's: near-critically damped normal spring-damper, no
   /// bounce) or "bouncy" (a hard sole on a hard floor: restitution, little damping).
   std::string contact_law = "damped";
-  double stiffness_Npm = 1.5e5;     ///< normal stiffness per contact point group (foot)
-  double damping_Nspm = 2.0e3;      ///< normal damping (damped law)
-  double restitution = 0.0;         ///< bouncy law: coefficient of restitution
-  double slope_pitch_deg = 0.0;     ///< ground plane pitch (+: uphill in +x)
-  double slope_roll_deg = 0.0;      ///< ground plane roll (+: uphill in -y)
+  double stiffness_Npm = 1.5e5;  ///< normal stiffness per contact point group (foot)
+  double damping_Nspm = 2.0e3;   ///< normal damping (damped law)
+  double restitution = 0.0;      ///< bouncy law: coefficient of restitution
+  double slope_pitch_deg = 0.0;  ///< ground plane pitch (+: uphill in +x)
+  double slope_roll_deg = 0.0;   ///< ground plane roll (+: uphill in -y)
   std::vector<GroundBox> boxes;
-  double rough_amplitude_m = 0.0;   ///< seeded height field, uniform in +/- this
-  double rough_cell_m = 0.10;       ///< its cell size (bilinear between cell corners)
-  double rough_x_min_m = -1.0e9;    ///< the patch spans rough_x_min_m <= x <= rough_x_max_m
+  double rough_amplitude_m = 0.0;  ///< seeded height field, uniform in +/- this
+  double rough_cell_m = 0.10;      ///< its cell size (bilinear between cell corners)
+  double rough_x_min_m = -1.0e9;   ///< the patch spans rough_x_min_m <= x <= rough_x_max_m
   double rough_x_max_m = 1.0e9;
 };
 
@@ -151,7 +151,7 @@ struct CanPlant {
   /// Each frame whose bits were flipped fails the CRC: an error frame and a
   /// retransmission (a delay of retransmit_s each), lost only after retry_limit tries.
   int retry_limit = 16;
-  double retransmit_s = 150e-6;       ///< one error frame + one retransmission at 1 Mbit/s
+  double retransmit_s = 150e-6;  ///< one error frame + one retransmission at 1 Mbit/s
   /// Rate of corrupted frames that pass the CRC and reach the receiver (per frame).
   double undetected_rate = 0.0;
 };

@@ -3,10 +3,10 @@
 /// The Simbody multibody model of the Stride robot (DESIGN.md section 6): a torso
 /// on a Free mobilizer, two legs of thigh (Gimbal hip) and shank (Pin knee) with
 /// point feet (the nominal robot; RobotModel(BodyConfig, FeetConfig) builds a perturbed
-/// one, optionally with rigid feet on ankle joints). No contact and no actuators here: this is the bare rigid-body
-/// system that the core's own dynamics (core/model) are cross-checked
-/// against with calcM / calcResidualForceIgnoringConstraints / calcStationJacobian.
-/// The contact, actuators and stepping live in world.h.
+/// one, optionally with rigid feet on ankle joints). No contact and no actuators here: this is the bare
+/// rigid-body system that the core's own dynamics (core/model) are cross-checked against with calcM /
+/// calcResidualForceIgnoringConstraints / calcStationJacobian. The contact, actuators and stepping live in
+/// world.h.
 ///
 /// Including this header includes Simbody: the including target must call
 /// stride_simbody_target() (NDEBUG undefined, Simbody issue #701). Linking
@@ -62,13 +62,13 @@ inline constexpr int kQHip[2] = {7, 11};
 inline constexpr int kQKnee[2] = {10, 14};
 
 /// Where the point foot is on the shank, in the shank frame [m].
-SimTK::Vec3 footStationInShank();
+SimTK::Vec3 foot_station_in_shank();
 /// Where each hip is on the torso, in the torso frame [m] (side 0 left, 1 right).
-SimTK::Vec3 hipLocationInTorso(int side);
+SimTK::Vec3 hip_location_in_torso(int side);
 
 /// The robot as a Simbody MultibodySystem with gravity. Non-copyable, non-movable
 /// (Simbody handles refer to each other). realizeTopology() has been called by the
-/// constructor; use defaultState() for a fresh state (standing straight, torso origin
+/// constructor; use default_state() for a fresh state (standing straight, torso origin
 /// at the height that puts the feet on z = 0, all speeds zero).
 ///
 /// Not real-time safe (allocates); build once and reuse.
@@ -91,8 +91,8 @@ class RobotModel {
   SimTK::GeneralForceSubsystem forces;
   SimTK::Force::Gravity gravity;  ///< -z, kGravity_mps2; disable with gravity.disable(state)
   SimTK::MobilizedBody::Free torso;
-  std::array<SimTK::MobilizedBody::Gimbal, 2> thigh;  ///< [0] left, [1] right
-  std::array<SimTK::MobilizedBody::Pin, 2> shank;     ///< [0] left, [1] right
+  std::array<SimTK::MobilizedBody::Gimbal, 2> thigh;    ///< [0] left, [1] right
+  std::array<SimTK::MobilizedBody::Pin, 2> shank;       ///< [0] left, [1] right
   std::array<SimTK::MobilizedBody::Universal, 2> foot;  ///< rigid feet only
   bool rigid_feet = false;
   /// Foot point (the ankle) in the shank frame, per side [m].
@@ -103,18 +103,18 @@ class RobotModel {
   SimTK::Vec3 torso_com_T;
 
   /// A state realized to Position: upright, legs straight, feet at z = 0 under the hips.
-  [[nodiscard]] SimTK::State defaultState() const;
+  [[nodiscard]] SimTK::State default_state() const;
 
   /// Foot point (ankle) position in Ground [m]; the state must be realized to Position.
-  [[nodiscard]] SimTK::Vec3 footPosition(const SimTK::State& s, int side) const;
+  [[nodiscard]] SimTK::Vec3 foot_position(const SimTK::State& s, int side) const;
   /// Foot point (ankle) velocity in Ground [m/s]; the state must be realized to Velocity.
-  [[nodiscard]] SimTK::Vec3 footVelocity(const SimTK::State& s, int side) const;
+  [[nodiscard]] SimTK::Vec3 foot_velocity(const SimTK::State& s, int side) const;
   /// Whole-robot CoM in Ground [m]; realized to Position.
-  [[nodiscard]] SimTK::Vec3 comPosition(const SimTK::State& s) const;
+  [[nodiscard]] SimTK::Vec3 com_position(const SimTK::State& s) const;
   /// Whole-robot CoM velocity in Ground [m/s]; realized to Velocity.
-  [[nodiscard]] SimTK::Vec3 comVelocity(const SimTK::State& s) const;
+  [[nodiscard]] SimTK::Vec3 com_velocity(const SimTK::State& s) const;
   /// Nominal torso CoM station in the torso frame [m] (torso_com_T: this robot's).
-  [[nodiscard]] static SimTK::Vec3 torsoComInTorso();
+  [[nodiscard]] static SimTK::Vec3 torso_com_in_torso();
 };
 
 }  // namespace stride::simhost

@@ -22,10 +22,10 @@ enum class GaitEvent : std::uint8_t { kLeftLiftoff = 0, kRightLiftoff, kLeftTouc
 [[nodiscard]] const char* to_string(GaitEvent e);
 
 struct PushSpec {
-  bool at_phase = false;        ///< false: at t_s; true: delay_s after the n-th event
+  bool at_phase = false;  ///< false: at t_s; true: delay_s after the n-th event
   double t_s = 0.0;
   GaitEvent event = GaitEvent::kLeftLiftoff;
-  int occurrence = 1;           ///< 1 = the first such event
+  int occurrence = 1;  ///< 1 = the first such event
   double delay_s = 0.0;
   double duration_s = 0.1;
   std::array<double, 3> force_W_N{};  ///< on the torso CoM, Ground frame
@@ -35,7 +35,7 @@ struct CommandSpec {
   enum class Kind : std::uint8_t { kStart = 0, kStop, kVdes };
   double t_s = 0.0;
   Kind kind = Kind::kStart;
-  double v_des_mps = 0.0;       ///< kVdes
+  double v_des_mps = 0.0;  ///< kVdes
 };
 
 struct FaultSpec {
@@ -43,17 +43,17 @@ struct FaultSpec {
   Kind kind = Kind::kNode;
   double t_s = 0.0;
   double duration_s = 1e30;
-  NodeFault node{};             ///< kNode (its t_start_s / duration_s are set from the spec)
-  int bus = 0;                  ///< kBus: bus index (-1 = every bus)
-  BusFaults bus_faults{};       ///< kBus
+  NodeFault node{};        ///< kNode (its t_start_s / duration_s are set from the spec)
+  int bus = 0;             ///< kBus: bus index (-1 = every bus)
+  BusFaults bus_faults{};  ///< kBus
 };
 
 struct InitialSpec {
   double knee_rad = 0.3;
-  std::array<double, 2> p_xy_m{0.0, 0.0};   ///< torso origin over the ground
+  std::array<double, 2> p_xy_m{0.0, 0.0};        ///< torso origin over the ground
   std::array<double, 3> v_W_mps{0.0, 0.0, 0.0};  ///< initial whole-body velocity
-  bool hold_until_torque = true;  ///< hang on a hoist until every leg drive is in kTorque
-  double hold_max_s = 5.0;        ///< ... but at most this long (control periods)
+  bool hold_until_torque = true;                 ///< hang on a hoist until every leg drive is in kTorque
+  double hold_max_s = 5.0;                       ///< ... but at most this long (control periods)
 };
 
 struct Scenario {
@@ -67,18 +67,18 @@ struct Scenario {
   std::vector<PushSpec> pushes;
   std::vector<FaultSpec> faults;
   std::array<double, 2> speed_window_s{-1.0, -1.0};  ///< mean speed window; <0: last half
-  double stop_after_fall_s = 0.5;  ///< end the run this long after a fall
+  double stop_after_fall_s = 0.5;                    ///< end the run this long after a fall
   /// What the simulated robot is (plant.h; absent: the ideal plant). `--plant` replaces it.
   Plant plant{};
 };
 
 /// Parses scenario JSON. `origin` names the source in messages. On error returns false
 /// and sets *error to "<origin>:<line>: <json pointer>: <what>".
-bool parseScenario(const std::string& text, const std::string& origin, Scenario& out, std::string* error);
+bool parse_scenario(const std::string& text, const std::string& origin, Scenario& out, std::string* error);
 /// Reads and parses a file.
-bool loadScenario(const std::string& path, Scenario& out, std::string* error);
+bool load_scenario(const std::string& path, Scenario& out, std::string* error);
 
 /// Line (1-based) of byte offset `offset` in `text`.
-int lineOfOffset(const std::string& text, std::size_t offset);
+int line_of_offset(const std::string& text, std::size_t offset);
 
 }  // namespace stride::simhost

@@ -4,9 +4,9 @@
 /// (each wrapped in a FaultyBus), the scenario's pushes and faults, the hoist hold at
 /// start, fall detection, gait events, the log and the JSON summary. The timing
 /// modes drive it:
-///   lockstep:  for each SYNC period the master sends: session.poll(); session.advancePeriod();
-///   real time: loop { session.poll(); session.advanceTo(wall-clock sim time); }
-/// (stride-sim and runLockstepInProcess() are the two drivers). Not RT code.
+///   lockstep:  for each SYNC period the master sends: session.poll(); session.advance_period();
+///   real time: loop { session.poll(); session.advance_to(wall-clock sim time); }
+/// (stride-sim and run_lockstep_in_process() are the two drivers). Not RT code.
 ///
 /// Log format (binary, little-endian; simhost/README.md, reader tools/simlog):
 ///   header: "SSIMLOG1" (8 bytes), u32 version = 1, u32 n_fields, u32 json_len,
@@ -36,9 +36,9 @@
 namespace stride::simhost {
 
 struct SessionOptions {
-  std::string log_path;        ///< empty: no log
-  bool log_frames = true;      ///< bus traffic in the log
-  int log_every_periods = 1;   ///< truth record decimation
+  std::string log_path;       ///< empty: no log
+  bool log_frames = true;     ///< bus traffic in the log
+  int log_every_periods = 1;  ///< truth record decimation
   /// Send the nodes' boot-up heartbeats at the first poll() instead of at construction
   /// (a lockstep simulator process: the boot-ups then reach a master that attached
   /// after the simulator started, in a fixed place of the log, whatever the start order).
@@ -60,70 +60,70 @@ struct GaitEventRecord {
 
 struct Summary {
   std::string scenario;
-  double duration_s = 0.0;          ///< simulated time run (after the hoist)
-  double hold_s = 0.0;              ///< control periods spent on the hoist
+  double duration_s = 0.0;  ///< simulated time run (after the hoist)
+  double hold_s = 0.0;      ///< control periods spent on the hoist
   bool fell = false;
   double fall_time_s = -1.0;
-  std::string fall_reason;          ///< "torso CoM below 0.6 m" / "torso tilt over 45 deg"
-  double distance_m = 0.0;          ///< CoM displacement in the ground plane, start to end
-  double distance_x_m = 0.0;        ///< ... along x
+  std::string fall_reason;    ///< "torso CoM below 0.6 m" / "torso tilt over 45 deg"
+  double distance_m = 0.0;    ///< CoM displacement in the ground plane, start to end
+  double distance_x_m = 0.0;  ///< ... along x
   std::array<double, 2> speed_window_s{};
-  double mean_speed_mps = 0.0;      ///< CoM x displacement over the window / window length
-  int step_count = 0;               ///< touchdowns (either foot) after the first lift-off
+  double mean_speed_mps = 0.0;  ///< CoM x displacement over the window / window length
+  int step_count = 0;           ///< touchdowns (either foot) after the first lift-off
   std::vector<AppliedPush> pushes;
   std::uint64_t frames_rx = 0, frames_tx = 0, emcy = 0, syncs = 0;
   std::uint64_t frames_lost = 0, frames_corrupted = 0;  ///< by the scenario's bus faults (all buses)
   std::uint64_t frames_retransmitted = 0;  ///< CRC errors (error frame + retransmission), all buses
   std::int64_t sim_steps = 0;
   double wall_s = 0.0;
-  double real_time_factor = 0.0;    ///< simulated / wall time
-  double cpu_s = 0.0;               ///< CPU time of the calling thread over the run
+  double real_time_factor = 0.0;      ///< simulated / wall time
+  double cpu_s = 0.0;                 ///< CPU time of the calling thread over the run
   double real_time_factor_cpu = 0.0;  ///< simulated / CPU time (what a free core would give)
 };
 
 class SimSession {
  public:
   /// `raw_buses[b]` is bus b of `map` (the simulator's endpoints). Not RT.
-  SimSession(const Scenario& scenario, const drivers::BusMap& map, std::span<drivers::CanBus* const> raw_buses,
-             const SessionOptions& options = {});
+  SimSession(const Scenario& scenario, const drivers::BusMap& map,
+             std::span<drivers::CanBus* const> raw_buses, const SessionOptions& options = {});
   ~SimSession();
 
   /// Handles all pending frames (see NodeEmulator::poll). Returns the SYNC periods seen.
   int poll();
   /// Advances one control period (or, on the hoist, only counts it).
-  void advancePeriod();
+  void advance_period();
   /// Real time: advances to wall time t_wall_s since the start (whole steps, not beyond
   /// the duration); while on the hoist the world waits and its time origin moves.
-  void advanceTo(double t_wall_s);
+  void advance_to(double t_wall_s);
   /// True when the duration is reached or the robot fell stop_after_fall_s ago.
   [[nodiscard]] bool finished() const;
   /// Time of the fault/delay clock: simulated time plus time spent on the hoist.
   [[nodiscard]] double clock_s() const { return clock_s_; }
   /// The operator commands that fell due since the last call (for an in-process controller).
-  std::vector<CommandSpec> takeDueCommands();
+  std::vector<CommandSpec> take_due_commands();
 
   [[nodiscard]] Summary summary() const;
   /// The summary as JSON text.
-  [[nodiscard]] std::string summaryJson() const;
-  void setWallTime(double wall_s, double cpu_s = 0.0) {
+  [[nodiscard]] std::string summary_json() const;
+  void set_wall_time(double wall_s, double cpu_s = 0.0) {
     wall_s_ = wall_s;
     cpu_s_ = cpu_s;
   }
   /// Flushes and closes the log.
-  void closeLog();
+  void close_log();
 
   [[nodiscard]] World& world() { return *world_; }
   [[nodiscard]] NodeEmulator& nodes() { return *nodes_; }
   [[nodiscard]] bool released() const { return released_; }
-  [[nodiscard]] const std::vector<GaitEventRecord>& gaitEvents() const { return events_; }
+  [[nodiscard]] const std::vector<GaitEventRecord>& gait_events() const { return events_; }
   [[nodiscard]] FaultyBus& bus(int b) { return *fbus_[b]; }
 
  private:
-  void beforeSteps();      // schedule pushes and faults at the current time
-  void afterPeriod();      // gait events, fall, log
-  void logTruth();
-  void logFrame(const FrameEvent& e);
-  void updateBusFaults();
+  void before_steps();  // schedule pushes and faults at the current time
+  void after_period();  // gait events, fall, log
+  void log_truth();
+  void log_frame(const FrameEvent& e);
+  void update_bus_faults();
 
   Scenario sc_;
   drivers::BusMap map_;
@@ -160,7 +160,7 @@ class SimSession {
 };
 
 /// CPU time of the calling thread [s] (CLOCK_THREAD_CPUTIME_ID).
-double threadCpuSeconds();
+double thread_cpu_seconds();
 
 /// A per-cycle controller for the in-process lockstep runner: measurements -> 12 torques
 /// (actuator order).
@@ -168,13 +168,14 @@ using Controller = std::function<std::array<double, 12>(const firmware::Measurem
 
 /// Lockstep, in one process: an InProcessHub per bus, the firmware's CAN master
 /// (firmware::CanRobotIo, the one the robot runs; identity calibration) driven by
-/// `controller` (default: standPd), the session; runs the scenario and returns the
+/// `controller` (default: stand_pd), the session; runs the scenario and returns the
 /// summary. No supervisor: drive faults and timeouts are the drives' own. Operator
 /// commands: start -> drive configuration, NMT start and torque enable; stop -> torque
 /// off, drives damping; v_des is logged (the PD stand-in does not walk).
-/// `summary_json`, if given, receives SimSession::summaryJson().
-Summary runLockstepInProcess(const Scenario& scenario, const SessionOptions& options, Controller controller = {},
-                             const drivers::BusMap& map = drivers::default_bus_map(),
-                             std::string* summary_json = nullptr);
+/// `summary_json`, if given, receives SimSession::summary_json().
+Summary run_lockstep_in_process(const Scenario& scenario, const SessionOptions& options,
+                                Controller controller = {},
+                                const drivers::BusMap& map = drivers::default_bus_map(),
+                                std::string* summary_json = nullptr);
 
 }  // namespace stride::simhost

@@ -68,18 +68,18 @@ enum class ContactLaw : int {
 /// A rigid foot splits k_normal, b_normal, k_tangent and b_tangent equally among
 /// its four sole corners (so the foot as a whole has the same stiffness).
 struct ContactParams {
-  double k_normal_Npm = 1.5e5;       ///< normal stiffness (per foot)
-  double b_normal_Nspm = 2.0e3;      ///< normal damping (per foot, damped law)
-  double k_tangent_Npm = 1.0e5;      ///< friction spring
-  double b_tangent_Nspm = 1.0e3;     ///< friction damper
-  double mu = stride::tables::kFriction;  ///< Coulomb friction coefficient
-  double k_yaw_Nmprad = 300.0;       ///< torsional friction spring (point feet)
-  double b_yaw_Nmsprad = 5.0;        ///< torsional friction damper (point feet)
-  double mu_yaw_m = stride::tables::kYawFriction_m;  ///< |tau_z| <= mu_yaw fz (point feet)
+  double k_normal_Npm = 1.5e5;                                    ///< normal stiffness (per foot)
+  double b_normal_Nspm = 2.0e3;                                   ///< normal damping (per foot, damped law)
+  double k_tangent_Npm = 1.0e5;                                   ///< friction spring
+  double b_tangent_Nspm = 1.0e3;                                  ///< friction damper
+  double mu = stride::tables::kFriction;                          ///< Coulomb friction coefficient
+  double k_yaw_Nmprad = 300.0;                                    ///< torsional friction spring (point feet)
+  double b_yaw_Nmsprad = 5.0;                                     ///< torsional friction damper (point feet)
+  double mu_yaw_m = stride::tables::kYawFriction_m;               ///< |tau_z| <= mu_yaw fz (point feet)
   double foot_half_width_m = stride::tables::kFootHalfWidth_m;    ///< w_f: |tau_x| <= w_f fz (point feet)
   double foot_half_length_m = stride::tables::kFootHalfLength_m;  ///< l_f: |tau_y| <= l_f fz (point feet)
   ContactLaw law = ContactLaw::kDamped;
-  double restitution = 0.0;          ///< e of the bouncy law, in [0, 1)
+  double restitution = 0.0;  ///< e of the bouncy law, in [0, 1)
 };
 
 /// A raised box on the ground (a step, a kerb): footprint centre and size in Ground
@@ -110,8 +110,8 @@ struct GroundConfig {
 /// One rigid segment as the simulated robot has it (segment frame of robot_model.h).
 struct SegmentConfig {
   double mass_kg = 0.0;
-  std::array<double, 3> com_m{};           ///< CoM in the segment frame
-  std::array<double, 3> inertia_kgm2{};    ///< central principal moments, segment axes
+  std::array<double, 3> com_m{};         ///< CoM in the segment frame
+  std::array<double, 3> inertia_kgm2{};  ///< central principal moments, segment axes
 };
 
 /// The simulated robot's body. Defaults: core/model's nominal robot_params.h.
@@ -159,9 +159,9 @@ struct FeetConfig {
 /// Passive joint torques on the 8 leg joints, computed from the state at the start of
 /// each step and held over it (like the contact).
 struct JointPassiveConfig {
-  double coulomb_Nm = 0.0;             ///< tau = -coulomb tanh(qd / coulomb_smoothing_radps)
+  double coulomb_Nm = 0.0;                ///< tau = -coulomb tanh(qd / coulomb_smoothing_radps)
   double coulomb_smoothing_radps = 0.05;  ///< velocity scale of the smoothed Coulomb law
-  double viscous_Nms_per_rad = 0.0;    ///< tau = -viscous qd
+  double viscous_Nms_per_rad = 0.0;       ///< tau = -viscous qd
   /// Hard stops at kJointStopMin/Max_rad: tau = -(k pen + b pen_rate), never pulling.
   bool hard_stops = false;
   double hard_stop_stiffness_Nm_per_rad = 2.0e4;
@@ -204,16 +204,16 @@ inline constexpr int kNumJointDrives = 8;
 
 /// The ground truth of one foot.
 struct FootTruth {
-  std::array<double, 3> p_W_m{};         ///< foot point position
-  std::array<double, 3> v_W_mps{};       ///< foot point velocity
-  std::array<double, 3> f_W_N{};         ///< force of the ground on the foot
-  std::array<double, 3> tau_W_Nm{};      ///< moment of the ground on the foot (x, y: actuated, z: yaw friction)
-  std::array<double, 2> p0_W_m{};        ///< friction rest point (valid in contact)
-  bool in_contact = false;               ///< penetrating the ground (d > 0)
-  bool slipping = false;                 ///< friction cone or yaw limit reached this step
-  std::array<double, 3> cop_W_m{};       ///< centre of pressure on the ground (valid in contact)
-  std::array<double, 3> n_W{0, 0, 1};    ///< ground normal at the foot (mean over touching corners)
-  int corners_in_contact = 0;            ///< rigid foot: sole corners touching (point foot: 0/1)
+  std::array<double, 3> p_W_m{};       ///< foot point position
+  std::array<double, 3> v_W_mps{};     ///< foot point velocity
+  std::array<double, 3> f_W_N{};       ///< force of the ground on the foot
+  std::array<double, 3> tau_W_Nm{};    ///< moment of the ground on the foot (x, y: actuated, z: yaw friction)
+  std::array<double, 2> p0_W_m{};      ///< friction rest point (valid in contact)
+  bool in_contact = false;             ///< penetrating the ground (d > 0)
+  bool slipping = false;               ///< friction cone or yaw limit reached this step
+  std::array<double, 3> cop_W_m{};     ///< centre of pressure on the ground (valid in contact)
+  std::array<double, 3> n_W{0, 0, 1};  ///< ground normal at the foot (mean over touching corners)
+  int corners_in_contact = 0;          ///< rigid foot: sole corners touching (point foot: 0/1)
   std::array<double, 3> sole_z_W{0, 0, 1};  ///< rigid foot: the sole's normal (foot z axis) in Ground
 };
 
@@ -222,25 +222,25 @@ struct GroundTruth {
   double t_s = 0.0;
   std::array<double, 15> q{};
   std::array<double, 14> u{};
-  std::array<double, 3> p_W_com_m{};      ///< whole-robot CoM
+  std::array<double, 3> p_W_com_m{};  ///< whole-robot CoM
   std::array<double, 3> v_W_com_mps{};
-  std::array<double, 3> p_W_torso_com_m{};  ///< torso CoM (fall criterion, push point)
-  std::array<double, 4> quat_WT{1, 0, 0, 0};  ///< torso orientation w, x, y, z
-  std::array<double, 3> omega_T_radps{};  ///< torso angular velocity, torso frame (gyro)
-  std::array<double, 3> f_T_imu_mps2{};   ///< specific force at the IMU, torso frame (accelerometer)
-  double tilt_rad = 0.0;                  ///< angle between torso z and world z
-  std::array<FootTruth, 2> foot{};        ///< [0] left, [1] right
-  std::array<double, kNumActuators> tau_cmd{};      ///< inputs as given
+  std::array<double, 3> p_W_torso_com_m{};      ///< torso CoM (fall criterion, push point)
+  std::array<double, 4> quat_WT{1, 0, 0, 0};    ///< torso orientation w, x, y, z
+  std::array<double, 3> omega_T_radps{};        ///< torso angular velocity, torso frame (gyro)
+  std::array<double, 3> f_T_imu_mps2{};         ///< specific force at the IMU, torso frame (accelerometer)
+  double tilt_rad = 0.0;                        ///< angle between torso z and world z
+  std::array<FootTruth, 2> foot{};              ///< [0] left, [1] right
+  std::array<double, kNumActuators> tau_cmd{};  ///< inputs as given
   std::array<double, kNumActuators> tau_applied{};  ///< after the contact clamps (joints: as given)
-  std::array<double, 3> f_W_push_N{};     ///< push force on the torso CoM
+  std::array<double, 3> f_W_push_N{};               ///< push force on the torso CoM
   /// Rigid feet: ankle [side][0 roll, 1 pitch] angle and rate, in the drive's sense (a
   /// positive foot torque tau_cmd[8..11] accelerates it positively); 0 with point feet.
   std::array<std::array<double, 2>, 2> ankle_q_rad{};
   std::array<std::array<double, 2>, 2> ankle_u_radps{};
   /// Friction + hard-stop torque on each leg joint (actuator order 0..7), acting with tau_applied.
   std::array<double, kNumJointDrives> tau_passive_Nm{};
-  std::int64_t steps = 0;                 ///< integration steps since reset
-  bool diverged = false;                  ///< integration failed (state frozen since); a fall
+  std::int64_t steps = 0;  ///< integration steps since reset
+  bool diverged = false;   ///< integration failed (state frozen since); a fall
   /// Stick-figure points in Ground [m], for pictures: kPoint* order.
   std::array<std::array<double, 3>, 7> points_W_m{};
 };
@@ -248,7 +248,12 @@ struct GroundTruth {
 /// Order of GroundTruth::points_W_m.
 enum StickPoint : int {
   kPointTorsoTop = 0,  ///< (0, 0, 0.6) of the torso frame (top of the torso box)
-  kPointLeftHip, kPointLeftKnee, kPointLeftFoot, kPointRightHip, kPointRightKnee, kPointRightFoot,
+  kPointLeftHip,
+  kPointLeftKnee,
+  kPointLeftFoot,
+  kPointRightHip,
+  kPointRightKnee,
+  kPointRightFoot,
 };
 
 /// The simulated robot and ground. See the file comment.
@@ -266,15 +271,14 @@ class World {
   /// Resets to a symmetric standing pose: knees bent by knee_rad (hips pitched by
   /// -knee_rad/2 so the feet stay under the hips), feet just in static contact,
   /// torso upright at yaw 0, at rest, feet at (x_m, +/-0.10).
-  void resetStanding(double knee_rad = 0.3, double x_m = 0.0, double y_m = 0.0);
-  /// q of the standing pose used by resetStanding (no Simbody needed).
-  [[nodiscard]] static std::array<double, 15> standingQ(double knee_rad, double x_m = 0.0,
-                                                         double y_m = 0.0);
+  void reset_standing(double knee_rad = 0.3, double x_m = 0.0, double y_m = 0.0);
+  /// q of the standing pose used by reset_standing (no Simbody needed).
+  [[nodiscard]] static std::array<double, 15> standing_q(double knee_rad, double x_m = 0.0, double y_m = 0.0);
 
   /// Sets the 12 actuator inputs (held until changed). Non-finite values become 0.
-  void setActuatorTorques(const std::array<double, kNumActuators>& tau);
+  void set_actuator_torques(const std::array<double, kNumActuators>& tau);
   /// Sets the external force on the torso CoM, Ground frame [N] (held until changed).
-  void setPushForce(const std::array<double, 3>& f_W_N);
+  void set_push_force(const std::array<double, 3>& f_W_N);
 
   /// Advances by n_steps integration steps.
   void step(std::int64_t n_steps);

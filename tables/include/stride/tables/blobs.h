@@ -14,9 +14,9 @@ namespace stride::tables {
 
 /// One embedded blob. Layout is fixed: the generated assembler emits it (3 x 8 bytes).
 struct EmbeddedBlob {
-  const char* name;           ///< NUL-terminated, e.g. "sagittal_single_v0.56"
-  const std::uint8_t* data;   ///< 16-byte aligned
-  std::uint64_t size;         ///< bytes
+  const char* name;          ///< NUL-terminated, e.g. "sagittal_single_v0.56"
+  const std::uint8_t* data;  ///< 16-byte aligned
+  std::uint64_t size;        ///< bytes
 };
 static_assert(sizeof(EmbeddedBlob) == 24);
 

@@ -7,15 +7,15 @@
 namespace stride::tables {
 
 inline constexpr double kGravity_mps2 = 9.81;
-inline constexpr double kMass_kg = 78.0;            ///< whole robot
-inline constexpr double kLipmHeight_m = 0.95;       ///< CoM height h, knees slightly bent
+inline constexpr double kMass_kg = 78.0;                                ///< whole robot
+inline constexpr double kLipmHeight_m = 0.95;                           ///< CoM height h, knees slightly bent
 inline constexpr double kOmegaSq_1ps2 = kGravity_mps2 / kLipmHeight_m;  ///< omega^2 = g/h
 
 // Foot: point contact with CoP limits |tau_x| <= w_f fz, |tau_y| <= l_f fz (paper eq. 36).
-inline constexpr double kFootHalfWidth_m = 0.05;    ///< w_f
-inline constexpr double kFootHalfLength_m = 0.10;   ///< l_f
-inline constexpr double kFriction = 0.5;            ///< mu (eq. 37)
-inline constexpr double kYawFriction_m = 0.05;      ///< mu_r (eq. 38), |tau_z| <= mu_r fz
+inline constexpr double kFootHalfWidth_m = 0.05;   ///< w_f
+inline constexpr double kFootHalfLength_m = 0.10;  ///< l_f
+inline constexpr double kFriction = 0.5;           ///< mu (eq. 37)
+inline constexpr double kYawFriction_m = 0.05;     ///< mu_r (eq. 38), |tau_z| <= mu_r fz
 
 inline constexpr double kHipHalfWidth_m = 0.10;     ///< w_h
 inline constexpr double kDoubleSupport_s = 0.1;     ///< nominal double support

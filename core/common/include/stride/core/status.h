@@ -10,18 +10,18 @@ namespace stride::core {
 /// Result of an operation that can fail. Zero is success.
 enum class Status : std::uint8_t {
   kOk = 0,
-  kInvalidArgument,   ///< an input is out of its documented domain
-  kOutOfRange,        ///< a value is outside the grid / limits (result clamped)
-  kNonFinite,         ///< NaN or Inf seen in an input or produced in an output
-  kBadMagic,          ///< a blob does not start with the expected magic
-  kBadVersion,        ///< a blob's format version is not supported
-  kBadSize,           ///< a buffer is too short or its declared sizes disagree
-  kBadChecksum,       ///< CRC mismatch
-  kBadAxes,           ///< table axes differ from what the consumer expects
-  kInfeasible,        ///< constraints cannot all be met; nearest feasible returned
-  kNotReady,          ///< called before configure/activate
-  kTimeout,           ///< a deadline passed
-  kFault,             ///< a latched fault
+  kInvalidArgument,  ///< an input is out of its documented domain
+  kOutOfRange,       ///< a value is outside the grid / limits (result clamped)
+  kNonFinite,        ///< NaN or Inf seen in an input or produced in an output
+  kBadMagic,         ///< a blob does not start with the expected magic
+  kBadVersion,       ///< a blob's format version is not supported
+  kBadSize,          ///< a buffer is too short or its declared sizes disagree
+  kBadChecksum,      ///< CRC mismatch
+  kBadAxes,          ///< table axes differ from what the consumer expects
+  kInfeasible,       ///< constraints cannot all be met; nearest feasible returned
+  kNotReady,         ///< called before configure/activate
+  kTimeout,          ///< a deadline passed
+  kFault,            ///< a latched fault
 };
 
 /// Human-readable name of a status, for logs off the RT thread (static storage).

@@ -20,8 +20,8 @@ struct OwnedTable {
   std::string name;  ///< e.g. "sagittal_single_v0.56"; also the embedded blob name
   core::tables::Subsystem subsystem{};
   float v_des_mps = 0.0f;
-  std::vector<AxisSpec> axes;               ///< rank = axes.size(), 1..kMaxRank
-  std::vector<std::vector<float>> fields;   ///< fields[f][flat index]
+  std::vector<AxisSpec> axes;              ///< rank = axes.size(), 1..kMaxRank
+  std::vector<std::vector<float>> fields;  ///< fields[f][flat index]
   std::uint64_t spec_hash = 0;
   /// Store every field as float32 even when int16 is asked for (the fit tables: their
   /// curvatures span five decades, int16 would lose the small ones).
@@ -39,9 +39,7 @@ struct OwnedTable {
     return f;
   }
   /// Allocate fields (num_fields) of num_points() zeros.
-  void allocate(int num_fields) {
-    fields.assign(num_fields, std::vector<float>(num_points(), 0.0f));
-  }
+  void allocate(int num_fields) { fields.assign(num_fields, std::vector<float>(num_points(), 0.0f)); }
   /// A non-owning core view (float32) of this table. Valid while *this lives unchanged.
   [[nodiscard]] core::tables::TableView view() const;
   /// Multilinear interpolation of field f at x (axis units), clamped to the grid.

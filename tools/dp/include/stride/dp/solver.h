@@ -27,8 +27,8 @@ namespace stride::dp {
 /// How a solve converged.
 struct SolveReport {
   Method method = Method::kFast;
-  int iterations = 0;           ///< outer iterations (fast) or sweeps (random action)
-  double residual = 0.0;        ///< last max |dV| between iterations
+  int iterations = 0;     ///< outer iterations (fast) or sweeps (random action)
+  double residual = 0.0;  ///< last max |dV| between iterations
   bool converged = false;
   double wall_s = 0.0;
   std::uint64_t backups = 0;    ///< Bellman backups (grid point x candidate) evaluated
@@ -44,8 +44,7 @@ struct StanceResult {
 };
 
 /// Solve a stance problem for velocity reference vel_ref_mps (sagittal: v_des).
-[[nodiscard]] StanceResult solve_stance(const StanceSpec& spec, double vel_ref_mps,
-                                        const SolverOptions& opt);
+[[nodiscard]] StanceResult solve_stance(const StanceSpec& spec, double vel_ref_mps, const SolverOptions& opt);
 
 /// Solve a stance problem for several velocity references in turn, each solve starting
 /// from the previous one's values (warm start: fewer outer iterations, same fixed point).
@@ -55,11 +54,11 @@ struct StanceResult {
 
 /// Solve a swing problem (finite horizon: one backward pass, exact for the grid).
 [[nodiscard]] OwnedTable solve_swing(const SwingSpec& spec, const SolverOptions& opt,
-                                    SolveReport* report = nullptr);
+                                     SolveReport* report = nullptr);
 
 /// Solve a standing problem (infinite horizon, discounted).
 [[nodiscard]] OwnedTable solve_stand(const StandSpec& spec, const SolverOptions& opt,
-                                    SolveReport* report = nullptr);
+                                     SolveReport* report = nullptr);
 
 /// Parabolic fits of a stance single-support table over its last axis (p_td):
 /// {c, cdot, t_td} -> {v0, u0, a}.
@@ -76,11 +75,11 @@ struct StanceResult {
 /// "sagittal_double_v0.56", "sagittal_fit_v0.56", "swing_x", "swing_x_fit", "stand_x"),
 /// already decimated for storage. Reports go to *reports if given.
 [[nodiscard]] std::vector<OwnedTable> build_spec(const Spec& spec, const SolverOptions& opt,
-                                                std::vector<SolveReport>* reports = nullptr);
+                                                 std::vector<SolveReport>* reports = nullptr);
 
 /// Exact LIPM step over dt with constant control: cddot = omega_sq c + b u.
 /// omega_sq = 0 gives the double-support double integrator.
-void lipm_step(double omega_sq, double b, double dt, double c, double cd, double u,
-               double* c_next, double* cd_next);
+void lipm_step(double omega_sq, double b, double dt, double c, double cd, double u, double* c_next,
+               double* cd_next);
 
 }  // namespace stride::dp

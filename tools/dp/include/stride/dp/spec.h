@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Table specifications for the DP generator `stride-dp` (issue 3).
+/// Table specifications for the DP generator `stride-dp`.
 ///
 /// A spec is a human-readable JSON file in tables/specs/ (see tables/README.md);
 /// every number may be written plainly or as {"value": x, "why": "..."}, and every
@@ -53,10 +53,10 @@ struct FitSpec {
 
 /// Shared numerical options of one DP problem.
 struct NumericsSpec {
-  double dt_s = 0.01;        ///< DP time step; the time axes must be spaced by dt_s
-  int n_controls = 11;       ///< candidate controls, evenly spaced on [-max, max]
-  int refine_iterations = 1; ///< parabolic refinements of the best candidate (0: none)
-  double fall_value = 20.0;  ///< absorbing value of any state that leaves the grid
+  double dt_s = 0.01;         ///< DP time step; the time axes must be spaced by dt_s
+  int n_controls = 11;        ///< candidate controls, evenly spaced on [-max, max]
+  int refine_iterations = 1;  ///< parabolic refinements of the best candidate (0: none)
+  double fall_value = 20.0;   ///< absorbing value of any state that leaves the grid
 };
 
 /// Stance subsystem (sagittal s or coronal r): single support {c, cdot, t_td, p_td}
@@ -69,18 +69,18 @@ struct NumericsSpec {
 /// p_td free (value = min over the p_td grid).
 struct StanceSpec {
   enum class Plane : std::uint8_t { kSagittal = 0, kCoronal = 1 } plane = Plane::kSagittal;
-  std::string name;          ///< blob name stem, e.g. "sagittal" or "coronal"
+  std::string name;  ///< blob name stem, e.g. "sagittal" or "coronal"
   ModelSpec model;
   NumericsSpec num;
-  AxisSpec c_m, cdot_mps;    ///< shared by single and double support
-  AxisSpec t_td_s;           ///< single support time until touchdown, step = dt_s
-  AxisSpec p_td_m;           ///< x_td (sagittal) or y_td (coronal, mirrored frame)
-  AxisSpec t_t_s;            ///< double support time until lift-off, step = dt_s
-  double cop_max_m = 0.10;   ///< |tau| <= cop_max * m g in single support
-  double ds_cop_max_m = 0.10;///< double support: |cddot| <= g cop / h
-  double w_tau = 1.5e-5;     ///< per (N m)^2 s
-  double w_pos = 0.0, pos_ref_m = 0.0;   ///< per m^2 s
-  double w_vel = 10.0, vel_ref_mps = 0.0;///< per (m/s)^2 s
+  AxisSpec c_m, cdot_mps;                  ///< shared by single and double support
+  AxisSpec t_td_s;                         ///< single support time until touchdown, step = dt_s
+  AxisSpec p_td_m;                         ///< x_td (sagittal) or y_td (coronal, mirrored frame)
+  AxisSpec t_t_s;                          ///< double support time until lift-off, step = dt_s
+  double cop_max_m = 0.10;                 ///< |tau| <= cop_max * m g in single support
+  double ds_cop_max_m = 0.10;              ///< double support: |cddot| <= g cop / h
+  double w_tau = 1.5e-5;                   ///< per (N m)^2 s
+  double w_pos = 0.0, pos_ref_m = 0.0;     ///< per m^2 s
+  double w_vel = 10.0, vel_ref_mps = 0.0;  ///< per (m/s)^2 s
   double nominal_ds_s = stride::tables::kDoubleSupport_s;
   double nominal_ss_s = stride::tables::kSingleSupport_s;
   /// One-sided touchdown cost td_weight * max(0, td_min_m - p_td)^2 (value units),
@@ -93,11 +93,11 @@ struct StanceSpec {
   /// and for the trailing leg at the nominal lift-off (d = c + cdot nominal_ds_s,
   /// from the old stance foot). reach_m <= 0 disables.
   double reach_m = 0.0;
-  double w_reach = 0.0;      ///< per m^2 s
-  double w_reach_td = 0.0;   ///< value units per m^2
-  std::vector<double> v_des_mps; ///< sagittal: one table set per v_des (vel_ref); empty: one set
-  int store_every_t = 1;     ///< store every k-th t_td layer in the blob (size budget)
-  int store_every_p = 1;     ///< store every k-th p_td point in the blob
+  double w_reach = 0.0;           ///< per m^2 s
+  double w_reach_td = 0.0;        ///< value units per m^2
+  std::vector<double> v_des_mps;  ///< sagittal: one table set per v_des (vel_ref); empty: one set
+  int store_every_t = 1;          ///< store every k-th t_td layer in the blob (size budget)
+  int store_every_p = 1;          ///< store every k-th p_td point in the blob
   FitSpec fit;
 };
 
@@ -114,7 +114,7 @@ struct SwingSpec {
   NumericsSpec num;
   AxisSpec e_m, edot_mps, t_td_s;
   double acc_max_mps2 = 50.0;
-  double w_acc = 2e-3;       ///< per (m/s^2)^2 s
+  double w_acc = 2e-3;  ///< per (m/s^2)^2 s
   double w_pos = 0.0, pos_ref_m = 0.0;
   double w_touchdown_vel = 0.0;  ///< value units per (m/s)^2 of the velocity at touchdown
   double analytic_below_s = 0.03;
@@ -125,7 +125,7 @@ struct SwingSpec {
   /// is inactive. false: plain interpolation of V (for the refinement-rate test).
   bool residual_lq = true;
   int store_every_t = 1;
-  FitSpec fit;               ///< swing x, y only: fit over e at each (edot, t_td)
+  FitSpec fit;  ///< swing x, y only: fit over e at each (edot, t_td)
 };
 
 /// Standing 2-D policy {c, cdot}, origin midway between the feet (paper VI, eq. 42):
@@ -150,12 +150,12 @@ enum class Method : std::uint8_t {
 /// Solver options (not part of the spec hash: both solvers give the same table).
 struct SolverOptions {
   Method method = Method::kFast;
-  int threads = 0;            ///< 0: std::thread::hardware_concurrency()
-  double tol = 1e-4;          ///< stop when max |dV| per outer iteration (sweep) < tol
-  int max_iterations = 200;   ///< outer iterations (fast) ; sweeps = max_iterations * 100 (random)
-  int ra_quiet_sweeps = 30;   ///< random action: consecutive sweeps below tol to stop
-  std::uint64_t seed = 1;     ///< random action: seed of the deterministic action draw
-  bool verbose = false;       ///< print convergence to stderr
+  int threads = 0;           ///< 0: std::thread::hardware_concurrency()
+  double tol = 1e-4;         ///< stop when max |dV| per outer iteration (sweep) < tol
+  int max_iterations = 200;  ///< outer iterations (fast) ; sweeps = max_iterations * 100 (random)
+  int ra_quiet_sweeps = 30;  ///< random action: consecutive sweeps below tol to stop
+  std::uint64_t seed = 1;    ///< random action: seed of the deterministic action draw
+  bool verbose = false;      ///< print convergence to stderr
 };
 
 /// A parsed spec file: exactly one of the members is used, per `kind`.
@@ -164,8 +164,8 @@ struct Spec {
   StanceSpec stance;
   SwingSpec swing;
   StandSpec stand;
-  std::uint64_t hash = 0;     ///< FNV-1a 64 of the effective spec (canonical JSON dump)
-  std::string canonical_json; ///< the effective spec, all defaults filled in
+  std::uint64_t hash = 0;      ///< FNV-1a 64 of the effective spec (canonical JSON dump)
+  std::string canonical_json;  ///< the effective spec, all defaults filled in
 };
 
 /// Parse a spec from JSON text (the strict reader of drivers/json_reader.h: unknown

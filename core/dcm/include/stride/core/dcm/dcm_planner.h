@@ -39,17 +39,18 @@ struct DcmConfig {
   double mass_kg = stride::tables::kMass_kg;             ///< m, for tau [kg]
 
   double step_time_nominal_s = stride::tables::kSingleSupport_s;  ///< T_nom, single support [s]
-  double step_time_min_s = 0.25;   ///< T_min: shortest single support the QP may choose [s]
-  double step_time_max_s = 0.60;   ///< T_max: longest [s]
+  double step_time_min_s = 0.25;  ///< T_min: shortest single support the QP may choose [s]
+  double step_time_max_s = 0.60;  ///< T_max: longest [s]
   double double_support_s = stride::tables::kDoubleSupport_s;  ///< nominal double support [s]
-  double double_support_min_s = 0.05;  ///< no lift-off sooner [s]
+  double double_support_min_s = 0.05;                          ///< no lift-off sooner [s]
   /// Longest double support: it is extended from the nominal up to this while the
   /// DCM is farther than double_support_dcm_tolerance_m from its reference and the
   /// CoP is within the support; with the CoP saturated it ends at the minimum [s].
   double double_support_max_s = 0.30;
   double double_support_dcm_tolerance_m = 0.15;  ///< [m]
 
-  double step_width_nominal_m = 2.0 * stride::tables::kHipHalfWidth_m;  ///< W (mirrored y of the next foot) [m]
+  double step_width_nominal_m =
+      2.0 * stride::tables::kHipHalfWidth_m;  ///< W (mirrored y of the next foot) [m]
   /// The nominal gait's speed per unit of v_des: L = gain v_des (T_nom + T_ds). Above 1
   /// it calibrates for a robot whose steps end sooner than planned (the swing foot meets
   /// the ground before T*), which takes DCM offset from every step [1].
@@ -65,7 +66,7 @@ struct DcmConfig {
   /// DCM gains less per step than the model's) is walked off (0: off) [1/s].
   double speed_integral_gain_1ps = 0.0;
   double speed_correction_max_mps = 0.3;  ///< bound on |correction| [m/s]
-  double step_length_min_m = -0.25;  ///< box on u_x [m]
+  double step_length_min_m = -0.25;       ///< box on u_x [m]
   double step_length_max_m = 0.60;
   double step_width_min_m = 0.12;  ///< box on u_y, mirrored (toward the swing side) [m]
   double step_width_max_m = 0.45;
@@ -84,10 +85,10 @@ struct DcmConfig {
   double cop_half_width_m = stride::tables::kFootHalfWidth_m;    ///< CoP limit, y [m]
 
   double swing_height_m = stride::tables::kSwingClearance_m;  ///< apex clearance [m]
-  double swing_apex_fraction = 0.5;      ///< apex at this fraction of the chosen step time [1]
-  double swing_min_horizon_s = 0.01;     ///< shortest horizon the swing cubics divide by [s]
-  double swing_max_accel_mps2 = 80.0;    ///< per-axis bound on the swing acceleration [m/s^2]
-  double swing_terminal_s = 0.03;        ///< terminal_swing flag below this time to touchdown [s]
+  double swing_apex_fraction = 0.5;    ///< apex at this fraction of the chosen step time [1]
+  double swing_min_horizon_s = 0.01;   ///< shortest horizon the swing cubics divide by [s]
+  double swing_max_accel_mps2 = 80.0;  ///< per-axis bound on the swing acceleration [m/s^2]
+  double swing_terminal_s = 0.03;      ///< terminal_swing flag below this time to touchdown [s]
   /// transition_due when the time left is at or below this [s] (the coordinator's default).
   double transition_threshold_s = 0.5 * stride::tables::kControlPeriod_s;
   /// The swing accelerations are the cubics' means over one control period (held
@@ -122,7 +123,8 @@ class DcmPlanner final : public gait::StepPlanner {
   /// then gives the safe command and kNotReady). Resets the per-step state.
   [[nodiscard]] Status configure(const DcmConfig& config) noexcept;
 
-  [[nodiscard]] Status plan(const gait::StepPlanInputs& in, policy::CoordinatorOutputs& out) noexcept override;
+  [[nodiscard]] Status plan(const gait::StepPlanInputs& in,
+                            policy::CoordinatorOutputs& out) noexcept override;
   void on_phase_change(policy::Phase new_phase, policy::Side new_stance) noexcept override;
 
   [[nodiscard]] bool ready() const noexcept { return ready_; }
@@ -134,8 +136,10 @@ class DcmPlanner final : public gait::StepPlanner {
   void nominal(double v_des_mps, double* u_nom_m, double* b_nom_m) const noexcept;
 
  private:
-  Status plan_single(const gait::StepPlanInputs& in, double v_nom, double s, policy::CoordinatorOutputs& out) noexcept;
-  Status plan_double(const gait::StepPlanInputs& in, double v_nom, double s, policy::CoordinatorOutputs& out) noexcept;
+  Status plan_single(const gait::StepPlanInputs& in, double v_nom, double s,
+                     policy::CoordinatorOutputs& out) noexcept;
+  Status plan_double(const gait::StepPlanInputs& in, double v_nom, double s,
+                     policy::CoordinatorOutputs& out) noexcept;
   void note_phase(policy::Phase phase, policy::Side stance) noexcept;
 
   DcmConfig cfg_{};

@@ -17,8 +17,8 @@
 /// no exceptions); its work is bounded by max_iterations (each iteration is one
 /// constraint added or dropped, O(N^2)).
 
-#include <Eigen/Core>
 #include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -43,8 +43,10 @@ struct QpProblem {
   Eigen::Matrix<double, ME, N> A = Eigen::Matrix<double, ME, N>::Zero();
   Eigen::Matrix<double, ME, 1> b = Eigen::Matrix<double, ME, 1>::Zero();
   Eigen::Matrix<double, MI, N> C = Eigen::Matrix<double, MI, N>::Zero();
-  Eigen::Matrix<double, MI, 1> lb = Eigen::Matrix<double, MI, 1>::Constant(-std::numeric_limits<double>::infinity());
-  Eigen::Matrix<double, MI, 1> ub = Eigen::Matrix<double, MI, 1>::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Matrix<double, MI, 1> lb =
+      Eigen::Matrix<double, MI, 1>::Constant(-std::numeric_limits<double>::infinity());
+  Eigen::Matrix<double, MI, 1> ub =
+      Eigen::Matrix<double, MI, 1>::Constant(std::numeric_limits<double>::infinity());
 };
 
 /// The solution. Multipliers satisfy H x + g + A' lambda_eq + C' lambda_in = 0 with
@@ -75,8 +77,8 @@ namespace detail {
 // Adds the constraint whose J'n is d to the factorisation (QuadProg++'s add_constraint):
 // Givens rotations zero d[iq+1..N-1], applied to J's columns; d[0..iq] becomes R's new column.
 template <int N>
-bool qp_add(Eigen::Matrix<double, N, N>& R, Eigen::Matrix<double, N, N>& J, Eigen::Matrix<double, N, 1>& d, int& iq,
-            double& r_norm) noexcept {
+bool qp_add(Eigen::Matrix<double, N, N>& R, Eigen::Matrix<double, N, N>& J, Eigen::Matrix<double, N, 1>& d,
+            int& iq, double& r_norm) noexcept {
   for (int j = N - 1; j >= iq + 1; --j) {
     double cc = d(j - 1), ss = d(j);
     const double h = std::hypot(cc, ss);
@@ -156,7 +158,8 @@ void qp_drop(Eigen::Matrix<double, N, N>& R, Eigen::Matrix<double, N, N>& J, std
 /// inequality row i held as an equality (lb == ub) is -(ME + i + 1), the lower
 /// side of row i is 2 i, the upper side 2 i + 1. RT-safe.
 template <int N, int ME, int MI>
-QpStatus solve_qp(const QpProblem<N, ME, MI>& p, QpResult<N, ME, MI>& res, const QpSettings& set = {}) noexcept {
+QpStatus solve_qp(const QpProblem<N, ME, MI>& p, QpResult<N, ME, MI>& res,
+                  const QpSettings& set = {}) noexcept {
   using Vec = Eigen::Matrix<double, N, 1>;
   using Mat = Eigen::Matrix<double, N, N>;
   constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -167,7 +170,8 @@ QpStatus solve_qp(const QpProblem<N, ME, MI>& p, QpResult<N, ME, MI>& res, const
     return res.status;
   }
   for (int i = 0; i < MI; ++i) {
-    if (std::isnan(p.lb(i)) || std::isnan(p.ub(i)) || p.lb(i) > p.ub(i) || p.lb(i) == kInf || p.ub(i) == -kInf) {
+    if (std::isnan(p.lb(i)) || std::isnan(p.ub(i)) || p.lb(i) > p.ub(i) || p.lb(i) == kInf ||
+        p.ub(i) == -kInf) {
       return res.status;
     }
   }

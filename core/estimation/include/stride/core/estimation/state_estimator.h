@@ -50,9 +50,9 @@
 
 namespace stride::core::estimation {
 
+using model::Mat3;
 using model::Side;
 using model::Vec3;
-using model::Mat3;
 
 /// One cycle of sensor readings. Units and frames in the names.
 struct Measurements {
@@ -63,7 +63,7 @@ struct Measurements {
   std::array<double, model::kNumActuators> joint_vel_radps{};
   std::array<double, model::kNumActuators> joint_torque_Nm{};
   std::array<double, 4> quat_WT{1.0, 0.0, 0.0, 0.0};  ///< IMU: torso orientation in Ground, w x y z
-  std::array<double, 3> omega_T_radps{};                ///< IMU: torso angular rate, torso frame
+  std::array<double, 3> omega_T_radps{};              ///< IMU: torso angular rate, torso frame
   /// Foot force sensors: force of the ground on each foot, Ground frame, N ([0] left, [1] right).
   std::array<std::array<double, 3>, model::kNumLegs> foot_force_W_N{};
   /// IMU accelerometer: specific force (acceleration minus gravity) at the IMU, torso frame.
@@ -76,10 +76,10 @@ using ::stride::core::Phase;
 
 /// The estimate. Ground-frame quantities carry _W; ICS-frame ones carry _ics.
 struct Estimate {
-  model::VecQ q;  ///< full model coordinates (robot_indices.h)
-  model::VecU u;  ///< full model speeds
-  Mat3 R_WT;      ///< torso orientation
-  Vec3 p_W_torso_m;     ///< torso frame origin (hip centre)
+  model::VecQ q;     ///< full model coordinates (robot_indices.h)
+  model::VecU u;     ///< full model speeds
+  Mat3 R_WT;         ///< torso orientation
+  Vec3 p_W_torso_m;  ///< torso frame origin (hip centre)
   Vec3 v_W_torso_mps;
   Vec3 omega_W_torso_radps;
 
@@ -94,7 +94,7 @@ struct Estimate {
 
   double heading_rad = 0.0;  ///< yaw of the ICS x axis (latched at the last transition)
   double mirror = -1.0;      ///< coronal mirror sign: -1 left stance, +1 right stance
-  Vec3 c_ics_m;        ///< CoM relative to the stance foot
+  Vec3 c_ics_m;              ///< CoM relative to the stance foot
   Vec3 cdot_ics_mps;
   Vec3 p_ics_swing_m;  ///< swing foot (the non-stance foot) relative to the stance foot
   Vec3 v_ics_swing_mps;
@@ -122,27 +122,29 @@ struct EstimatorConfig {
   /// Per-joint Kalman filter on angle and velocity (off: the reported velocity is used).
   /// With the defaults: lag about 2.6 ms (2 Hz sine), white velocity noise attenuated about 3.5 times (RMS).
   bool filter_joint_vel = false;
-  double joint_pos_sigma_rad = 1e-4;       ///< reported angle noise, 1 sigma, rad
-  double joint_vel_sigma_radps = 0.04;     ///< reported velocity noise, 1 sigma, rad/s
-  double joint_acc_sigma_radps2 = 8.0;     ///< process: white joint acceleration, 1 sigma, rad/s^2 (lower: smoother, more lag)
+  double joint_pos_sigma_rad = 1e-4;    ///< reported angle noise, 1 sigma, rad
+  double joint_vel_sigma_radps = 0.04;  ///< reported velocity noise, 1 sigma, rad/s
+  double joint_acc_sigma_radps2 =
+      8.0;  ///< process: white joint acceleration, 1 sigma, rad/s^2 (lower: smoother, more lag)
 
   /// IMU fusion: Kalman filter on the torso position and velocity (off: the
   /// torso velocity is the one that makes the contact feet stand still).
   bool fuse_imu = false;
-  double acc_sigma_mps2 = 0.5;        ///< process: accelerometer noise and bias, model error, 1 sigma, m/s^2
-  double foot_pos_sigma_m = 0.005;    ///< a contact foot's kinematic torso position, 1 sigma, m
-  double foot_vel_sigma_mps = 0.04;   ///< a contact foot's kinematic torso velocity, 1 sigma, m/s
-  double contact_full_N = 150.0;      ///< the force weight ramps 0..1 over contact_off_N..this, N
-  double slip_vel_mps = 0.15;         ///< a foot whose velocity innovation exceeds this is down-weighted as (this/|r|)^4
+  double acc_sigma_mps2 = 0.5;       ///< process: accelerometer noise and bias, model error, 1 sigma, m/s^2
+  double foot_pos_sigma_m = 0.005;   ///< a contact foot's kinematic torso position, 1 sigma, m
+  double foot_vel_sigma_mps = 0.04;  ///< a contact foot's kinematic torso velocity, 1 sigma, m/s
+  double contact_full_N = 150.0;     ///< the force weight ramps 0..1 over contact_off_N..this, N
+  double slip_vel_mps =
+      0.15;  ///< a foot whose velocity innovation exceeds this is down-weighted as (this/|r|)^4
   std::array<double, 3> p_T_imu_m{0.0, 0.0, 0.20};  ///< IMU position on the torso, torso frame, m
 
   /// AHRS tilt-bias estimate while standing still.
   bool estimate_tilt_bias = false;
-  double still_rate_radps = 0.05;     ///< still: |omega| below this, rad/s
-  double still_acc_tol_mps2 = 0.3;    ///< still: | |f| - g | below this, m/s^2
-  double still_min_s = 0.5;           ///< still for this long before averaging, s
-  double tilt_bias_tau_s = 2.0;       ///< averaging time constant, s
-  double tilt_bias_max_rad = 0.06;    ///< bound on the estimated bias (about 3.4 deg), rad
+  double still_rate_radps = 0.05;   ///< still: |omega| below this, rad/s
+  double still_acc_tol_mps2 = 0.3;  ///< still: | |f| - g | below this, m/s^2
+  double still_min_s = 0.5;         ///< still for this long before averaging, s
+  double tilt_bias_tau_s = 2.0;     ///< averaging time constant, s
+  double tilt_bias_max_rad = 0.06;  ///< bound on the estimated bias (about 3.4 deg), rad
 };
 
 /// The estimator. Construct once; reset() then update() each cycle.

@@ -62,15 +62,15 @@ struct GaitTelemetry {
 
 /// What persists between cycles.
 struct GaitState {
-  GaitTelemetry telemetry{};  ///< phase, stance, commanded speed, counters, last plan
-  double heading_rad = 0.0;   ///< yaw of the heading frame (latched by gait_reset)
-  double phase_start_s = 0.0; ///< time of the last transition
+  GaitTelemetry telemetry{};        ///< phase, stance, commanded speed, counters, last plan
+  double heading_rad = 0.0;         ///< yaw of the heading frame (latched by gait_reset)
+  double phase_start_s = 0.0;       ///< time of the last transition
   double max_swing_height_m = 0.0;  ///< this swing's highest swing-foot z so far
-  bool x_td_latched = false;  ///< the planner holds x_td (latch_touchdown_x_s)
-  double x_td_latched_m = 0.0;   ///< the held x_td (heading frame, relative to the stance foot)
-  double t_td_latched_s = 0.0;   ///< the held touchdown time (the inputs' clock)
-  bool stop_requested = false;   ///< ramp to 0 and stop in double support
-  bool stopped = false;          ///< the stop is complete (double support, slow)
+  bool x_td_latched = false;        ///< the planner holds x_td (latch_touchdown_x_s)
+  double x_td_latched_m = 0.0;      ///< the held x_td (heading frame, relative to the stance foot)
+  double t_td_latched_s = 0.0;      ///< the held touchdown time (the inputs' clock)
+  bool stop_requested = false;      ///< ramp to 0 and stop in double support
+  bool stopped = false;             ///< the stop is complete (double support, slow)
 };
 
 /// Per-cycle scratch (fixed size).

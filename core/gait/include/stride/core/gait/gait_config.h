@@ -34,11 +34,11 @@ struct GaitConfig {
   /// Honoured by the ICS coordinator only (step_planner.h).
   double max_step_ahead_of_com_m = 0.24;
   double reach_bound_max_v_des_mps = 0.7;
-  double min_clearance_m = 0.01;       ///< the swing foot must have risen this high before a touchdown counts
-  double max_swing_s = 1.0;            ///< a swing longer than this is a controller fault
-  double max_double_support_s = 1.0;   ///< so is a double support longer than this while walking
-  double seek_ground_mps2 = 3.0;       ///< extra downward swing acceleration once touchdown is overdue
-  double stop_speed_mps = 0.08;        ///< |CoM velocity| under which a stopping robot counts as stopped
+  double min_clearance_m = 0.01;      ///< the swing foot must have risen this high before a touchdown counts
+  double max_swing_s = 1.0;           ///< a swing longer than this is a controller fault
+  double max_double_support_s = 1.0;  ///< so is a double support longer than this while walking
+  double seek_ground_mps2 = 3.0;      ///< extra downward swing acceleration once touchdown is overdue
+  double stop_speed_mps = 0.08;       ///< |CoM velocity| under which a stopping robot counts as stopped
   /// Rate of the commanded speed ramp (start, set v_des, stop), m/s^2; 0 = the
   /// operator's v_des at once (the sagittal table switches instantly).
   double v_des_ramp_mps2 = 0.0;

@@ -57,12 +57,12 @@ using model::VecU;
 
 /// Weights of the DBFC least squares (see the file comment for the rows).
 struct DbfcWeights {
-  double base = 1e6;      ///< unactuated base rows, per (m/s^2)^2 (rows divided by m)
-  double stance = 1e6;    ///< stance foot acceleration, per (m/s^2)^2
-  double swing = 1e5;     ///< swing foot acceleration, per (m/s^2)^2
-  double torso = 0.1;     ///< torso angular acceleration, per (rad/s^2)^2
-  double eps_udot = 1e-4; ///< joint accelerations, per (rad/s^2)^2
-  double eps_tau = 1e-6;  ///< joint torques, per (N m)^2
+  double base = 1e6;         ///< unactuated base rows, per (m/s^2)^2 (rows divided by m)
+  double stance = 1e6;       ///< stance foot acceleration, per (m/s^2)^2
+  double swing = 1e5;        ///< swing foot acceleration, per (m/s^2)^2
+  double torso = 0.1;        ///< torso angular acceleration, per (rad/s^2)^2
+  double eps_udot = 1e-4;    ///< joint accelerations, per (rad/s^2)^2
+  double eps_tau = 1e-6;     ///< joint torques, per (N m)^2
   double d_null_1ps = 10.0;  ///< joint damping the udot regulariser pulls toward, 1/s
   /// Hip-yaw posture row: udot_yaw = -kp q_yaw - kd u_yaw, per (rad/s^2)^2. A
   /// swing leg's twist about its hip-foot line is free of the foot task and
@@ -91,8 +91,8 @@ struct LowLevelConfig {
   double yaw_moment_limit_Nm = 10.0;
   double kp_torso_accel_1ps2 = 100.0;  ///< torso angular-acceleration target of the DBFC row
   double kd_torso_accel_1ps = 20.0;
-  double ki_swing_1ps = 1.0;            ///< eq. 41 integrator gain
-  double swing_int_limit_mps2 = 5.0;    ///< clamp of the integrator state
+  double ki_swing_1ps = 1.0;          ///< eq. 41 integrator gain
+  double swing_int_limit_mps2 = 5.0;  ///< clamp of the integrator state
   /// A foot becomes a swing foot only when the high level lifts it
   /// (LowLevelCommand::lift); a foot whose sensor loses the load without
   /// having been lifted (a side push unloading it while standing, a bounce at
@@ -119,7 +119,8 @@ struct LowLevelConfig {
   /// targets following from the shank's orientation; off: those drives get 0
   /// (a point foot's ground moment, which is none off contact).
   bool swing_ankle_hold = false;
-  double swing_ankle_kp_Nm_per_rad = 5.0;   ///< a 2 kg foot at 400 Hz with a period of delay: 20 and more oscillate
+  double swing_ankle_kp_Nm_per_rad =
+      5.0;  ///< a 2 kg foot at 400 Hz with a period of delay: 20 and more oscillate
   double swing_ankle_kd_Nms_per_rad = 0.1;
   double swing_ankle_tau_max_Nm = 20.0;  ///< |tau| of a held swing ankle, <= kFootTorqueLimit_Nm
   DbfcWeights weights{};
@@ -152,17 +153,17 @@ struct LowLevelCommand {
 /// The result of one step, with diagnostics.
 struct LowLevelOutput {
   std::array<double, model::kNumActuators> tau_Nm{};  ///< robot_indices.h actuator order
-  std::array<FootWrench, 2> wrench{};   ///< planned contact wrenches (zero off contact)
-  VecU udot_planned = VecU::Zero();     ///< DBFC's accelerations
+  std::array<FootWrench, 2> wrench{};                 ///< planned contact wrenches (zero off contact)
+  VecU udot_planned = VecU::Zero();                   ///< DBFC's accelerations
   model::Vec3 f_des_W_N = model::Vec3::Zero();
   model::Vec3 n_des_com_W_Nm = model::Vec3::Zero();
   model::Vec3 swing_int_mps2 = model::Vec3::Zero();  ///< eq. 41 state
-  double base_residual_N = 0.0;         ///< |base rows of the dynamics| at the solution
-  std::array<bool, 2> contact{};        ///< the contact set planned with ([0] left)
-  std::array<bool, 2> held{};           ///< planned as contact although the sensor sees no load
-  bool force_infeasible = false;        ///< wrench demand clamped / distribution infeasible
-  bool torque_saturated = false;        ///< a joint torque hit its limit
-  bool yaw_slip_risk = false;           ///< a planned foot yaw torque exceeds the torsional friction mu_r fz
+  double base_residual_N = 0.0;                      ///< |base rows of the dynamics| at the solution
+  std::array<bool, 2> contact{};                     ///< the contact set planned with ([0] left)
+  std::array<bool, 2> held{};                        ///< planned as contact although the sensor sees no load
+  bool force_infeasible = false;                     ///< wrench demand clamped / distribution infeasible
+  bool torque_saturated = false;                     ///< a joint torque hit its limit
+  bool yaw_slip_risk = false;  ///< a planned foot yaw torque exceeds the torsional friction mu_r fz
 };
 
 /// The controller. Immutable configuration, small state (integrator).
@@ -176,8 +177,8 @@ class LowLevelController {
   /// period. Returns kOk, kInfeasible (wrench demand not met; nearest
   /// feasible used), kOutOfRange (torques saturated), or kNonFinite (zero
   /// torques). Real-time safe.
-  [[nodiscard]] Status step(const estimation::Estimate& est, model::Data& data,
-                            const LowLevelCommand& cmd, double dt_s, LowLevelOutput& out) noexcept;
+  [[nodiscard]] Status step(const estimation::Estimate& est, model::Data& data, const LowLevelCommand& cmd,
+                            double dt_s, LowLevelOutput& out) noexcept;
 
   [[nodiscard]] const LowLevelConfig& config() const noexcept { return config_; }
 

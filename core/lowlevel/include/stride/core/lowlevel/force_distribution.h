@@ -38,23 +38,23 @@ using Vec3 = Eigen::Vector3d;
 
 /// Limits and weights of the distribution. Units in the names.
 struct ForceDistributionConfig {
-  double mu = stride::tables::kFriction;                 ///< Coulomb friction (cone)
+  double mu = stride::tables::kFriction;                          ///< Coulomb friction (cone)
   double foot_half_width_m = stride::tables::kFootHalfWidth_m;    ///< w_f
   double foot_half_length_m = stride::tables::kFootHalfLength_m;  ///< l_f
-  double cop_margin = 0.95;      ///< use this fraction of the CoP limits
-  double fz_min_N = 40.0;        ///< least normal force per foot (above the estimator's contact_off_N)
-  double a_torque_1pm2 = 100.0;  ///< eq. 39 weight a on the foot torques, 1/m^2
-  double eps_split_1pN = 1e-4;   ///< regularisation of the vertical split toward fbar
-  double k_eq_force_1pN = 1e6;   ///< equality penalty on the force rows, 1/N
+  double cop_margin = 0.95;                                       ///< use this fraction of the CoP limits
+  double fz_min_N = 40.0;          ///< least normal force per foot (above the estimator's contact_off_N)
+  double a_torque_1pm2 = 100.0;    ///< eq. 39 weight a on the foot torques, 1/m^2
+  double eps_split_1pN = 1e-4;     ///< regularisation of the vertical split toward fbar
+  double k_eq_force_1pN = 1e6;     ///< equality penalty on the force rows, 1/N
   double k_eq_moment_1pNm2 = 1e6;  ///< equality penalty on the moment rows, 1/(N m^2)
   double infeasible_tol_N = 1e-2;  ///< equality residual (N, and N m) above which kInfeasible
 };
 
 /// Per-foot contact wrench in Ground at the foot point.
 struct FootWrench {
-  Vec3 f_W_N = Vec3::Zero();   ///< force of the ground on the foot
-  double tau_x_Nm = 0.0;       ///< roll torque of the ground on the foot (Ground x)
-  double tau_y_Nm = 0.0;       ///< pitch torque (Ground y)
+  Vec3 f_W_N = Vec3::Zero();  ///< force of the ground on the foot
+  double tau_x_Nm = 0.0;      ///< roll torque of the ground on the foot (Ground x)
+  double tau_y_Nm = 0.0;      ///< pitch torque (Ground y)
   /// Yaw torque (Ground z). Not commanded (no yaw drive at a point foot): the
   /// ground's torsional friction gives it, |tau_z| <= mu_r fz (eq. 38). The
   /// DBFC plans with it so that its plan matches a foot that does not spin.
@@ -64,11 +64,11 @@ struct FootWrench {
 /// The result: [0] left, [1] right, and the achieved total (for diagnostics).
 struct ForceDistribution {
   std::array<FootWrench, 2> foot{};
-  Vec3 f_total_W_N = Vec3::Zero();      ///< achieved total force
-  Vec3 n_total_com_W_Nm = Vec3::Zero(); ///< achieved total moment about the CoM
-  double residual_force_N = 0.0;        ///< |f_achieved - f_des|
-  double residual_moment_Nm = 0.0;      ///< |n_achieved - n_des|
-  int iterations = 0;                   ///< active-set iterations (both passes)
+  Vec3 f_total_W_N = Vec3::Zero();       ///< achieved total force
+  Vec3 n_total_com_W_Nm = Vec3::Zero();  ///< achieved total moment about the CoM
+  double residual_force_N = 0.0;         ///< |f_achieved - f_des|
+  double residual_moment_Nm = 0.0;       ///< |n_achieved - n_des|
+  int iterations = 0;                    ///< active-set iterations (both passes)
 };
 
 /// Distributes f_des (Ground, N) and n_des (about c_W, N m) over the feet at
@@ -78,9 +78,8 @@ struct ForceDistribution {
 /// given little shear and torque, so the plan does not lean on friction it
 /// does not have). Real-time safe.
 [[nodiscard]] Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W_N,
-                                       const Vec3& n_des_com_W_Nm, const Vec3& c_W_m,
-                                       const Vec3& p_W_left_m, const Vec3& p_W_right_m,
-                                       ForceDistribution& out,
+                                       const Vec3& n_des_com_W_Nm, const Vec3& c_W_m, const Vec3& p_W_left_m,
+                                       const Vec3& p_W_right_m, ForceDistribution& out,
                                        const std::array<double, 2>& limit_scale = {1.0, 1.0}) noexcept;
 
 /// Checks a wrench against (36)-(37) and the unilateral bound with a relative

@@ -44,9 +44,9 @@ using Jac6 = Eigen::Matrix<double, 6, kNu>;
 /// body frame, and where its joint sits in the parent body frame.
 struct BodyParams {
   double mass_kg;
-  Vec3 com_B_m;        ///< CoM in the body frame
-  Mat3 inertia_B_kgm2; ///< central inertia, body axes
-  Vec3 p_P_joint_m;    ///< joint origin in the parent frame (torso: unused)
+  Vec3 com_B_m;         ///< CoM in the body frame
+  Mat3 inertia_B_kgm2;  ///< central inertia, body axes
+  Vec3 p_P_joint_m;     ///< joint origin in the parent frame (torso: unused)
 };
 
 /// The robot model: five bodies built from robot_params.h. Immutable after
@@ -55,32 +55,32 @@ struct Model {
   Model() noexcept;
   std::array<BodyParams, kNumBodies> body;
   double total_mass_kg;
-  Vec3 gravity_W_mps2;   ///< (0, 0, -g)
-  Vec3 p_shank_foot_m;   ///< point foot in the shank frame
+  Vec3 gravity_W_mps2;  ///< (0, 0, -g)
+  Vec3 p_shank_foot_m;  ///< point foot in the shank frame
 };
 
 /// Per-cycle results. Everything in the world (Ground) frame W.
 struct Data {
-  VecQ q;   ///< q as given, with the quaternion normalized
+  VecQ q;  ///< q as given, with the quaternion normalized
   VecU u;
-  std::array<Mat3, kNumBodies> R_WB;   ///< body orientation
-  std::array<Vec3, kNumBodies> p_WB_m; ///< body frame origin
-  std::array<Vec3, kNumBodies> c_WB_m; ///< body CoM
-  std::array<Vec6, kNumBodies> V_WB;   ///< spatial velocity [omega; v_O] at the world origin
-  std::array<Vec6, kNumBodies> A0_WB;  ///< spatial acceleration with udot = 0, no gravity
-  Jac6 S;   ///< world-frame motion axis of each generalized speed (Pluecker, at the origin)
+  std::array<Mat3, kNumBodies> R_WB;    ///< body orientation
+  std::array<Vec3, kNumBodies> p_WB_m;  ///< body frame origin
+  std::array<Vec3, kNumBodies> c_WB_m;  ///< body CoM
+  std::array<Vec6, kNumBodies> V_WB;    ///< spatial velocity [omega; v_O] at the world origin
+  std::array<Vec6, kNumBodies> A0_WB;   ///< spatial acceleration with udot = 0, no gravity
+  Jac6 S;  ///< world-frame motion axis of each generalized speed (Pluecker, at the origin)
 
-  Vec3 com_W_m;          ///< whole-body CoM
-  Vec3 comdot_W_mps;     ///< its velocity
-  Jac3 J_com;            ///< comdot = J_com u
-  Vec3 Jdotu_com_mps2;   ///< CoM acceleration with udot = 0
+  Vec3 com_W_m;         ///< whole-body CoM
+  Vec3 comdot_W_mps;    ///< its velocity
+  Jac3 J_com;           ///< comdot = J_com u
+  Vec3 Jdotu_com_mps2;  ///< CoM acceleration with udot = 0
 
-  std::array<Vec3, kNumLegs> p_W_foot_m;     ///< point feet, [left, right]
+  std::array<Vec3, kNumLegs> p_W_foot_m;  ///< point feet, [left, right]
   std::array<Vec3, kNumLegs> v_W_foot_mps;
-  std::array<Jac3, kNumLegs> J_foot;         ///< foot point velocity = J u (Simbody calcStationJacobian)
-  std::array<Jac3, kNumLegs> Jw_shank;       ///< shank (foot) angular velocity = Jw u
-  std::array<Vec3, kNumLegs> Jdotu_foot_mps2;   ///< foot point acceleration with udot = 0
-  std::array<Vec3, kNumLegs> Jdotu_shank_radps2; ///< shank angular acceleration with udot = 0
+  std::array<Jac3, kNumLegs> J_foot;              ///< foot point velocity = J u (Simbody calcStationJacobian)
+  std::array<Jac3, kNumLegs> Jw_shank;            ///< shank (foot) angular velocity = Jw u
+  std::array<Vec3, kNumLegs> Jdotu_foot_mps2;     ///< foot point acceleration with udot = 0
+  std::array<Vec3, kNumLegs> Jdotu_shank_radps2;  ///< shank angular acceleration with udot = 0
 
   Vec3 L_com_W;  ///< angular momentum about the CoM, kg m^2/s
 

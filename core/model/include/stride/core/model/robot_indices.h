@@ -47,11 +47,11 @@
 
 namespace stride::core::model {
 
-inline constexpr int kNq = 15;         ///< generalized coordinates
-inline constexpr int kNu = 14;         ///< generalized speeds (= DoF)
-inline constexpr int kNumBodies = 5;   ///< torso, 2 thighs, 2 shanks
-inline constexpr int kNumLegJoints = 8;   ///< actuated DoF in u (u[6..13])
-inline constexpr int kNumFootTorques = 4; ///< roll + pitch per foot
+inline constexpr int kNq = 15;                                         ///< generalized coordinates
+inline constexpr int kNu = 14;                                         ///< generalized speeds (= DoF)
+inline constexpr int kNumBodies = 5;                                   ///< torso, 2 thighs, 2 shanks
+inline constexpr int kNumLegJoints = 8;                                ///< actuated DoF in u (u[6..13])
+inline constexpr int kNumFootTorques = 4;                              ///< roll + pitch per foot
 inline constexpr int kNumActuators = kNumLegJoints + kNumFootTorques;  ///< 12
 /// CAN buses the robot's nodes may be spread over (the fixed bound of every bus list).
 inline constexpr int kMaxCanBuses = 8;
@@ -66,8 +66,7 @@ inline constexpr int kBodyRightShank = 4;
 constexpr int simbody_index(int body) { return body + 1; }
 
 /// Parent body of each body (-1 = ground).
-inline constexpr int kBodyParent[kNumBodies] = {-1, kBodyTorso, kBodyLeftThigh, kBodyTorso,
-                                                kBodyRightThigh};
+inline constexpr int kBodyParent[kNumBodies] = {-1, kBodyTorso, kBodyLeftThigh, kBodyTorso, kBodyRightThigh};
 
 // ---- legs ------------------------------------------------------------------
 using ::stride::core::Side;  ///< stride/core/legs.h
@@ -78,13 +77,13 @@ constexpr Side other(Side s) { return s == Side::kLeft ? Side::kRight : Side::kL
 constexpr double side_sign(Side s) { return s == Side::kLeft ? 1.0 : -1.0; }
 
 // ---- q (nq = 15) -----------------------------------------------------------
-inline constexpr int kQTorsoQuatW = 0;   ///< q[0..3] torso quaternion w, x, y, z (Ground->torso)
+inline constexpr int kQTorsoQuatW = 0;  ///< q[0..3] torso quaternion w, x, y, z (Ground->torso)
 inline constexpr int kQTorsoQuat = 0;
-inline constexpr int kQTorsoPos = 4;     ///< q[4..6] torso origin (hip centre) in Ground, m
-inline constexpr int kQLeftHip = 7;      ///< q[7..9] left hip X, Y, Z Euler angles, rad
-inline constexpr int kQLeftKnee = 10;    ///< q[10] left knee, rad
-inline constexpr int kQRightHip = 11;    ///< q[11..13] right hip X, Y, Z Euler angles, rad
-inline constexpr int kQRightKnee = 14;   ///< q[14] right knee, rad
+inline constexpr int kQTorsoPos = 4;    ///< q[4..6] torso origin (hip centre) in Ground, m
+inline constexpr int kQLeftHip = 7;     ///< q[7..9] left hip X, Y, Z Euler angles, rad
+inline constexpr int kQLeftKnee = 10;   ///< q[10] left knee, rad
+inline constexpr int kQRightHip = 11;   ///< q[11..13] right hip X, Y, Z Euler angles, rad
+inline constexpr int kQRightKnee = 14;  ///< q[14] right knee, rad
 
 // ---- u (nu = 14) -----------------------------------------------------------
 inline constexpr int kUTorsoAngVel = 0;  ///< u[0..2] torso angular velocity in Ground, rad/s

@@ -17,7 +17,7 @@ namespace stride::core::model {
 
 struct SegmentParams {
   double mass_kg;
-  double com_z_m;       ///< CoM along the segment's own z axis from its proximal joint
+  double com_z_m;          ///< CoM along the segment's own z axis from its proximal joint
   double inertia_kgm2[3];  ///< principal moments about the CoM, segment axes (xx, yy, zz)
 };
 
@@ -37,7 +37,7 @@ inline constexpr double kTotalMass_kg = kTorso.mass_kg + 2.0 * (kThigh.mass_kg +
 inline constexpr double kFootPointZ_m = -kShankLength_m;
 
 /// Actuator torque limits (symmetric, |tau| <= limit), the drives' ratings.
-inline constexpr double kHipTorqueLimit_Nm = 300.0;   ///< hip roll and pitch
+inline constexpr double kHipTorqueLimit_Nm = 300.0;  ///< hip roll and pitch
 /// Hip yaw (rotation about the thigh): a smaller drive, as in the firmware configuration.
 inline constexpr double kHipYawTorqueLimit_Nm = 150.0;
 inline constexpr double kKneeTorqueLimit_Nm = 300.0;
@@ -45,7 +45,6 @@ inline constexpr double kKneeTorqueLimit_Nm = 300.0;
 /// as a drive rating, by this value.
 inline constexpr double kFootTorqueLimit_Nm = 150.0;
 
-static_assert(kTotalMass_kg == stride::tables::kMass_kg,
-              "robot segments must add up to the DP model's mass");
+static_assert(kTotalMass_kg == stride::tables::kMass_kg, "robot segments must add up to the DP model's mass");
 
 }  // namespace stride::core::model

@@ -30,8 +30,8 @@
 #include <cstdint>
 
 #include "stride/core/legs.h"
-#include "stride/core/policy/fit.h"
 #include "stride/core/policy/detail/scan_workspace.h"
+#include "stride/core/policy/fit.h"
 #include "stride/core/policy/grid.h"
 #include "stride/core/policy/terminal_swing.h"
 #include "stride/core/status.h"
@@ -162,12 +162,12 @@ using ::stride::core::Side;
 /// One cycle's inputs, world-side (heading frame, origin at the stance foot).
 struct CoordinatorInputs {
   Phase phase = Phase::kDoubleSupport;
-  Side stance = Side::kLeft;       ///< stance foot (double support: the next stance foot)
-  int sagittal_index = 0;          ///< which SagittalSet (v_des); may change any cycle
-  double c_m[2]{};                 ///< CoM horizontal position relative to the stance foot (x, y)
-  double cdot_mps[2]{};            ///< CoM horizontal velocity
-  double p_swing_m[3]{};           ///< swing foot relative to the stance foot, z = height (single support)
-  double pdot_swing_mps[3]{};      ///< swing foot velocity (single support)
+  Side stance = Side::kLeft;   ///< stance foot (double support: the next stance foot)
+  int sagittal_index = 0;      ///< which SagittalSet (v_des); may change any cycle
+  double c_m[2]{};             ///< CoM horizontal position relative to the stance foot (x, y)
+  double cdot_mps[2]{};        ///< CoM horizontal velocity
+  double p_swing_m[3]{};       ///< swing foot relative to the stance foot, z = height (single support)
+  double pdot_swing_mps[3]{};  ///< swing foot velocity (single support)
   /// Double support only: time since touchdown (s); < 0 = unknown (the t_t
   /// search then spans the whole t_t axis every cycle). The tables price a
   /// double support that counts t_t down from at most the axis top; given the
@@ -206,7 +206,11 @@ struct SubsystemValues {
 
 /// Out-of-range bits (a state left a table's grid and was clamped).
 enum OutOfRangeBit : std::uint8_t {
-  kOorSagittal = 1, kOorCoronal = 2, kOorSwingX = 4, kOorSwingY = 8, kOorSwingZ = 16,
+  kOorSagittal = 1,
+  kOorCoronal = 2,
+  kOorSwingX = 4,
+  kOorSwingY = 8,
+  kOorSwingZ = 16,
 };
 
 /// One cycle's outputs, world-side.
@@ -226,8 +230,8 @@ struct CoordinatorOutputs {
   /// until the touchdown time latched_t_td_s (the inputs' clock).
   bool x_td_latched = false;
   double latched_t_td_s = 0.0;
-  std::uint8_t out_of_range = 0;     ///< OutOfRangeBit mask
-  SubsystemValues values;            ///< each subsystem's value at the decision (full tables)
+  std::uint8_t out_of_range = 0;  ///< OutOfRangeBit mask
+  SubsystemValues values;         ///< each subsystem's value at the decision (full tables)
   /// The 1-D search, for plots (paper Fig. 4): per t sample (ascending, not
   /// necessarily evenly spaced), the value of each subsystem at x_td*(t),
   /// y_td*(t) and their sum: kTableScan: the full tables' values at the exact
@@ -247,9 +251,10 @@ struct CoordinatorOutputs {
 
 /// Per-cycle scratch (fixed size). One per thread that calls step().
 struct CoordinatorWorkspace {
-  std::array<Parabola, kMaxTdSamples> fit_s{}, fit_r{}, fit_x{}, fit_y{};  ///< kFits: the fits per t_td sample
-  std::array<float, kMaxTdSamples> vz{};                                   ///< kFits: V_z per t_td sample
-  std::array<detail::ScanAxis, 2> scan{};                                  ///< kTableScan: x_td, y_td
+  std::array<Parabola, kMaxTdSamples> fit_s{}, fit_r{}, fit_x{},
+      fit_y{};                             ///< kFits: the fits per t_td sample
+  std::array<float, kMaxTdSamples> vz{};   ///< kFits: V_z per t_td sample
+  std::array<detail::ScanAxis, 2> scan{};  ///< kTableScan: x_td, y_td
 };
 
 /// The coordinator: immutable after build().
@@ -281,8 +286,9 @@ class Coordinator {
   struct MirroredState {
     float cx, vx, cy, vy, px, vpx, py, vpy, pz, vpz;
   };
-  [[nodiscard]] SubsystemValues full_values(int sagittal_index, const MirroredState& s, float t_td, float x_td,
-                                            float y_td, std::uint8_t* oor = nullptr) const noexcept;
+  [[nodiscard]] SubsystemValues full_values(int sagittal_index, const MirroredState& s, float t_td,
+                                            float x_td, float y_td,
+                                            std::uint8_t* oor = nullptr) const noexcept;
   /// The mirrored internal state of an input (y_m = s y).
   [[nodiscard]] static MirroredState mirror(const CoordinatorInputs& in) noexcept;
   /// Decision axis ranges (t_td, x_td, y_td) of the single-support tables.
@@ -323,21 +329,24 @@ class Coordinator {
   void make_dt_samples() noexcept;
   [[nodiscard]] Status make_scan_samples() noexcept;
 
-  Status step_single(const CoordinatorInputs& in, CoordinatorWorkspace& ws, CoordinatorOutputs& out) const noexcept;
+  Status step_single(const CoordinatorInputs& in, CoordinatorWorkspace& ws,
+                     CoordinatorOutputs& out) const noexcept;
   void swing_controls(const MirroredState& m, const TerminalTails& tl, const Decision& d, bool terminal,
                       float (&acc)[3], float (&val)[3], bool (&oor)[5]) const noexcept;
   Status step_double(const CoordinatorInputs& in, CoordinatorOutputs& out) const noexcept;
   /// Double support's 1-D search over t_t (the per-t outputs); returns t_t*.
-  [[nodiscard]] float search_double(const Sag& S, const Stencil<3>& ss, const Stencil<3>& sr, double time_in_phase_s,
-                                    CoordinatorOutputs& out) const noexcept;
+  [[nodiscard]] float search_double(const Sag& S, const Stencil<3>& ss, const Stencil<3>& sr,
+                                    double time_in_phase_s, CoordinatorOutputs& out) const noexcept;
   [[nodiscard]] float lift_off_cap(const Sag& S, double time_in_phase_s, float* t_top) const noexcept;
   /// kTableScan's search: the minimum and the per-t outputs (search_scan.cc).
   [[nodiscard]] Decision scan_single(const MirroredState& m, const Sag& S, const TerminalTails& tl, float s,
-                                     float reach_m, CoordinatorWorkspace& ws, CoordinatorOutputs& out) const noexcept;
+                                     float reach_m, CoordinatorWorkspace& ws,
+                                     CoordinatorOutputs& out) const noexcept;
   /// kFits' search, the paper's method with re-ranking and polish (search_fits.cc);
   /// ORs the out-of-range flags of its stencils into oor[5].
   [[nodiscard]] Decision fits_single(const MirroredState& m, const Sag& S, const TerminalTails& tl, float s,
-                                     CoordinatorWorkspace& ws, CoordinatorOutputs& out, bool (&oor)[5]) const noexcept;
+                                     CoordinatorWorkspace& ws, CoordinatorOutputs& out,
+                                     bool (&oor)[5]) const noexcept;
 
   CoordinatorConfig cfg_{};
   std::array<Sag, kMaxSagittalTables> sag_{};

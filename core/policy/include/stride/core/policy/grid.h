@@ -28,8 +28,8 @@ namespace stride::core::policy {
 /// the fractional position along each axis. Plain data, cheap to copy.
 template <int R>
 struct Stencil {
-  std::size_t base = 0;     ///< linear index of the lower corner
-  float frac[R]{};          ///< in [0, 1] along each axis
+  std::size_t base = 0;       ///< linear index of the lower corner
+  float frac[R]{};            ///< in [0, 1] along each axis
   bool out_of_range = false;  ///< some coordinate was outside [min, max] (or NaN) and was clamped
 };
 
@@ -96,7 +96,7 @@ class GridTable {
     AxisPos p;
     float u = (x - min_[k]) * inv_step_[k];
     constexpr float kTol = 1e-4f;  // grid units: rounding at the edges is not "out of range"
-    if (!(u >= -kTol)) {  // also catches NaN
+    if (!(u >= -kTol)) {           // also catches NaN
       p.out_of_range = true;
       u = 0.0f;
     } else if (u > last_[k] + kTol) {
@@ -149,7 +149,8 @@ class GridTable {
   [[nodiscard]] float at(int field, std::size_t idx) const noexcept {
     const tables::FieldDesc& d = view_.fields[field];
     if (d.quant == tables::Quant::kFloat32) return static_cast<const float*>(view_.field_data[field])[idx];
-    return d.offset + d.scale * static_cast<float>(static_cast<const std::int16_t*>(view_.field_data[field])[idx]);
+    return d.offset +
+           d.scale * static_cast<float>(static_cast<const std::int16_t*>(view_.field_data[field])[idx]);
   }
 
   /// Interpolates over the first R-1 axes with the given (R-1)-stencil `s`

@@ -26,7 +26,7 @@ struct StandingTables {
 /// What assemble_policy_tables found (for start-up logs).
 struct AssemblyReport {
   int blobs_loaded = 0;
-  int blobs_rejected = 0;         ///< failed validation (first failure in first_error)
+  int blobs_rejected = 0;  ///< failed validation (first failure in first_error)
   Status first_error = Status::kOk;
   int first_error_index = -1;     ///< index into the blob list
   bool walking_complete = false;  ///< every walking table present (and a fit for each)
@@ -39,7 +39,8 @@ struct AssemblyReport {
 /// kBadSize/kBadChecksum/... for the first blob that failed validation;
 /// kNotReady if a walking table is missing. *standing gets stand_x/stand_y
 /// when present (report->standing_complete).
-[[nodiscard]] Status assemble_policy_tables(std::span<const stride::tables::EmbeddedBlob> blobs, PolicyTables* walking,
-                                            StandingTables* standing, AssemblyReport* report = nullptr) noexcept;
+[[nodiscard]] Status assemble_policy_tables(std::span<const stride::tables::EmbeddedBlob> blobs,
+                                            PolicyTables* walking, StandingTables* standing,
+                                            AssemblyReport* report = nullptr) noexcept;
 
 }  // namespace stride::core::policy

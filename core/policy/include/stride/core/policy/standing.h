@@ -21,7 +21,7 @@ struct StandingConfig {
 };
 
 struct StandingInputs {
-  double c_m[2]{};      ///< CoM horizontal position relative to the midpoint of the feet (world x, y)
+  double c_m[2]{};       ///< CoM horizontal position relative to the midpoint of the feet (world x, y)
   double cdot_mps[2]{};  ///< CoM horizontal velocity
 };
 

@@ -49,18 +49,20 @@ struct TerminalTails {
 /// The cost of the cubic from velocity v0 in T seconds, as a parabola in e.
 [[nodiscard]] Parabola terminal_parabola(const TerminalSwingConfig& c, int axis, float v0, float T) noexcept;
 /// The cubic's acceleration now, from shift e and velocity v0.
-[[nodiscard]] float terminal_accel(const TerminalSwingConfig& c, int axis, float e, float v0, float T) noexcept;
+[[nodiscard]] float terminal_accel(const TerminalSwingConfig& c, int axis, float e, float v0,
+                                   float T) noexcept;
 /// v capped at value_cap (when > 0).
 [[nodiscard]] float cap_terminal_value(const TerminalSwingConfig& c, float v) noexcept;
 /// The analytic value with its tail, capped.
-[[nodiscard]] float terminal_value(const TerminalSwingConfig& c, const TerminalTails& tl, int axis, float e, float v0,
-                                   float T) noexcept;
+[[nodiscard]] float terminal_value(const TerminalSwingConfig& c, const TerminalTails& tl, int axis, float e,
+                                   float v0, float T) noexcept;
 /// The tails for the swing velocities v (x, y mirrored, z) and height pz: x and
 /// y meet the table at the analytic vertex, z at the current state.
 [[nodiscard]] TerminalTails terminal_tails(const TerminalSwingConfig& c, const GridTable<3> (&swing)[3],
                                            const float (&v)[3], float pz, bool* oor) noexcept;
 /// One swing axis' value at shift e: the table, or the analytic value below start_s.
-[[nodiscard]] float swing_value(const TerminalSwingConfig& c, const GridTable<3>& table, const TerminalTails& tl,
-                                int axis, float e, float v, float t, bool* oor) noexcept;
+[[nodiscard]] float swing_value(const TerminalSwingConfig& c, const GridTable<3>& table,
+                                const TerminalTails& tl, int axis, float e, float v, float t,
+                                bool* oor) noexcept;
 
 }  // namespace stride::core::policy

@@ -38,32 +38,32 @@ struct BlobField {
   std::uint8_t reserved[3];  ///< 0
   float scale;
   float offset;
-  float value_min;           ///< smallest decoded value in the field (informative, checked)
-  float value_max;           ///< largest decoded value
-  std::uint32_t data_offset; ///< bytes from the payload start, multiple of kBlobAlign
-  std::uint32_t data_bytes;  ///< num_points * element size
-  std::uint32_t reserved2;   ///< 0
+  float value_min;            ///< smallest decoded value in the field (informative, checked)
+  float value_max;            ///< largest decoded value
+  std::uint32_t data_offset;  ///< bytes from the payload start, multiple of kBlobAlign
+  std::uint32_t data_bytes;   ///< num_points * element size
+  std::uint32_t reserved2;    ///< 0
 };
 static_assert(sizeof(BlobField) == 32);
 
 /// The blob header, exactly as stored.
 struct BlobHeader {
-  char magic[8];               ///< kBlobMagic
-  std::uint16_t version;       ///< kBlobVersion
-  std::uint16_t header_bytes;  ///< sizeof(BlobHeader)
-  std::uint16_t subsystem;     ///< Subsystem
-  std::uint8_t rank;           ///< 1..kMaxRank
-  std::uint8_t num_fields;     ///< 1..kMaxFields
-  float v_des_mps;             ///< sagittal tables: desired speed; else 0
-  std::uint32_t flags;         ///< 0 (reserved)
-  std::uint64_t spec_hash;     ///< FNV-1a 64 of the effective spec (tools/dp)
-  std::uint64_t payload_bytes; ///< bytes after the header
-  char name[kBlobNameLen];     ///< NUL-terminated, e.g. "sagittal_single_v0.56"
-  BlobAxis axes[kMaxRank];     ///< unused entries zero
-  BlobField fields[kMaxFields];///< unused entries zero
-  std::uint32_t payload_crc32; ///< CRC-32 (IEEE 802.3) of the payload bytes
-  std::uint32_t header_crc32;  ///< CRC-32 of header bytes [0, offsetof(header_crc32))
-  std::uint8_t reserved[8];    ///< 0
+  char magic[8];                 ///< kBlobMagic
+  std::uint16_t version;         ///< kBlobVersion
+  std::uint16_t header_bytes;    ///< sizeof(BlobHeader)
+  std::uint16_t subsystem;       ///< Subsystem
+  std::uint8_t rank;             ///< 1..kMaxRank
+  std::uint8_t num_fields;       ///< 1..kMaxFields
+  float v_des_mps;               ///< sagittal tables: desired speed; else 0
+  std::uint32_t flags;           ///< 0 (reserved)
+  std::uint64_t spec_hash;       ///< FNV-1a 64 of the effective spec (tools/dp)
+  std::uint64_t payload_bytes;   ///< bytes after the header
+  char name[kBlobNameLen];       ///< NUL-terminated, e.g. "sagittal_single_v0.56"
+  BlobAxis axes[kMaxRank];       ///< unused entries zero
+  BlobField fields[kMaxFields];  ///< unused entries zero
+  std::uint32_t payload_crc32;   ///< CRC-32 (IEEE 802.3) of the payload bytes
+  std::uint32_t header_crc32;    ///< CRC-32 of header bytes [0, offsetof(header_crc32))
+  std::uint8_t reserved[8];      ///< 0
 };
 static_assert(sizeof(BlobHeader) == 288, "blob header layout is part of the format");
 static_assert(sizeof(BlobHeader) % kBlobAlign == 0);
@@ -77,18 +77,18 @@ static_assert(offsetof(BlobHeader, header_crc32) == 276);
 /// What the consumer (coordinator, tests) expects of a table. Zero / false entries
 /// are not checked.
 struct TableExpectation {
-  Subsystem subsystem{};        ///< must match unless check_subsystem is false
+  Subsystem subsystem{};  ///< must match unless check_subsystem is false
   bool check_subsystem = true;
   std::uint8_t rank = 0;        ///< 0: any
   std::uint8_t min_fields = 1;  ///< at least this many fields
   bool check_axes = false;      ///< compare axes[0..rank) (min, max, n)
   Axis axes[kMaxRank]{};
-  float axis_tol = 1e-4f;       ///< allowed |difference| of min/max, relative to the span
+  float axis_tol = 1e-4f;  ///< allowed |difference| of min/max, relative to the span
 };
 
 /// Extra facts about a loaded blob (for inspect and logs).
 struct BlobInfo {
-  const char* name = nullptr;   ///< points into the blob (NUL-terminated, validated)
+  const char* name = nullptr;  ///< points into the blob (NUL-terminated, validated)
   std::uint64_t spec_hash = 0;
   std::uint32_t payload_crc32 = 0;
   std::uint64_t payload_bytes = 0;

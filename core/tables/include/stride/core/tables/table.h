@@ -71,9 +71,9 @@ struct FieldDesc {
 /// A non-owning view of one validated table.
 struct TableView {
   Subsystem subsystem{};
-  float v_des_mps = 0.0f;          ///< the sagittal tables' desired speed; 0 otherwise
-  std::uint8_t rank = 0;           ///< number of axes, 1..kMaxRank
-  std::uint8_t num_fields = 0;     ///< 1..kMaxFields; field 0 is the value function
+  float v_des_mps = 0.0f;       ///< the sagittal tables' desired speed; 0 otherwise
+  std::uint8_t rank = 0;        ///< number of axes, 1..kMaxRank
+  std::uint8_t num_fields = 0;  ///< 1..kMaxFields; field 0 is the value function
   Axis axes[kMaxRank]{};
   FieldDesc fields[kMaxFields]{};
   const void* field_data[kMaxFields]{};  ///< each points at num_points() raw elements

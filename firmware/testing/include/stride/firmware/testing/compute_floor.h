@@ -52,8 +52,10 @@ class ComputeFloor {
       std::vector<std::int64_t> t(101);
       for (auto& x : t) x = timed_run_ns(static_cast<double>(round));
       std::nth_element(t.begin(), t.begin() + 50, t.end());
-      const double per_iter_ns = static_cast<double>(std::max<std::int64_t>(t[50], 1)) / static_cast<double>(iterations_);
-      iterations_ = std::max<std::int64_t>(1, static_cast<std::int64_t>(static_cast<double>(target_ns) / per_iter_ns));
+      const double per_iter_ns =
+          static_cast<double>(std::max<std::int64_t>(t[50], 1)) / static_cast<double>(iterations_);
+      iterations_ =
+          std::max<std::int64_t>(1, static_cast<std::int64_t>(static_cast<double>(target_ns) / per_iter_ns));
     }
   }
 

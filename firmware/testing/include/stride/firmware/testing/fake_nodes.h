@@ -46,7 +46,9 @@ class BusOffSwitch final : public drv::CanBus {
     return s;
   }
   drv::BusCounters counters() const noexcept override { return inner_->counters(); }
-  drv::Status set_filters(std::span<const drv::CanFilter> f) noexcept override { return inner_->set_filters(f); }
+  drv::Status set_filters(std::span<const drv::CanFilter> f) noexcept override {
+    return inner_->set_filters(f);
+  }
   void set_restart_policy(const drv::RestartPolicy& p) noexcept override { inner_->set_restart_policy(p); }
   void poll_restart() noexcept override {}
   drv::Status restart() noexcept override { return drv::Status::kOk; }
@@ -97,10 +99,10 @@ class FakeNodes {
   std::array<double, 4> quat{1, 0, 0, 0};
   std::array<double, 3> gyro{0, 0, 0};
   std::array<double, 2> fz{380.0, 385.0};
-  std::array<bool, 16> silent{};   ///< by node slot in cfg.nodes: sends nothing
+  std::array<bool, 16> silent{};  ///< by node slot in cfg.nodes: sends nothing
   std::array<bool, 16> no_heartbeat{};
-  int emcy_node = -1;              ///< node id that sends one EMCY next step
-  bool send_corrupt = false;       ///< add one malformed frame per SYNC
+  int emcy_node = -1;         ///< node id that sends one EMCY next step
+  bool send_corrupt = false;  ///< add one malformed frame per SYNC
   // ---- what the drives do (read-only for tests) ----
   std::array<proto::DriveState, 12> drive{};      ///< each drive's state after the last SYNC
   std::array<double, 12> tau_cmd{};               ///< the torque in force (0 unless kTorque)
@@ -138,7 +140,8 @@ class FakeNodes {
         if (j < 0) break;
         drives_[j].on_config(m.joint_config);
         drv::CanFrame ack;
-        if (proto::encode(m.id.node, drives_[j].config(), true, ack) == proto::EncodeError::kOk) send(bus, ack);
+        if (proto::encode(m.id.node, drives_[j].config(), true, ack) == proto::EncodeError::kOk)
+          send(bus, ack);
         break;
       }
       case proto::MsgKind::kJointCommand: {
@@ -148,8 +151,11 @@ class FakeNodes {
         drives_[j].on_command(m.joint_command);
         break;
       }
-      case proto::MsgKind::kSync: answer_sync(bus, m.sync.counter); break;
-      default: break;
+      case proto::MsgKind::kSync:
+        answer_sync(bus, m.sync.counter);
+        break;
+      default:
+        break;
     }
   }
   void emcy(int bus, std::uint8_t node, const drv::DriveEmcy& e, proto::DriveState state) noexcept {
@@ -232,7 +238,7 @@ class FakeNodes {
   }
 
   const stride::firmware::FirmwareConfig& cfg_;
-  std::array<proto::NmtState, 16> nmt_{};   ///< by node slot in cfg.nodes
+  std::array<proto::NmtState, 16> nmt_{};  ///< by node slot in cfg.nodes
   std::array<drv::DriveNode, 12> drives_{};
   drv::InProcessBusPairs pairs_;
   std::vector<std::unique_ptr<BusOffSwitch>> firmware_side_;

@@ -45,10 +45,10 @@ class WalkRecorder final : public ModeController {
     }
     inner_.enter(ctx, tau_last);
   }
-  [[nodiscard]] stride::core::Status step(const ControlContext& ctx,
-                                          Torques& tau_out) noexcept override {
+  [[nodiscard]] stride::core::Status step(const ControlContext& ctx, Torques& tau_out) noexcept override {
     const stride::core::Status st = inner_.step(ctx, tau_out);
-    if (entered && !stop_requested) steps.push_back(Step{*ctx.m, ctx, tau_out, st});  // not RT: a test-rig tool
+    if (entered && !stop_requested)
+      steps.push_back(Step{*ctx.m, ctx, tau_out, st});  // not RT: a test-rig tool
     return st;
   }
   void request_stop() noexcept override {
@@ -70,7 +70,7 @@ class WalkRecorder final : public ModeController {
 
 /// The outcome of replaying a recording through a fresh walk controller.
 struct ReplayResult {
-  bool ok = false;             ///< the configuration loaded and the tables built
+  bool ok = false;  ///< the configuration loaded and the tables built
   std::string error;
   std::size_t steps = 0;       ///< steps replayed (all passes)
   std::size_t mismatches = 0;  ///< steps whose torques or status differ from the recording (bitwise)
@@ -136,7 +136,8 @@ inline ReplayResult replay_walk(const WalkRecorder& rec, const std::string& conf
     r.error = loaded.error.message();
     return r;
   }
-  return replay_walk(rec, loaded.config->walk, passes, around_step, loaded.config->estimator, loaded.config->lowlevel);
+  return replay_walk(rec, loaded.config->walk, passes, around_step, loaded.config->estimator,
+                     loaded.config->lowlevel);
 }
 
 }  // namespace stride::firmware

@@ -8,7 +8,8 @@
 
 namespace stride::core::policy {
 
-inline constexpr int kMaxScanNodes = 96;  ///< nodes of a decision (x_td, y_td) or swing shift axis (kTableScan)
+inline constexpr int kMaxScanNodes =
+    96;  ///< nodes of a decision (x_td, y_td) or swing shift axis (kTableScan)
 
 namespace detail {
 
