@@ -359,10 +359,11 @@ TEST(Sensors, LatencyInWholePeriods) {
   for (int k = 10; k < 60; ++k) {
     for (int L = 0; L <= 5; ++L) {
       const double d = std::fabs(s[k].joint.at(3).q_rad - true_q(s[k - L].truth, 3));
-      if (L == 3)
+      if (L == 3) {
         EXPECT_LT(d, 1e-4) << k;
-      else if (std::fabs(true_q(s[k - L].truth, 3) - true_q(s[k - 3].truth, 3)) > 5e-4)
+      } else if (std::fabs(true_q(s[k - L].truth, 3) - true_q(s[k - 3].truth, 3)) > 5e-4) {
         EXPECT_GT(d, 1e-4) << k << " " << L;
+      }
     }
     EXPECT_NEAR(s[k].force[0].f_N[2], s[k - 3].truth.foot[0].f_W_N[2], 0.06);
     ++checked;

@@ -130,7 +130,9 @@ TEST(Lq, SwingKktWithTouchdownVelocityCostMatchesClosedForm) {
           const double a = lq::swing_cost_to_go(e, v, k, 0.01, gamma, 2e-3, 0.0, 0.0, w, &a0);
           const double b = swing_td_vel_closed_form(e, v, k, 0.01, gamma, 2e-3, w, &s);
           EXPECT_NEAR(a, b, 1e-9 * (1.0 + b)) << w << " " << k << " " << e << " " << v;
-          if (w == 0.0) EXPECT_NEAR(a, lq::swing_min_energy(e, v, k, 0.01, gamma, 2e-3), 1e-9 * (1.0 + b));
+          if (w == 0.0) {
+            EXPECT_NEAR(a, lq::swing_min_energy(e, v, k, 0.01, gamma, 2e-3), 1e-9 * (1.0 + b));
+          }
         }
       }
     }
