@@ -25,6 +25,21 @@ bool parse(const std::string& text, json& out, Position* at, std::string* what) 
       if (p != std::string::npos) *what = what->substr(p);
     }
     return false;
+  } catch (const json::out_of_range& e) {
+    // A number too large for a double ("number overflow parsing '1e999'"): no byte offset in
+    // the exception, so the position is that of the number's text.
+    const std::string msg = e.what();
+    const auto q0 = msg.find("parsing '");
+    const auto q1 = q0 == std::string::npos ? std::string::npos : msg.find('\'', q0 + 9);
+    const std::size_t off =
+        q1 == std::string::npos ? std::string::npos : text.find(msg.substr(q0 + 9, q1 - q0 - 9));
+    if (at != nullptr)
+      json_position::lineColumn(text, off == std::string::npos ? 0 : off, at->line, at->column);
+    if (what != nullptr) {
+      const auto p = msg.find("number overflow");
+      *what = "parse error: " + (p == std::string::npos ? msg : msg.substr(p));
+    }
+    return false;
   }
   return true;
 }

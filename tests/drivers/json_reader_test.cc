@@ -135,6 +135,14 @@ TEST(JsonReader, SyntaxErrorHasLineAndColumn) {
   EXPECT_EQ(e.rfind("g.json:2:19: JSON parse error", 0), 0u) << e;
 }
 
+// A number beyond a double's range is a parse error with its position, not an exception
+// out of the reader (found by the bus-map fuzzer).
+TEST(JsonReader, NumberOverflowIsAParseErrorWithLineAndColumn) {
+  Gains g;
+  const std::string e = read("{\"gains\": {\n  \"iterations\": 1e999999}}", g);
+  EXPECT_EQ(e, "g.json:2:17: JSON parse error: number overflow parsing '1e999999'") << e;
+}
+
 TEST(JsonReader, PointerEscapesAndKeysWithSlashes) {
   jr::json root = jr::json::parse("{\"a/b\": {\"x\": 1}}");
   jr::Object o(root, "");
