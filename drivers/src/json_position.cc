@@ -2,10 +2,9 @@
 
 namespace stride::json_position {
 
-namespace {
-std::string escape(const std::string& k) {
+std::string escape_pointer_token(const std::string& key) {
   std::string e;
-  for (char c : k) {
+  for (char c : key) {
     if (c == '~')
       e += "~0";
     else if (c == '/')
@@ -15,6 +14,8 @@ std::string escape(const std::string& k) {
   }
   return e;
 }
+
+namespace {
 constexpr int kMaxDepth = 256;  // deeper documents are indexed down to this depth
 }  // namespace
 
@@ -62,7 +63,7 @@ void PositionIndex::value(const std::string& pointer, int depth) {
     while (i_ < t_.size() && t_[i_] != '}') {
       const std::size_t key_at = i_;
       if (t_[i_] != '"') return;  // not JSON: stop
-      const std::string child = pointer + "/" + escape(str());
+      const std::string child = pointer + "/" + escape_pointer_token(str());
       ws();
       ++i_;  // ':'
       key_pos_.emplace(child, key_at);
@@ -93,7 +94,7 @@ void PositionIndex::value(const std::string& pointer, int depth) {
   }
 }
 
-void lineColumn(const std::string& text, std::size_t offset, int& line, int& column) {
+void line_column(const std::string& text, std::size_t offset, int& line, int& column) {
   line = 1;
   column = 1;
   const std::size_t end = offset < text.size() ? offset : text.size();
@@ -109,7 +110,7 @@ void lineColumn(const std::string& text, std::size_t offset, int& line, int& col
 
 int line_of(const std::string& text, std::size_t offset) {
   int line = 0, column = 0;
-  lineColumn(text, offset, line, column);
+  line_column(text, offset, line, column);
   return line;
 }
 

@@ -18,7 +18,7 @@ bool parse(const std::string& text, json& out, Position* at, std::string* what) 
     out = json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/false);
   } catch (const json::parse_error& e) {
     // e.byte is 1-based, the position of the offending character.
-    if (at != nullptr) json_position::lineColumn(text, e.byte > 0 ? e.byte - 1 : 0, at->line, at->column);
+    if (at != nullptr) json_position::line_column(text, e.byte > 0 ? e.byte - 1 : 0, at->line, at->column);
     if (what != nullptr) {
       *what = e.what();
       const auto p = what->find("parse error");
@@ -34,7 +34,7 @@ bool parse(const std::string& text, json& out, Position* at, std::string* what) 
     const std::size_t off =
         q1 == std::string::npos ? std::string::npos : text.find(msg.substr(q0 + 9, q1 - q0 - 9));
     if (at != nullptr)
-      json_position::lineColumn(text, off == std::string::npos ? 0 : off, at->line, at->column);
+      json_position::line_column(text, off == std::string::npos ? 0 : off, at->line, at->column);
     if (what != nullptr) {
       const auto p = msg.find("number overflow");
       *what = "parse error: " + (p == std::string::npos ? msg : msg.substr(p));
@@ -56,7 +56,7 @@ bool parse_text(const std::string& text, const std::string& origin, json& out, s
 Position position_of(const std::string& text, const std::string& ptr) {
   const json_position::PositionIndex idx(text);
   Position p;
-  json_position::lineColumn(text, idx.offset(ptr), p.line, p.column);
+  json_position::line_column(text, idx.offset(ptr), p.line, p.column);
   return p;
 }
 
@@ -148,18 +148,7 @@ Object::Object(const json& j, std::string ptr, CommentKeys comments)
   if (!j_.is_object()) fail(ptr_, "expected an object" + got(j_));
 }
 
-std::string Object::escape(const std::string& key) {
-  std::string e;
-  for (char c : key) {
-    if (c == '~')
-      e += "~0";
-    else if (c == '/')
-      e += "~1";
-    else
-      e += c;
-  }
-  return e;
-}
+std::string Object::escape(const std::string& key) { return json_position::escape_pointer_token(key); }
 
 const json& Object::at(const std::string& k) {
   used_.insert(k);

@@ -30,7 +30,7 @@ std::string ConfigError::message() const {
 }
 
 void line_column(const std::string& text, std::size_t byte_offset, int& line, int& column) {
-  stride::json_position::lineColumn(text, byte_offset, line, column);
+  stride::json_position::line_column(text, byte_offset, line, column);
 }
 
 const char* walk_planner_name(WalkPlanner p) noexcept { return p == WalkPlanner::kDcm ? "dcm" : "ics"; }

@@ -12,10 +12,10 @@ TEST(JsonPosition, ValuesKeysParentsAndEscapes) {
   const std::string t = "{\n  \"a\": 1,\n  \"b\": {\"c\": [10, {\"d\": true}]},\n  \"x/y~z\": \"s\"\n}\n";
   const PositionIndex idx(t);
   int line = 0, col = 0;
-  lineColumn(t, idx.offset("/a"), line, col);
+  line_column(t, idx.offset("/a"), line, col);
   EXPECT_EQ(line, 2);
   EXPECT_EQ(col, 8);
-  lineColumn(t, idx.keyOffset("/a"), line, col);
+  line_column(t, idx.keyOffset("/a"), line, col);
   EXPECT_EQ(line, 2);
   EXPECT_EQ(col, 3);
   EXPECT_EQ(t.substr(idx.offset("/b/c/1/d"), 4), "true");

@@ -39,8 +39,10 @@ class PositionIndex {
 
 /// 1-based line and column of byte `offset` in `text` (an offset past the end counts
 /// as the end).
-void lineColumn(const std::string& text, std::size_t offset, int& line, int& column);
+void line_column(const std::string& text, std::size_t offset, int& line, int& column);
 /// 1-based line of byte `offset` in `text`.
 [[nodiscard]] int line_of(const std::string& text, std::size_t offset);
+/// One JSON-pointer reference token for `key` (RFC 6901: '~' as "~0", '/' as "~1").
+[[nodiscard]] std::string escape_pointer_token(const std::string& key);
 
 }  // namespace stride::json_position
