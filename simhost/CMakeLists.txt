@@ -19,15 +19,10 @@ stride_simbody_target(stride_simhost_world)
 
 # Emulated CAN nodes, bus faults, scenarios, sessions (C++20, no Simbody headers).
 find_package(nlohmann_json REQUIRED)
-add_library(stride_simhost STATIC src/nodes.cc src/fault_bus.cc src/lockstep_gate.cc src/stand_pd.cc src/scenario.cc src/session.cc
+add_library(stride_simhost STATIC src/nodes.cc src/fault_bus.cc src/lockstep_gate.cc src/scenario.cc src/session.cc
   src/plant.cc)
 target_include_directories(stride_simhost PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(stride_simhost PUBLIC stride_simhost_world stride_drivers stride_firmware_lib stride_core_model
+target_link_libraries(stride_simhost PUBLIC stride_simhost_world stride_drivers stride_core_model
   PRIVATE nlohmann_json::nlohmann_json stride_json_reader stride_json_position stride_warnings Eigen3::Eigen)
 # Plant profiles (plant.h): the source tree's simhost/plants unless $STRIDE_PLANTS_DIR says otherwise.
 target_compile_definitions(stride_simhost PRIVATE STRIDE_PLANTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plants")
-
-# stride-sim: the simulator process (serves the nodes over virtual buses / SocketCAN).
-find_package(CLI11 CONFIG REQUIRED)
-add_executable(stride-sim src/stride_sim_main.cc)
-target_link_libraries(stride-sim PRIVATE stride_simhost stride_drivers_config CLI11::CLI11 stride_warnings)

@@ -7,6 +7,7 @@ add_subdirectory(pointmass)    # stride_pointmass: the point-mass walker on the 
 add_subdirectory(ctl)          # stride-ctl: operator commands over the control socket
 add_subdirectory(busload)      # stride-busload, stride-dbc
 if(STRIDE_WITH_SIMULATOR)
+  add_subdirectory(sim)          # stride-sim and the in-process lockstep harness
   add_subdirectory(jitter)       # stride-jitter: the firmware loop's timing beside cyclictest
   add_subdirectory(experiments)  # stride-experiment, stride-demo, stride-pointmass
   add_subdirectory(walk-timing)  # stride-walk-timing

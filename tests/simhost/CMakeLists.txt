@@ -4,7 +4,7 @@ stride_add_gtest(simhost_robot_model_test LABELS unit SIMBODY
 stride_add_gtest(simhost_world_test LABELS unit
   SOURCES world_test.cc LIBS stride_simhost_world stride_core_model)
 stride_add_gtest(simhost_session_test LABELS integration
-  SOURCES session_test.cc LIBS stride_simhost)
+  SOURCES session_test.cc LIBS stride_sim_inprocess)
 stride_add_gtest(simhost_scenario_test LABELS unit
   SOURCES scenario_test.cc LIBS stride_simhost)
 target_compile_definitions(simhost_scenario_test PRIVATE STRIDE_SIMHOST_SCENARIOS="${PROJECT_SOURCE_DIR}/simhost/scenarios")
@@ -47,7 +47,7 @@ target_compile_definitions(simhost_plant_test PRIVATE STRIDE_PLANTS_DIR="${PROJE
 stride_add_gtest(simhost_sensors_test LABELS unit
   SOURCES sensors_test.cc LIBS stride_simhost stride_drivers)
 stride_add_gtest(simhost_plant_session_test LABELS integration
-  SOURCES plant_session_test.cc LIBS stride_simhost nlohmann_json::nlohmann_json)
+  SOURCES plant_session_test.cc LIBS stride_sim_inprocess nlohmann_json::nlohmann_json)
 # The ideal plant while walking, the firmware + simulator pair: bit for bit no plant.
 add_test(NAME simhost_plant_ideal_pair
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plant_ideal_pair.sh $<TARGET_FILE:stride-sim> $<TARGET_FILE:stride-firmware>

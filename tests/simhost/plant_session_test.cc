@@ -7,11 +7,16 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "stride/sim/inprocess.h"
+#include "stride/sim/stand_pd.h"
 #include "stride/simhost/plant.h"
 #include "stride/simhost/session.h"
 
 namespace stride::simhost {
 namespace {
+using sim::Controller;
+using sim::run_lockstep_in_process;
+using sim::stand_pd;
 
 std::string slurp(const std::string& p) {
   std::ifstream in(p, std::ios::binary);

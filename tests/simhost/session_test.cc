@@ -1,8 +1,9 @@
 // Lockstep in one process: the firmware's CAN master (CanRobotIo) + the emulated nodes + World.
 #include "stride/simhost/session.h"
+#include "stride/sim/inprocess.h"
+#include "stride/sim/stand_pd.h"
 
 #include "stride/core/model/robot_indices.h"
-#include "stride/simhost/stand_pd.h"
 
 #include <gtest/gtest.h>
 
@@ -11,6 +12,9 @@
 
 namespace stride::simhost {
 namespace {
+using sim::Controller;
+using sim::run_lockstep_in_process;
+using sim::stand_pd;
 
 Scenario standing(double duration_s) {
   Scenario sc;

@@ -1,6 +1,6 @@
 # simhost benchmarks (issue 6): physics alone, lockstep in one process, lockstep over
 # the inter-process virtual bus. World includes no Simbody header: no SIMBODY needed.
-stride_add_benchmark(bench_simhost SOURCES bench_simhost.cc LIBS stride_simhost stride_drivers)
+stride_add_benchmark(bench_simhost SOURCES bench_simhost.cc LIBS stride_sim_inprocess stride_drivers)
 # Lockstep with the firmware cycle (FirmwareCycle + CanRobotIo + core stand chain on the
 # embedded tables) and the simulator in one thread.
 stride_add_benchmark(bench_simhost_firmware SOURCES bench_firmware_pair.cc

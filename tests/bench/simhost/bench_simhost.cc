@@ -20,16 +20,18 @@
 #include "stride/drivers/inprocess_bus.h"
 #include "stride/drivers/virtual_bus.h"
 #include "stride/firmware/can_robot_io.h"
+#include "stride/sim/inprocess.h"
+#include "stride/sim/stand_pd.h"
 #include "stride/simhost/nodes.h"
 #include "stride/simhost/plant.h"
 #include "stride/simhost/plant_world.h"
 #include "stride/simhost/session.h"
-#include "stride/simhost/stand_pd.h"
 #include "stride/simhost/world.h"
 #include "stride/tables/constants.h"
 
 using namespace stride;
 using namespace stride::simhost;
+using namespace stride::sim;
 
 namespace {
 

@@ -6,7 +6,7 @@
 /// modes drive it:
 ///   lockstep:  for each SYNC period the master sends: session.poll(); session.advance_period();
 ///   real time: loop { session.poll(); session.advance_to(wall-clock sim time); }
-/// (stride-sim and run_lockstep_in_process() are the two drivers). Not RT code.
+/// (stride-sim and tools/sim's run_lockstep_in_process() are the two drivers). Not RT code.
 ///
 /// Log format (binary, little-endian; simhost/README.md, reader tools/simlog):
 ///   header: "SSIMLOG1" (8 bytes), u32 version = 1, u32 n_fields, u32 json_len,
@@ -20,14 +20,12 @@
 #include <array>
 #include <cstdint>
 #include <cstdio>
-#include <functional>
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "stride/drivers/bus_map.h"
-#include "stride/firmware/robot_io.h"
 #include "stride/simhost/fault_bus.h"
 #include "stride/simhost/nodes.h"
 #include "stride/simhost/scenario.h"
@@ -161,21 +159,5 @@ class SimSession {
 
 /// CPU time of the calling thread [s] (CLOCK_THREAD_CPUTIME_ID).
 double thread_cpu_seconds();
-
-/// A per-cycle controller for the in-process lockstep runner: measurements -> 12 torques
-/// (actuator order).
-using Controller = std::function<std::array<double, 12>(const firmware::Measurements&, double t_s)>;
-
-/// Lockstep, in one process: an InProcessHub per bus, the firmware's CAN master
-/// (firmware::CanRobotIo, the one the robot runs; identity calibration) driven by
-/// `controller` (default: stand_pd), the session; runs the scenario and returns the
-/// summary. No supervisor: drive faults and timeouts are the drives' own. Operator
-/// commands: start -> drive configuration, NMT start and torque enable; stop -> torque
-/// off, drives damping; v_des is logged (the PD stand-in does not walk).
-/// `summary_json`, if given, receives SimSession::summary_json().
-Summary run_lockstep_in_process(const Scenario& scenario, const SessionOptions& options,
-                                Controller controller = {},
-                                const drivers::BusMap& map = drivers::default_bus_map(),
-                                std::string* summary_json = nullptr);
 
 }  // namespace stride::simhost

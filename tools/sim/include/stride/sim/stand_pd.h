@@ -3,7 +3,7 @@
 /// A simple standing controller that sees only what the CAN master measured: joint
 /// PD about a bent-knee standing pose, plus foot roll/pitch torques from the IMU tilt
 /// (the robot has no ankles: the feet's CoP shift is what keeps it up). It is the
-/// stand-in for the firmware's cycle in simhost's own tests and benchmarks, not the
+/// stand-in for the firmware's cycle in the in-process harness, simhost's tests and benchmarks, not the
 /// product's controller (that is core/lowlevel + firmware/). RT-safe: no heap.
 
 #include <array>
@@ -11,7 +11,7 @@
 
 #include "stride/firmware/robot_io.h"
 
-namespace stride::simhost {
+namespace stride::sim {
 
 struct StandPdGains {
   double knee_rad = 0.3;  ///< standing knee bend (hips pitch by -knee/2)
@@ -28,4 +28,4 @@ struct StandPdGains {
 /// Returns the 12 actuator torques (robot_indices.h order) for one cycle.
 std::array<double, 12> stand_pd(const firmware::Measurements& m, const StandPdGains& g = {});
 
-}  // namespace stride::simhost
+}  // namespace stride::sim

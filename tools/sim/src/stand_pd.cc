@@ -1,4 +1,4 @@
-#include "stride/simhost/stand_pd.h"
+#include "stride/sim/stand_pd.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include "stride/core/model/robot_params.h"
 #include "stride/tables/constants.h"
 
-namespace stride::simhost {
+namespace stride::sim {
 
 namespace cm = stride::core::model;
 
@@ -78,4 +78,4 @@ std::array<double, 12> stand_pd(const firmware::Measurements& m, const StandPdGa
   return tau;
 }
 
-}  // namespace stride::simhost
+}  // namespace stride::sim

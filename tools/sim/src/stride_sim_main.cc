@@ -2,7 +2,8 @@
 // the chosen buses (the user-space virtual bus, or SocketCAN, e.g. vcan inside UML),
 // runs a scenario (pushes, faults, duration) in lockstep (one control period per SYNC)
 // or in real time (physics paced to the wall clock; the firmware's SYNC is the time
-// master), and writes the log and the JSON summary. See simhost/README.md.
+// master), and writes the log and the JSON summary; `--bus inprocess` runs the
+// in-process lockstep harness (inprocess.h) instead. See simhost/README.md.
 #include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -22,6 +23,7 @@
 #include "stride/drivers/bus_map_io.h"
 #include "stride/drivers/socketcan_bus.h"
 #include "stride/drivers/virtual_bus.h"
+#include "stride/sim/inprocess.h"
 #include "stride/simhost/lockstep_gate.h"
 #include "stride/simhost/plant.h"
 #include "stride/simhost/session.h"
@@ -136,7 +138,7 @@ int main(int argc, char** argv) {
     so.log_path = log_path;
     so.log_frames = !no_frames;
     std::string js;
-    run_lockstep_in_process(sc, so, {}, map, &js);
+    sim::run_lockstep_in_process(sc, so, {}, map, &js);
     if (summary_path.empty())
       std::printf("%s\n", js.c_str());
     else
