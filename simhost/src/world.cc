@@ -83,8 +83,6 @@ double hunt_crossley_alpha(double e) {
 GroundShape::GroundShape(const GroundConfig& c) : c_(c) {
   tan_pitch_ = std::tan(c.slope_pitch_rad);
   tan_roll_ = std::tan(c.slope_roll_rad);
-  flat_ =
-      c.slope_pitch_rad == 0.0 && c.slope_roll_rad == 0.0 && c.boxes.empty() && c.rough_amplitude_m == 0.0;
 }
 
 double GroundShape::rough_corner(long i, long j) const {
@@ -248,8 +246,7 @@ Vec3 World::Impl::point_contact(const Vec3& p, const Vec3& v, double share, Poin
   return fn * n + ft;
 }
 
-void World::Impl::point_foot_contact_shaped(State& s, int side, bool commit,
-                                            Vector_<SpatialVec>& body_forces) {
+void World::Impl::point_foot_contact(State& s, int side, bool commit, Vector_<SpatialVec>& body_forces) {
   const ContactParams& p = config.contact;
   FootTruth& ft = foot[side];
   PointMemory pm = point_memory[side];
@@ -425,82 +422,14 @@ double World::Impl::max_foot_depth(const State& s) const {
 
 void World::Impl::compute_contact(State& s, bool commit) {
   model.system.realize(s, Stage::Velocity);
-  const ContactParams& p = config.contact;
   Vector_<SpatialVec>& body_forces = body_forces_buf;  // preallocated: no heap per step
   if (body_forces.size() != model.matter.getNumBodies()) body_forces.resize(model.matter.getNumBodies());
   body_forces.setToZero();
-  // The point foot on the flat floor with the damped law: the original code, below.
-  const bool flat_point_feet = !model.rigid_feet && ground.flat() && p.law == ContactLaw::kDamped;
-  for (int side = 0; side < 2 && !flat_point_feet; ++side) {
+  for (int side = 0; side < 2; ++side) {
     if (model.rigid_feet)
       rigid_foot_contact(s, side, commit, body_forces);
     else
-      point_foot_contact_shaped(s, side, commit, body_forces);
-  }
-  for (int side = 0; side < 2 && flat_point_feet; ++side) {
-    FootTruth& ft = foot[side];
-    ContactMemory mem = memory[side];
-    const Vec3 pf = model.foot_position(s, side);
-    const Vec3 vf = model.foot_velocity(s, side);
-    const Rotation& R = model.shank[side].getBodyRotation(s);
-    const Vec3 w = model.shank[side].getBodyAngularVelocity(s);
-    Vec3 f(0), tau(0);
-    ft.slipping = false;
-    const double depth = -pf[2];
-    ft.in_contact = depth > 0;
-    if (!ft.in_contact) {
-      mem.anchored = false;
-    } else {
-      const double fz = std::max(0.0, p.k_normal_Npm * depth - p.b_normal_Nspm * vf[2]);
-      if (!mem.anchored) {
-        mem.anchored = true;
-        mem.p0 = Vec2(pf[0], pf[1]);
-        mem.psi0 = foot_heading(R);
-      }
-      // Tangential spring-damper; on slip scale onto the cone and move the rest point
-      // so that the spring-damper reproduces exactly the limited force.
-      Vec2 f_t(-p.k_tangent_Npm * (pf[0] - mem.p0[0]) - p.b_tangent_Nspm * vf[0],
-               -p.k_tangent_Npm * (pf[1] - mem.p0[1]) - p.b_tangent_Nspm * vf[1]);
-      const double f_lim = p.mu * fz;
-      const double f_mag = f_t.norm();
-      if (f_mag > f_lim) {
-        f_t *= (f_mag > 0 ? f_lim / f_mag : 0.0);
-        mem.p0 = Vec2(pf[0] + (f_t[0] + p.b_tangent_Nspm * vf[0]) / p.k_tangent_Npm,
-                      pf[1] + (f_t[1] + p.b_tangent_Nspm * vf[1]) / p.k_tangent_Npm);
-        ft.slipping = true;
-      }
-      // Yaw friction, same construction about world z.
-      const double psi = foot_heading(R);
-      double tz = -p.k_yaw_Nmprad * wrap_pi(psi - mem.psi0) - p.b_yaw_Nmsprad * w[2];
-      const double tz_lim = p.mu_yaw_m * fz;
-      if (std::fabs(tz) > tz_lim) {
-        tz = clamp_abs(tz, tz_lim);
-        mem.psi0 = wrap_pi(psi + (tz + p.b_yaw_Nmsprad * w[2]) / p.k_yaw_Nmprad);
-        ft.slipping = true;
-      }
-      // Actuated foot roll/pitch, clamped by the CoP limits (DESIGN.md section 3).
-      const double tx = clamp_abs(tau_cmd[cm::act_foot_roll(cm::Side(side))], p.foot_half_width_m * fz);
-      const double ty = clamp_abs(tau_cmd[cm::act_foot_pitch(cm::Side(side))], p.foot_half_length_m * fz);
-      f = Vec3(f_t[0], f_t[1], fz);
-      tau = Vec3(tx, ty, tz);
-      ft.p0_W_m = {mem.p0[0], mem.p0[1]};
-      if (fz > 0) ft.cop_W_m = {pf[0] - ty / fz, pf[1] + tx / fz, 0.0};
-    }
-    ft.corners_in_contact = ft.in_contact ? 1 : 0;
-    tau_applied[cm::act_foot_roll(cm::Side(side))] = tau[0];
-    tau_applied[cm::act_foot_pitch(cm::Side(side))] = tau[1];
-    for (int i = 0; i < 3; ++i) {
-      ft.p_W_m[i] = pf[i];
-      ft.v_W_mps[i] = vf[i];
-      ft.f_W_N[i] = f[i];
-      ft.tau_W_Nm[i] = tau[i];
-    }
-    // Force at the foot station, shifted to the shank origin (spatial force in Ground).
-    const Vec3 r_W = R * model.foot_station_S[side];
-    SpatialVec& F = body_forces[model.shank[side].getMobilizedBodyIndex()];
-    F[0] += tau + r_W % f;
-    F[1] += f;
-    if (commit) memory[side] = mem;
+      point_foot_contact(s, side, commit, body_forces);
   }
   // Push at the torso CoM.
   {

@@ -32,8 +32,6 @@ struct GroundContact {
 class GroundShape {
  public:
   explicit GroundShape(const GroundConfig& c);
-  /// True for the flat floor z = 0 (the contact then follows the original point-foot code).
-  [[nodiscard]] bool flat() const { return flat_; }
   /// Height of the base ground (plane + rough, no boxes) and its gradient.
   [[nodiscard]] double base_height(double x, double y, double* dhdx, double* dhdy) const;
   /// Penetration and normal at p. Outside every box: the base ground, depth along its
@@ -46,7 +44,6 @@ class GroundShape {
  private:
   double rough_corner(long i, long j) const;
   GroundConfig c_;
-  bool flat_ = true;
   double tan_pitch_ = 0.0, tan_roll_ = 0.0;
 };
 
@@ -71,12 +68,11 @@ struct World::Impl {
   void restore_last_good();
   void fill_truth();
 
-  // Contact of one point (a point foot on shaped ground, a sole corner): the force of
+  // Contact of one point (a point foot, a sole corner): the force of
   // the ground on it, in Ground. share: its fraction of the foot's stiffness/damping.
   SimTK::Vec3 point_contact(const SimTK::Vec3& p, const SimTK::Vec3& v, double share, PointMemory& mem,
                             bool& in_contact, bool& slipping, SimTK::Vec3& n, double& fn) const;
-  void point_foot_contact_shaped(SimTK::State& s, int side, bool commit,
-                                 SimTK::Vector_<SimTK::SpatialVec>& F);
+  void point_foot_contact(SimTK::State& s, int side, bool commit, SimTK::Vector_<SimTK::SpatialVec>& F);
   void rigid_foot_contact(SimTK::State& s, int side, bool commit, SimTK::Vector_<SimTK::SpatialVec>& F);
   // Passive torque (friction, hard stop) of leg joint a from the state.
   double passive_torque(const SimTK::State& s, int a) const;
