@@ -1,26 +1,16 @@
 // The graded fault responses (firmware/README.md, "Fault responses"), one test per row,
-// through the simulator's fault injection: the firmware cycle (FirmwareCycle + CanRobotIo +
-// the core stand chain) and simhost's SimSession in lockstep over in-process CAN buses.
+// through the simulator's fault injection (sim_rig.h: the firmware stack and simhost's
+// SimSession in lockstep over in-process CAN buses).
 // Each test stands the robot, injects its fault for a short time and checks the response:
 // held and counted (no trip), rejected and counted (no trip), or safe stop with its reason.
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <memory>
 #include <span>
 #include <string>
-#include <vector>
 
-#include "stride/drivers/inprocess_bus.h"
+#include "sim_rig.h"
 #include "stride/drivers/protocol.h"
-#include "stride/firmware/can_robot_io.h"
-#include "stride/firmware/config.h"
-#include "stride/firmware/controllers.h"
-#include "stride/firmware/core_stand.h"
-#include "stride/firmware/cycle.h"
-#include "stride/simhost/fault_bus.h"
-#include "stride/simhost/scenario.h"
-#include "stride/simhost/session.h"
 
 namespace fw = stride::firmware;
 namespace sv = stride::core::supervisor;
@@ -29,77 +19,7 @@ namespace sh = stride::simhost;
 
 namespace {
 
-struct SimRig {
-  explicit SimRig(const std::string& scenario_json) {
-    auto r = fw::load_config(STRIDE_FW_DEFAULT_CONFIG);
-    if (!r.config) std::abort();
-    cfg = *r.config;
-    // simhost's nodes send heartbeats only while the world advances, and the world waits on the
-    // hoist until every drive is in torque: before torque enable only the boot-up heartbeat exists.
-    // Accept it for preflight here (the robot's nodes beat from power-on; reported to simhost).
-    cfg.limits.heartbeat_timeout_ns = 10'000'000'000;
-    std::string err;
-    if (!sh::parse_scenario(scenario_json, "test", sc, &err)) {
-      ADD_FAILURE() << err;
-      std::abort();
-    }
-    const drv::BusMap map = drv::default_bus_map();
-    for (int b = 0; b < map.num_buses; ++b) {
-      hubs.push_back(std::make_unique<drv::InProcessHub>(cfg.buses[b].name, 4096, false));
-      fw_raw.push_back(hubs.back()->attach("firmware"));
-      // The firmware's own endpoint can be put bus-off (a fault of the firmware's controller).
-      fw_fault.push_back(std::make_unique<sh::FaultyBus>(
-          *fw_raw.back(), [this] { return t_s(); }, 7 + b));
-      sim_raw.push_back(hubs.back()->attach("sim"));
-      fw_buses.push_back(fw_fault.back().get());
-      sim_buses.push_back(sim_raw.back().get());
-    }
-    session = std::make_unique<sh::SimSession>(sc, map, sim_buses);
-    if (io.configure(cfg, fw_buses) != stride::core::Status::kOk) std::abort();
-    if (io.activate() != stride::core::Status::kOk) std::abort();
-    fw::CycleResources res;
-    res.io = &io;
-    res.stand = &stand;
-    res.walk = &walk;
-    res.commands = &commands;
-    res.estop = &estop;
-    res.tables_status = stride::core::Status::kOk;
-    if (cycle.configure(cfg, res) != stride::core::Status::kOk) std::abort();
-    if (cycle.activate(0) != stride::core::Status::kOk) std::abort();
-  }
-  double t_s() const { return static_cast<double>(t_ns) * 1e-9; }
-  /// One lockstep period.
-  void period() {
-    cycle.cycle(t_ns, timing);
-    session->poll();
-    session->advance_period();
-    t_ns += cfg.period_ns;
-  }
-  /// Runs until safe stop or `max_s` of firmware time; returns the cycle count at the trip (0 if none).
-  std::uint64_t run_until_safe_stop(double max_s) {
-    while (t_s() < max_s) {
-      period();
-      if (cycle.mode() == fw::Mode::kSafeStop) return cycle.cycles();
-    }
-    return 0;
-  }
-
-  fw::FirmwareConfig cfg;
-  sh::Scenario sc;
-  std::vector<std::unique_ptr<drv::InProcessHub>> hubs;
-  std::vector<std::unique_ptr<drv::CanBus>> fw_raw, sim_raw;
-  std::vector<std::unique_ptr<sh::FaultyBus>> fw_fault;
-  std::vector<drv::CanBus*> fw_buses, sim_buses;
-  std::unique_ptr<sh::SimSession> session;
-  fw::CanRobotIo io;
-  fw::CoreStandController stand;
-  fw::ZeroTorqueController walk;
-  fw::SpscRing<fw::Command> commands{64};
-  std::atomic<bool> estop{false};
-  fw::FirmwareCycle cycle;
-  fw::CycleTiming timing;
-  std::int64_t t_ns = 0;
-};
+using stride::test::SimRig;
 
 std::string scenario(const std::string& faults) {
   return R"({"name": "fw-graded", "duration_s": 3.0, "seed": 11, "faults": [)" + faults + "]}";
@@ -204,8 +124,7 @@ TEST(GradedFaults, LongSensorDropoutIsStale) {
 // same SYNC (so it is the one the firmware reads last) with an impossible value is
 // rejected and counted; the robot keeps standing on the held sample.
 void inject(SimRig& rig, int slot, const drv::CanFrame& f) {
-  const drv::IoResult r =
-      rig.sim_buses[rig.cfg.nodes[slot].bus]->write(std::span<const drv::CanFrame>(&f, 1));
+  const drv::IoResult r = rig.sim_bus(rig.cfg.nodes[slot].bus).write(std::span<const drv::CanFrame>(&f, 1));
   ASSERT_EQ(r.count, 1u);
 }
 

@@ -7,17 +7,9 @@
 // the first cycle whose data shows it.
 #include <gtest/gtest.h>
 
-#include <memory>
 #include <string>
-#include <vector>
 
-#include "stride/drivers/inprocess_bus.h"
-#include "stride/firmware/assembly.h"
-#include "stride/firmware/config.h"
-#include "stride/firmware/cycle.h"
-#include "stride/simhost/fault_bus.h"
-#include "stride/simhost/scenario.h"
-#include "stride/simhost/session.h"
+#include "sim_rig.h"
 
 namespace fw = stride::firmware;
 namespace sv = stride::core::supervisor;
@@ -26,67 +18,7 @@ namespace sh = stride::simhost;
 
 namespace {
 
-struct SimRig {
-  explicit SimRig(const std::string& scenario_json) {
-    auto r = fw::load_config(STRIDE_FW_DEFAULT_CONFIG);
-    if (!r.config) std::abort();
-    cfg = *r.config;
-    // simhost's nodes send heartbeats only while the world advances, and the world waits on the
-    // hoist until every drive is in torque: before torque enable only the boot-up heartbeat exists.
-    // Accept it for preflight here (the robot's nodes beat from power-on; reported to simhost).
-    cfg.limits.heartbeat_timeout_ns = 10'000'000'000;
-    std::string err;
-    if (!sh::parse_scenario(scenario_json, "test", sc, &err)) {
-      ADD_FAILURE() << err;
-      std::abort();
-    }
-    const drv::BusMap map = drv::default_bus_map();
-    for (int b = 0; b < map.num_buses; ++b) {
-      buses.add(cfg.buses[b].name);
-      // The firmware's own endpoint can be put bus-off (a fault of the firmware's controller).
-      fw_fault.push_back(std::make_unique<sh::FaultyBus>(
-          buses.master(b), [this] { return t_s(); }, 7 + b));
-      fw_buses.push_back(fw_fault.back().get());
-    }
-    session = std::make_unique<sh::SimSession>(sc, map, buses.robot());
-    // Stand mode: the core chain with its CoM-PD in place of the standing policies.
-    fw::StackOptions opt;
-    opt.stand = fw::StandKind::kCorePd;
-    opt.tables = &fw::FirmwareStack::shared_tables();
-    if (stack.configure(cfg, fw_buses, opt) != stride::core::Status::kOk ||
-        stack.activate(0) != stride::core::Status::kOk) {
-      ADD_FAILURE() << stack.error();
-      std::abort();
-    }
-  }
-  double t_s() const { return static_cast<double>(t_ns) * 1e-9; }
-  /// One lockstep period.
-  void period() {
-    cycle.cycle(t_ns, timing);
-    session->poll();
-    session->advance_period();
-    t_ns += cfg.period_ns;
-  }
-  /// Runs until safe stop or `max_s` of firmware time; returns the cycle count at the trip (0 if none).
-  std::uint64_t run_until_safe_stop(double max_s) {
-    while (t_s() < max_s) {
-      period();
-      if (cycle.mode() == fw::Mode::kSafeStop) return cycle.cycles();
-    }
-    return 0;
-  }
-
-  fw::FirmwareConfig cfg;
-  sh::Scenario sc;
-  drv::InProcessBusPairs buses;
-  std::vector<std::unique_ptr<sh::FaultyBus>> fw_fault;
-  std::vector<drv::CanBus*> fw_buses;
-  std::unique_ptr<sh::SimSession> session;
-  fw::FirmwareStack stack;
-  fw::FirmwareCycle& cycle = stack.cycle();
-  fw::CycleTiming timing;
-  std::int64_t t_ns = 0;
-};
+using stride::test::SimRig;
 
 std::string scenario(const std::string& faults) {
   return R"({"name": "fw-fault", "duration_s": 4.0, "seed": 5, "faults": [)" + faults + "]}";
