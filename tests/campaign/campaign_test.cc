@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include "runner.h"
+#include "stride/simhost/scenario.h"
+
 #include <cmath>
 #include <set>
 #include <string>
@@ -229,6 +232,9 @@ TEST(CampaignOutcome, LineRoundTripIsExact) {
   cg::Outcome o;
   o.index = 12;
   o.outcome = "tripped";
+  o.cls = "safe_stop_fell";
+  o.success = false;
+  o.trip_time_s = 6.2425000000000002;
   o.cause = "value out of range (index 22, value 18.644)";
   o.fall_time_s = 6.5075000000000003;
   o.t_end_s = 6.62;
@@ -244,6 +250,9 @@ TEST(CampaignOutcome, LineRoundTripIsExact) {
   ASSERT_TRUE(cg::outcome_from_line(cg::outcome_to_line(o), b));
   EXPECT_EQ(b.index, 12);
   EXPECT_EQ(b.cause, o.cause);
+  EXPECT_EQ(b.cls, o.cls);
+  EXPECT_EQ(b.success, o.success);
+  EXPECT_EQ(b.trip_time_s, o.trip_time_s);
   EXPECT_EQ(b.fall_time_s, o.fall_time_s);
   EXPECT_EQ(b.max_com_dev_y_m, o.max_com_dev_y_m);
   EXPECT_EQ(b.push_phase, o.push_phase);
@@ -263,6 +272,8 @@ TEST(CampaignOutput, CsvAndSummary) {
     cg::Outcome& o = outs[static_cast<std::size_t>(k)];
     o.index = k;
     o.outcome = k == 1 ? "fell" : "survived";
+    o.cls = k == 1 ? "fell" : "walking";
+    o.success = k != 1;
     o.cause = k == 1 ? "torso CoM below 0.6 m" : "";
     o.fall_time_s = k == 1 ? 7.25 : -1.0;
     o.t_end_s = 12.0;
@@ -274,13 +285,14 @@ TEST(CampaignOutput, CsvAndSummary) {
   }
   const std::string csv = cg::episodes_csv(c, eps, outs);
   EXPECT_EQ(csv, cg::episodes_csv(c, eps, outs));
-  EXPECT_EQ(csv.substr(0, csv.find('\n')),
-            "episode,scenario_seed,plant,planner,speed.v_des_mps,pushes.0.delay_s,pushes.0.direction_deg,"
-            "pushes.0.impulse_Ns,"
-            "v_des_start_mps,push_t_s,push_phase,push_support,outcome,cause,fall_time_s,t_end_s,steps,mean_"
-            "speed_mps,"
-            "speed_error_mps,max_com_dev_y_m");
-  EXPECT_NE(csv.find(",fell,torso CoM below 0.6 m,7.2500,12.0000,0,,,0.0000\n"), std::string::npos) << csv;
+  EXPECT_EQ(
+      csv.substr(0, csv.find('\n')),
+      "episode,scenario_seed,plant,planner,speed.v_des_mps,pushes.0.delay_s,pushes.0.direction_deg,"
+      "pushes.0.impulse_Ns,"
+      "v_des_start_mps,push_t_s,push_phase,push_support,outcome,class,success,cause,fall_time_s,trip_time_"
+      "s,t_end_s,steps,mean_speed_mps,speed_error_mps,max_com_dev_y_m");
+  EXPECT_NE(csv.find(",fell,fell,0,torso CoM below 0.6 m,7.2500,,12.0000,0,,,0.0000\n"), std::string::npos)
+      << csv;
   cg::RunInfo info;
   info.seed = 1;
   info.out_dir = "D";
@@ -310,10 +322,13 @@ TEST(CampaignOutput, SwitchRatesCountOnlyEpisodesUpAtTheChange) {
     o.index = k;
     o.t_end_s = 18.0;
     o.outcome = "survived";
+    o.cls = "walking";
+    o.success = true;
     o.switch_phase = {0.5, 0.5};
   }
   // Episode 1 fell at 6 s (before the last change, after 10 s), episode 2 at 16 s (after it).
-  outs[1].outcome = outs[2].outcome = "fell";
+  outs[1].outcome = outs[2].outcome = outs[1].cls = outs[2].cls = "fell";
+  outs[1].success = outs[2].success = false;
   outs[1].fall_time_s = 6.0;
   outs[2].fall_time_s = 16.0;
   EXPECT_FALSE(cg::reached(outs[1], eps[1].switch_t_s[1]));
@@ -326,4 +341,278 @@ TEST(CampaignOutput, SwitchRatesCountOnlyEpisodesUpAtTheChange) {
   long n = 0;
   for (const json& b : s["by_factor"]["switch1_pair"]) n += b["episodes"].get<long>();
   EXPECT_EQ(n, 2);
+}
+
+TEST(CampaignSuccess, RuleParsing) {
+  cg::Campaign c;
+  std::string err;
+  ASSERT_TRUE(parse(minimal(""), c, &err)) << err;
+  EXPECT_EQ(c.success.kind, cg::SuccessRule::Kind::kWalking);
+  EXPECT_EQ(c.success.min_speed_mps, 0.0);
+  ASSERT_TRUE(parse(minimal("\"success\": {\"rule\": \"no_fall\"}"), c, &err)) << err;
+  EXPECT_EQ(c.success.kind, cg::SuccessRule::Kind::kNoFall);
+  ASSERT_TRUE(parse(minimal("\"success\": {\"min_speed_mps\": 1.2}"), c, &err)) << err;
+  EXPECT_EQ(c.success.kind, cg::SuccessRule::Kind::kWalking);
+  EXPECT_EQ(c.success.min_speed_mps, 1.2);
+  EXPECT_EQ(c.success.min_speed_on("realistic"), 1.2);
+  ASSERT_TRUE(parse(minimal("\"success\": {\"rule\": \"walking\", \"min_speed_mps\": {\"ideal\": 1.2, "
+                            "\"realistic\": 1.0}}"),
+                    c, &err))
+      << err;
+  EXPECT_EQ(c.success.min_speed_on("ideal"), 1.2);
+  EXPECT_EQ(c.success.min_speed_on("realistic"), 1.0);
+  EXPECT_EQ(c.success.min_speed_on("other"), 0.0);
+  ASSERT_TRUE(
+      parse(minimal("\"success\": {\"min_speed_mps\": {\"default\": 0.9, \"realistic\": 0.8}}"), c, &err))
+      << err;
+  EXPECT_EQ(c.success.min_speed_on("ideal"), 0.9);
+  EXPECT_EQ(c.success.min_speed_on("realistic"), 0.8);
+  EXPECT_NE(cg::describe(c.success).find(">= 0.9 m/s (0.8 m/s on realistic, else)"), std::string::npos)
+      << cg::describe(c.success);
+}
+
+TEST(CampaignSuccess, BadRulesNameLineAndPointer) {
+  // Line 7 is the "success" line of minimal(); the column is the one of the key's colon.
+  std::string e = refusal(minimal("\"success\": {\"rule\": \"fly\"}"));
+  EXPECT_NE(e.find("c.json:7:21: /success/rule: unknown rule \"fly\" (walking, no_fall)"), std::string::npos)
+      << e;
+  e = refusal(minimal("\"success\": {\"min_speed_mps\": -1.2}"));
+  EXPECT_NE(e.find("c.json:7:30: /success/min_speed_mps: a minimum speed must be > 0 m/s"), std::string::npos)
+      << e;
+  e = refusal(minimal("\"success\": {\"min_speed_mps\": {\"realistic\": -1}}"));
+  EXPECT_NE(e.find("c.json:7:44: /success/min_speed_mps/realistic: a minimum speed must be > 0 m/s"),
+            std::string::npos)
+      << e;
+  e = refusal(minimal("\"success\": {\"min_speed_mps\": 0}"));
+  EXPECT_NE(e.find("/success/min_speed_mps: a minimum speed must be > 0 m/s"), std::string::npos) << e;
+  e = refusal(minimal("\"success\": {\"min_speed_mps\": \"fast\"}"));
+  EXPECT_NE(e.find("c.json:7:30: /success/min_speed_mps: expected a number"), std::string::npos) << e;
+  e = refusal(minimal("\"success\": {\"rule\": \"no_fall\", \"min_speed_mps\": 1.0}"));
+  EXPECT_NE(e.find("/success/min_speed_mps: a minimum speed needs the rule \"walking\""), std::string::npos)
+      << e;
+  e = refusal(minimal("\"success\": {\"rule\": 3}"));
+  EXPECT_NE(e.find("c.json:7:21: /success/rule: expected \"walking\" or \"no_fall\""), std::string::npos)
+      << e;
+  e = refusal(minimal("\"success\": {\"rules\": \"walking\"}"));
+  EXPECT_NE(e.find("/success/rules: unknown field \"rules\""), std::string::npos) << e;
+  e = refusal(minimal("\"success\": \"no_fall\""));
+  EXPECT_NE(e.find("c.json:7:12: /success: expected {\"rule\""), std::string::npos) << e;
+}
+
+namespace {
+
+/// A finished run as the runner reports it (the fields measure() reads).
+stride::experiments::RunResult run_result(const std::string& mode, bool fell, double fall_s, double trip_s,
+                                          double stop_s = -1.0) {
+  stride::experiments::RunResult r;
+  r.final_mode = mode;
+  r.t_end_s = 12.0;
+  r.sim.fell = fell;
+  r.sim.fall_time_s = fall_s;
+  r.sim.fall_reason = fell ? "torso CoM below 0.6 m" : "";
+  r.sim.mean_speed_mps = 0.55;
+  r.tripped = trip_s >= 0.0;
+  r.trip_t_s = trip_s;
+  r.trip_reason = r.tripped ? "node stale (index 3, value 0.012)" : "";
+  r.controlled_stop_t_s = stop_s;
+  r.controlled_stop_reason = stop_s >= 0.0 ? "node held too often (index 5, value 0.4)" : "";
+  return r;
+}
+
+}  // namespace
+
+TEST(CampaignSuccess, OutcomeClassesAndRules) {
+  cg::Campaign walk, nofall, fast;
+  std::string err;
+  ASSERT_TRUE(parse(minimal(""), walk, &err)) << err;
+  ASSERT_TRUE(parse(minimal("\"success\": {\"rule\": \"no_fall\"}"), nofall, &err)) << err;
+  ASSERT_TRUE(
+      parse(minimal("\"success\": {\"min_speed_mps\": {\"ideal\": 0.5, \"realistic\": 0.6}}"), fast, &err))
+      << err;
+  cg::Episode ep;
+  ASSERT_TRUE(cg::generate(walk, 1, 0, ep, &err)) << err;
+  struct Case {
+    stride::experiments::RunResult r;
+    const char* cls;
+    const char* outcome;
+    bool walk_ok, nofall_ok;
+    const char* cause_has;
+  } cases[] = {
+      {run_result("walk", false, -1, -1), "walking", "survived", true, true, ""},
+      {run_result("stand", false, -1, -1, 7.5), "standing", "stopped", false, true,
+       "controlled stop: node held too often"},
+      {run_result("stand", false, -1, -1), "standing", "stopped", false, true, "mode stand at the end"},
+      {run_result("preflight", false, -1, -1), "not_walking", "stopped", false, false, "mode preflight"},
+      {run_result("safe_stop", true, 8.0, 7.1), "safe_stop_fell", "tripped", false, false, "node stale"},
+      {run_result("safe_stop", false, -1, 9.0), "safe_stop_up", "tripped", false, false, "node stale"},
+      {run_result("safe_stop", false, -1, 11.5), "safe_stop", "tripped", false, false, "node stale"},
+      {run_result("safe_stop", true, 8.0, 8.3, 6.0), "fell", "tripped", false, false,
+       "torso CoM below 0.6 m (after a controlled stop: node held too often (index 5, value 0.4)); then "
+       "tripped: node stale"},
+      {run_result("walk", true, 8.0, -1), "fell", "fell", false, false, "torso CoM below 0.6 m"},
+  };
+  for (const Case& k : cases) {
+    cg::Outcome o = cg::measure(ep, k.r);
+    EXPECT_EQ(o.cls, k.cls) << k.r.final_mode;
+    EXPECT_EQ(o.outcome, k.outcome) << k.cls;
+    EXPECT_NE(o.cause.find(k.cause_has), std::string::npos) << k.cls << ": " << o.cause;
+    EXPECT_EQ(cg::succeeded(walk, ep, o), k.walk_ok) << k.cls;
+    EXPECT_EQ(cg::succeeded(nofall, ep, o), k.nofall_ok) << k.cls;
+    if (k.r.tripped) {
+      EXPECT_EQ(o.trip_time_s, k.r.trip_t_s);
+    } else {
+      EXPECT_EQ(o.trip_time_s, -1.0);
+    }
+  }
+  // A minimum speed: per plant, over the speed window, walking only.
+  cg::Outcome o = cg::measure(ep, run_result("walk", false, -1, -1));
+  EXPECT_EQ(ep.plant, "ideal");
+  EXPECT_TRUE(cg::succeeded(fast, ep, o));  // 0.55 >= 0.5 on ideal
+  cg::Episode ep_r = ep;
+  ep_r.plant = "realistic";
+  EXPECT_FALSE(cg::succeeded(fast, ep_r, o));  // 0.55 < 0.6 on realistic
+  o.mean_speed_mps = NAN;
+  EXPECT_FALSE(cg::succeeded(fast, ep, o));
+}
+
+TEST(CampaignSuccess, SummaryShowsRuleClassesAndFailures) {
+  cg::Campaign c;
+  std::string err;
+  ASSERT_TRUE(parse(minimal("\"success\": {\"rule\": \"no_fall\"}"), c, &err)) << err;
+  const char* classes[] = {"walking", "standing", "standing", "safe_stop_fell", "fell"};
+  std::vector<cg::Episode> eps(5);
+  std::vector<cg::Outcome> outs(5);
+  for (long k = 0; k < 5; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    ASSERT_TRUE(cg::generate(c, 1, k, eps[i], &err)) << err;
+    outs[i].index = k;
+    outs[i].cls = classes[k];
+    outs[i].outcome = k == 0 ? "survived" : k < 3 ? "stopped" : k == 3 ? "tripped" : "fell";
+    outs[i].cause = k == 1 || k == 2 ? "controlled stop: node stale (index 3, value 0.02)"
+                    : k == 3         ? "joint limit (index 2, value 1.9)"
+                    : k == 4         ? "torso CoM below 0.6 m"
+                                     : "";
+    outs[i].success = cg::succeeded(c, eps[i], outs[i]);
+  }
+  cg::RunInfo info;
+  info.seed = 1;
+  const json s = cg::summary(c, eps, outs, info);
+  EXPECT_EQ(s["success_rule"]["rule"], "no_fall");
+  EXPECT_EQ(s["successes"], 3);
+  EXPECT_EQ(s["survived"], 3);
+  EXPECT_NEAR(s["wilson95"][1].get<double>(), cg::wilson(3, 5).hi, 1e-15);
+  EXPECT_EQ(s["outcome_classes"]["standing"], 2);
+  EXPECT_EQ(s["outcome_classes"]["safe_stop_fell"], 1);
+  EXPECT_EQ(s["outcome_classes"]["safe_stop_up"], 0);
+  ASSERT_EQ(s["failures"].size(), 2u);
+  ASSERT_EQ(s["failures_by_cause"].size(), 2u);
+  std::set<std::string> keys;
+  for (const json& g : s["failures_by_cause"]) keys.insert(g["cause"].get<std::string>());
+  EXPECT_EQ(keys,
+            (std::set<std::string>{"safe_stop_fell: joint limit (index 2)", "fell: torso CoM below 0.6 m"}));
+  const std::string csv = cg::episodes_csv(c, eps, outs);
+  EXPECT_NE(csv.find(",stopped,standing,1,\"controlled stop: node stale (index 3, value 0.02)\","),
+            std::string::npos)
+      << csv;
+}
+
+TEST(CampaignShipped, FaultsIsTheTarget) {
+  cg::Campaign c;
+  std::string err;
+  ASSERT_TRUE(cg::load_campaign(kDir + "/faults.json", kFw, c, &err)) << err;
+  EXPECT_EQ(c.success.kind, cg::SuccessRule::Kind::kNoFall);
+  std::set<std::string> kinds;
+  std::set<int> burst_buses;
+  for (long k = 0; k < 200; ++k) {
+    cg::Episode e;
+    ASSERT_TRUE(cg::generate(c, c.tune_seed, k, e, &err)) << err;
+    stride::simhost::Scenario sc;
+    ASSERT_TRUE(cg::episode_scenario(c, e, sc, &err)) << err;
+    ASSERT_EQ(sc.faults.size(), 1u);
+    const std::string kind = e.values.at("faults.0");
+    kinds.insert(kind);
+    const auto& f = sc.faults[0];
+    if (kind == "loss_all_buses") {
+      EXPECT_EQ(f.kind, stride::simhost::FaultSpec::Kind::kBus);
+      EXPECT_EQ(f.bus, -1) << "every bus";
+      EXPECT_EQ(f.bus_faults.loss_rate, 0.02);
+      EXPECT_EQ(f.duration_s, 10.0);
+      EXPECT_LE(f.t_s + f.duration_s, sc.duration_s - 1.0);
+    } else if (kind == "silent_2_cycles") {
+      EXPECT_EQ(f.kind, stride::simhost::FaultSpec::Kind::kNode);
+      EXPECT_EQ(f.node.kind, stride::simhost::NodeFault::Kind::kSilent);
+      EXPECT_NEAR(f.node.duration_s, 2 * 0.0025, 1e-12);
+    } else {
+      EXPECT_EQ(kind, "error_burst");
+      EXPECT_GT(f.bus_faults.corrupt_rate, 0.0);
+      burst_buses.insert(f.bus);
+    }
+  }
+  EXPECT_EQ(kinds, (std::set<std::string>{"loss_all_buses", "silent_2_cycles", "error_burst"}));
+  EXPECT_EQ(burst_buses, (std::set<int>{-1, 0, 1, 2, 3}));
+  // The wider mix is kept, its seeds as they were.
+  cg::Campaign mix;
+  ASSERT_TRUE(cg::load_campaign(kDir + "/faults_mix.json", kFw, mix, &err)) << err;
+  EXPECT_EQ(mix.tune_seed, 1604u);
+  EXPECT_EQ(mix.report_seed, 916004u);
+  EXPECT_NE(mix.tune_seed, c.tune_seed);
+}
+
+TEST(CampaignShipped, TerrainDrawsSlopesAndBoxesThroughPlantFields) {
+  cg::Campaign c;
+  std::string err;
+  ASSERT_TRUE(cg::load_campaign(kDir + "/terrain.json", kFw, c, &err)) << err;
+  std::map<std::string, int> n;
+  for (long k = 0; k < 150; ++k) {
+    cg::Episode e;
+    ASSERT_TRUE(cg::generate(c, c.tune_seed, k, e, &err)) << err;
+    stride::simhost::Scenario sc;
+    ASSERT_TRUE(cg::episode_scenario(c, e, sc, &err)) << err;
+    const std::string kind = e.values.at("plant.fields.~1ground");
+    ++n[kind];
+    const auto& g = sc.plant.ground;
+    EXPECT_FALSE(e.scenario["plant"]["ground"].contains("label"));
+    if (kind == "slope") {
+      EXPECT_TRUE(g.boxes.empty());
+      EXPECT_GE(g.slope_pitch_deg, -3.0);
+      EXPECT_LT(g.slope_pitch_deg, 3.0);
+      EXPECT_EQ(g.slope_pitch_deg, e.numeric.at("plant.fields.~1ground.choice.0.slope_pitch_deg"));
+    } else {
+      ASSERT_EQ(g.boxes.size(), 1u) << kind;
+      EXPECT_EQ(g.slope_pitch_deg, 0.0);
+      const auto& b = g.boxes[0];
+      EXPECT_EQ(b.height_m, 0.02);
+      const double edge_m = b.center_xy_m[0] - 0.5 * b.size_xy_m[0];  // the step up, ahead of the start
+      if (kind == "step_up") {
+        EXPECT_GE(edge_m, 1.0);
+        EXPECT_LT(edge_m, 3.0);
+        EXPECT_EQ(b.center_xy_m[0], e.numeric.at("plant.fields.~1ground.choice.1.boxes.0.center_xy_m.0"));
+      } else {
+        EXPECT_EQ(kind, "step_up_down");
+        EXPECT_GE(b.size_xy_m[0], 0.8);
+        EXPECT_LT(b.size_xy_m[0], 1.6);
+        EXPECT_GE(edge_m, 2.0 - 0.8);
+        EXPECT_LT(b.center_xy_m[0] + 0.5 * b.size_xy_m[0], 4.0);  // the step down, reached before the end
+      }
+    }
+  }
+  EXPECT_GT(n["slope"], 30);
+  EXPECT_GT(n["step_up"], 30);
+  EXPECT_GT(n["step_up_down"], 30);
+  // On the realistic profile the drawn ground fields apply over its own ground.
+  c.plant_override = "realistic";
+  cg::Episode e;
+  ASSERT_TRUE(cg::generate(c, c.tune_seed, 0, e, &err)) << err;
+  stride::simhost::Scenario sc;
+  ASSERT_TRUE(cg::episode_scenario(c, e, sc, &err)) << err;
+  EXPECT_EQ(e.scenario["plant"]["profile"], "realistic");
+}
+
+TEST(CampaignParse, PlantFieldChoiceOfObjectsIsCheckedBySimulator) {
+  // A drawn box with a bad field is refused, naming the campaign's pointer.
+  const std::string e = refusal(
+      minimal("\"plant\": {\"fields\": {\"/ground\": {\"choice\": [{\"boxes\": [{\"center_xy_m\": [1, 0], "
+              "\"size_xy_m\": [1, 1], \"height_m\": 0.02, \"colour\": 3}]}]}}}"));
+  EXPECT_NE(e.find("colour"), std::string::npos) << e;
+  EXPECT_NE(e.find("c.json:7:"), std::string::npos) << e;
 }

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "runner.h"
+#include "stride/drivers/json_position.h"
 #include "stride/drivers/json_reader.h"
 
 namespace stride::campaign {
@@ -225,11 +226,56 @@ class Loader {
   Campaign& c_;
 };
 
+/// A minimum speed: > 0 and at most 3 m/s.
+double min_speed_at(const json& v, const std::string& ptr) {
+  const double x = num(v, ptr, -1e300, 3.0);
+  if (!(x > 0.0)) fail(ptr, "a minimum speed must be > 0 m/s (omit it for none)");
+  return x;
+}
+
+void parse_success(const json& v, SuccessRule& r) {
+  if (!v.is_object())
+    fail("/success", "expected {\"rule\": \"walking\" or \"no_fall\", \"min_speed_mps\": ...}");
+  check_keys(v, "/success", {"rule", "min_speed_mps", "comment"});
+  if (v.contains("comment") && !v["comment"].is_string()) fail("/success/comment", "expected a string");
+  if (v.contains("rule")) {
+    if (!v["rule"].is_string()) fail("/success/rule", "expected \"walking\" or \"no_fall\"");
+    const std::string k = v["rule"].get<std::string>();
+    if (k == "walking")
+      r.kind = SuccessRule::Kind::kWalking;
+    else if (k == "no_fall")
+      r.kind = SuccessRule::Kind::kNoFall;
+    else
+      fail("/success/rule", "unknown rule \"" + k + "\" (walking, no_fall)");
+  }
+  if (v.contains("min_speed_mps")) {
+    const std::string p = "/success/min_speed_mps";
+    if (r.kind != SuccessRule::Kind::kWalking)
+      fail(p, "a minimum speed needs the rule \"walking\" (a robot that stopped has no walking speed)");
+    const json& m = v["min_speed_mps"];
+    if (m.is_object()) {
+      if (m.empty()) fail(p, "expected a speed or {\"PLANT\": speed, ...}");
+      for (auto it = m.begin(); it != m.end(); ++it) {
+        if (it.key() == "comment") continue;
+        r.min_speed_by_plant_mps[it.key()] =
+            min_speed_at(it.value(), p + "/" + stride::json_position::escape_pointer_token(it.key()));
+      }
+      const auto d = r.min_speed_by_plant_mps.find("default");
+      if (d != r.min_speed_by_plant_mps.end()) {
+        r.min_speed_mps = d->second;
+        r.min_speed_by_plant_mps.erase(d);
+      }
+    } else {
+      r.min_speed_mps = min_speed_at(m, p);
+    }
+  }
+}
+
 void parse_root(const json& root, const std::string& dir, const std::string& default_firmware, Campaign& c) {
   check_keys(root, "",
              {"name", "comment", "tune_seed", "report_seed", "episodes", "scenario", "firmware",
               "gait_period_s", "duration_s", "initial", "speed", "pushes", "faults", "plant",
-              "speed_window_s", "speed_window_after_last_change_s"});
+              "speed_window_s", "speed_window_after_last_change_s", "success"});
   if (!root.contains("name") || !root["name"].is_string() || root["name"].get<std::string>().empty())
     fail(root.contains("name") ? "/name" : "", "missing or empty \"name\" (a string)");
   c.name = root["name"].get<std::string>();
@@ -403,11 +449,10 @@ void parse_root(const json& root, const std::string& dir, const std::string& def
                "\"" + key + "\" is not a JSON pointer into the plant (e.g. /body/payload_kg)");
         }
         if (key.empty()) fail("/plant/fields", "an empty pointer");
-        // The factor's pointer in the campaign file escapes '/' in the key (RFC 6901).
-        std::string esc;
-        for (char ch : key)
-          esc += ch == '/' ? std::string("~1") : ch == '~' ? std::string("~0") : std::string(1, ch);
-        ld.collect(it.value(), "/plant/fields/" + esc, Allow::kNumber, false);
+        // The factor's pointer in the campaign file escapes '/' in the key (RFC 6901). A field
+        // may be a choice of whole values (strings, objects such as a set of ground fields).
+        ld.collect(it.value(), "/plant/fields/" + stride::json_position::escape_pointer_token(key),
+                   Allow::kAny, false);
       }
     }
   }
@@ -421,6 +466,7 @@ void parse_root(const json& root, const std::string& dir, const std::string& def
   }
   if (root.contains("speed_window_after_last_change_s"))
     num(root["speed_window_after_last_change_s"], "/speed_window_after_last_change_s", 0.0, 1e6);
+  if (root.contains("success")) parse_success(root["success"], c.success);
   if (ld.uses_gait_cycle_ && c.gait_period_s.empty())
     fail("", "a gait-cycle draw needs the \"gait_period_s\" table ([[v_des_mps, period_s], ...])");
   c.spec = root;
@@ -583,10 +629,8 @@ class Gen {
         profile = instantiate(pl["profile"], "/plant/profile", 0.0).get<std::string>();
       if (pl.contains("fields"))
         for (auto it = pl["fields"].begin(); it != pl["fields"].end(); ++it) {
-          std::string esc;
-          for (char ch : it.key())
-            esc += ch == '/' ? std::string("~1") : ch == '~' ? std::string("~0") : std::string(1, ch);
-          fields[json::json_pointer(it.key())] = instantiate(it.value(), "/plant/fields/" + esc, 0.0);
+          fields[json::json_pointer(it.key())] = instantiate(
+              it.value(), "/plant/fields/" + stride::json_position::escape_pointer_token(it.key()), 0.0);
         }
     }
     if (!c_.plant_override.empty()) profile = c_.plant_override;
@@ -736,6 +780,9 @@ Outcome measure(const Episode& ep, const ex::RunResult& r) {
   o.t_end_s = r.t_end_s;
   o.mean_speed_mps = r.sim.mean_speed_mps;
   o.steps = r.sim.step_count;
+  o.trip_time_s = r.tripped ? r.trip_t_s : -1.0;
+  const std::string after_stop =
+      r.controlled_stop_t_s >= 0.0 ? " (after a controlled stop: " + r.controlled_stop_reason + ")" : "";
   if (r.tripped) {
     o.outcome = "tripped";
     o.cause = r.trip_reason;
@@ -744,9 +791,25 @@ Outcome measure(const Episode& ep, const ex::RunResult& r) {
     o.cause = r.sim.fall_reason;
   } else if (r.final_mode != "walk") {
     o.outcome = "stopped";
-    o.cause = "mode " + r.final_mode + " at the end";
+    o.cause = r.controlled_stop_t_s >= 0.0 ? "controlled stop: " + r.controlled_stop_reason
+                                           : "mode " + r.final_mode + " at the end";
   } else {
     o.outcome = "survived";
+  }
+  // The class: a trip that came while the robot was already falling is part of the fall.
+  const bool trip_first = r.tripped && (!r.sim.fell || r.trip_t_s < 0.0 || r.trip_t_s <= r.sim.fall_time_s);
+  if (trip_first) {
+    o.cls = r.sim.fell                                                       ? "safe_stop_fell"
+            : r.trip_t_s >= 0.0 && r.t_end_s - r.trip_t_s >= kSafeStopSeen_s ? "safe_stop_up"
+                                                                             : "safe_stop";
+    o.cause += after_stop;
+  } else if (r.sim.fell) {
+    o.cls = "fell";
+    o.cause = r.sim.fall_reason + after_stop + (r.tripped ? "; then tripped: " + r.trip_reason : "");
+  } else if (r.final_mode == "walk") {
+    o.cls = "walking";
+  } else {
+    o.cls = r.final_mode == "stand" ? "standing" : "not_walking";
   }
   if (o.outcome != "survived") o.mean_speed_mps = NAN;  // the window was not walked through
   o.speed_error_mps = o.outcome == "survived" ? r.sim.mean_speed_mps - ep.v_final_mps : NAN;
@@ -780,11 +843,52 @@ Outcome measure(const Episode& ep, const ex::RunResult& r) {
   return o;
 }
 
+const char* to_string(SuccessRule::Kind k) { return k == SuccessRule::Kind::kNoFall ? "no_fall" : "walking"; }
+
+std::string describe(const SuccessRule& r) {
+  if (r.kind == SuccessRule::Kind::kNoFall)
+    return "no_fall: no fall and no supervisor trip (walking, or standing after a controlled stop, at the "
+           "end)";
+  std::string s = "walking: no fall, no supervisor trip, still in walk mode at the end";
+  if (r.min_speed_mps > 0.0 || !r.min_speed_by_plant_mps.empty()) {
+    s += ", mean CoM speed over the speed window >= ";
+    std::string sep;
+    if (r.min_speed_mps > 0.0) {
+      s += fmt("%.3g", r.min_speed_mps) + " m/s";
+      sep = r.min_speed_by_plant_mps.empty() ? "" : " (";
+    }
+    bool first = true;
+    for (const auto& [plant, v] : r.min_speed_by_plant_mps) {
+      s += (first ? sep : std::string(", ")) + fmt("%.3g", v) + " m/s on " + plant;
+      first = false;
+    }
+    if (r.min_speed_mps > 0.0 && !r.min_speed_by_plant_mps.empty()) s += ", else)";
+  }
+  return s;
+}
+
+const std::vector<std::string>& outcome_classes() {
+  static const std::vector<std::string> k = {"walking",      "standing",  "not_walking",
+                                             "safe_stop_up", "safe_stop", "safe_stop_fell",
+                                             "fell",         "crashed",   "error"};
+  return k;
+}
+
+bool succeeded(const Campaign& c, const Episode& ep, const Outcome& o) {
+  if (c.success.kind == SuccessRule::Kind::kNoFall) return o.cls == "walking" || o.cls == "standing";
+  if (o.cls != "walking") return false;
+  const double v_min = c.success.min_speed_on(ep.plant);
+  return !(v_min > 0.0) || (std::isfinite(o.mean_speed_mps) && o.mean_speed_mps >= v_min);
+}
+
 std::string outcome_to_line(const Outcome& o) {
   auto d = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
   json j = {{"i", o.index},
             {"o", o.outcome},
+            {"k", o.cls},
+            {"s", o.success},
             {"c", o.cause},
+            {"tt", d(o.trip_time_s)},
             {"f", d(o.fall_time_s)},
             {"t", d(o.t_end_s)},
             {"v", d(o.mean_speed_mps)},
@@ -806,7 +910,10 @@ bool outcome_from_line(const std::string& line, Outcome& o) {
     auto d = [](const json& v) { return v.is_null() ? NAN : v.get<double>(); };
     o.index = j.at("i").get<long>();
     o.outcome = j.at("o").get<std::string>();
+    o.cls = j.at("k").get<std::string>();
+    o.success = j.at("s").get<bool>();
     o.cause = j.at("c").get<std::string>();
+    o.trip_time_s = d(j.at("tt"));
     o.fall_time_s = d(j.at("f"));
     o.t_end_s = d(j.at("t"));
     o.mean_speed_mps = d(j.at("v"));
@@ -843,12 +950,16 @@ int max_changes(const std::vector<Episode>& eps) {
 
 bool has_pushes(const Campaign& c) { return c.spec.contains("pushes") && !c.spec["pushes"].empty(); }
 
-/// The outcome as a failure-group key: the reason without its numbers ("value ...").
+/// The outcome as a failure-group key: its class and the reason without its numbers
+/// ("value ..."), a walk that ended below the minimum speed named as such.
 std::string cause_key(const Outcome& o) {
   std::string c = o.cause;
-  const auto v = c.find(", value");
-  if (v != std::string::npos) c = c.substr(0, v) + ")";
-  return o.outcome + (c.empty() ? "" : ": " + c);
+  for (auto v = c.find(", value"); v != std::string::npos; v = c.find(", value", v + 1)) {
+    const auto close = c.find(')', v);
+    c.erase(v, close == std::string::npos ? std::string::npos : close - v);
+  }
+  if (o.cls == "walking" && c.empty()) c = "below the minimum speed";
+  return (o.cls.empty() ? o.outcome : o.cls) + (c.empty() ? "" : ": " + c);
 }
 
 }  // namespace
@@ -864,7 +975,8 @@ std::string episodes_csv(const Campaign& c, const std::vector<Episode>& eps,
   for (int i = 0; i < nch; ++i)
     os << ",switch" << i << "_t_s,switch" << i << "_to_mps,switch" << i << "_phase";
   if (push) os << ",push_t_s,push_phase,push_support";
-  os << ",outcome,cause,fall_time_s,t_end_s,steps,mean_speed_mps,speed_error_mps,max_com_dev_y_m\n";
+  os << ",outcome,class,success,cause,fall_time_s,trip_time_s,t_end_s,steps,mean_speed_mps,speed_error_mps,"
+        "max_com_dev_y_m\n";
   for (std::size_t k = 0; k < eps.size(); ++k) {
     const Episode& e = eps[k];
     const Outcome& o = outs[k];
@@ -887,8 +999,9 @@ std::string episodes_csv(const Campaign& c, const std::vector<Episode>& eps,
     if (push)
       os << "," << (o.push_t_s >= 0.0 ? fmt("%.4f", o.push_t_s) : std::string()) << ","
          << (o.push_phase >= 0.0 ? fmt("%.4f", o.push_phase) : std::string()) << "," << o.push_support;
-    os << "," << o.outcome << "," << csv_field(o.cause) << ","
-       << (o.fall_time_s >= 0.0 ? fmt("%.4f", o.fall_time_s) : std::string()) << "," << fmt("%.4f", o.t_end_s)
+    os << "," << o.outcome << "," << o.cls << "," << (o.success ? 1 : 0) << "," << csv_field(o.cause) << ","
+       << (o.fall_time_s >= 0.0 ? fmt("%.4f", o.fall_time_s) : std::string()) << ","
+       << (o.trip_time_s >= 0.0 ? fmt("%.4f", o.trip_time_s) : std::string()) << "," << fmt("%.4f", o.t_end_s)
        << "," << o.steps << "," << fmt("%.4f", o.mean_speed_mps) << "," << fmt("%.4f", o.speed_error_mps)
        << "," << fmt("%.4f", o.max_com_dev_y_m) << "\n";
   }
@@ -973,18 +1086,28 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
   const long n = static_cast<long>(outs.size());
   long ok = 0;
   std::map<std::string, long> by_outcome;
+  json by_class = json::object();
+  for (const std::string& k : outcome_classes()) by_class[k] = 0;
   for (const Outcome& o : outs) {
-    ok += o.outcome == "survived" ? 1 : 0;
+    ok += o.success ? 1 : 0;
     ++by_outcome[o.outcome];
+    const std::string k = o.cls.empty() ? std::string("error") : o.cls;
+    by_class[k] = by_class.value(k, 0) + 1;
   }
   const Interval w = wilson(ok, n);
   j["episodes"] = n;
-  j["survived"] = ok;
+  j["success_rule"] = {{"rule", to_string(c.success.kind)}, {"what", describe(c.success)}};
+  if (c.success.min_speed_mps > 0.0) j["success_rule"]["min_speed_mps"] = c.success.min_speed_mps;
+  if (!c.success.min_speed_by_plant_mps.empty())
+    j["success_rule"]["min_speed_by_plant_mps"] = c.success.min_speed_by_plant_mps;
+  j["successes"] = ok;
+  j["survived"] = ok;  // the successes under the old name (readers of earlier summaries)
   j["success_rate"] = n > 0 ? static_cast<double>(ok) / static_cast<double>(n) : 0.0;
   j["wilson95"] = {w.lo, w.hi};
-  j["survival"] =
-      "no fall (torso CoM below 0.6 m or tilt over 45 deg), no supervisor trip, still in walk mode at the "
-      "end";
+  j["survival"] = describe(c.success);
+  j["fall"] =
+      "torso CoM below 0.6 m or tilt over 45 deg; a safe stop is a supervisor trip (torque ramped to zero)";
+  j["outcome_classes"] = by_class;
   j["outcomes"] = by_outcome;
 
   // Speed error and excursion over the survivors.
@@ -1014,7 +1137,7 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
                               (f.kind == Factor::Kind::kIntUniform && f.hi - f.lo + 1 > 12);
     if (numeric_bins) b = equal_bins(f.lo, f.hi, f.kind == Factor::Kind::kIntUniform ? 6 : f.bins, "%.3g");
     for (std::size_t k = 0; k < eps.size(); ++k) {
-      const bool s = outs[k].outcome == "survived";
+      const bool s = outs[k].success;
       const auto it = eps[k].values.find(f.column);
       if (it == eps[k].values.end()) continue;
       if (numeric_bins)
@@ -1035,7 +1158,7 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
     std::vector<Bin> pair;
     long fails_before = 0;
     for (std::size_t k = 0; k < eps.size(); ++k) {
-      const bool s = outs[k].outcome == "survived";
+      const bool s = outs[k].success;
       const auto ii = static_cast<std::size_t>(i);
       if (ii >= eps[k].switch_t_s.size()) continue;
       if (!reached(outs[k], eps[k].switch_t_s[ii])) {
@@ -1056,19 +1179,19 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
     const long reached_last = n - before.back().get<long>();
     long ok_last = 0;
     for (std::size_t k = 0; k < eps.size(); ++k)
-      if (outs[k].outcome == "survived") ++ok_last;
+      if (outs[k].success) ++ok_last;
     const Interval wl = wilson(ok_last, reached_last);
     j["after_last_change"] = {
         {"episodes", reached_last},
         {"survived", ok_last},
         {"rate", reached_last > 0 ? static_cast<double>(ok_last) / static_cast<double>(reached_last) : 0.0},
         {"wilson95", {wl.lo, wl.hi}},
-        {"what", "the episodes still walking at the last speed change, and how many of them survived"}};
+        {"what", "the episodes still walking at the last speed change, and how many of them succeeded"}};
   }
   if (has_pushes(c)) {
     std::vector<Bin> b = equal_bins(0.0, 1.0, 8, "%.3g"), sup;
     for (std::size_t k = 0; k < eps.size(); ++k) {
-      const bool s = outs[k].outcome == "survived";
+      const bool s = outs[k].success;
       if (outs[k].push_phase >= 0.0) add_to(b, 0.0, 1.0, outs[k].push_phase, s);
       if (!outs[k].push_support.empty()) add_cat(sup, outs[k].push_support, s);
     }
@@ -1077,8 +1200,7 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
   }
   {
     std::vector<Bin> b;
-    for (std::size_t k = 0; k < eps.size(); ++k)
-      add_cat(b, fmt("%.2f", eps[k].v_final_mps), outs[k].outcome == "survived");
+    for (std::size_t k = 0; k < eps.size(); ++k) add_cat(b, fmt("%.2f", eps[k].v_final_mps), outs[k].success);
     std::sort(b.begin(), b.end(), [](const Bin& a, const Bin& b2) { return a.label < b2.label; });
     byf["v_des_final_mps"] = bins_json(b);
   }
@@ -1089,11 +1211,12 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
   json fails = json::array();
   for (std::size_t k = 0; k < outs.size(); ++k) {
     const Outcome& o = outs[k];
-    if (o.outcome == "survived") continue;
+    if (o.success) continue;
     groups[cause_key(o)].push_back(o.index);
     const std::string dir = info.out_dir + "/episode_" + std::to_string(o.index);
     json fj = {{"episode", o.index},
                {"outcome", o.outcome},
+               {"class", o.cls},
                {"cause", o.cause},
                {"reproduce", info.reproduce_prefix + " --seed " + std::to_string(info.seed) + " --episode " +
                                  std::to_string(o.index) + " -o " + dir}};

@@ -64,6 +64,25 @@ struct Factor {
   double periodic = 0.0;                ///< > 0: the value is an angle of this period (e.g. 360)
 };
 
+/// What counts as a success (the campaign file's "success"; the default: walking).
+struct SuccessRule {
+  enum class Kind { kWalking, kNoFall };
+  Kind kind = Kind::kWalking;
+  /// kWalking only, > 0: the mean CoM speed over the speed window must be at least this.
+  double min_speed_mps = 0.0;
+  /// Per plant profile (ideal, realistic, ...): replaces min_speed_mps on that plant.
+  std::map<std::string, double> min_speed_by_plant_mps;
+  /// The minimum speed on `plant` (0: none).
+  [[nodiscard]] double min_speed_on(const std::string& plant) const {
+    const auto it = min_speed_by_plant_mps.find(plant);
+    return it != min_speed_by_plant_mps.end() ? it->second : min_speed_mps;
+  }
+};
+/// The rule's name in summaries ("walking", "no_fall").
+[[nodiscard]] const char* to_string(SuccessRule::Kind k);
+/// The rule in words, for summary.json and the tables.
+[[nodiscard]] std::string describe(const SuccessRule& r);
+
 struct Campaign {
   std::string name;
   std::string path;  ///< the campaign file as given
@@ -82,6 +101,7 @@ struct Campaign {
   std::map<std::string, std::size_t> factor_index;  ///< pointer -> index in factors
   std::vector<std::pair<double, double>> gait_period_s;  ///< (v_des, gait period) table
   std::string plant_override;                            ///< --plant NAME|FILE (replaces the plant profile)
+  SuccessRule success;                                   ///< the file's "success" (default: walking)
 };
 
 /// Reads, checks and resolves a campaign file. Unknown keys, wrong types and bad ranges
@@ -121,11 +141,25 @@ bool episode_scenario(const Campaign& c, const Episode& ep, simhost::Scenario& o
 bool firmware_config_path(const Campaign& c, const std::string& scratch_path, std::string& path,
                           std::string* error);
 
+/// The outcome classes (episodes.csv's `class` column):
+///   walking         no fall, no trip, in walk mode at the end;
+///   standing        no fall, no trip, in stand mode at the end (a controlled stop, or asked to stop);
+///   not_walking     no fall, no trip, in another mode at the end (never started: boot, preflight);
+///   safe_stop_fell  the supervisor tripped (safe stop), then the robot fell;
+///   safe_stop_up    tripped, and still up at the end, at least kSafeStopSeen_s after the trip;
+///   safe_stop       tripped, and the run ended sooner than that after it (whether it falls is not told);
+///   fell            fell with no trip before the fall (a trip while falling is in the cause);
+///   crashed, error  the worker died, or the episode could not run.
+inline constexpr double kSafeStopSeen_s = 1.0;
+
 /// What one episode gave (measured from the run).
 struct Outcome {
   long index = 0;
-  std::string outcome;  ///< survived, fell, tripped, stopped (not walking at the end), crashed, error
-  std::string cause;    ///< fall reason, trip reason, final mode, ...
+  std::string outcome;        ///< survived, fell, tripped, stopped (not walking at the end), crashed, error
+  std::string cls;            ///< the outcome class (above)
+  bool success = false;       ///< under the campaign's rule (succeeded())
+  std::string cause;          ///< fall reason, trip reason, controlled-stop reason, final mode, ...
+  double trip_time_s = -1.0;  ///< the supervisor's trip (-1: none)
   double fall_time_s = -1.0;
   double t_end_s = 0.0;
   double mean_speed_mps = 0.0;   ///< over the speed window (simhost)
@@ -145,6 +179,12 @@ inline constexpr int kTraceEvery = 4;
 bool reached(const Outcome& o, double t_s);
 /// Measures the outcome of a finished run of `ep`.
 Outcome measure(const Episode& ep, const experiments::RunResult& r);
+/// Whether an outcome is a success under the campaign's rule: kWalking: class walking (and, with a
+/// minimum speed, a mean speed over the speed window at least that on the episode's plant);
+/// kNoFall: class walking or standing (a safe stop ends in torque-off: never a success).
+bool succeeded(const Campaign& c, const Episode& ep, const Outcome& o);
+/// The outcome classes in the order summaries list them.
+const std::vector<std::string>& outcome_classes();
 /// An outcome as one line of text and back (exact doubles: workers send them to the parent).
 std::string outcome_to_line(const Outcome& o);
 bool outcome_from_line(const std::string& line, Outcome& o);

@@ -70,7 +70,7 @@ cg::Outcome run_episode(const cg::Campaign& c, std::uint64_t seed, long index, c
   sh::Scenario sc;
   std::string err;
   if (!cg::generate(c, seed, index, ep, &err) || !cg::episode_scenario(c, ep, sc, &err)) {
-    o.outcome = "error";
+    o.outcome = o.cls = "error";
     o.cause = err;
     return o;
   }
@@ -82,11 +82,12 @@ cg::Outcome run_episode(const cg::Campaign& c, std::uint64_t seed, long index, c
   opt.tables = &tables();
   ex::RunResult r;
   if (!ex::run(sc, opt, &r, &err)) {
-    o.outcome = "error";
+    o.outcome = o.cls = "error";
     o.cause = err;
     return o;
   }
   o = cg::measure(ep, r);
+  o.success = cg::succeeded(c, ep, o);
   if (keep != nullptr) *keep = std::move(r);
   if (keep_sc != nullptr) *keep_sc = sc;
   return o;
@@ -175,7 +176,7 @@ class Pool {
             if (!cg::outcome_from_line(x.buf.substr(0, nl), o)) {
               o = cg::Outcome{};
               o.index = x.current;
-              o.outcome = "error";
+              o.outcome = o.cls = "error";
               o.cause = "unreadable worker reply";
             }
             x.buf.erase(0, nl + 1);
@@ -193,7 +194,7 @@ class Pool {
         if (x.current >= 0) {
           cg::Outcome o;
           o.index = x.current;
-          o.outcome = "crashed";
+          o.outcome = o.cls = "crashed";
           o.cause = WIFSIGNALED(status)
                         ? std::string("worker killed by signal ") + strsignal(WTERMSIG(status))
                         : "worker exited with status " + std::to_string(WEXITSTATUS(status));
@@ -284,7 +285,7 @@ class Progress {
         t0_(std::chrono::steady_clock::now()) {}
   void add(const cg::Outcome& o) {
     ++done_;
-    ok_ += o.outcome == "survived" ? 1 : 0;
+    ok_ += o.success ? 1 : 0;
     show(done_ == total_);
   }
   void show(bool force) {
@@ -300,7 +301,7 @@ class Progress {
     const cg::Interval w = cg::wilson(ok_, done_);
     std::fprintf(
         stderr,
-        "%sstride-campaign %s: %ld/%ld done, survived %ld (%.1f %%, 95 %% %.1f-%.1f), %.1f episodes/min, "
+        "%sstride-campaign %s: %ld/%ld done, succeeded %ld (%.1f %%, 95 %% %.1f-%.1f), %.1f episodes/min, "
         "ETA %s%s",
         tty_ ? "\r" : "", name_.c_str(), done_, total_, ok_,
         done_ ? 100.0 * static_cast<double>(ok_) / static_cast<double>(done_) : 0.0, 100.0 * w.lo,
@@ -510,14 +511,16 @@ int main(int argc, char** argv) {
                                  std::filesystem::copy_options::overwrite_existing, ec);
     json oj = json::parse(cg::outcome_to_line(o));
     oj["row"] = cg::episodes_csv(c, {ep}, {o});
-    oj["full_trace_run_agrees"] = o_full.outcome == o.outcome && o_full.fall_time_s == o.fall_time_s;
+    oj["full_trace_run_agrees"] =
+        o_full.outcome == o.outcome && o_full.cls == o.cls && o_full.fall_time_s == o.fall_time_s;
     if (!write_text(out_dir + "/outcome.json", oj.dump(2) + "\n", &err)) {
       std::fprintf(stderr, "stride-campaign: %s\n", err.c_str());
       return finish(4);
     }
     std::printf("%s", cg::episodes_csv(c, {ep}, {o}).c_str());
     std::printf("episode %ld: %s%s%s -> %s (scenario.json, trace.csv, summary.json, outcome.json)\n", episode,
-                o.outcome.c_str(), o.cause.empty() ? "" : ": ", o.cause.c_str(), out_dir.c_str());
+                (o.cls + (o.success ? " (success)" : " (failure)")).c_str(), o.cause.empty() ? "" : ": ",
+                o.cause.c_str(), out_dir.c_str());
     if (o_full.outcome != o.outcome)
       std::fprintf(stderr, "stride-campaign: warning: the full-trace run gave %s, the campaign run %s\n",
                    o_full.outcome.c_str(), o.outcome.c_str());
@@ -613,7 +616,7 @@ int main(int argc, char** argv) {
   for (long k = 0; k < n; ++k)
     if (!have[static_cast<std::size_t>(k)]) {
       outs[static_cast<std::size_t>(k)].index = k;
-      outs[static_cast<std::size_t>(k)].outcome = "error";
+      outs[static_cast<std::size_t>(k)].outcome = outs[static_cast<std::size_t>(k)].cls = "error";
       outs[static_cast<std::size_t>(k)].cause = "no result received";
     }
 
@@ -638,14 +641,20 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "stride-campaign: %s\n", err.c_str());
     return finish(4);
   }
-  const cg::Interval w = cg::wilson(summ["survived"].get<long>(), n);
+  const cg::Interval w = cg::wilson(summ["successes"].get<long>(), n);
   std::printf(
-      "%s: survived %ld of %ld = %.1f %% (95 %% Wilson %.1f-%.1f %%), seed %llu (%s), %.0f s wall, %d job%s "
+      "%s: %s %ld of %ld = %.1f %% (95 %% Wilson %.1f-%.1f %%), seed %llu (%s), %.0f s wall, %d job%s "
       "x %d "
       "rank%s -> %s\n",
-      c.name.c_str(), summ["survived"].get<long>(), n, 100.0 * summ["success_rate"].get<double>(),
-      100.0 * w.lo, 100.0 * w.hi, static_cast<unsigned long long>(seed), seed_kind.c_str(), info.wall_s, jobs,
+      c.name.c_str(), c.success.kind == cg::SuccessRule::Kind::kNoFall ? "no fall in" : "succeeded (walking)",
+      summ["successes"].get<long>(), n, 100.0 * summ["success_rate"].get<double>(), 100.0 * w.lo,
+      100.0 * w.hi, static_cast<unsigned long long>(seed), seed_kind.c_str(), info.wall_s, jobs,
       jobs == 1 ? "" : "s", ranks, ranks == 1 ? "" : "s", out_dir.c_str());
+  std::string classes;
+  for (const auto& [k, v] : summ["outcome_classes"].items())
+    if (v.get<long>() > 0) classes += (classes.empty() ? "" : ", ") + k + " " + std::to_string(v.get<long>());
+  std::printf("  rule %s; classes: %s\n", summ["success_rule"]["what"].get<std::string>().c_str(),
+              classes.c_str());
   for (const json& g : summ["failures_by_cause"])
     std::printf("  %4ld x %s\n", g["count"].get<long>(), g["cause"].get<std::string>().c_str());
   if (!no_plots && ::access("/usr/bin/python3", X_OK) == 0) {

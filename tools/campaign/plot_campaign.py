@@ -1,9 +1,9 @@
 #!/usr/bin/python3
 """Plots of a stride-campaign output folder: DIR/episodes.csv + DIR/summary.json ->
-DIR/rates.png (success rate with its 95 % Wilson interval per bin of every factor: speed,
+DIR/rates.png (success rate under the campaign's rule, with its 95 % Wilson interval per bin of every factor: speed,
 switch phase in the gait cycle, push phase and support, plant perturbations, faults, ...)
 and, when the campaign pushes, DIR/push_polar.png (each episode at its push direction and
-impulse, survived or not). Usage: plot_campaign.py DIR   (Debian's python3-matplotlib)
+impulse, a success or not). Usage: plot_campaign.py DIR   (Debian's python3-matplotlib)
 
 plot_campaign.py --compare OUT.png DIR [DIR ...]: the same push campaign run by several
 planners (or plants) side by side in one figure: one polar scatter per folder (labelled by
@@ -36,7 +36,7 @@ def rate_panel(ax, name, bins):
     ax.set_xticklabels(labels, rotation=45 if len(labels) > 4 else 0, ha="right" if len(labels) > 4 else "center",
                        fontsize=6)
     ax.set_ylim(0, 105)
-    ax.set_ylabel("survived [%]", fontsize=7)
+    ax.set_ylabel("success [%]", fontsize=7)
     ax.set_title(name, fontsize=8)
     ax.tick_params(labelsize=6)
 
@@ -51,11 +51,22 @@ def wilson(k, n, z=1.96):
     return max(0.0, c - h), min(1.0, c + h)
 
 
+def ok_row(x):
+    """An episode's success: the `success` column under the campaign's rule; older files
+    (without it) counted an episode still walking at the end."""
+    return x["success"] == "1" if "success" in x else x["outcome"] == "survived"
+
+
+def rule_of(s):
+    """The success rule's name ("walking" for summaries written before the rule existed)."""
+    return s.get("success_rule", {}).get("rule", "walking")
+
+
 def push_points(s, rows):
     p = s.get("plots", {})
     if "impulse" not in p or "direction" not in p:
         return None
-    return [(float(x[p["direction"]]) % 360.0, float(x[p["impulse"]]), x["outcome"] == "survived") for x in rows
+    return [(float(x[p["direction"]]) % 360.0, float(x[p["impulse"]]), ok_row(x)) for x in rows
             if x.get(p["impulse"])]
 
 
@@ -75,13 +86,13 @@ def compare(out_png, dirs):
     rax = fig.add_subplot(1, n + 1, n + 1, projection="polar")
     for i, (s, pts) in enumerate(runs):
         ax = fig.add_subplot(1, n + 1, i + 1, projection="polar")
-        for ok, m, c, lab in ((True, "o", "tab:green", "survived"), (False, "x", "tab:red", "failed")):
+        for ok, m, c, lab in ((True, "o", "tab:green", "success"), (False, "x", "tab:red", "failed")):
             sel = [(math.radians(a), b) for a, b, o in pts if o == ok]
             if sel:
                 ax.scatter([a for a, _ in sel], [b for _, b in sel], marker=m, c=c, s=12, label=f"{lab} ({len(sel)})")
         ax.set_ylim(0.0, 1.05 * top)
         lo, hi = s["wilson95"]
-        ax.set_title(f"{s.get('planner', '?')} ({s['plant']}): {s['survived']}/{s['episodes']} = "
+        ax.set_title(f"{s.get('planner', '?')} ({s['plant']}, {rule_of(s)}): {s['survived']}/{s['episodes']} = "
                      f"{100 * s['success_rate']:.0f} % [{100 * lo:.0f}, {100 * hi:.0f}]\n"
                      f"seed {s['seed']} ({s['seed_kind']}); radius: impulse [N s]", fontsize=8)
         ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.15, -0.15))
@@ -102,7 +113,7 @@ def compare(out_png, dirs):
                  label=f"{s.get('planner', '?')} ({s['plant']})")
         rax.fill_between(close(centres), close(los), close(his), color=col, alpha=0.15, lw=0)
     rax.set_ylim(0.0, 1.0)
-    rax.set_title(f"survival rate by push direction ({sectors} sectors),\nshaded: 95 % Wilson interval", fontsize=8)
+    rax.set_title(f"success rate by push direction ({sectors} sectors),\nshaded: 95 % Wilson interval", fontsize=8)
     rax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.15, -0.15))
     rax.tick_params(labelsize=6)
     seeds = sorted({(s["seed"], s["episodes"]) for s, _ in runs})
@@ -123,7 +134,7 @@ def main():
     d = sys.argv[1]
     s = json.load(open(os.path.join(d, "summary.json")))
     rows = list(csv.DictReader(open(os.path.join(d, "episodes.csv"))))
-    head = (f"{s['campaign']} ({s['plant']} plant): survived {s['survived']}/{s['episodes']} = "
+    head = (f"{s['campaign']} ({s['plant']} plant): success ({rule_of(s)}) {s['survived']}/{s['episodes']} = "
             f"{100 * s['success_rate']:.1f} % (95 % Wilson {100 * s['wilson95'][0]:.1f}-{100 * s['wilson95'][1]:.1f}), "
             f"seed {s['seed']} ({s['seed_kind']})")
     panels = [(k, v) for k, v in s["by_factor"].items() if len(v) >= 2]
@@ -147,9 +158,9 @@ def main():
     if "impulse" in p and "direction" in p:
         fig = plt.figure(figsize=(6.5, 6.5))
         ax = fig.add_subplot(111, projection="polar")
-        for ok, m, c, lab in ((True, "o", "tab:green", "survived"), (False, "x", "tab:red", "failed")):
+        for ok, m, c, lab in ((True, "o", "tab:green", "success"), (False, "x", "tab:red", "failed")):
             pts = [(math.radians(float(x[p["direction"]])), float(x[p["impulse"]])) for x in rows
-                   if x.get(p["impulse"]) and (x["outcome"] == "survived") == ok]
+                   if x.get(p["impulse"]) and ok_row(x) == ok]
             if pts:
                 ax.scatter([a for a, _ in pts], [b for _, b in pts], marker=m, c=c, s=14, label=f"{lab} ({len(pts)})")
         top = max([float(x[p["impulse"]]) for x in rows if x.get(p["impulse"])] or [1.0])

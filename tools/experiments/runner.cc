@@ -115,6 +115,13 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
       last_mode = cycle.mode();
     }
     if (cycle.mode() == fw::Mode::kStand && r.first_stand_s < 0.0) r.first_stand_s = session.clock_s();
+    if (r.trip_t_s < 0.0 && cycle.supervisor().tripped()) r.trip_t_s = session.world().time_s();
+    if (r.controlled_stop_t_s < 0.0 && cycle.supervisor().stop_requested()) {
+      const auto& v = cycle.supervisor().stop_cause().verdict;
+      r.controlled_stop_t_s = session.world().time_s();
+      r.controlled_stop_reason = std::string(stride::core::supervisor::to_string(v.reason)) + " (index " +
+                                 std::to_string(v.index) + ", value " + std::to_string(v.value) + ")";
+    }
     if (!session.released()) r.hoist_s = session.clock_s();
     if (cycle.mode() == fw::Mode::kPreflight && cycle.last_preflight().tripped()) {
       const auto& v = cycle.last_preflight();

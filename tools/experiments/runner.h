@@ -140,9 +140,13 @@ struct RunResult {
   std::string final_mode;
   bool tripped = false;
   std::string trip_reason;
-  double first_stand_s = -1.0;  ///< session clock (hoist included) when the firmware entered stand
-  std::string preflight_last;   ///< the last reason preflight refused (while in preflight)
-  double hoist_s = 0.0;         ///< session clock at release from the hoist
+  double trip_t_s = -1.0;  ///< simulated time of the supervisor's trip (-1: none)
+  double controlled_stop_t_s =
+      -1.0;  ///< simulated time the supervisor first asked for a controlled stop (-1: never)
+  std::string controlled_stop_reason;  ///< its cause, as trip_reason ("": none)
+  double first_stand_s = -1.0;         ///< session clock (hoist included) when the firmware entered stand
+  std::string preflight_last;          ///< the last reason preflight refused (while in preflight)
+  double hoist_s = 0.0;                ///< session clock at release from the hoist
   std::vector<std::pair<double, std::string>> mode_changes;  ///< (session clock, firmware mode)
   bool stepped = false;          ///< a foot lost contact or moved > threshold after the first push
   double max_foot_move_m = 0.0;  ///< after release
