@@ -41,6 +41,20 @@ def rate_panel(ax, name, bins):
     ax.tick_params(labelsize=6)
 
 
+def class_panel(ax, s):
+    """Episodes per outcome class (the classes with none left out), the rule's successes in green."""
+    rule = rule_of(s)
+    good = {"walking"} | ({"standing"} if rule == "no_fall" else set())
+    items = [(k, v) for k, v in s["outcome_classes"].items() if v > 0]
+    x = range(len(items))
+    ax.bar(x, [v for _, v in items], color=["tab:green" if k in good else "tab:red" for k, _ in items], alpha=0.7)
+    ax.set_xticks(list(x))
+    ax.set_xticklabels([k for k, _ in items], rotation=30, ha="right", fontsize=6)
+    ax.set_ylabel("episodes", fontsize=7)
+    ax.set_title(f"outcome classes (success: {rule}; a minimum speed, if any, not shown)", fontsize=8)
+    ax.tick_params(labelsize=6)
+
+
 def wilson(k, n, z=1.96):
     if n == 0:
         return 0.0, 1.0
@@ -141,13 +155,18 @@ def main():
     # The factors the campaign is about first: speed, switch phase, push, plant.
     order = ["v_des_final_mps", "speed.v_des_mps"]
     panels.sort(key=lambda kv: (order.index(kv[0]) if kv[0] in order else len(order), kv[0]))
+    if "outcome_classes" in s:
+        panels.insert(0, ("outcome classes", None))
     if panels:
         n = len(panels)
         cols = min(3, n)
         r = math.ceil(n / cols)
         fig, axs = plt.subplots(r, cols, figsize=(4.2 * cols, 3.0 * r), squeeze=False)
         for ax, (k, v) in zip(axs.flat, panels):
-            rate_panel(ax, k, v)
+            if v is None:
+                class_panel(ax, s)
+            else:
+                rate_panel(ax, k, v)
         for ax in list(axs.flat)[n:]:
             ax.axis("off")
         fig.suptitle(head + "\nbars: rate per bin, whiskers: 95 % Wilson interval, numbers: episodes", fontsize=8)
