@@ -72,6 +72,8 @@ SimSession::SimSession(const Scenario& scenario, const BusMap& map, std::span<Ca
   apply_plant_to_world(sc_.plant, sc_.seed, &wc);
   world_ = std::make_unique<World>(wc);
   auto q = World::standing_q(sc_.initial.knee_rad, sc_.initial.p_xy_m[0], sc_.initial.p_xy_m[1]);
+  // The pose starts on the ground under it (a box the robot stands on; 0 on level ground).
+  q[cm::kQTorsoPos + 2] += world_->ground_height_m(sc_.initial.p_xy_m[0], sc_.initial.p_xy_m[1]);
   std::array<double, 14> u{};
   for (int i = 0; i < 3; ++i) u[cm::kUTorsoLinVel + i] = sc_.initial.v_W_mps[i];
   world_->reset(q, u);

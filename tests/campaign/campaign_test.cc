@@ -563,7 +563,7 @@ TEST(CampaignShipped, TerrainDrawsSlopesAndBoxesThroughPlantFields) {
   std::string err;
   ASSERT_TRUE(cg::load_campaign(kDir + "/terrain.json", kFw, c, &err)) << err;
   std::map<std::string, int> n;
-  for (long k = 0; k < 150; ++k) {
+  for (long k = 0; k < 200; ++k) {
     cg::Episode e;
     ASSERT_TRUE(cg::generate(c, c.tune_seed, k, e, &err)) << err;
     stride::simhost::Scenario sc;
@@ -583,12 +583,17 @@ TEST(CampaignShipped, TerrainDrawsSlopesAndBoxesThroughPlantFields) {
       const auto& b = g.boxes[0];
       EXPECT_EQ(b.height_m, 0.02);
       const double edge_m = b.center_xy_m[0] - 0.5 * b.size_xy_m[0];  // the step up, ahead of the start
-      if (kind == "step_up") {
+      if (kind == "step_down") {
+        EXPECT_LT(edge_m, -0.5) << "the robot starts on the platform";
+        EXPECT_GE(b.center_xy_m[0] + 0.5 * b.size_xy_m[0], 1.0);
+        EXPECT_LT(b.center_xy_m[0] + 0.5 * b.size_xy_m[0], 3.0);
+      } else if (kind == "step_up") {
         EXPECT_GE(edge_m, 1.0);
         EXPECT_LT(edge_m, 3.0);
         EXPECT_EQ(b.center_xy_m[0], e.numeric.at("plant.fields.~1ground.choice.1.boxes.0.center_xy_m.0"));
       } else {
         EXPECT_EQ(kind, "step_up_down");
+        EXPECT_EQ(b.center_xy_m[0], e.numeric.at("plant.fields.~1ground.choice.3.boxes.0.center_xy_m.0"));
         EXPECT_GE(b.size_xy_m[0], 0.8);
         EXPECT_LT(b.size_xy_m[0], 1.6);
         EXPECT_GE(edge_m, 2.0 - 0.8);
@@ -598,6 +603,7 @@ TEST(CampaignShipped, TerrainDrawsSlopesAndBoxesThroughPlantFields) {
   }
   EXPECT_GT(n["slope"], 30);
   EXPECT_GT(n["step_up"], 30);
+  EXPECT_GT(n["step_down"], 30);
   EXPECT_GT(n["step_up_down"], 30);
   // On the realistic profile the drawn ground fields apply over its own ground.
   c.plant_override = "realistic";

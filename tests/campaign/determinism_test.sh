@@ -24,15 +24,21 @@ import csv, json, os, subprocess, sys
 out = sys.argv[1]
 rows = list(csv.DictReader(open(os.path.join(out, "j1", "episodes.csv"))))
 s = json.load(open(os.path.join(out, "j1", "summary.json")))
-ok = sum(r["outcome"] == "survived" for r in rows)
-assert s["episodes"] == len(rows) and s["survived"] == ok, (s["survived"], ok)
+ok = sum(r["success"] == "1" for r in rows)
+assert s["episodes"] == len(rows) and s["successes"] == ok == s["survived"], (s["successes"], ok)
+# The default rule (walking): a success is an episode still walking at the end.
+assert s["success_rule"]["rule"] == "walking", s["success_rule"]
+assert ok == sum(r["class"] == "walking" for r in rows) == sum(r["outcome"] == "survived" for r in rows)
+for k, v in s["outcome_classes"].items():
+    assert v == sum(r["class"] == k for r in rows), (k, v)
 lo, hi = s["wilson95"]
 assert 0.0 <= lo <= ok / len(rows) <= hi <= 1.0, s["wilson95"]
-fails = [r for r in rows if r["outcome"] != "survived"]
+fails = [r for r in rows if r["success"] != "1"]
 assert len(s["failures"]) == len(fails)
 assert sum(g["count"] for g in s["failures_by_cause"]) == len(fails)
 for r in rows:
     assert r["outcome"] in ("survived", "fell", "tripped", "stopped"), r["outcome"]
+    assert r["class"] in ("walking", "standing", "safe_stop_up", "safe_stop", "safe_stop_fell", "fell"), r["class"]
 if not fails:
     sys.exit("the mini campaign had no failure to reproduce: change its seed")
 f = s["failures"][0]

@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "stride/drivers/bus_map.h"
+#include "stride/drivers/inprocess_bus.h"
 #include "stride/simhost/plant.h"
 #include "stride/simhost/session.h"
 
@@ -69,6 +71,30 @@ TEST(PlantSession, RealisticLogIsReproducibleFromItsSeed) {
   EXPECT_EQ(j["plant"]["name"], "realistic");
   EXPECT_EQ(j["plant"]["actuators"]["bandwidth_hz"], 25.0);
   EXPECT_EQ(j["plant"]["sensors"]["joint_velocity"]["differentiated"], true);
+}
+
+// A robot that starts over a box (a platform it is to step down from) starts on its top: the
+// level-ground pose raised by the box height, feet and torso alike; off the box, the pose as it was.
+TEST(PlantSession, StartsOnTheGroundUnderIt) {
+  const auto start = [](const Scenario& sc) {
+    drivers::InProcessBusPairs buses;
+    const drivers::BusMap map = drivers::default_bus_map();
+    for (int b = 0; b < map.num_buses; ++b) buses.add("can" + std::to_string(b));
+    SimSession session(sc, map, buses.robot());
+    return session.world().truth();
+  };
+  Scenario flat;
+  flat.duration_s = 0.1;
+  Scenario on_box = flat, beside = flat;
+  on_box.plant.ground.boxes.push_back(GroundBox{{-1.0, 0.0}, {2.5, 2.0}, 0.02});  // edge 0.25 m ahead
+  beside.plant.ground.boxes.push_back(GroundBox{{2.0, 0.0}, {2.0, 2.0}, 0.02});   // edge 1 m ahead
+  const GroundTruth a = start(flat), b = start(on_box), c = start(beside);
+  EXPECT_NEAR(b.p_W_com_m[2] - a.p_W_com_m[2], 0.02, 1e-12);
+  for (int f = 0; f < 2; ++f) {
+    EXPECT_NEAR(b.foot[f].p_W_m[2] - a.foot[f].p_W_m[2], 0.02, 1e-12) << f;
+    EXPECT_EQ(c.foot[f].p_W_m[2], a.foot[f].p_W_m[2]) << f;
+  }
+  EXPECT_EQ(c.p_W_com_m, a.p_W_com_m);
 }
 
 }  // namespace
