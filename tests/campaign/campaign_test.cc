@@ -622,3 +622,30 @@ TEST(CampaignParse, PlantFieldChoiceOfObjectsIsCheckedBySimulator) {
   EXPECT_NE(e.find("colour"), std::string::npos) << e;
   EXPECT_NE(e.find("c.json:7:"), std::string::npos) << e;
 }
+
+TEST(CampaignSuccess, BelowTheMinimumSpeedIsAFailureGroup) {
+  cg::Campaign c;
+  std::string err;
+  ASSERT_TRUE(parse(minimal("\"success\": {\"min_speed_mps\": 1.2}"), c, &err)) << err;
+  std::vector<cg::Episode> eps(2);
+  std::vector<cg::Outcome> outs(2);
+  for (long k = 0; k < 2; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    ASSERT_TRUE(cg::generate(c, 1, k, eps[i], &err)) << err;
+    outs[i].index = k;
+    outs[i].outcome = "survived";
+    outs[i].cls = "walking";
+    outs[i].mean_speed_mps = k == 0 ? 1.25 : 1.1;
+    outs[i].success = cg::succeeded(c, eps[i], outs[i]);
+  }
+  EXPECT_TRUE(outs[0].success);
+  EXPECT_FALSE(outs[1].success);
+  cg::RunInfo info;
+  const json s = cg::summary(c, eps, outs, info);
+  EXPECT_EQ(s["successes"], 1);
+  EXPECT_EQ(s["success_rule"]["min_speed_mps"], 1.2);
+  EXPECT_EQ(s["outcome_classes"]["walking"], 2);
+  ASSERT_EQ(s["failures_by_cause"].size(), 1u);
+  EXPECT_EQ(s["failures_by_cause"][0]["cause"], "walking: below the minimum speed");
+  EXPECT_EQ(s["failures"][0]["mean_speed_mps"], 1.1);
+}

@@ -1221,6 +1221,8 @@ json summary(const Campaign& c, const std::vector<Episode>& eps, const std::vect
                {"reproduce", info.reproduce_prefix + " --seed " + std::to_string(info.seed) + " --episode " +
                                  std::to_string(o.index) + " -o " + dir}};
     if (o.fall_time_s >= 0.0) fj["fall_time_s"] = o.fall_time_s;
+    if (o.trip_time_s >= 0.0) fj["trip_time_s"] = o.trip_time_s;
+    if (o.cls == "walking" && std::isfinite(o.mean_speed_mps)) fj["mean_speed_mps"] = o.mean_speed_mps;
     fails.push_back(fj);
   }
   json gj = json::array();
