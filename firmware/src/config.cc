@@ -188,6 +188,11 @@ const Params<dcm::DcmConfig>& dcm_params() {
       STRIDE_DCM(swing_min_horizon_s, 0.001, 0.5, "s", "shortest horizon the swing cubics divide by"),
       STRIDE_DCM(swing_max_accel_mps2, 0.1, 1000.0, "m/s^2", "per-axis bound on the swing acceleration"),
       STRIDE_DCM(swing_terminal_s, 0.0, 0.5, "s", "terminal swing below this time to touchdown"),
+      STRIDE_DCM(swing_landing_height_max_m, 0.0, 0.1, "m",
+                 "the descent ends where the last swing met the ground (over the stance foot), within "
+                 "+- this; 0 = at the stance foot's height"),
+      STRIDE_DCM(swing_landing_speed_mps, 0.0, 2.0, "m/s",
+                 "the descent meets the ground at the chosen step time moving down this fast; 0 = at rest"),
       STRIDE_DCM(transition_threshold_s, 0.0, 0.1, "s", "transition due at or below this time"),
       STRIDE_DCM(control_period_s, 0.0001, 0.1, "s", "the control period"),
       jr::integer<D>(

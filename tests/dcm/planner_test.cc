@@ -282,6 +282,128 @@ TEST(DcmPlanner, DoubleSupportNominalAndExtended) {
   EXPECT_TRUE(out.transition_due);
 }
 
+// A touchdown of the right foot (left stance before, swing foot at x_swing_m, 0.2 m
+// to the right), then double support on the right foot: the other foot is then
+// -x_swing_m ahead and 0.2 m to the left.
+void touch_down_right(DcmPlanner& pl, double x_swing_m) {
+  pl.on_phase_change(Phase::kSingleSupport, Side::kLeft);
+  auto sin = single_input(pl, Side::kLeft, 0.05, 0.05, 0.2);
+  sin.state.p_swing_m[0] = x_swing_m;
+  CoordinatorOutputs out;
+  ASSERT_EQ(pl.plan(sin, out), Status::kOk);
+  pl.on_phase_change(Phase::kDoubleSupport, Side::kRight);
+}
+
+// Stopping (the gait's stop request, v_des 0) with the feet side by side and the DCM
+// inside their support: the double support is held past its longest, no lift-off,
+// and the CoP drives the DCM to the feet's midpoint at the DCM gain
+// (xi' = omega (xi - r) = -k (xi - centre)). The nominal speed drops to 0 at once
+// (not at nominal_speed_rate_mps2). Without the stop the same state lifts off.
+TEST(DcmPlanner, StopHoldsTheDoubleSupportWithTheFeetTogether) {
+  DcmConfig c;  // the defaults, with the nominal speed's rate limit
+  DcmPlanner pl(c);
+  const double w = pl.omega_1ps(), k = c.dcm_gain_1ps;
+  touch_down_right(pl, 0.0);
+  // DCM 8 cm to the left of the right foot, 1 cm ahead (the midpoint: 10 cm left).
+  auto in = double_input(Side::kRight, 0.01, 0.08, 0.0, 0.0, 0.0);
+  in.v_des_mps = 0.0;
+  in.stop_requested = true;
+  CoordinatorOutputs out;
+  for (double t_e : {0.0, c.double_support_s, c.double_support_max_s, 2.0}) {
+    in.time_in_phase_s = t_e;
+    ASSERT_EQ(pl.plan(in, out), Status::kOk) << t_e;
+    EXPECT_FALSE(out.transition_due) << t_e;
+    EXPECT_TRUE(pl.diagnostics().stop_hold) << t_e;
+    EXPECT_EQ(pl.diagnostics().v_nominal_mps, 0.0);
+    EXPECT_FALSE(pl.diagnostics().cop_clamped);
+    const double* cop = pl.diagnostics().cop_m;  // mirrored; right stance: s = +1
+    EXPECT_NEAR(w * (0.01 - cop[0]), -k * (0.01 - 0.0), 1e-12);
+    EXPECT_NEAR(w * (0.08 - cop[1]), -k * (0.08 - 0.1), 1e-12);
+    EXPECT_NEAR(out.cddot_des_mps2[1], w * w * (0.08 - cop[1]), 1e-12);
+  }
+  // Not stopping: the double support ends at its nominal length.
+  in.stop_requested = false;
+  in.v_des_mps = kV;
+  in.time_in_phase_s = c.double_support_s;
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_FALSE(pl.diagnostics().stop_hold);
+  EXPECT_TRUE(out.transition_due);
+  // A DCM outside the support cannot be stopped there: no hold, the shortest double support.
+  in = double_input(Side::kRight, 0.3, 0.08, 0.5, 0.0, 0.0);
+  in.v_des_mps = 0.0;
+  in.stop_requested = true;
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_FALSE(pl.diagnostics().stop_hold);
+  EXPECT_NEAR(out.t_decision_s, c.double_support_min_s, 1e-12);
+}
+
+// Stopping with the feet apart (the other foot 0.3 m ahead), the DCM inside the
+// support: no hold; the shortest double support, then the step that closes the feet.
+TEST(DcmPlanner, StopWithTheFeetApartStepsFirst) {
+  DcmPlanner pl(cycle_config());
+  const DcmConfig& c = pl.config();
+  touch_down_right(pl, -0.3);
+  auto in = double_input(Side::kRight, 0.1, 0.08, 0.0, 0.0, 0.0);
+  in.v_des_mps = 0.0;
+  in.stop_requested = true;
+  CoordinatorOutputs out;
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_FALSE(pl.diagnostics().stop_hold);
+  EXPECT_NEAR(out.t_decision_s, c.double_support_min_s, 1e-12);
+  in.time_in_phase_s = c.double_support_min_s;
+  ASSERT_EQ(pl.plan(in, out), Status::kOk);
+  EXPECT_TRUE(out.transition_due);
+}
+
+// swing_landing_height_max_m > 0: the descent ends where the last swing met the
+// ground over the stance foot (its last height plus a control period at its last
+// vertical speed), held to the bound; learned at touchdowns only (not at an aborted
+// swing); 0 (the default): at the stance foot's height.
+TEST(DcmPlanner, LandingHeightLearnedAtTouchdowns) {
+  DcmConfig c = cycle_config();
+  c.swing_landing_height_max_m = 0.02;
+  c.swing_landing_speed_mps = 0.2;
+  DcmPlanner pl(c);
+  CoordinatorOutputs out;
+  auto swing_at = [&](Side stance, double z_m, double vz_mps, double t_e) {
+    auto in = single_input(pl, stance, 0.05, 0.05, t_e);
+    in.state.p_swing_m[2] = z_m;
+    in.state.pdot_swing_mps[2] = vz_mps;
+    EXPECT_EQ(pl.plan(in, out), Status::kOk);
+  };
+  pl.on_phase_change(Phase::kSingleSupport, Side::kLeft);
+  swing_at(Side::kLeft, 0.02, -0.3, 0.1);
+  EXPECT_EQ(pl.diagnostics().landing_height_m, 0.0);  // nothing learned yet
+  swing_at(Side::kLeft, 0.006, -0.2, 0.35);
+  pl.on_phase_change(Phase::kDoubleSupport, Side::kRight);  // touchdown
+  pl.on_phase_change(Phase::kSingleSupport, Side::kRight);
+  swing_at(Side::kRight, 0.03, 0.0, 0.3);
+  const double h = 0.006 - 0.2 * c.control_period_s;
+  EXPECT_NEAR(pl.diagnostics().landing_height_m, h, 1e-12);
+  // An aborted swing (back to double support on the same stance foot) teaches nothing.
+  swing_at(Side::kRight, 0.004, 0.0, 0.3);
+  pl.on_phase_change(Phase::kDoubleSupport, Side::kRight);
+  pl.on_phase_change(Phase::kSingleSupport, Side::kRight);
+  swing_at(Side::kRight, 0.03, 0.0, 0.3);
+  EXPECT_NEAR(pl.diagnostics().landing_height_m, h, 1e-12);
+  // Held to the bound.
+  swing_at(Side::kRight, 0.05, 0.0, 0.35);
+  pl.on_phase_change(Phase::kDoubleSupport, Side::kLeft);
+  pl.on_phase_change(Phase::kSingleSupport, Side::kLeft);
+  swing_at(Side::kLeft, 0.03, 0.0, 0.3);
+  EXPECT_NEAR(pl.diagnostics().landing_height_m, c.swing_landing_height_max_m, 1e-12);
+  // Off (the default): the stance foot's height whatever the touchdowns.
+  DcmPlanner off(cycle_config());
+  auto in = single_input(off, Side::kLeft, 0.05, 0.05, 0.35);
+  in.state.p_swing_m[2] = 0.006;
+  ASSERT_EQ(off.plan(in, out), Status::kOk);
+  off.on_phase_change(Phase::kDoubleSupport, Side::kRight);
+  off.on_phase_change(Phase::kSingleSupport, Side::kRight);
+  in = single_input(off, Side::kRight, 0.05, 0.05, 0.3);
+  ASSERT_EQ(off.plan(in, out), Status::kOk);
+  EXPECT_EQ(off.diagnostics().landing_height_m, 0.0);
+}
+
 TEST(DcmPlanner, NonFiniteInputGivesTheSafeCommand) {
   DcmPlanner pl(cycle_config());
   double xi[2];

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -53,9 +54,11 @@ std::string config_without_stop_bounds() {
   return path;
 }
 
-ex::RunResult run(const sh::Scenario& sc, const std::string& config) {
+ex::RunResult run(const sh::Scenario& sc, const std::string& config,
+                 std::optional<stride::firmware::WalkPlanner> planner = std::nullopt) {
   ex::RunOptions o;
   o.firmware_config = config;
+  o.planner = planner;
   o.stand = ex::StandKind::kPolicy;
   o.trace_every = 0;
   ex::RunResult r;
@@ -103,4 +106,23 @@ TEST(ControlledStop, DriveSilentPastItsHoldBoundEndsStanding) {
   EXPECT_FALSE(r.tripped) << r.trip_reason;
   EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
   EXPECT_EQ(r.final_mode, "stand");
+}
+
+// The same sensor dropout with the DCM step planner: the walk finishes its step, takes
+// the step that brings the feet together, holds the double support until the robot is
+// slow, and hands over to stand.
+TEST(ControlledStop, DcmPlannerStopsIntoStand) {
+  const sh::Scenario sc = walk_with_fault(
+      R"({"t_s": 4.0, "duration_s": 0.06, "type": "sensor_fault", "node": "L_FOOT_FT"})", 9.0);
+  const ex::RunResult r = run(sc, STRIDE_FW_DEFAULT_CONFIG, stride::firmware::WalkPlanner::kDcm);
+  EXPECT_EQ(r.walk_planner, "dcm");
+  EXPECT_FALSE(r.tripped) << r.trip_reason;
+  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
+  EXPECT_EQ(r.final_mode, "stand");
+  const double t_walk = first_mode_after(r, "walk", 0.0);
+  const double t_stand = first_mode_after(r, "stand", t_walk);
+  ASSERT_GT(t_walk, 0.0);
+  EXPECT_GT(t_stand, t_walk + 3.0);
+  EXPECT_LT(t_stand, r.t_end_s - 1.0);
+  EXPECT_LT(std::hypot(r.final_vcom_mps[0], r.final_vcom_mps[1]), 0.1);
 }

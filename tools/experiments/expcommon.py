@@ -26,6 +26,15 @@ SCENARIOS = os.path.join(REPO, "tools", "experiments", "scenarios")
 # applies); unset: the firmware's default configuration. For trying a variant:
 #   STRIDE_FIRMWARE_CONFIG=/tmp/variant.json tools/experiments/push_sweep
 FIRMWARE_CONFIG = os.environ.get("STRIDE_FIRMWARE_CONFIG", "")
+# Walk mode's step planner for every stride-experiment run (stride-experiment --planner):
+# "ics" or "dcm"; unset: the firmware configuration's walk.planner. A planner's outputs go
+# to <name>_<planner> (the ICS's, or unset, to <name>), so both planners' runs sit side by side:
+#   STRIDE_PLANNER=dcm tools/experiments/walking all
+PLANNER = os.environ.get("STRIDE_PLANNER", "")
+if PLANNER not in ("", "ics", "dcm"):
+    sys.exit(f"STRIDE_PLANNER={PLANNER!r}: expected ics or dcm")
+PLANNERS = ("ics", "dcm")
+PLANNER_NAMES = {"ics": "ICS coordinator", "dcm": "DCM step location and timing planner"}
 
 # Model constants (tables/include/stride/tables/constants.h; DESIGN.md section 3).
 MASS_KG = 78.0
@@ -37,8 +46,14 @@ FOOT_HALF_LENGTH_M = 0.10
 STANDIN_LABEL = "POINT-MASS STAND-IN (LIPM + ideal swing foot + real coordinator), NOT the robot"
 
 
+def planner_dir(name, planner=None):
+    """The output folder name of an experiment for a planner (default: STRIDE_PLANNER's)."""
+    planner = PLANNER if planner is None else planner
+    return name if planner in ("", "ics") else f"{name}_{planner}"
+
+
 def out_dir(name):
-    d = os.path.join(OUT_ROOT, name)
+    d = os.path.join(OUT_ROOT, planner_dir(name))
     os.makedirs(d, exist_ok=True)
     return d
 
@@ -63,6 +78,8 @@ def experiment(args, out=None, stand="policy"):
     cmd = [binary("stride-experiment"), "--stand", stand] + list(args)
     if FIRMWARE_CONFIG:
         cmd += ["-c", FIRMWARE_CONFIG]
+    if PLANNER:
+        cmd += ["--planner", PLANNER]
     if out:
         cmd += ["-o", out]
     else:
@@ -139,7 +156,9 @@ class Timer:
 
 # ---- the robot's walking runs (stride-experiment summaries and traces) ----
 
-ROBOT_LABEL = "ROBOT: firmware walk mode (estimator -> ICS coordinator -> low level) <-> CAN <-> Simbody, lockstep"
+ROBOT_LABEL = ("ROBOT: firmware walk mode (estimator -> "
+               + ("DCM planner" if PLANNER == "dcm" else "ICS coordinator")
+               + " -> low level) <-> CAN <-> Simbody, lockstep")
 
 
 def touchdowns(s):

@@ -80,11 +80,11 @@ bool clamp_cop(const double* other, double lf, double wf, double* r) noexcept {
   return true;
 }
 
-// The acceleration to hold over the next hold_s of the minimum-effort cubic from
-// (p, v) to (target, zero velocity) in T: its mean over that interval.
-double cubic_hold_accel(double p, double v, double target, double T, double hold_s) noexcept {
-  const double c2 = (3.0 * (target - p) - 2.0 * v * T) / (T * T);
-  const double c3 = -(v + 2.0 * c2 * T) / (3.0 * T * T);
+// The acceleration to hold over the next hold_s of the cubic from (p, v) to
+// (target, v_end) in T: its mean over that interval.
+double cubic_hold_accel(double p, double v, double target, double T, double hold_s, double v_end = 0.0) noexcept {
+  const double c2 = (3.0 * (target - p) - (2.0 * v + v_end) * T) / (T * T);
+  const double c3 = (v_end - v - 2.0 * c2 * T) / (3.0 * T * T);
   return 2.0 * c2 + 3.0 * c3 * std::min(hold_s, T);
 }
 
@@ -103,6 +103,7 @@ Status DcmPlanner::configure(const DcmConfig& c) noexcept {
   seen_ = have_swing_ = have_other_ = false;
   diag_ = DcmDiagnostics{};
   v_nom_mps_ = v_corr_mps_ = 0.0;
+  landing_height_m_ = 0.0;
   const double all[] = {c.gravity_mps2,
                         c.lipm_height_m,
                         c.mass_kg,
@@ -135,6 +136,8 @@ Status DcmPlanner::configure(const DcmConfig& c) noexcept {
                         c.swing_min_horizon_s,
                         c.swing_max_accel_mps2,
                         c.swing_terminal_s,
+                        c.swing_landing_height_max_m,
+                        c.swing_landing_speed_mps,
                         c.transition_threshold_s,
                         c.control_period_s};
   if (!finite_all(all, static_cast<int>(sizeof(all) / sizeof(all[0])))) return Status::kInvalidArgument;
@@ -149,7 +152,9 @@ Status DcmPlanner::configure(const DcmConfig& c) noexcept {
       c.weight_tau > 0.0 && c.weight_offset_x > 0.0 && c.weight_offset_y > 0.0 && c.dcm_gain_1ps >= 0.0 &&
       c.cop_half_length_m >= 0.0 && c.cop_half_width_m >= 0.0 && c.swing_height_m > 0.0 &&
       c.swing_apex_fraction > 0.0 && c.swing_apex_fraction < 1.0 && c.swing_min_horizon_s > 0.0 &&
-      c.swing_max_accel_mps2 > 0.0 && c.swing_terminal_s >= 0.0 && c.transition_threshold_s >= 0.0 &&
+      c.swing_max_accel_mps2 > 0.0 && c.swing_terminal_s >= 0.0 && c.swing_landing_height_max_m >= 0.0 &&
+      c.swing_landing_speed_mps >= 0.0 &&
+      c.transition_threshold_s >= 0.0 &&
       c.control_period_s > 0.0 && c.qp_max_iterations >= 1;
   if (!valid) return Status::kInvalidArgument;
   cfg_ = c;
@@ -176,6 +181,12 @@ void DcmPlanner::note_phase(Phase phase, Side stance) noexcept {
       other_foot_m_[0] = sign * last_swing_m_[0];
       other_foot_m_[1] = sign * last_swing_m_[1];
       have_other_ = true;
+      // A touchdown: the swing foot met the ground about a control period after the
+      // last swing cycle; that height over the stance foot is the next descent's end.
+      if (stance != last_stance_) {
+        const double lim = cfg_.swing_landing_height_max_m;
+        landing_height_m_ = clamp(last_swing_m_[2] + last_swing_vz_mps_ * cfg_.control_period_s, -lim, lim);
+      }
     } else if (!(seen_ && last_phase_ == Phase::kDoubleSupport && last_stance_ == stance)) {
       have_other_ = false;
     }
@@ -211,7 +222,9 @@ Status DcmPlanner::plan(const gait::StepPlanInputs& in, CoordinatorOutputs& out)
   if (finite_in) {
     if (!seen_ || st.phase != last_phase_ || st.stance != last_stance_) note_phase(st.phase, st.stance);
     const double s = st.stance == Side::kLeft ? -1.0 : 1.0;
-    if (cfg_.nominal_speed_rate_mps2 > 0.0) {
+    if (in.stop_requested) {
+      v_nom_mps_ = 0.0;  // stopping: the capture step at once, not a gradual slow-down
+    } else if (cfg_.nominal_speed_rate_mps2 > 0.0) {
       const double dv = cfg_.nominal_speed_rate_mps2 * cfg_.control_period_s;
       v_nom_mps_ += clamp(in.v_des_mps - v_nom_mps_, -dv, dv);
     } else {
@@ -324,10 +337,11 @@ Status DcmPlanner::plan_single(const gait::StepPlanInputs& in, double v_nom, dou
   }
   const double t_apex = cfg_.swing_apex_fraction * t_step;
   const bool rising = t_e < t_apex;
-  const double z_target = rising ? cfg_.swing_height_m : 0.0;
+  const double z_target = rising ? cfg_.swing_height_m : landing_height_m_;
   const double z_horizon = rising ? std::max(t_apex - t_e, cfg_.swing_min_horizon_s) : horizon;
+  const double vz_end = rising ? 0.0 : -cfg_.swing_landing_speed_mps;
   out.pddot_swing_des_mps2[2] = clamp(
-      cubic_hold_accel(st.p_swing_m[2], st.pdot_swing_mps[2], z_target, z_horizon, hold), -a_max, a_max);
+      cubic_hold_accel(st.p_swing_m[2], st.pdot_swing_mps[2], z_target, z_horizon, hold, vz_end), -a_max, a_max);
 
   out.phase = Phase::kSingleSupport;
   out.t_decision_s = t_rem;
@@ -338,6 +352,8 @@ Status DcmPlanner::plan_single(const gait::StepPlanInputs& in, double v_nom, dou
 
   last_swing_m_[0] = st.p_swing_m[0];
   last_swing_m_[1] = st.p_swing_m[1];
+  last_swing_m_[2] = st.p_swing_m[2];
+  last_swing_vz_mps_ = st.pdot_swing_mps[2];
   have_swing_ = true;
 
   DcmDiagnostics& d = diag_;
@@ -357,6 +373,8 @@ Status DcmPlanner::plan_single(const gait::StepPlanInputs& in, double v_nom, dou
   d.step_x_at_bound = u[0] <= cfg_.step_length_min_m + eps || u[0] >= cfg_.step_length_max_m - eps;
   d.step_y_at_bound = u[1] <= cfg_.step_width_min_m + eps || u[1] >= cfg_.step_width_max_m - eps;
   d.time_at_bound = t_step <= t_lo + eps || t_step >= t_hi - eps;
+  d.stop_hold = false;
+  d.landing_height_m = landing_height_m_;
   return status;
 }
 
@@ -385,13 +403,53 @@ Status DcmPlanner::plan_double(const gait::StepPlanInputs& in, double v_nom, dou
     cop_clamped = clamp_cop(other, cfg_.cop_half_length_m, cfg_.cop_half_width_m, cop);
     return std::hypot(xi[0] - xi_lo[0] * to_end, xi[1] - xi_lo[1] * to_end);
   };
+  // Stopping with the feet side by side (within half a foot length) and the DCM
+  // inside their support: no lift-off; the DCM is brought to rest at the feet's
+  // midpoint (r = centre + (1 + k/omega)(xi - centre), so xi' = -k (xi - centre)),
+  // the CoP clamped to the support. Otherwise the double support goes on as when
+  // walking, at its shortest: the next (capture) step brings the feet together.
+  double xi_in[2] = {xi[0], xi[1]};
+  const bool side_by_side = std::fabs(other[0]) <= cfg_.cop_half_length_m;
+  if (in.stop_requested && side_by_side &&
+      !clamp_cop(other, cfg_.cop_half_length_m, cfg_.cop_half_width_m, xi_in)) {
+    const double centre[2] = {0.5 * other[0], 0.5 * other[1]};
+    for (int k = 0; k < 2; ++k) cop[k] = centre[k] + gain * (xi[k] - centre[k]);
+    cop_clamped = clamp_cop(other, cfg_.cop_half_length_m, cfg_.cop_half_width_m, cop);
+    const double w2 = w * w;
+    out.cddot_des_mps2[0] = w2 * (st.c_m[0] - cop[0]);
+    out.cddot_des_mps2[1] = w2 * (st.c_m[1] - s * cop[1]);
+    const double mh = cfg_.mass_kg * cfg_.lipm_height_m;
+    out.tau_y_Nm = mh * out.cddot_des_mps2[0];
+    out.tau_x_Nm = mh * out.cddot_des_mps2[1];
+    out.pddot_swing_des_mps2[0] = out.pddot_swing_des_mps2[1] = out.pddot_swing_des_mps2[2] = 0.0;
+    out.phase = Phase::kDoubleSupport;
+    out.t_decision_s = cfg_.double_support_s;  // no lift-off planned
+    out.x_td_m = 0.0;
+    out.y_td_m = 0.0;
+    out.transition_due = false;
+    DcmDiagnostics& d = diag_;
+    d = DcmDiagnostics{};
+    d.qp_status = QpStatus::kOk;
+    d.v_nominal_mps = v_nom;
+    d.v_correction_mps = v_corr_mps_;
+    d.stop_hold = true;
+    for (int k = 0; k < 2; ++k) {
+      d.b_nominal_m[k] = b_nom[k];
+      d.u_nominal_m[k] = u_nom[k];
+      d.xi_m[k] = xi[k];
+      d.cop_m[k] = cop[k];
+    }
+    d.cop_clamped = cop_clamped;
+    return Status::kOk;
+  }
+
   // Length: nominal; extended to the maximum while the DCM is far from its
   // reference and the CoP can still bring it back; the shortest when it cannot
   // (the CoP saturated at the support's edge): then only a step recovers.
   const double err = track(std::max(0.0, cfg_.double_support_s - t_e));
   const bool saturated = cop_clamped;
   double t_end = cfg_.double_support_s;
-  if (saturated) {
+  if (saturated || in.stop_requested) {
     t_end = cfg_.double_support_min_s;
   } else if (err > cfg_.double_support_dcm_tolerance_m) {
     t_end = cfg_.double_support_max_s;
@@ -427,6 +485,7 @@ Status DcmPlanner::plan_double(const gait::StepPlanInputs& in, double v_nom, dou
   }
   d.cop_clamped = cop_clamped;
   d.step_x_at_bound = d.step_y_at_bound = d.time_at_bound = false;
+  d.stop_hold = false;
   return Status::kOk;
 }
 

@@ -133,6 +133,7 @@ Status gait_step(const GaitConfig& cfg, const estimation::Estimate& e, const Gai
     }
     pin.v_des_mps = tel.v_cmd_mps;
     pin.time_in_phase_s = tel.time_in_phase_s;
+    pin.stop_requested = st.stop_requested;
     const Status ps = planner.plan(pin, out);
     if (ps != Status::kOk && ps != Status::kOutOfRange) return ps;
 

@@ -89,6 +89,14 @@ struct DcmConfig {
   double swing_min_horizon_s = 0.01;   ///< shortest horizon the swing cubics divide by [s]
   double swing_max_accel_mps2 = 80.0;  ///< per-axis bound on the swing acceleration [m/s^2]
   double swing_terminal_s = 0.03;      ///< terminal_swing flag below this time to touchdown [s]
+  /// The descent ends at the height over the stance foot where the last swing met
+  /// the ground (a loaded foot sits lower than an unloaded one touches), held to
+  /// +- this; 0: at the stance foot's height [m].
+  double swing_landing_height_max_m = 0.0;
+  /// The descent meets that height at T* moving down this fast, so the contact is
+  /// sensed at T* (a foot set down at rest is sensed late or not at all); 0: at
+  /// rest [m/s].
+  double swing_landing_speed_mps = 0.0;
   /// transition_due when the time left is at or below this [s] (the coordinator's default).
   double transition_threshold_s = 0.5 * stride::tables::kControlPeriod_s;
   /// The swing accelerations are the cubics' means over one control period (held
@@ -112,6 +120,8 @@ struct DcmDiagnostics {
   double cop_m[2]{};              ///< commanded CoP, mirrored (after the clamp)
   bool cop_clamped = false;
   bool step_x_at_bound = false, step_y_at_bound = false, time_at_bound = false;
+  bool stop_hold = false;  ///< stopping: the double support held, the DCM brought to rest
+  double landing_height_m = 0.0;  ///< the swing descent's end over the stance foot
 };
 
 /// The DCM planner. One per gait; not shared between threads.
@@ -155,7 +165,9 @@ class DcmPlanner final : public gait::StepPlanner {
   policy::Phase last_phase_ = policy::Phase::kDoubleSupport;
   policy::Side last_stance_ = policy::Side::kLeft;
   bool have_swing_ = false;
-  double last_swing_m_[2]{};
+  double last_swing_m_[3]{};
+  double last_swing_vz_mps_ = 0.0;
+  double landing_height_m_ = 0.0;  // the descent's end over the stance foot (learned at touchdowns)
   bool have_other_ = false;
   double other_foot_m_[2]{};
 };

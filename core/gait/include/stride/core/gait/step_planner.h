@@ -36,6 +36,10 @@ struct StepPlanInputs {
   /// Time since the current phase began [s] (single support: since lift-off; double
   /// support: since touchdown). Always valid (>= 0).
   double time_in_phase_s = 0.0;
+  /// The gait is stopping (GaitState::stop_requested): v_des_mps is 0 and the gait
+  /// lifts off no more once the robot is slow in double support. A planner may hold
+  /// the double support to bring the robot to rest there.
+  bool stop_requested = false;
 };
 
 /// A step planner: each cycle, the time and place of the next transition and the CoM
