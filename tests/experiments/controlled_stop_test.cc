@@ -55,7 +55,7 @@ std::string config_without_stop_bounds() {
 }
 
 ex::RunResult run(const sh::Scenario& sc, const std::string& config,
-                 std::optional<stride::firmware::WalkPlanner> planner = std::nullopt) {
+                  std::optional<stride::firmware::WalkPlanner> planner = std::nullopt) {
   ex::RunOptions o;
   o.firmware_config = config;
   o.planner = planner;
@@ -73,6 +73,20 @@ double first_mode_after(const ex::RunResult& r, const std::string& mode, double 
   return -1.0;
 }
 
+// A walk that a fault stopped into stand: walking first, standing from at least 3 s later
+// (the fault's stop, not a start-up hiccup), within a few steps of the end, at rest.
+void expect_stopped_into_stand(const ex::RunResult& r) {
+  EXPECT_FALSE(r.tripped) << r.trip_reason;
+  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
+  EXPECT_EQ(r.final_mode, "stand");
+  const double t_walk = first_mode_after(r, "walk", 0.0);
+  const double t_stand = first_mode_after(r, "stand", t_walk);
+  ASSERT_GT(t_walk, 0.0);
+  EXPECT_GT(t_stand, t_walk + 3.0);
+  EXPECT_LT(t_stand, r.t_end_s - 1.0);
+  EXPECT_LT(std::hypot(r.final_vcom_mps[0], r.final_vcom_mps[1]), 0.1);
+}
+
 }  // namespace
 
 // The left foot's force sensor reports a fault for 60 ms while walking (held 8 cycles, then
@@ -81,16 +95,7 @@ double first_mode_after(const ex::RunResult& r, const std::string& mode, double 
 TEST(ControlledStop, SensorDropoutWhileWalkingEndsStanding) {
   const sh::Scenario sc = walk_with_fault(
       R"({"t_s": 4.0, "duration_s": 0.06, "type": "sensor_fault", "node": "L_FOOT_FT"})", 9.0);
-  const ex::RunResult r = run(sc, STRIDE_FW_DEFAULT_CONFIG);
-  EXPECT_FALSE(r.tripped) << r.trip_reason;
-  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
-  EXPECT_EQ(r.final_mode, "stand");
-  const double t_walk = first_mode_after(r, "walk", 0.0);
-  const double t_stand = first_mode_after(r, "stand", t_walk);
-  ASSERT_GT(t_walk, 0.0);
-  EXPECT_GT(t_stand, t_walk + 3.0);     // the fault's stop, not a start-up hiccup
-  EXPECT_LT(t_stand, r.t_end_s - 1.0);  // the stop took a few steps at most
-  EXPECT_LT(std::hypot(r.final_vcom_mps[0], r.final_vcom_mps[1]), 0.1);
+  expect_stopped_into_stand(run(sc, STRIDE_FW_DEFAULT_CONFIG));
 
   const ex::RunResult without = run(sc, config_without_stop_bounds());
   EXPECT_TRUE(without.tripped);
@@ -116,13 +121,5 @@ TEST(ControlledStop, DcmPlannerStopsIntoStand) {
       R"({"t_s": 4.0, "duration_s": 0.06, "type": "sensor_fault", "node": "L_FOOT_FT"})", 9.0);
   const ex::RunResult r = run(sc, STRIDE_FW_DEFAULT_CONFIG, stride::firmware::WalkPlanner::kDcm);
   EXPECT_EQ(r.walk_planner, "dcm");
-  EXPECT_FALSE(r.tripped) << r.trip_reason;
-  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
-  EXPECT_EQ(r.final_mode, "stand");
-  const double t_walk = first_mode_after(r, "walk", 0.0);
-  const double t_stand = first_mode_after(r, "stand", t_walk);
-  ASSERT_GT(t_walk, 0.0);
-  EXPECT_GT(t_stand, t_walk + 3.0);
-  EXPECT_LT(t_stand, r.t_end_s - 1.0);
-  EXPECT_LT(std::hypot(r.final_vcom_mps[0], r.final_vcom_mps[1]), 0.1);
+  expect_stopped_into_stand(r);
 }

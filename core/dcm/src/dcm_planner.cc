@@ -82,10 +82,28 @@ bool clamp_cop(const double* other, double lf, double wf, double* r) noexcept {
 
 // The acceleration to hold over the next hold_s of the cubic from (p, v) to
 // (target, v_end) in T: its mean over that interval.
-double cubic_hold_accel(double p, double v, double target, double T, double hold_s, double v_end = 0.0) noexcept {
+double cubic_hold_accel(double p, double v, double target, double T, double hold_s,
+                        double v_end = 0.0) noexcept {
   const double c2 = (3.0 * (target - p) - (2.0 * v + v_end) * T) / (T * T);
   const double c3 = (v_end - v - 2.0 * c2 * T) / (3.0 * T * T);
   return 2.0 * c2 + 3.0 * c3 * std::min(hold_s, T);
+}
+
+// Double support: the LIPM's CoM acceleration toward the CoP and its torso
+// moments (m h c''), no swing, the lift-off t_decision_s away.
+void double_support_command(const double* c_m, const double* cop, double s, double w, double mh,
+                            double t_decision_s, bool transition_due, CoordinatorOutputs& out) noexcept {
+  const double w2 = w * w;
+  out.cddot_des_mps2[0] = w2 * (c_m[0] - cop[0]);
+  out.cddot_des_mps2[1] = w2 * (c_m[1] - s * cop[1]);
+  out.tau_y_Nm = mh * out.cddot_des_mps2[0];
+  out.tau_x_Nm = mh * out.cddot_des_mps2[1];
+  out.pddot_swing_des_mps2[0] = out.pddot_swing_des_mps2[1] = out.pddot_swing_des_mps2[2] = 0.0;
+  out.phase = Phase::kDoubleSupport;
+  out.t_decision_s = t_decision_s;
+  out.x_td_m = 0.0;
+  out.y_td_m = 0.0;
+  out.transition_due = transition_due;
 }
 
 void safe_command(CoordinatorOutputs& out) noexcept {
@@ -153,9 +171,8 @@ Status DcmPlanner::configure(const DcmConfig& c) noexcept {
       c.cop_half_length_m >= 0.0 && c.cop_half_width_m >= 0.0 && c.swing_height_m > 0.0 &&
       c.swing_apex_fraction > 0.0 && c.swing_apex_fraction < 1.0 && c.swing_min_horizon_s > 0.0 &&
       c.swing_max_accel_mps2 > 0.0 && c.swing_terminal_s >= 0.0 && c.swing_landing_height_max_m >= 0.0 &&
-      c.swing_landing_speed_mps >= 0.0 &&
-      c.transition_threshold_s >= 0.0 &&
-      c.control_period_s > 0.0 && c.qp_max_iterations >= 1;
+      c.swing_landing_speed_mps >= 0.0 && c.transition_threshold_s >= 0.0 && c.control_period_s > 0.0 &&
+      c.qp_max_iterations >= 1;
   if (!valid) return Status::kInvalidArgument;
   cfg_ = c;
   omega_ = std::sqrt(c.gravity_mps2 / c.lipm_height_m);
@@ -340,8 +357,9 @@ Status DcmPlanner::plan_single(const gait::StepPlanInputs& in, double v_nom, dou
   const double z_target = rising ? cfg_.swing_height_m : landing_height_m_;
   const double z_horizon = rising ? std::max(t_apex - t_e, cfg_.swing_min_horizon_s) : horizon;
   const double vz_end = rising ? 0.0 : -cfg_.swing_landing_speed_mps;
-  out.pddot_swing_des_mps2[2] = clamp(
-      cubic_hold_accel(st.p_swing_m[2], st.pdot_swing_mps[2], z_target, z_horizon, hold, vz_end), -a_max, a_max);
+  out.pddot_swing_des_mps2[2] =
+      clamp(cubic_hold_accel(st.p_swing_m[2], st.pdot_swing_mps[2], z_target, z_horizon, hold, vz_end),
+            -a_max, a_max);
 
   out.phase = Phase::kSingleSupport;
   out.t_decision_s = t_rem;
@@ -415,18 +433,9 @@ Status DcmPlanner::plan_double(const gait::StepPlanInputs& in, double v_nom, dou
     const double centre[2] = {0.5 * other[0], 0.5 * other[1]};
     for (int k = 0; k < 2; ++k) cop[k] = centre[k] + gain * (xi[k] - centre[k]);
     cop_clamped = clamp_cop(other, cfg_.cop_half_length_m, cfg_.cop_half_width_m, cop);
-    const double w2 = w * w;
-    out.cddot_des_mps2[0] = w2 * (st.c_m[0] - cop[0]);
-    out.cddot_des_mps2[1] = w2 * (st.c_m[1] - s * cop[1]);
-    const double mh = cfg_.mass_kg * cfg_.lipm_height_m;
-    out.tau_y_Nm = mh * out.cddot_des_mps2[0];
-    out.tau_x_Nm = mh * out.cddot_des_mps2[1];
-    out.pddot_swing_des_mps2[0] = out.pddot_swing_des_mps2[1] = out.pddot_swing_des_mps2[2] = 0.0;
-    out.phase = Phase::kDoubleSupport;
-    out.t_decision_s = cfg_.double_support_s;  // no lift-off planned
-    out.x_td_m = 0.0;
-    out.y_td_m = 0.0;
-    out.transition_due = false;
+    // No lift-off planned.
+    double_support_command(st.c_m, cop, s, w, cfg_.mass_kg * cfg_.lipm_height_m, cfg_.double_support_s, false,
+                           out);
     DcmDiagnostics& d = diag_;
     d = DcmDiagnostics{};
     d.qp_status = QpStatus::kOk;
@@ -457,19 +466,8 @@ Status DcmPlanner::plan_double(const gait::StepPlanInputs& in, double v_nom, dou
   t_end = std::max(t_end, cfg_.double_support_min_s);
   const double t_rem = std::max(0.0, t_end - t_e);
   (void)track(t_rem);
-  const double w2 = w * w;
-  out.cddot_des_mps2[0] = w2 * (st.c_m[0] - cop[0]);
-  out.cddot_des_mps2[1] = w2 * (st.c_m[1] - s * cop[1]);
-  const double mh = cfg_.mass_kg * cfg_.lipm_height_m;
-  out.tau_y_Nm = mh * out.cddot_des_mps2[0];
-  out.tau_x_Nm = mh * out.cddot_des_mps2[1];
-  out.pddot_swing_des_mps2[0] = out.pddot_swing_des_mps2[1] = out.pddot_swing_des_mps2[2] = 0.0;
-
-  out.phase = Phase::kDoubleSupport;
-  out.t_decision_s = t_rem;
-  out.x_td_m = 0.0;
-  out.y_td_m = 0.0;
-  out.transition_due = t_rem <= cfg_.transition_threshold_s;
+  double_support_command(st.c_m, cop, s, w, cfg_.mass_kg * cfg_.lipm_height_m, t_rem,
+                         t_rem <= cfg_.transition_threshold_s, out);
 
   DcmDiagnostics& d = diag_;
   d.qp_status = QpStatus::kOk;
