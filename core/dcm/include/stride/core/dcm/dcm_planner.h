@@ -120,7 +120,7 @@ struct DcmDiagnostics {
   double cop_m[2]{};              ///< commanded CoP, mirrored (after the clamp)
   bool cop_clamped = false;
   bool step_x_at_bound = false, step_y_at_bound = false, time_at_bound = false;
-  bool stop_hold = false;  ///< stopping: the double support held, the DCM brought to rest
+  bool stop_hold = false;         ///< stopping: the double support held, the DCM brought to rest
   double landing_height_m = 0.0;  ///< the swing descent's end over the stance foot
 };
 
