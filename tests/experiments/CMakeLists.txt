@@ -44,7 +44,7 @@ target_compile_definitions(experiments_controlled_stop_test PRIVATE
   STRIDE_FW_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json"
   STRIDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The estimator against ground truth while walking on the realistic plant (issue 17).
-stride_add_gtest(experiments_estimator_realistic_test LABELS slow SOURCES estimator_realistic_test.cc
+stride_add_gtest(experiments_estimator_realistic_test LABELS integration SOURCES estimator_realistic_test.cc
   LIBS stride_experiments TIMEOUT 600)
 target_compile_definitions(experiments_estimator_realistic_test PRIVATE
   STRIDE_FW_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json"
