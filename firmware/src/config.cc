@@ -225,9 +225,7 @@ FirmwareConfig walk(const json& root) {
     k.latch_touchdown_x_s = w.num("latch_touchdown_x_s", 0.0, 0.2, k.latch_touchdown_x_s);
     k.liftoff_knee_rad = w.num("liftoff_knee_rad", 0.0, 1.5, k.liftoff_knee_rad);
     k.max_step_ahead_of_com_m = w.num("max_step_ahead_of_com_m", 0.0, 2.0, k.max_step_ahead_of_com_m);
-    k.reach_bound_max_v_des_mps = w.num("reach_bound_max_v_des_mps", 0.0, 5.0, k.reach_bound_max_v_des_mps);
-    k.attitude_priority_max_v_des_mps =
-        w.num("attitude_priority_max_v_des_mps", 0.0, 5.0, k.attitude_priority_max_v_des_mps);
+    k.attitude_priority = w.boolean("attitude_priority", k.attitude_priority);
     k.min_clearance_m = w.num("min_clearance_m", 0.0, 0.2, k.min_clearance_m);
     k.max_swing_s = w.num("max_swing_s", 0.1, 10.0, k.max_swing_s);
     k.max_double_support_s = w.num("max_double_support_s", 0.1, 10.0, k.max_double_support_s);

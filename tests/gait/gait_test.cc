@@ -345,13 +345,22 @@ TEST(GaitSpeed, RampAndTableIndex) {
   EXPECT_DOUBLE_EQ(q.tel().v_cmd_mps, 0.5);
 }
 
-TEST(GaitSpeed, SchedulesTheReachBoundAndAttitudePriority) {
+// One controller configuration at every speed: the reach bound and the attitude priority
+// are the same whatever the commanded speed, and each can be turned off.
+TEST(GaitSpeed, TheReachBoundAndAttitudePriorityAtEverySpeed) {
+  for (const double v : {0.0, 0.25, 0.56, 0.8, 1.1, 1.2}) {
+    Rig r;
+    r.v_des = v;
+    r.lift_off();
+    ASSERT_EQ(r.step(), Status::kOk);
+    EXPECT_DOUBLE_EQ(r.planner.calls.back().state.max_step_ahead_of_com_m, r.cfg.max_step_ahead_of_com_m) << v;
+    EXPECT_GT(r.planner.calls.back().state.max_step_ahead_of_com_m, 0.0) << v;
+    EXPECT_DOUBLE_EQ(r.cmd.attitude_priority_scale, 1.0) << v;
+  }
   Rig r;
+  r.cfg.attitude_priority = false;
+  r.cfg.max_step_ahead_of_com_m = 0.0;
   r.lift_off();
-  EXPECT_DOUBLE_EQ(r.planner.calls.back().state.max_step_ahead_of_com_m, r.cfg.max_step_ahead_of_com_m);
-  EXPECT_DOUBLE_EQ(r.cmd.attitude_priority_scale, 1.0);
-  r.v_des = r.cfg.reach_bound_max_v_des_mps + 0.1;
-  r.cfg.attitude_priority_max_v_des_mps = r.v_des - 0.05;
   ASSERT_EQ(r.step(), Status::kOk);
   EXPECT_DOUBLE_EQ(r.planner.calls.back().state.max_step_ahead_of_com_m, 0.0);
   EXPECT_DOUBLE_EQ(r.cmd.attitude_priority_scale, 0.0);

@@ -116,7 +116,7 @@ Status gait_step(const GaitConfig& cfg, const estimation::Estimate& e, const Gai
       to_h(e.v_W_foot_mps[sw], in.pdot_swing_mps);
       in.p_swing_m[2] = e.p_W_foot_m[sw].z() - e.p_W_foot_m[sti].z();
       in.pdot_swing_mps[2] = e.v_W_foot_mps[sw].z();
-      if (tel.v_cmd_mps <= cfg.reach_bound_max_v_des_mps) in.max_step_ahead_of_com_m = cfg.max_step_ahead_of_com_m;
+      in.max_step_ahead_of_com_m = cfg.max_step_ahead_of_com_m;
       if (cfg.latch_touchdown_x_s > 0.0) {
         in.latch_x_td_below_s = cfg.latch_touchdown_x_s;
         in.latched_x_td_valid = st.x_td_latched;
@@ -179,7 +179,7 @@ Status gait_step(const GaitConfig& cfg, const estimation::Estimate& e, const Gai
   cmd.cddot_x_des_mps2 = cs * out.cddot_des_mps2[0] - sn * out.cddot_des_mps2[1];
   cmd.cddot_y_des_mps2 = sn * out.cddot_des_mps2[0] + cs * out.cddot_des_mps2[1];
   cmd.torso_yaw_des_rad = st.heading_rad;
-  cmd.attitude_priority_scale = tel.v_cmd_mps <= cfg.attitude_priority_max_v_des_mps ? 1.0 : 0.0;
+  cmd.attitude_priority_scale = cfg.attitude_priority ? 1.0 : 0.0;
   if (single) {
     double az = out.pddot_swing_des_mps2[2];
     if (out.transition_due && !e.contact[sw]) az -= cfg.seek_ground_mps2;  // overdue: find the ground

@@ -25,15 +25,13 @@ struct GaitConfig {
   /// its knee is straighter than this (rad); 0 = off. The double-support plan does
   /// not see the leg's reach.
   double liftoff_knee_rad = 0.3;
-  /// The low level's attitude priority is on while the commanded speed is at most
-  /// this (LowLevelCommand::attitude_priority_scale 1), off above (0).
-  double attitude_priority_max_v_des_mps = 0.7;
+  /// The low level's attitude priority (LowLevelCommand::attitude_priority_scale 1),
+  /// at every speed; false = off (0).
+  bool attitude_priority = true;
   /// Single support: touchdown places are searched only up to this far ahead of
   /// the CoM's predicted place (CoordinatorInputs::max_step_ahead_of_com_m; m;
-  /// 0 = off), while the commanded speed is at most reach_bound_max_v_des_mps.
-  /// Honoured by the ICS coordinator only (step_planner.h).
+  /// 0 = off), at every speed. Honoured by the ICS coordinator only (step_planner.h).
   double max_step_ahead_of_com_m = 0.24;
-  double reach_bound_max_v_des_mps = 0.7;
   double min_clearance_m = 0.01;       ///< the swing foot must have risen this high before a touchdown counts
   double max_swing_s = 1.0;            ///< a swing longer than this is a controller fault
   double max_double_support_s = 1.0;   ///< so is a double support longer than this while walking
