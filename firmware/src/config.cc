@@ -113,6 +113,10 @@ const Params<WalkConfig>& walk_params() {
           "max_step_ahead_of_com_m", [](W & k) -> auto& { return k.max_step_ahead_of_com_m; }, 0.0, 2.0, "m",
           "the coordinator searches x_td only up to this far ahead of the CoM's predicted place at "
           "touchdown; 0 = off"),
+      jr::number<W>(
+          "max_swing_speed_mps", [](W & k) -> auto& { return k.max_swing_speed_mps; }, 0.0, 20.0, "m/s",
+          "the coordinator searches x_td only up to the swing foot's x plus this mean speed times the "
+          "time to touchdown; 0 = off"),
       jr::boolean<W>(
           "attitude_priority", [](W & k) -> auto& { return k.attitude_priority; },
           "the low level's attitude priority, at every speed"),

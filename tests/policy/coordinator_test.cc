@@ -178,6 +178,29 @@ TEST(Coordinator, ReachBoundKeepsTheStepWithinReachOfTheCom) {
   EXPECT_GT(bound, 30);
 }
 
+// The swing speed bound (CoordinatorInputs::max_swing_speed_mps): the chosen
+// x_td is at most the swing foot's x plus the bound times the chosen t_td (plus
+// one x_td cell, as for the reach bound); and the bound does bind.
+TEST(Coordinator, SwingSpeedBoundKeepsTheStepWithinTheSwingFootsTravel) {
+  Fixture f;
+  std::mt19937 rng(13);
+  CoordinatorWorkspace ws;
+  CoordinatorOutputs free_out, out;
+  const double v = 1.0, cell = 0.05;
+  int bound = 0;
+  for (int i = 0; i < 300; ++i) {
+    CoordinatorInputs in = random_single(rng);
+    (void)f.c.step(in, ws, free_out);
+    in.max_swing_speed_mps = v;
+    (void)f.c.step(in, ws, out);
+    auto travel = [&](double t) { return in.p_swing_m[0] + v * t; };
+    if (free_out.x_td_m > travel(free_out.t_decision_s) + cell) ++bound;
+    if (travel(out.t_decision_s) < f.c.xtd_min(in.sagittal_index) + cell) continue;  // no node within travel
+    EXPECT_LE(out.x_td_m, travel(out.t_decision_s) + cell + 1e-4) << i;
+  }
+  EXPECT_GT(bound, 30);
+}
+
 TEST(Coordinator, LipmAccelerationsFromThePolicyTorques) {
   Fixture f;
   std::mt19937 rng(5);

@@ -120,6 +120,7 @@ Status gait_step(const GaitConfig& cfg, const estimation::Estimate& e, const Gai
       in.p_swing_m[2] = e.p_W_foot_m[sw].z() - e.p_W_foot_m[sti].z();
       in.pdot_swing_mps[2] = e.v_W_foot_mps[sw].z();
       in.max_step_ahead_of_com_m = cfg.max_step_ahead_of_com_m;
+      in.max_swing_speed_mps = cfg.max_swing_speed_mps;
       if (cfg.latch_touchdown_x_s > 0.0) {
         in.latch_x_td_below_s = cfg.latch_touchdown_x_s;
         in.latched_x_td_valid = st.x_td_latched;

@@ -272,7 +272,8 @@ Status Coordinator::step_single(const CoordinatorInputs& in, CoordinatorWorkspac
   if (cfg_.search == CoordinatorConfig::Search::kFits) {
     d = fits_single(m, S, tl, s, ws, out, o);
   } else {
-    d = scan_single(m, S, tl, s, static_cast<float>(in.max_step_ahead_of_com_m), ws, out);
+    d = scan_single(m, S, tl, s, static_cast<float>(in.max_step_ahead_of_com_m),
+                    static_cast<float>(in.max_swing_speed_mps), ws, out);
     const float kz[2] = {m.pz, m.vpz};
     o[4] |= swing_[2].locate_leading(kz).out_of_range;
   }

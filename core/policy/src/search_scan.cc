@@ -305,6 +305,7 @@ struct Coordinator::ScanPass {
   const Sag& S;
   const TerminalTails& tl;
   float s, reach;
+  float swing_speed;  // CoordinatorInputs::max_swing_speed_mps
   ScanAxis& ax;
   ScanAxis& ay;
   CoordinatorOutputs& out;
@@ -314,7 +315,7 @@ struct Coordinator::ScanPass {
   float zrow[kMaxTdSamples];  // V_z at every t node of its table
 
   ScanPass(const Coordinator& c_, const MirroredState& m_, const Sag& S_, const TerminalTails& tl_, float s_,
-           float reach_, CoordinatorWorkspace& ws, CoordinatorOutputs& out_) noexcept
+           float reach_, float swing_speed_, CoordinatorWorkspace& ws, CoordinatorOutputs& out_) noexcept
       : c(c_),
         tc(c_.cfg_.terminal_swing),
         m(m_),
@@ -322,6 +323,7 @@ struct Coordinator::ScanPass {
         tl(tl_),
         s(s_),
         reach(reach_),
+        swing_speed(swing_speed_),
         ax(ws.scan[0]),
         ay(ws.scan[1]),
         out(out_) {
@@ -351,11 +353,13 @@ struct Coordinator::ScanPass {
     prefetch_swing_rows(c.swing_[1], ay, yv);
   }
 
-  // The stance row with x_td beyond the leg's reach from the CoM at t penalised.
+  // The stance row with x_td beyond the leg's reach from the CoM at t, or beyond
+  // what the swing foot covers by t at the mean swing speed bound, penalised.
   [[nodiscard]] const float* reach_bounded(const float* stx, float t) const noexcept {
     const float penalty = static_cast<float>(c.cfg_.scan.reach_penalty);
     const float w2f = static_cast<float>(c.cfg_.omega_sq_1ps2);
-    const float xr = m.cx + m.vx * t + 0.5f * w2f * m.cx * t * t + reach;
+    float xr = reach > 0.0f ? m.cx + m.vx * t + 0.5f * w2f * m.cx * t * t + reach : INFINITY;
+    if (swing_speed > 0.0f) xr = std::fmin(xr, m.px + swing_speed * t);
     float* b = ax.bounded.data();
     for (int j = 0; j < ax.n_u; ++j)
       b[j] = stx[j] + ((gx.u_min + gx.u_step * static_cast<float>(j)) > xr ? penalty : 0.0f);
@@ -368,7 +372,7 @@ struct Coordinator::ScanPass {
     SampleValues r{};
     const float* stx = row_at(S.single, sc, sv, ps, ax);
     const float* sty = row_at(c.cor_single_, rc, rv, pr, ay);
-    if (reach > 0.0f) stx = reach_bounded(stx, t);
+    if (reach > 0.0f || swing_speed > 0.0f) stx = reach_bounded(stx, t);
     if (t < static_cast<float>(tc.start_s)) {
       const float capv = static_cast<float>(tc.value_cap);
       const Parabola qx = policy::terminal_parabola(tc, 0, m.vpx, t),
@@ -430,9 +434,10 @@ struct Coordinator::ScanPass {
 };
 
 Coordinator::Decision Coordinator::scan_single(const MirroredState& m, const Sag& S, const TerminalTails& tl,
-                                               float s, float reach_m, CoordinatorWorkspace& ws,
+                                               float s, float reach_m, float swing_speed_mps,
+                                               CoordinatorWorkspace& ws,
                                                CoordinatorOutputs& out) const noexcept {
-  ScanPass p(*this, m, S, tl, s, reach_m, ws, out);
+  ScanPass p(*this, m, S, tl, s, reach_m, swing_speed_mps, ws, out);
   float best;
   const int kb = p.scan_samples(&best);
   return p.refine(kb, best);

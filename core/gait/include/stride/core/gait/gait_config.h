@@ -32,6 +32,10 @@ struct GaitConfig {
   /// the CoM's predicted place (CoordinatorInputs::max_step_ahead_of_com_m; m;
   /// 0 = off), at every speed. Honoured by the ICS coordinator only (step_planner.h).
   double max_step_ahead_of_com_m = 0.24;
+  /// Single support: the coordinator searches x_td only up to the swing foot's x plus
+  /// this mean speed times the time to touchdown (CoordinatorInputs::max_swing_speed_mps;
+  /// m/s; 0 = off), at every speed. Honoured by the ICS coordinator only.
+  double max_swing_speed_mps = 0.0;
   double min_clearance_m = 0.01;      ///< the swing foot must have risen this high before a touchdown counts
   double max_swing_s = 1.0;           ///< a swing longer than this is a controller fault
   double max_double_support_s = 1.0;  ///< so is a double support longer than this while walking

@@ -180,6 +180,11 @@ struct CoordinatorInputs {
   /// TableScan::reach_penalty more, so that the search picks a step the leg can
   /// reach. <= 0: no bound. The caller schedules it (see DECISIONS.md).
   double max_step_ahead_of_com_m = 0.0;
+  /// Single support, kTableScan: x_td is searched only up to the swing foot's x
+  /// plus this mean speed times t_td (m/s), priced like the reach bound: a foot
+  /// just lifted behind cannot cover a fast table's step in what is left of its
+  /// swing without the knee over its speed limit. <= 0: no bound.
+  double max_swing_speed_mps = 0.0;
   /// Single support: the sagittal touchdown-place latch; <= 0: off. Once t_td*
   /// is below latch_x_td_below_s (s), x_td* is held and the swing foot's x
   /// follows the analytic terminal controller to it over max(the held time
@@ -340,7 +345,7 @@ class Coordinator {
   [[nodiscard]] float lift_off_cap(const Sag& S, double time_in_phase_s, float* t_top) const noexcept;
   /// kTableScan's search: the minimum and the per-t outputs (search_scan.cc).
   [[nodiscard]] Decision scan_single(const MirroredState& m, const Sag& S, const TerminalTails& tl, float s,
-                                     float reach_m, CoordinatorWorkspace& ws,
+                                     float reach_m, float swing_speed_mps, CoordinatorWorkspace& ws,
                                      CoordinatorOutputs& out) const noexcept;
   /// kFits' search, the paper's method with re-ranking and polish (search_fits.cc);
   /// ORs the out-of-range flags of its stencils into oor[5].
