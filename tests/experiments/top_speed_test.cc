@@ -1,11 +1,13 @@
 // Top speed: the firmware's walk mode against the Simbody robot over
 // in-process CAN walks steadily at the fast sagittal table v_des 1.1 m/s
-// (tables/specs/sagittal_fast.json), reached as tools/experiments/top_speed
-// does: from rest at 0.56, then the tables 0.8, 1.0 and 1.1 in turn.
+// (tables/specs/sagittal_fast.json), switched to from a steady 0.56 walk at an
+// instant drawn uniformly over one gait cycle (issue 17: a table switch may come
+// at any instant, so the test does not pick a lucky phase).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 #include "runner.h"
@@ -21,14 +23,36 @@ sh::CommandSpec vdes(double t_s, double v_mps) {
   c.v_des_mps = v_mps;
   return c;
 }
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+constexpr std::uint64_t kSeed = 17;  // the test's own seed (not a campaign's)
+constexpr int kInstants = 5;         // switch instants, an episode each
+constexpr double kSettledS = 5.0;    // the 0.56 walk has settled by then
+constexpr double kCycle056S = 1.0;   // the 0.56 table's gait period (top_speed.json)
+
+// Instant i: 5 s plus a uniform draw over one gait cycle of the 0.56 walk,
+// stratified (instant i uniform in the i-th fifth of the cycle, so that the few
+// episodes cover every phase); splitmix64, 53-bit mantissa: the same everywhere.
+double switch_instant_s(int i) {
+  const double u = static_cast<double>(splitmix64(splitmix64(kSeed) ^ static_cast<std::uint64_t>(i)) >> 11) *
+                   (1.0 / 9007199254740992.0);
+  return kSettledS + (i + u) / kInstants * kCycle056S;
+}
 }  // namespace
 
-// 9.5 s at 1.1 m/s after a switch from a steady 0.56 walk (top_speed's switched
-// attempt): the speed over the last 3 s within 5 % of v_des (1.076 m/s when
-// written), no fall, no supervisor trip. (The ramp 0.8 / 1.0 / 1.1 every 2 s
-// walked on the fast tables alone but falls in the 1.0 stage since the push
-// work's walk settings: tools/experiments/top_speed reports it.)
-TEST(TopSpeed, WalksSteadilyAtTheFastTable) {
+class TopSpeed : public ::testing::TestWithParam<int> {};
+
+// 15 s: from rest at 0.56, then the 1.1 table at the drawn instant (5-6 s). The
+// speed over 12-15 s within 5 % of v_des (1.045-1.155 m/s: the thesis's 1.05),
+// no fall, no supervisor trip, still stepping.
+TEST_P(TopSpeed, WalksSteadilyAtTheFastTableAfterASwitchAtAnyInstant) {
+  const double t_switch = switch_instant_s(GetParam());
   sh::Scenario sc;
   std::string err;
   ASSERT_TRUE(sh::load_scenario(
@@ -39,16 +63,15 @@ TEST(TopSpeed, WalksSteadilyAtTheFastTable) {
   sh::CommandSpec start;
   start.t_s = 0.5;
   start.kind = sh::CommandSpec::Kind::kStart;
-  // top_speed's switched attempt: a steady 0.56 walk, then the 1.1 table at 5.5 s.
-  sc.commands = {vdes(0.5, 0.56), start, vdes(5.5, 1.1)};
+  sc.commands = {vdes(0.5, 0.56), start, vdes(t_switch, 1.1)};
   ex::RunOptions o;
   o.firmware_config = STRIDE_FW_DEFAULT_CONFIG;
   o.stand = ex::StandKind::kPolicy;
   o.trace_every = 4;
   ex::RunResult r;
   ASSERT_TRUE(ex::run(sc, o, &r, &err)) << err;
-  EXPECT_FALSE(r.sim.fell) << r.sim.fall_reason;
-  EXPECT_FALSE(r.tripped) << r.trip_reason;
+  EXPECT_FALSE(r.sim.fell) << "switch at " << t_switch << " s: " << r.sim.fall_reason;
+  EXPECT_FALSE(r.tripped) << "switch at " << t_switch << " s: " << r.trip_reason;
   EXPECT_EQ(r.final_mode, "walk");
   double x0 = NAN, x1 = NAN, ta = 0, tb = 0;
   int steps_before = -1, steps = 0;
@@ -64,8 +87,10 @@ TEST(TopSpeed, WalksSteadilyAtTheFastTable) {
   }
   ASSERT_GT(tb, ta);
   const double v = (x1 - x0) / (tb - ta);
-  std::printf("top speed test: %.3f m/s over %.1f-%.1f s at v_des 1.1, %d steps in it\n", v, ta, tb,
-              steps - steps_before);
-  EXPECT_NEAR(v, 1.1, 0.05 * 1.1);
-  EXPECT_GE(steps - steps_before, 6);  // still stepping (~0.36 s steps)
+  std::printf("top speed test: switch at %.3f s, %.3f m/s over %.1f-%.1f s at v_des 1.1, %d steps in it\n",
+              t_switch, v, ta, tb, steps - steps_before);
+  EXPECT_NEAR(v, 1.1, 0.05 * 1.1) << "switch at " << t_switch << " s";
+  EXPECT_GE(steps - steps_before, 6) << "switch at " << t_switch << " s";  // still stepping (~0.32 s steps)
 }
+
+INSTANTIATE_TEST_SUITE_P(SwitchInstants, TopSpeed, ::testing::Range(0, kInstants));
