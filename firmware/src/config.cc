@@ -114,11 +114,12 @@ const Params<WalkConfig>& walk_params() {
           "the coordinator searches x_td only up to this far ahead of the CoM's predicted place at "
           "touchdown; 0 = off"),
       jr::number<W>(
-          "reach_bound_max_v_des_mps", [](W & k) -> auto& { return k.reach_bound_max_v_des_mps; }, 0.0, 5.0,
-          "m/s", "`max_step_ahead_of_com_m` applies up to this commanded speed"),
-      jr::number<W>(
-          "attitude_priority_max_v_des_mps", [](W & k) -> auto& { return k.attitude_priority_max_v_des_mps; },
-          0.0, 5.0, "m/s", "the low level's attitude priority applies up to this commanded speed"),
+          "max_swing_speed_mps", [](W & k) -> auto& { return k.max_swing_speed_mps; }, 0.0, 20.0, "m/s",
+          "the coordinator searches x_td only up to the swing foot's x plus this mean speed times the "
+          "time to touchdown; 0 = off"),
+      jr::boolean<W>(
+          "attitude_priority", [](W & k) -> auto& { return k.attitude_priority; },
+          "the low level's attitude priority, at every speed"),
       jr::number<W>(
           "min_clearance_m", [](W & k) -> auto& { return k.min_clearance_m; }, 0.0, 0.2, "m",
           "the swing foot must have risen this high before a touchdown counts"),
