@@ -12,7 +12,7 @@ stride_add_gtest(experiments_replay_test LABELS integration SOURCES replay_test.
 target_compile_definitions(experiments_replay_test PRIVATE
   STRIDE_FW_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/firmware/config/stride-firmware.json"
   STRIDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# Top speed (issue 9): a 15 s walk ramped through the fast tables to v_des 1.1 (~1.5 s).
+# Top speed: five 15 s walks switched from 0.56 to v_des 1.1 at seeded instants over a gait cycle (~4 s).
 stride_add_gtest(experiments_top_speed_test LABELS slow SOURCES top_speed_test.cc LIBS stride_experiments
   TIMEOUT 600)
 target_compile_definitions(experiments_top_speed_test PRIVATE

@@ -353,7 +353,8 @@ TEST(GaitSpeed, TheReachBoundAndAttitudePriorityAtEverySpeed) {
     r.v_des = v;
     r.lift_off();
     ASSERT_EQ(r.step(), Status::kOk);
-    EXPECT_DOUBLE_EQ(r.planner.calls.back().state.max_step_ahead_of_com_m, r.cfg.max_step_ahead_of_com_m) << v;
+    EXPECT_DOUBLE_EQ(r.planner.calls.back().state.max_step_ahead_of_com_m, r.cfg.max_step_ahead_of_com_m)
+        << v;
     EXPECT_GT(r.planner.calls.back().state.max_step_ahead_of_com_m, 0.0) << v;
     EXPECT_DOUBLE_EQ(r.cmd.attitude_priority_scale, 1.0) << v;
   }
