@@ -54,7 +54,7 @@ sh::Scenario realistic_walk() {
 constexpr const char* kRigidFeetLowLevel = R"({"swing_ankle_hold": true, "cop_margin": 0.6})";
 
 // The shipped configuration with that low level and `estimator_json` (empty: the shipped
-// estimator), written next to the binary.
+// estimator), written to the test's temporary directory.
 std::string config_for(const std::string& name, const std::string& estimator_json) {
   std::ifstream in(STRIDE_FW_DEFAULT_CONFIG);
   std::stringstream ss;
@@ -66,7 +66,7 @@ std::string config_for(const std::string& name, const std::string& estimator_jso
   std::string sections = std::string(" \"lowlevel\": ") + kRigidFeetLowLevel + ",";
   if (!estimator_json.empty()) sections += " \"estimator\": " + estimator_json + ",";
   text.replace(at, key.size(), key + sections);
-  const std::string path = "estimator_realistic_test_" + name + ".json";
+  const std::string path = ::testing::TempDir() + "estimator_realistic_test_" + name + ".json";
   std::ofstream(path) << text;
   return path;
 }
