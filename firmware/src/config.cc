@@ -131,7 +131,8 @@ const Params<WalkConfig>& walk_params() {
           "a longer double support while walking is a controller fault"),
       jr::number<W>(
           "seek_ground_mps2", [](W & k) -> auto& { return k.seek_ground_mps2; }, 0.0, 50.0, "m/s^2",
-          "extra downward swing acceleration once touchdown is overdue"),
+          "downward swing acceleration once touchdown is overdue without contact (at or below the stance "
+          "foot's height it replaces the plan's)"),
       jr::number<W>(
           "stop_speed_mps", [](W & k) -> auto& { return k.stop_speed_mps; }, 0.0, 1.0, "m/s",
           "|CoM velocity| under which a stopping robot counts as stopped"),

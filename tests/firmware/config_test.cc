@@ -253,7 +253,7 @@ TEST(FirmwareConfig, WalkSection) {
       fw::parse_config(edited("\"min_swing_s\": 0.12", "\"min_swing_s\": 0.15"), "walk.json");
   ASSERT_TRUE(ok.config) << ok.error.message();
   EXPECT_DOUBLE_EQ(ok.config->walk.min_swing_s, 0.15);
-  const std::string text = edited("\"seek_ground_mps2\": 3.0", "\"seek_ground_mps2\": -1");
+  const std::string text = edited("\"seek_ground_mps2\": 12.0", "\"seek_ground_mps2\": -1");
   const fw::ConfigResult bad = fw::parse_config(text, "walk.json");
   ASSERT_FALSE(bad.config);
   EXPECT_EQ(bad.error.path, "/walk/seek_ground_mps2");

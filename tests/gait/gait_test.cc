@@ -406,15 +406,31 @@ TEST(GaitFrames, HeadingFrameInGroundOut) {
   EXPECT_NEAR(r.cmd.pddot_swing_des_W_mps2.z(), -1.0, 1e-12);
 }
 
+// Overdue (the planner's touchdown due, or its held touchdown time passed) without contact:
+// above the stance foot's height the seek is added to the plan's z; at or below it (the plan
+// would hold the foot there) it replaces it.
 TEST(GaitSwing, SeeksTheGroundOnceTouchdownIsOverdue) {
   Rig r;
   r.lift_off();
+  r.e.p_W_foot_m[1].z() = 0.03;
   r.planner.single.transition_due = true;
   ASSERT_EQ(r.step(), Status::kOk);
   EXPECT_DOUBLE_EQ(r.cmd.pddot_swing_des_W_mps2.z(), -1.0 - r.cfg.seek_ground_mps2);
+  r.e.p_W_foot_m[1].z() = r.e.p_W_foot_m[0].z();
+  ASSERT_EQ(r.step(), Status::kOk);
+  EXPECT_DOUBLE_EQ(r.cmd.pddot_swing_des_W_mps2.z(), -r.cfg.seek_ground_mps2);
   r.planner.single.transition_due = false;
   ASSERT_EQ(r.step(), Status::kOk);
   EXPECT_DOUBLE_EQ(r.cmd.pddot_swing_des_W_mps2.z(), -1.0);
+  // The planner holds its touchdown 10 ms ahead and then keeps re-planning it later
+  // (never due): overdue once the held time has passed.
+  r.planner.single.x_td_latched = true;
+  r.planner.single.latched_t_td_s = r.t_s + 0.01;
+  ASSERT_EQ(r.step(), Status::kOk);
+  EXPECT_DOUBLE_EQ(r.cmd.pddot_swing_des_W_mps2.z(), -1.0);
+  r.t_s += 0.01;
+  ASSERT_EQ(r.step(), Status::kOk);
+  EXPECT_DOUBLE_EQ(r.cmd.pddot_swing_des_W_mps2.z(), -r.cfg.seek_ground_mps2);
 }
 
 TEST(GaitStop, RampsToZeroAndStopsInSlowDoubleSupport) {

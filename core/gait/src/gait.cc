@@ -186,8 +186,15 @@ Status gait_step(const GaitConfig& cfg, const estimation::Estimate& e, const Gai
   cmd.torso_yaw_des_rad = st.heading_rad;
   cmd.attitude_priority_scale = cfg.attitude_priority ? 1.0 : 0.0;
   if (single) {
+    // Touchdown overdue (the planner's is due, or the held touchdown time has passed) and
+    // no contact: the ground is lower than planned. The plan holds the foot at the stance
+    // foot's height, so once it is there its z is the gait's descent, not the plan's.
     double az = out.pddot_swing_des_mps2[2];
-    if (out.transition_due && !e.contact[sw]) az -= cfg.seek_ground_mps2;  // overdue: find the ground
+    const bool overdue = out.transition_due || (st.x_td_latched && t_s >= st.t_td_latched_s);
+    if (overdue && !e.contact[sw]) {
+      const bool at_plan_height = e.p_W_foot_m[sw].z() <= e.p_W_foot_m[idx(tel.stance)].z();
+      az = (at_plan_height ? 0.0 : az) - cfg.seek_ground_mps2;
+    }
     cmd.pddot_swing_des_W_mps2 =
         mdl::Vec3(cs * out.pddot_swing_des_mps2[0] - sn * out.pddot_swing_des_mps2[1],
                   sn * out.pddot_swing_des_mps2[0] + cs * out.pddot_swing_des_mps2[1], az);

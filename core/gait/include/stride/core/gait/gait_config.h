@@ -39,8 +39,11 @@ struct GaitConfig {
   double min_clearance_m = 0.01;      ///< the swing foot must have risen this high before a touchdown counts
   double max_swing_s = 1.0;           ///< a swing longer than this is a controller fault
   double max_double_support_s = 1.0;  ///< so is a double support longer than this while walking
-  double seek_ground_mps2 = 3.0;      ///< extra downward swing acceleration once touchdown is overdue
-  double stop_speed_mps = 0.08;       ///< |CoM velocity| under which a stopping robot counts as stopped
+  /// Downward swing acceleration (m/s^2) once touchdown is overdue (the planner's is due
+  /// or the held touchdown time has passed) and the foot has no contact: added to the
+  /// plan's above the stance foot's height, instead of it at or below (README.md).
+  double seek_ground_mps2 = 12.0;
+  double stop_speed_mps = 0.08;  ///< |CoM velocity| under which a stopping robot counts as stopped
   /// Rate of the commanded speed ramp (start, set v_des, stop), m/s^2; 0 = the
   /// operator's v_des at once (the sagittal table switches instantly).
   double v_des_ramp_mps2 = 0.0;
