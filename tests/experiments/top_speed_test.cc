@@ -1,8 +1,8 @@
 // Top speed: the firmware's walk mode against the Simbody robot over
 // in-process CAN walks steadily at the fast sagittal table v_des 1.1 m/s
 // (tables/specs/sagittal_fast.json), switched to from a steady 0.56 walk at an
-// instant drawn uniformly over one gait cycle (issue 17: a table switch may come
-// at any instant, so the test does not pick a lucky phase).
+// instant drawn uniformly over one gait cycle (a table switch may come at any
+// instant, so the test does not pick a lucky phase).
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -146,16 +146,10 @@ void BM_LockstepPlant(benchmark::State& state) {
   const double duration_s = 5.0;
   double sim = 0, wall = 0, cpu = 0;
   for (auto _ : state) {
-    std::vector<std::unique_ptr<drivers::InProcessHub>> hubs;
-    std::vector<std::unique_ptr<drivers::InProcessBus>> master_ends, sim_ends;
-    std::vector<drivers::CanBus*> master_ptrs, sim_ptrs;
-    for (int b = 0; b < map.num_buses; ++b) {
-      hubs.push_back(std::make_unique<drivers::InProcessHub>(map.buses[b].name.data(), 4096, false));
-      master_ends.push_back(hubs.back()->attach("master"));
-      sim_ends.push_back(hubs.back()->attach("sim"));
-      master_ptrs.push_back(master_ends.back().get());
-      sim_ptrs.push_back(sim_ends.back().get());
-    }
+    drivers::InProcessBusPairs buses;
+    for (int b = 0; b < map.num_buses; ++b) buses.add(map.buses[b].name.data(), "master", "sim");
+    const std::vector<drivers::CanBus*>& master_ptrs = buses.master();
+    const std::vector<drivers::CanBus*>& sim_ptrs = buses.robot();
     const firmware::FirmwareConfig cfg = firmware::master_config_for(map, 300.0, 20.0, 3);
     firmware::CanRobotIo master;
     World world(bench_world(int(state.range(0))));

@@ -18,16 +18,10 @@ using simhost::thread_cpu_seconds;
 Summary run_lockstep_in_process(const Scenario& scenario, const SessionOptions& options,
                                 Controller controller, const BusMap& map, std::string* summary_json) {
   if (!controller) controller = [](const firmware::Measurements& m, double) { return stand_pd(m); };
-  std::vector<std::unique_ptr<InProcessHub>> hubs;
-  std::vector<std::unique_ptr<InProcessBus>> master_ends, sim_ends;
-  std::vector<CanBus*> master_ptrs, sim_ptrs;
-  for (int b = 0; b < map.num_buses; ++b) {
-    hubs.push_back(std::make_unique<InProcessHub>(map.buses[b].name.data(), 4096, false));
-    master_ends.push_back(hubs.back()->attach("master"));
-    sim_ends.push_back(hubs.back()->attach("sim"));
-    master_ptrs.push_back(master_ends.back().get());
-    sim_ptrs.push_back(sim_ends.back().get());
-  }
+  InProcessBusPairs buses;
+  for (int b = 0; b < map.num_buses; ++b) buses.add(map.buses[b].name.data(), "master", "sim");
+  const std::vector<CanBus*>& master_ptrs = buses.master();
+  const std::vector<CanBus*>& sim_ptrs = buses.robot();
   // Identity calibration, the drives' clip and safe damping, a 3-SYNC command timeout.
   const firmware::FirmwareConfig cfg = firmware::master_config_for(map, 300.0, 20.0, 3);
   firmware::CanRobotIo master;
