@@ -476,6 +476,9 @@ const Params<FC>& supervisor_params() {
           1000, "", "this many overruns in a row trip")
           .required(),
       STRIDE_SV(tau_cmd_trip_factor, 1.0, 10.0, "", "a command beyond this times the joint's tau_max trips"),
+      STRIDE_SV(tau_meas_trip_factor, 1.0, 10.0, "",
+                "a measured torque beyond this times the joint's tau_max trips (a drive at its rating "
+                "reports it plus its sensing noise)"),
       STRIDE_SV(gyro_max_radps, 0.1, 1000.0, "rad/s", "IMU rate range, per axis"),
       STRIDE_SV(acc_max_mps2, 1.0, 2000.0, "m/s^2", "IMU specific force range, per axis"),
       STRIDE_SV(quat_norm_tol, 1e-6, 0.5, "", "| |q| - 1 | above this is implausible"),

@@ -203,7 +203,7 @@ INSTANTIATE_TEST_SUITE_P(
         Cause{"torque_limit_measured",
               [](Rig& r) {
                 r.robot.tau_override[5] = true;
-                r.robot.tau_meas[5] = 320.0;
+                r.robot.tau_meas[5] = 340.0;  // beyond 1.1 x 300
               },
               sv::Reason::kTorqueLimit, 5},
         Cause{"torque_limit_commanded", [](Rig& r) { r.walk.out[2] = 400.0; }, sv::Reason::kTorqueLimit, 2},

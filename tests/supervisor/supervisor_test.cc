@@ -55,6 +55,9 @@ TEST(Supervisor, LimitsValidate) {
   l = limits();
   l.num_nodes = sv::kMaxNodes + 1;
   EXPECT_EQ(sv::validate(l), stride::core::Status::kInvalidArgument);
+  l = limits();
+  l.tau_meas_trip_factor = 0.9;  // would trip a drive below its own rating
+  EXPECT_EQ(sv::validate(l), stride::core::Status::kInvalidArgument);
 }
 
 TEST(Supervisor, HealthyNeverTrips) {
@@ -184,7 +187,9 @@ TEST(Supervisor, JointLimit) {
 
 TEST(Supervisor, TorqueLimitMeasuredAndCommanded) {
   auto in = healthy();
-  in.tau_meas_Nm[9] = 200.5;
+  in.tau_meas_Nm[9] = 201.0;  // a drive at its 200 N m rating plus sensing noise: no trip
+  EXPECT_FALSE(sv::check(limits(), in).tripped());
+  in.tau_meas_Nm[9] = 220.5;  // beyond 1.1 x 200
   auto v = sv::check(limits(), in);
   EXPECT_EQ(v.reason, Reason::kTorqueLimit);
   EXPECT_EQ(v.index, 9);

@@ -112,7 +112,7 @@ Verdict check_joint_limits(const SupervisorLimits& lim, const SupervisorInputs& 
 
 Verdict check_torques(const SupervisorLimits& lim, const SupervisorInputs& in) noexcept {
   for (int j = 0; j < kNumJoints; ++j) {
-    if (std::fabs(in.tau_meas_Nm[j]) > lim.joints[j].tau_max_Nm)
+    if (std::fabs(in.tau_meas_Nm[j]) > lim.tau_meas_trip_factor * lim.joints[j].tau_max_Nm)
       return make(Reason::kTorqueLimit, j, in.tau_meas_Nm[j]);
   }
   if (in.check_commands) {
@@ -198,9 +198,10 @@ Status validate(const SupervisorLimits& lim) noexcept {
     if (!(j.q_min_rad < j.q_max_rad) || !(j.qd_max_radps > 0.0) || !(j.tau_max_Nm > 0.0))
       return Status::kInvalidArgument;
   }
-  if (!(lim.tau_cmd_trip_factor >= 1.0) || !(lim.gyro_max_radps > 0.0) || !(lim.acc_max_mps2 > 0.0) ||
-      !(lim.quat_norm_tol > 0.0) || !(lim.foot_force_min_N < lim.foot_force_max_N) ||
-      !(lim.tilt_max_rad > 0.0) || lim.max_consecutive_overruns == 0 || lim.heartbeat_timeout_ns <= 0 ||
+  if (!(lim.tau_cmd_trip_factor >= 1.0) || !(lim.tau_meas_trip_factor >= 1.0) ||
+      !(lim.gyro_max_radps > 0.0) || !(lim.acc_max_mps2 > 0.0) || !(lim.quat_norm_tol > 0.0) ||
+      !(lim.foot_force_min_N < lim.foot_force_max_N) || !(lim.tilt_max_rad > 0.0) ||
+      lim.max_consecutive_overruns == 0 || lim.heartbeat_timeout_ns <= 0 ||
       !(lim.foot_force_step_max_N > 0.0) || !(lim.joint_jump_margin_rad >= 0.0) ||
       !(lim.held_fraction_stop >= 0.0) || !(lim.held_fraction_stop <= 1.0) ||
       !(lim.held_fraction_tau_s > 0.0))

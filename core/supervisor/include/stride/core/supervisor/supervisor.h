@@ -106,6 +106,9 @@ struct SupervisorLimits {
   /// A command |tau_cmd| > tau_cmd_trip_factor * tau_max_Nm trips kTorqueLimit
   /// (commands up to tau_max are normal, the firmware clamps between the two).
   double tau_cmd_trip_factor = 1.5;
+  /// A measurement |tau_meas| > tau_meas_trip_factor * tau_max_Nm trips kTorqueLimit: a drive
+  /// held at its rating reports the rating plus its torque sensing noise, which is no fault.
+  double tau_meas_trip_factor = 1.1;
   double gyro_max_radps = 20.0;                     ///< per axis
   double acc_max_mps2 = 160.0;                      ///< per axis (16 g)
   double quat_norm_tol = 0.05;                      ///< | |q| - 1 | above this is implausible
