@@ -243,6 +243,8 @@ const Params<EstimatorConfig>& estimator_params() {
       STRIDE_EST(still_min_s, 0.0, 60.0, "s", "still this long before the bias is averaged"),
       STRIDE_EST(tilt_bias_tau_s, 0.01, 600.0, "s", "time constant of the bias average"),
       STRIDE_EST(tilt_bias_max_rad, 0.0, 0.5, "rad", "bound of the estimated bias"),
+      STRIDE_EST(fz_filter_tau_s, 0.0, 1.0, "s",
+                 "time constant of the filtered foot normal force (the low level's `cop_sensed_load`)"),
   };
 #undef STRIDE_EST
 #undef STRIDE_ESTB
@@ -269,6 +271,18 @@ const Params<LowLevelConfig>& lowlevel_params() {
       STRIDE_LL(swing_ankle_kd_Nms_per_rad, 0.0, 1.0e3, "N m s/rad", "held swing ankle's damping"),
       STRIDE_LL(swing_ankle_tau_max_Nm, 0.0, stride::core::model::kFootTorqueLimit_Nm, "N m",
                 "|tau| of a held swing ankle"),
+      jr::boolean<L>(
+          "cop_sensed_load", [](L & l) -> auto& { return l.cop_sensed_load; },
+          "rigid soles: a contact foot's ankle torques also within the CoP limits of its sensed load "
+          "(the estimator's filtered fz, times `cop_sensed_load_frac`); off: of the planned load only"),
+      jr::boolean<L>(
+          "ankle_joint_axes", [](L & l) -> auto& { return l.ankle_joint_axes; },
+          "real ankles: a contact foot's roll and pitch drive torques are the planned ground moment "
+          "projected on the ankle's joint axes at the reported angles (off: its Ground x and y, a point "
+          "foot)"),
+      STRIDE_LL(cop_sensed_load_frac, 0.0, 2.0, "", "the fraction of the sensed load `cop_sensed_load` uses"),
+      STRIDE_LLD(cop_corner_sum, 1.0, 2.0, "",
+                 "the sole's corners cut from the CoP limits: |tau_x|/w + |tau_y|/l <= this fz (2: none)"),
       STRIDE_LLD(
           cop_margin, 0.05, 1.0, "",
           "the fraction of the sole's CoP limits the force distribution and the stance-foot clamp use"),

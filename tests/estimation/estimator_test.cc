@@ -182,6 +182,35 @@ TEST(Estimator, ContactStancePhaseAndTiming) {
   EXPECT_EQ(est.estimate().phase, Phase::kFlight);
 }
 
+// The filtered foot load: starts at the reading, follows a step with the
+// configured time constant, and ignores nothing else (the estimate of q is
+// the same as with the raw readings).
+TEST(Estimator, FilteredFootLoadFollowsAStepWithItsTimeConstant) {
+  Model model;
+  std::mt19937_64 rng(8);
+  const Truth t = make_truth(rng, model, Side::kLeft, 0, 0);
+  EstimatorConfig cfg;
+  cfg.fz_filter_tau_s = 0.01;
+  StateEstimator est(model, cfg);
+  const double dt = 0.0025;
+  double time = 0;
+  ASSERT_EQ(est.reset(measure(t, 400, 380, time)), Status::kOk);
+  EXPECT_DOUBLE_EQ(est.estimate().fz_filt_N[0], 400.0);
+  EXPECT_DOUBLE_EQ(est.estimate().fz_filt_N[1], 380.0);
+  // Left steps to 700 N for one time constant (4 periods): 1 - 1/e of the step.
+  for (int i = 0; i < 4; ++i) ASSERT_EQ(est.update(measure(t, 700, 380, time += dt)), Status::kOk);
+  EXPECT_NEAR(est.estimate().fz_filt_N[0], 400.0 + 300.0 * (1.0 - std::exp(-1.0)), 1e-9);
+  EXPECT_NEAR(est.estimate().fz_filt_N[1], 380.0, 1e-9);
+  // tau 0: the reading itself.
+  cfg.fz_filter_tau_s = 0.0;
+  StateEstimator raw(model, cfg);
+  ASSERT_EQ(raw.reset(measure(t, 400, 380, 0.0)), Status::kOk);
+  ASSERT_EQ(raw.update(measure(t, 650, 90, dt)), Status::kOk);
+  EXPECT_DOUBLE_EQ(raw.estimate().fz_filt_N[0], 650.0);
+  EXPECT_DOUBLE_EQ(raw.estimate().fz_filt_N[1], 90.0);
+  EXPECT_NEAR((raw.estimate().q - est.estimate().q).norm(), 0.0, 1e-12);
+}
+
 TEST(Estimator, BadInputs) {
   Model model;
   std::mt19937_64 rng(7);

@@ -3,6 +3,7 @@
 // answer, the equal-CoP-offset property, zero heap.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "alloc_guard.h"
@@ -122,6 +123,51 @@ TEST(ForceDistribution, ScaledFootLimitsHold) {
   ASSERT_EQ(distribute_forces(cfg, Vec3(0, 50, kM * kG), Vec3(20, 0, 0), c, pL, pR, b, {NAN, 2.0}),
             Status::kOk);
   EXPECT_NEAR((a.foot[0].f_W_N - b.foot[0].f_W_N).norm(), 0.0, 1e-12);
+}
+
+// Torque caps of a known load (a rigid sole's sensed load): each foot's
+// torques stay within the CoP limits of that load on arbitrary demands; a
+// coronal moment one sole cannot carry moves load to the other foot; no cap
+// (+inf, NaN) is the uncapped answer.
+TEST(ForceDistribution, SensedLoadCapsTheFootTorques) {
+  ForceDistributionConfig cfg;
+  std::mt19937_64 rng(41);
+  std::normal_distribution<double> n01(0, 1);
+  std::uniform_real_distribution<double> u01(0, 1);
+  const double wf = cfg.cop_margin * cfg.foot_half_width_m, lf = cfg.cop_margin * cfg.foot_half_length_m;
+  for (int i = 0; i < 1000; ++i) {
+    const Vec3 pL(0.2 * n01(rng), 0.1, 0), pR(0.2 * n01(rng), -0.1, 0);
+    const Vec3 c(0.1 * n01(rng), 0.1 * n01(rng), 0.95);
+    const Vec3 f(100 * n01(rng), 100 * n01(rng), 765 + 200 * n01(rng));
+    const Vec3 n(50 * n01(rng), 50 * n01(rng), 10 * n01(rng));
+    const std::array<double, 2> load = {800.0 * u01(rng), 800.0 * u01(rng)};
+    ForceDistribution out;
+    const Status s = distribute_forces(cfg, f, n, c, pL, pR, out, {1.0, 1.0}, load);
+    ASSERT_TRUE(s == Status::kOk || s == Status::kInfeasible);
+    for (std::size_t l = 0; l < 2; ++l) {
+      const double L = std::max(load[l], 1.0);
+      EXPECT_TRUE(wrench_feasible(cfg, out.foot[l], 1e-9)) << "case " << i;
+      EXPECT_LE(std::abs(out.foot[l].tau_x_Nm), wf * L * (1 + 1e-9)) << "case " << i;
+      EXPECT_LE(std::abs(out.foot[l].tau_y_Nm), lf * L * (1 + 1e-9)) << "case " << i;
+    }
+  }
+  // Standing, a pitch moment (feet side by side: only the soles can carry
+  // it): uncapped, each sole takes half; with the left sole's load capped at
+  // 100 N, the right sole takes what the left cannot and the total is met.
+  const Vec3 pL(0, 0.1, 0), pR(0, -0.1, 0), c(0, 0, 0.95);
+  const Vec3 f(0, 0, kM * kG), n(0, 40, 0);
+  ForceDistribution free, capped, none;
+  ASSERT_EQ(distribute_forces(cfg, f, n, c, pL, pR, free), Status::kOk);
+  EXPECT_NEAR(free.foot[0].tau_y_Nm, 20.0, 0.5);
+  ASSERT_EQ(distribute_forces(cfg, f, n, c, pL, pR, capped, {1.0, 1.0}, {100.0, 1e4}), Status::kOk);
+  EXPECT_LE(std::abs(capped.foot[0].tau_y_Nm), lf * 100.0 + 1e-9);
+  EXPECT_GT(capped.foot[1].tau_y_Nm, 40.0 - lf * 100.0 - 1e-2);
+  EXPECT_NEAR(capped.n_total_com_W_Nm.y(), 40.0, 1e-2);
+  ASSERT_EQ(distribute_forces(cfg, f, n, c, pL, pR, none, {1.0, 1.0}, {INFINITY, NAN}), Status::kOk);
+  for (std::size_t l = 0; l < 2; ++l) {
+    EXPECT_NEAR((free.foot[l].f_W_N - none.foot[l].f_W_N).norm(), 0.0, 1e-12);
+    EXPECT_NEAR(free.foot[l].tau_x_Nm - none.foot[l].tau_x_Nm, 0.0, 1e-12);
+  }
 }
 
 TEST(ForceDistribution, ImpossibleDemandsAreFlagged) {

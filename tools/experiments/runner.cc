@@ -199,6 +199,14 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
       row.vfoot_l_mps = {g.foot[0].v_W_mps[0], g.foot[0].v_W_mps[1]};
       row.vfoot_r_mps = {g.foot[1].v_W_mps[0], g.foot[1].v_W_mps[1]};
       row.omega_T_radps = g.omega_T_radps;
+      for (std::size_t a = 0; a < 4; ++a) {
+        row.ankle_q_rad[a] = g.ankle_q_rad[a / 2][a % 2];
+        row.ankle_u_radps[a] = g.ankle_u_radps[a / 2][a % 2];
+        row.ankle_tau_cmd_Nm[a] = g.tau_cmd[8 + a];
+        row.ankle_tau_applied_Nm[a] = g.tau_applied[8 + a];
+        row.foot_tau_W_Nm[a] = g.foot[a / 2].tau_W_Nm[a % 2];
+      }
+      row.corners = {g.foot[0].corners_in_contact, g.foot[1].corners_in_contact};
       {
         const auto& qq = g.quat_WT;  // w x y z
         row.yaw_rad =
@@ -229,6 +237,8 @@ bool run(const sh::Scenario& scenario, const RunOptions& opt, RunResult* out, st
         row.deferred_liftoffs = wt.deferred_liftoffs;
         row.plan_fy_N = {ll.wrench[0].f_W_N.y(), ll.wrench[1].f_W_N.y()};
         row.plan_fz_N = {ll.wrench[0].f_W_N.z(), ll.wrench[1].f_W_N.z()};
+        row.plan_tau_Nm = {ll.wrench[0].tau_x_Nm, ll.wrench[0].tau_y_Nm, ll.wrench[1].tau_x_Nm,
+                           ll.wrench[1].tau_y_Nm};
         row.f_des_N = {ll.f_des_W_N.x(), ll.f_des_W_N.y()};
         row.n_des_Nm = {ll.n_des_com_W_Nm.x(), ll.n_des_com_W_Nm.y()};
         row.ll_contact =
@@ -372,7 +382,11 @@ bool write_outputs(const std::string& dir, const sh::Scenario& scenario, const R
          "deferred_liftoffs,vfoot_l_x_mps,vfoot_l_y_mps,vfoot_r_x_mps,vfoot_r_y_mps,omega_x_radps,omega_y_"
          "radps,"
          "omega_z_radps,plan_fy_l_N,plan_fy_r_N,plan_fz_l_N,plan_fz_r_N,ll_contact,f_des_x_N,f_des_y_N,n_des_"
-         "x_Nm,n_des_y_Nm\n";
+         "x_Nm,n_des_y_Nm,"
+         "ank_q_lr,ank_q_lp,ank_q_rr,ank_q_rp,ank_u_lr,ank_u_lp,ank_u_rr,ank_u_rp,ank_tcmd_lr,ank_tcmd_lp,"
+         "ank_tcmd_rr,ank_tcmd_rp,ank_tapp_lr,ank_tapp_lp,ank_tapp_rr,ank_tapp_rp,foot_tau_lx_Nm,foot_tau_ly_"
+         "Nm,foot_tau_rx_Nm,foot_tau_ry_Nm,corners_l,corners_r,plan_tau_lx_Nm,plan_tau_ly_Nm,plan_tau_rx_Nm,"
+         "plan_tau_ry_Nm\n";
     char buf[1280];
     for (const TraceRow& w : r.trace) {
       std::snprintf(buf, sizeof buf,
@@ -381,7 +395,7 @@ bool write_outputs(const std::string& dir, const sh::Scenario& scenario, const R
                     "%.2f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.2f,%d,%d,%.4f,%.4f,%.4f,%d,%d,%.5f,%.4f,%.4f,%.4f,%"
                     ".4f,%.4f,%.4f,"
                     "%.4f,%.4f,%.5f,%.5f,%.2f,%.2f,%d,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.1f,%.1f,%.1f,%."
-                    "1f,%d,%.1f,%.1f,%.1f,%.1f\n",
+                    "1f,%d,%.1f,%.1f,%.1f,%.1f",
                     w.t_s, w.mode, w.com_m[0], w.com_m[1], w.com_m[2], w.vcom_mps[0], w.vcom_mps[1],
                     w.vcom_mps[2], w.foot_l_m[0], w.foot_l_m[1], w.foot_l_m[2], w.foot_r_m[0], w.foot_r_m[1],
                     w.foot_r_m[2], w.fz_N[0], w.fz_N[1], w.contact[0], w.contact[1], w.tilt_rad, w.push_N[0],
@@ -394,6 +408,17 @@ bool write_outputs(const std::string& dir, const sh::Scenario& scenario, const R
                     w.vfoot_r_mps[0], w.vfoot_r_mps[1], w.omega_T_radps[0], w.omega_T_radps[1],
                     w.omega_T_radps[2], w.plan_fy_N[0], w.plan_fy_N[1], w.plan_fz_N[0], w.plan_fz_N[1],
                     w.ll_contact, w.f_des_N[0], w.f_des_N[1], w.n_des_Nm[0], w.n_des_Nm[1]);
+      t << buf;  // the rigid feet's columns end the line
+      std::snprintf(
+          buf, sizeof buf,
+          ",%.4f,%.4f,%.4f,%.4f,%.3f,%.3f,%.3f,%.3f,%.2f,%.2f,%.2f,%.2f,%.2f,%.2f,%.2f,%.2f,%.2f,%.2f,"
+          "%.2f,%.2f,%d,%d,%.2f,%.2f,%.2f,%.2f\n",
+          w.ankle_q_rad[0], w.ankle_q_rad[1], w.ankle_q_rad[2], w.ankle_q_rad[3], w.ankle_u_radps[0],
+          w.ankle_u_radps[1], w.ankle_u_radps[2], w.ankle_u_radps[3], w.ankle_tau_cmd_Nm[0],
+          w.ankle_tau_cmd_Nm[1], w.ankle_tau_cmd_Nm[2], w.ankle_tau_cmd_Nm[3], w.ankle_tau_applied_Nm[0],
+          w.ankle_tau_applied_Nm[1], w.ankle_tau_applied_Nm[2], w.ankle_tau_applied_Nm[3], w.foot_tau_W_Nm[0],
+          w.foot_tau_W_Nm[1], w.foot_tau_W_Nm[2], w.foot_tau_W_Nm[3], w.corners[0], w.corners[1],
+          w.plan_tau_Nm[0], w.plan_tau_Nm[1], w.plan_tau_Nm[2], w.plan_tau_Nm[3]);
       t << buf;
     }
     if (!t) {

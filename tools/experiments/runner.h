@@ -127,6 +127,13 @@ struct TraceRow {
   std::array<double, 2> f_des_N{},
       n_des_Nm{};      ///< the low level's desired total force / moment about the CoM (x y)
   int ll_contact = 0;  ///< planned contact set: 1 left, 2 right, +4 left held, +8 right held
+  // Rigid feet (0 with point feet): ankle drives [l roll, l pitch, r roll, r pitch].
+  std::array<double, 4> ankle_q_rad{}, ankle_u_radps{};  ///< ground truth, drive sense
+  std::array<double, 4> ankle_tau_cmd_Nm{};              ///< the firmware's command (tau_cmd[8..11])
+  std::array<double, 4> ankle_tau_applied_Nm{};          ///< what the servo applies (tau_applied[8..11])
+  std::array<double, 4> foot_tau_W_Nm{};  ///< ground moment on each foot, x y, left then right (truth)
+  std::array<int, 2> corners{};           ///< rigid sole corners touching, left / right
+  std::array<double, 4> plan_tau_Nm{};    ///< walk: planned foot torques x y, left then right
 };
 
 struct RunResult {

@@ -104,6 +104,7 @@ Status StateEstimator::reset(const Measurements& m, double x_W_torso_m, double y
   // Filters start from this sample.
   impulse_Ns_.fill(0.0);
   below_s_.fill(0.0);
+  est_.fz_filt_N = {fzl, fzr};
   jq_rad_ = m.joint_pos_rad;
   jv_radps_ = m.joint_vel_radps;
   jP_.setZero();
@@ -140,6 +141,12 @@ Status StateEstimator::update(const Measurements& m) noexcept {
       const double fz = m.foot_force_W_N[li][2];
       est_.contact[li] = was[li] ? fz > config_.contact_off_N : fz > config_.contact_on_N;
     }
+  }
+
+  // The sensed load, filtered (the low level's CoP bound).
+  {
+    const double a = config_.fz_filter_tau_s > 0.0 ? 1.0 - std::exp(-dt / config_.fz_filter_tau_s) : 1.0;
+    for (std::size_t l = 0; l < 2; ++l) est_.fz_filt_N[l] += a * (m.foot_force_W_N[l][2] - est_.fz_filt_N[l]);
   }
 
   // 2. Kinematics with the torso at the origin and its linear velocity zero.

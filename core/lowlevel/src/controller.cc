@@ -1,6 +1,7 @@
 #include "stride/core/lowlevel/controller.h"
 
 #include <algorithm>
+#include <limits>
 
 #include <cmath>
 
@@ -15,14 +16,25 @@ namespace {
 
 double clamp(double v, double lim) { return std::min(std::max(v, -lim), lim); }
 
-// Clamps one wrench onto (36)-(37) and the unilateral bound; true if it changed.
-bool clamp_wrench(const ForceDistributionConfig& cfg, FootWrench& w) {
+// Clamps one wrench onto (36)-(37) and the unilateral bound, the torques also
+// onto the CoP limits of the load cap_load_N; true if it changed.
+bool clamp_wrench(const ForceDistributionConfig& cfg, FootWrench& w,
+                  double cap_load_N = std::numeric_limits<double>::infinity()) {
   const FootWrench in = w;
   const double fz = std::max(w.f_W_N.z(), cfg.fz_min_N);
   const double mu = cfg.mu / std::sqrt(2.0);
+  const double L = std::min(fz, std::max(cap_load_N, 0.0));
   w.f_W_N = Vec3(clamp(w.f_W_N.x(), mu * fz), clamp(w.f_W_N.y(), mu * fz), fz);
-  w.tau_x_Nm = clamp(w.tau_x_Nm, cfg.cop_margin * cfg.foot_half_width_m * fz);
-  w.tau_y_Nm = clamp(w.tau_y_Nm, cfg.cop_margin * cfg.foot_half_length_m * fz);
+  const double wf = cfg.cop_margin * cfg.foot_half_width_m, lf = cfg.cop_margin * cfg.foot_half_length_m;
+  w.tau_x_Nm = clamp(w.tau_x_Nm, wf * L);
+  w.tau_y_Nm = clamp(w.tau_y_Nm, lf * L);
+  // The sole's corners cut (cop_corner_sum): both torques shrunk alike.
+  const double sum = std::abs(w.tau_x_Nm) / wf + std::abs(w.tau_y_Nm) / lf;
+  if (cfg.cop_corner_sum < 2.0 && sum > cfg.cop_corner_sum * L) {
+    const double shrink = cfg.cop_corner_sum * L / sum;
+    w.tau_x_Nm *= shrink;
+    w.tau_y_Nm *= shrink;
+  }
   const double tol = 1e-9 * std::max(1.0, std::abs(fz));
   return (w.f_W_N - in.f_W_N).norm() > tol || std::abs(w.tau_x_Nm - in.tau_x_Nm) > tol ||
          std::abs(w.tau_y_Nm - in.tau_y_Nm) > tol;
@@ -180,13 +192,19 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
   }
   out.contact = contact;
   const int n_contact = (contact[0] ? 1 : 0) + (contact[1] ? 1 : 0);
+  std::array<double, 2> cap_load = {std::numeric_limits<double>::infinity(),
+                                    std::numeric_limits<double>::infinity()};
+  if (config_.cop_sensed_load) {
+    for (std::size_t l = 0; l < 2; ++l)
+      cap_load[l] = std::max(config_.cop_sensed_load_frac * est.fz_filt_N[l], 0.0);
+  }
   Status status = Status::kOk;
   if (n_contact == 2) {
     ForceDistribution dist;
     const std::array<double, 2> scale = {out.held[0] ? config_.held_limit_scale : 1.0,
                                          out.held[1] ? config_.held_limit_scale : 1.0};
     const Status s = distribute_forces(config_.distribution, out.f_des_W_N, out.n_des_com_W_Nm, data.com_W_m,
-                                       data.p_W_foot_m[0], data.p_W_foot_m[1], dist, scale);
+                                       data.p_W_foot_m[0], data.p_W_foot_m[1], dist, scale, cap_load);
     if (s == Status::kNonFinite) return Status::kNonFinite;
     out.wrench = dist.foot;
     out.force_infeasible = s == Status::kInfeasible;
@@ -198,7 +216,7 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
     w.tau_x_Nm = tau.x();
     w.tau_y_Nm = tau.y();
     // tau.z is not commanded (point feet): the DBFC plans the ground's torsional friction.
-    out.force_infeasible = clamp_wrench(config_.distribution, w);
+    out.force_infeasible = clamp_wrench(config_.distribution, w, cap_load[st]);
     const double priority = config_.attitude_priority * std::clamp(cmd.attitude_priority_scale, 0.0, 1.0);
     if (out.force_infeasible && priority > 0.0) {
       // Moment about the CoM of the clamped wrench = n_des (x, y):
@@ -211,7 +229,7 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
         const double a = std::min(priority, 1.0);
         w.f_W_N.x() += a * (fx - w.f_W_N.x());
         w.f_W_N.y() += a * (fy - w.f_W_N.y());
-        clamp_wrench(config_.distribution, w);  // friction
+        clamp_wrench(config_.distribution, w, cap_load[st]);  // friction
       }
     }
   } else {
@@ -265,10 +283,26 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
   for (int l = 0; l < kNumLegs; ++l) {
     const auto li = static_cast<std::size_t>(l);
     const Side s = static_cast<Side>(l);
-    const double tx = contact[li] ? clamp(out.wrench[li].tau_x_Nm, kFootTorqueLimit_Nm) : 0.0;
-    const double ty = contact[li] ? clamp(out.wrench[li].tau_y_Nm, kFootTorqueLimit_Nm) : 0.0;
-    out.torque_saturated = out.torque_saturated ||
-                           (contact[li] && (tx != out.wrench[li].tau_x_Nm || ty != out.wrench[li].tau_y_Nm));
+    // The drives' torques for the planned ground moment: its Ground x and y
+    // (a point foot), or its components on the ankle's joint axes.
+    double tx_drive = out.wrench[li].tau_x_Nm, ty_drive = out.wrench[li].tau_y_Nm;
+    if (config_.ankle_joint_axes && contact[li]) {
+      // A massless foot: the ground moment tau_g and the joint's (the drives'
+      // along the axes a_r, a_p, the cross's constraint along a_r x a_p) sum to
+      // zero, so drive k gives -a_k . tau_g. The axes in the positive drive
+      // sense, as in the level-sole targets below: R_W_foot = R_W_shank
+      // Rx(-q_roll) Ry(-q_pitch), a_r = -R_WS x, a_p = -R_WS Rx(-q_roll) y.
+      const Mat3& R_WS = data.R_WB[static_cast<std::size_t>(body_shank(s))];
+      const double qr = cmd.ankle_q_rad[2 * li];
+      const Vec3 a_r = -(R_WS * Vec3::UnitX());
+      const Vec3 a_p = -(R_WS * Vec3(0.0, std::cos(qr), -std::sin(qr)));
+      const Vec3 tau_g(out.wrench[li].tau_x_Nm, out.wrench[li].tau_y_Nm, out.wrench[li].tau_z_Nm);
+      tx_drive = -a_r.dot(tau_g);
+      ty_drive = -a_p.dot(tau_g);
+    }
+    const double tx = contact[li] ? clamp(tx_drive, kFootTorqueLimit_Nm) : 0.0;
+    const double ty = contact[li] ? clamp(ty_drive, kFootTorqueLimit_Nm) : 0.0;
+    out.torque_saturated = out.torque_saturated || (contact[li] && (tx != tx_drive || ty != ty_drive));
     out.tau_Nm[static_cast<std::size_t>(act_foot_roll(s))] = tx;
     out.tau_Nm[static_cast<std::size_t>(act_foot_pitch(s))] = ty;
     if (!config_.swing_ankle_hold || contact[li]) {

@@ -3,6 +3,7 @@
 // Algorithm 16.3) with a Schur-complement step on a fixed-capacity working set.
 #include "stride/core/lowlevel/force_distribution.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Cholesky>
@@ -12,7 +13,7 @@ namespace {
 
 constexpr int kN = 10;   // fL(3) fR(3) tLx tLy tRx tRy
 constexpr int kNe = 6;   // total force (3), moment about the CoM (3)
-constexpr int kNi = 18;  // 2 unilateral + 8 friction + 8 CoP
+constexpr int kNi = 34;  // 2 unilateral + 8 friction + 8 CoP + 8 CoP of the known load + 8 corner cuts
 constexpr int kMaxIter = 40;
 using VecN = Eigen::Matrix<double, kN, 1>;
 using MatN = Eigen::Matrix<double, kN, kN>;
@@ -24,6 +25,8 @@ using MatW = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kN, kN>;
 using VecW = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kN, 1>;
 
 constexpr int fz_index(int foot) { return 3 * foot + 2; }
+
+bool corner_cut(const ForceDistributionConfig& cfg) { return cfg.cop_corner_sum < 2.0 - 1e-9; }
 
 Eigen::Matrix3d skew(const Vec3& r) {
   Eigen::Matrix3d S;
@@ -43,8 +46,8 @@ void build_equalities(const Vec3& rL, const Vec3& rR, MatE& A) {
   A(4, 9) = 1.0;  // tRy
 }
 
-void build_inequalities(const ForceDistributionConfig& cfg, const std::array<double, 2>& scale, MatI& G,
-                        VecI& g) {
+void build_inequalities(const ForceDistributionConfig& cfg, const std::array<double, 2>& scale,
+                        const std::array<double, 2>& cap_load, MatI& G, VecI& g) {
   G.setZero();
   g.setZero();
   int r = 0;
@@ -66,6 +69,22 @@ void build_inequalities(const ForceDistributionConfig& cfg, const std::array<dou
       G(r++, fz) = -wf;
       G(r, ty) = s;
       G(r++, fz) = -lf;
+      G(r, tx) = s;  // s tx <= wf L (the load the foot carries)
+      g(r++) = wf * cap_load[static_cast<std::size_t>(foot)];
+      G(r, ty) = s;
+      g(r++) = lf * cap_load[static_cast<std::size_t>(foot)];
+      // Corner cuts: s tx / wf + s2 ty / lf - c fz <= 0 (c >= 2: none; the row
+      // would then be the sum of two box rows at the corner, dependent).
+      for (int s2 = -1; s2 <= 1; s2 += 2) {
+        if (corner_cut(cfg)) {
+          G(r, tx) = s / wf;
+          G(r, ty) = s2 / lf;
+          G(r, fz) = -cfg.cop_corner_sum;
+        } else {
+          g(r) = 1.0;  // 0 <= 1
+        }
+        ++r;
+      }
     }
   }
 }
@@ -146,13 +165,17 @@ bool wrench_feasible(const ForceDistributionConfig& cfg, const FootWrench& w, do
   return fz >= cfg.fz_min_N - s && std::abs(w.f_W_N.x()) <= mu * fz + s &&
          std::abs(w.f_W_N.y()) <= mu * fz + s &&
          std::abs(w.tau_x_Nm) <= cfg.cop_margin * cfg.foot_half_width_m * fz + s &&
-         std::abs(w.tau_y_Nm) <= cfg.cop_margin * cfg.foot_half_length_m * fz + s;
+         std::abs(w.tau_y_Nm) <= cfg.cop_margin * cfg.foot_half_length_m * fz + s &&
+         (!corner_cut(cfg) || std::abs(w.tau_x_Nm) / (cfg.cop_margin * cfg.foot_half_width_m) +
+                                      std::abs(w.tau_y_Nm) / (cfg.cop_margin * cfg.foot_half_length_m) <=
+                                  cfg.cop_corner_sum * fz + s);
 }
 
 Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W_N,
                          const Vec3& n_des_com_W_Nm, const Vec3& c_W_m, const Vec3& p_W_left_m,
                          const Vec3& p_W_right_m, ForceDistribution& out,
-                         const std::array<double, 2>& limit_scale_in) noexcept {
+                         const std::array<double, 2>& limit_scale_in,
+                         const std::array<double, 2>& torque_cap_load_N) noexcept {
   if (!f_des_W_N.allFinite() || !n_des_com_W_Nm.allFinite() || !c_W_m.allFinite() ||
       !p_W_left_m.allFinite() || !p_W_right_m.allFinite()) {
     return Status::kNonFinite;
@@ -161,6 +184,12 @@ Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W
   // friction/CoP rows from both being active (the working set stays independent).
   std::array<double, 2> limit_scale = limit_scale_in;
   for (double& k : limit_scale) k = (k > 0.0 && k <= 1.0) ? std::max(k, 1e-3) : 1.0;
+  // Loads: NaN or +inf is no cap; a floor keeps opposite rows from both being active.
+  std::array<double, 2> cap_load{};
+  for (std::size_t i = 0; i < 2; ++i) {
+    const double L = torque_cap_load_N[i];
+    cap_load[i] = (L >= 0.0 && L < 1e9) ? std::max(L, 1.0) : 1e9;
+  }
   const Vec3 rL = p_W_left_m - c_W_m, rR = p_W_right_m - c_W_m;
   MatE A;
   build_equalities(rL, rR, A);
@@ -168,7 +197,7 @@ Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W
   b << f_des_W_N, n_des_com_W_Nm;
   MatI G;
   VecI g;
-  build_inequalities(cfg, limit_scale, G, g);
+  build_inequalities(cfg, limit_scale, cap_load, G, g);
   Eigen::Matrix<double, kNe, 1> k_eq;
   k_eq << cfg.k_eq_force_1pN, cfg.k_eq_force_1pN, cfg.k_eq_force_1pN, cfg.k_eq_moment_1pNm2,
       cfg.k_eq_moment_1pNm2, cfg.k_eq_moment_1pNm2;
@@ -228,8 +257,15 @@ Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W
     x(fz_index(foot)) = fz;
     x(3 * foot) = clamp(x(3 * foot), mu * fz);
     x(3 * foot + 1) = clamp(x(3 * foot + 1), mu * fz);
-    x(6 + 2 * foot) = clamp(x(6 + 2 * foot), wf * fz);
-    x(7 + 2 * foot) = clamp(x(7 + 2 * foot), lf * fz);
+    const double L = std::min(fz, cap_load[static_cast<std::size_t>(foot)]);
+    x(6 + 2 * foot) = clamp(x(6 + 2 * foot), wf * L);
+    x(7 + 2 * foot) = clamp(x(7 + 2 * foot), lf * L);
+    const double sum = std::abs(x(6 + 2 * foot)) / wf + std::abs(x(7 + 2 * foot)) / lf;
+    if (corner_cut(cfg) && sum > cfg.cop_corner_sum * fz) {
+      const double shrink = cfg.cop_corner_sum * fz / sum;
+      x(6 + 2 * foot) *= shrink;
+      x(7 + 2 * foot) *= shrink;
+    }
     FootWrench& fw = out.foot[static_cast<std::size_t>(foot)];
     fw.f_W_N = x.segment<3>(3 * foot);
     fw.tau_x_Nm = x(6 + 2 * foot);

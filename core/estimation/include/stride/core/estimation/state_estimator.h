@@ -106,6 +106,11 @@ struct Estimate {
   /// Estimated AHRS tilt bias (world-frame rotation vector, z = 0), rad; zero
   /// unless the tilt-bias estimate is on. The attitude used is exp(-b) R_ahrs.
   Vec3 tilt_bias_W_rad = Vec3::Zero();
+  /// Sensed normal force of each foot, low-pass filtered (first order,
+  /// EstimatorConfig::fz_filter_tau_s), N: the load a foot really carries,
+  /// against which the low level may bound its ankle torques. Read by nothing
+  /// else in the estimate.
+  std::array<double, model::kNumLegs> fz_filt_N{};
 };
 
 /// Tunables (defaults for the 78 kg robot).
@@ -145,6 +150,9 @@ struct EstimatorConfig {
   double still_min_s = 0.5;         ///< still for this long before averaging, s
   double tilt_bias_tau_s = 2.0;     ///< averaging time constant, s
   double tilt_bias_max_rad = 0.06;  ///< bound on the estimated bias (about 3.4 deg), rad
+
+  /// Time constant of Estimate::fz_filt_N, s (0: the raw reading).
+  double fz_filter_tau_s = 0.005;
 };
 
 /// The estimator. Construct once; reset() then update() each cycle.

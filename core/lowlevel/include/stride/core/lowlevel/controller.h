@@ -118,6 +118,25 @@ struct LowLevelConfig {
   /// has its ankle drives PD-held so the sole stays level in Ground, the
   /// targets following from the shank's orientation; off: those drives get 0
   /// (a point foot's ground moment, which is none off contact).
+  /// Rigid soles: a contact foot's ankle torques are also bounded by the CoP
+  /// limits of the load its sensor sees (Estimate::fz_filt_N times
+  /// cop_sensed_load_frac), not only of the planned normal force: the plan's
+  /// load is the model's (payload, mass errors, a lagging servo make the real
+  /// one differ), and a sole whose torque exceeds its real load times the lever
+  /// arm turns about its edge. In double support the distribution meets the
+  /// bound by moving load between the feet; off: planned loads only.
+  bool cop_sensed_load = false;
+  /// Real ankles (a rigid foot on a roll-then-pitch universal joint): a contact
+  /// foot's drive torques are the planned ground moment (x, y and the planned
+  /// yaw friction) projected on the joint's axes at the reported ankle angles
+  /// (LowLevelCommand::ankle_q_rad) and the shank's orientation, instead of
+  /// its Ground x and y. With the shank pitched by theta over the foot, the
+  /// Ground-x torque a roll drive gives grows as 1/cos(theta) and takes in the
+  /// yaw torque (the cross's constraint carries the rest): the sole's CoP then
+  /// leaves the planned one. off: a point foot (the drives' torques are the
+  /// ground moment's x and y, exact for the ideal plant).
+  bool ankle_joint_axes = false;
+  double cop_sensed_load_frac = 1.0;
   bool swing_ankle_hold = false;
   double swing_ankle_kp_Nm_per_rad =
       5.0;  ///< a 2 kg foot at 400 Hz with a period of delay: 20 and more oscillate
@@ -145,7 +164,7 @@ struct LowLevelCommand {
   double attitude_priority_scale = 1.0;
   /// Reported ankle drive angles and rates (roll, pitch of the left, then the
   /// right foot: Measurements::joint_pos_rad / joint_vel_radps [8..11]); used
-  /// by LowLevelConfig::swing_ankle_hold only.
+  /// by LowLevelConfig::swing_ankle_hold and ankle_joint_axes only.
   std::array<double, 4> ankle_q_rad{};
   std::array<double, 4> ankle_qd_radps{};
 };

@@ -3,7 +3,8 @@
 /// Double-support force distribution (paper Section IV-B, eqs. 36-39): split a
 /// desired total ground reaction force f and moment n (about the CoM) over the
 /// two point feet, each with a force (3) and a roll/pitch torque (2), under
-///   (36) CoP:       |tau_x| <= w_f fz, |tau_y| <= l_f fz   (times cop_margin)
+///   (36) CoP:       |tau_x| <= w_f fz, |tau_y| <= l_f fz   (times cop_margin),
+///                   optionally with the corners cut (cop_corner_sum)
 ///   (37) friction:  |f_x|, |f_y| <= mu fz / sqrt(2)   (inner pyramid of the cone)
 ///   (38) yaw:       the feet transmit no commanded yaw torque (tau_z = 0), so
 ///                   |tau_z| <= mu_r fz holds trivially; the yaw moment comes
@@ -25,6 +26,7 @@
 /// Real-time safe: fixed-size Eigen, no heap, bounded iterations.
 
 #include <array>
+#include <limits>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -42,6 +44,12 @@ struct ForceDistributionConfig {
   double foot_half_width_m = stride::tables::kFootHalfWidth_m;    ///< w_f
   double foot_half_length_m = stride::tables::kFootHalfLength_m;  ///< l_f
   double cop_margin = 0.95;                                       ///< use this fraction of the CoP limits
+  /// Corners of the sole cut off: |tau_x| / w + |tau_y| / l <= cop_corner_sum fz
+  /// (w, l the CoP limits above, with cop_margin): 1 is the diamond on the four
+  /// corners' midpoints, >= 2 the whole rectangle (no cut). A rigid sole whose
+  /// CoP is planned near a corner stands on that corner alone, and any error in
+  /// the real load or moment rolls it over.
+  double cop_corner_sum = 2.0;
   double fz_min_N = 40.0;          ///< least normal force per foot (above the estimator's contact_off_N)
   double a_torque_1pm2 = 100.0;    ///< eq. 39 weight a on the foot torques, 1/m^2
   double eps_split_1pN = 1e-4;     ///< regularisation of the vertical split toward fbar
@@ -76,11 +84,18 @@ struct ForceDistribution {
 /// distribution in out. limit_scale ([0] left) multiplies one foot's friction
 /// and CoP limits (in (0, 1]; e.g. a foot whose sensor sees almost no load is
 /// given little shear and torque, so the plan does not lean on friction it
-/// does not have). Real-time safe.
+/// does not have). torque_cap_load_N ([0] left, N; +inf: none) adds
+/// |tau_x| <= cop_margin w_f L and |tau_y| <= cop_margin l_f L with L that
+/// load: the CoP limits of the load the foot is known to carry, besides those
+/// of the planned normal force (a rigid sole rotates about its edge when its
+/// torque exceeds its real load times the lever arm). Real-time safe.
 [[nodiscard]] Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W_N,
                                        const Vec3& n_des_com_W_Nm, const Vec3& c_W_m, const Vec3& p_W_left_m,
                                        const Vec3& p_W_right_m, ForceDistribution& out,
-                                       const std::array<double, 2>& limit_scale = {1.0, 1.0}) noexcept;
+                                       const std::array<double, 2>& limit_scale = {1.0, 1.0},
+                                       const std::array<double, 2>& torque_cap_load_N = {
+                                           std::numeric_limits<double>::infinity(),
+                                           std::numeric_limits<double>::infinity()}) noexcept;
 
 /// Checks a wrench against (36)-(37) and the unilateral bound with a relative
 /// tolerance: true when feasible. For tests and supervisors.
