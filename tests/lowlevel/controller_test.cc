@@ -279,6 +279,85 @@ TEST(LowLevel, ImpossibleDemandIsFlaggedNotFatal) {
   for (double t : o.tau_Nm) EXPECT_TRUE(std::isfinite(t));
 }
 
+// ankle_joint_axes: on random stances with random ankle angles, the drive
+// torques and the cross's constraint torque (along a_r x a_p) balance the
+// planned ground moment (x, y and the planned yaw) on a massless foot; at a
+// vertical shank and zero angles the drives get the moment's x and y.
+TEST(LowLevel, AnkleJointAxesBalanceThePlannedGroundMoment) {
+  Model model;
+  LowLevelConfig cfg;
+  cfg.ankle_joint_axes = true;
+  LowLevelController ctl(model, cfg), plain(model);
+  std::mt19937_64 rng(45);
+  std::normal_distribution<double> n01(0, 1);
+  for (int i = 0; i < 200; ++i) {
+    const Sample s = random_state(rng, model, {true, true});
+    Data d;
+    const Estimate e = estimate_of(model, s, {true, true}, d);
+    LowLevelCommand cmd;
+    cmd.cddot_x_des_mps2 = 0.5 * n01(rng);
+    cmd.cddot_y_des_mps2 = 0.5 * n01(rng);
+    for (double& q : cmd.ankle_q_rad) q = 0.3 * n01(rng);
+    LowLevelOutput o;
+    (void)ctl.step(e, d, cmd, 0.0025, o);
+    for (int l = 0; l < 2; ++l) {
+      const auto li = static_cast<std::size_t>(l);
+      const Side sd = static_cast<Side>(l);
+      const Mat3& R = d.R_WB[static_cast<std::size_t>(body_shank(sd))];
+      const double qr = cmd.ankle_q_rad[2 * li];
+      const Vec3 a_r = -(R * Vec3::UnitX());
+      const Vec3 a_p = -(R * Vec3(0.0, std::cos(qr), -std::sin(qr)));
+      EXPECT_NEAR(a_r.dot(a_p), 0.0, 1e-12);
+      const Vec3 tau_g(o.wrench[li].tau_x_Nm, o.wrench[li].tau_y_Nm, o.wrench[li].tau_z_Nm);
+      const Vec3 sum = tau_g + o.tau_Nm[static_cast<std::size_t>(act_foot_roll(sd))] * a_r +
+                       o.tau_Nm[static_cast<std::size_t>(act_foot_pitch(sd))] * a_p;
+      EXPECT_NEAR(sum.cross(a_r.cross(a_p)).norm(), 0.0, 1e-9) << "case " << i << " foot " << l;
+    }
+  }
+  // Upright shank over a level foot: the point-foot torques.
+  Sample s;
+  s.q.setZero();
+  s.q[0] = 1.0;
+  s.q[kQTorsoPos + 2] = 0.9;
+  s.u.setZero();
+  Data d;
+  const Estimate e = estimate_of(model, s, {true, true}, d);
+  LowLevelCommand cmd;
+  cmd.cddot_y_des_mps2 = 0.3;
+  LowLevelOutput a, b;
+  (void)ctl.step(e, d, cmd, 0.0025, a);
+  (void)plain.step(e, d, cmd, 0.0025, b);
+  for (std::size_t k = 8; k < 12; ++k) EXPECT_NEAR(a.tau_Nm[k], b.tau_Nm[k], 1e-6);
+}
+
+// Single support: the stance torques within the sole's cut corners and the
+// CoP limits of the sensed load.
+TEST(LowLevel, StanceTorquesWithinCutCornersAndSensedLoad) {
+  Model model;
+  LowLevelConfig cfg;
+  cfg.distribution.cop_corner_sum = 1.3;
+  cfg.cop_sensed_load = true;
+  LowLevelController ctl(model, cfg);
+  std::mt19937_64 rng(46);
+  const Sample s = random_state(rng, model, {true, false});
+  Data d;
+  Estimate e = estimate_of(model, s, {true, false}, d);
+  e.fz_filt_N = {400.0, 0.0};
+  LowLevelCommand cmd;
+  cmd.lift = {false, true};
+  cmd.cddot_x_des_mps2 = 3.0;  // CoP beyond the heel and the side
+  cmd.cddot_y_des_mps2 = 2.0;
+  LowLevelOutput o;
+  EXPECT_EQ(ctl.step(e, d, cmd, 0.0025, o), Status::kInfeasible);
+  const double wf = cfg.distribution.cop_margin * cfg.distribution.foot_half_width_m;
+  const double lf = cfg.distribution.cop_margin * cfg.distribution.foot_half_length_m;
+  const double L = std::min(400.0, o.wrench[0].f_W_N.z());
+  EXPECT_LE(std::abs(o.wrench[0].tau_x_Nm), wf * L + 1e-9);
+  EXPECT_LE(std::abs(o.wrench[0].tau_y_Nm), lf * L + 1e-9);
+  EXPECT_LE(std::abs(o.wrench[0].tau_x_Nm) / wf + std::abs(o.wrench[0].tau_y_Nm) / lf, 1.3 * L + 1e-9);
+  EXPECT_GT(std::abs(o.wrench[0].tau_x_Nm) / wf + std::abs(o.wrench[0].tau_y_Nm) / lf, 1.3 * L - 1e-6);
+}
+
 TEST(LowLevel, NoHeap) {
   Model model;
   LowLevelController ctl(model);
