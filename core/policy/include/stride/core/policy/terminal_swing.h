@@ -25,10 +25,10 @@ struct TerminalSwingConfig {
   /// weights (tables/specs/swing_*.json w_acc).
   std::array<double, 3> effort_weight{2e-3, 2e-3, 1e-3};
   /// Touchdown-velocity cost W_v (v_td - touchdown_velocity_mps)^2 (value units
-  /// per (m/s)^2, x y z): the swing tables' w_touchdown_vel (default: the default
-  /// specs' 0.2), one model below and above start_s. < 0: the velocity is a hard
-  /// constraint (the minimum-effort cubic to touchdown_velocity_mps).
-  std::array<double, 3> touchdown_velocity_weight{0.2, 0.2, 0.2};
+  /// per (m/s)^2, x y z); set it to the swing tables' w_touchdown_vel for one
+  /// model. < 0 (default): the velocity is a hard constraint (the minimum-effort
+  /// cubic to touchdown_velocity_mps), the run-time model of the free-velocity tables.
+  std::array<double, 3> touchdown_velocity_weight{-1.0, -1.0, -1.0};
   /// Foot velocity at touchdown the controller aims for, or its cost is centred on (m/s, x y z).
   std::array<double, 3> touchdown_velocity_mps{0.0, 0.0, 0.0};
   /// Per axis: only p = target at touchdown (the swing DP's terminal
