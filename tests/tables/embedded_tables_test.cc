@@ -43,7 +43,7 @@ TEST(EmbeddedTables, AllPresentValidAndWithinBudget) {
   std::printf("embedded tables: %zu blobs, %.2f MiB\n", stride::tables::embedded_blobs().size(),
               total / 1048576.0);
   EXPECT_LE(total, 64ull << 20);
-  const char* vdes[] = {"0.00", "0.25", "0.50", "0.56", "0.63", "0.80", "1.00", "1.10", "1.20"};
+  const char* vdes[] = {"0.00", "0.25", "0.50", "0.56", "0.63", "0.80", "1.00", "1.10"};
   for (const char* v : vdes) {
     const std::string s = v;
     must_load(("sagittal_single_v" + s).c_str(), ct::Subsystem::kSagittalSingle, 4);

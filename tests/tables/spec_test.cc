@@ -35,8 +35,8 @@ TEST(Spec, EveryDefaultSpecParsesAndExplainsItself) {
   EXPECT_EQ(sag.stance.v_des_mps.size(), 5u);  // 0.0-0.63; the fast sets are in sagittal_fast.json
   const Spec fast = load_spec_file(std::string(STRIDE_SPEC_DIR) + "/sagittal_fast.json");
   EXPECT_EQ(fast.stance.name, "sagittal");
-  EXPECT_EQ(fast.stance.v_des_mps.size(), 4u);                                // 0.8, 1.0, 1.1, 1.2
-  EXPECT_LE(sag.stance.v_des_mps.size() + fast.stance.v_des_mps.size(), 9u);  // kMaxSagittalTables
+  EXPECT_EQ(fast.stance.v_des_mps.size(), 3u);
+  EXPECT_LE(sag.stance.v_des_mps.size() + fast.stance.v_des_mps.size(), 8u);  // kMaxSagittalTables
   EXPECT_DOUBLE_EQ(sag.stance.w_tau, 1.5e-5);
   EXPECT_DOUBLE_EQ(sag.stance.num.dt_s, 0.01);
   EXPECT_EQ(sag.stance.num.n_controls, 11);

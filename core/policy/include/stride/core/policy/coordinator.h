@@ -40,7 +40,7 @@
 
 namespace stride::core::policy {
 
-inline constexpr int kMaxSagittalTables = 9;  ///< v_des variants held at once
+inline constexpr int kMaxSagittalTables = 8;  ///< v_des variants held at once
 inline constexpr int kMaxTdSamples = 128;     ///< t_td (or t_t) samples of the 1-D search
 
 /// The sagittal tables for one v_des.
