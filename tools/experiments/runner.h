@@ -43,7 +43,9 @@ struct RunOptions {
   StandKind stand = StandKind::kPolicy;
   int trace_every = 1;                   ///< a trace row every N control periods (0: no trace)
   double foot_moved_threshold_m = 0.02;  ///< a foot that moved more than this = "stepped"
-  stride::core::policy::CoordinatorConfig coordinator{};  ///< walk mode's coordinator
+  /// Walk mode's coordinator. Unset: the firmware configuration's "coordinator" section
+  /// (what stride-firmware runs with the same file).
+  std::optional<stride::core::policy::CoordinatorConfig> coordinator{};
   /// Walk mode's gait state machine. Unset: the firmware configuration's "walk"
   /// section (what stride-firmware runs with the same file).
   std::optional<stride::firmware::WalkConfig> walk{};
