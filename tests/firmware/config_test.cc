@@ -24,9 +24,18 @@ std::string default_text() {
   return s.str();
 }
 
-// Replaces the first occurrence of `from` in the default file.
-std::string edited(const std::string& from, const std::string& to) {
+// The default file without its "lowlevel" section (a flat object), for tests that write their own.
+std::string default_text_without_lowlevel() {
   std::string t = default_text();
+  const auto b = t.find("\"lowlevel\": {");
+  const auto e = b == std::string::npos ? b : t.find("},\n", b);
+  EXPECT_NE(e, std::string::npos);
+  if (e != std::string::npos) t.erase(b, e + 3 - b);
+  return t;
+}
+
+// Replaces the first occurrence of `from` in the default file (or in `base`).
+std::string edited(const std::string& from, const std::string& to, std::string t = default_text()) {
   const auto at = t.find(from);
   EXPECT_NE(at, std::string::npos) << from;
   if (at != std::string::npos) t.replace(at, from.size(), to);
@@ -351,13 +360,18 @@ TEST(FirmwareConfig, EstimatorAndLowLevelSections) {
   EXPECT_EQ(def.config->estimator.fuse_imu, core_est.fuse_imu);
   EXPECT_EQ(def.config->estimator.estimate_tilt_bias, core_est.estimate_tilt_bias);
   EXPECT_DOUBLE_EQ(def.config->estimator.contact_on_N, core_est.contact_on_N);
-  EXPECT_FALSE(def.config->lowlevel.swing_ankle_hold);
+  // The shipped file's lowlevel section (rigid soles), the rest the core's defaults.
+  EXPECT_TRUE(def.config->lowlevel.swing_ankle_hold);
+  EXPECT_DOUBLE_EQ(def.config->lowlevel.distribution.cop_corner_sum, 1.3);
+  EXPECT_DOUBLE_EQ(def.config->lowlevel.distribution.cop_margin,
+                   stride::core::lowlevel::LowLevelConfig{}.distribution.cop_margin);
 
   const std::string sections =
       "\"estimator\": {\"debounce_contact\": true, \"filter_joint_vel\": true, \"fuse_imu\": true, "
       "\"joint_vel_sigma_radps\": 0.08, \"p_T_imu_m\": [0.01, 0.0, 0.25]},\n"
       "  \"lowlevel\": {\"swing_ankle_hold\": true, \"swing_ankle_kp_Nm_per_rad\": 30},\n  \"walk\": {";
-  const fw::ConfigResult ok = fw::parse_config(edited("\"walk\": {", sections), "est.json");
+  const fw::ConfigResult ok =
+      fw::parse_config(edited("\"walk\": {", sections, default_text_without_lowlevel()), "est.json");
   ASSERT_TRUE(ok.config) << ok.error.message();
   EXPECT_TRUE(ok.config->estimator.debounce_contact);
   EXPECT_TRUE(ok.config->estimator.filter_joint_vel);
@@ -377,7 +391,9 @@ TEST(FirmwareConfig, EstimatorAndLowLevelSections) {
   ASSERT_FALSE(off.config);
   EXPECT_EQ(off.error.path, "/estimator/contact_off_N");
   const fw::ConfigResult tau = fw::parse_config(
-      edited("\"walk\": {", "\"lowlevel\": {\"swing_ankle_tau_max_Nm\": 500},\n  \"walk\": {"), "est.json");
+      edited("\"walk\": {", "\"lowlevel\": {\"swing_ankle_tau_max_Nm\": 500},\n  \"walk\": {",
+             default_text_without_lowlevel()),
+      "est.json");
   ASSERT_FALSE(tau.config);
   EXPECT_EQ(tau.error.path, "/lowlevel/swing_ankle_tau_max_Nm");
 }
@@ -420,7 +436,8 @@ TEST(FirmwareConfig, CoreTunablesDefaultToTheCoresAndAreSettable) {
              "\"auto_stand\": true,\n  \"coordinator\": {\"search\": \"fits\", \"fits_num_candidates\": 5, "
              "\"terminal_effort_weight\": [1e-3, 2e-3, 3e-3], \"scan_prefetch\": false},\n"
              "  \"standing\": {\"lipm_height_m\": 0.9},\n"
-             "  \"lowlevel\": {\"kp_torso_Nmprad\": 1000, \"weights_swing\": 2e5, \"mu\": 0.8},");
+             "  \"lowlevel\": {\"kp_torso_Nmprad\": 1000, \"weights_swing\": 2e5, \"mu\": 0.8},",
+             default_text_without_lowlevel());
   const auto r = fw::parse_config(text, "f.json");
   ASSERT_TRUE(r.config) << r.error.message();
   EXPECT_EQ(r.config->coordinator.search, stride::core::policy::CoordinatorConfig::Search::kFits);
