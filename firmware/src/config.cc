@@ -106,6 +106,10 @@ const Params<WalkConfig>& walk_params() {
           "latch_touchdown_x_s", [](W & k) -> auto& { return k.latch_touchdown_x_s; }, 0.0, 0.2, "s",
           "x_td held over the last this long of a swing (the foot's x on the analytic terminal controller)"),
       jr::number<W>(
+          "liftoff_knee_rad", [](W & k) -> auto& { return k.liftoff_knee_rad; }, 0.0, 1.5, "rad",
+          "double support: the trailing foot lifts off once its knee is straighter than this, whatever "
+          "t_t* says; 0 = off"),
+      jr::number<W>(
           "max_step_ahead_of_com_m", [](W & k) -> auto& { return k.max_step_ahead_of_com_m; }, 0.0, 2.0, "m",
           "the coordinator searches x_td only up to this far ahead of the CoM's predicted place at "
           "touchdown; 0 = off"),

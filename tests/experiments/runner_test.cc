@@ -203,11 +203,13 @@ TEST(ExperimentRunner, WalkingSurvivesAnEarlyLeftBackPush) { expect_walks_on_aft
 
 // A push sweep minimum cell: a right-forward (292.5 deg)
 // push at the start of the left swing (0.0 s after the 5th left lift-off,
-// toward the stance foot). The left foot lands narrow and far ahead; when the
-// stance tables did not see the legs' reach, the double support that followed
-// lasted ~0.17 s and drove the trailing right knee from 0.5 to 0.05 rad: torques
-// saturated and a joint-velocity trip followed the lift-off. With the reach in
-// the sagittal tables (tables/README.md) 20 N s is survived.
+// toward the stance foot). The left foot lands narrow and far ahead, the
+// double support that follows lasts ~0.17 s (its tables do not see the legs'
+// reach) and the trailing right knee was driven from 0.5 to 0.05 rad: torques
+// saturated and a joint-velocity trip followed the lift-off. With the walk controller's liftoff_knee_rad
+// (the trailing foot lifts once its knee is straighter than 0.3 rad) 20 N s is
+// survived (checked to trip with liftoff_knee_rad = 0 before the sagittal tables
+// saw the leg reach; with the reach in the tables it passes without it too).
 TEST(ExperimentRunner, WalkingSurvivesAnEarlyRightForwardPush) {
   expect_walks_on_after_early_push(20.0, 292.5);
 }

@@ -142,6 +142,7 @@ TEST(GaitLiftOff, WhenThePlannersLiftOffIsDueAfterTheShortestDoubleSupport) {
   EXPECT_DOUBLE_EQ(r.cmd.pddot_swing_des_W_mps2.x(), 2.0);
   ASSERT_FALSE(r.planner.changes.empty());
   EXPECT_EQ(r.planner.changes.back().first, Phase::kSingleSupport);
+  EXPECT_EQ(r.tel().reach_liftoffs, 0);
 }
 
 TEST(GaitLiftOff, DeferredWhileThePlannedSwingIsShorterThanMinPlannedSwing) {
@@ -172,6 +173,23 @@ TEST(GaitLiftOff, DeferredWhileThePlannedSwingIsShorterThanMinPlannedSwing) {
   q.planner.single.t_decision_s = 0.05;
   ASSERT_EQ(q.step(), Status::kOk);
   EXPECT_EQ(q.tel().phase, Phase::kSingleSupport);
+}
+
+TEST(GaitLiftOff, ReachLiftOffWhenTheTrailingKneeIsStraight) {
+  Rig r;
+  r.reset();
+  r.t_s += 0.05;
+  r.e.q[mdl::kQRightKnee] = r.cfg.liftoff_knee_rad + 0.01;
+  ASSERT_EQ(r.step(), Status::kOk);
+  EXPECT_EQ(r.tel().phase, Phase::kDoubleSupport);
+  r.e.q[mdl::kQLeftKnee] = 0.1;  // the stance knee does not count
+  ASSERT_EQ(r.step(), Status::kOk);
+  EXPECT_EQ(r.tel().phase, Phase::kDoubleSupport);
+  r.e.q[mdl::kQRightKnee] = r.cfg.liftoff_knee_rad - 0.01;
+  ASSERT_EQ(r.step(), Status::kOk);
+  EXPECT_EQ(r.tel().phase, Phase::kSingleSupport);
+  EXPECT_TRUE(r.cmd.lift[1]);
+  EXPECT_EQ(r.tel().reach_liftoffs, 1);
 }
 
 TEST(GaitTouchdown, OnlyAfterMinSwingAndClearance) {

@@ -163,9 +163,13 @@ Status gait_step(const GaitConfig& cfg, const estimation::Estimate& e, const Gai
     const double speed = std::hypot(e.comdot_W_mps.x(), e.comdot_W_mps.y());
     if (st.stop_requested && !single && speed < cfg.stop_speed_mps) st.stopped = true;
 
-    // Lift-off when the planner's lift-off is due (not once stopped).
-    if (may_switch && !single && !st.stopped && out.transition_due &&
+    // Lift-off when the planner's lift-off is due (not once stopped), or when the
+    // trailing leg nears full extension.
+    const bool out_of_reach =
+        cfg.liftoff_knee_rad > 0.0 && e.q[mdl::q_knee(static_cast<Side>(sw))] < cfg.liftoff_knee_rad;
+    if (may_switch && !single && !st.stopped && (out.transition_due || out_of_reach) &&
         tel.time_in_phase_s >= cfg.min_double_support_s) {
+      if (!out.transition_due) ++tel.reach_liftoffs;
       if (cfg.min_planned_swing_s > 0.0) {
         ws.double_support_out = out;
         lifted_now = true;

@@ -11,6 +11,7 @@ constexpr int idx(cp::Side s) { return s == cp::Side::kLeft ? 0 : 1; }
 
 cg::GaitConfig walker_gait_config() noexcept {
   cg::GaitConfig g;
+  g.liftoff_knee_rad = 0.0;     // no knee, no reach limit of a leg
   g.min_clearance_m = 0.0;      // exact contact (z <= 0): no sensor still loaded while the foot lifts
   g.latch_touchdown_x_s = 0.0;  // exact estimate: no landing slip for the x_td latch to guard against
   return g;

@@ -18,8 +18,9 @@
 //    becomes the stance foot, at its lift-off the trailing foot becomes the swing
 //    foot, and an aborted swing puts the swing foot down where it is.
 // GaitConfig (walker_gait_config()): the product's defaults (gait_config.h) except
-// what guards the real robot against what a point mass does not have: exact contact (min_clearance_m 0: a
-// swing counts however low the foot went), an exact estimate (latch_touchdown_x_s 0: no landing slip).
+// what guards the real robot against what a point mass does not have: no knee
+// (liftoff_knee_rad 0), exact contact (min_clearance_m 0: a swing counts however
+// low the foot went), an exact estimate (latch_touchdown_x_s 0: no landing slip).
 #include <cstdio>
 #include <vector>
 

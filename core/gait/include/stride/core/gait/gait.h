@@ -10,7 +10,8 @@
 ///   Status gait_step(config, estimate, inputs, planner, state, workspace, command)
 /// once per control cycle. The transitions are decisions, not sensor events:
 ///  - double support -> single support when the planner's lift-off is due
-///    (transition_due), after min_double_support_s; not while stopped. The
+///    (transition_due), or when the trailing knee is straighter than
+///    liftoff_knee_rad, after min_double_support_s; not while stopped. The
 ///    trailing foot is lifted (LowLevelCommand::lift) while its sensor may still
 ///    see load. The lift-off is deferred (double support goes on, with the
 ///    double-support pass's command) when the single-support plan of that same
@@ -55,6 +56,7 @@ struct GaitTelemetry {
   int steps = 0;              ///< touchdowns since gait_reset
   int aborted_swings = 0;     ///< swings given up before clearing the ground (abort_unclear_swing)
   int deferred_liftoffs = 0;  ///< lift-offs not started (planned swing shorter than min_planned_swing_s)
+  int reach_liftoffs = 0;     ///< lift-offs forced by the trailing knee (liftoff_knee_rad)
   policy::CoordinatorOutputs out{};  ///< the planner's decision this cycle (final, as planned)
 };
 

@@ -21,6 +21,10 @@ struct GaitConfig {
   /// and drives the swing foot's x to it (CoordinatorInputs::latch_x_td_below_s); 0 = off.
   /// A request to the planner: only the ICS coordinator honours it (step_planner.h).
   double latch_touchdown_x_s = 0.045;
+  /// Double support: lift the trailing foot off (whatever the planner says) once
+  /// its knee is straighter than this (rad); 0 = off. The double-support plan does
+  /// not see the leg's reach.
+  double liftoff_knee_rad = 0.3;
   /// The low level's attitude priority (LowLevelCommand::attitude_priority_scale 1),
   /// at every speed; false = off (0).
   bool attitude_priority = true;
