@@ -114,10 +114,6 @@ struct LowLevelConfig {
   /// in 0.45 s with tau_x at the limit, and the robot fell). 0.5 survived the
   /// most cells of the push sweep at 20 N s (61/80; 0: 52, 1: 56).
   double attitude_priority = 0.5;
-  /// Real ankles (a rigid foot on roll and pitch drives): a foot off contact
-  /// has its ankle drives PD-held so the sole stays level in Ground, the
-  /// targets following from the shank's orientation; off: those drives get 0
-  /// (a point foot's ground moment, which is none off contact).
   /// Rigid soles: a contact foot's ankle torques are also bounded by the CoP
   /// limits of the load its sensor sees (Estimate::fz_filt_N times
   /// cop_sensed_load_frac), not only of the planned normal force: the plan's
@@ -126,6 +122,7 @@ struct LowLevelConfig {
   /// arm turns about its edge. In double support the distribution meets the
   /// bound by moving load between the feet; off: planned loads only.
   bool cop_sensed_load = false;
+  double cop_sensed_load_frac = 1.0;  ///< the fraction of the sensed load the bound uses
   /// Real ankles (a rigid foot on a roll-then-pitch universal joint): a contact
   /// foot's drive torques are the planned ground moment (x, y and the planned
   /// yaw friction) projected on the joint's axes at the reported ankle angles
@@ -136,7 +133,10 @@ struct LowLevelConfig {
   /// leaves the planned one. off: a point foot (the drives' torques are the
   /// ground moment's x and y, exact for the ideal plant).
   bool ankle_joint_axes = false;
-  double cop_sensed_load_frac = 1.0;
+  /// Real ankles (a rigid foot on roll and pitch drives): a foot off contact
+  /// has its ankle drives PD-held so the sole stays level in Ground, the
+  /// targets following from the shank's orientation; off: those drives get 0
+  /// (a point foot's ground moment, which is none off contact).
   bool swing_ankle_hold = false;
   double swing_ankle_kp_Nm_per_rad =
       5.0;  ///< a 2 kg foot at 400 Hz with a period of delay: 20 and more oscillate
