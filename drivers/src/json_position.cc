@@ -37,6 +37,10 @@ std::size_t PositionIndex::keyOffset(const std::string& pointer) const {
   return it != key_pos_.end() ? it->second : offset(pointer);
 }
 
+std::size_t PositionIndex::nthKeyOffset(std::size_t n) const {
+  return n < key_order_.size() ? key_order_[n] : 0;
+}
+
 void PositionIndex::ws() {
   while (i_ < t_.size() && (t_[i_] == ' ' || t_[i_] == '\t' || t_[i_] == '\n' || t_[i_] == '\r')) ++i_;
 }
@@ -67,6 +71,7 @@ void PositionIndex::value(const std::string& pointer, int depth) {
       ws();
       ++i_;  // ':'
       key_pos_.emplace(child, key_at);
+      key_order_.push_back(key_at);
       value(child, depth + 1);
       ws();
       if (i_ < t_.size() && t_[i_] == ',') ++i_;

@@ -3,6 +3,10 @@
 
 #include "stride/drivers/json_position.h"
 
+#include <map>
+#include <string>
+#include <vector>
+
 namespace stride::jsonr {
 
 void fail(const std::string& ptr, const std::string& what) { throw FieldError{ptr, what}; }
@@ -13,9 +17,41 @@ std::string number_text(double x) {
   return os.str();
 }
 
+namespace {
+
+// A key met twice in one object (RFC 8259 leaves the meaning open; nlohmann keeps the
+// last). Keys are counted in text order, so the scanner of json_position finds them.
+struct DuplicateKey {
+  std::string key;
+  std::size_t ordinal = 0, first_ordinal = 0;
+};
+
+}  // namespace
+
 bool parse(const std::string& text, json& out, Position* at, std::string* what) {
   try {
-    out = json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/false);
+    std::vector<std::map<std::string, std::size_t>> open;  // each open object's keys -> ordinal
+    std::size_t keys = 0;
+    const json::parser_callback_t refuse_duplicates = [&](int, json::parse_event_t ev, json& parsed) {
+      if (ev == json::parse_event_t::object_start) {
+        open.emplace_back();
+      } else if (ev == json::parse_event_t::object_end) {
+        if (!open.empty()) open.pop_back();
+      } else if (ev == json::parse_event_t::key && !open.empty()) {
+        const auto [it, fresh] = open.back().emplace(parsed.get<std::string>(), keys);
+        if (!fresh) throw DuplicateKey{it->first, keys, it->second};
+        ++keys;
+      }
+      return true;
+    };
+    out = json::parse(text, refuse_duplicates, /*allow_exceptions=*/true, /*ignore_comments=*/false);
+  } catch (const DuplicateKey& d) {
+    const json_position::PositionIndex idx(text);
+    if (at != nullptr) json_position::line_column(text, idx.nthKeyOffset(d.ordinal), at->line, at->column);
+    if (what != nullptr)
+      *what = "duplicate key \"" + d.key + "\" (first at line " +
+              std::to_string(json_position::line_of(text, idx.nthKeyOffset(d.first_ordinal))) + ")";
+    return false;
   } catch (const json::parse_error& e) {
     // e.byte is 1-based, the position of the offending character.
     if (at != nullptr) json_position::line_column(text, e.byte > 0 ? e.byte - 1 : 0, at->line, at->column);

@@ -200,7 +200,11 @@ TEST(CampaignParse, StrictErrorsNameLineAndPointer) {
   EXPECT_NE(refusal(minimal("\"duration_s\": {\"uniform\": [1, 3], \"binz\": 4}"))
                 .find("/duration_s/binz: unknown field"),
             std::string::npos);
-  EXPECT_NE(refusal(minimal("\"episodes\": 2.5")).find("/episodes: expected an integer"), std::string::npos);
+  std::string fractional = minimal("");
+  fractional.replace(fractional.find("\"episodes\": 20"), 14, "\"episodes\": 2.5");
+  EXPECT_NE(refusal(fractional).find("/episodes: expected an integer"), std::string::npos);
+  EXPECT_EQ(refusal(minimal("\"episodes\": 30")),
+            "c.json:7:1: JSON duplicate key \"episodes\" (first at line 5)");
   EXPECT_NE(refusal(minimal("\"speed\": {\"v_des_mps\": 0.5, \"changes\": [{\"v_des_mps\": 0.2}]}"))
                 .find("/speed/changes/0: give exactly one of \"at_s\""),
             std::string::npos);

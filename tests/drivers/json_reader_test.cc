@@ -135,6 +135,25 @@ TEST(JsonReader, SyntaxErrorHasLineAndColumn) {
   EXPECT_EQ(e.rfind("g.json:2:19: JSON parse error", 0), 0u) << e;
 }
 
+// A key given twice in one object is refused at its second occurrence, whatever the
+// nesting; the same key in two different objects is not a duplicate.
+TEST(JsonReader, DuplicateKeyIsRefusedWithBothLines) {
+  Gains g;
+  EXPECT_EQ(read("{\"gains\": {\n  \"iterations\": 1,\n  \"iterations\": 2}}", g),
+            "g.json:3:3: JSON duplicate key \"iterations\" (first at line 2)");
+  EXPECT_EQ(read("{\"gains\": {\"iterations\": 1},\n \"gains\": {\"iterations\": 2}}", g),
+            "g.json:2:2: JSON duplicate key \"gains\" (first at line 1)");
+  // The same text after decoding: "\u0069terations" is "iterations".
+  EXPECT_EQ(read("{\"gains\": {\"iterations\": 1, \"\\u0069terations\": 2}}", g),
+            "g.json:1:29: JSON duplicate key \"iterations\" (first at line 1)");
+  jr::json root;
+  std::string err;
+  EXPECT_TRUE(jr::parse_text("{\"a\": {\"x\": 1}, \"b\": {\"x\": 2}, \"c\": [{\"x\": 3}, {\"x\": 4}]}",
+                             "g.json", root, &err))
+      << err;
+  EXPECT_EQ(root["c"][1]["x"], 4);
+}
+
 // A number beyond a double's range is a parse error with its position, not an exception
 // out of the reader (found by the bus-map fuzzer).
 TEST(JsonReader, NumberOverflowIsAParseErrorWithLineAndColumn) {

@@ -127,6 +127,15 @@ TEST(FirmwareConfig, SyntaxErrorNamesLineAndColumn) {
       << r.error.message();
 }
 
+// Two sections of one name are refused, not merged with the last one winning.
+TEST(FirmwareConfig, DuplicateSectionIsRefused) {
+  const std::string text = edited("\"period_ms\": 2.5,", "\"period_ms\": 2.5, \"period_ms\": 2.5,");
+  const auto r = fw::parse_config(text, "dup.json");
+  ASSERT_FALSE(r.config);
+  EXPECT_EQ(r.error.line, line_of(text, "\"period_ms\"")) << r.error.message();
+  EXPECT_NE(r.error.reason.find("duplicate key \"period_ms\""), std::string::npos) << r.error.reason;
+}
+
 TEST(FirmwareConfig, TruncatedFile) {
   const std::string t = default_text().substr(0, 200);
   const auto r = fw::parse_config(t, "cut.json");

@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <map>
 #include <string>
+#include <vector>
 
 namespace stride::json_position {
 
@@ -26,6 +27,9 @@ class PositionIndex {
   /// Offset of the key of the member at `pointer` (its opening quote); falls back to
   /// offset(pointer) for array elements, the root and unknown pointers.
   [[nodiscard]] std::size_t keyOffset(const std::string& pointer) const;
+  /// Offset of the n-th key of the text (0-based, in text order: the order a parser
+  /// meets them, duplicates included), or 0 past the last.
+  [[nodiscard]] std::size_t nthKeyOffset(std::size_t n) const;
 
  private:
   void ws();
@@ -35,6 +39,7 @@ class PositionIndex {
   std::size_t i_ = 0;
   std::map<std::string, std::size_t> pos_;
   std::map<std::string, std::size_t> key_pos_;
+  std::vector<std::size_t> key_order_;
 };
 
 /// 1-based line and column of byte `offset` in `text` (an offset past the end counts

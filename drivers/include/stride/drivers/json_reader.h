@@ -54,6 +54,8 @@ struct Position {
 
 /// Parses `text`. On a syntax error returns false and, when given, sets *at to the
 /// offending character and *what to the parser's message ("parse error at ...").
+/// A key given twice in one object is an error too (*at: its second occurrence;
+/// *what: "duplicate key \"k\" (first at line N)"), not a silent last-one-wins.
 bool parse(const std::string& text, json& out, Position* at, std::string* what);
 /// Same; the error as "<origin>:<line>:<column>: JSON parse error ...".
 bool parse_text(const std::string& text, const std::string& origin, json& out, std::string* error);
