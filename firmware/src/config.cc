@@ -185,6 +185,8 @@ const Params<dcm::DcmConfig>& dcm_params() {
       STRIDE_DCM(dcm_gain_1ps, 0.0, 100.0, "1/s", "DCM feedback gain"),
       STRIDE_DCM(cop_half_length_m, 0.0, 0.5, "m", "CoP limit, x"),
       STRIDE_DCM(cop_half_width_m, 0.0, 0.5, "m", "CoP limit, y"),
+      STRIDE_DCM(cop_rate_max_mps, 0.0, 100.0, "m/s",
+                 "within a phase the commanded CoP moves at most this fast per axis; 0 = off"),
       STRIDE_DCM(swing_height_m, 0.001, 0.5, "m", "swing apex clearance"),
       STRIDE_DCM(swing_apex_fraction, 0.05, 0.95, "", "apex at this fraction of the chosen step time"),
       STRIDE_DCM(swing_min_horizon_s, 0.001, 0.5, "s", "shortest horizon the swing cubics divide by"),

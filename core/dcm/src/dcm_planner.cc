@@ -118,7 +118,7 @@ void safe_command(CoordinatorOutputs& out) noexcept {
 
 Status DcmPlanner::configure(const DcmConfig& c) noexcept {
   ready_ = false;
-  seen_ = have_swing_ = have_other_ = false;
+  seen_ = have_swing_ = have_other_ = have_cop_ = false;
   diag_ = DcmDiagnostics{};
   v_nom_mps_ = v_corr_mps_ = 0.0;
   landing_height_m_ = 0.0;
@@ -149,6 +149,7 @@ Status DcmPlanner::configure(const DcmConfig& c) noexcept {
                         c.dcm_gain_1ps,
                         c.cop_half_length_m,
                         c.cop_half_width_m,
+                        c.cop_rate_max_mps,
                         c.swing_height_m,
                         c.swing_apex_fraction,
                         c.swing_min_horizon_s,
@@ -168,11 +169,11 @@ Status DcmPlanner::configure(const DcmConfig& c) noexcept {
       c.speed_correction_max_mps >= 0.0 && c.step_length_min_m <= c.step_length_max_m &&
       c.step_width_min_m <= c.step_width_max_m && c.weight_step_x > 0.0 && c.weight_step_y > 0.0 &&
       c.weight_tau > 0.0 && c.weight_offset_x > 0.0 && c.weight_offset_y > 0.0 && c.dcm_gain_1ps >= 0.0 &&
-      c.cop_half_length_m >= 0.0 && c.cop_half_width_m >= 0.0 && c.swing_height_m > 0.0 &&
-      c.swing_apex_fraction > 0.0 && c.swing_apex_fraction < 1.0 && c.swing_min_horizon_s > 0.0 &&
-      c.swing_max_accel_mps2 > 0.0 && c.swing_terminal_s >= 0.0 && c.swing_landing_height_max_m >= 0.0 &&
-      c.swing_landing_speed_mps >= 0.0 && c.transition_threshold_s >= 0.0 && c.control_period_s > 0.0 &&
-      c.qp_max_iterations >= 1;
+      c.cop_half_length_m >= 0.0 && c.cop_half_width_m >= 0.0 && c.cop_rate_max_mps >= 0.0 &&
+      c.swing_height_m > 0.0 && c.swing_apex_fraction > 0.0 && c.swing_apex_fraction < 1.0 &&
+      c.swing_min_horizon_s > 0.0 && c.swing_max_accel_mps2 > 0.0 && c.swing_terminal_s >= 0.0 &&
+      c.swing_landing_height_max_m >= 0.0 && c.swing_landing_speed_mps >= 0.0 &&
+      c.transition_threshold_s >= 0.0 && c.control_period_s > 0.0 && c.qp_max_iterations >= 1;
   if (!valid) return Status::kInvalidArgument;
   cfg_ = c;
   omega_ = std::sqrt(c.gravity_mps2 / c.lipm_height_m);
@@ -190,7 +191,29 @@ void DcmPlanner::nominal(double v_des_mps, double* u_nom_m, double* b_nom_m) con
   b_nom_m[1] = -cfg_.step_width_nominal_m / (e + 1.0);
 }
 
+bool DcmPlanner::limit_cop_rate(double* r) noexcept {
+  bool moved = false;
+  if (have_cop_ && cfg_.cop_rate_max_mps > 0.0) {
+    // Along the segment from the last CoP (so a convex support that holds both ends
+    // holds the result), its larger axis at most the bound.
+    const double d = cfg_.cop_rate_max_mps * cfg_.control_period_s;
+    const double dx = r[0] - cop_m_[0], dy = r[1] - cop_m_[1];
+    const double big = std::max(std::fabs(dx), std::fabs(dy));
+    if (big > d) {
+      const double f = d / big;
+      r[0] = cop_m_[0] + f * dx;
+      r[1] = cop_m_[1] + f * dy;
+      moved = true;
+    }
+  }
+  cop_m_[0] = r[0];
+  cop_m_[1] = r[1];
+  have_cop_ = true;
+  return moved;
+}
+
 void DcmPlanner::note_phase(Phase phase, Side stance) noexcept {
+  have_cop_ = false;  // a new phase, a new origin (and in double support a new support)
   if (phase == Phase::kDoubleSupport) {
     if (seen_ && last_phase_ == Phase::kSingleSupport && have_swing_) {
       // Touchdown (the swing foot is the new origin) or an aborted swing (same stance).
@@ -335,7 +358,8 @@ Status DcmPlanner::plan_single(const gait::StepPlanInputs& in, double v_nom, dou
   const double to_end = std::exp(-w * t_rem);
   const double gain = 1.0 + cfg_.dcm_gain_1ps / w;
   double cop[2] = {gain * (xi[0] - (u[0] + b_nom[0]) * to_end), gain * (xi[1] - (u[1] + b_nom[1]) * to_end)};
-  const bool cop_clamped = clamp_cop(nullptr, cfg_.cop_half_length_m, cfg_.cop_half_width_m, cop);
+  bool cop_clamped = clamp_cop(nullptr, cfg_.cop_half_length_m, cfg_.cop_half_width_m, cop);
+  cop_clamped = limit_cop_rate(cop) || cop_clamped;
   const double w2 = w * w;
   out.cddot_des_mps2[0] = w2 * (st.c_m[0] - cop[0]);
   out.cddot_des_mps2[1] = w2 * (st.c_m[1] - s * cop[1]);
@@ -466,6 +490,7 @@ Status DcmPlanner::plan_double(const gait::StepPlanInputs& in, double v_nom, dou
   t_end = std::max(t_end, cfg_.double_support_min_s);
   const double t_rem = std::max(0.0, t_end - t_e);
   (void)track(t_rem);
+  cop_clamped = limit_cop_rate(cop) || cop_clamped;
   double_support_command(st.c_m, cop, s, w, cfg_.mass_kg * cfg_.lipm_height_m, t_rem,
                          t_rem <= cfg_.transition_threshold_s, out);
 

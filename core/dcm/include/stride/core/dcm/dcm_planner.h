@@ -83,6 +83,10 @@ struct DcmConfig {
   double dcm_gain_1ps = 3.0;
   double cop_half_length_m = stride::tables::kFootHalfLength_m;  ///< CoP limit, x [m]
   double cop_half_width_m = stride::tables::kFootHalfWidth_m;    ///< CoP limit, y [m]
+  /// Within a phase the commanded CoP moves at most this fast per axis, so the stance
+  /// torque follows a lagged torque servo instead of jumping from one sole edge to the
+  /// other when the QP's active set changes (0: off) [m/s].
+  double cop_rate_max_mps = 0.0;
 
   double swing_height_m = stride::tables::kSwingClearance_m;  ///< apex clearance [m]
   double swing_apex_fraction = 0.5;    ///< apex at this fraction of the chosen step time [1]
@@ -151,6 +155,9 @@ class DcmPlanner final : public gait::StepPlanner {
   Status plan_double(const gait::StepPlanInputs& in, double v_nom, double s,
                      policy::CoordinatorOutputs& out) noexcept;
   void note_phase(policy::Phase phase, policy::Side stance) noexcept;
+  /// The CoP's rate bound (cop_rate_max_mps) from this phase's last command; returns
+  /// whether it moved r.
+  bool limit_cop_rate(double* r) noexcept;
 
   DcmConfig cfg_{};
   double omega_ = 0.0;
@@ -170,6 +177,8 @@ class DcmPlanner final : public gait::StepPlanner {
   double landing_height_m_ = 0.0;  // the descent's end over the stance foot (learned at touchdowns)
   bool have_other_ = false;
   double other_foot_m_[2]{};
+  bool have_cop_ = false;  // cop_m_ holds this phase's last commanded CoP (mirrored)
+  double cop_m_[2]{};
 };
 
 }  // namespace stride::core::dcm
