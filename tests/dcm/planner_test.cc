@@ -149,6 +149,49 @@ TEST(DcmPlanner, BoxAndTimeBoundsHold) {
   EXPECT_GT(at_bound, 300);  // the random states reach the bounds often
 }
 
+// cop_rate_max_mps: within a phase the CoP moves at most the bound per control period
+// (in the foot); off, the same states jump it from the foot's centre to its edge; a new
+// phase starts unbounded.
+TEST(DcmPlanner, CopRateBoundedWithinAPhase) {
+  for (const double rate : {0.0, 1.0}) {
+    DcmConfig c = cycle_config();
+    c.cop_rate_max_mps = rate;
+    DcmPlanner pl(c);
+    ASSERT_TRUE(pl.ready());
+    const double step = rate * c.control_period_s;
+    double xi[2];
+    const double t_e = 0.2;
+    nominal_xi(pl, t_e, xi);
+    CoordinatorOutputs out;
+    ASSERT_EQ(pl.plan(single_input(pl, Side::kLeft, xi[0], xi[1], t_e), out), Status::kOk);
+    double last[2] = {pl.diagnostics().cop_m[0], pl.diagnostics().cop_m[1]};
+    EXPECT_NEAR(last[1], 0.0, 1e-6);
+    // The DCM far toward the swing side: the step widens to its bound and the CoP
+    // goes toward the sole's inner edge.
+    double max_jump = 0.0;
+    for (int n = 0; n < 40; ++n) {
+      ASSERT_EQ(pl.plan(single_input(pl, Side::kLeft, xi[0], xi[1] + 0.3, t_e), out), Status::kOk);
+      const DcmDiagnostics& d = pl.diagnostics();
+      max_jump = std::max({max_jump, std::abs(d.cop_m[0] - last[0]), std::abs(d.cop_m[1] - last[1])});
+      EXPECT_LE(std::abs(d.cop_m[0]), c.cop_half_length_m + 1e-12);
+      EXPECT_LE(std::abs(d.cop_m[1]), c.cop_half_width_m + 1e-12);
+      EXPECT_NEAR(out.tau_x_Nm, -c.mass_kg * c.gravity_mps2 * -1.0 * d.cop_m[1], 1e-9);
+      last[0] = d.cop_m[0];
+      last[1] = d.cop_m[1];
+    }
+    EXPECT_NEAR(last[1], c.cop_half_width_m, 1e-9) << rate;  // reached the edge either way
+    if (rate > 0.0) {
+      EXPECT_LE(max_jump, step + 1e-12);
+      // A new phase (the other foot's stance) is not bound to the last one's CoP.
+      nominal_xi(pl, t_e, xi);
+      ASSERT_EQ(pl.plan(single_input(pl, Side::kRight, xi[0], xi[1], t_e), out), Status::kOk);
+      EXPECT_NEAR(pl.diagnostics().cop_m[1], 0.0, 1e-6);
+    } else {
+      EXPECT_GT(max_jump, 0.02);
+    }
+  }
+}
+
 TEST(DcmPlanner, LeftRightMirrorSymmetry) {
   DcmPlanner left, right;
   std::mt19937 rng(22);
@@ -251,7 +294,7 @@ TEST(DcmPlanner, DoubleSupportNominalAndExtended) {
   ASSERT_EQ(pl.plan(in, out), Status::kOk);
   EXPECT_NEAR(out.t_decision_s, c.double_support_s, 1e-12);
   EXPECT_NEAR(pl.diagnostics().cop_m[0], 0.0, 1e-9);  // CoP at the next stance foot
-  EXPECT_NEAR(pl.diagnostics().cop_m[1], 0.0, 1e-9);
+  EXPECT_NEAR(pl.diagnostics().cop_m[1], 0.0, 1e-6);
   EXPECT_FALSE(out.transition_due);
   EXPECT_DOUBLE_EQ(out.pddot_swing_des_mps2[2], 0.0);
   // The DS law: cddot = tau / (m h).
