@@ -89,10 +89,13 @@ struct DcmConfig {
   double cop_rate_max_mps = 0.0;
 
   double swing_height_m = stride::tables::kSwingClearance_m;  ///< apex clearance [m]
-  double swing_apex_fraction = 0.5;    ///< apex at this fraction of the chosen step time [1]
-  double swing_min_horizon_s = 0.01;   ///< shortest horizon the swing cubics divide by [s]
-  double swing_max_accel_mps2 = 80.0;  ///< per-axis bound on the swing acceleration [m/s^2]
-  double swing_terminal_s = 0.03;      ///< terminal_swing flag below this time to touchdown [s]
+  double swing_apex_fraction = 0.5;   ///< apex at this fraction of the chosen step time [1]
+  double swing_min_horizon_s = 0.01;  ///< shortest horizon the swing cubics divide by [s]
+  /// Per-axis bound on the swing acceleration (tuned; 80 before). A rest-to-rest cubic
+  /// over d in T peaks at 6 d / T^2: 21 for the 0.56 m/s nominal swing (0.56 m in 0.4 s),
+  /// so the bound binds from about that speed and on late re-plans [m/s^2].
+  double swing_max_accel_mps2 = 20.0;
+  double swing_terminal_s = 0.03;  ///< terminal_swing flag below this time to touchdown [s]
   /// The descent ends at the height over the stance foot where the last swing met
   /// the ground (a loaded foot sits lower than an unloaded one touches), held to
   /// +- this; 0: at the stance foot's height [m].
