@@ -83,12 +83,19 @@ struct DcmConfig {
   double dcm_gain_1ps = 3.0;
   double cop_half_length_m = stride::tables::kFootHalfLength_m;  ///< CoP limit, x [m]
   double cop_half_width_m = stride::tables::kFootHalfWidth_m;    ///< CoP limit, y [m]
+  /// Within a phase the commanded CoP moves at most this fast per axis, so the stance
+  /// torque follows a lagged torque servo instead of jumping from one sole edge to the
+  /// other when the QP's active set changes (0: off) [m/s].
+  double cop_rate_max_mps = 0.0;
 
   double swing_height_m = stride::tables::kSwingClearance_m;  ///< apex clearance [m]
-  double swing_apex_fraction = 0.5;    ///< apex at this fraction of the chosen step time [1]
-  double swing_min_horizon_s = 0.01;   ///< shortest horizon the swing cubics divide by [s]
-  double swing_max_accel_mps2 = 80.0;  ///< per-axis bound on the swing acceleration [m/s^2]
-  double swing_terminal_s = 0.03;      ///< terminal_swing flag below this time to touchdown [s]
+  double swing_apex_fraction = 0.5;   ///< apex at this fraction of the chosen step time [1]
+  double swing_min_horizon_s = 0.01;  ///< shortest horizon the swing cubics divide by [s]
+  /// Per-axis bound on the swing acceleration (tuned; 80 before). A rest-to-rest cubic
+  /// over d in T peaks at 6 d / T^2: 21 for the 0.56 m/s nominal swing (0.56 m in 0.4 s),
+  /// so the bound binds from about that speed and on late re-plans [m/s^2].
+  double swing_max_accel_mps2 = 20.0;
+  double swing_terminal_s = 0.03;  ///< terminal_swing flag below this time to touchdown [s]
   /// The descent ends at the height over the stance foot where the last swing met
   /// the ground (a loaded foot sits lower than an unloaded one touches), held to
   /// +- this; 0: at the stance foot's height [m].
@@ -151,6 +158,9 @@ class DcmPlanner final : public gait::StepPlanner {
   Status plan_double(const gait::StepPlanInputs& in, double v_nom, double s,
                      policy::CoordinatorOutputs& out) noexcept;
   void note_phase(policy::Phase phase, policy::Side stance) noexcept;
+  /// The CoP's rate bound (cop_rate_max_mps) from this phase's last command; returns
+  /// whether it moved r.
+  bool limit_cop_rate(double* r) noexcept;
 
   DcmConfig cfg_{};
   double omega_ = 0.0;
@@ -170,6 +180,8 @@ class DcmPlanner final : public gait::StepPlanner {
   double landing_height_m_ = 0.0;  // the descent's end over the stance foot (learned at touchdowns)
   bool have_other_ = false;
   double other_foot_m_[2]{};
+  bool have_cop_ = false;  // cop_m_ holds this phase's last commanded CoP (mirrored)
+  double cop_m_[2]{};
 };
 
 }  // namespace stride::core::dcm
