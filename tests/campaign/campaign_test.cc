@@ -4,9 +4,12 @@
 #include <gtest/gtest.h>
 
 #include "runner.h"
+#include "stride/core/policy/coordinator.h"
+#include "stride/firmware/core_tables.h"
 #include "stride/simhost/scenario.h"
 
 #include <cmath>
+#include <fstream>
 #include <set>
 #include <string>
 
@@ -652,4 +655,29 @@ TEST(CampaignSuccess, BelowTheMinimumSpeedIsAFailureGroup) {
   ASSERT_EQ(s["failures_by_cause"].size(), 1u);
   EXPECT_EQ(s["failures_by_cause"][0]["cause"], "walking: below the minimum speed");
   EXPECT_EQ(s["failures"][0]["mean_speed_mps"], 1.1);
+}
+
+// The campaign's episodes run on tables built with its firmware configuration's coordinator
+// section, as the firmware builds them, not with the default coordinator.
+TEST(CampaignTables, BuiltWithTheConfigurationsCoordinator) {
+  std::ifstream in(kFw);
+  json doc = json::parse(in);
+  doc["coordinator"] = {{"terminal_start_s", 0.05}};
+  const std::string path = ::testing::TempDir() + "campaign_tables_fw.json";
+  std::ofstream(path) << doc.dump(2) << "\n";
+  std::string err;
+  const auto patched = cg::campaign_tables(path, &err);
+  ASSERT_TRUE(patched) << err;
+  EXPECT_TRUE(patched->walking_ready) << patched->check.note;
+  EXPECT_DOUBLE_EQ(patched->coordinator.config().terminal_swing.start_s, 0.05);
+  const auto shipped = cg::campaign_tables(kFw, &err);
+  ASSERT_TRUE(shipped) << err;
+  EXPECT_DOUBLE_EQ(shipped->coordinator.config().terminal_swing.start_s,
+                   stride::core::policy::CoordinatorConfig{}.terminal_swing.start_s);
+  EXPECT_NE(stride::core::policy::CoordinatorConfig{}.terminal_swing.start_s, 0.05);
+
+  doc["coordinator"] = {{"terminal_start_s", "soon"}};
+  std::ofstream(path) << doc.dump(2) << "\n";
+  EXPECT_FALSE(cg::campaign_tables(path, &err));
+  EXPECT_NE(err.find("/coordinator/terminal_start_s"), std::string::npos) << err;
 }

@@ -11,6 +11,8 @@
 #include "runner.h"
 #include "stride/drivers/json_position.h"
 #include "stride/drivers/json_reader.h"
+#include "stride/firmware/config.h"
+#include "stride/firmware/core_tables.h"
 
 namespace stride::campaign {
 
@@ -749,13 +751,14 @@ bool firmware_config_path(const Campaign& c, const std::string& scratch, std::st
     return true;
   }
   std::ifstream in(c.firmware_config);
-  json doc;
-  try {
-    doc = json::parse(in);
-  } catch (const json::exception& e) {
-    *error = c.firmware_config + ": " + e.what();
+  if (!in) {
+    *error = c.firmware_config + ": cannot open";
     return false;
   }
+  std::stringstream text;
+  text << in.rdbuf();
+  json doc;
+  if (!stride::jsonr::parse_text(text.str(), c.firmware_config, doc, error)) return false;
   doc.merge_patch(c.firmware_patch);
   std::ofstream o(scratch);
   o << doc.dump(2) << "\n";
@@ -765,6 +768,17 @@ bool firmware_config_path(const Campaign& c, const std::string& scratch, std::st
   }
   path = scratch;
   return true;
+}
+
+std::unique_ptr<firmware::CoreTables> campaign_tables(const std::string& path, std::string* error) {
+  const firmware::ConfigResult fc = firmware::load_config(path);
+  if (!fc.config) {
+    *error = fc.error.message();
+    return nullptr;
+  }
+  auto t = std::make_unique<firmware::CoreTables>();
+  firmware::load_core_tables(*t, fc.config->coordinator, fc.config->standing);
+  return t;
 }
 
 // ---- measuring ----

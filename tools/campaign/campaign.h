@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -22,6 +23,9 @@
 
 namespace stride::experiments {
 struct RunResult;
+}
+namespace stride::firmware {
+struct CoreTables;
 }
 
 namespace stride::campaign {
@@ -140,6 +144,11 @@ bool episode_scenario(const Campaign& c, const Episode& ep, simhost::Scenario& o
 /// campaign patches it) the patched document written to `scratch_path`.
 bool firmware_config_path(const Campaign& c, const std::string& scratch_path, std::string& path,
                           std::string* error);
+/// The embedded tables built with the firmware configuration at `path`: its coordinator
+/// and standing sections, as the firmware itself builds them (FirmwareStack::configure).
+/// Loaded once per campaign and shared by its episodes. nullptr and *error when the
+/// configuration is refused.
+std::unique_ptr<firmware::CoreTables> campaign_tables(const std::string& path, std::string* error);
 
 /// The outcome classes (episodes.csv's `class` column):
 ///   walking         no fall, no trip, in walk mode at the end;

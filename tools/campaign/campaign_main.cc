@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <thread>
@@ -35,6 +36,7 @@
 
 #include "campaign.h"
 #include "runner.h"
+#include "stride/firmware/core_tables.h"
 
 extern char** environ;
 
@@ -51,8 +53,10 @@ ex::StandKind stand_of(const std::string& s) {
                           : ex::StandKind::kPolicy;
 }
 
-/// The embedded tables, validated once per process (the workers inherit them on fork).
-const stride::firmware::CoreTables& tables() { return stride::firmware::FirmwareStack::shared_tables(); }
+/// The embedded tables built with the campaign's firmware configuration, validated once per
+/// process before any episode (the workers inherit them on fork).
+std::unique_ptr<stride::firmware::CoreTables> g_tables;
+const stride::firmware::CoreTables& tables() { return *g_tables; }
 
 /// Runs episode `index` in this process (trace every `trace_every` periods).
 std::optional<stride::firmware::WalkPlanner> planner_of(const std::string& name) {
@@ -465,13 +469,19 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "stride-campaign: %s\n", err.c_str());
     return finish(4);
   }
-  if (c.planner.empty()) {  // the configuration's, named in the outputs
+  {
     const stride::firmware::ConfigResult fc = stride::firmware::load_config(fw);
     if (!fc.config) {
       std::fprintf(stderr, "stride-campaign: %s\n", fc.error.message().c_str());
       return finish(4);
     }
-    c.planner = stride::firmware::walk_planner_name(fc.config->walk.planner);
+    // the configuration's planner, named in the outputs
+    if (c.planner.empty()) c.planner = stride::firmware::walk_planner_name(fc.config->walk.planner);
+    g_tables = cg::campaign_tables(fw, &err);
+    if (!g_tables) {
+      std::fprintf(stderr, "stride-campaign: %s\n", err.c_str());
+      return finish(4);
+    }
   }
   struct Scratch {
     std::string p;
@@ -599,7 +609,6 @@ int main(int argc, char** argv) {
                                        ("stride-campaign-rank" + std::to_string(rank) + ".log"))
                                           .string();
   if (rank == 0) std::remove(log.c_str());
-  (void)tables();  // before the fork: every worker shares one validated copy
   Pool pool(c, seed, fw, log);
   if (!mine.empty()) pool.run(mine, jobs, on_result, idle);
 #ifdef STRIDE_CAMPAIGN_MPI
