@@ -139,6 +139,10 @@ const Params<WalkConfig>& walk_params() {
       jr::number<W>(
           "v_des_ramp_mps2", [](W & k) -> auto& { return k.v_des_ramp_mps2; }, 0.0, 100.0, "m/s^2",
           "ramp of the commanded speed; 0 = switch the sagittal table at once"),
+      jr::number<W>(
+          "swing_lag_s", [](W & k) -> auto& { return k.swing_lag_s; }, 0.0, 0.04, "s",
+          "the drives' lag: the swing foot's state the planner sees is predicted this far ahead with the "
+          "swing accelerations commanded over it (whole cycles); 0 = off"),
       jr::choice<W>(
           "planner", [](W & k) -> auto& { return k.planner; },
           {{"ics", WalkPlanner::kIcs}, {"dcm", WalkPlanner::kDcm}},

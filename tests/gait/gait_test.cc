@@ -433,6 +433,40 @@ TEST(GaitSwing, SeeksTheGroundOnceTouchdownIsOverdue) {
   EXPECT_DOUBLE_EQ(r.cmd.pddot_swing_des_W_mps2.z(), -r.cfg.seek_ground_mps2);
 }
 
+TEST(GaitSwing, TheLagPredictionAddsTheCommandsNotYetActing) {
+  Rig r;
+  r.cfg.swing_lag_s = 2 * kDt;
+  r.lift_off();                       // the lift-off cycle's command: the first in this swing's history
+  const mdl::Vec3 a(2.0, 0.5, -1.0);  // the planner's swing acceleration (heading = Ground)
+  const mdl::Vec3 v(0.4, -0.1, 0.2);
+  r.e.v_W_foot_mps[1] = v;
+  r.e.p_W_foot_m[1] = mdl::Vec3(-0.2, -0.1, 0.03);
+  auto seen = [&](int axis) {
+    const CoordinatorInputs& in = r.planner.calls.back().state;
+    return std::make_pair(in.p_swing_m[axis], in.pdot_swing_mps[axis]);
+  };
+  const mdl::Vec3 rel = r.e.p_W_foot_m[1] - r.e.p_W_foot_m[0];
+  // One command issued (the newest, k = 1), the other cycle of the lag from before the swing (none).
+  ASSERT_EQ(r.step(), Status::kOk);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(seen(i).first, rel[i] + v[i] * 2 * kDt + a[i] * kDt * kDt * 0.5, 1e-12) << i;
+    EXPECT_NEAR(seen(i).second, v[i] + a[i] * kDt, 1e-12) << i;
+  }
+  // Two: k = 1 and 2.
+  ASSERT_EQ(r.step(), Status::kOk);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(seen(i).first, rel[i] + v[i] * 2 * kDt + a[i] * kDt * kDt * 2.0, 1e-12) << i;
+    EXPECT_NEAR(seen(i).second, v[i] + a[i] * 2 * kDt, 1e-12) << i;
+  }
+  // Off (0): the estimate as it is.
+  Rig q;
+  q.lift_off();
+  q.e.v_W_foot_mps[1] = v;
+  ASSERT_EQ(q.step(), Status::kOk);
+  EXPECT_DOUBLE_EQ(q.planner.calls.back().state.pdot_swing_mps[0], v[0]);
+  EXPECT_DOUBLE_EQ(q.planner.calls.back().state.p_swing_m[2], 0.0);
+}
+
 TEST(GaitStop, RampsToZeroAndStopsInSlowDoubleSupport) {
   Rig r;
   r.reset();

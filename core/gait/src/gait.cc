@@ -14,6 +14,8 @@ constexpr int idx(Side s) noexcept { return s == Side::kLeft ? 0 : 1; }
 void liftoff(double t_s, StepPlanner& planner, GaitState& st) noexcept {
   st.telemetry.phase = Phase::kSingleSupport;
   st.x_td_latched = false;
+  for (auto& a : st.swing_cmd_mps2) a[0] = a[1] = a[2] = 0.0;
+  st.swing_cmd_head = 0;
   st.phase_start_s = t_s;
   st.max_swing_height_m = 0.0;
   planner.on_phase_change(Phase::kSingleSupport, st.telemetry.stance);
@@ -39,6 +41,28 @@ void ramp(const GaitConfig& cfg, const GaitInputs& in, GaitState& st) noexcept {
   } else {
     tel.v_cmd_mps = v_target;
   }
+}
+
+// The lag prediction's cycles (GaitConfig::swing_lag_s).
+int swing_lag_cycles(const GaitConfig& cfg, double dt_s) noexcept {
+  if (!(cfg.swing_lag_s > 0.0) || !(dt_s > 0.0)) return 0;
+  const double n = std::round(cfg.swing_lag_s / dt_s);
+  return n < 1.0 ? 1 : (n > kMaxSwingLagCycles ? kMaxSwingLagCycles : static_cast<int>(n));
+}
+
+// The swing foot's state n cycles ahead under a pure delay of n cycles: the
+// accelerations commanded in the last n cycles (held over their cycle) are still
+// to act: dv = sum a_k dt, dp = v n dt + sum a_k dt^2 (k - 1/2), k = 1 the newest.
+void predict_swing(const GaitState& st, int n, double dt_s, mdl::Vec3& p, mdl::Vec3& v) noexcept {
+  mdl::Vec3 dv = mdl::Vec3::Zero(), dp = v * (n * dt_s);
+  for (int k = 1; k <= n; ++k) {
+    const double* a = st.swing_cmd_mps2[(st.swing_cmd_head - k + kMaxSwingLagCycles) % kMaxSwingLagCycles];
+    const mdl::Vec3 ak(a[0], a[1], a[2]);
+    dv += ak * dt_s;
+    dp += ak * (dt_s * dt_s * (k - 0.5));
+  }
+  p += dp;
+  v += dv;
 }
 
 }  // namespace
@@ -115,10 +139,12 @@ Status gait_step(const GaitConfig& cfg, const estimation::Estimate& e, const Gai
     to_h(e.com_W_m - e.p_W_foot_m[sti], in.c_m);
     to_h(e.comdot_W_mps, in.cdot_mps);
     if (single) {
-      to_h(e.p_W_foot_m[sw] - e.p_W_foot_m[sti], in.p_swing_m);
-      to_h(e.v_W_foot_mps[sw], in.pdot_swing_mps);
-      in.p_swing_m[2] = e.p_W_foot_m[sw].z() - e.p_W_foot_m[sti].z();
-      in.pdot_swing_mps[2] = e.v_W_foot_mps[sw].z();
+      mdl::Vec3 p_sw = e.p_W_foot_m[sw], v_sw = e.v_W_foot_mps[sw];
+      if (const int n = swing_lag_cycles(cfg, gin.dt_s); n > 0) predict_swing(st, n, gin.dt_s, p_sw, v_sw);
+      to_h(p_sw - e.p_W_foot_m[sti], in.p_swing_m);
+      to_h(v_sw, in.pdot_swing_mps);
+      in.p_swing_m[2] = p_sw.z() - e.p_W_foot_m[sti].z();
+      in.pdot_swing_mps[2] = v_sw.z();
       in.max_step_ahead_of_com_m = cfg.max_step_ahead_of_com_m;
       in.max_swing_speed_mps = cfg.max_swing_speed_mps;
       if (cfg.latch_touchdown_x_s > 0.0) {
@@ -199,6 +225,9 @@ Status gait_step(const GaitConfig& cfg, const estimation::Estimate& e, const Gai
         mdl::Vec3(cs * out.pddot_swing_des_mps2[0] - sn * out.pddot_swing_des_mps2[1],
                   sn * out.pddot_swing_des_mps2[0] + cs * out.pddot_swing_des_mps2[1], az);
     cmd.lift[static_cast<std::size_t>(sw)] = true;
+    double* a = st.swing_cmd_mps2[st.swing_cmd_head];
+    for (int i = 0; i < 3; ++i) a[i] = cmd.pddot_swing_des_W_mps2[i];
+    st.swing_cmd_head = (st.swing_cmd_head + 1) % kMaxSwingLagCycles;
   }
   return Status::kOk;
 }

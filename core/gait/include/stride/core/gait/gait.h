@@ -71,6 +71,11 @@ struct GaitState {
   double t_td_latched_s = 0.0;      ///< the held touchdown time (the inputs' clock)
   bool stop_requested = false;      ///< ramp to 0 and stop in double support
   bool stopped = false;             ///< the stop is complete (double support, slow)
+  /// The swing accelerations commanded in the last cycles (Ground, newest at
+  /// swing_cmd_head - 1), for the lag prediction (GaitConfig::swing_lag_s);
+  /// zero before this swing's lift-off.
+  double swing_cmd_mps2[kMaxSwingLagCycles][3]{};
+  int swing_cmd_head = 0;
 };
 
 /// Per-cycle scratch (fixed size).

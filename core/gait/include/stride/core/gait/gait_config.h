@@ -47,6 +47,16 @@ struct GaitConfig {
   /// Rate of the commanded speed ramp (start, set v_des, stop), m/s^2; 0 = the
   /// operator's v_des at once (the sagittal table switches instantly).
   double v_des_ramp_mps2 = 0.0;
+  /// The drives' lag from a torque command to its effect (s; 0 = off): the swing
+  /// foot's position and velocity the planner sees are predicted this far ahead
+  /// with the swing accelerations commanded over it (a pure-delay model, rounded
+  /// to whole cycles, at most kMaxSwingLagCycles): those commands are issued but
+  /// not yet in the estimate, and the planner's swing gains are far above what a
+  /// lagged drive follows without the prediction.
+  double swing_lag_s = 0.0;
 };
+
+/// The longest swing_lag_s in control cycles.
+inline constexpr int kMaxSwingLagCycles = 16;
 
 }  // namespace stride::core::gait
