@@ -48,13 +48,9 @@ sh::Scenario realistic_walk() {
   return sc;
 }
 
-// The low level the realistic plant's rigid feet walk with (not the shipped default: it costs
-// the ideal plant a few episodes; firmware/README.md): swing ankles held level, the CoP kept
-// within 0.6 of the sole.
-constexpr const char* kRigidFeetLowLevel = R"({"swing_ankle_hold": true, "cop_margin": 0.6})";
-
-// The shipped configuration with that low level and `estimator_json` (empty: the shipped
-// estimator), written to the test's temporary directory.
+// The shipped configuration (its low level is the rigid-feet one: firmware/README.md) with
+// `estimator_json` as its estimator section (empty: the shipped estimator), written to the
+// test's temporary directory.
 std::string config_for(const std::string& name, const std::string& estimator_json) {
   std::ifstream in(STRIDE_FW_DEFAULT_CONFIG);
   std::stringstream ss;
@@ -63,8 +59,7 @@ std::string config_for(const std::string& name, const std::string& estimator_jso
   const std::string key = "\"format_version\": 1,";
   const std::size_t at = text.find(key);
   EXPECT_NE(at, std::string::npos);
-  std::string sections = std::string(" \"lowlevel\": ") + kRigidFeetLowLevel + ",";
-  if (!estimator_json.empty()) sections += " \"estimator\": " + estimator_json + ",";
+  const std::string sections = estimator_json.empty() ? "" : " \"estimator\": " + estimator_json + ",";
   text.replace(at, key.size(), key + sections);
   const std::string path = ::testing::TempDir() + "estimator_realistic_test_" + name + ".json";
   std::ofstream(path) << text;
