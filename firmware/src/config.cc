@@ -286,6 +286,15 @@ const Params<LowLevelConfig>& lowlevel_params() {
           "real ankles: a contact foot's roll and pitch drive torques are the planned ground moment "
           "projected on the ankle's joint axes at the reported angles (off: its Ground x and y, a point "
           "foot)"),
+      jr::boolean<L>(
+          "ankle_drive_bound", [](L & l) -> auto& { return l.ankle_drive_bound; },
+          "a contact foot's roll and pitch drive torques (on the joint axes with `ankle_joint_axes`) within "
+          "`foot_roll_tau_max_Nm` / `foot_pitch_tau_max_Nm`: rows of the force distribution, the stance "
+          "torques scaled into them, the output clamped at them (off: only the 150 N m foot clamp)"),
+      STRIDE_LL(foot_roll_tau_max_Nm, 1.0, stride::core::model::kFootTorqueLimit_Nm, "N m",
+                "the foot roll drive's rating `ankle_drive_bound` uses (the shipped joints' foot_roll)"),
+      STRIDE_LL(foot_pitch_tau_max_Nm, 1.0, stride::core::model::kFootTorqueLimit_Nm, "N m",
+                "the foot pitch drive's rating `ankle_drive_bound` uses (the shipped joints' foot_pitch)"),
       STRIDE_LL(cop_sensed_load_frac, 0.0, 2.0, "", "the fraction of the sensed load `cop_sensed_load` uses"),
       STRIDE_LLD(cop_corner_sum, 1.0, 2.0, "",
                  "the sole's corners cut from the CoP limits: |tau_x|/w + |tau_y|/l <= this fz (2: none)"),

@@ -330,6 +330,54 @@ TEST(LowLevel, AnkleJointAxesBalanceThePlannedGroundMoment) {
   for (std::size_t k = 8; k < 12; ++k) EXPECT_NEAR(a.tau_Nm[k], b.tau_Nm[k], 1e-6);
 }
 
+// ankle_drive_bound: on random double and single stances with random ankle
+// angles and strong demands, a contact foot's drive torques stay within small
+// ratings (20 / 30 N m), on the joint axes and at the point foot; without the
+// bound the same demands exceed them.
+TEST(LowLevel, AnkleDriveBoundKeepsTheDrivesWithinTheirRatings) {
+  Model model;
+  std::mt19937_64 rng(48);
+  std::normal_distribution<double> n01(0, 1);
+  int exceeded = 0;
+  for (const bool axes : {true, false}) {
+    LowLevelConfig cfg;
+    cfg.ankle_joint_axes = axes;
+    cfg.ankle_drive_bound = true;
+    cfg.foot_roll_tau_max_Nm = 20.0;
+    cfg.foot_pitch_tau_max_Nm = 30.0;
+    LowLevelConfig free_cfg = cfg;
+    free_cfg.ankle_drive_bound = false;
+    for (int i = 0; i < 200; ++i) {
+      const std::array<bool, 2> contact = {true, i % 2 == 0};
+      const Sample s = random_state(rng, model, contact);
+      Data d;
+      const Estimate e = estimate_of(model, s, contact, d);
+      LowLevelCommand cmd;
+      cmd.lift = {false, !contact[1]};
+      cmd.cddot_x_des_mps2 = 1.5 * n01(rng);
+      cmd.cddot_y_des_mps2 = 1.5 * n01(rng);
+      for (double& q : cmd.ankle_q_rad) q = 0.3 * n01(rng);
+      LowLevelController ctl(model, cfg), free(model, free_cfg);
+      LowLevelOutput o, of;
+      // Two cycles: the second plans with the previous cycle's yaw torques.
+      for (int k = 0; k < 2; ++k) {
+        (void)ctl.step(e, d, cmd, 0.0025, o);
+        (void)free.step(e, d, cmd, 0.0025, of);
+      }
+      for (int l = 0; l < 2; ++l) {
+        if (!contact[static_cast<std::size_t>(l)]) continue;
+        const Side sd = static_cast<Side>(l);
+        const auto r = static_cast<std::size_t>(act_foot_roll(sd)),
+                   p = static_cast<std::size_t>(act_foot_pitch(sd));
+        EXPECT_LE(std::abs(o.tau_Nm[r]), 20.0 + 1e-9) << "case " << i;
+        EXPECT_LE(std::abs(o.tau_Nm[p]), 30.0 + 1e-9) << "case " << i;
+        exceeded += std::abs(of.tau_Nm[r]) > 20.0 || std::abs(of.tau_Nm[p]) > 30.0;
+      }
+    }
+  }
+  EXPECT_GT(exceeded, 50);
+}
+
 // Single support: the stance torques within the sole's cut corners and the
 // CoP limits of the sensed load.
 TEST(LowLevel, StanceTorquesWithinCutCornersAndSensedLoad) {

@@ -3,6 +3,7 @@
 // answer, the equal-CoP-offset property, zero heap.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -168,6 +169,76 @@ TEST(ForceDistribution, SensedLoadCapsTheFootTorques) {
     EXPECT_NEAR((free.foot[l].f_W_N - none.foot[l].f_W_N).norm(), 0.0, 1e-12);
     EXPECT_NEAR(free.foot[l].tau_x_Nm - none.foot[l].tau_x_Nm, 0.0, 1e-12);
   }
+}
+
+// Drive ratings: on seeded random demands with random drive maps (a shank
+// pitched and rolled over the foot) and yaw offsets, each foot's drive torques
+// stay within their limits (offsets within half the limit); feet side by side
+// with the left pitch drive rated 10 N m, the right foot carries the rest of a
+// pitch moment; infinite limits are the unbounded answer.
+TEST(ForceDistribution, DriveRatingsBoundTheFootTorques) {
+  ForceDistributionConfig cfg;
+  std::mt19937_64 rng(47);
+  std::normal_distribution<double> n01(0, 1);
+  int bound_active = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const Vec3 pL(0.2 * n01(rng), 0.1, 0), pR(0.2 * n01(rng), -0.1, 0);
+    const Vec3 c(0.1 * n01(rng), 0.1 * n01(rng), 0.95);
+    const Vec3 f(100 * n01(rng), 100 * n01(rng), 765 + 200 * n01(rng));
+    const Vec3 n(50 * n01(rng), 50 * n01(rng), 10 * n01(rng));
+    std::array<AnkleDriveMap, 2> drives{};
+    for (AnkleDriveMap& m : drives) {
+      const double th = 0.5 * n01(rng), ph = 0.3 * n01(rng);
+      m.M << 1.0 / std::cos(th), std::tan(ph), 0.1 * n01(rng), 1.0 / std::cos(ph);
+      m.offset_Nm = {5.0 * n01(rng), 5.0 * n01(rng)};
+      m.limit_Nm = {10.0 + 10.0 * std::abs(n01(rng)), 15.0 + 15.0 * std::abs(n01(rng))};
+    }
+    ForceDistribution free, out;
+    ASSERT_NE(distribute_forces(cfg, f, n, c, pL, pR, free), Status::kNonFinite);
+    const Status s = distribute_forces(cfg, f, n, c, pL, pR, out, {1.0, 1.0}, {INFINITY, INFINITY}, &drives);
+    ASSERT_TRUE(s == Status::kOk || s == Status::kInfeasible);
+    for (std::size_t l = 0; l < 2; ++l) {
+      const AnkleDriveMap& m = drives[l];
+      EXPECT_TRUE(wrench_feasible(cfg, out.foot[l], 1e-9)) << "case " << i;
+      const Eigen::Vector2d t(out.foot[l].tau_x_Nm, out.foot[l].tau_y_Nm);
+      const Eigen::Vector2d tf(free.foot[l].tau_x_Nm, free.foot[l].tau_y_Nm);
+      for (int k = 0; k < 2; ++k) {
+        const double off = std::clamp(m.offset_Nm(k), -0.5 * m.limit_Nm(k), 0.5 * m.limit_Nm(k));
+        EXPECT_LE(std::abs(m.M.row(k).dot(t) + off), m.limit_Nm(k) * (1 + 1e-9)) << "case " << i;
+        bound_active += std::abs(m.M.row(k).dot(tf) + off) > m.limit_Nm(k);
+      }
+    }
+  }
+  EXPECT_GT(bound_active, 100);  // the limits bind in many of the cases
+  const Vec3 pL(0, 0.1, 0), pR(0, -0.1, 0), c(0, 0, 0.95);
+  const Vec3 f(0, 0, kM * kG), n(0, 40, 0);
+  std::array<AnkleDriveMap, 2> drives{};
+  drives[0].limit_Nm = {INFINITY, 10.0};
+  ForceDistribution bounded, unbounded;
+  ASSERT_EQ(distribute_forces(cfg, f, n, c, pL, pR, bounded, {1.0, 1.0}, {INFINITY, INFINITY}, &drives),
+            Status::kOk);
+  EXPECT_LE(std::abs(bounded.foot[0].tau_y_Nm), 10.0 + 1e-9);
+  EXPECT_GT(bounded.foot[1].tau_y_Nm, 30.0 - 1e-2);
+  EXPECT_NEAR(bounded.n_total_com_W_Nm.y(), 40.0, 1e-2);
+  const std::array<AnkleDriveMap, 2> none{};
+  ForceDistribution free;
+  ASSERT_EQ(distribute_forces(cfg, f, n, c, pL, pR, free), Status::kOk);
+  ASSERT_EQ(distribute_forces(cfg, f, n, c, pL, pR, unbounded, {1.0, 1.0}, {INFINITY, INFINITY}, &none),
+            Status::kOk);
+  for (std::size_t l = 0; l < 2; ++l) {
+    EXPECT_NEAR((free.foot[l].f_W_N - unbounded.foot[l].f_W_N).norm(), 0.0, 1e-12);
+    EXPECT_NEAR(free.foot[l].tau_y_Nm - unbounded.foot[l].tau_y_Nm, 0.0, 1e-12);
+  }
+  // A wrench scaled into the limits: toward zero, onto the binding one.
+  FootWrench w;
+  w.tau_x_Nm = 40.0;
+  w.tau_y_Nm = 20.0;
+  AnkleDriveMap m;
+  m.limit_Nm = {20.0, 100.0};
+  EXPECT_TRUE(scale_to_drive_limits(m, w));
+  EXPECT_NEAR(w.tau_x_Nm, 20.0, 1e-12);
+  EXPECT_NEAR(w.tau_y_Nm, 10.0, 1e-12);
+  EXPECT_FALSE(scale_to_drive_limits(m, w));
 }
 
 TEST(ForceDistribution, ImpossibleDemandsAreFlagged) {

@@ -40,6 +40,28 @@ bool clamp_wrench(const ForceDistributionConfig& cfg, FootWrench& w,
          std::abs(w.tau_y_Nm - in.tau_y_Nm) > tol;
 }
 
+// The drive torques of leg l's ankle for a ground moment (tau_x, tau_y, tau_z):
+// a point foot's drives give its Ground x and y; real ankles (ankle_joint_axes)
+// its components on the joint axes. A massless foot: the ground moment tau_g and
+// the joint's (the drives' along the axes a_r, a_p, the cross's constraint
+// along a_r x a_p) sum to zero, so drive k gives -a_k . tau_g. The axes in the
+// positive drive sense, as in the level-sole targets: R_W_foot = R_W_shank
+// Rx(-q_roll) Ry(-q_pitch), a_r = -R_WS x, a_p = -R_WS Rx(-q_roll) y.
+AnkleDriveMap ankle_drive_map(const LowLevelConfig& cfg, const Data& data, const LowLevelCommand& cmd, int l,
+                              double tau_z_Nm) {
+  AnkleDriveMap m;
+  if (cfg.ankle_drive_bound) m.limit_Nm = {cfg.foot_roll_tau_max_Nm, cfg.foot_pitch_tau_max_Nm};
+  if (!cfg.ankle_joint_axes) return m;
+  const auto li = static_cast<std::size_t>(l);
+  const Mat3& R_WS = data.R_WB[static_cast<std::size_t>(body_shank(static_cast<Side>(l)))];
+  const double qr = cmd.ankle_q_rad[2 * li];
+  const Vec3 a_r = -(R_WS * Vec3::UnitX());
+  const Vec3 a_p = -(R_WS * Vec3(0.0, std::cos(qr), -std::sin(qr)));
+  m.M << -a_r.x(), -a_r.y(), -a_p.x(), -a_p.y();
+  m.offset_Nm = {-a_r.z() * tau_z_Nm, -a_p.z() * tau_z_Nm};
+  return m;
+}
+
 }  // namespace
 
 VecU contact_generalized_force(const Data& data, const std::array<bool, 2>& contact,
@@ -155,6 +177,7 @@ void LowLevelController::reset() noexcept {
   last_transitions_ = -1;
   lifted_ = {false, false};
   ankle_des_valid_ = {false, false};
+  tau_z_prev_Nm_ = {0.0, 0.0};
 }
 
 Status LowLevelController::step(const estimation::Estimate& est, Data& data, const LowLevelCommand& cmd,
@@ -198,13 +221,21 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
     for (std::size_t l = 0; l < 2; ++l)
       cap_load[l] = std::max(config_.cop_sensed_load_frac * est.fz_filt_N[l], 0.0);
   }
+  // The drives' ratings, with last cycle's planned yaw torque (the DBFC plans
+  // this cycle's after the wrenches).
+  std::array<AnkleDriveMap, 2> drives{};
+  for (int l = 0; l < kNumLegs; ++l)
+    drives[static_cast<std::size_t>(l)] =
+        ankle_drive_map(config_, data, cmd, l, tau_z_prev_Nm_[static_cast<std::size_t>(l)]);
+  const std::array<AnkleDriveMap, 2>* drive_rows = config_.ankle_drive_bound ? &drives : nullptr;
   Status status = Status::kOk;
   if (n_contact == 2) {
     ForceDistribution dist;
     const std::array<double, 2> scale = {out.held[0] ? config_.held_limit_scale : 1.0,
                                          out.held[1] ? config_.held_limit_scale : 1.0};
-    const Status s = distribute_forces(config_.distribution, out.f_des_W_N, out.n_des_com_W_Nm, data.com_W_m,
-                                       data.p_W_foot_m[0], data.p_W_foot_m[1], dist, scale, cap_load);
+    const Status s =
+        distribute_forces(config_.distribution, out.f_des_W_N, out.n_des_com_W_Nm, data.com_W_m,
+                          data.p_W_foot_m[0], data.p_W_foot_m[1], dist, scale, cap_load, drive_rows);
     if (s == Status::kNonFinite) return Status::kNonFinite;
     out.wrench = dist.foot;
     out.force_infeasible = s == Status::kInfeasible;
@@ -217,6 +248,8 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
     w.tau_y_Nm = tau.y();
     // tau.z is not commanded (point feet): the DBFC plans the ground's torsional friction.
     out.force_infeasible = clamp_wrench(config_.distribution, w, cap_load[st]);
+    if (drive_rows != nullptr)
+      out.force_infeasible = scale_to_drive_limits(drives[st], w) || out.force_infeasible;
     const double priority = config_.attitude_priority * std::clamp(cmd.attitude_priority_scale, 0.0, 1.0);
     if (out.force_infeasible && priority > 0.0) {
       // Moment about the CoM of the clamped wrench = n_des (x, y):
@@ -283,25 +316,20 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
   for (int l = 0; l < kNumLegs; ++l) {
     const auto li = static_cast<std::size_t>(l);
     const Side s = static_cast<Side>(l);
-    // The drives' torques for the planned ground moment: its Ground x and y
-    // (a point foot), or its components on the ankle's joint axes.
-    double tx_drive = out.wrench[li].tau_x_Nm, ty_drive = out.wrench[li].tau_y_Nm;
-    if (config_.ankle_joint_axes && contact[li]) {
-      // A massless foot: the ground moment tau_g and the joint's (the drives'
-      // along the axes a_r, a_p, the cross's constraint along a_r x a_p) sum to
-      // zero, so drive k gives -a_k . tau_g. The axes in the positive drive
-      // sense, as in the level-sole targets below: R_W_foot = R_W_shank
-      // Rx(-q_roll) Ry(-q_pitch), a_r = -R_WS x, a_p = -R_WS Rx(-q_roll) y.
-      const Mat3& R_WS = data.R_WB[static_cast<std::size_t>(body_shank(s))];
-      const double qr = cmd.ankle_q_rad[2 * li];
-      const Vec3 a_r = -(R_WS * Vec3::UnitX());
-      const Vec3 a_p = -(R_WS * Vec3(0.0, std::cos(qr), -std::sin(qr)));
-      const Vec3 tau_g(out.wrench[li].tau_x_Nm, out.wrench[li].tau_y_Nm, out.wrench[li].tau_z_Nm);
-      tx_drive = -a_r.dot(tau_g);
-      ty_drive = -a_p.dot(tau_g);
-    }
-    const double tx = contact[li] ? clamp(tx_drive, kFootTorqueLimit_Nm) : 0.0;
-    const double ty = contact[li] ? clamp(ty_drive, kFootTorqueLimit_Nm) : 0.0;
+    // The drives' torques for the planned ground moment, with this cycle's yaw torque.
+    const AnkleDriveMap map = ankle_drive_map(config_, data, cmd, l, out.wrench[li].tau_z_Nm);
+    const Eigen::Vector2d drive =
+        map.M * Eigen::Vector2d(out.wrench[li].tau_x_Nm, out.wrench[li].tau_y_Nm) + map.offset_Nm;
+    const double tx_drive = drive.x(), ty_drive = drive.y();
+    tau_z_prev_Nm_[li] = contact[li] ? out.wrench[li].tau_z_Nm : 0.0;
+    const double lim_r = config_.ankle_drive_bound
+                             ? std::min(config_.foot_roll_tau_max_Nm, kFootTorqueLimit_Nm)
+                             : kFootTorqueLimit_Nm;
+    const double lim_p = config_.ankle_drive_bound
+                             ? std::min(config_.foot_pitch_tau_max_Nm, kFootTorqueLimit_Nm)
+                             : kFootTorqueLimit_Nm;
+    const double tx = contact[li] ? clamp(tx_drive, lim_r) : 0.0;
+    const double ty = contact[li] ? clamp(ty_drive, lim_p) : 0.0;
     out.torque_saturated = out.torque_saturated || (contact[li] && (tx != tx_drive || ty != ty_drive));
     out.tau_Nm[static_cast<std::size_t>(act_foot_roll(s))] = tx;
     out.tau_Nm[static_cast<std::size_t>(act_foot_pitch(s))] = ty;

@@ -1,4 +1,4 @@
-// Double-support force distribution: a 10-variable strictly convex QP with 18
+// Double-support force distribution: a 10-variable strictly convex QP with 42
 // linear inequalities, solved by a primal active-set method (Nocedal & Wright,
 // Algorithm 16.3) with a Schur-complement step on a fixed-capacity working set.
 #include "stride/core/lowlevel/force_distribution.h"
@@ -11,9 +11,10 @@
 namespace stride::core::lowlevel {
 namespace {
 
-constexpr int kN = 10;   // fL(3) fR(3) tLx tLy tRx tRy
-constexpr int kNe = 6;   // total force (3), moment about the CoM (3)
-constexpr int kNi = 34;  // 2 unilateral + 8 friction + 8 CoP + 8 CoP of the known load + 8 corner cuts
+constexpr int kN = 10;  // fL(3) fR(3) tLx tLy tRx tRy
+constexpr int kNe = 6;  // total force (3), moment about the CoM (3)
+// 2 unilateral + 8 friction + 8 CoP + 8 CoP of the known load + 8 corner cuts + 8 drive ratings
+constexpr int kNi = 42;
 constexpr int kMaxIter = 40;
 using VecN = Eigen::Matrix<double, kN, 1>;
 using MatN = Eigen::Matrix<double, kN, kN>;
@@ -27,6 +28,14 @@ using VecW = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kN, 1>;
 constexpr int fz_index(int foot) { return 3 * foot + 2; }
 
 bool corner_cut(const ForceDistributionConfig& cfg) { return cfg.cop_corner_sum < 2.0 - 1e-9; }
+
+// The drive offset used: within half the limit, so that zero torque meets the rows.
+double drive_offset(const AnkleDriveMap& m, int k) {
+  const double h = 0.5 * m.limit_Nm(k);
+  return std::min(std::max(m.offset_Nm(k), -h), h);
+}
+
+bool drive_bounded(const AnkleDriveMap& m, int k) { return m.limit_Nm(k) > 0.0 && m.limit_Nm(k) < 1e9; }
 
 Eigen::Matrix3d skew(const Vec3& r) {
   Eigen::Matrix3d S;
@@ -47,7 +56,8 @@ void build_equalities(const Vec3& rL, const Vec3& rR, MatE& A) {
 }
 
 void build_inequalities(const ForceDistributionConfig& cfg, const std::array<double, 2>& scale,
-                        const std::array<double, 2>& cap_load, MatI& G, VecI& g) {
+                        const std::array<double, 2>& cap_load, const std::array<AnkleDriveMap, 2>* drives,
+                        MatI& G, VecI& g) {
   G.setZero();
   g.setZero();
   int r = 0;
@@ -80,6 +90,18 @@ void build_inequalities(const ForceDistributionConfig& cfg, const std::array<dou
           G(r, tx) = s / wf;
           G(r, ty) = s2 / lf;
           G(r, fz) = -cfg.cop_corner_sum;
+        } else {
+          g(r) = 1.0;  // 0 <= 1
+        }
+        ++r;
+      }
+      // Drive ratings: s (M_k tau + offset_k) <= limit_k.
+      for (int j = 0; j < 2; ++j) {
+        const AnkleDriveMap* m = drives != nullptr ? &(*drives)[static_cast<std::size_t>(foot)] : nullptr;
+        if (m != nullptr && drive_bounded(*m, j)) {
+          G(r, tx) = s * m->M(j, 0);
+          G(r, ty) = s * m->M(j, 1);
+          g(r) = m->limit_Nm(j) - s * drive_offset(*m, j);
         } else {
           g(r) = 1.0;  // 0 <= 1
         }
@@ -158,6 +180,23 @@ int active_set(const MatN& H, const VecN& q, const MatI& G, const VecI& g, VecN&
 
 }  // namespace
 
+bool scale_to_drive_limits(const AnkleDriveMap& map, FootWrench& w) noexcept {
+  const Eigen::Vector2d tau(w.tau_x_Nm, w.tau_y_Nm);
+  double shrink = 1.0;
+  for (int k = 0; k < 2; ++k) {
+    if (!drive_bounded(map, k)) continue;
+    const double lin = map.M.row(k).dot(tau), off = drive_offset(map, k);
+    const double lim = map.limit_Nm(k);
+    // |shrink lin + off| <= lim, with |off| <= lim / 2.
+    if (lin + off > lim) shrink = std::min(shrink, (lim - off) / lin);
+    if (lin + off < -lim) shrink = std::min(shrink, (-lim - off) / lin);
+  }
+  if (shrink >= 1.0) return false;
+  w.tau_x_Nm *= shrink;
+  w.tau_y_Nm *= shrink;
+  return true;
+}
+
 bool wrench_feasible(const ForceDistributionConfig& cfg, const FootWrench& w, double tol) noexcept {
   const double fz = w.f_W_N.z();
   const double s = tol * std::max(1.0, std::abs(fz));
@@ -175,7 +214,8 @@ Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W
                          const Vec3& n_des_com_W_Nm, const Vec3& c_W_m, const Vec3& p_W_left_m,
                          const Vec3& p_W_right_m, ForceDistribution& out,
                          const std::array<double, 2>& limit_scale_in,
-                         const std::array<double, 2>& torque_cap_load_N) noexcept {
+                         const std::array<double, 2>& torque_cap_load_N,
+                         const std::array<AnkleDriveMap, 2>* drives) noexcept {
   if (!f_des_W_N.allFinite() || !n_des_com_W_Nm.allFinite() || !c_W_m.allFinite() ||
       !p_W_left_m.allFinite() || !p_W_right_m.allFinite()) {
     return Status::kNonFinite;
@@ -197,7 +237,12 @@ Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W
   b << f_des_W_N, n_des_com_W_Nm;
   MatI G;
   VecI g;
-  build_inequalities(cfg, limit_scale, cap_load, G, g);
+  if (drives != nullptr) {
+    for (const AnkleDriveMap& m : *drives) {
+      if (!m.M.allFinite() || !m.offset_Nm.allFinite()) return Status::kNonFinite;
+    }
+  }
+  build_inequalities(cfg, limit_scale, cap_load, drives, G, g);
   Eigen::Matrix<double, kNe, 1> k_eq;
   k_eq << cfg.k_eq_force_1pN, cfg.k_eq_force_1pN, cfg.k_eq_force_1pN, cfg.k_eq_moment_1pNm2,
       cfg.k_eq_moment_1pNm2, cfg.k_eq_moment_1pNm2;
@@ -270,6 +315,11 @@ Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W
     fw.f_W_N = x.segment<3>(3 * foot);
     fw.tau_x_Nm = x(6 + 2 * foot);
     fw.tau_y_Nm = x(7 + 2 * foot);
+    if (drives != nullptr) {
+      scale_to_drive_limits((*drives)[static_cast<std::size_t>(foot)], fw);
+      x(6 + 2 * foot) = fw.tau_x_Nm;
+      x(7 + 2 * foot) = fw.tau_y_Nm;
+    }
   }
   const VecE achieved = A * x;
   out.f_total_W_N = achieved.head<3>();

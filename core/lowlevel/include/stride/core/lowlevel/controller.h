@@ -133,6 +133,14 @@ struct LowLevelConfig {
   /// leaves the planned one. off: a point foot (the drives' torques are the
   /// ground moment's x and y, exact for the ideal plant).
   bool ankle_joint_axes = false;
+  /// A contact foot's ankle drive torques (with ankle_joint_axes those on the
+  /// joint axes, else the ground moment's Ground x and y) within the drives'
+  /// ratings: rows of the distribution (the moment a drive cannot give moves
+  /// to the other foot), the stance torques scaled into them in single support,
+  /// and the output clamped at them. off: only kFootTorqueLimit_Nm clamps.
+  bool ankle_drive_bound = false;
+  double foot_roll_tau_max_Nm = 60.0;    ///< the roll drive's rating (the shipped joints' foot_roll)
+  double foot_pitch_tau_max_Nm = 100.0;  ///< the pitch drive's rating (the shipped joints' foot_pitch)
   /// Real ankles (a rigid foot on roll and pitch drives): a foot off contact
   /// has its ankle drives PD-held so the sole stays level in Ground, the
   /// targets following from the shank's orientation; off: those drives get 0
@@ -212,6 +220,7 @@ class LowLevelController {
   std::array<double, 4> ankle_des_prev_rad_{};  ///< last cycle's level-sole ankle targets
   std::array<bool, 2> ankle_des_valid_{false, false};
   std::array<bool, 2> lifted_{false, false};  ///< lifted by the high level, not yet loaded again
+  std::array<double, 2> tau_z_prev_Nm_{};     ///< last cycle's planned ground yaw torques (0 off contact)
 };
 
 /// DBFC alone (step 3), for tests and benchmarks: given the kinematics with M

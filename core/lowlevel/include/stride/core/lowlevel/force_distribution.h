@@ -69,6 +69,22 @@ struct FootWrench {
   double tau_z_Nm = 0.0;
 };
 
+/// A foot's ankle drive torques (roll, pitch) as a linear function of its
+/// ground moment: drive = M [tau_x; tau_y] + offset, bounded by |drive_k| <=
+/// limit_Nm[k]. A point foot's drives give the moment's Ground x and y (M = I);
+/// real ankles give its components on the joint axes (M from the shank's
+/// orientation, offset the planned yaw torque's share). An infinite limit: no row.
+struct AnkleDriveMap {
+  Eigen::Matrix2d M = Eigen::Matrix2d::Identity();
+  Eigen::Vector2d offset_Nm = Eigen::Vector2d::Zero();
+  Eigen::Vector2d limit_Nm{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+};
+
+/// Scales the torques (tau_x, tau_y) of w toward zero until the drive torques
+/// of map are within its limits (|offset| is taken below half the limit, so
+/// zero torque is within them); true if it changed.
+bool scale_to_drive_limits(const AnkleDriveMap& map, FootWrench& w) noexcept;
+
 /// The result: [0] left, [1] right, and the achieved total (for diagnostics).
 struct ForceDistribution {
   std::array<FootWrench, 2> foot{};
@@ -88,14 +104,17 @@ struct ForceDistribution {
 /// |tau_x| <= cop_margin w_f L and |tau_y| <= cop_margin l_f L with L that
 /// load: the CoP limits of the load the foot is known to carry, besides those
 /// of the planned normal force (a rigid sole rotates about its edge when its
-/// torque exceeds its real load times the lever arm). Real-time safe.
-[[nodiscard]] Status distribute_forces(const ForceDistributionConfig& cfg, const Vec3& f_des_W_N,
-                                       const Vec3& n_des_com_W_Nm, const Vec3& c_W_m, const Vec3& p_W_left_m,
-                                       const Vec3& p_W_right_m, ForceDistribution& out,
-                                       const std::array<double, 2>& limit_scale = {1.0, 1.0},
-                                       const std::array<double, 2>& torque_cap_load_N = {
-                                           std::numeric_limits<double>::infinity(),
-                                           std::numeric_limits<double>::infinity()}) noexcept;
+/// torque exceeds its real load times the lever arm). drives ([0] left; null:
+/// none) adds the rows |M_k [tau_x; tau_y] + offset_k| <= limit_k: the ankle
+/// drives' ratings (the moment a drive cannot give moves to the other foot or
+/// is left unmet). Real-time safe.
+[[nodiscard]] Status distribute_forces(
+    const ForceDistributionConfig& cfg, const Vec3& f_des_W_N, const Vec3& n_des_com_W_Nm, const Vec3& c_W_m,
+    const Vec3& p_W_left_m, const Vec3& p_W_right_m, ForceDistribution& out,
+    const std::array<double, 2>& limit_scale = {1.0, 1.0},
+    const std::array<double, 2>& torque_cap_load_N = {std::numeric_limits<double>::infinity(),
+                                                      std::numeric_limits<double>::infinity()},
+    const std::array<AnkleDriveMap, 2>* drives = nullptr) noexcept;
 
 /// Checks a wrench against (36)-(37) and the unilateral bound with a relative
 /// tolerance: true when feasible. For tests and supervisors.
