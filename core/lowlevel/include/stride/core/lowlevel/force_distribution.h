@@ -10,6 +10,8 @@
 ///                   |tau_z| <= mu_r fz holds trivially; the yaw moment comes
 ///                   from the horizontal forces
 ///   unilateral:     fz >= fz_min
+///   optionally the ankle drives' ratings, |M [tau_x; tau_y] + offset| <= limit
+///                   per drive (AnkleDriveMap)
 /// minimising eq. 39, C = sum_i (f_ix^2 + f_iy^2 + a (tau_ix^2 + tau_iy^2)) / f_iz,
 /// whose optimum puts both feet at the same relative CoP offset and the same
 /// force direction. The 1/f_iz weights are frozen at the previous iterate
