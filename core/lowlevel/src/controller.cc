@@ -224,9 +224,11 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
   // The drives' ratings, with last cycle's planned yaw torque (the DBFC plans
   // this cycle's after the wrenches).
   std::array<AnkleDriveMap, 2> drives{};
-  for (int l = 0; l < kNumLegs; ++l)
-    drives[static_cast<std::size_t>(l)] =
-        ankle_drive_map(config_, data, cmd, l, tau_z_prev_Nm_[static_cast<std::size_t>(l)]);
+  if (config_.ankle_drive_bound) {
+    for (int l = 0; l < kNumLegs; ++l)
+      drives[static_cast<std::size_t>(l)] =
+          ankle_drive_map(config_, data, cmd, l, tau_z_prev_Nm_[static_cast<std::size_t>(l)]);
+  }
   const std::array<AnkleDriveMap, 2>* drive_rows = config_.ankle_drive_bound ? &drives : nullptr;
   Status status = Status::kOk;
   if (n_contact == 2) {
@@ -322,12 +324,8 @@ Status LowLevelController::step(const estimation::Estimate& est, Data& data, con
         map.M * Eigen::Vector2d(out.wrench[li].tau_x_Nm, out.wrench[li].tau_y_Nm) + map.offset_Nm;
     const double tx_drive = drive.x(), ty_drive = drive.y();
     tau_z_prev_Nm_[li] = contact[li] ? out.wrench[li].tau_z_Nm : 0.0;
-    const double lim_r = config_.ankle_drive_bound
-                             ? std::min(config_.foot_roll_tau_max_Nm, kFootTorqueLimit_Nm)
-                             : kFootTorqueLimit_Nm;
-    const double lim_p = config_.ankle_drive_bound
-                             ? std::min(config_.foot_pitch_tau_max_Nm, kFootTorqueLimit_Nm)
-                             : kFootTorqueLimit_Nm;
+    const double lim_r = std::min(map.limit_Nm(0), kFootTorqueLimit_Nm);
+    const double lim_p = std::min(map.limit_Nm(1), kFootTorqueLimit_Nm);
     const double tx = contact[li] ? clamp(tx_drive, lim_r) : 0.0;
     const double ty = contact[li] ? clamp(ty_drive, lim_p) : 0.0;
     out.torque_saturated = out.torque_saturated || (contact[li] && (tx != tx_drive || ty != ty_drive));
